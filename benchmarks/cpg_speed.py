@@ -18,8 +18,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator import simulate, swimming_metrics
-from orchestrator.presets import SWIM_SETTINGS, CpgSwimmer, Swimmer, link_lengths
+from orchestrator import simulate
+from simuun.metrics import swimming_metrics
+from simuun.swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer, link_lengths
 
 
 def best_wall(system, repeat: int) -> tuple[float, float, float]:

@@ -25,7 +25,7 @@ from fmpy.fmi2 import FMU2Slave
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from conftest import build_python_fmu  # noqa: E402
-from fmus.build import set_output_dependencies  # noqa: E402
+from simuun.build import set_output_dependencies  # noqa: E402
 from orchestrator.master import simulate  # noqa: E402
 from orchestrator.settings import MasterSettings  # noqa: E402
 from orchestrator.system import System  # noqa: E402

@@ -10,7 +10,7 @@ change at every call):
    whiskers, ``rays.body_clearance``), as a plain function call, for every (P, M) of the
    grid; ratios are against the default sensor array (P = 2) with M = 64, the grid point
    nearest a typical layout's ~100 segments;
-2. through the FMU: sensors FMUs built with ``fmus.build.build_fmu`` (P pairs on the
+2. through the FMU: sensors FMUs built with ``simuun.build.build_fmu`` (P pairs on the
    head), driven through fmpy's ctypes bindings with preallocated buffers, the way
    ``orchestrator.instance`` does: each step sets the 21 link inputs, calls doStep, and
    gets the 4P + 6 outputs. One step computes the kernel once (the outputs, when asked
@@ -37,7 +37,7 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from fmus.build import FmuSpec, build_fmu
+from simuun.build import FmuSpec, build_fmu
 from fmus.sensors.rays import body_clearance, pair_rays, ray_distances
 from fmus.sensors.walls import parse_json
 

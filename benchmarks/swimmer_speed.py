@@ -22,10 +22,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from fmus.monolithic import SwimmerParams, simulate_swimmer  # noqa: E402
-from orchestrator.analysis import swimming_metrics  # noqa: E402
+from simuun.monolithic import SwimmerParams, simulate_swimmer  # noqa: E402
+from simuun.metrics import swimming_metrics  # noqa: E402
 from orchestrator.master import simulate  # noqa: E402
-from orchestrator.presets import SWIM_SETTINGS, Swimmer, link_lengths  # noqa: E402
+from simuun.swimmers import SWIM_SETTINGS, Swimmer, link_lengths  # noqa: E402
 from test_master import monolithic_result  # noqa: E402
 
 

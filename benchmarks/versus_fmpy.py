@@ -31,9 +31,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
 from fmpy.ssp.ssd import Parameter, ParameterSet  # noqa: E402
 
-from orchestrator.analysis import swimming_metrics  # noqa: E402
+from simuun.metrics import swimming_metrics  # noqa: E402
 from orchestrator.master import simulate  # noqa: E402
-from orchestrator.presets import DRAG_FORCES, SWIM_SETTINGS, Swimmer, link_lengths  # noqa: E402
+from simuun.swimmers import DRAG_FORCES, SWIM_SETTINGS, Swimmer, link_lengths  # noqa: E402
 from orchestrator.settings import MasterSettings  # noqa: E402
 from orchestrator.ssp import write_ssp  # noqa: E402
 from swimmer_speed import monolithic_U  # noqa: E402

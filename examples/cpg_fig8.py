@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from fmpy import simulate_fmu  # noqa: E402
 
-from fmus.build import FmuSpec, build_fmu  # noqa: E402
+from simuun.build import FmuSpec, build_fmu  # noqa: E402
 
 OUT = Path("results")
 STEP = 0.01

@@ -17,8 +17,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from orchestrator import MasterSettings, simulate, swimming_metrics  # noqa: E402
-from orchestrator.presets import CpgSwimmer, Swimmer, link_lengths  # noqa: E402
+from orchestrator import MasterSettings, simulate  # noqa: E402
+from simuun.metrics import swimming_metrics
+from simuun.swimmers import CpgSwimmer, Swimmer, link_lengths  # noqa: E402
 
 OUT = Path("results")
 N, LENGTH = 7, 0.1

@@ -5,8 +5,9 @@
 
 from pathlib import Path
 
-from fmus.build import build_swimmer_fmus
-from orchestrator import MasterSettings, System, simulate, swimming_metrics, write_results
+from simuun.build import build_swimmer_fmus
+from orchestrator import MasterSettings, System, simulate, write_results
+from simuun.metrics import swimming_metrics
 
 fmus = build_swimmer_fmus(7, Path("results/fmus"))          # body chain, drag model, gait
 

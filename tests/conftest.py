@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from fmus.build import FmuSpec, build_fmu, build_swimmer_fmus
+from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
 
 
 @pytest.fixture(scope="session")
@@ -54,7 +54,7 @@ _WITHOUT_SIMUUN = """
 import importlib.abc, sys
 class Block(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
-        if name.split('.')[0] in ('fmus', 'orchestrator'):
+        if name.split('.')[0] in ('fmus', 'orchestrator', 'simuun'):
             raise ImportError('simuun is not installed here')
 sys.meta_path.insert(0, Block())
 try:

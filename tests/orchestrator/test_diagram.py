@@ -11,7 +11,7 @@ import pytest
 from orchestrator.diagram import Bus, _layout, _label_box, _route, collapse_buses, draw_system
 from orchestrator.errors import SimuunError
 from orchestrator.model import Model, Variable
-from orchestrator.presets import Swimmer
+from simuun.swimmers import Swimmer
 from orchestrator.system import System
 
 SWIMMER_BUSES = [

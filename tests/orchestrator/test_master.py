@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from fmus.monolithic import SwimmerParams, simulate_swimmer
-from orchestrator.analysis import swimming_metrics
+from simuun.monolithic import SwimmerParams, simulate_swimmer
+from simuun.metrics import swimming_metrics
 from orchestrator.errors import SimulationError
 from orchestrator.master import MasterSettings, simulate
-from orchestrator.presets import SWIM_SETTINGS, Swimmer, link_lengths
+from simuun.swimmers import SWIM_SETTINGS, Swimmer, link_lengths
 from orchestrator.results import write_results
 from orchestrator.system import System
 

@@ -1,4 +1,4 @@
-"""Our FMUs in a host that is not Python: a small FMI 2.0 importer in C (tests/hosts/fmi_host.c).
+"""Our FMUs in a host that is not Python: a small FMI 2.0 importer in C (tests/orchestrator/hosts/fmi_host.c).
 
 The host is compiled with gcc and run as a subprocess, the way a user of a C or Rust tool
 runs our FMUs. pythonfmu's binary needs libpython's symbols, and a non-Python host
@@ -39,7 +39,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from fmus.build import build_swimmer_fmus
+from simuun.build import build_swimmer_fmus
 
 HOST_SOURCE = Path(__file__).resolve().parent / "hosts" / "fmi_host.c"
 FMI_HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"  # fmi2Functions.h and friends
@@ -75,7 +75,7 @@ def host_env(preload: bool = True, tunables: str | None = None) -> dict[str, str
 def host(tmp_path_factory) -> Path:
     gcc = shutil.which("gcc")
     if gcc is None:
-        pytest.fail("gcc is needed to build the C FMI host tests/hosts/fmi_host.c (apt-get install gcc)")
+        pytest.fail("gcc is needed to build the C FMI host tests/orchestrator/hosts/fmi_host.c (apt-get install gcc)")
     exe = tmp_path_factory.mktemp("host") / "fmi_host"
     proc = subprocess.run([gcc, "-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{FMI_HEADERS}",
                            str(HOST_SOURCE), "-o", str(exe), "-ldl"], capture_output=True, text=True)
@@ -229,7 +229,7 @@ def trivial_fmu(folder: Path, guarded: bool) -> Path:
     project = []
     if guarded:  # ship fmus/workarounds.py inside the FMU under a module name of its own
         guard = folder / "native_host_guard.py"
-        shutil.copy(Path(__file__).resolve().parents[1] / "fmus" / "workarounds.py", guard)
+        shutil.copy(Path(__file__).resolve().parents[2] / "fmus" / "workarounds.py", guard)
         project = [guard]
     script = folder / f"native_host_{name.lower()}.py"
     script.write_text(textwrap.dedent(TRIVIAL).format(

@@ -13,7 +13,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from fmus.body_chain.dynamics import Chain, link_inertia
-from fmus.build import FmuSpec, build_fmu
+from simuun.build import FmuSpec, build_fmu
 from fmus.cpg.lamprey import DEFAULT_CONFIG
 from fmus.cpg.muscle import MuscleGains, joint_torque
 from fmus.cpg.neural import CpgConfigError, Network, load_config, parse_config

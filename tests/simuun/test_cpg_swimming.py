@@ -10,9 +10,10 @@ import math
 
 import pytest
 
-from orchestrator import MasterSettings, simulate, swimming_metrics
-from orchestrator.cli import main
-from orchestrator.presets import CpgSwimmer, link_lengths
+from orchestrator import MasterSettings, simulate
+from simuun.metrics import swimming_metrics
+from simuun.cli import main
+from simuun.swimmers import CpgSwimmer, link_lengths
 
 RUN = MasterSettings(stop_time=6.0, step=0.01)
 

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fmus.build import BuildError, FmuSpec, build_fmu, build_swimmer_fmus
+from .build import BuildError, FmuSpec, build_fmu, build_swimmer_fmus
 
-from .errors import SimuunError
-from .master import simulate
-from .settings import MasterSettings
-from .system import System
+from orchestrator.errors import SimuunError
+from orchestrator.master import simulate
+from orchestrator.settings import MasterSettings
+from orchestrator.system import System
 
 # The drag is the stiff coupling: holding the forces at the mean of their linear
 # extrapolation over a step makes the coupling second order (0.01 % in U at this step);

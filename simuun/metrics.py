@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .errors import SimuunError
+from orchestrator.errors import SimuunError
 
 
 @dataclass(frozen=True)

@@ -18,12 +18,12 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from fmus.build import FmuSpec, build_fmu
+from simuun.build import FmuSpec, build_fmu
 from fmus.cpg.centering import MovingAverage, distance_metric, offset_law, tonic_inputs
 from orchestrator import simulate
-from orchestrator.analysis import centering_metrics
-from orchestrator.cli import main
-from orchestrator.presets import Centering
+from simuun.metrics import centering_metrics
+from simuun.cli import main
+from simuun.swimmers import Centering
 
 from conftest import fmu_instance
 

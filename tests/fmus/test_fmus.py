@@ -10,7 +10,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from fmus.build import FmuSpec, build_fmu, build_swimmer_fmus
+from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
 
 from conftest import fmu_instance as _instance, run_without_simuun
 

@@ -21,9 +21,11 @@ from xml.etree import ElementTree as ET
 
 from pythonfmu import FmuBuilder
 
-from .workarounds import LOADER_FIX
+import fmus
 
-PACKAGE_ROOT = Path(__file__).resolve().parent
+from fmus.workarounds import LOADER_FIX
+
+PACKAGE_ROOT = Path(fmus.__file__).resolve().parent
 # modules copied into every FMU, and the extra ones per kind
 _COMMON = ("__init__.py", "slave.py", "integrate.py", "workarounds.py")
 _KINDS = {

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from orchestrator.cli import main
+from simuun.cli import main
 
 
 def simuun(*args: str, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "simuun.cli", *args], capture_output=True,
                           text=True, cwd=cwd, timeout=600)
 
 
@@ -58,7 +58,7 @@ def test_run_set_changes_a_parameter(tmp_path, fmu_dir, capsys):
 
 
 def test_run_with_a_parameter_set_and_master_options(tmp_path, fmu_dir, capsys):
-    from orchestrator.presets import Swimmer
+    from simuun.swimmers import Swimmer
     from orchestrator.ssp import write_ssp
     system = Swimmer().system(fmu_dir)
     ssp = write_ssp(system, tmp_path / "sets.ssp", {"stop_time": 3.0, "step": 0.01},
@@ -120,7 +120,7 @@ def test_interrupt_keeps_the_results_so_far(tmp_path, fmu_dir):
     ssp = tmp_path / "long.ssp"
     assert simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
     csv = tmp_path / "partial.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(ssp), "--stop-time", "600",
+    proc = subprocess.Popen([sys.executable, "-m", "simuun.cli", "run", str(ssp), "--stop-time", "600",
                              "--out", str(csv)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(6)
     proc.send_signal(signal.SIGINT)

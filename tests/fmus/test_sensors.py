@@ -12,7 +12,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from fmus.build import FmuSpec, build_fmu
+from simuun.build import FmuSpec, build_fmu
 from fmus.sensors.rays import (body_clearance, link_segments, pair_rays, point_segment_distances, ray_distances,
                                segment_distances)
 

@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 
 from orchestrator.errors import SimuunError
-from orchestrator.plotting import animate_body, plot_trajectories
+from simuun.figures import animate_body, plot_trajectories
 
 
 def _straight_swim(duration: float, dt: float = 0.01) -> np.ndarray:

@@ -13,7 +13,7 @@ from lxml import etree
 
 import orchestrator.ssp as ssp
 from orchestrator.errors import SSPError
-from orchestrator.presets import Swimmer
+from simuun.swimmers import Swimmer
 from orchestrator.settings import MasterSettings
 from orchestrator.ssp import (NS, SSD_NAME, list_parameter_sets, read_ssv, read_system, write_ssd,
                               write_ssp, write_ssv, write_ssv_for)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from fmus.build import set_output_dependencies
+from simuun.build import set_output_dependencies
 from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.master import simulate
 from orchestrator.settings import MasterSettings

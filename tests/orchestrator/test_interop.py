@@ -1,6 +1,6 @@
 """Interoperability: other tools' FMUs in our master, our FMUs and .ssp in fmpy's.
 
-Foreign FMUs are stood in for by FMUs that share no code with ours (``tests/foreign/``):
+Foreign FMUs are stood in for by FMUs that share no code with ours (``tests/orchestrator/foreign/``):
 
 - C: ``Mass1D`` (force in, position and velocity out, no feedthrough), ``SpringDamper``
   (position and velocity in, force out, all feedthrough) and ``EventCounter`` (Integer,
@@ -35,7 +35,7 @@ from fmpy.validation import validate_fmu
 from orchestrator import MasterSettings, simulate
 from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.model import Model
-from orchestrator.presets import Swimmer
+from simuun.swimmers import Swimmer
 from orchestrator.ssp import write_ssp
 from orchestrator.system import System
 
@@ -50,7 +50,7 @@ C_MODELS = {"mass": "Mass1D", "spring_damper": "SpringDamper", "event_counter": 
 # =====================================================================================
 
 def build_c_fmu(name: str, dest: Path) -> Path:
-    """Compile ``tests/foreign/c/<name>`` into ``dest/<ModelIdentifier>.fmu``.
+    """Compile ``tests/orchestrator/foreign/c/<name>`` into ``dest/<ModelIdentifier>.fmu``.
 
     The FMU carries its sources too (``sources/``), as source FMUs from other tools do.
     """
@@ -474,7 +474,7 @@ def test_simuun_run_co_simulates_a_loose_ssd_of_foreign_fmus(c_fmus, tmp_path, c
     """A loose .ssd naming FMUs made by another tool, run from the command line."""
     from fmpy.util import read_csv
 
-    from orchestrator.cli import main
+    from simuun.cli import main
     from orchestrator.ssp import write_ssd
 
     system = oscillator(c_fmus)

@@ -19,12 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SimulationError, SimuunError
-from .coupling import ACCELERATIONS, EXTRAPOLATIONS
-from .master import SimulationInterrupted, simulate
-from .settings import ALGORITHMS, ON_DIVERGENCE, MasterSettings
-from .presets import SWIM_SETTINGS
-from .system import System
+from orchestrator.errors import SimulationError, SimuunError
+from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
+from orchestrator.master import SimulationInterrupted, simulate
+from orchestrator.settings import ALGORITHMS, ON_DIVERGENCE, MasterSettings
+from .swimmers import SWIM_SETTINGS
+from orchestrator.system import System
 
 
 def _cache_dir() -> Path:
@@ -229,20 +229,20 @@ def _run(system: System, settings: MasterSettings, args) -> tuple[np.ndarray, fl
         result = simulate(system, settings, progress=progress)
     except SimulationError as exc:
         if args.out is not None and exc.result is not None and len(exc.result):
-            from .results import write_results
+            from orchestrator.results import write_results
             write_results(exc.result, args.out)
             raise type(exc)(f"{exc} (results up to then written to {args.out})", exc.result) from None
         raise
     wall = time.perf_counter() - start
     if args.out is not None:
-        from .results import write_results
+        from orchestrator.results import write_results
         write_results(result, args.out)
     return result, wall
 
 
 def _body_summary(system: System, result: np.ndarray) -> dict[str, float]:
-    from .analysis import swimming_metrics
-    from .presets import link_lengths
+    from .metrics import swimming_metrics
+    from .swimmers import link_lengths
     bodies = system.find("BodyChain")
     if not bodies:
         return {}
@@ -255,7 +255,7 @@ def _body_summary(system: System, result: np.ndarray) -> dict[str, float]:
 def _passage_summary(system: System, result: np.ndarray, plots: Path | None) -> tuple[dict, list[str]]:
     """For a system with a sensors FMU: exit, clearance and midline offset (report section 5),
     and the figures 15-17 when ``plots`` is a prefix."""
-    from .analysis import centering_metrics
+    from .metrics import centering_metrics
     found = system.find("Sensors")
     if not found:
         return {}, []
@@ -266,7 +266,7 @@ def _passage_summary(system: System, result: np.ndarray, plots: Path | None) -> 
              f"least clearance {m.min_clearance:.3f} m{' (touched a wall)' if m.touched else ''};  "
              f"mean offset from the midline {m.mean_offset:.3f} m"]
     if plots is not None:
-        from .plotting import plot_control, plot_passage, plot_sensor_readings
+        from .figures import plot_control, plot_passage, plot_sensor_readings
         from fmus.sensors.walls import WallError, load_layout
         try:
             layout = load_layout(str(system.component(sensors).values.get("walls", "")))
@@ -299,7 +299,7 @@ def _report(summary: dict, args, lines: list[str]) -> None:
 
 
 def cmd_build(args) -> int:
-    from fmus.build import build_swimmer_fmus
+    from .build import build_swimmer_fmus
     if args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
     for kind, path in build_swimmer_fmus(args.links, args.out, args.actuation).items():
@@ -308,8 +308,8 @@ def cmd_build(args) -> int:
 
 
 def cmd_swim(args) -> int:
-    from .analysis import cpg_metrics, swimming_metrics
-    from .presets import CpgSwimmer, Swimmer, link_lengths
+    from .metrics import cpg_metrics, swimming_metrics
+    from .swimmers import CpgSwimmer, Swimmer, link_lengths
     if args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
@@ -336,13 +336,13 @@ def cmd_swim(args) -> int:
     system = swimmer.system(args.fmu_dir or _cache_dir())
     settings = _settings(args, SWIM_SETTINGS.as_dict())
     if args.ssp is not None:
-        from .ssp import write_ssp
+        from orchestrator.ssp import write_ssp
         write_ssp(system, args.ssp, settings.as_dict())
     if args.out is None:
         args.out = Path("swim.csv")
     result, wall = _run(system, settings, args)
     plot = args.plot or args.out.with_suffix(".png")
-    from .plotting import animate_body, plot_trajectories
+    from .figures import animate_body, plot_trajectories
     plot_trajectories(result, plot)
     if args.animation is not None:
         animate_body(result, args.animation)
@@ -372,7 +372,7 @@ def cmd_swim(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .ssp import read_system
+    from orchestrator.ssp import read_system
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
         system, stored = read_system(args.system, workdir, parameter_set=args.parameter_set)
         for assignment in args.set:
@@ -402,7 +402,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_centering(args) -> int:
-    from .presets import Centering
+    from .swimmers import Centering
     options = {"walls": args.walls, "control": args.control, "k": args.k, "k_psi": args.k_psi,
                "tau_psi": args.tau_psi, "range": args.range,
                "noise": args.noise, "seed": args.seed, "start_offset": args.start_offset}
@@ -413,7 +413,7 @@ def cmd_centering(args) -> int:
     system = setup.system(args.fmu_dir or _cache_dir())
     settings = _settings(args, setup.settings().as_dict())
     if args.ssp is not None:
-        from .ssp import write_ssp
+        from orchestrator.ssp import write_ssp
         write_ssp(system, args.ssp, settings.as_dict())
         if args.no_run:
             print(f"system written to {args.ssp}; run it with: simuun run {args.ssp} --out results/centering.csv")
@@ -432,8 +432,8 @@ def cmd_centering(args) -> int:
 
 
 def cmd_graph(args) -> int:
-    from .diagram import collapse_buses, draw_system
-    from .ssp import read_system
+    from orchestrator.diagram import collapse_buses, draw_system
+    from orchestrator.ssp import read_system
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
         system, _ = read_system(args.system, workdir)
         path = draw_system(system, args.out)

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from fmus.body_chain.dynamics import Chain, link_inertia
 from fmus.cpg.gait import joint_motion
 from fmus.drag_model.forces import distributed_drag, point_drag
-from fmus.monolithic import SwimmerParams, simulate_swimmer, swimmer_rhs
+from simuun.monolithic import SwimmerParams, simulate_swimmer, swimmer_rhs
 
 
 # -- independent reference mechanics ------------------------------------------------

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import indices_of, n_links_of
-from .errors import SimuunError
+from .metrics import indices_of, n_links_of
+from orchestrator.errors import SimuunError
 
 
 def _figure(rows: int = 1, size: tuple[float, float] = (8, 4.5), dpi: int = 120):

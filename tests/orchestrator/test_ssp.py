@@ -13,7 +13,7 @@ import pytest
 from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
-from fmus.build import build_swimmer_fmus
+from simuun.build import build_swimmer_fmus
 from orchestrator.errors import SSPError
 from orchestrator.ssp import NS, SSD_NAME, read_system, write_ssd, write_ssp
 from orchestrator.system import Connection, System

@@ -1,0 +1,2 @@
+"""simuun: the SIMUUN report's systems, built from the ``fmus`` FMUs and co-simulated by
+the ``orchestrator``."""
