@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -22,13 +21,10 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-
-from conftest import build_python_fmu  # noqa: E402
-from simuun.build import set_output_dependencies  # noqa: E402
-from orchestrator.master import simulate  # noqa: E402
-from orchestrator.settings import MasterSettings  # noqa: E402
-from orchestrator.system import System  # noqa: E402
+from simuun.build import build_script_fmu, set_output_dependencies
+from orchestrator.master import simulate
+from orchestrator.settings import MasterSettings
+from orchestrator.system import System
 
 PASS_THROUGH = """
 import numpy as np
@@ -61,7 +57,7 @@ class PassThrough{n}(Fmi2Slave):
 
 
 def fmu_for(n: int, folder: Path) -> Path:
-    path = build_python_fmu(folder / str(n), PASS_THROUGH.format(n=n))
+    path = build_script_fmu(PASS_THROUGH.format(n=n), folder / str(n))
     return set_output_dependencies(path, {f"y[{i}]": [] for i in range(1, n + 1)})
 
 

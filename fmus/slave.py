@@ -4,8 +4,9 @@ pythonfmu calls one Python getter or setter per scalar; a 7-link body has about 
 hundred variables, so that dominates a communication step. Here every Real lives in
 one numpy vector indexed by value reference, so ``fmi2GetReal`` and ``fmi2SetReal`` are
 single fancy-indexing operations. Subclasses declare their variables with
-:meth:`ArraySlave.declare`, read inputs and parameters by name, write outputs through
-:meth:`ArraySlave.publish`, and report true output dependencies for ``<ModelStructure>``.
+:meth:`ArraySlave.declare`, each output with the inputs it depends on directly (its
+``<ModelStructure>`` entry), read inputs and parameters by name and write outputs through
+:meth:`ArraySlave.publish`.
 
 The whole internal state (every Real plus what :meth:`save_state` returns) is saved
 and restored by ``fmi2GetFMUstate``/``fmi2SetFMUstate``, not just the registered
@@ -15,6 +16,7 @@ variables that pythonfmu would save by default.
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -45,6 +47,7 @@ class ArraySlave(Fmi2Slave):
         self._starts: list[Any] = []
         self._is_real: list[bool] = []
         self._causality: dict[str, str] = {}
+        self._dependencies: dict[str, list[str]] = {}  # each output's direct inputs
         self.other: dict[int, Any] = {}  # non-Real values by value reference
         self.declare_variables()
         self.real = np.array([v if isinstance(v, float) else 0.0 for v in self._starts])
@@ -56,8 +59,18 @@ class ArraySlave(Fmi2Slave):
 
     # -- declaration -------------------------------------------------------------
     def declare(self, name: str, causality: str, start: float | bool | int | str = 0.0,
-                description: str = "", tunable: bool = False) -> int:
-        """Register one scalar; the Python type of ``start`` sets the FMI type."""
+                description: str = "", tunable: bool = False, depends_on: Sequence[str] = ()) -> int:
+        """Register one scalar; the Python type of ``start`` sets the FMI type.
+
+        ``depends_on`` names, for an output, the inputs it is direct feedthrough of; an
+        output that names none is a function of the state alone. They must be declared
+        already, so a mistake stops the build (which instantiates the class).
+        """
+        if depends_on and causality != "output":
+            raise ValueError(f"{name}: only outputs depend on inputs (causality {causality!r})")
+        unknown = [dep for dep in depends_on if self._causality.get(dep) != "input"]
+        if unknown:
+            raise ValueError(f"{name} depends on {unknown}, which are not inputs declared before it")
         vr = len(self._names)
         kind = _TYPES[type(start)]
         if causality == "parameter":
@@ -81,6 +94,8 @@ class ArraySlave(Fmi2Slave):
         self._starts.append(start)
         self._is_real.append(kind is Real)
         self._causality[name] = causality
+        if causality == "output":
+            self._dependencies[name] = list(depends_on)
         return vr
 
     def declare_variables(self) -> None:
@@ -106,9 +121,13 @@ class ArraySlave(Fmi2Slave):
         vr = self._vr[name]
         return self.real[vr] if self._is_real[vr] else self.other[vr]
 
+    def inputs(self) -> list[str]:
+        """The inputs declared so far, in declaration order."""
+        return [name for name, causality in self._causality.items() if causality == "input"]
+
     def output_dependencies(self) -> dict[str, list[str]]:
-        """Inputs each output depends on directly; outputs not listed depend on none."""
-        return {}
+        """The inputs each output depends on directly, as declared with it."""
+        return {name: list(deps) for name, deps in self._dependencies.items()}
 
     # -- the FMI calls -----------------------------------------------------------
     def _set_real_one(self, vr: int, value: float) -> None:

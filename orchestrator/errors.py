@@ -12,8 +12,17 @@ class SystemDescriptionError(SimuunError):
     """A system description that cannot be run: unknown variable, bad connection..."""
 
 
+class ArchiveError(SimuunError):
+    """An unsafe, malformed or unreadable zip archive or XML document."""
+
+
 class SSPError(SimuunError):
-    """A malformed, unsafe or unreadable SSP/SSD file."""
+    """A malformed, unsafe or unreadable SSP/SSD file.
+
+    The SSP readers report the faults of the archive and XML layer underneath them
+    (:class:`ArchiveError`) as this error too, with the same message: the caller asked
+    for an SSP file.
+    """
 
 
 class SimulationError(SimuunError):

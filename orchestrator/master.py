@@ -41,7 +41,7 @@ from .instance import ComponentError, Instance, LogBook
 from .progress import Progress
 from .results import Recorder
 from .settings import ALGORITHMS, MasterSettings
-from .system import System, split_reference
+from .system import System
 
 __all__ = ["ALGORITHMS", "MasterSettings", "SimulationInterrupted", "simulate"]
 
@@ -91,17 +91,12 @@ def _recorded(system: System, output: list[str] | None) -> list[tuple[str, str]]
                 if v.causality == "output" and v.type != "String"]
     chosen: list[tuple[str, str]] = []
     for pattern in output:
-        comp_name, var_pattern = split_reference(pattern)
-        comp = system.component(comp_name)
-        matches = comp.model.match(var_pattern)
-        if not matches:
-            comp.model.variable(var_pattern.replace("[*]", "[1]"), comp_name)
-            raise SystemDescriptionError(f"'{pattern}' matches no variable")
+        comp, matches = system.resolve(pattern)
         for var, _ in matches:
             if var.causality != "output" or var.type == "String":
-                raise SystemDescriptionError(f"'{comp_name}.{var.name}' is not a numeric output and cannot be recorded")
-            if (comp_name, var.name) not in chosen:
-                chosen.append((comp_name, var.name))
+                raise SystemDescriptionError(f"'{comp.name}.{var.name}' is not a numeric output and cannot be recorded")
+            if (comp.name, var.name) not in chosen:
+                chosen.append((comp.name, var.name))
     return chosen
 
 

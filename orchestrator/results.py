@@ -7,11 +7,12 @@ spreadsheet on the CSV.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 from fmpy.util import write_csv
+
+from .files import write_atomically
 
 
 class Recorder:
@@ -38,10 +39,10 @@ class Recorder:
 
 
 def write_results(result: np.ndarray, path: str | Path) -> Path:
-    """Write results as CSV (header ``"time","body.link[1].x",...``), atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".part")
-    write_csv(str(partial), result)
-    os.replace(partial, path)
-    return path
+    """Write results as CSV (header ``"time","body.link[1].x",...``), atomically.
+
+    Runs writing the same file at once leave one whole CSV, the last one renamed over
+    it (see :func:`~orchestrator.files.write_atomically`); a failure is an
+    :class:`~orchestrator.files.OutputError` naming the file.
+    """
+    return write_atomically(path, lambda tmp: write_csv(tmp, result))

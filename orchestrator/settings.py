@@ -8,6 +8,7 @@ import numpy as np
 
 from .coupling import ACCELERATIONS, EXTRAPOLATIONS
 from .errors import SystemDescriptionError
+from .system import parse_boolean
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 ON_DIVERGENCE = ("error", "reduce")
@@ -79,12 +80,8 @@ class MasterSettings:
                         f"{f.name} must be one of {', '.join(_CHOICES[f.name])}, got '{value}'")
             elif value is None or f.name == "predict":
                 continue
-            elif f.type == "bool":
-                setattr(self, f.name, _boolean(f.name, value))
-            elif f.type == "int":
-                setattr(self, f.name, _number(f.name, value, int))
             else:
-                setattr(self, f.name, _number(f.name, value, float))
+                setattr(self, f.name, _convert(f.name, value, f.type))
         if not self.step > 0:
             raise SystemDescriptionError(f"the communication step must be positive, got {self.step}")
         if not self.stop_time > self.start_time:
@@ -134,20 +131,20 @@ class MasterSettings:
         return cls(**merged)
 
 
-def _boolean(name: str, value) -> bool:
-    if isinstance(value, str):
-        if value.lower() not in ("true", "false", "1", "0"):
-            raise SystemDescriptionError(f"{name} must be true or false, got {value!r}")
-        return value.lower() in ("true", "1")
-    return bool(value)
+_EXPECTED = {"bool": "true or false", "int": "an integer"}  # else "a number"
 
 
-def _number(name: str, value, kind: type):
+def _convert(name: str, value, kind: str) -> bool | int | float:
+    """``value`` (text from a file or the command line, or a number) as the field's type
+    (``"bool"``, ``"int"``, or a float type), refused in one line naming the setting."""
     try:
-        out = kind(float(value)) if kind is int and isinstance(value, str) else kind(value)
-        if kind is int and float(value) != out:
-            raise ValueError
+        if kind == "bool":
+            return parse_boolean(value)
+        if kind == "int":
+            out = int(float(value)) if isinstance(value, str) else int(value)
+            if float(value) != out:  # 2.5 or "2.5" is not an iteration count
+                raise ValueError
+            return out
+        return float(value)
     except (TypeError, ValueError):
-        raise SystemDescriptionError(f"{name} must be a{'n integer' if kind is int else ' number'}, "
-                                     f"got {value!r}") from None
-    return out
+        raise SystemDescriptionError(f"{name} must be {_EXPECTED.get(kind, 'a number')}, got {value!r}") from None

@@ -10,7 +10,9 @@ one or more inputs, and bus-style wildcards connect whole arrays of signals at o
     system.set("drag.lambda_n", 10.0)
 
 Every name is checked when it is given, so a typo fails at once with the name in the
-message; :meth:`System.validate` checks the wiring as a whole.
+message; :meth:`System.validate` checks the wiring as a whole. ``System.annotations``
+carries what an application wants to keep with a system (stored with it in SSP files,
+never read by the engine).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from .errors import SystemDescriptionError
 from .model import Model, Variable, fill_wildcards
 
 Value = float | int | bool | str
+Match = tuple[Variable, tuple[str, ...]]  # a variable and the indices its [*] took
 
 
 @dataclass(frozen=True)
@@ -51,10 +54,24 @@ class Component:
 
 def split_reference(ref: str) -> tuple[str, str]:
     """``'body.link[1].x'`` -> ``('body', 'link[1].x')``."""
-    component, dot, variable = ref.partition(".")
+    # the keys of a caller's mapping may be anything: refuse them here, in one line
+    component, dot, variable = ref.partition(".") if isinstance(ref, str) else ("", "", "")
     if not dot or not component or not variable:
         raise SystemDescriptionError(f"'{ref}' is not of the form component.variable")
     return component, variable
+
+
+def parse_boolean(value: Any) -> bool:
+    """``value`` as a bool: text must be ``true``, ``false``, ``1`` or ``0`` (any case),
+    the forms of XML Schema, which SSP and FMI use; anything else goes by its truth.
+
+    Raises ``ValueError`` for other text, so that callers can name what was wrong.
+    """
+    if isinstance(value, str):
+        if value.lower() not in ("true", "false", "1", "0"):
+            raise ValueError(f"{value!r} is not a Boolean")
+        return value.lower() in ("true", "1")
+    return bool(value)
 
 
 def coerce(var: Variable, value: Any, where: str) -> Value:
@@ -67,12 +84,7 @@ def coerce(var: Variable, value: Any, where: str) -> Value:
                 raise ValueError
             out = int(value)
         elif var.type == "Boolean":
-            if isinstance(value, str):
-                if value.lower() not in ("true", "false", "1", "0"):
-                    raise ValueError
-                out = value.lower() in ("true", "1")
-            else:
-                out = bool(value)
+            out = parse_boolean(value)
         else:
             out = str(value)
     except (TypeError, ValueError):
@@ -81,12 +93,22 @@ def coerce(var: Variable, value: Any, where: str) -> Value:
 
 
 class System:
-    """Components and the connections between them."""
+    """Components and the connections between them.
+
+    Attributes
+    ----------
+    annotations
+        ``{annotation type: {key: value text}}``: what an application keeps with the
+        system, e.g. which component is the body. The engine never interprets it; the
+        SSP writers store each entry as an annotation of that type and
+        :func:`~orchestrator.ssp.read_system` gives it back.
+    """
 
     def __init__(self, name: str = "system"):
         self.name = name
         self.components: dict[str, Component] = {}
         self.connections: list[Connection] = []
+        self.annotations: dict[str, dict[str, str]] = {}
 
     # -- building ----------------------------------------------------------------
     def add_component(self, name: str, fmu: str | Path | Model) -> Component:
@@ -105,23 +127,35 @@ class System:
             known = ", ".join(self.components) or "none"
             raise SystemDescriptionError(f"no component named '{name}' (components: {known})") from None
 
+    def resolve(self, ref: str) -> tuple[Component, list[Match]]:
+        """The component ``ref`` names and the variables its pattern matches.
+
+        ``ref`` is ``component.variable``, where ``[*]`` in the variable matches any
+        index (``body.link[*].vx``); the matches come in index order.
+
+        Raises
+        ------
+        SystemDescriptionError
+            When ``ref`` is malformed, names no component, or matches no variable: the
+            message names it and, for a misspelt variable, the closest one there is.
+        """
+        comp_name, pattern = split_reference(ref)
+        comp = self.component(comp_name)
+        matches = comp.model.match(pattern)
+        if not matches:
+            comp.model.variable(pattern.replace("[*]", "[1]"), comp_name)  # raises with a hint
+            raise SystemDescriptionError(f"'{ref}' matches no variable")  # e.g. no index 1
+        return comp, matches
+
     def connect(self, source: str, target: str) -> list[Connection]:
         """Wire ``source`` to ``target``; ``[*]`` in both expands like a bus."""
-        src_name, src_pattern = split_reference(source)
+        src, matches = self.resolve(source)
         dst_name, dst_pattern = split_reference(target)
-        src = self.component(src_name)
         self.component(dst_name)  # must exist
-        if src_pattern.count("[*]") != dst_pattern.count("[*]"):
+        if split_reference(source)[1].count("[*]") != dst_pattern.count("[*]"):
             raise SystemDescriptionError(f"'{source} -> {target}': both ends need the same number of [*]")
-        matches = src.model.match(src_pattern)
-        if not matches:
-            src.model.variable(src_pattern.replace("[*]", "[1]"), src_name)  # raises with a hint
-            raise SystemDescriptionError(f"'{source}' matches no variable of component '{src_name}'")
-        made = []
-        for var, indices in matches:
-            made.append(self.add_connection(Connection(src_name, var.name, dst_name,
-                                                       fill_wildcards(dst_pattern, indices))))
-        return made
+        return [self.add_connection(Connection(src.name, var.name, dst_name, fill_wildcards(dst_pattern, indices)))
+                for var, indices in matches]
 
     def add_connection(self, c: Connection) -> Connection:
         src = self.component(c.source).model.variable(c.source_var, c.source)
@@ -145,18 +179,13 @@ class System:
 
     def set(self, ref: str, value: Any) -> None:
         """Set a parameter or input start value; ``[*]`` sets every match."""
-        comp_name, pattern = split_reference(ref)
-        comp = self.component(comp_name)
-        matches = comp.model.match(pattern)
-        if not matches:
-            comp.model.variable(pattern.replace("[*]", "[1]"), comp_name)
-            raise SystemDescriptionError(f"'{ref}' matches no variable")
+        comp, matches = self.resolve(ref)
         for var, _ in matches:
             if var.causality not in ("parameter", "input") or var.variability == "constant":
                 raise SystemDescriptionError(
-                    f"'{comp_name}.{var.name}' is {'a constant' if var.variability == 'constant' else 'an ' + var.causality}"
+                    f"'{comp.name}.{var.name}' is {'a constant' if var.variability == 'constant' else 'an ' + var.causality}"
                     "; only parameters and inputs can be set")
-            comp.values[var.name] = coerce(var, value, f"{comp_name}.{var.name}")
+            comp.values[var.name] = coerce(var, value, f"{comp.name}.{var.name}")
 
     def get(self, ref: str) -> Value | None:
         """The value a parameter will start with: the one set, else the FMU's start."""
@@ -168,10 +197,6 @@ class System:
         return None if var.start is None else coerce(var, var.start, ref)
 
     # -- queries -------------------------------------------------------------------
-    def find(self, model_prefix: str) -> list[str]:
-        """Names of the components whose model identifier starts with ``model_prefix``."""
-        return [n for n, c in self.components.items() if c.model.model_identifier.startswith(model_prefix)]
-
     def validate(self) -> None:
         """Check the whole wiring (each connection was checked when made)."""
         if not self.components:

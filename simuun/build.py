@@ -1,11 +1,16 @@
 """Build our FMI 2.0 Co-Simulation FMUs with pythonfmu.
 
-Each FMU carries, under ``resources/``, a private copy of the physics it needs in a
-package whose name includes a hash of its sources, and a script module named after the
-FMU and that hash. Two FMUs with different code or link counts can therefore load into
-one Python process without one shadowing the other's modules, and no FMU needs simuun
-installed. pythonfmu writes no output dependencies, so the builder rewrites
-``<ModelStructure>`` from the dependencies each slave declares.
+An FMU of a kind comes from its subsystem's folder ``fmus/<folder>/`` and carries, under
+``resources/``, a private copy of exactly what it runs: the common modules of
+:mod:`fmus`, the folder's physics modules and data, and of the folder's adapters only
+its own, ``<kind>_slave.py`` with the class ``<Kind>Slave``. That copy is a package
+named after a hash of its content, and the FMU's script a module named after the FMU
+and that hash. FMUs whose code differs (kinds of one folder among them, by their
+adapters) therefore never share a module name: they load into one Python process side
+by side, none importing another's modules from an extraction folder that may be gone
+by then; and no FMU needs simuun installed. pythonfmu writes no output dependencies, so
+the builder rewrites ``<ModelStructure>`` from those each adapter declares with its
+outputs.
 """
 
 from __future__ import annotations
@@ -14,9 +19,13 @@ import hashlib
 import shutil
 import sys
 import tempfile
+import textwrap
 import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 from xml.etree import ElementTree as ET
 
 from pythonfmu import FmuBuilder
@@ -24,18 +33,21 @@ from pythonfmu import FmuBuilder
 import fmus
 
 from fmus.workarounds import LOADER_FIX
+from orchestrator.files import write_atomically
 
 PACKAGE_ROOT = Path(fmus.__file__).resolve().parent
-# modules copied into every FMU, and the extra ones per kind
+# modules every FMU carries beside its subsystem's folder
 _COMMON = ("__init__.py", "slave.py", "integrate.py", "workarounds.py")
-_KINDS = {
-    "body_chain": ("body_chain", "slave", "BodyChainSlave"),
-    "drag_model": ("drag_model", "slave", "DragModelSlave"),
-    "gait": ("cpg", "gait_slave", "GaitSlave"),
-    "cpg": ("cpg", "cpg_slave", "CpgSlave"),
-    "sensors": ("sensors", "slave", "SensorsSlave"),
-    "centering": ("cpg", "centering_slave", "CenteringSlave"),
+# the subsystem folder of each kind; the kind's adapter there follows from its name
+_FOLDERS = {
+    "body_chain": "body_chain",
+    "drag_model": "drag_model",
+    "gait": "cpg",
+    "cpg": "cpg",
+    "sensors": "sensors",
+    "centering": "cpg",
 }
+_ADAPTER = "_slave"           # module <kind>_slave holds the kind's adapter, class <Kind>Slave
 # kinds whose variables also depend on a sensor array (FmuSpec.sensors)
 _SENSOR_KINDS = ("sensors", "centering")
 ACTUATIONS = ("prescribed", "torque")
@@ -58,8 +70,8 @@ class FmuSpec:
     sensors: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
-        if self.kind not in _KINDS:
-            raise BuildError(f"unknown FMU kind {self.kind!r}; choose from {sorted(_KINDS)}")
+        if self.kind not in _FOLDERS:
+            raise BuildError(f"unknown FMU kind {self.kind!r}; choose from {sorted(_FOLDERS)}")
         if not isinstance(self.n_links, int) or self.n_links < 2:
             raise BuildError(f"an FMU needs at least 2 links, got {self.n_links}")
         if self.actuation not in ACTUATIONS:
@@ -82,23 +94,34 @@ class FmuSpec:
             return f"Sensors{self.n_links}" + "".join(f"L{k}x{self.sensors.count(k)}" for k in groups)
         if self.kind == "centering":   # only the number of pairs fixes its variables
             return f"Centering{len(self.sensors)}"
-        name = "".join(part.capitalize() for part in self.kind.split("_")) + str(self.n_links)
+        name = _camel(self.kind) + str(self.n_links)
         return name + self.actuation.capitalize() if self.kind == "body_chain" else name
 
 
+def _camel(kind: str) -> str:
+    """``body_chain`` -> ``BodyChain``: how a kind is spelled in class names."""
+    return "".join(part.capitalize() for part in kind.split("_"))
+
+
+def _adapter(kind: str) -> tuple[str, str]:
+    """The module (in the kind's folder) and the class of the kind's adapter."""
+    return kind + _ADAPTER, _camel(kind) + "Slave"
+
+
 def _sources(kind: str) -> list[Path]:
-    subpackage = _KINDS[kind][0]
-    files = [PACKAGE_ROOT / f for f in _COMMON]
-    files += sorted((PACKAGE_ROOT / subpackage).glob("*.py"))
+    """What an FMU of this kind carries: the common modules, its folder's physics
+    modules and data, and its own adapter (not the other kinds' of that folder)."""
+    folder = PACKAGE_ROOT / _FOLDERS[kind]
+    physics = [path for path in sorted(folder.glob("*.py")) if not path.stem.endswith(_ADAPTER)]
     # data the physics reads from its own package (the sensors' bundled wall layouts)
-    files += sorted(p for p in (PACKAGE_ROOT / subpackage).glob("*/*") if p.suffix in _DATA)
-    return files
+    data = sorted(path for path in folder.glob("*/*") if path.suffix in _DATA)
+    adapter = folder / f"{_adapter(kind)[0]}.py"
+    return [PACKAGE_ROOT / name for name in _COMMON] + physics + [adapter] + data
 
 
 def source_hash(kind: str) -> str:
-    # the kind too: kinds sharing a subpackage (gait, cpg) must not share a package name,
-    # or one FMU's loaded copy would shadow the other's in a process
-    digest = hashlib.sha256(kind.encode())
+    """A digest of exactly what an FMU of this kind carries, file names and content."""
+    digest = hashlib.sha256()
     for path in _sources(kind):
         digest.update(path.relative_to(PACKAGE_ROOT).as_posix().encode())
         digest.update(path.read_bytes())
@@ -106,12 +129,12 @@ def source_hash(kind: str) -> str:
 
 
 def _script(spec: FmuSpec, package: str) -> str:
-    subpackage, module, base = _KINDS[spec.kind]
+    module, adapter = _adapter(spec.kind)
     return (
         f'"""{spec.model_identifier}: generated by simuun; loads the physics bundled beside it."""\n'
         + LOADER_FIX +
-        f"from {package}.{subpackage}.{module} import {base}\n\n\n"
-        f"class {spec.model_identifier}({base}):\n"
+        f"from {package}.{_FOLDERS[spec.kind]}.{module} import {adapter}\n\n\n"
+        f"class {spec.model_identifier}({adapter}):\n"
         f"    n_links = {spec.n_links}\n"
         f"    actuation = {spec.actuation!r}\n"
         + (f"    sensor_links = {spec.sensors!r}\n" if spec.sensors else "")
@@ -137,52 +160,81 @@ def _model_structure(root: ET.Element, dependencies: dict[str, list[str]]) -> No
     ET.indent(root)
 
 
-def _dependencies(spec: FmuSpec, model_class: type) -> dict[str, list[str]]:
-    return model_class(instance_name="dependencies").output_dependencies()
+@contextmanager
+def _building(what: str, *modules: str) -> Iterator[None]:
+    """Run pythonfmu's builder on the script of an FMU, then forget what it imported.
+
+    The builder imports the script, from a folder it adds to ``sys.path``, with
+    ``modules`` (the script's and its private package's, named by their top level);
+    forgetting them makes loading the FMU later import the copy inside its own
+    resources. The builder raises bare exceptions of many kinds: they become
+    :class:`BuildError` naming ``what`` was built.
+    """
+    saved_path, saved_modules = list(sys.path), set(sys.modules)
+    try:
+        yield
+    except Exception as exc:
+        raise BuildError(f"building {what} failed: {exc}") from exc
+    finally:
+        sys.path[:] = saved_path
+        for name in set(sys.modules) - saved_modules:
+            if name.split(".")[0] in modules:
+                del sys.modules[name]
 
 
 def build_fmu(spec: FmuSpec, dest: str | Path) -> Path:
     """Build one FMU into the folder ``dest`` and return its path.
 
-    An FMU already there, built from the same sources, is reused.
+    An FMU already there, built from the same sources, is reused. Raises
+    :class:`BuildError` when pythonfmu fails and :class:`orchestrator.files.OutputError`
+    when the FMU cannot be written.
     """
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     digest = source_hash(spec.kind)
-    module = f"simuun_{spec.kind}_{spec.n_links}_{spec.actuation}_{digest}"
-    if spec.kind in _SENSOR_KINDS:
-        module = f"simuun_{spec.model_identifier.lower()}_{digest}"
     package = f"simuun_fmus_{digest}"
+    module = f"simuun_{spec.model_identifier.lower()}_{digest}"
     target = dest / f"{spec.model_identifier}.fmu"
     if target.exists() and _built_module(target) == module:
         return target
     with tempfile.TemporaryDirectory(prefix="simuun_build_") as tmp:
         tmp = Path(tmp)
-        pkg = tmp / package
         for path in _sources(spec.kind):
-            out = pkg / path.relative_to(PACKAGE_ROOT)
-            out.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(path, out)
-        (pkg / _KINDS[spec.kind][0] / "__init__.py").touch()
+            copy = tmp / package / path.relative_to(PACKAGE_ROOT)
+            copy.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(path, copy)
         script = tmp / f"{module}.py"
         script.write_text(_script(spec, package))
-        saved_path, saved_modules = list(sys.path), set(sys.modules)
-        try:
-            built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=[pkg],
+        with _building(spec.model_identifier, module, package):
+            built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=[tmp / package],
                                          canGetAndSetFMUstate=True)
             model_class = getattr(sys.modules[module], spec.model_identifier)
-            dependencies = _dependencies(spec, model_class)
-        except Exception as exc:  # pythonfmu raises bare exceptions of many kinds
-            raise BuildError(f"building {spec.model_identifier} failed: {exc}") from exc
-        finally:
-            # the builder imports the script; forget it so that loading the FMU later
-            # imports the copy inside the FMU's own resources
-            sys.path[:] = saved_path
-            for name in set(sys.modules) - saved_modules:
-                if name == module or name.startswith(package):
-                    del sys.modules[name]
+            dependencies = model_class(instance_name="dependencies").output_dependencies()
         _rewrite(built, target, dependencies)
     return target
+
+
+def build_script_fmu(source: str, folder: str | Path, **options: Any) -> Path:
+    """Build a pythonfmu FMU from the script text ``source`` into ``folder``; return its path.
+
+    For small FMUs that stand in for another tool's (tests, benchmarks): ``source``
+    defines one :class:`pythonfmu.Fmi2Slave` subclass, whose name becomes the model
+    identifier, and ``options`` go to ``pythonfmu.FmuBuilder.build_FMU`` (e.g.
+    ``canGetAndSetFMUstate=True``). The script gets :data:`fmus.workarounds.LOADER_FIX`
+    first, so that the FMU can be instantiated more than once in a process, and is a
+    module named after a hash of its text, so that two different scripts never share a
+    module name there. pythonfmu declares no output dependencies: see
+    :func:`set_output_dependencies`.
+    """
+    text = LOADER_FIX + textwrap.dedent(source)
+    module = f"simuun_script_{hashlib.sha256(text.encode()).hexdigest()[:10]}"
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="simuun_build_") as tmp:
+        script = Path(tmp) / f"{module}.py"
+        script.write_text(text)
+        with _building(f"the FMU of script {module}", module):
+            return FmuBuilder.build_FMU(script, dest=folder, **options)
 
 
 def _built_module(fmu: Path) -> str | None:
@@ -201,17 +253,21 @@ def set_output_dependencies(fmu: str | Path, dependencies: dict[str, list[str]])
 
 
 def _rewrite(built: Path, target: Path, dependencies: dict[str, list[str]]) -> None:
+    """Write the FMU ``built`` to ``target`` (atomically: builds may run side by side)
+    with ``<ModelStructure>`` from ``dependencies`` and without compiled bytecode."""
     with zipfile.ZipFile(built) as src:
         root = ET.fromstring(src.read("modelDescription.xml"))
         _model_structure(root, dependencies)
-        partial = target.with_suffix(".fmu.part")
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as out:
-            for item in src.infolist():
-                if item.filename == "modelDescription.xml":
-                    out.writestr(item.filename, ET.tostring(root, encoding="UTF-8", xml_declaration=True))
-                elif not item.filename.endswith(".pyc"):
-                    out.writestr(item, src.read(item.filename))
-    partial.replace(target)
+
+        def write(path: Path) -> None:
+            with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as out:
+                for item in src.infolist():
+                    if item.filename == "modelDescription.xml":
+                        out.writestr(item.filename, ET.tostring(root, encoding="UTF-8", xml_declaration=True))
+                    elif not item.filename.endswith(".pyc"):
+                        out.writestr(item, src.read(item.filename))
+
+        write_atomically(target, write)
 
 
 def build_swimmer_fmus(n_links: int, dest: str | Path, actuation: str = "prescribed") -> dict[str, Path]:

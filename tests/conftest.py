@@ -27,29 +27,6 @@ def torque_body7(fmu_dir) -> Path:
     return build_fmu(FmuSpec("body_chain", 7, "torque"), fmu_dir)
 
 
-def build_python_fmu(folder: Path, source: str, **options) -> Path:
-    """Build a small pythonfmu FMU from the class in ``source`` (stands in for a foreign tool's FMU).
-
-    The script gets simuun's fix for pythonfmu's loader, so that one FMU can be
-    instantiated more than once in a process.
-    """
-    from pythonfmu import FmuBuilder
-    import sys
-
-    from fmus.workarounds import LOADER_FIX
-
-    folder.mkdir(parents=True, exist_ok=True)
-    name = source.split("class ", 1)[1].split("(", 1)[0]
-    script = folder / f"foreign_{name.lower()}.py"
-    script.write_text(LOADER_FIX + textwrap.dedent(source))
-    saved = list(sys.path)
-    try:
-        return FmuBuilder.build_FMU(script, dest=folder, **options)
-    finally:
-        sys.path[:] = saved
-        sys.modules.pop(script.stem, None)
-
-
 _WITHOUT_SIMUUN = """
 import importlib.abc, sys
 class Block(importlib.abc.MetaPathFinder):

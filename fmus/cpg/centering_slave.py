@@ -61,9 +61,6 @@ class CenteringSlave(ArraySlave):
         self._vr_q = self.vrs([f"q[{j}]" for j in pairs])
         self._vr_out = self.vrs(["S", "tonic_left", "tonic_right", "offset"])
 
-    def output_dependencies(self) -> dict[str, list[str]]:
-        return {}  # every output is state (see the module docstring)
-
     def _check(self) -> None:
         for name in ("k", "drive", "limit", "k_psi", "tau_psi", "psi_max", "window", "fade_in", "d_min"):
             if not math.isfinite(float(self.value(name))):

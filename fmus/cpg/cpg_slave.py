@@ -54,18 +54,15 @@ class CpgSlave(ArraySlave):
         for k in range(1, self.n_segments + 1):
             d(f"segment[{k}].left", "output", 0.0, f"left motoneuron activity of segment {k}")
             d(f"segment[{k}].right", "output", 0.0, f"right motoneuron activity of segment {k}")
-        for i in joints:
-            d(f"joint[{i}].torque", "output", 0.0, "muscle torque on joint i, positive increases phi_i (N m)")
+        for i in joints:   # the muscles' stiffness and damping act on the joint's own state
+            d(f"joint[{i}].torque", "output", 0.0, "muscle torque on joint i, positive increases phi_i (N m)",
+              depends_on=[f"joint[{i}].angle", f"joint[{i}].rate"])
         self._vr_tonic = self.vrs(["tonic_left", "tonic_right"])
         self._vr_angle = self.vrs([f"joint[{i}].angle" for i in joints])
         self._vr_rate = self.vrs([f"joint[{i}].rate" for i in joints])
         self._vr_motoneurons = self.vrs([f"segment[{k}].{s}" for k in range(1, self.n_segments + 1)
                                          for s in ("left", "right")])
         self._vr_torque = self.vrs([f"joint[{i}].torque" for i in joints])
-
-    def output_dependencies(self) -> dict[str, list[str]]:
-        return {f"joint[{i}].torque": [f"joint[{i}].angle", f"joint[{i}].rate"]
-                for i in range(1, self.n_links)}
 
     def start(self) -> None:
         config = load_config(str(self.value("config")))

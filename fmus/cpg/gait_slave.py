@@ -32,22 +32,18 @@ class GaitSlave(ArraySlave):
         d("amplitude_in", "input", 0.0, "added to every joint amplitude (rad)")
         d("frequency_in", "input", 0.0, "added to the frequency (Hz)")
         d("offset_in", "input", 0.0, "added to the offset (rad)")
+        # eq. 3: the angle moves with A and psi at once; its derivatives with A and f
+        # (the phase, integrated, follows f only through the state)
+        feedthrough = {"angle": ["amplitude_in", "offset_in"], "rate": ["amplitude_in", "frequency_in"],
+                       "acceleration": ["amplitude_in", "frequency_in"]}
         for i in range(1, n):
             for q in JOINT_OUTPUTS:
-                d(f"joint[{i}].{q}", "output", 0.0, f"joint {q} (rad, rad/s, rad/s2)")
+                d(f"joint[{i}].{q}", "output", 0.0, f"joint {q} (rad, rad/s, rad/s2)", depends_on=feedthrough[q])
         d("phase", "output", 0.0, "oscillator phase 2 pi integral of f (rad)")
         joints = range(1, n)
         self._vr_amp = self.vrs([f"joint[{i}].amplitude" for i in joints])
         self._vr_in = self.vrs(["amplitude_in", "frequency_in", "offset_in"])
         self._vr_out = self.vrs([f"joint[{i}].{q}" for i in joints for q in JOINT_OUTPUTS])
-
-    def output_dependencies(self) -> dict[str, list[str]]:
-        deps: dict[str, list[str]] = {}
-        for i in range(1, self.n_links):
-            deps[f"joint[{i}].angle"] = ["amplitude_in", "offset_in"]
-            deps[f"joint[{i}].rate"] = ["amplitude_in", "frequency_in"]
-            deps[f"joint[{i}].acceleration"] = ["amplitude_in", "frequency_in"]
-        return deps
 
     def _command(self) -> tuple[np.ndarray, float, float]:
         d_amp, d_freq, d_off = self.real[self._vr_in]

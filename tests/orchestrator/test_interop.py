@@ -39,7 +39,7 @@ from simuun.swimmers import Swimmer
 from orchestrator.ssp import write_ssp
 from orchestrator.system import System
 
-from conftest import build_python_fmu
+from simuun.build import build_script_fmu
 
 FOREIGN = Path(__file__).resolve().parent / "foreign"
 C_MODELS = {"mass": "Mass1D", "spring_damper": "SpringDamper", "event_counter": "EventCounter"}
@@ -87,7 +87,7 @@ def c_fmus(tmp_path_factory) -> dict[str, Path]:
 @pytest.fixture(scope="module")
 def py_fmus(tmp_path_factory) -> dict[str, Path]:
     dest = tmp_path_factory.mktemp("py_fmus")
-    return {name: build_python_fmu(dest / name, (FOREIGN / "python" / f"{name}.py").read_text())
+    return {name: build_script_fmu((FOREIGN / "python" / f"{name}.py").read_text(), dest / name)
             for name in ("bouncing_ball", "logic")}
 
 

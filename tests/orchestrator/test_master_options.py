@@ -14,13 +14,12 @@ import math
 import numpy as np
 import pytest
 
-from simuun.build import set_output_dependencies
+from simuun.build import build_script_fmu, set_output_dependencies
 from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.master import simulate
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System
 
-from conftest import build_python_fmu
 
 MASS = """
 from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Real
@@ -82,8 +81,8 @@ class Gain(Fmi2Slave):
 @pytest.fixture(scope="module")
 def oscillator_fmus(tmp_path_factory):
     folder = tmp_path_factory.mktemp("oscillator")
-    mass = build_python_fmu(folder, MASS, canGetAndSetFMUstate=True)
-    spring = build_python_fmu(folder, SPRING, canGetAndSetFMUstate=True)
+    mass = build_script_fmu(MASS, folder, canGetAndSetFMUstate=True)
+    spring = build_script_fmu(SPRING, folder, canGetAndSetFMUstate=True)
     set_output_dependencies(mass, {"x": [], "v": []})
     set_output_dependencies(spring, {"F": ["x", "v"]})
     return mass, spring
@@ -190,9 +189,9 @@ def test_adaptive_steps_land_on_output_times(oscillator_fmus):
 @pytest.fixture(scope="module")
 def gain_fmus(tmp_path_factory):
     folder = tmp_path_factory.mktemp("gains")
-    with_state = build_python_fmu(folder / "a", GAIN, canGetAndSetFMUstate=True)
+    with_state = build_script_fmu(GAIN, folder / "a", canGetAndSetFMUstate=True)
     set_output_dependencies(with_state, {"y": ["u"]})
-    without = build_python_fmu(folder / "b", GAIN)
+    without = build_script_fmu(GAIN, folder / "b")
     set_output_dependencies(without, {"y": ["u"]})
     return with_state, without
 

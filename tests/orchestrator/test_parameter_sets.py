@@ -11,7 +11,7 @@ from fmpy.ssp.ssd import read_ssd
 from fmpy.ssp.ssd import read_ssv as fmpy_read_ssv
 from lxml import etree
 
-import orchestrator.ssp as ssp
+import orchestrator.ssp.read as ssp_read
 from orchestrator.errors import SSPError
 from simuun.swimmers import Swimmer
 from orchestrator.settings import MasterSettings
@@ -70,10 +70,13 @@ def test_list_parameter_sets_gives_both_in_order(swimmer_ssp):
     assert list_parameter_sets(swimmer_ssp) == ["smooth", "rough"]
 
 
-def test_list_parameter_sets_reads_only_the_ssd(swimmer_ssp, monkeypatch):
+def test_list_parameter_sets_reads_only_the_ssd(swimmer_ssp, tmp_path, monkeypatch):
     def no_unpacking(*args, **kwargs):
         raise AssertionError("list_parameter_sets must not unpack the archive")
-    monkeypatch.setattr(ssp, "extract_ssp", no_unpacking)
+    # every unpacking of the SSP reader goes through this name; show that it does first
+    monkeypatch.setattr(ssp_read, "extract_archive", no_unpacking)
+    with pytest.raises(AssertionError, match="must not unpack"):
+        read_system(swimmer_ssp, tmp_path / "work")
     assert list_parameter_sets(swimmer_ssp) == ["smooth", "rough"]
 
 
@@ -175,8 +178,10 @@ def test_writing_a_set_for_unknown_variables_names_them_all(system, tmp_path):
                                  "'fin.area' match no variable")
     with pytest.raises(SSPError) as caught:
         write_ssv_for(system, {"drag.lambda_x": 1.0}, tmp_path / "x.ssv")
-    assert str(caught.value) == ("x.ssv: parameter 'drag.lambda_x' matches no variable; "
-                                 "did you mean 'drag.lambda_t'?")
+    assert str(caught.value) == ("x.ssv: component 'drag' (DragModel7.fmu) has no variable 'lambda_x'; "
+                                 "did you mean 'lambda_t'?")
+    with pytest.raises(SSPError, match=r"^x\.ssv: no component named 'fin' \(components: .*\)$"):
+        write_ssv_for(system, {"fin.area": 1.0}, tmp_path / "x.ssv")
     assert not (tmp_path / "x.ssp").exists() and not (tmp_path / "x.ssv").exists()
 
 
@@ -211,7 +216,8 @@ def test_a_missing_external_file_is_named(swimmer_ssp, tmp_path):
         read_system(swimmer_ssp, tmp_path / "work", parameter_set=str(tmp_path / "nowhere.ssv"))
 
 
-@pytest.mark.parametrize("name", ["../evil", "a/b", "a.b", "", "-rough", "CON", "nul", "x" * 65, "é", 3])
+@pytest.mark.parametrize("name", ["../evil", "a/b", "a.b", "", "-rough", "CON", "nul", "x" * 65, "é", 3,
+                                  "rough\n"])
 def test_set_names_must_be_safe_file_names(system, tmp_path, name):
     with pytest.raises(SSPError, match=r"^x\.ssp: parameter set name .* is not a safe file name"):
         write_ssp(system, tmp_path / "x.ssp", parameter_sets={name: {"drag.lambda_n": 1.0}})

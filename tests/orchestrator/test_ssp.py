@@ -150,8 +150,9 @@ def test_failed_write_keeps_the_old_file_and_leaves_no_temporary(system, fmus, t
     shutil.copy(fmus["gait"], doomed)
     system.add_component("extra", doomed)
     doomed.unlink()
-    with pytest.raises(SSPError, match=r"^swimmer\.ssp: cannot be written .*doomed\.fmu"):
+    with pytest.raises(SSPError, match=r"swimmer\.ssp: cannot be written \(.*doomed\.fmu\)$") as caught:
         write_ssp(system, path)
+    assert str(caught.value).startswith(str(path)) and "\n" not in str(caught.value)
     assert path.read_bytes() == old
     assert sorted(p.name for p in tmp_path.iterdir()) == ["swimmer.ssp"]
 
@@ -259,7 +260,8 @@ def test_a_parameter_that_matches_no_variable_is_an_error(fmus, tmp_path):
     (folder / "params" / "drag.ssv").write_text(DRAG_SSV.replace('name="lambda_n"', 'name="lambda_nn"'))
     path = folder / "other.ssd"
     path.write_text(other_tool_ssd(fmus["body_chain"].resolve().as_uri(), fmus["drag_model"].resolve().as_uri()))
-    with pytest.raises(SSPError, match=r"other\.ssd: parameter 'drag\.lambda_nn' matches no variable"):
+    with pytest.raises(SSPError, match=r"^other\.ssd: component 'drag' .*no variable 'lambda_nn'; "
+                                       r"did you mean 'lambda_n'\?$"):
         read_system(path, tmp_path / "unused")
 
 

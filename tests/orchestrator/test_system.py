@@ -6,9 +6,11 @@ import pytest
 
 from orchestrator.errors import SimuunError
 from orchestrator.graph import Batch, Loop, gauss_seidel_order, propagation_schedule
-from orchestrator.system import System
+from orchestrator.master import simulate
+from orchestrator.settings import MasterSettings
+from orchestrator.system import System, parse_boolean
 
-from conftest import build_python_fmu
+from simuun.build import build_script_fmu
 
 COUNTER = """
 from pythonfmu import Fmi2Slave, Fmi2Causality, Integer, Boolean, Real
@@ -33,7 +35,7 @@ class Counter(Fmi2Slave):
 
 @pytest.fixture(scope="module")
 def counter_fmu(tmp_path_factory):
-    return build_python_fmu(tmp_path_factory.mktemp("counter"), COUNTER)
+    return build_script_fmu(COUNTER, tmp_path_factory.mktemp("counter"))
 
 
 def swimmer_system(swimmer7) -> System:
@@ -67,6 +69,37 @@ def test_an_input_fed_twice_is_refused(swimmer7):
     s.connect("body.link[1].vx", "drag.link[1].vx")
     with pytest.raises(SimuunError, match=r"input 'drag.link\[1\].vx' is fed twice.*body.link\[1\].vx.*body.link\[1\].vy"):
         s.connect("body.link[1].vy", "drag.link[1].vx")
+
+
+def test_a_reference_resolves_to_its_matches_or_to_one_error(swimmer7):
+    s = swimmer_system(swimmer7)
+    component, matches = s.resolve("body.link[*].vx")
+    assert component.name == "body"
+    assert [(var.name, indices) for var, indices in matches] == [(f"link[{i}].vx", (str(i),)) for i in range(1, 8)]
+    # one lookup serves connecting, setting and recording: the same message from each
+    for use in (lambda ref: s.connect(ref, "drag.link[*].vx"), lambda ref: s.set(ref, 1.0),
+                lambda ref: simulate(s, output=[ref])):
+        with pytest.raises(SimuunError, match=r"^component 'body' .*no variable 'link\[1\]\.vz'; "
+                                              r"did you mean 'link\[1\]\.v[xy]'\?$"):
+            use("body.link[*].vz")
+    with pytest.raises(SimuunError, match=r"^'body' is not of the form component\.variable$"):
+        s.resolve("body")
+
+
+@pytest.mark.parametrize("text, expected", [("true", True), ("False", False), ("1", True), ("0", False),
+                                            (1, True), (0.0, False)])
+def test_booleans_read_as_xml_schema_writes_them(text, expected):
+    assert parse_boolean(text) is expected
+
+
+def test_one_boolean_parser_for_values_and_settings(swimmer7):
+    with pytest.raises(ValueError):
+        parse_boolean("yes")
+    s = swimmer_system(swimmer7)
+    with pytest.raises(SimuunError, match=r"^drag\.distributed: 'yes' is not a valid Boolean$"):
+        s.set("drag.distributed", "yes")
+    with pytest.raises(SimuunError, match=r"^adaptive must be true or false, got 'yes'$"):
+        MasterSettings(adaptive="yes")
 
 
 def test_direction_and_type_are_checked(swimmer7, counter_fmu):

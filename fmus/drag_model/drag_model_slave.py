@@ -31,23 +31,16 @@ class DragModelSlave(ArraySlave):
         for i in range(1, n + 1):
             for q in POSE_INPUTS:
                 d(f"link[{i}].{q}", "input", 0.0, f"link {q} (world frame)")
-        for i in range(1, n + 1):
-            d(f"link[{i}].fx", "output", 0.0, "drag force x at the link centre (N)")
-            d(f"link[{i}].fy", "output", 0.0, "drag force y at the link centre (N)")
-            d(f"link[{i}].torque", "output", 0.0, "drag torque about the link centre (N m)")
+        for i in range(1, n + 1):   # each link's drag follows from its own motion
+            pose = [f"link[{i}].{q}" for q in POSE_INPUTS]
+            d(f"link[{i}].fx", "output", 0.0, "drag force x at the link centre (N)", depends_on=pose)
+            d(f"link[{i}].fy", "output", 0.0, "drag force y at the link centre (N)", depends_on=pose)
+            d(f"link[{i}].torque", "output", 0.0, "drag torque about the link centre (N m)", depends_on=pose)
         links = range(1, n + 1)
         self._vr_pose = self.vrs([f"link[{i}].{q}" for i in links for q in POSE_INPUTS])
         self._vr_out = self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")])
         self._vr_scale = self.vrs([f"link[{i}].scale_{q}" for q in ("t", "n") for i in links])
         self._vr_length = self.vrs([f"link[{i}].length" for i in links])
-
-    def output_dependencies(self) -> dict[str, list[str]]:
-        deps = {}
-        for i in range(1, self.n_links + 1):
-            pose = [f"link[{i}].{q}" for q in POSE_INPUTS]
-            for q in ("fx", "fy", "torque"):
-                deps[f"link[{i}].{q}"] = pose
-        return deps
 
     def start(self) -> None:
         scales = self.real[self._vr_scale]

@@ -67,36 +67,32 @@ class SensorsSlave(ArraySlave):
         for i in range(1, n + 1):
             for q in ("x", "y", "theta"):
                 d(f"link[{i}].{q}", "input", 0.0, f"link centre {q} (m, rad)")
+        # a pair sees from the link carrying it; the clearance is the whole body's
+        carrier = {j: [f"link[{link}].{q}" for q in ("x", "y", "theta")]
+                   for j, link in zip(pairs, self.sensor_links)}
         for j in pairs:
-            d(f"sensor[{j}].left", "output", 0.0, f"pair {j}: distance seen at +angle (m)")
-            d(f"sensor[{j}].right", "output", 0.0, f"pair {j}: distance seen at -angle (m)")
+            for side, sign in (("left", "+"), ("right", "-")):
+                d(f"sensor[{j}].{side}", "output", 0.0, f"pair {j}: distance seen at {sign}angle (m)",
+                  depends_on=carrier[j])
         for j in pairs:
-            d(f"whisker[{j}].left", "output", 0.0, f"pair {j}: 1 when the left whisker touches a wall")
-            d(f"whisker[{j}].right", "output", 0.0, f"pair {j}: 1 when the right whisker touches a wall")
-        d("clearance", "output", 0.0, "least distance between the body and a wall (m); <= 0: contact")
-        d("contact", "output", 0.0, "1 while the body touches a wall")
-        d("min_clearance", "output", 0.0, "least clearance so far (m)")
-        d("touched", "output", 0.0, "1 once the body has touched a wall")
-        d("head_offset", "output", 0.0, "signed distance of the head's centre from the midline (m), > 0: left")
-        d("exited", "output", 0.0, "1 once the head's centre has crossed the exit line")
+            for side in ("left", "right"):
+                d(f"whisker[{j}].{side}", "output", 0.0, f"pair {j}: 1 when the {side} whisker touches a wall",
+                  depends_on=carrier[j])
+        body = self.inputs()   # every link's pose
+        d("clearance", "output", 0.0, "least distance between the body and a wall (m); <= 0: contact",
+          depends_on=body)
+        d("contact", "output", 0.0, "1 while the body touches a wall", depends_on=body)
+        d("min_clearance", "output", 0.0, "least clearance so far (m)", depends_on=body)
+        d("touched", "output", 0.0, "1 once the body has touched a wall", depends_on=body)
+        head = ["link[1].x", "link[1].y"]
+        d("head_offset", "output", 0.0, "signed distance of the head's centre from the midline (m), > 0: left",
+          depends_on=head)
+        d("exited", "output", 0.0, "1 once the head's centre has crossed the exit line", depends_on=head)
         links = range(1, n + 1)
         self._vr_pose = [self.vrs([f"link[{i}].{q}" for i in links]) for q in ("x", "y", "theta")]
         self._vr_sensors = self.vrs([f"sensor[{j}].{s}" for s in ("left", "right") for j in pairs])
         self._vr_whiskers = self.vrs([f"whisker[{j}].{s}" for s in ("left", "right") for j in pairs])
         self._vr_clear = self.vrs(["clearance", "contact", "min_clearance", "touched", "head_offset", "exited"])
-
-    def output_dependencies(self) -> dict[str, list[str]]:
-        deps: dict[str, list[str]] = {}
-        for j, link in enumerate(self.sensor_links, start=1):
-            pose = [f"link[{link}].{q}" for q in ("x", "y", "theta")]
-            for s in ("left", "right"):
-                deps[f"sensor[{j}].{s}"] = pose
-                deps[f"whisker[{j}].{s}"] = pose
-        every = [f"link[{i}].{q}" for i in range(1, self.n_links + 1) for q in ("x", "y", "theta")]
-        for name in ("clearance", "contact", "min_clearance", "touched"):
-            deps[name] = every
-        deps["head_offset"] = deps["exited"] = [f"link[1].{q}" for q in ("x", "y")]
-        return deps
 
     def start(self) -> None:
         n, pairs = self.n_links, range(1, len(self.sensor_links) + 1)   # FmuSpec checked the links

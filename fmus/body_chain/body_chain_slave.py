@@ -22,6 +22,7 @@ from ..slave import ArraySlave
 from .dynamics import Chain, LinkShape, link_inertia
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
+LINK_RATES = ("vx", "vy", "omega")
 LINK_INPUTS = ("fx", "fy", "torque")
 
 
@@ -55,17 +56,28 @@ class BodyChainSlave(ArraySlave):
                 d(f"joint[{i}].acceleration_ref", "input", 0.0, "prescribed joint acceleration (rad/s2)")
             else:
                 d(f"joint[{i}].torque", "input", 0.0, "joint torque on link i+1, reaction on link i (N m)")
+        # Prescribed motion: the poses follow the joint angles, the velocities also their
+        # rates (a snapshot of the chain), and the loads act only through the state.
+        # Driven by torques, every output is state: no references, no feedthrough.
+        angles: list[str] = []
+        rates: list[str] = []
+        if self.actuation == "prescribed":
+            angles = [f"joint[{i}].angle_ref" for i in range(1, n)]
+            rates = [f"joint[{i}].rate_ref" for i in range(1, n)]
         for i in range(1, n + 1):
             for q in LINK_OUTPUTS:
-                d(f"link[{i}].{q}", "output", 0.0, f"link centre {q}")
-        for i in range(1, n):
-            d(f"joint[{i}].angle", "output", 0.0, "joint angle theta_{i+1} - theta_i (rad)")
-            d(f"joint[{i}].rate", "output", 0.0, "joint rate (rad/s)")
+                d(f"link[{i}].{q}", "output", 0.0, f"link centre {q}",
+                  depends_on=angles + rates if q in LINK_RATES else angles)
+        for i in range(1, n):   # a joint's angle and rate follow its own references
+            d(f"joint[{i}].angle", "output", 0.0, "joint angle theta_{i+1} - theta_i (rad)",
+              depends_on=angles[i - 1:i])
+            d(f"joint[{i}].rate", "output", 0.0, "joint rate (rad/s)", depends_on=rates[i - 1:i])
             if self.actuation == "prescribed":
-                d(f"joint[{i}].torque", "output", 0.0, "actuation torque realising the motion (N m)")
+                d(f"joint[{i}].torque", "output", 0.0, "actuation torque realising the motion (N m)",
+                  depends_on=self.inputs())
         for q in ("x", "y", "vx", "vy"):
             d(f"com.{q}", "output", 0.0, f"centre of mass {q}")
-        d("kinetic_energy", "output", 0.0, "kinetic energy (J)")
+        d("kinetic_energy", "output", 0.0, "kinetic energy (J)", depends_on=angles + rates)
         d("angular_momentum", "output", 0.0, "angular momentum about the centre of mass (kg m2/s)")
         self._index()
 
@@ -89,26 +101,6 @@ class BodyChainSlave(ArraySlave):
             self._ref_mask[self._vr_ref] = True
         else:
             self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in joints])
-
-    def output_dependencies(self) -> dict[str, list[str]]:
-        if self.actuation != "prescribed":
-            return {}
-        n = self.n_links
-        angles = [f"joint[{i}].angle_ref" for i in range(1, n)]
-        rates = [f"joint[{i}].rate_ref" for i in range(1, n)]
-        every_input = [name for name, c in self._causality.items() if c == "input"]
-        deps: dict[str, list[str]] = {}
-        for i in range(1, n + 1):
-            for q in ("x", "y", "theta"):
-                deps[f"link[{i}].{q}"] = angles
-            for q in ("vx", "vy", "omega"):
-                deps[f"link[{i}].{q}"] = angles + rates
-        for i in range(1, n):
-            deps[f"joint[{i}].angle"] = [f"joint[{i}].angle_ref"]
-            deps[f"joint[{i}].rate"] = [f"joint[{i}].rate_ref"]
-            deps[f"joint[{i}].torque"] = every_input
-        deps["kinetic_energy"] = angles + rates
-        return deps
 
     # -- lifecycle -----------------------------------------------------------------
     def start(self) -> None:
