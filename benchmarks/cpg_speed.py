@@ -20,7 +20,7 @@ from pathlib import Path
 
 from orchestrator import simulate
 from simuun.metrics import swimming_metrics
-from simuun.swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer, link_lengths
+from simuun.swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 
 def best_wall(system, repeat: int) -> tuple[float, float, float]:
@@ -30,7 +30,7 @@ def best_wall(system, repeat: int) -> tuple[float, float, float]:
         start = time.perf_counter()
         result = simulate(system, SWIM_SETTINGS)
         best = min(best, time.perf_counter() - start)
-    m = swimming_metrics(result, link_lengths(system))
+    m = swimming_metrics(result, system)
     return best, m.U, m.frequency
 
 

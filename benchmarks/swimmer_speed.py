@@ -15,33 +15,23 @@ For the default 7-link swimmer and the 20-link eel of section 6 (15 s simulated 
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-
-from simuun.monolithic import SwimmerParams, simulate_swimmer  # noqa: E402
-from simuun.metrics import swimming_metrics  # noqa: E402
-from orchestrator.master import simulate  # noqa: E402
-from simuun.swimmers import SWIM_SETTINGS, Swimmer, link_lengths  # noqa: E402
-from test_master import monolithic_result  # noqa: E402
-
-
-def params_of(s: Swimmer) -> SwimmerParams:
-    return SwimmerParams(n_links=s.n_links, link_length=s.link_length, link_mass=s.link_mass,
-                         lambda_t=s.lambda_t, lambda_n=s.lambda_n, amplitude=s.amplitude,
-                         frequency=s.frequency, phase_lag=s.phase_lag, offset=s.offset)
+from orchestrator.master import simulate
+from simuun.metrics import swimming_metrics
+from simuun.monolithic import SwimmerParams, simulate_swimmer
+from simuun.swimmers import SWIM_SETTINGS, Swimmer
 
 
 def monolithic_U(s: Swimmer, repeat: int, **tolerances) -> tuple[float, float]:
     best = float("inf")
     for _ in range(repeat):
         start = time.perf_counter()
-        run = simulate_swimmer(params_of(s), stop_time=SWIM_SETTINGS.stop_time, **tolerances)
+        run = simulate_swimmer(SwimmerParams.of(s), stop_time=SWIM_SETTINGS.stop_time, **tolerances)
         best = min(best, time.perf_counter() - start)
-    return swimming_metrics(monolithic_result(run), [s.link_length] * s.n_links).U, best
+    return run.metrics([s.link_length] * s.n_links).U, best
 
 
 def cosim_U(s: Swimmer, fmu_dir: Path, repeat: int) -> tuple[float, float]:
@@ -51,7 +41,7 @@ def cosim_U(s: Swimmer, fmu_dir: Path, repeat: int) -> tuple[float, float]:
         start = time.perf_counter()
         result = simulate(system, SWIM_SETTINGS)
         best = min(best, time.perf_counter() - start)
-    return swimming_metrics(result, link_lengths(system)).U, best
+    return swimming_metrics(result, system).U, best
 
 
 def main() -> None:

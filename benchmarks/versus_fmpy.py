@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import tempfile
 import time
 import warnings
@@ -26,17 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import Parameter, ParameterSet
 
-from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
-from fmpy.ssp.ssd import Parameter, ParameterSet  # noqa: E402
-
-from simuun.metrics import swimming_metrics  # noqa: E402
-from orchestrator.master import simulate  # noqa: E402
-from simuun.swimmers import DRAG_FORCES, SWIM_SETTINGS, Swimmer, link_lengths  # noqa: E402
-from orchestrator.settings import MasterSettings  # noqa: E402
-from orchestrator.ssp import write_ssp  # noqa: E402
-from swimmer_speed import monolithic_U  # noqa: E402
+from orchestrator.master import simulate
+from orchestrator.settings import MasterSettings
+from orchestrator.ssp import write_ssp
+from simuun.metrics import swimming_metrics
+from simuun.monolithic import reference_metrics
+from simuun.swimmers import DRAG_FORCES, SWIM_SETTINGS, Swimmer
 
 STOP = SWIM_SETTINGS.stop_time
 OURS = [
@@ -65,7 +62,7 @@ def fmpy_parameters(system) -> ParameterSet:
 
 def error_of(result, system, u_ref: float) -> float:
     try:
-        u = swimming_metrics(result, link_lengths(system)).U
+        u = swimming_metrics(result, system).U
     except Exception:  # noqa: BLE001 - a diverged run has no U
         return math.nan
     return abs(u / u_ref - 1) if np.isfinite(u) else math.nan
@@ -82,7 +79,7 @@ def main() -> None:
         for case, swimmer in (("7-link swimmer", Swimmer()), ("20-link eel", Swimmer.eel())):
             system = swimmer.system(Path(tmp) / "fmus")
             ssp = write_ssp(system, Path(tmp) / f"{swimmer.n_links}.ssp", SWIM_SETTINGS.as_dict())
-            u_ref, _ = monolithic_U(swimmer, 1, rtol=1e-10, atol=1e-12, method="DOP853")
+            u_ref = reference_metrics(swimmer, STOP, rtol=1e-10, atol=1e-12).U
             rows[case] = []
             for h in fmpy_steps:
                 start = time.perf_counter()

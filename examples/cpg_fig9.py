@@ -18,8 +18,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from orchestrator import MasterSettings, simulate  # noqa: E402
-from simuun.metrics import swimming_metrics
-from simuun.swimmers import CpgSwimmer, Swimmer, link_lengths  # noqa: E402
+from simuun.metrics import swimming_metrics  # noqa: E402
+from simuun.swimmers import CpgSwimmer, Swimmer  # noqa: E402
 
 OUT = Path("results")
 N, LENGTH = 7, 0.1
@@ -28,7 +28,7 @@ N, LENGTH = 7, 0.1
 def run(swimmer, stop: float):
     system = swimmer.system(OUT / "fmus")
     result = simulate(system, MasterSettings(stop_time=stop, step=0.01))
-    return result, swimming_metrics(result, link_lengths(system))
+    return result, swimming_metrics(result, system)
 
 
 def body_outline(result: np.ndarray, k: int, origin: np.ndarray, heading: float) -> np.ndarray:

@@ -5,9 +5,10 @@
 
 from pathlib import Path
 
-from simuun.build import build_swimmer_fmus
 from orchestrator import MasterSettings, System, simulate, write_results
+from simuun.build import build_swimmer_fmus
 from simuun.metrics import swimming_metrics
+from simuun.roles import Roles
 
 fmus = build_swimmer_fmus(7, Path("results/fmus"))          # body chain, drag model, gait
 
@@ -23,8 +24,9 @@ for q in ("fx", "fy", "torque"):                             # drag back onto th
     system.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
 system.set("drag.lambda_t", 1.0)                             # smooth body
 system.set("drag.lambda_n", 10.0)
+Roles(body="body", links=7, gait="gait").record(system)      # what the metrics look at
 
 result = simulate(system, MasterSettings(stop_time=15.0, step=0.01))   # numpy structured array
 write_results(result, "results/swimmer_api.csv")
-m = swimming_metrics(result, link_lengths=[0.1] * 7)
+m = swimming_metrics(result, system)
 print(f"U = {m.U:.4f} m/s, V = {m.V:.4f} m/s, |U/V| = {m.efficiency:.4f}")

@@ -19,12 +19,21 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
+from orchestrator.diagram import collapse_buses, draw_system
+from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.master import SimulationInterrupted, simulate
+from orchestrator.results import write_results
 from orchestrator.settings import ALGORITHMS, ON_DIVERGENCE, MasterSettings
-from .swimmers import SWIM_SETTINGS
+from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
+
+from .build import build_swimmer_fmus
+from .centering import Centering, layout_of
+from .figures import animate_body, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
+from .metrics import centering_metrics, summary
+from .roles import Roles
+from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 
 def _cache_dir() -> Path:
@@ -221,7 +230,7 @@ def _settings(args, stored: dict[str, str]) -> MasterSettings:
     return MasterSettings.from_dict(stored, **{k: getattr(args, k) for k in _MASTER_OPTIONS})
 
 
-def _run(system: System, settings: MasterSettings, args) -> tuple[np.ndarray, float]:
+def _simulate(system: System, settings: MasterSettings, args) -> tuple[np.ndarray, float]:
     """Simulate, writing the CSV even when the run stops early."""
     start = time.perf_counter()
     progress = not args.no_progress and not args.json and sys.stderr.isatty()
@@ -229,60 +238,45 @@ def _run(system: System, settings: MasterSettings, args) -> tuple[np.ndarray, fl
         result = simulate(system, settings, progress=progress)
     except SimulationError as exc:
         if args.out is not None and exc.result is not None and len(exc.result):
-            from orchestrator.results import write_results
             write_results(exc.result, args.out)
             raise type(exc)(f"{exc} (results up to then written to {args.out})", exc.result) from None
         raise
     wall = time.perf_counter() - start
     if args.out is not None:
-        from orchestrator.results import write_results
         write_results(result, args.out)
     return result, wall
 
 
-def _body_summary(system: System, result: np.ndarray) -> dict[str, float]:
-    from .metrics import swimming_metrics
-    from .swimmers import link_lengths
-    bodies = system.find("BodyChain")
-    if not bodies:
-        return {}
-    body = bodies[0]
-    m = swimming_metrics(result, link_lengths(system, body), body=body)
-    return {"U": m.U, "V": m.V, "efficiency": m.efficiency, "heading_rate": m.heading_rate,
-            "frequency": m.frequency, "wavelength": m.wavelength}
+def _draw_passage(result: np.ndarray, system: System, roles: Roles, plots: Path) -> dict[str, dict[str, str]]:
+    """Figs. 15-17 of a run between walls, as ``PREFIX_path.png`` and so on."""
+    layout = layout_of(system.get(f"{roles.sensors}.walls"))
+    drawn = {"path": plot_passage(result, roles, layout, plots.with_name(plots.name + "_path.png")),
+             "sensors": plot_sensor_readings(result, roles, plots.with_name(plots.name + "_sensors.png"))}
+    if roles.controller is not None:
+        drawn["control"] = plot_control(result, roles, plots.with_name(plots.name + "_control.png"))
+    return {"figures": {k: str(v) for k, v in drawn.items()}}
 
 
-def _passage_summary(system: System, result: np.ndarray, plots: Path | None) -> tuple[dict, list[str]]:
-    """For a system with a sensors FMU: exit, clearance and midline offset (report section 5),
-    and the figures 15-17 when ``plots`` is a prefix."""
-    from .metrics import centering_metrics
-    found = system.find("Sensors")
-    if not found:
-        return {}, []
-    sensors = found[0]
-    m = centering_metrics(result, sensors)
-    summary = m.as_dict()
-    lines = [f"reached the exit: {'yes, at t = %.2f s' % m.exit_time if m.reached_exit else 'no'};  "
-             f"least clearance {m.min_clearance:.3f} m{' (touched a wall)' if m.touched else ''};  "
-             f"mean offset from the midline {m.mean_offset:.3f} m"]
-    if plots is not None:
-        from .figures import plot_control, plot_passage, plot_sensor_readings
-        from fmus.sensors.walls import WallError, load_layout
-        try:
-            layout = load_layout(str(system.component(sensors).values.get("walls", "")))
-        except WallError as exc:
-            raise SimuunError(f"cannot draw the walls: {exc}") from None
-        figures = {"path": plot_passage(result, layout.walls, plots.with_name(plots.name + "_path.png"),
-                                        layout.midline),
-                   "sensors": plot_sensor_readings(result, plots.with_name(plots.name + "_sensors.png"), sensors)}
-        controllers = system.find("Centering")
-        shaping = system.find("Cpg")
-        if controllers:
-            figures["control"] = plot_control(result, plots.with_name(plots.name + "_control.png"), controllers[0],
-                                              shaping[0] if shaping else "cpg")
-        summary["figures"] = {k: str(v) for k, v in figures.items()}
-        lines.append("figures: " + "  ".join(str(v) for v in figures.values()))
-    return summary, lines
+def _lines(figures: dict[str, object]) -> list[str]:
+    """The figures as text, one line per kind."""
+    lines = []
+    if "U" in figures:
+        lines += [f"U     = {figures['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
+                  f"V     = {figures['V']:.5f} m/s    (wave speed f w, w = {figures['wavelength']:.4g} m)",
+                  f"|U/V| = {figures['efficiency']:.5f}",
+                  f"heading rate = {figures['heading_rate']:+.3e} rad/s"]
+    if "cpg_frequency" in figures:
+        lines.append(f"CPG frequency = {figures['cpg_frequency']:.4f} Hz, joint amplitudes = "
+                     + ", ".join(f"{a:.1f}" for a in figures["joint_amplitudes"]) + " deg")
+    if "reached_exit" in figures:
+        exit_time = figures["exit_time"]
+        lines.append(f"reached the exit: {f'yes, at t = {exit_time:.2f} s' if figures['reached_exit'] else 'no'};  "
+                     f"least clearance {figures['min_clearance']:.3f} m"
+                     f"{' (touched a wall)' if figures['touched'] else ''};  "
+                     f"mean offset from the midline {figures['mean_offset']:.3f} m")
+    if "figures" in figures:
+        lines.append("figures: " + "  ".join(figures["figures"].values()))
+    return lines
 
 
 def _plots_prefix(args) -> Path | None:
@@ -298,8 +292,13 @@ def _report(summary: dict, args, lines: list[str]) -> None:
         print("\n".join(lines))
 
 
+def _files(args, *names: str) -> str:
+    """``results: a.csv   system: a.ssp ...`` for the files ``args`` names that were given."""
+    labels = {"out": "results", "plot": "plot", "ssp": "system", "animation": "animation"}
+    return "   ".join(f"{labels[n]}: {getattr(args, n)}" for n in names if getattr(args, n, None) is not None)
+
+
 def cmd_build(args) -> int:
-    from .build import build_swimmer_fmus
     if args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
     for kind, path in build_swimmer_fmus(args.links, args.out, args.actuation).items():
@@ -307,11 +306,12 @@ def cmd_build(args) -> int:
     return 0
 
 
-def cmd_swim(args) -> int:
-    from .metrics import cpg_metrics, swimming_metrics
-    from .swimmers import CpgSwimmer, Swimmer, link_lengths
+def _swimmer(args) -> Swimmer | CpgSwimmer:
+    """The swimmer the ``swim`` options describe; options of the other control are refused."""
     if args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
+    body = dict(n_links=args.links, link_length=args.link_length, link_mass=args.link_mass,
+                lambda_t=args.lambda_t, lambda_n=args.lambda_n, distributed_drag=args.distributed_drag)
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
     gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
                     "offset": args.offset}
@@ -320,59 +320,40 @@ def cmd_swim(args) -> int:
         if given:
             raise SimuunError(f"--{given[0].replace('_', '-')} shapes the explicit gait; under --control cpg "
                               "the CPG sets the wave (use --tonic-left/--tonic-right)")
-        swimmer = CpgSwimmer(n_links=args.links, link_length=args.link_length, link_mass=args.link_mass,
-                             lambda_t=args.lambda_t, lambda_n=args.lambda_n,
-                             distributed_drag=args.distributed_drag,
-                             **{k: v for k, v in cpg_options.items() if v is not None})
-    else:
-        given = [k for k, v in cpg_options.items() if v is not None]
-        if given:
-            raise SimuunError(f"--{'cpg-config' if given[0] == 'config' else given[0].replace('_', '-')} "
-                              "needs --control cpg")
-        angles = {k: math.radians(v) for k, v in gait_options.items() if v is not None and k != "frequency"}
-        swimmer = Swimmer(n_links=args.links, link_length=args.link_length, link_mass=args.link_mass,
-                          lambda_t=args.lambda_t, lambda_n=args.lambda_n, distributed_drag=args.distributed_drag,
-                          **angles, **({"frequency": args.frequency} if args.frequency is not None else {}))
-    system = swimmer.system(args.fmu_dir or _cache_dir())
+        return CpgSwimmer(**body, **{k: v for k, v in cpg_options.items() if v is not None})
+    given = [k for k, v in cpg_options.items() if v is not None]
+    if given:
+        raise SimuunError(f"--{'cpg-config' if given[0] == 'config' else given[0].replace('_', '-')} "
+                          "needs --control cpg")
+    angles = {k: math.radians(v) for k, v in gait_options.items() if v is not None and k != "frequency"}
+    return Swimmer(**body, **angles, **({"frequency": args.frequency} if args.frequency is not None else {}))
+
+
+def cmd_swim(args) -> int:
+    system = _swimmer(args).system(args.fmu_dir or _cache_dir())
     settings = _settings(args, SWIM_SETTINGS.as_dict())
     if args.ssp is not None:
-        from orchestrator.ssp import write_ssp
-        write_ssp(system, args.ssp, settings.as_dict())
+        write_ssp(system, args.ssp, settings)
     if args.out is None:
         args.out = Path("swim.csv")
-    result, wall = _run(system, settings, args)
-    plot = args.plot or args.out.with_suffix(".png")
-    from .figures import animate_body, plot_trajectories
-    plot_trajectories(result, plot)
+    result, wall = _simulate(system, settings, args)
+    figures = summary(result, system)
+    args.plot = args.plot or args.out.with_suffix(".png")
+    roles = Roles.of(system)
+    plot_trajectories(result, roles, args.plot)
     if args.animation is not None:
-        animate_body(result, args.animation)
-    m = swimming_metrics(result, link_lengths(system))
-    summary = {"U": m.U, "V": m.V, "efficiency": m.efficiency, "heading_rate": m.heading_rate,
-               "frequency": m.frequency, "wavelength": m.wavelength, "wall_time_s": wall,
-               "stop_time": settings.stop_time, "step": settings.step, "csv": str(args.out),
-               "plot": str(plot)}
-    for key in ("ssp", "animation"):
-        if getattr(args, key) is not None:
-            summary[key] = str(getattr(args, key))
-    lines = [
-        f"U     = {m.U:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
-        f"V     = {m.V:.5f} m/s    (wave speed f w, w = {m.wavelength:.4g} m)",
-        f"|U/V| = {m.efficiency:.5f}",
-        f"heading rate = {m.heading_rate:+.3e} rad/s",
-        f"simulated {settings.stop_time:g} s in {wall:.2f} s wall time ({settings.stop_time / wall:.1f}x real time)",
-        f"results: {args.out}   plot: {plot}" + (f"   system: {args.ssp}" if args.ssp else "")
-        + (f"   animation: {args.animation}" if args.animation else ""),
-    ]
-    if args.control == "cpg":
-        summary.update(cpg_metrics(result, m.window))
-        lines[4:4] = [f"CPG frequency = {summary['cpg_frequency']:.4f} Hz, joint amplitudes = "
-                      + ", ".join(f"{a:.1f}" for a in summary["joint_amplitudes"]) + " deg"]
-    _report(summary, args, lines)
+        animate_body(result, roles, args.animation)
+    report = {**figures, "wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,
+              "csv": str(args.out), "plot": str(args.plot)}
+    report.update({key: str(getattr(args, key)) for key in ("ssp", "animation") if getattr(args, key) is not None})
+    lines = [*_lines(figures), f"simulated {settings.stop_time:g} s in {wall:.2f} s wall time "
+                                f"({settings.stop_time / wall:.1f}x real time)",
+             _files(args, "out", "plot", "ssp", "animation")]
+    _report(report, args, lines)
     return 0
 
 
 def cmd_run(args) -> int:
-    from orchestrator.ssp import read_system
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
         system, stored = read_system(args.system, workdir, parameter_set=args.parameter_set)
         for assignment in args.set:
@@ -380,60 +361,57 @@ def cmd_run(args) -> int:
             if not eq:
                 raise SimuunError(f"--set '{assignment}' is not of the form component.variable=value")
             system.set(ref.strip(), value.strip())
+        try:
+            roles = Roles.of(system)
+        except SimuunError as exc:
+            raise SimuunError(f"{args.system.name}: {exc}") from None
         settings = _settings(args, stored)
-        result, wall = _run(system, settings, args)
-        summary = {"wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,
-                   "algorithm": settings.algorithm, "rows": int(len(result))}
-        summary.update(_body_summary(system, result))
-        passage, passage_lines = _passage_summary(system, result, _plots_prefix(args))
-    summary.update(passage)
+        result, wall = _simulate(system, settings, args)
+        figures = {} if roles is None else summary(result, system)
+        plots = _plots_prefix(args)
+        if roles is not None and roles.sensors is not None and plots is not None:
+            figures.update(_draw_passage(result, system, roles, plots))
+    report = {"wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,
+              "algorithm": settings.algorithm, "rows": int(len(result)), **figures}
     if args.out is not None:
-        summary["csv"] = str(args.out)
+        report["csv"] = str(args.out)
     lines = [f"simulated {settings.stop_time:g} s of '{system.name}' ({len(system.components)} components, "
-             f"{len(system.connections)} connections) in {wall:.2f} s"]
-    if "U" in summary:
-        lines.append(f"U = {summary['U']:+.5f} m/s, V = {summary['V']:.5f} m/s, |U/V| = "
-                     f"{summary['efficiency']:.5f}, heading rate = {summary['heading_rate']:+.3e} rad/s")
-    lines += passage_lines
-    if args.out is not None:
-        lines.append(f"results: {args.out}")
-    _report(summary, args, lines)
+             f"{len(system.connections)} connections) in {wall:.2f} s", *_lines(figures), _files(args, "out")]
+    _report(report, args, lines)
     return 0
 
 
 def cmd_centering(args) -> int:
-    from .swimmers import Centering
     options = {"walls": args.walls, "control": args.control, "k": args.k, "k_psi": args.k_psi,
                "tau_psi": args.tau_psi, "range": args.range,
                "noise": args.noise, "seed": args.seed, "start_offset": args.start_offset}
     if args.angles is not None:
         options["angles"] = tuple(math.radians(a) for a in args.angles)
         options["sensor_links"] = (1,) * len(args.angles)
-    setup = Centering(**{k: v for k, v in options.items() if v is not None})
-    system = setup.system(args.fmu_dir or _cache_dir())
+    if args.no_run and args.ssp is None:
+        raise SimuunError("--no-run needs --ssp FILE")
+    fmu_dir = args.fmu_dir or _cache_dir()
+    setup = Centering(**{k: v for k, v in options.items() if v is not None}).calibrated(fmu_dir)
+    system = setup.system(fmu_dir)
     settings = _settings(args, setup.settings().as_dict())
     if args.ssp is not None:
-        from orchestrator.ssp import write_ssp
-        write_ssp(system, args.ssp, settings.as_dict())
+        write_ssp(system, args.ssp, settings)
         if args.no_run:
             print(f"system written to {args.ssp}; run it with: simuun run {args.ssp} --out results/centering.csv")
             return 0
-    elif args.no_run:
-        raise SimuunError("--no-run needs --ssp FILE")
     if args.out is None:
         args.out = Path("centering.csv")
-    result, wall = _run(system, settings, args)
-    summary, lines = _passage_summary(system, result, _plots_prefix(args))
-    summary.update({"wall_time_s": wall, "stop_time": settings.stop_time, "csv": str(args.out)})
-    lines.insert(0, f"simulated {settings.stop_time:g} s of '{system.name}' in {wall:.2f} s")
-    lines.append(f"results: {args.out}" + (f"   system: {args.ssp}" if args.ssp else ""))
-    _report(summary, args, lines)
+    result, wall = _simulate(system, settings, args)
+    figures = centering_metrics(result, system).as_dict()
+    figures.update(_draw_passage(result, system, Roles.of(system), _plots_prefix(args)))
+    report = {**figures, "wall_time_s": wall, "stop_time": settings.stop_time, "csv": str(args.out)}
+    lines = [f"simulated {settings.stop_time:g} s of '{system.name}' in {wall:.2f} s", *_lines(figures),
+             _files(args, "out", "ssp")]
+    _report(report, args, lines)
     return 0
 
 
 def cmd_graph(args) -> int:
-    from orchestrator.diagram import collapse_buses, draw_system
-    from orchestrator.ssp import read_system
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
         system, _ = read_system(args.system, workdir)
         path = draw_system(system, args.out)

@@ -1,6 +1,10 @@
 """Pictures of a run: link trajectories with body snapshots (like the report's Fig. 12), an
 animation of the body swimming, and for runs through walls (section 5) the head's path
-(Fig. 15), the sensor readings (Fig. 16) and the shape control under the controller (Fig. 17)."""
+(Fig. 15), the sensor readings (Fig. 16) and the shape control under the controller (Fig. 17).
+
+Every function takes the :class:`~simuun.roles.Roles` of the system that ran, which say
+which columns to draw, and writes its file atomically (the format follows the file's suffix).
+"""
 
 from __future__ import annotations
 
@@ -8,8 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import indices_of, n_links_of
+from fmus.sensors.walls import Layout
 from orchestrator.errors import SimuunError
+from orchestrator.files import write_atomically
+
+from .metrics import link_positions
+from .roles import Roles
 
 
 def _figure(rows: int = 1, size: tuple[float, float] = (8, 4.5), dpi: int = 120):
@@ -20,27 +28,20 @@ def _figure(rows: int = 1, size: tuple[float, float] = (8, 4.5), dpi: int = 120)
     return plt, fig, axes[:, 0]
 
 
-def _link_positions(result: np.ndarray, body: str) -> tuple[np.ndarray, np.ndarray]:
-    """Every link centre's x and y, one column per link (head first)."""
-    links = range(1, n_links_of(result, body) + 1)
-    return (np.column_stack([result[f"{body}.link[{i}].x"] for i in links]),
-            np.column_stack([result[f"{body}.link[{i}].y"] for i in links]))
-
-
 def _save(plt, fig, path: str | Path) -> Path:
     fig.tight_layout()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    try:
+        return write_atomically(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".").lower() or "png"))
+    finally:
+        plt.close(fig)
 
 
-def plot_trajectories(result: np.ndarray, path: str | Path, body: str = "body",
-                      snapshots: int = 6, title: str | None = None) -> Path:
+def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapshots: int = 6,
+                      title: str | None = None) -> Path:
     """Save a PNG (or SVG, by suffix) of every link centre's path and a few body outlines."""
     plt, fig, (ax,) = _figure()
-    x, y = _link_positions(result, body)
+    x, y = link_positions(result, roles)
     n = x.shape[1]
     colours = plt.cm.viridis(np.linspace(0, 1, n))
     for i in range(n):
@@ -58,7 +59,7 @@ def plot_trajectories(result: np.ndarray, path: str | Path, body: str = "body",
     return _save(plt, fig, path)
 
 
-def animate_body(result: np.ndarray, path: str | Path, body: str = "body", fps: int = 25,
+def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 25,
                  speed: float = 1.0, max_frames: int = 400) -> Path:
     """Save an animated GIF of the body swimming: the links as a polyline, the head in red,
     the middle link's path so far. ``speed`` > 1 plays faster than real time."""
@@ -68,7 +69,7 @@ def animate_body(result: np.ndarray, path: str | Path, body: str = "body", fps: 
     if path.suffix.lower() != ".gif":
         raise SimuunError(f"{path}: animations are written as .gif")
     t = np.asarray(result["time"])
-    x, y = _link_positions(result, body)
+    x, y = link_positions(result, roles)
     frame_times = np.arange(t[0], t[-1] + 1e-12, speed / fps)
     if len(frame_times) > max_frames:
         frame_times = np.linspace(t[0], t[-1], max_frames)
@@ -95,23 +96,24 @@ def animate_body(result: np.ndarray, path: str | Path, body: str = "body", fps: 
         label.set_text(f"t = {t[r]:.2f} s")
         return trail, chain, head, label
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    FuncAnimation(fig, draw, frames=len(rows), blit=False).save(path, writer=PillowWriter(fps=fps))
-    plt.close(fig)
-    return path
+    animation = FuncAnimation(fig, draw, frames=len(rows), blit=False)
+    try:
+        return write_atomically(path, lambda tmp: animation.save(tmp, writer=PillowWriter(fps=fps)))
+    finally:
+        plt.close(fig)
 
 
-def plot_passage(result: np.ndarray, walls: list[np.ndarray], path: str | Path, midline: np.ndarray | None = None,
-                 body: str = "body", snapshots: int = 8) -> Path:
+def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | Path,
+                 snapshots: int = 8) -> Path:
     """The walls and the head's path through them, with a few body outlines (Fig. 15)."""
-    points = np.vstack(walls)
+    points = np.vstack(layout.walls)
     width, height = np.ptp(points, axis=0) + 1e-9
     plt, fig, (ax,) = _figure(size=(9, float(np.clip(9 * height / width, 2.5, 8)) + 0.8))
-    for k, wall in enumerate(walls):
+    for k, wall in enumerate(layout.walls):
         ax.plot(wall[:, 0], wall[:, 1], "-", color="0.1", lw=2, label="walls" if k == 0 else None)
-    if midline is not None:
-        ax.plot(midline[:, 0], midline[:, 1], "--", color="0.6", lw=0.8, label="midline")
-    x, y = _link_positions(result, body)
+    if layout.midline is not None:
+        ax.plot(layout.midline[:, 0], layout.midline[:, 1], "--", color="0.6", lw=0.8, label="midline")
+    x, y = link_positions(result, roles)
     ax.plot(x[:, 0], y[:, 0], "-", color="crimson", lw=1, label="head")
     for k in np.linspace(0, len(result) - 1, snapshots).astype(int):
         ax.plot(x[k], y[k], "-o", color="0.3", ms=2, lw=1, alpha=0.8)
@@ -125,14 +127,16 @@ def plot_passage(result: np.ndarray, walls: list[np.ndarray], path: str | Path, 
     return _save(plt, fig, path)
 
 
-def plot_sensor_readings(result: np.ndarray, path: str | Path, sensors: str = "sensors") -> Path:
+def plot_sensor_readings(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     """Every sensor pair's left and right distance against time (Fig. 16)."""
-    pairs = indices_of(result, f"{sensors}.sensor[{{}}].left")
+    if roles.sensors is None:
+        raise SimuunError(f"the system has no distance sensors to draw (roles: {roles})")
+    pairs = range(1, roles.pairs + 1)
     plt, fig, axes = _figure(rows=len(pairs), size=(8, 1.8 + 1.6 * len(pairs)))
     t = result["time"]
     for ax, j in zip(axes, pairs):
-        ax.plot(t, result[f"{sensors}.sensor[{j}].left"], lw=0.8, label=f"d_L,{j}")
-        ax.plot(t, result[f"{sensors}.sensor[{j}].right"], lw=0.8, label=f"d_R,{j}")
+        ax.plot(t, result[f"{roles.sensors}.sensor[{j}].left"], lw=0.8, label=f"d_L,{j}")
+        ax.plot(t, result[f"{roles.sensors}.sensor[{j}].right"], lw=0.8, label=f"d_R,{j}")
         ax.set_ylabel(f"pair {j} (m)")
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
@@ -141,30 +145,31 @@ def plot_sensor_readings(result: np.ndarray, path: str | Path, sensors: str = "s
     return _save(plt, fig, path)
 
 
-def plot_control(result: np.ndarray, path: str | Path, controller: str = "centering", cpg: str = "cpg") -> Path:
+def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     """The shape control under the controller (Fig. 17): the motoneuron outputs of the
-    joint-driving CPG segments and the tonic inputs I_L, I_R; or, for the explicit gait,
+    first and last CPG segments and the tonic inputs I_L, I_R; or, for the explicit gait,
     the joint angles and the offset psi."""
+    if roles.controller is None:
+        raise SimuunError(f"the system has no controller to draw (roles: {roles})")
     plt, fig, (top, bottom) = _figure(rows=2, size=(8, 6))
     t = result["time"]
-    segments = indices_of(result, f"{cpg}.segment[{{}}].left")
-    if segments:
-        for k, style in ((segments[0], "-"), (segments[-1], ":")):
+    if roles.cpg is not None:
+        for k, style in ((1, "-"), (roles.segments, ":")):
             for side, colour in (("left", "tab:blue"), ("right", "tab:orange")):
-                top.plot(t, result[f"{cpg}.segment[{k}].{side}"], style, lw=0.8, color=colour,
+                top.plot(t, result[f"{roles.cpg}.segment[{k}].{side}"], style, lw=0.8, color=colour,
                          label=f"segment {k} {side}")
         top.set_ylabel("motoneuron output")
-        top.set_title(f"Motoneuron outputs of the first and last of {len(segments)} CPG segments")
+        top.set_title(f"Motoneuron outputs of the first and last of {roles.segments} CPG segments")
         top.legend(loc="upper right", fontsize=7, ncol=2)
         for side, label in (("tonic_left", "I_L"), ("tonic_right", "I_R")):
-            bottom.plot(t, result[f"{controller}.{side}"], lw=1, label=label)
+            bottom.plot(t, result[f"{roles.controller}.{side}"], lw=1, label=label)
         bottom.set_ylabel("tonic input")
     else:
-        for j in indices_of(result, "body.joint[{}].angle"):
-            top.plot(t, np.degrees(result[f"body.joint[{j}].angle"]), lw=0.6)
+        for j in range(1, roles.links):
+            top.plot(t, np.degrees(result[f"{roles.body}.joint[{j}].angle"]), lw=0.6)
         top.set_ylabel("joint angle (deg)")
         top.set_title("Joint angles of the explicit gait")
-        bottom.plot(t, np.degrees(result[f"{controller}.offset"]), lw=1, label="psi")
+        bottom.plot(t, np.degrees(result[f"{roles.controller}.offset"]), lw=1, label="psi")
         bottom.set_ylabel("offset (deg)")
     bottom.legend(loc="upper right", fontsize=8)
     bottom.set_xlabel("time (s)")

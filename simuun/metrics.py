@@ -1,4 +1,4 @@
-"""Swimming performance from recorded results (report section 4, SPEC conventions).
+"""How a run went, judged as the report does (section 4, 5; SPEC conventions).
 
 - U: mean rate of displacement of the middle link's centre (for even N the midpoint of
   the two middle centres) along the mean direction of motion, over the whole periods
@@ -9,10 +9,12 @@
 - heading rate: mean rate of change of the middle link's heading over the same window.
 
 Wave direction, frequency and phase lag come from the joint angles themselves, so the
-analysis serves any shape control (explicit gait or CPG) alike.
+analysis serves any shape control (explicit gait or CPG) alike. Which component is the
+body, how many links it has and how long they are come from the system that ran
+(:class:`~simuun.roles.Roles`, the system's values), never from column names.
 
-Runs through a wall layout (section 5) are judged from a sensors FMU's outputs: whether the
-head reached the exit, the least body-wall clearance, the mean offset from the midline.
+Runs through a wall layout (section 5) are judged from the sensors FMU's outputs: whether
+the head reached the exit, the least body-wall clearance, the mean offset from the midline.
 """
 
 from __future__ import annotations
@@ -20,9 +22,13 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
 from orchestrator.errors import SimuunError
+from orchestrator.system import System
+
+from .roles import Roles
 
 
 @dataclass(frozen=True)
@@ -42,39 +48,38 @@ class SwimmingMetrics:
         return d
 
 
-def _column(result: np.ndarray, name: str) -> np.ndarray:
+def roles_of(system: System) -> Roles:
+    """The system's recorded roles; an error telling how to record them when there are none."""
+    roles = Roles.of(system)
+    if roles is None:
+        raise SimuunError(f"system '{system.name}' records no roles: say which component is the body, "
+                          "e.g. Roles(body='body', links=7).record(system)")
+    return roles
+
+
+def _column(result: np.ndarray, name: str) -> NDArray:
     if name not in result.dtype.names:
         raise SimuunError(f"the results have no column '{name}' (record the body's link and joint outputs)")
     return np.asarray(result[name], dtype=float)
 
 
-def indices_of(result: np.ndarray, pattern: str) -> list[int]:
-    """The indices j = 1, 2, ... for which ``pattern.format(j)`` is a column, up to the first gap."""
-    j = 1
-    while pattern.format(j) in result.dtype.names:
-        j += 1
-    return list(range(1, j))
+def middle_links(n_links: int) -> list[int]:
+    """The middle link (odd N) or the two middle links (even N), 1-based."""
+    return [(n_links + 1) // 2] if n_links % 2 else [n_links // 2, n_links // 2 + 1]
 
 
-def n_links_of(result: np.ndarray, body: str = "body") -> int:
-    n = len(indices_of(result, f"{body}.link[{{}}].x"))
-    if n < 2:
-        raise SimuunError(f"the results hold no link positions of a body component '{body}'")
-    return n
-
-
-def dominant_frequency(t: np.ndarray, angles: np.ndarray) -> float:
-    """Frequency (Hz) of the strongest oscillation common to the joints.
+def dominant_frequency(t: NDArray, signals: NDArray) -> float:
+    """Frequency (Hz) of the strongest oscillation common to the columns of ``signals``.
 
     The peak of the windowed power spectrum locates it to a frequency bin; a least-squares
-    fit of one sinusoid per joint then refines it within the neighbouring bins, which is
+    fit of one sinusoid per column then refines it within the neighbouring bins, which is
     exact for a pure sinusoid however few periods the record holds.
     """
     if len(t) < 8:
         raise SimuunError("estimating the wave frequency needs at least 8 samples")
     # the spectrum wants a uniform grid (adaptive steps give others); the fit does not
     grid = np.linspace(t[0], t[-1], len(t))
-    x = np.column_stack([np.interp(grid, t, a) for a in angles.T])
+    x = np.column_stack([np.interp(grid, t, a) for a in signals.T])
     x -= x.mean(axis=0)
     power = (np.abs(np.fft.rfft(x * np.hanning(len(t))[:, None], axis=0)) ** 2).sum(axis=1)
     bin_width = 1.0 / (len(t) * (grid[1] - grid[0]))
@@ -83,27 +88,31 @@ def dominant_frequency(t: np.ndarray, angles: np.ndarray) -> float:
 
     def misfit(f: float) -> float:
         basis = np.column_stack((np.cos(2 * np.pi * f * tc), np.sin(2 * np.pi * f * tc), np.ones_like(tc)))
-        coef, *_ = np.linalg.lstsq(basis, angles, rcond=None)
-        return float(((angles - basis @ coef) ** 2).sum())
+        coef, *_ = np.linalg.lstsq(basis, signals, rcond=None)
+        return float(((signals - basis @ coef) ** 2).sum())
 
     best = minimize_scalar(misfit, bounds=(max(peak - bin_width, 0.5 * bin_width), peak + bin_width),
                            method="bounded", options={"xatol": 1e-12})
     return float(best.x)
 
 
-def _phase_lag(t: np.ndarray, angles: np.ndarray, frequency: float) -> float:
+def _phase_lag(t: NDArray, angles: NDArray, frequency: float) -> float:
     """Mean phase advance from joint i to joint i+1 at the wave frequency."""
     basis = np.exp(-2j * np.pi * frequency * t)
     c = (angles - angles.mean(axis=0)).T @ basis
     return float(np.angle(np.sum(c[1:] * np.conj(c[:-1]))))
 
 
-def swimming_metrics(result: np.ndarray, link_lengths: np.ndarray | list[float], body: str = "body",
-                     frequency: float | None = None) -> SwimmingMetrics:
-    """U, V, |U/V| and heading rate of the body component ``body`` in ``result``."""
-    n = n_links_of(result, body)
-    t = _column(result, "time")
-    angles = np.column_stack([_column(result, f"{body}.joint[{i}].angle") for i in range(1, n)])
+def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike,
+                       link_lengths: ArrayLike, frequency: float | None = None) -> SwimmingMetrics:
+    """U, V, |U/V| and heading rate from the middle of the body and the joint angles.
+
+    ``centre`` (T, 2) and ``heading`` (T,) are the middle link's centre and heading (for
+    even N the mean of the two middle links'), ``joint_angles`` (T, N-1); ``frequency``
+    (Hz) is estimated from the joint angles when not given.
+    """
+    t, centre = np.asarray(t, dtype=float), np.asarray(centre, dtype=float)
+    heading, angles = np.asarray(heading, dtype=float), np.asarray(joint_angles, dtype=float)
     half = t >= t[0] + 0.5 * (t[-1] - t[0])
     f = dominant_frequency(t[half], angles[half]) if frequency is None else float(frequency)
     if not f > 0:
@@ -113,14 +122,8 @@ def swimming_metrics(result: np.ndarray, link_lengths: np.ndarray | list[float],
         raise SimuunError(f"the run is too short: it needs at least two wave periods ({2 / f:g} s)")
     t1 = t[-1]
     t0 = t1 - periods / f
-    mid = [(n + 1) // 2] if n % 2 else [n // 2, n // 2 + 1]
-
-    def middle(q: str) -> np.ndarray:
-        return np.mean([_column(result, f"{body}.link[{i}].{q}") for i in mid], axis=0)
-
-    x, y, heading = middle("x"), middle("y"), middle("theta")
-    d = np.array([np.interp(t1, t, x) - np.interp(t0, t, x), np.interp(t1, t, y) - np.interp(t0, t, y)])
-    window = (t >= t0 - 1e-12)
+    d = np.array([np.interp(t1, t, centre[:, k]) - np.interp(t0, t, centre[:, k]) for k in (0, 1)])
+    window = t >= t0 - 1e-12
     axis = np.array([np.cos(heading[window]).mean(), np.sin(heading[window]).mean()])
     lag = _phase_lag(t[window], angles[window], f)
     towards_head = 1.0 if d @ axis >= 0 else -1.0
@@ -129,27 +132,46 @@ def swimming_metrics(result: np.ndarray, link_lengths: np.ndarray | list[float],
     lengths = np.asarray(link_lengths, dtype=float)
     wavelength = float(lengths.mean() * 2 * np.pi / abs(lag)) if lag else float("inf")
     V = f * wavelength
-    heading_rate = float((np.interp(t1, t, np.unwrap(heading)) - np.interp(t0, t, np.unwrap(heading)))
-                         * f / periods)
-    return SwimmingMetrics(U, V, abs(U / V) if np.isfinite(V) and V else 0.0, heading_rate, f,
+    turned = np.interp(t1, t, np.unwrap(heading)) - np.interp(t0, t, np.unwrap(heading))
+    return SwimmingMetrics(U, V, abs(U / V) if np.isfinite(V) and V else 0.0, float(turned * f / periods), f,
                            wavelength, lag, (float(t0), float(t1)))
 
 
-def cpg_metrics(result: np.ndarray, window: tuple[float, float], cpg: str = "cpg",
-                body: str = "body") -> dict[str, float | list[float]]:
-    """What a CPG produced over ``window`` (e.g. :attr:`SwimmingMetrics.window`): the
-    frequency of its motoneuron rhythm (Hz, from left minus right activity of every
+def _joint_angles(result: np.ndarray, roles: Roles) -> NDArray:
+    return np.column_stack([_column(result, f"{roles.body}.joint[{i}].angle") for i in range(1, roles.links)])
+
+
+def link_positions(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray]:
+    """Every link centre's x and y, one column per link (head first)."""
+    links = range(1, roles.links + 1)
+    return (np.column_stack([_column(result, f"{roles.body}.link[{i}].x") for i in links]),
+            np.column_stack([_column(result, f"{roles.body}.link[{i}].y") for i in links]))
+
+
+def swimming_metrics(result: np.ndarray, system: System, frequency: float | None = None) -> SwimmingMetrics:
+    """U, V, |U/V| and heading rate of the body of ``system`` in its ``result``."""
+    roles = roles_of(system)
+
+    def middle(q: str) -> NDArray:
+        return np.mean([_column(result, f"{roles.body}.link[{i}].{q}") for i in middle_links(roles.links)], axis=0)
+
+    return undulation_metrics(_column(result, "time"), np.column_stack((middle("x"), middle("y"))),
+                              middle("theta"), _joint_angles(result, roles), roles.link_lengths(system), frequency)
+
+
+def cpg_metrics(result: np.ndarray, system: System, window: tuple[float, float]) -> dict[str, float | list[float]]:
+    """What the CPG of ``system`` produced over ``window`` (e.g. :attr:`SwimmingMetrics.window`):
+    the frequency of its motoneuron rhythm (Hz, from left minus right activity of every
     segment) and each joint's amplitude (degrees, half the range of its angle)."""
-    t = np.asarray(result["time"])
+    roles = roles_of(system)
+    if roles.cpg is None:
+        raise SimuunError(f"system '{system.name}' has no CPG")
+    t = _column(result, "time")
     w = (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
-    segments = [name[len(f"{cpg}.segment["):].split("]")[0] for name in result.dtype.names
-                if name.startswith(f"{cpg}.segment[") and name.endswith("].left")]
-    if not segments:
-        raise SimuunError(f"the results hold no motoneuron outputs of a CPG component '{cpg}'")
-    rhythm = np.column_stack([_column(result, f"{cpg}.segment[{k}].left") - _column(result, f"{cpg}.segment[{k}].right")
-                              for k in segments])
-    n = n_links_of(result, body)
-    angles = np.column_stack([_column(result, f"{body}.joint[{i}].angle") for i in range(1, n)])[w]
+    rhythm = np.column_stack([_column(result, f"{roles.cpg}.segment[{k}].left")
+                              - _column(result, f"{roles.cpg}.segment[{k}].right")
+                              for k in range(1, roles.segments + 1)])
+    angles = _joint_angles(result, roles)[w]
     return {"cpg_frequency": dominant_frequency(t[w], rhythm[w]),
             "joint_amplitudes": [float(np.degrees(a)) for a in 0.5 * np.ptp(angles, axis=0)]}
 
@@ -170,9 +192,13 @@ class CenteringMetrics:
         return asdict(self)
 
 
-def centering_metrics(result: np.ndarray, sensors: str = "sensors") -> CenteringMetrics:
-    """Exit, clearance and midline offset from ``<sensors>.exited``, ``.clearance``,
-    ``.min_clearance`` and ``.head_offset``."""
+def centering_metrics(result: np.ndarray, system: System) -> CenteringMetrics:
+    """Exit, clearance and midline offset from the sensors component's ``exited``,
+    ``clearance``, ``min_clearance`` and ``head_offset``."""
+    roles = roles_of(system)
+    if roles.sensors is None:
+        raise SimuunError(f"system '{system.name}' has no distance sensors")
+    sensors = roles.sensors
     t = _column(result, "time")
     exited = _column(result, f"{sensors}.exited") > 0.5
     clearance = _column(result, f"{sensors}.clearance")
@@ -183,3 +209,18 @@ def centering_metrics(result: np.ndarray, sensors: str = "sensors") -> Centering
     return CenteringMetrics(bool(exited.any()), float(t[end - 1]) if exited.any() else None, low,
                             float(np.mean(np.abs(offset[:end]))), low <= 0.0)
 
+
+def summary(result: np.ndarray, system: System) -> dict[str, object]:
+    """The figures of a run, as ``simuun ... --json`` prints them, chosen by the system's roles:
+    U, V, efficiency, heading rate, frequency and wavelength of the body; the CPG's rhythm
+    and joint amplitudes when a CPG drives it; exit, clearance and midline offset when
+    sensors see walls."""
+    roles = roles_of(system)
+    m = swimming_metrics(result, system)
+    figures: dict[str, object] = {"U": m.U, "V": m.V, "efficiency": m.efficiency, "heading_rate": m.heading_rate,
+                                  "frequency": m.frequency, "wavelength": m.wavelength}
+    if roles.cpg is not None:
+        figures.update(cpg_metrics(result, system, m.window))
+    if roles.sensors is not None:
+        figures.update(centering_metrics(result, system).as_dict())
+    return figures

@@ -33,6 +33,9 @@ from fmus.body_chain.dynamics import Chain, link_inertia
 from fmus.cpg.gait import joint_motion
 from fmus.drag_model.forces import distributed_drag
 
+from .metrics import SwimmingMetrics, middle_links, undulation_metrics
+from .swimmers import Swimmer
+
 
 @dataclass
 class SwimmerParams:
@@ -55,6 +58,14 @@ class SwimmerParams:
     phase_lag: float | None = None             # rad, phi_lag of eq. 3 (None: 2 pi / N)
     offset: float = 0.0                        # rad, psi of eq. 3
     distributed: bool = False                  # drag integrated along each link
+
+    @classmethod
+    def of(cls, swimmer: Swimmer) -> SwimmerParams:
+        """The same swimmer as the co-simulated :class:`~simuun.swimmers.Swimmer`."""
+        return cls(n_links=swimmer.n_links, link_length=swimmer.link_length, link_mass=swimmer.link_mass,
+                   lambda_t=swimmer.lambda_t, lambda_n=swimmer.lambda_n, amplitude=swimmer.amplitude,
+                   frequency=swimmer.frequency, phase_lag=swimmer.phase_lag, offset=swimmer.offset,
+                   distributed=swimmer.distributed_drag)
 
     def per_link(self, value: float | ArrayLike) -> NDArray:
         return np.broadcast_to(np.asarray(value, dtype=float), (self.n_links,)).copy()
@@ -92,13 +103,19 @@ class SwimmerRun:
         return np.diff(self.heading, axis=1)
 
     @property
+    def _middle(self) -> NDArray:
+        return np.array(middle_links(self.position.shape[1])) - 1
+
+    @property
     def middle(self) -> NDArray:
         """(T, 2) centre of the middle link; for even N the midpoint of the two middle
         links' centres (SPEC, mean swimming velocity)."""
-        n = self.position.shape[1]
-        if n % 2:
-            return self.position[:, n // 2]
-        return 0.5 * (self.position[:, n // 2 - 1] + self.position[:, n // 2])
+        return self.position[:, self._middle].mean(axis=1)
+
+    def metrics(self, link_lengths: ArrayLike) -> SwimmingMetrics:
+        """U, V, |U/V| and heading rate of this run, by the co-simulation's own analysis."""
+        return undulation_metrics(self.time, self.middle, self.heading[:, self._middle].mean(axis=1),
+                                  self.joint_angle, link_lengths)
 
 
 def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None
@@ -205,3 +222,11 @@ def simulate_swimmer(params: SwimmerParams | None = None, stop_time: float = 15.
     return SwimmerRun(time=t_eval, position=position, heading=heading, velocity=velocity,
                       angular_rate=omega, com=y[:, :2].copy(), com_velocity=y[:, 3:5].copy(),
                       nfev=int(sol.nfev), wall_time=wall)
+
+
+def reference_metrics(swimmer: Swimmer, stop_time: float = 15.0, rtol: float = 1e-9,
+                      atol: float = 1e-11) -> SwimmingMetrics:
+    """The metrics of ``swimmer`` integrated monolithically, tightly by default: what the
+    co-simulation's are measured against (tests, benchmarks)."""
+    run = simulate_swimmer(SwimmerParams.of(swimmer), stop_time=stop_time, rtol=rtol, atol=atol)
+    return run.metrics([swimmer.link_length] * swimmer.n_links)

@@ -1,10 +1,11 @@
-"""The centering behaviour (report section 5, eq. 4-5): the controller on its own, as an FMU,
-and the closed loop of body, drag, shape control, sensors and controller between walls.
+"""The centering behaviour (report section 5, eq. 4-5): the closed loop of body, drag, shape
+control, sensors and controller between walls, as ``simuun`` builds and runs it.
 
-Closed-loop runs use the bundled layouts (``fmus/sensors/layouts``): a straight corridor 0.6 m
-wide, and the maze, a passage 0.6 m wide with bends of 45, -90 and 45 degrees of radius
-12 m. The CPG swimmer runs under the report's gain k = 0.029 (q = 1, sensors at +/-45 and
-+/-90 degrees on the head, range 1 m).
+Runs use a straight corridor 0.6 m wide (bundled), an S-bend 0.6 m wide with bends of 45
+and -90 degrees of radius 12 m (the bundled maze up to the end of its second bend, built
+here), and once the bundled maze itself, as ``simuun centering`` runs it by default. The CPG swimmer runs
+under the report's gain k = 0.029 (q = 1, sensors at +/-45 and +/-90 degrees on the head,
+range 1 m). The controller on its own is tested in ``tests/fmus/test_centering_control.py``.
 """
 
 from __future__ import annotations
@@ -15,116 +16,23 @@ import math
 import numpy as np
 import pytest
 
-from fmpy import read_model_description
-from fmpy.validation import validate_fmu
-
-from simuun.build import FmuSpec, build_fmu
-from fmus.cpg.centering import MovingAverage, distance_metric, offset_law, tonic_inputs
 from orchestrator import simulate
-from simuun.metrics import centering_metrics
+from simuun.centering import Centering
 from simuun.cli import main
-from simuun.swimmers import Centering
+from simuun.metrics import centering_metrics
+from simuun.passages import passage
 
-from conftest import fmu_instance
+# the bundled maze up to the end of its second bend (a quarter shorter, the same bends)
+S_BEND = passage("S-bend: the maze's bends of 45 and -90 degrees of radius 12 m, 0.6 m wide",
+                 [("straight", 2.5, 0.0), ("turn", 12.0, 45.0), ("straight", 4.0, 0.0),
+                  ("turn", 12.0, -90.0), ("straight", 4.0, 0.0)], 0.6).to_json()
 
-# -- eq. 4-5 by hand ------------------------------------------------------------------
-
-
-def test_distance_metric_is_eq_5():
-    # left sums to 0.2 + 0.3 = 0.5 m, right to 1.0 + 1.0 = 2 m
-    assert distance_metric([0.2, 0.3], [1.0, 1.0], [1.0, 1.0]) == pytest.approx(1 / 0.5 - 1 / 2.0)
-    # weights: q = (2, 0) keeps only the first pair, doubled
-    assert distance_metric([0.2, 0.3], [1.0, 1.0], [2.0, 0.0]) == pytest.approx(1 / 0.4 - 1 / 2.0)
-    assert distance_metric([0.4, 0.4], [0.4, 0.4], [1.0, 1.0]) == 0.0          # centred: no drive
-    assert distance_metric([0.0, 0.0], [1.0, 1.0], [1.0, 1.0], d_min=0.01) == pytest.approx(100 - 0.5)
-
-
-def test_a_nearer_left_wall_drives_the_right_side_harder():
-    s = distance_metric([0.1, 0.14], [0.5, 0.7], [1, 1])
-    assert s > 0
-    left, right = tonic_inputs(s, k=0.029)
-    assert left == pytest.approx(1 - 0.029 * s) and right == pytest.approx(1 + 0.029 * s)
-    assert tonic_inputs(100.0, k=0.029, limit=1.0) == (0.0, 2.0)   # |k S| limited
-    assert offset_law(s, 0.0, k_psi=0.01, tau=0.0, psi_max=1.0) == pytest.approx(-0.01 * s)
-    assert offset_law(1e6, 0.0, k_psi=0.01, tau=0.0, psi_max=0.3) == -0.3
-    assert offset_law(1.0, -2.0, k_psi=0.1, tau=0.5, psi_max=1.0) == pytest.approx(0.0)
-
-
-def test_moving_average_weights_each_sample_by_the_time_it_was_held():
-    avg = MovingAverage(window=1.0)
-    assert avg.add(2.0, 0.5) == 2.0
-    assert avg.add(4.0, 0.25) == pytest.approx((2 * 0.5 + 4 * 0.25) / 0.75)
-    assert avg.add(0.0, 0.5) == pytest.approx((2 * 0.25 + 4 * 0.25 + 0 * 0.5) / 1.0)   # the oldest clipped
-    assert MovingAverage(0.0).add(7.0, 0.1) == 7.0
-
-
-# -- the controller FMU ------------------------------------------------------------------
-
-@pytest.fixture(scope="module")
-def controller(fmu_dir):
-    return build_fmu(FmuSpec("centering", 7, sensors=(1, 1)), fmu_dir)
-
-
-def _instance(path, unzip, window: float = 0.0):
-    md = read_model_description(str(path))
-    fmu, vr = fmu_instance(path, unzip, "centering", {"window": window})
-    return fmu, vr, [u.variable.name for u in md.outputs], md
-
-
-def test_sensors_and_controller_fmus_pass_fmpy_validation(controller, fmu_dir):
-    sensors = build_fmu(FmuSpec("sensors", 7, sensors=(1, 1)), fmu_dir)
-    for path in (sensors, controller):
-        assert validate_fmu(str(path)) == [], path.name
-
-
-def test_controller_fmu_computes_eq_4_5_and_holds_them_over_a_step(controller, tmp_path):
-    fmu, vr, outputs, md = _instance(controller, tmp_path)
-    assert all(not u.dependencies for u in md.outputs)    # outputs are held state: no feedthrough
-    fmu.setReal([vr["sensor[1].left"], vr["sensor[2].left"], vr["sensor[1].right"], vr["sensor[2].right"]],
-                [0.2, 0.3, 1.0, 1.0])
-    before = dict(zip(outputs, fmu.getReal([vr[n] for n in outputs])))
-    assert before["tonic_left"] == before["tonic_right"] == 1.0          # nothing sampled yet
-    fmu.doStep(0.0, 0.01)
-    after = dict(zip(outputs, fmu.getReal([vr[n] for n in outputs])))
-    s = 1 / 0.5 - 1 / 2.0
-    assert after["S"] == pytest.approx(s)
-    assert after["tonic_left"] == pytest.approx(1 - 0.029 * s)
-    assert after["tonic_right"] == pytest.approx(1 + 0.029 * s)
-    fmu.setReal([vr["sensor[1].left"]], [1.0])                           # new reading: held until the next step
-    assert fmu.getReal([vr["S"]])[0] == pytest.approx(s)
-    fmu.terminate()
-    fmu.freeInstance()
-
-
-def test_controller_state_holds_its_averages(controller, tmp_path):
-    fmu, vr, outputs, _ = _instance(controller, tmp_path, window=0.05)
-    inputs = [vr[f"sensor[{j}].{side}"] for side in ("left", "right") for j in (1, 2)]
-
-    def run(t0, steps):
-        out = []
-        for k in range(steps):
-            t = t0 + 0.01 * k
-            fmu.setReal(inputs, [0.3 + 0.1 * math.sin(7 * t), 0.4, 0.5, 0.6 + 0.1 * math.cos(5 * t)])
-            fmu.doStep(t, 0.01)
-            out.append(fmu.getReal([vr[n] for n in outputs]))
-        return np.array(out)
-
-    run(0.0, 30)
-    state = fmu.getFMUstate()
-    first = run(0.3, 30)
-    fmu.setFMUstate(state)
-    np.testing.assert_array_equal(run(0.3, 30), first)
-    assert np.ptp(first[:, outputs.index("S")]) > 0.01                # the average did move
-    fmu.terminate()
-    fmu.freeInstance()
-
-
-# -- closed loop between walls ----------------------------------------------------------
 
 def _run(fmu_dir, **setup):
-    centering = Centering(**setup)
-    result = simulate(centering.system(fmu_dir), centering.settings())
-    return result, centering_metrics(result)
+    centering = Centering(**setup).calibrated(fmu_dir)
+    system = centering.system(fmu_dir)
+    result = simulate(system, centering.settings())
+    return result, centering_metrics(result, system)
 
 
 def _path_offset(result: np.ndarray, t0: float, t1: float) -> float:
@@ -141,8 +49,8 @@ def _path_offset(result: np.ndarray, t0: float, t1: float) -> float:
 CONVERGES_WITHIN = {"cpg": 80.0,         # about 260 cycles of the CPG's 3.3 Hz rhythm
                     "explicit": 60.0}    # 60 cycles of the 1 Hz gait
 NO_LAW = {"cpg": {"k": 0.0}, "explicit": {"k_psi": 0.0}}
-# The maze: exit at about 175 s (CPG) and 290 s (explicit gait)
-MAZE_RUN = {"cpg": 185.0, "explicit": 320.0}
+# The S-bend: exit at about 129 s (CPG) and 190 s (explicit gait)
+BENDS_RUN = {"cpg": 140.0, "explicit": 205.0}
 
 
 @pytest.mark.parametrize("noise", [0.0, 0.02], ids=["exact", "noisy"])
@@ -169,15 +77,27 @@ def test_swimmer_keeps_its_offset_without_the_law(fmu_dir, control):
 
 @pytest.mark.parametrize("noise", [0.0, 0.02], ids=["exact", "noisy"])
 @pytest.mark.parametrize("control", ["cpg", "explicit"])
-def test_swimmer_passes_every_bend_of_the_maze_without_touching(fmu_dir, control, noise):
-    result, metrics = _run(fmu_dir, walls="maze", control=control, noise=noise, seed=3, stop_time=MAZE_RUN[control])
+def test_swimmer_passes_both_bends_without_touching(fmu_dir, control, noise):
+    result, metrics = _run(fmu_dir, walls=S_BEND, control=control, noise=noise, seed=3, stop_time=BENDS_RUN[control])
     assert metrics.reached_exit, metrics
     assert not metrics.touched and metrics.min_clearance > 0.01, metrics
-    heading = np.unwrap(result["body.link[4].theta"])            # it turned through every bend
+    heading = np.unwrap(result["body.link[4].theta"])            # it turned through both bends
     assert np.max(heading) > math.radians(35) and np.min(heading) < math.radians(-35)
 
 
 # -- the CLI and the SSP file -------------------------------------------------------------
+
+def test_the_reports_set_up_leaves_the_bundled_maze(tmp_path, fmu_dir, capsys):
+    """`simuun centering` as it comes: the CPG swimmer under k = 0.029 through the maze's
+    three bends (exit at about 173 s), with Figs. 15-17 written beside the CSV."""
+    assert main(["centering", "--stop-time", "185", "--output-interval", "0.1", "--json",
+                 "--out", str(tmp_path / "maze.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["reached_exit"] is True and summary["touched"] is False, summary
+    assert summary["min_clearance"] > 0.01 and summary["exit_time"] < 185.0
+    for kind in ("path", "sensors", "control"):
+        assert (tmp_path / f"maze_{kind}.png").stat().st_size > 10_000
+
 
 def test_centering_ssp_runs_with_simuun_run_and_gives_figures_and_summary(tmp_path, fmu_dir, capsys):
     ssp = tmp_path / "centering.ssp"

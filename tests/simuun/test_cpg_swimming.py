@@ -13,14 +13,14 @@ import pytest
 from orchestrator import MasterSettings, simulate
 from simuun.metrics import swimming_metrics
 from simuun.cli import main
-from simuun.swimmers import CpgSwimmer, link_lengths
+from simuun.swimmers import CpgSwimmer
 
 RUN = MasterSettings(stop_time=6.0, step=0.01)
 
 
 def metrics(swimmer: CpgSwimmer, fmu_dir):
     system = swimmer.system(fmu_dir)
-    return swimming_metrics(simulate(system, RUN), link_lengths(system))
+    return swimming_metrics(simulate(system, RUN), system)
 
 
 def degrees_per_cycle(heading_rate: float, frequency: float) -> float:

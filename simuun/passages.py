@@ -1,0 +1,69 @@
+"""Passages of constant width: wall layouts (:class:`~fmus.sensors.walls.Layout`) built
+around a midline of straight runs and circular bends, the walls being the midline's
+offsets to either side. The bundled layouts are made this way
+(``examples/make_wall_layouts.py``), and so can a user's or a test's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fmus.sensors.walls import Layout
+
+Piece = tuple[str, float, float]   # ("straight", length, 0) or ("turn", radius, degrees)
+
+
+def midline(pieces: list[Piece], start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
+            arc_step: float = math.radians(3.0)) -> tuple[np.ndarray, float]:
+    """Points of a path of ``("straight", length, 0)`` and ``("turn", radius, degrees)``
+    pieces (degrees > 0: counter-clockwise), and the heading (rad) at its end."""
+    x, y = start
+    points = [(x, y)]
+    for kind, a, b in pieces:
+        if kind == "straight":
+            x, y = x + a * math.cos(heading), y + a * math.sin(heading)
+            points.append((x, y))
+            continue
+        if kind != "turn":
+            raise ValueError(f"a passage is made of 'straight' and 'turn' pieces, got {kind!r}")
+        radius, angle = a, math.radians(b)
+        side = 1.0 if angle > 0 else -1.0
+        cx, cy = x - side * radius * math.sin(heading), y + side * radius * math.cos(heading)
+        n = max(1, int(math.ceil(abs(angle) / arc_step)))
+        for k in range(1, n + 1):
+            h = heading + angle * k / n
+            points.append((cx + side * radius * math.sin(h), cy - side * radius * math.cos(h)))
+        heading += angle
+        x, y = points[-1]
+    return np.array(points), heading
+
+
+def offset(line: np.ndarray, distance: float) -> np.ndarray:
+    """The polyline moved ``distance`` to its left (mitred joints)."""
+    d = np.diff(line, axis=0)
+    normals = np.column_stack((-d[:, 1], d[:, 0])) / np.hypot(d[:, 0], d[:, 1])[:, None]
+    out = [line[0] + distance * normals[0]]
+    for k in range(1, len(line) - 1):
+        m = normals[k - 1] + normals[k]
+        m /= np.hypot(*m)
+        out.append(line[k] + distance * m / float(m @ normals[k]))
+    out.append(line[-1] + distance * normals[-1])
+    return np.array(out)
+
+
+def passage(name: str, pieces: list[Piece], width: float, lead_in: float = 1.0, start_at: float = 0.0) -> Layout:
+    """A passage ``width`` wide along ``pieces`` (the first a straight run), with a closed
+    back wall ``lead_in`` metres behind the start and an exit line across its end; the body
+    starts ``start_at`` metres into the first run, heading along it (+x)."""
+    if not pieces or pieces[0][0] != "straight":
+        raise ValueError("a passage starts with a straight run")
+    line, _ = midline([("straight", lead_in + pieces[0][1], 0.0)] + list(pieces[1:]), start=(-lead_in, 0.0))
+    half = 0.5 * width
+    left, right = offset(line, half), offset(line, -half)
+    back = np.array([right[0], left[0]])
+    walls = [left, right, back]
+    return Layout(walls=[np.round(w, 6) for w in walls], midline=np.round(line, 6),
+                  exit=np.round(np.array([right[-1], left[-1]]), 6),
+                  start=(start_at, 0.0, 0.0), name=name)

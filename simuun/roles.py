@@ -1,0 +1,97 @@
+"""Which component of a system plays which part of the report's locomotor.
+
+The metrics (U, V, |U/V|, heading rate), the CPG's rhythm, the passage through walls and
+the figures all need to know which component is the body and how many links it has,
+which one is the CPG, the sensors, the controller. The builders that wire a system know
+it and record it with the system, as an annotation of type ``org.simuun.roles`` that an
+SSP file keeps (``ssd:Annotations``), so ``simuun run`` judges a system read back from a
+file exactly as the command that built it did. Nothing is guessed from component,
+variable or column names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+from orchestrator.errors import SimuunError
+from orchestrator.system import System
+
+ROLES = "org.simuun.roles"
+# bounds on what an annotation from someone else's file may claim
+_MAX_LINKS = 10_000
+_MAX_COUNT = 10_000
+
+
+@dataclass(frozen=True)
+class Roles:
+    """The parts of a locomotor system (report Figs. 4, 6 and 14).
+
+    Attributes
+    ----------
+    body, links:
+        The body chain component (section 2.1) and its number of links N.
+    gait:
+        The explicit gait component (eq. 3), if the body is driven by one.
+    cpg, segments:
+        The neural CPG component (section 3.2.2) and its number of segmental oscillators.
+    sensors, pairs:
+        The distance-sensors component (section 2.4) and its number of sensor pairs.
+    controller:
+        The centering controller component (eq. 4-5).
+    """
+
+    body: str
+    links: int
+    gait: str | None = None
+    cpg: str | None = None
+    segments: int = 0
+    sensors: str | None = None
+    pairs: int = 0
+    controller: str | None = None
+
+    def link_lengths(self, system: System) -> list[float]:
+        """The link lengths the body will run with: the system's values, else the FMU's starts."""
+        return [float(system.get(f"{self.body}.link[{i}].length")) for i in range(1, self.links + 1)]
+
+    def record(self, system: System) -> System:
+        """Store these roles in ``system``'s annotations (kept by SSP files)."""
+        system.annotations[ROLES] = {f.name: str(getattr(self, f.name)) for f in fields(self)
+                                     if getattr(self, f.name) is not None}
+        return system
+
+    @classmethod
+    def of(cls, system: System) -> Roles | None:
+        """The roles recorded in ``system``, checked against its components; None if none are.
+
+        Raises :class:`SimuunError` when the annotation is malformed or names a component
+        the system does not have (the system may come from anyone's file).
+        """
+        found = system.annotations.get(ROLES)
+        if found is None:
+            return None
+        known = {f.name: f for f in fields(cls)}
+        unknown = sorted(set(found) - set(known))
+        if unknown:
+            raise SimuunError(f"roles annotation: unknown role '{unknown[0]}'")
+        if "body" not in found or "links" not in found:
+            raise SimuunError("roles annotation: needs a body and its number of links")
+        values: dict[str, object] = {}
+        for name, text in found.items():
+            if known[name].type == "int":
+                values[name] = _count(name, text, 2 if name == "links" else 0,
+                                      _MAX_LINKS if name == "links" else _MAX_COUNT)
+            else:
+                if text not in system.components:
+                    raise SimuunError(f"roles annotation: {name} '{text}' is not a component of the system")
+                values[name] = text
+        return cls(**values)
+
+
+def _count(name: str, text: str, low: int, high: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise SimuunError(f"roles annotation: {name} must be a whole number, got {text!r}") from None
+    if not low <= value <= high:
+        raise SimuunError(f"roles annotation: {name} must be between {low} and {high}, got {value}")
+    return value
