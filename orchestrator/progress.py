@@ -12,7 +12,8 @@ class Progress:
         self.start = time.perf_counter()
         self._last = 0.0
 
-    def update(self, done: int) -> None:
+    def update(self, done: int, note: str = "") -> None:
+        """Redraw with ``done`` of the total done; ``note`` (e.g. how many failed) follows the bar."""
         now = time.perf_counter()
         if now - self._last < self.interval and done < self.total:
             return
@@ -23,10 +24,10 @@ class Progress:
         elapsed = now - self.start
         eta = elapsed / fraction - elapsed if fraction > 0 else 0.0
         self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
-                          f"{100 * fraction:5.1f}%  {elapsed:5.1f}s elapsed, {eta:5.1f}s left")
+                          f"{100 * fraction:5.1f}% {note} {elapsed:5.1f}s elapsed, {eta:5.1f}s left")
         self.stream.flush()
 
-    def close(self) -> None:
-        self.update(self.total)
+    def close(self, note: str = "") -> None:
+        self.update(self.total, note)
         self.stream.write("\n")
         self.stream.flush()

@@ -15,6 +15,7 @@ outputs.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import shutil
 import sys
@@ -185,9 +186,10 @@ def _building(what: str, *modules: str) -> Iterator[None]:
 def build_fmu(spec: FmuSpec, dest: str | Path) -> Path:
     """Build one FMU into the folder ``dest`` and return its path.
 
-    An FMU already there, built from the same sources, is reused. Raises
-    :class:`BuildError` when pythonfmu fails and :class:`orchestrator.files.OutputError`
-    when the FMU cannot be written.
+    An FMU already there, built from the same sources, is reused. Processes building
+    the same FMU into one folder at once (a sweep's workers on one machine) take turns,
+    so it is built and written once. Raises :class:`BuildError` when pythonfmu fails and
+    :class:`orchestrator.files.OutputError` when the FMU cannot be written.
     """
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
@@ -197,6 +199,25 @@ def build_fmu(spec: FmuSpec, dest: str | Path) -> Path:
     target = dest / f"{spec.model_identifier}.fmu"
     if target.exists() and _built_module(target) == module:
         return target
+    with _one_builder(target):
+        if not (target.exists() and _built_module(target) == module):  # another process may have built it
+            _build(spec, package, module, target)
+    return target
+
+
+@contextmanager
+def _one_builder(target: Path) -> Iterator[None]:
+    """Hold the lock file beside ``target`` (released when this process ends, however)."""
+    try:
+        lock = open(target.with_name(f".{target.name}.lock"), "a")
+    except OSError as exc:
+        raise BuildError(f"cannot lock {target} for building ({exc.strerror or exc})") from exc
+    with lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield
+
+
+def _build(spec: FmuSpec, package: str, module: str, target: Path) -> None:
     with tempfile.TemporaryDirectory(prefix="simuun_build_") as tmp:
         tmp = Path(tmp)
         for path in _sources(spec.kind):
@@ -211,7 +232,6 @@ def build_fmu(spec: FmuSpec, dest: str | Path) -> Path:
             model_class = getattr(sys.modules[module], spec.model_identifier)
             dependencies = model_class(instance_name="dependencies").output_dependencies()
         _rewrite(built, target, dependencies)
-    return target
 
 
 def build_script_fmu(source: str, folder: str | Path, **options: Any) -> Path:

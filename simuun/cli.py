@@ -4,6 +4,8 @@
     simuun swim [--amplitude 30 ...]           run the report's swimmer
     simuun run SYSTEM.ssp [--set c.v=x ...]    run any SSP/SSD system
     simuun graph SYSTEM.ssp --out wiring.png   draw a system's wiring
+    simuun sweep swim --vary amplitude=10:80:10 --out table.csv    a parameter sweep
+    simuun experiment fig10 --out docs/        one of the report's studies
 """
 
 from __future__ import annotations
@@ -15,6 +17,10 @@ import os
 import sys
 import tempfile
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +39,7 @@ from .centering import Centering, layout_of
 from .figures import animate_body, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .metrics import centering_metrics, summary
 from .roles import Roles
+from .sweep import combine, parse_vary, read_cases, run_sweep, study_of
 from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 
@@ -104,11 +111,19 @@ _MASTER_OPTIONS = ("stop_time", "step", "algorithm", "extrapolation", "predict",
                    "min_step", "max_step", "output_interval")
 
 
+class UsageError(SimuunError):
+    """Options a command cannot take; the command line exits with status 2."""
+
+
 class _Parser(argparse.ArgumentParser):
-    """Usage errors in one line, pointing at --help, instead of the whole usage text."""
+    """Usage errors in one line, pointing at --help, instead of the whole usage text.
+
+    They are raised rather than printed, so that a sweep can record a case whose option
+    value the command refuses and go on with the others.
+    """
 
     def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+        raise UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -139,8 +154,9 @@ def parser() -> argparse.ArgumentParser:
                    help="normal drag coefficient lambda_N (default 10: smooth body)")
     g.add_argument("--distributed-drag", action="store_true",
                    help="integrate the drag along each link instead of at its centre")
-    g.add_argument("--amplitude", type=_number, metavar="DEG",
-                   help="explicit gait: joint amplitude A in degrees (default 30)")
+    g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
+                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
+                        "(N-1 values, head first; default 30)")
     g.add_argument("--frequency", type=_number, metavar="HZ", help="explicit gait: wave frequency f (default 1)")
     g.add_argument("--phase-lag", type=_number, metavar="DEG",
                    help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
@@ -217,6 +233,66 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--plots", type=Path, default=None, metavar="PREFIX",
                    help="for a system with distance sensors: figures PREFIX_path.png, PREFIX_sensors.png, "
                         "PREFIX_control.png (default: the CSV's name without .csv)")
+
+    v = sub.add_parser("sweep", help="run a command or a system over many cases, in parallel, into one table",
+                       allow_abbrev=False,
+                       description="Run 'simuun swim' or 'simuun centering' (with that command's options as fixed "
+                                   "values), or an .ssp/.ssd system as 'simuun run' runs it, for every case: the "
+                                   "cartesian product of the --vary values, times the rows of --cases. One CSV "
+                                   "row per case, written as it finishes: the varied columns, the figures "
+                                   "'--json' gives (U, V, efficiency, heading_rate, ...), wall_time_s, status "
+                                   "(ok or error) and error. A failing case is recorded and the others go on; "
+                                   "the exit status is 1 if any failed.",
+                       epilog="examples:\n"
+                              "  simuun sweep swim --vary amplitude=10:80:10 --vary frequency=0.5,1,2 --out a.csv\n"
+                              "  simuun sweep swim --lambda-t 10 --lambda-n 1 --vary amplitude=30,60 --out rough.csv\n"
+                              "  simuun sweep swimmer.ssp --vary drag.lambda_n=1:10:1 --stop-time 5 --out n.csv",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    v.add_argument("study", metavar="swim|centering|SYSTEM",
+                   help="the command to run, or an .ssp/.ssd file; options after it that the sweep does not "
+                        "take are that command's (or 'simuun run's) options, the same for every case")
+    v.add_argument("--vary", action="append", default=[], metavar="OPTION=VALUES",
+                   help="vary an option (its name without dashes, e.g. amplitude, lambda-t; for a system "
+                        "component.variable, [*] allowed) over a comma list 10,20,30 or an inclusive range "
+                        "START:STOP:STEP such as 10:80:10 (repeatable: every combination is a case)")
+    v.add_argument("--cases", type=Path, metavar="FILE.csv",
+                   help="one case per row, the header naming the columns (e.g. lambda-t,lambda-n with rows "
+                        "1,10 and 10,1); an empty cell keeps the default; combined with --vary as a product")
+    v.add_argument("--out", type=Path, required=True, metavar="TABLE.csv", help="the table to write")
+    v.add_argument("--resume", action="store_true",
+                   help="keep the rows of an existing table that succeeded and run only the other cases")
+    v.add_argument("--workers", type=_integer, default=None, metavar="N",
+                   help=f"local worker processes (default: the number of cores, {os.cpu_count()}; 1 runs the "
+                        "cases one after another in this process)")
+    v.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the cases on the Dask cluster of this scheduler (e.g. tcp://host:8786) instead "
+                        "of local workers; needs 'pip install simuun[dask]' here and simuun on the workers "
+                        "(give each worker one thread: a worker runs one case at a time); a system file "
+                        "must be readable at the same path on the workers")
+    v.add_argument("--results", type=Path, default=None, metavar="DIR",
+                   help="also write each case's recorded outputs to DIR/case_NNNN.csv (numbered in case "
+                        "order; column 'results')")
+    v.add_argument("--json", action="store_true",
+                   help="print a JSON summary (cases, ran, kept, failed, wall time) as the last line")
+    v.add_argument("--no-progress", action="store_true", help="do not draw a progress bar")
+
+    e = sub.add_parser("experiment", help="run one of the report's studies and draw its figure",
+                       description="Run a study of the report through 'simuun sweep' and write its table "
+                                   "(DIR/NAME.csv) and figure (DIR/NAME.png): fig10 (U and |U/V| against the "
+                                   "amplitude and frequency, smooth and rough body), fig11 (U against "
+                                   "lambda_N/lambda_T), fig12 (turning paths), fig18 (the eel forward and "
+                                   "backward, against D'Aout & Aerts 1999).")
+    e.add_argument("name", choices=("fig10", "fig11", "fig12", "fig18", "all"), help="the study")
+    e.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the tables and figures")
+    e.add_argument("--resume", action="store_true",
+                   help="keep the rows of the study's existing table and run only the cases it lacks "
+                        "(without it the table is started again)")
+    e.add_argument("--stop-time", type=_number, default=None, metavar="S",
+                   help="simulated time of every case (default 15, the report's runs)")
+    e.add_argument("--workers", type=_integer, default=None, metavar="N",
+                   help=f"local worker processes (default {os.cpu_count()})")
+    e.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler's cluster instead")
+    e.add_argument("--no-progress", action="store_true", help="do not draw progress bars")
 
     d = sub.add_parser("graph", help="draw a system's wiring",
                        description="Draw the components as blocks and the connections as wires "
@@ -325,13 +401,20 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     if given:
         raise SimuunError(f"--{'cpg-config' if given[0] == 'config' else given[0].replace('_', '-')} "
                           "needs --control cpg")
-    angles = {k: math.radians(v) for k, v in gait_options.items() if v is not None and k != "frequency"}
+    angles = {k: math.radians(v) for k, v in gait_options.items() if v is not None and k in ("phase_lag", "offset")}
+    if args.amplitude is not None:  # one for every joint, or one per joint
+        amplitudes = tuple(math.radians(a) for a in args.amplitude)
+        angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
     return Swimmer(**body, **angles, **({"frequency": args.frequency} if args.frequency is not None else {}))
 
 
+def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
+    """The system and master settings ``simuun swim`` runs with these options."""
+    return _swimmer(args).system(args.fmu_dir or _cache_dir()), _settings(args, SWIM_SETTINGS.as_dict())
+
+
 def cmd_swim(args) -> int:
-    system = _swimmer(args).system(args.fmu_dir or _cache_dir())
-    settings = _settings(args, SWIM_SETTINGS.as_dict())
+    system, settings = swim_setup(args, Path.cwd())
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
     if args.out is None:
@@ -353,19 +436,26 @@ def cmd_swim(args) -> int:
     return 0
 
 
+def run_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
+    """The system ``simuun run`` runs, read into ``workdir`` (keep it while the system runs)
+    with the parameter set and the --set values applied, and its master settings."""
+    system, stored = read_system(args.system, workdir, parameter_set=args.parameter_set)
+    for assignment in args.set:
+        ref, eq, value = assignment.partition("=")
+        if not eq:
+            raise SimuunError(f"--set '{assignment}' is not of the form component.variable=value")
+        system.set(ref.strip(), value.strip())
+    try:
+        Roles.of(system)
+    except SimuunError as exc:
+        raise SimuunError(f"{args.system.name}: {exc}") from None
+    return system, _settings(args, stored)
+
+
 def cmd_run(args) -> int:
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
-        system, stored = read_system(args.system, workdir, parameter_set=args.parameter_set)
-        for assignment in args.set:
-            ref, eq, value = assignment.partition("=")
-            if not eq:
-                raise SimuunError(f"--set '{assignment}' is not of the form component.variable=value")
-            system.set(ref.strip(), value.strip())
-        try:
-            roles = Roles.of(system)
-        except SimuunError as exc:
-            raise SimuunError(f"{args.system.name}: {exc}") from None
-        settings = _settings(args, stored)
+        system, settings = run_setup(args, Path(workdir))
+        roles = Roles.of(system)
         result, wall = _simulate(system, settings, args)
         figures = {} if roles is None else summary(result, system)
         plots = _plots_prefix(args)
@@ -381,19 +471,24 @@ def cmd_run(args) -> int:
     return 0
 
 
-def cmd_centering(args) -> int:
+def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
+    """The system (its set-up measured, see :meth:`Centering.calibrated`) and master
+    settings ``simuun centering`` runs with these options."""
     options = {"walls": args.walls, "control": args.control, "k": args.k, "k_psi": args.k_psi,
                "tau_psi": args.tau_psi, "range": args.range,
                "noise": args.noise, "seed": args.seed, "start_offset": args.start_offset}
     if args.angles is not None:
         options["angles"] = tuple(math.radians(a) for a in args.angles)
         options["sensor_links"] = (1,) * len(args.angles)
-    if args.no_run and args.ssp is None:
-        raise SimuunError("--no-run needs --ssp FILE")
     fmu_dir = args.fmu_dir or _cache_dir()
     setup = Centering(**{k: v for k, v in options.items() if v is not None}).calibrated(fmu_dir)
-    system = setup.system(fmu_dir)
-    settings = _settings(args, setup.settings().as_dict())
+    return setup.system(fmu_dir), _settings(args, setup.settings().as_dict())
+
+
+def cmd_centering(args) -> int:
+    if args.no_run and args.ssp is None:
+        raise SimuunError("--no-run needs --ssp FILE")
+    system, settings = centering_setup(args, Path.cwd())
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
         if args.no_run:
@@ -411,6 +506,106 @@ def cmd_centering(args) -> int:
     return 0
 
 
+@dataclass(frozen=True)
+class Sweepable:
+    """A command ``simuun sweep`` can run case by case.
+
+    ``setup(options, workdir)`` turns the command's parsed options into the system and
+    master settings the command runs (``workdir``: a scratch folder kept while the system
+    runs); ``build_options`` are the options (argparse ``dest`` names) that choose the
+    FMUs the system is built from, by which a sweep groups its cases to build each FMU set
+    once.
+    """
+
+    setup: Callable[[argparse.Namespace, Path], tuple[System, MasterSettings]]
+    build_options: tuple[str, ...]
+
+
+# What `simuun sweep` can run: a new command becomes sweepable by one entry here.
+SWEEPABLE: dict[str, Sweepable] = {
+    "swim": Sweepable(swim_setup, ("links", "control")),
+    "centering": Sweepable(centering_setup, ("links", "control", "angles")),
+    "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
+}
+# options that write the files of one run, which a sweep does not take
+RUN_OUTPUTS = ("out", "json", "no_progress", "ssp", "plot", "plots", "animation", "no_run")
+
+
+@cache
+def _parser() -> argparse.ArgumentParser:
+    return parser()
+
+
+def command_parser(command: str) -> argparse.ArgumentParser:
+    """The parser of one command's options (``simuun COMMAND ...``)."""
+    subcommands = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return subcommands.choices[command]
+
+
+def parse_command(argv: list[str]) -> argparse.Namespace:
+    """``simuun ARGV``'s options; a usage fault is a :class:`UsageError` (no exit)."""
+    return _parser().parse_args(argv)
+
+
+def cmd_sweep(args) -> int:
+    study = study_of(args.study, args.fixed)
+    cases = combine([parse_vary(v) for v in args.vary], read_cases(args.cases) if args.cases else None)
+    progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    with _dask_client(args.scheduler) as client:
+        outcome = run_sweep(study, cases, args.out, workers=args.workers, client=client, resume=args.resume,
+                            results=args.results, progress=progress)
+    kept = f", {outcome.kept} kept from before" if outcome.kept else ""
+    line = (f"{outcome.cases} cases: {outcome.ran} run{kept}, {outcome.failed} failed, in "
+            f"{outcome.wall_time_s:.1f} s; table: {outcome.table}")
+    if args.json:
+        print(json.dumps(outcome.as_dict()))
+    else:
+        print(line)
+    if outcome.failed:
+        print(f"simuun: {outcome.failed} of {outcome.ran} cases failed (see the error column of {outcome.table})",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+@contextmanager
+def _dask_client(address: str | None) -> Iterator[object]:
+    """A ``dask.distributed.Client`` of the scheduler at ``address`` (None without one)."""
+    if address is None:
+        yield None
+        return
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SimuunError("--scheduler needs dask.distributed: pip install 'simuun[dask]'") from None
+    try:
+        client = Client(address, timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SimuunError(f"cannot reach the Dask scheduler at {address} ({exc})") from None
+    try:
+        yield client
+    finally:
+        client.close()
+
+
+def cmd_experiment(args) -> int:
+    from .experiments import EXPERIMENTS
+    names = list(EXPERIMENTS) if args.name == "all" else [args.name]
+    progress = not args.no_progress and sys.stderr.isatty()
+    failed = 0
+    with _dask_client(args.scheduler) as client:
+        for name in names:
+            outcome, lines = EXPERIMENTS[name](args.out, stop_time=args.stop_time, workers=args.workers,
+                                               client=client, resume=args.resume, progress=progress)
+            failed += outcome.failed
+            print(f"{name}: {outcome.cases} cases ({outcome.failed} failed) in {outcome.wall_time_s:.1f} s")
+            print("\n".join("  " + line for line in lines))
+    if failed:
+        print(f"simuun: {failed} cases failed (see the error columns of the tables in {args.out})", file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_graph(args) -> int:
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
         system, _ = read_system(args.system, workdir)
@@ -422,11 +617,22 @@ def cmd_graph(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    try:
+        # a sweep passes the options it does not take on to the command it sweeps
+        args, extra = _parser().parse_known_args(argv)
+        if extra and args.command != "sweep":
+            _parser().error(f"unrecognized arguments: {' '.join(extra)}")
+        args.fixed = extra
+    except UsageError as exc:
+        print(exc, file=sys.stderr)
+        return 2
     command = {"build": cmd_build, "swim": cmd_swim, "centering": cmd_centering, "run": cmd_run,
-               "graph": cmd_graph}[args.command]
+               "graph": cmd_graph, "sweep": cmd_sweep, "experiment": cmd_experiment}[args.command]
     try:
         return command(args)
+    except UsageError as exc:
+        print(exc, file=sys.stderr)
+        return 2
     except SimulationInterrupted as exc:
         print(f"simuun: {exc}", file=sys.stderr)
         return 130

@@ -210,15 +210,30 @@ def centering_metrics(result: np.ndarray, system: System) -> CenteringMetrics:
                             float(np.mean(np.abs(offset[:end]))), low <= 0.0)
 
 
+# what summary() gives of every body, in order
+SWIMMING_FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
+
+
+def summary_names(roles: Roles) -> list[str]:
+    """The figures :func:`summary` gives for a system with these roles, in its order, a
+    list figure as one name per element (``joint_amplitudes[1]``, ... per joint): the
+    columns of a sweep's table, known before any case has run."""
+    names = list(SWIMMING_FIGURES)
+    if roles.cpg is not None:
+        names += ["cpg_frequency"] + [f"joint_amplitudes[{i}]" for i in range(1, roles.links)]
+    if roles.sensors is not None:
+        names += list(CenteringMetrics.__dataclass_fields__)
+    return names
+
+
 def summary(result: np.ndarray, system: System) -> dict[str, object]:
     """The figures of a run, as ``simuun ... --json`` prints them, chosen by the system's roles:
     U, V, efficiency, heading rate, frequency and wavelength of the body; the CPG's rhythm
     and joint amplitudes when a CPG drives it; exit, clearance and midline offset when
-    sensors see walls."""
+    sensors see walls (:func:`summary_names` lists them)."""
     roles = roles_of(system)
     m = swimming_metrics(result, system)
-    figures: dict[str, object] = {"U": m.U, "V": m.V, "efficiency": m.efficiency, "heading_rate": m.heading_rate,
-                                  "frequency": m.frequency, "wavelength": m.wavelength}
+    figures: dict[str, object] = {name: getattr(m, name) for name in SWIMMING_FIGURES}
     if roles.cpg is not None:
         figures.update(cpg_metrics(result, system, m.window))
     if roles.sensors is not None:

@@ -90,13 +90,19 @@ class Body:
 class Swimmer(Body):
     """The explicit-gait swimmer; angles in radians, SI units."""
 
-    amplitude: float = math.radians(30)
+    amplitude: float | tuple[float, ...] = math.radians(30)  # A_i of eq. 3: one for all joints, or one per joint
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
     offset: float = 0.0
 
     def __post_init__(self) -> None:
         self.check(("frequency",))
+        if not isinstance(self.amplitude, (int, float)):
+            amplitudes = tuple(float(a) for a in self.amplitude)
+            if len(amplitudes) != self.n_links - 1:
+                raise SimuunError(f"give one amplitude for every joint or one per joint ({self.n_links - 1}), "
+                                  f"got {len(amplitudes)}")
+            object.__setattr__(self, "amplitude", amplitudes)
         if self.phase_lag is None:
             object.__setattr__(self, "phase_lag", 2 * math.pi / self.n_links)
 
@@ -115,7 +121,11 @@ class Swimmer(Body):
         for q in ("angle", "rate", "acceleration"):
             s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
         self.wire_drag(s)
-        s.set("gait.joint[*].amplitude", self.amplitude)
+        if isinstance(self.amplitude, tuple):
+            for i, a in enumerate(self.amplitude, start=1):
+                s.set(f"gait.joint[{i}].amplitude", a)
+        else:
+            s.set("gait.joint[*].amplitude", self.amplitude)
         s.set("gait.frequency", self.frequency)
         s.set("gait.phase_lag", self.phase_lag)
         s.set("gait.offset", self.offset)
