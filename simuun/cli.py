@@ -292,6 +292,8 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--workers", type=_integer, default=None, metavar="N",
                    help=f"local worker processes (default {os.cpu_count()})")
     e.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler's cluster instead")
+    e.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
+                   help=f"where FMUs are built and reused (default {_cache_dir()})")
     e.add_argument("--no-progress", action="store_true", help="do not draw progress bars")
 
     d = sub.add_parser("graph", help="draw a system's wiring",
@@ -596,7 +598,8 @@ def cmd_experiment(args) -> int:
     with _dask_client(args.scheduler) as client:
         for name in names:
             outcome, lines = EXPERIMENTS[name](args.out, stop_time=args.stop_time, workers=args.workers,
-                                               client=client, resume=args.resume, progress=progress)
+                                               client=client, resume=args.resume, progress=progress,
+                                               fmu_dir=args.fmu_dir)
             failed += outcome.failed
             print(f"{name}: {outcome.cases} cases ({outcome.failed} failed) in {outcome.wall_time_s:.1f} s")
             print("\n".join("  " + line for line in lines))

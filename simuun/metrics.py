@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
+from scipy.spatial import cKDTree
 
 from orchestrator.errors import SimuunError
 from orchestrator.system import System
@@ -146,6 +147,54 @@ def link_positions(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray]:
     links = range(1, roles.links + 1)
     return (np.column_stack([_column(result, f"{roles.body}.link[{i}].x") for i in links]),
             np.column_stack([_column(result, f"{roles.body}.link[{i}].y") for i in links]))
+
+
+def body_points(result: np.ndarray, system: System) -> NDArray:
+    """The ends of the links of the body of ``system``, head tip first, shape (T, N + 1, 2):
+    the points between body sections that D'Aout & Aerts (1999) digitise (report Fig. 18)."""
+    roles = roles_of(system)
+    x, y = link_positions(result, roles)
+    theta = np.column_stack([_column(result, f"{roles.body}.link[{i}].theta") for i in range(1, roles.links + 1)])
+    half = 0.5 * np.asarray(roles.link_lengths(system))
+    head_tip = np.stack((x[:, 0] + half[0] * np.cos(theta[:, 0]), y[:, 0] + half[0] * np.sin(theta[:, 0])), axis=-1)
+    tails = np.stack((x - half * np.cos(theta), y - half * np.sin(theta)), axis=-1)  # e_i points to the head
+    return np.concatenate((head_tip[:, None, :], tails), axis=1)
+
+
+def lateral_amplitudes(t: ArrayLike, points: ArrayLike, window: tuple[float, float]) -> NDArray:
+    """Peak-to-peak lateral excursion of each of ``points`` (T, P, 2) over ``window``: its
+    range across the straight mean path, the line through the points' mean position along
+    their mean displacement from the window's start to its end."""
+    t, points = np.asarray(t, dtype=float), np.asarray(points, dtype=float)
+    w = (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
+    centre = points[w].mean(axis=1)
+    direction = centre[-1] - centre[0]
+    normal = np.array([-direction[1], direction[0]]) / np.hypot(*direction)
+    lateral = (points[w] - centre.mean(axis=0)) @ normal
+    return np.ptp(lateral, axis=0)
+
+
+def mean_paths(t: ArrayLike, x: ArrayLike, y: ArrayLike, period: float) -> tuple[NDArray, NDArray]:
+    """Each column's mean path: its positions ``x``, ``y`` (T, N) averaged over a sliding
+    window of one period (the oscillation about the path removed), on a uniform time grid."""
+    t = np.asarray(t, dtype=float)
+    n = max(1, int(round(period / np.median(np.diff(t)))))
+    kernel = np.ones(n) / n
+    return tuple(np.column_stack([np.convolve(column, kernel, mode="valid") for column in np.asarray(a, dtype=float).T])
+                 for a in (x, y))
+
+
+def path_offset(xm: ArrayLike, ym: ArrayLike, link: int, reference: int) -> float:
+    """Mean distance of the mean path of column ``link`` (0-based) of ``xm``, ``ym`` (see
+    :func:`mean_paths`) from that of column ``reference``, over the second half of the run
+    and where the reference path runs beside it (the leading link is also where the
+    reference has not been yet)."""
+    xm, ym = np.asarray(xm, dtype=float), np.asarray(ym, dtype=float)
+    tree = cKDTree(np.column_stack((xm[:, reference], ym[:, reference])))
+    half = len(xm) // 2
+    distance, nearest = tree.query(np.column_stack((xm[half:, link], ym[half:, link])))
+    beside = (nearest > 0) & (nearest < len(xm) - 1)
+    return float(distance[beside].mean()) if beside.any() else float("nan")
 
 
 def swimming_metrics(result: np.ndarray, system: System, frequency: float | None = None) -> SwimmingMetrics:

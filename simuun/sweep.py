@@ -407,6 +407,9 @@ class Table:
         self._lock = fd
 
     def append(self, row: Mapping[str, object]) -> None:
+        unknown = set(row) - set(self.columns)
+        if unknown:  # the figures a system gives must be known before it runs (summary_names)
+            raise ValueError(f"{self.path}: a row has columns the table lacks: {', '.join(sorted(unknown))}")
         line = _lines([[_cell(row.get(c)) for c in self.columns]]).encode("utf-8")
         os.write(self._fd, line)
         os.fsync(self._fd)
@@ -481,7 +484,10 @@ def run_sweep(study: CommandStudy, cases: Sequence[Case], out: str | Path, *, wo
     study.check(varied)
     rows: dict[int, dict[str, object]] = {}        # cases refused before running
     figures = _prepare(study, cases, rows)
-    columns = varied + figures + list(TAIL) + ([RESULTS] if results is not None else [])
+    # a figure named like a varied option (the wave frequency measured, when the gait's
+    # frequency is varied) keeps both: the figure as NAME_measured
+    renamed = {name: f"{name}_measured" for name in figures if name in varied}
+    columns = varied + [renamed.get(n, n) for n in figures] + list(TAIL) + ([RESULTS] if results is not None else [])
     table = Table(out, columns)
     try:
         kept = table.open(resume=resume, overwrite=overwrite)
@@ -497,7 +503,7 @@ def run_sweep(study: CommandStudy, cases: Sequence[Case], out: str | Path, *, wo
             nonlocal failed
             failed += row["status"] != "ok"
             cell = {RESULTS: Path(files[k]).name} if k in files and row["status"] == "ok" else {}
-            table.append({**cases[k], **row, **cell})
+            table.append({**cases[k], **{renamed.get(n, n): v for n, v in row.items()}, **cell})
             if bar:
                 bar.update(finished, f"{finished}/{len(todo)} cases, {failed} failed,")
 
@@ -620,21 +626,28 @@ def sweep(study: str | Path, vary: Mapping[str, str | Sequence] | None = None,
     workers, client, resume, overwrite, results, progress:
         See :func:`run_sweep`; ``client`` is a ``dask.distributed.Client``.
     """
-    table = [{k: _text(v) for k, v in row.items()} for row in cases] if isinstance(cases, Sequence) \
-        and not isinstance(cases, str) else read_cases(cases) if cases is not None else None
-    ranges = [(name, parse_values(name, values) if isinstance(values, str) else [_text(v) for v in values])
-              for name, values in (vary or {}).items()]
-    all_cases = combine(ranges, table)
-    target = study_of(study)
-    actions = target._actions()
-    target.check(list(fixed or {}))
-    target = CommandStudy(target.command, target.fixed + tuple(
-        arg for name, value in (fixed or {}).items() for arg in option_args(actions, name, _text(value))))
+    target, all_cases = prepare(study, vary, cases, fixed)
     with tempfile.TemporaryDirectory(prefix="simuun_sweep_") as scratch:
         path = Path(out) if out is not None else Path(scratch) / "sweep.csv"
         run_sweep(target, all_cases, path, workers=workers, client=client, resume=resume, overwrite=overwrite,
                   results=results, progress=progress)
         return in_case_order(path, all_cases)
+
+
+def prepare(study: str | Path, vary: Mapping[str, str | Sequence] | None = None,
+            cases: str | Path | Sequence[Mapping[str, object]] | None = None,
+            fixed: Mapping[str, object] | None = None) -> tuple[CommandStudy, list[Case]]:
+    """The study and the cases :func:`sweep` runs, for :func:`run_sweep`."""
+    table = read_cases(cases) if isinstance(cases, (str, Path)) else \
+        None if cases is None else [{k: _text(v) for k, v in row.items()} for row in cases]
+    ranges = [(name, parse_values(name, values) if isinstance(values, str) else [_text(v) for v in values])
+              for name, values in (vary or {}).items()]
+    all_cases = combine(ranges, table)
+    target = study_of(study)
+    target.check(list(fixed or {}))
+    actions = target._actions()
+    fixed_args = [arg for name, value in (fixed or {}).items() for arg in option_args(actions, name, _text(value))]
+    return CommandStudy(target.command, target.fixed + tuple(fixed_args)), all_cases
 
 
 def in_case_order(path: str | Path, cases: Sequence[Case]) -> np.ndarray:

@@ -1,0 +1,182 @@
+"""Parameter sweeps: cases, the table, failures, resuming after a kill, Dask, and agreement
+with single runs. Runs are short (3-4 s simulated) and few."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from orchestrator.ssp import write_ssp
+from simuun.cli import main
+from simuun.sweep import Table, parse_values, read_table, sweep
+from simuun.swimmers import SWIM_SETTINGS, Swimmer
+
+FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
+
+
+def one_line(capsys) -> str:
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1, err
+    return err[0]
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory, fmu_dir):
+    """Smooth and rough body (--cases) x two amplitudes x a good and a bad link mass, on
+    two local worker processes: 8 cases, 4 of which the command refuses."""
+    folder = tmp_path_factory.mktemp("grid")
+    bodies = folder / "bodies.csv"
+    bodies.write_text("lambda-t,lambda-n\n1,10\n10,1\n")
+    argv = ["sweep", "swim", "--stop-time", "3", "--fmu-dir", str(fmu_dir), "--cases", str(bodies),
+            "--vary", "amplitude=20,40", "--vary", "link-mass=0.1,-1", "--workers", "2",
+            "--out", str(folder / "grid.csv"), "--json"]
+    proc = subprocess.run([sys.executable, "-m", "simuun.cli", *argv], capture_output=True, text=True, timeout=300)
+    return proc, folder / "grid.csv", argv
+
+
+def test_a_failing_case_is_recorded_and_the_others_finish(grid):
+    proc, table, _ = grid
+    assert proc.returncode == 1
+    assert "4 of 8 cases failed" in proc.stderr and "Traceback" not in proc.stderr
+    assert json.loads(proc.stdout.splitlines()[-1])["failed"] == 4
+    t = read_table(table)
+    assert list(t.dtype.names[:3]) == ["lambda-t", "lambda-n", "amplitude"]
+    assert len(t) == 8
+    bad = t["link-mass"] == -1
+    assert set(t["status"][bad]) == {"error"} and all("link mass must be positive" in e for e in t["error"][bad])
+    assert np.isnan(t["U"][bad]).all()
+    good = ~bad
+    assert set(t["status"][good]) == {"ok"} and set(t["error"][good]) == {""}
+    smooth = good & (t["lambda-t"] == 1)
+    rough = good & (t["lambda-t"] == 10)
+    # the smooth body swims against the wave, the rough one with it (report section 3.1)
+    assert (t["U"][smooth] > 0.05).all() and (t["U"][rough] < 0).all()
+    assert np.allclose(t["efficiency"][good], np.abs(t["U"][good] / t["V"][good]))
+
+
+def test_the_sweep_gives_the_very_U_of_a_single_swim_run(grid, fmu_dir, tmp_path, capsys):
+    t = read_table(grid[1])
+    row = t[(t["lambda-t"] == 10) & (t["amplitude"] == 40) & (t["link-mass"] == 0.1)][0]
+    assert main(["swim", "--stop-time", "3", "--lambda-t", "10", "--lambda-n", "1", "--amplitude", "40",
+                 "--link-mass", "0.1", "--json", "--out", str(tmp_path / "one.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+    single = json.loads(capsys.readouterr().out)
+    for name in FIGURES:
+        assert row[name] == single[name], name
+
+
+def test_a_dask_cluster_gives_the_local_pools_table(grid, fmu_dir, tmp_path):
+    from distributed import Client, LocalCluster
+
+    local = read_table(grid[1])   # rows in the order the cases finished
+    local = local[np.lexsort((local["link-mass"], local["amplitude"], local["lambda-t"]))]
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        table = sweep("swim", vary={"amplitude": [20, 40], "link-mass": ["0.1", "-1"]},
+                      cases=[{"lambda-t": 1, "lambda-n": 10}, {"lambda-t": 10, "lambda-n": 1}],
+                      fixed={"stop-time": 3, "fmu-dir": fmu_dir}, out=tmp_path / "dask.csv", client=client)
+    table = table[np.lexsort((table["link-mass"], table["amplitude"], table["lambda-t"]))]
+    assert len(table) == len(local)
+    for name in local.dtype.names:
+        if name != "wall_time_s":
+            assert np.array_equal(table[name], local[name], equal_nan=table[name].dtype.kind == "f"), name
+
+
+def test_resume_after_a_kill_runs_only_the_missing_cases(tmp_path, fmu_dir):
+    table = tmp_path / "t.csv"
+    argv = [sys.executable, "-m", "simuun.cli", "sweep", "swim", "--stop-time", "3", "--fmu-dir", str(fmu_dir),
+            "--vary", "amplitude=10:80:5", "--workers", "1", "--out", str(table), "--json"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (not table.exists() or table.read_text().count("\n") < 3):
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)   # the whole sweep, as a kill of its job would
+    proc.wait()
+    before = table.read_text()
+    lines = before.splitlines()
+    assert before.endswith("\n") and 3 <= len(lines) < 16, "killed before the end"
+    assert all(len(line.split(",")) == len(lines[0].split(",")) for line in lines)   # no torn row
+    done = {line.split(",")[0] for line in lines[1:]}
+
+    resumed = subprocess.run(argv + ["--resume"], capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    outcome = json.loads(resumed.stdout.splitlines()[-1])
+    assert outcome == {**outcome, "cases": 15, "kept": len(done), "ran": 15 - len(done), "failed": 0}
+    after = table.read_text()
+    assert after.startswith(before)                        # the finished rows stay as they were
+    t = read_table(table)
+    assert sorted(t["amplitude"]) == list(range(10, 81, 5)) and set(t["status"]) == {"ok"}
+
+
+def test_a_table_another_sweep_writes_is_refused(tmp_path, fmu_dir, capsys):
+    path = tmp_path / "t.csv"
+    other = Table(path, ["amplitude"])
+    other.open()
+    try:
+        assert main(["sweep", "swim", "--vary", "amplitude=30", "--out", str(path), "--fmu-dir", str(fmu_dir)]) == 1
+        message = one_line(capsys)
+        assert f"another sweep (process {os.getpid()}) is writing this table" in message
+    finally:
+        other.close()
+
+
+def test_a_system_sweep_sets_variables_and_keeps_the_scaling_law(tmp_path, fmu_dir):
+    ssp = tmp_path / "swimmer.ssp"
+    write_ssp(Swimmer().system(fmu_dir), ssp, SWIM_SETTINGS)
+    # U depends on the drag coefficients and the masses only through their ratio
+    t = sweep(ssp, cases=[{"drag.lambda_t": 1, "drag.lambda_n": 10, "body.link[*].mass": 0.1},
+                          {"drag.lambda_t": 3, "drag.lambda_n": 30, "body.link[*].mass": 0.3}],
+              vary={"stop-time": "3,4"}, workers=1)
+    assert set(t["status"]) == {"ok"}
+    assert t["U"][0] == pytest.approx(t["U"][2], rel=1e-6) and t["U"][1] == pytest.approx(t["U"][3], rel=1e-6)
+
+
+def test_cpg_sweep_tables_the_joint_amplitudes_and_turns_with_the_drive(fmu_dir):
+    t = sweep("swim", vary={"tonic-left": "1,1.3"}, fixed={"control": "cpg", "stop-time": 3, "fmu-dir": fmu_dir},
+              workers=1)
+    assert set(t["status"]) == {"ok"}
+    assert all(f"joint_amplitudes[{i}]" in t.dtype.names for i in range(1, 7))
+    assert (t["cpg_frequency"] > 2).all() and (t["joint_amplitudes[3]"] > 10).all()
+    assert t["heading_rate"][1] > t["heading_rate"][0] + 0.03   # a stronger left drive turns left
+
+
+def test_ranges_are_inclusive_and_decimal():
+    assert parse_values("a", "10:80:10") == ["10", "20", "30", "40", "50", "60", "70", "80"]
+    assert parse_values("f", "0.5:2.5:0.5") == ["0.5", "1.0", "1.5", "2.0", "2.5"]
+    assert parse_values("f", "0.1:0.3:0.1")[-1] == "0.3"
+    assert parse_values("a", "10, 20,30") == ["10", "20", "30"]
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--vary", "amplitude=10:80"], "a range is START:STOP:STEP"),
+    (["--vary", "amplitude=10:x:5"], "must be numbers"),
+    (["--vary", "amplitude=10:80:0"], "STEP of a range must be positive"),
+    (["--vary", "amplitude=80:10:10"], "ends (10) before it starts (80)"),
+    (["--vary", "amplitude=10,,20"], "an empty value"),
+    (["--vary", "amplitude"], "not of the form OPTION=VALUES"),
+    (["--vary", "ampltude=10"], "no option --ampltude; did you mean amplitude?"),
+    (["--vary", "amplitude=10", "--vary", "amplitude=20"], "'amplitude' is varied twice"),
+    (["--vary", "amplitude=10,10"], "case 2 repeats case 1"),
+    (["--vary", "amplitude=10", "--plot", "x.png"], "--plot writes the files of one run"),
+    ([], "nothing to sweep"),
+])
+def test_bad_sweeps_get_one_line_errors(args, fragment, tmp_path, capsys):
+    out = tmp_path / "t.csv"
+    assert main(["sweep", "swim", *args, "--out", str(out)]) == 1
+    assert fragment in one_line(capsys)
+    assert not out.exists()
+
+
+def test_a_bad_cases_file_and_an_unknown_study_get_one_line_errors(tmp_path, capsys):
+    cases = tmp_path / "cases.csv"
+    cases.write_text("lambda-t,lambda-n\n1,10\n10\n")
+    assert main(["sweep", "swim", "--cases", str(cases), "--out", str(tmp_path / "t.csv")]) == 1
+    assert "cases.csv: line 3: 1 values for 2 columns" in one_line(capsys)
+    assert main(["sweep", "crawl", "--vary", "a=1", "--out", str(tmp_path / "t.csv")]) == 1
+    assert "'crawl' is neither a command a sweep can run" in one_line(capsys)
