@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from simuun.experiments import FIG10_AMPLITUDES, fig10_cases
-from simuun.sweep import in_case_order, prepare, run_sweep
+from simuun.sweeps import in_case_order, prepare, run_sweep
 
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency_measured", "wavelength")
 

@@ -8,6 +8,8 @@ the ``orchestrator``.
 - :mod:`simuun.calibration`: set-up steps that must be simulated (cached);
 - :mod:`simuun.figures`: trajectories, animation, Figs. 15-17;
 - :mod:`simuun.monolithic`: the same swimmer as one ODE, the reference;
+- :mod:`simuun.sweeps`: parameter sweeps, run by ``simuun.sweep(...)``;
+- :mod:`simuun.experiments`: the report's studies, Figs. 10, 11, 12 and 18;
 - :mod:`simuun.build`: builds the FMUs; :mod:`simuun.cli`: the ``simuun`` command.
 """
 
@@ -15,6 +17,7 @@ from .centering import Centering
 from .metrics import SwimmingMetrics, centering_metrics, cpg_metrics, summary, swimming_metrics
 from .roles import Roles
 from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .sweeps import read_table, sweep
 
 __all__ = ["SWIM_SETTINGS", "Centering", "CpgSwimmer", "Roles", "Swimmer", "SwimmingMetrics",
-           "centering_metrics", "cpg_metrics", "summary", "swimming_metrics"]
+           "centering_metrics", "cpg_metrics", "read_table", "summary", "sweep", "swimming_metrics"]

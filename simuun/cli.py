@@ -39,7 +39,7 @@ from .centering import Centering, layout_of
 from .figures import animate_body, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .metrics import centering_metrics, summary
 from .roles import Roles
-from .sweep import combine, parse_vary, read_cases, run_sweep, study_of
+from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
 from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 

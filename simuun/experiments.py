@@ -1,4 +1,4 @@
-"""The report's studies (sections 4 and 6), each run through :mod:`simuun.sweep` into a
+"""The report's studies (sections 4 and 6), each run through :mod:`simuun.sweeps` into a
 table (``DIR/NAME.csv``) and drawn in the report's form (``DIR/NAME.png``):
 
 - ``fig10``: U and |U/V| against the joint amplitude A for the smooth and the rough body
@@ -11,7 +11,7 @@ table (``DIR/NAME.csv``) and drawn in the report's form (``DIR/NAME.png``):
   D'Aout & Aerts (1999, J. Exp. Biol. 202, 1511-1521).
 
 Each function takes the output folder and the sweep's options and returns the sweep's
-:class:`~simuun.sweep.SweepOutcome` and a few lines saying what the study found.
+:class:`~simuun.sweeps.SweepOutcome` and a few lines saying what the study found.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from fmpy.util import read_csv
 from .figures import _save
 from .metrics import (body_points, lateral_amplitudes, link_positions, mean_paths, path_offset, roles_of,
                       swimming_metrics)
-from .sweep import SweepOutcome, in_case_order, prepare, run_sweep
+from .sweeps import SweepOutcome, in_case_order, prepare, run_sweep
 
 SMOOTH = {"lambda-t": "1", "lambda-n": "10"}
 ROUGH = {"lambda-t": "10", "lambda-n": "1"}
@@ -90,7 +90,8 @@ def fig10(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
             row = mine & (t["frequency"] == f)
             ax_u.plot(t["amplitude"][row], t["U"][row], style, color=c, ms=3.5, lw=1,
                       label=f"{body}, f = {f:g} Hz")
-            ax_e.plot(t["amplitude"][row], t["efficiency"][row], style, color=c, ms=3.5, lw=1)
+            ax_e.plot(t["amplitude"][row], t["efficiency"][row], style, color=c, ms=3.5, lw=1,
+                      label=f"{body} body" if f == freqs[0] else None)
         for a, c in zip((30, 45, 70), ("tab:blue", "tab:green", "tab:red")):
             row = mine & (t["amplitude"] == a)
             ax_f.plot(t["frequency"][row], t["U"][row] / t["frequency"][row], style, color=c, ms=4, lw=1,
@@ -102,6 +103,7 @@ def fig10(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
     ax_e.set(xlabel="joint amplitude A (deg)", ylabel="|U/V|", title="(b) propeller efficiency (all f overlap)")
     ax_f.set(xlabel="f (Hz)", ylabel="U/f (m per cycle)", title="(c) U/f against f: flat, U grows linearly with f")
     ax_u.legend(fontsize=6, ncol=2)
+    ax_e.legend(fontsize=7)
     ax_f.legend(fontsize=7)
     for ax in (ax_u, ax_e, ax_f):
         ax.grid(alpha=0.3)
@@ -253,7 +255,10 @@ def fig18(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
     lateral amplitude along the body, speed, against D'Aout & Aerts (1999)."""
     cases = [{k: v for k, v in case.items() if k != "direction"} for case in EEL_CASES.values()]
     outcome, table, runs = _results(out, "fig18", "swim", cases, EEL, **options)
-    plt, fig, (ax_a, ax_f, ax_b) = _figure(3, (16, 5))
+    plt, fig, _ = _figure(1, (15, 6.5))
+    fig.clf()
+    grid = fig.add_gridspec(2, 2, width_ratios=(1, 1.6))
+    ax_a, ax_f, ax_b = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
     s = np.arange(EEL_LINKS + 1) / EEL_LINKS
     lines = []
     f = float(EEL["frequency"])
@@ -279,7 +284,7 @@ def fig18(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
             ax_c.plot(along / EEL_LENGTH, across / EEL_LENGTH, "-", color=plt.cm.viridis(k / 8), lw=1.2)
             ax_c.plot(along[0] / EEL_LENGTH, across[0] / EEL_LENGTH, "o", color="crimson", ms=3)
         ax_c.set_aspect("equal")
-        ax_c.set_ylim(-0.2, 0.2)
+        ax_c.set_ylim(-0.15, 0.15)
         ax_c.set(xlabel="along the swimming direction (L)", ylabel="lateral (L)",
                  title=f"{name}, {'head' if head_first else 'tail'} first: body every 1/8 cycle (red: head)\n"
                        f"U = {row['U'] / EEL_LENGTH:.2f} L/s, {row['U'] / (f * EEL_LENGTH):.2f} L per cycle, "

@@ -11,7 +11,7 @@ from simuun.cli import main
 from simuun.experiments import EEL_LENGTH
 from simuun.metrics import body_points, lateral_amplitudes, link_positions, mean_paths, path_offset, swimming_metrics
 from simuun.roles import Roles
-from simuun.sweep import read_table
+from simuun.sweeps import read_table
 from simuun.swimmers import Swimmer
 
 

@@ -15,7 +15,7 @@ import pytest
 
 from orchestrator.ssp import write_ssp
 from simuun.cli import main
-from simuun.sweep import Table, parse_values, read_table, sweep
+from simuun.sweeps import Table, parse_values, read_table, sweep
 from simuun.swimmers import SWIM_SETTINGS, Swimmer
 
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
