@@ -526,7 +526,7 @@ class Sweepable:
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
     "swim": Sweepable(swim_setup, ("links", "control")),
-    "centering": Sweepable(centering_setup, ("links", "control", "angles")),
+    "centering": Sweepable(centering_setup, ("control", "angles")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }
 # options that write the files of one run, which a sweep does not take
