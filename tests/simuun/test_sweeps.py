@@ -188,3 +188,15 @@ def test_a_centering_sweep_tables_the_passage(fmu_dir):
     assert set(t["status"]) == {"ok"} and (t["min_clearance"] > 0).all() and (t["touched"] == 0).all()
     assert np.isnan(t["exit_time"]).all() and (t["reached_exit"] == 0).all()   # 31 m of corridor
     assert t["mean_offset"][1] > t["mean_offset"][0] + 0.05   # started 0.1 m off the midline
+
+
+def test_the_fmus_are_built_once_before_the_workers_start(tmp_path):
+    fmus = tmp_path / "fmus"
+    table = sweep("swim", vary={"amplitude": "20,40,60"}, fixed={"stop-time": 3, "fmu-dir": fmus}, workers=2,
+                  out=tmp_path / "t.csv")
+    assert set(table["status"]) == {"ok"}
+    built = sorted(fmus.glob("*.fmu"))
+    assert [p.name for p in built] == ["BodyChain7Prescribed.fmu", "DragModel7.fmu", "Gait7.fmu"]
+    # the lock is taken after the parent set up the first case; no worker wrote an FMU since
+    started = (tmp_path / ".t.csv.lock").stat().st_mtime
+    assert max(p.stat().st_mtime for p in built) <= started
