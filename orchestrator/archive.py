@@ -14,6 +14,7 @@ are both zip archives of XML and binaries.
 
 from __future__ import annotations
 
+import contextlib
 import stat
 import zipfile
 import zlib
@@ -115,6 +116,21 @@ def read_member(archive: Path, member: str, max_bytes: int = MAX_XML_BYTES) -> b
         return data
 
 
+def check_archive(archive: str | Path, *,
+                  max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
+                  max_members: int = MAX_MEMBERS,
+                  max_ratio: float = MAX_COMPRESSION_RATIO) -> None:
+    """Refuse an untrusted zip archive whose directory already gives it away.
+
+    Unpacks nothing: the member names and the sizes the headers declare are checked as
+    :func:`extract_archive` checks them first, so that a bad archive is refused when it
+    is met (an FMU when a system is read) rather than when it is unpacked.
+    """
+    archive = Path(archive)
+    with _open_zip(archive) as zf:
+        _check_directory(zf.infolist(), archive.name, max_unpacked_bytes, max_members, max_ratio)
+
+
 def extract_archive(archive: str | Path, workdir: str | Path, *,
                     max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
                     max_members: int = MAX_MEMBERS,
@@ -151,15 +167,33 @@ def extract_archive(archive: str | Path, workdir: str | Path, *,
     root = _prepare_workdir(Path(workdir), label)
     with _open_zip(archive) as zf:
         members = zf.infolist()
-        if len(members) > max_members:
-            raise ArchiveError(f"{label}: {len(members)} members is more than the limit of {max_members}")
-        targets = _member_targets(members, root, label)
+        names = _check_directory(members, label, max_unpacked_bytes, max_members, max_ratio)
+        targets = [_target(root, info, parts, label) for info, parts in zip(members, names)]
         unpacker = _Unpacker(zf, label, max_unpacked_bytes, max_ratio)
-        for info in members:
-            unpacker.check_header(info)
         for info, target in zip(members, targets):
             unpacker.unpack(info, target)
     return root
+
+
+def verify_archive(archive: str | Path, *,
+                   max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
+                   max_members: int = MAX_MEMBERS,
+                   max_ratio: float = MAX_COMPRESSION_RATIO) -> None:
+    """Read every member of a zip archive through, writing nothing: refused as
+    :func:`extract_archive` would refuse it, and when a member is damaged (its data do
+    not match their CRC), which only reading it all can tell."""
+    archive = Path(archive)
+    with _open_zip(archive) as zf:
+        members = zf.infolist()
+        _check_directory(members, archive.name, max_unpacked_bytes, max_members, max_ratio)
+        unpacker = _Unpacker(zf, archive.name, max_unpacked_bytes, max_ratio)
+        for info in members:
+            unpacker.unpack(info, None)
+
+
+def unpacked_size(folder: Path) -> int:
+    """Bytes in the files under ``folder`` (what an :func:`extract_archive` produced)."""
+    return sum(path.stat().st_size for path in folder.rglob("*") if path.is_file() and not path.is_symlink())
 
 
 def _open_zip(archive: Path) -> zipfile.ZipFile:
@@ -190,28 +224,59 @@ def _prepare_workdir(workdir: Path, label: str) -> Path:
     return workdir.resolve()
 
 
-def _member_targets(members: list[zipfile.ZipInfo], root: Path, label: str) -> list[Path]:
-    """Where each member goes, refusing any that could write outside ``root``."""
-    targets, seen = [], set()
+def _check_directory(members: list[zipfile.ZipInfo], label: str, max_unpacked_bytes: int,
+                     max_members: int, max_ratio: float) -> list[tuple[str, ...]]:
+    """Each member's path parts, refusing what the names and headers give away:
+    too many members, unsafe or duplicate names, too much declared data, bombs."""
+    if len(members) > max_members:
+        raise ArchiveError(f"{label}: {len(members)} members is more than the limit of {max_members}")
+    names, seen, declared = [], set(), 0
     for info in members:
-        name = info.filename
-        # backslashes separate folders for Windows, so treat them as separators here too
-        parts = name.replace("\\", "/").split("/")
-        if "\x00" in name or not name.strip("/\\"):
-            raise ArchiveError(f"{label}: member {name!r} has an invalid name")
-        if name.startswith(("/", "\\")) or PureWindowsPath(name).drive:
-            raise ArchiveError(f"{label}: member '{name}' has an absolute path")
-        if ".." in parts:
-            raise ArchiveError(f"{label}: member '{name}' escapes the extraction folder")
-        _check_member(info, label)
-        target = root.joinpath(*filter(None, parts)).resolve()
-        if not target.is_relative_to(root) or target == root:
-            raise ArchiveError(f"{label}: member '{name}' escapes the extraction folder")
-        if target in seen:
-            raise ArchiveError(f"{label}: member '{name}' appears twice")
-        seen.add(target)
-        targets.append(target)
-    return targets
+        parts = _member_parts(info, label)
+        if parts in seen:
+            raise ArchiveError(f"{label}: member '{info.filename}' appears twice")
+        seen.add(parts)
+        names.append(parts)
+        declared += info.file_size
+        if declared > max_unpacked_bytes:
+            raise _too_big(label, max_unpacked_bytes)
+        _check_ratio(info, info.file_size, label, max_ratio)
+    return names
+
+
+def _member_parts(info: zipfile.ZipInfo, label: str) -> tuple[str, ...]:
+    """The folders and file name of a member, refusing any name that could leave the
+    extraction folder: absolute, with a drive, with ``..``, or with a NUL."""
+    name = info.filename
+    # backslashes separate folders for Windows, so treat them as separators here too
+    parts = name.replace("\\", "/").split("/")
+    if "\x00" in name or not name.strip("/\\"):
+        raise ArchiveError(f"{label}: member {name!r} has an invalid name")
+    if name.startswith(("/", "\\")) or PureWindowsPath(name).drive:
+        raise ArchiveError(f"{label}: member '{name}' has an absolute path")
+    if ".." in parts:
+        raise ArchiveError(f"{label}: member '{name}' escapes the extraction folder")
+    _check_member(info, label)
+    return tuple(part for part in parts if part not in ("", "."))
+
+
+def _target(root: Path, info: zipfile.ZipInfo, parts: tuple[str, ...], label: str) -> Path:
+    """Where a member goes; resolving again guards against anything the names missed."""
+    target = root.joinpath(*parts).resolve()
+    if not target.is_relative_to(root) or target == root:
+        raise ArchiveError(f"{label}: member '{info.filename}' escapes the extraction folder")
+    return target
+
+
+def _check_ratio(info: zipfile.ZipInfo, size: int, label: str, max_ratio: float) -> None:
+    # the compressed size bounds what zipfile feeds the decompressor, so this ratio is real
+    if size > _RATIO_FLOOR and size > max_ratio * max(info.compress_size, 1):
+        raise ArchiveError(f"{label}: member '{info.filename}' inflates more than "
+                           f"{max_ratio:g}-fold (a zip bomb?)")
+
+
+def _too_big(label: str, limit: int) -> ArchiveError:
+    return ArchiveError(f"{label}: unpacks to more than the limit of {limit} bytes")
 
 
 class _Unpacker:
@@ -220,47 +285,40 @@ class _Unpacker:
     def __init__(self, zf: zipfile.ZipFile, label: str, max_unpacked_bytes: int, max_ratio: float):
         self.zf, self.label = zf, label
         self.limit, self.max_ratio = max_unpacked_bytes, max_ratio
-        self.declared = 0  # sum of the sizes the headers claim
         self.total = 0     # bytes written so far
 
-    def check_header(self, info: zipfile.ZipInfo) -> None:
-        """Refuse, before unpacking anything, what the headers already give away."""
-        self.declared += info.file_size
-        if self.declared > self.limit:
-            raise self._too_big()
-        self._check_ratio(info, info.file_size)
-
-    def unpack(self, info: zipfile.ZipInfo, target: Path) -> None:
+    def unpack(self, info: zipfile.ZipInfo, target: Path | None) -> None:
+        """Copy a member to ``target``, or (None) only read it through."""
         if info.is_dir():
-            target.mkdir(parents=True, exist_ok=True)
+            if target is not None:
+                target.mkdir(parents=True, exist_ok=True)
             return
         written = 0
         try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            with self.zf.open(info) as src, open(target, "xb") as dst:
+            if target is not None:
+                target.parent.mkdir(parents=True, exist_ok=True)
+            with (self.zf.open(info) as src,
+                  open(target, "xb") if target is not None else contextlib.nullcontext() as dst):
                 while chunk := src.read(_CHUNK):
                     written += len(chunk)
                     if self.total + written > self.limit:
-                        raise self._too_big()
-                    self._check_ratio(info, written)
-                    dst.write(chunk)
+                        raise _too_big(self.label, self.limit)
+                    _check_ratio(info, written, self.label, self.max_ratio)
+                    if dst is not None:
+                        dst.write(chunk)
         except _CORRUPT as exc:
-            target.unlink(missing_ok=True)
+            self._discard(target)
             raise _corrupt(self.label, info.filename, exc) from exc
         except OSError as exc:
-            target.unlink(missing_ok=True)
+            self._discard(target)
             raise ArchiveError(f"{self.label}: member '{info.filename}' cannot be unpacked "
                                f"({exc.strerror or exc})") from exc
         except ArchiveError:
-            target.unlink(missing_ok=True)  # do not leave a truncated bomb behind
+            self._discard(target)  # do not leave a truncated bomb behind
             raise
         self.total += written
 
-    def _check_ratio(self, info: zipfile.ZipInfo, size: int) -> None:
-        # the compressed size bounds what zipfile feeds the decompressor, so this ratio is real
-        if size > _RATIO_FLOOR and size > self.max_ratio * max(info.compress_size, 1):
-            raise ArchiveError(f"{self.label}: member '{info.filename}' inflates more than "
-                               f"{self.max_ratio:g}-fold (a zip bomb?)")
-
-    def _too_big(self) -> ArchiveError:
-        return ArchiveError(f"{self.label}: unpacks to more than the limit of {self.limit} bytes")
+    @staticmethod
+    def _discard(target: Path | None) -> None:
+        if target is not None:
+            target.unlink(missing_ok=True)

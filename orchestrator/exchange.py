@@ -21,12 +21,23 @@ from .system import System
 
 
 def pattern_regex(patterns: str) -> re.Pattern:
-    """Space-separated ``component.variable`` patterns: ``[*]`` any index, ``*`` anything."""
+    """Space-separated ``component.variable`` patterns: ``[*]`` any index, ``*`` anything,
+    ``?`` any one character."""
     parts = []
     for p in patterns.split():
-        escaped = re.escape(p).replace(r"\[\*\]", r"\[\d+\]").replace(r"\*", ".*")
+        escaped = re.escape(p).replace(r"\[\*\]", r"\[\d+\]").replace(r"\*", ".*").replace(r"\?", ".")
         parts.append(escaped)
     return re.compile("^(?:" + "|".join(parts) + ")$") if parts else re.compile("(?!)")
+
+
+def _check_patterns(system: System, predict: str) -> None:
+    """Refuse a pattern that matches no connected input: a misspelt one would silently
+    leave the coupling unpredicted. ``*`` alone means all there are, even none."""
+    inputs = [f"{c.target}.{c.target_var}" for c in system.connections]
+    for pattern in predict.split():
+        if pattern != "*" and not any(map(pattern_regex(pattern).match, inputs)):
+            example = f" (connected inputs are named like '{inputs[0]}')" if inputs else ""
+            raise SystemDescriptionError(f"predict pattern '{pattern}' matches no connected input{example}")
 
 
 class _Op:
@@ -144,6 +155,7 @@ class Exchange:
         self.sets_of = {n: [op for op in every if op.component == n and op.kind == "set"] for n in system.components}
         self.gets_of = {n: [op for op in every if op.component == n and op.kind == "get"] for n in system.components}
         # inputs the master may predict: their source slots, and the set batches holding them
+        _check_patterns(system, predict)
         match = pattern_regex(predict)
         predicted = [c for c in system.connections
                      if match.match(f"{c.target}.{c.target_var}")

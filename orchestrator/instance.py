@@ -13,12 +13,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy import calloc, free
 
-from .errors import SimulationError
+from .archive import MAX_UNPACKED_BYTES, extract_archive, unpacked_size
+from .errors import ArchiveError, SimulationError
 from .system import Component
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -88,13 +88,20 @@ class RealBatch:
 class Instance:
     """One instantiated FMU of a :class:`~orchestrator.system.Component`."""
 
-    def __init__(self, component: Component, unzip_root: Path, log: LogBook):
+    def __init__(self, component: Component, unzip_dir: Path, log: LogBook,
+                 max_unpacked_bytes: int = MAX_UNPACKED_BYTES):
+        """Unpack the component's FMU into ``unzip_dir``, a new folder the caller names
+        (never after the component: a name is text from a file), with at most
+        ``max_unpacked_bytes``, and load it."""
         self.name = component.name
         self.component = component
         self.log = log
         model = component.model
-        unzip_dir = unzip_root / self.name
-        extract(str(model.path), str(unzip_dir))
+        try:
+            extract_archive(model.path, unzip_dir, max_unpacked_bytes=max_unpacked_bytes)
+        except ArchiveError as exc:
+            raise ArchiveError(f"component '{self.name}': {exc}") from None
+        self.unpacked_bytes = unpacked_size(unzip_dir)
         self.fmu = FMU2Slave(guid=model.guid, unzipDirectory=str(unzip_dir),
                              modelIdentifier=model.model_identifier, instanceName=self.name)
         self._callbacks = _callbacks(log)  # kept alive: the FMU calls back into it

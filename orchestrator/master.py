@@ -24,22 +24,24 @@ carrying the results so far.
 
 from __future__ import annotations
 
+import shutil
 import signal
 import tempfile
-import threading
 import warnings
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from .archive import MAX_UNPACKED_BYTES
 from .coupling import ACCELERATIONS, Extrapolator
 from .errors import SimulationError, SystemDescriptionError
 from .exchange import Exchange
 from .graph import gauss_seidel_order
 from .instance import ComponentError, Instance, LogBook
+from .interrupt import Interrupted, StepGuard
 from .progress import Progress
-from .results import Recorder
+from .results import FEWER_ROWS, MAX_RESULT_BYTES, Recorder, max_rows
 from .settings import ALGORITHMS, MasterSettings
 from .system import System
 
@@ -47,40 +49,16 @@ __all__ = ["ALGORITHMS", "MasterSettings", "SimulationInterrupted", "simulate"]
 
 
 class SimulationInterrupted(SimulationError):
-    """The user interrupted the run; ``result`` holds what was computed."""
+    """A signal (Ctrl-C, SIGTERM, SIGHUP: ``signum``) stopped the run; ``result`` holds
+    what was computed."""
+
+    def __init__(self, message: str, result: object = None, signum: int = signal.SIGINT):
+        super().__init__(message, result)
+        self.signum = signum
 
 
 class StepRejected(Exception):
     """A step to retry with a smaller size."""
-
-
-class _Interrupt:
-    """Ctrl-C is noted and acted on between steps: raised inside an FMU's own Python
-    code (pythonfmu runs it in our interpreter) it would be that FMU's fatal error."""
-
-    def __init__(self) -> None:
-        self.requested = False
-
-    @contextmanager
-    def deferred(self):
-        if threading.current_thread() is not threading.main_thread():
-            yield self
-            return
-
-        def note(signum, frame):
-            if self.requested:  # a second Ctrl-C does not wait
-                raise KeyboardInterrupt
-            self.requested = True
-
-        previous = signal.signal(signal.SIGINT, note)
-        try:
-            yield self
-        finally:
-            signal.signal(signal.SIGINT, previous)
-
-    def check(self) -> None:
-        if self.requested:
-            raise KeyboardInterrupt
 
 
 def _recorded(system: System, output: list[str] | None) -> list[tuple[str, str]]:
@@ -114,7 +92,7 @@ def _check_capabilities(system: System, settings: MasterSettings) -> None:
 
 class _Master:
     def __init__(self, system: System, settings: MasterSettings, exchange: Exchange,
-                 instances: dict[str, Instance], recorder: Recorder):
+                 instances: dict[str, Instance], recorder: Recorder, interrupt: StepGuard):
         self.system, self.settings, self.exchange = system, settings, exchange
         self.instances, self.recorder = instances, recorder
         self.order = gauss_seidel_order(system) if settings.algorithm == "gauss-seidel" else list(instances)
@@ -125,7 +103,7 @@ class _Master:
         self.size = np.zeros(len(self.predicted))  # running magnitude of each predicted signal
         self.last_step = np.nan
         self.last_iterations = 0
-        self.interrupt = _Interrupt()
+        self.interrupt = interrupt
 
     # -- recording ---------------------------------------------------------------
     def record(self, t: float) -> None:
@@ -280,9 +258,13 @@ class _Master:
         next_output = s.start_time + (s.output_interval or 0.0)
         end = s.stop_time - 1e-12 * max(1.0, abs(s.stop_time))
         while t < end:
-            h = min(h, s.max_step or np.inf, s.stop_time - t)
-            if s.output_interval:
-                h = min(h, next_output - t)
+            # land on the next output time, unless that would leave a last step below
+            # min_step before the stop time; then on the stop time
+            landing = s.stop_time
+            if s.output_interval and s.stop_time - next_output >= s.min_step:
+                landing = next_output
+            h = _fit_step(min(h, s.max_step or np.inf), landing - t, s.min_step)
+            unsplittable = h <= s.min_step * (1 + 1e-9) or landing - t < 2 * s.min_step
             states = {name: inst.get_state() for name, inst in self.instances.items()}
             start = ex.signals.copy()
             order = self.extrapolator.reached_order
@@ -299,7 +281,7 @@ class _Master:
                     raise
                 error = np.inf  # the FMU asked for a shorter step
             factor = 2.0 if error == 0 else min(2.0, max(0.2, 0.9 * error ** (-1.0 / (order + 1))))
-            if error <= 1.0 or h <= s.min_step * (1 + 1e-9):
+            if error <= 1.0 or unsplittable:
                 t += h
                 self.last_step = h
                 self.accept(t)
@@ -317,8 +299,20 @@ class _Master:
             self.interrupt.check()
 
 
+def _fit_step(h: float, remaining: float, min_step: float) -> float:
+    """The step to take towards a landing time ``remaining`` away, when the step control
+    asks for ``h``: all of it when ``h`` reaches it or when it cannot be split in two
+    steps of ``min_step``; else ``h`` (at least ``min_step``), shortened where needed to
+    leave at least ``min_step`` for the next step. No step is shorter than ``min_step``."""
+    h = max(h, min_step)
+    if h >= remaining or remaining < 2 * min_step:
+        return remaining
+    return min(h, remaining - min_step)
+
+
 def simulate(system: System, settings: MasterSettings | None = None, output: list[str] | None = None,
-             progress: bool = False, workdir: str | Path | None = None) -> np.ndarray:
+             progress: bool = False, workdir: str | Path | None = None,
+             on_hang: Callable[[np.ndarray, int], None] | None = None) -> np.ndarray:
     """Co-simulate ``system`` and return the recorded outputs as a structured array.
 
     Parameters
@@ -334,7 +328,25 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
     progress:
         Draw a progress bar on standard error.
     workdir:
-        Where the FMUs are unpacked; a temporary folder by default.
+        Where the FMUs are unpacked (a new temporary folder inside it, removed at the
+        end); the system's temporary folder by default.
+    on_hang:
+        For a program that would rather exit than wait for an FMU stuck in native code
+        after Ctrl-C, SIGTERM or SIGHUP (see :mod:`orchestrator.interrupt`): called with
+        the results so far and the signal's number from a watchdog thread, after which
+        the process exits with 128 + that number. Without it the run waits for the call.
+
+    Raises
+    ------
+    SimulationInterrupted
+        A signal stopped the run (between steps, or an FMU's Python code within
+        :data:`~orchestrator.interrupt.GRACE` seconds); its ``result`` holds the rows so far.
+    SimulationError
+        A component failed, an output is not finite, or the results outgrew
+        :data:`~orchestrator.results.MAX_RESULT_BYTES`; ``result`` as above.
+    SystemDescriptionError
+        Before anything runs, when the system or the settings cannot be run, or the
+        planned rows would not fit in :data:`~orchestrator.results.MAX_RESULT_BYTES`.
     """
     settings = settings or MasterSettings()
     system.validate()
@@ -343,26 +355,40 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
     names = [f"{c}.{v}" for c, v in recorded]
     names += ["master.step_size"] if settings.adaptive else []
     names += ["master.iterations"] if settings.iterations else []
+    recorder = _recorder(names, settings)
     log = LogBook()
     with tempfile.TemporaryDirectory(prefix="simuun_run_", dir=workdir) as unpack:
         instances: dict[str, Instance] = {}
-        recorder = Recorder(names, settings.steps // settings.record_every + 2)
-        bar = None
+
+        def abandon(signum: int) -> None:
+            shutil.rmtree(unpack, ignore_errors=True)  # the process exits without cleaning up
+            on_hang(recorder.result(), signum)
+
+        interrupt = StepGuard(abandon if on_hang else None)
+        bar = Progress(1000 if settings.adaptive else settings.steps, "setting up") if progress else None
         try:
-            for name, comp in system.components.items():
-                instances[name] = Instance(comp, Path(unpack), log)
-            exchange = Exchange(system, instances, recorded, settings.predict,
-                                loop_tolerance=settings.coupling_tolerance, loop_iterations=settings.loop_iterations)
-            master = _Master(system, settings, exchange, instances, recorder)
-            with master.interrupt.deferred():
+            with interrupt.deferred():
+                budget = MAX_UNPACKED_BYTES  # for all the FMUs of the run together
+                for index, (name, comp) in enumerate(system.components.items()):
+                    # numbered folders: a component's name is text from a file, no path
+                    instances[name] = Instance(comp, Path(unpack) / str(index), log, max_unpacked_bytes=budget)
+                    budget -= instances[name].unpacked_bytes
+                    interrupt.check()
+                exchange = Exchange(system, instances, recorded, settings.predict,
+                                    loop_tolerance=settings.coupling_tolerance,
+                                    loop_iterations=settings.loop_iterations)
+                master = _Master(system, settings, exchange, instances, recorder, interrupt)
                 master.initialize()
-                if progress:
-                    bar = Progress(1000 if settings.adaptive else settings.steps, "simulating")
+                interrupt.check()
+                if bar:
+                    bar.label = "simulating"
                 (master.run_adaptive if settings.adaptive else master.run_fixed)(bar)
-        except KeyboardInterrupt:
-            raise SimulationInterrupted("interrupted; results up to the interrupt are kept",
-                                        recorder.result()) from None
+        except KeyboardInterrupt as exc:  # Ctrl-C outside a step, or a signal StepGuard raised
+            signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+            raise _interrupted(signum, recorder) from None
         except SimulationError as exc:
+            if interrupt.signum is not None:  # the signal broke an FMU's call
+                raise _interrupted(interrupt.signum, recorder) from None
             exc.result = recorder.result()
             raise
         finally:
@@ -374,3 +400,23 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
                 finally:
                     inst.free()
     return recorder.result()
+
+
+def _recorder(names: list[str], settings: MasterSettings) -> Recorder:
+    """A recorder for the rows ``settings`` plan, refused before anything is allocated
+    when they would not fit in :data:`~orchestrator.results.MAX_RESULT_BYTES`."""
+    columns = len(names) + 1
+    planned = settings.steps // settings.record_every + 2
+    if planned > max_rows(columns) and not settings.adaptive:  # adaptive runs find out as they go
+        raise SystemDescriptionError(
+            f"recording {planned} rows of {columns} columns to stop time {settings.stop_time:g} at step "
+            f"{settings.step:g} takes {8 * columns * planned / 1e9:.3g} GB, more than the limit of "
+            f"{MAX_RESULT_BYTES / 1e9:.3g} GB: " + FEWER_ROWS)
+    # an adaptive run's rows are unknown: start small, the recorder doubles as needed
+    return Recorder(names, min(planned, 1024) if settings.adaptive else planned)
+
+
+def _interrupted(signum: int, recorder: Recorder) -> SimulationInterrupted:
+    name = signal.Signals(signum).name
+    return SimulationInterrupted(f"interrupted by {name}; results up to the interrupt are kept",
+                                 recorder.result(), signum)

@@ -13,9 +13,11 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
+from .archive import check_archive, parse_xml, read_member
 from .errors import SystemDescriptionError
 
 _INDEX = re.compile(r"\[(\d+)\]")
+MODEL_DESCRIPTION = "modelDescription.xml"
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,10 @@ class Model:
         path = Path(path)
         if not path.exists():
             raise SystemDescriptionError(f"{path}: no such FMU")
+        # An FMU is an untrusted zip like any other: its members are checked before
+        # fmpy reads one, and the model description is bounded and free of entities.
+        check_archive(path)
+        parse_xml(read_member(path, MODEL_DESCRIPTION), f"{path.name}: {MODEL_DESCRIPTION}")
         try:
             md = read_model_description(str(path), validate=False)
         except (OSError, zipfile.BadZipFile, KeyError) as exc:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
@@ -12,6 +13,8 @@ from .system import parse_boolean
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 ON_DIVERGENCE = ("error", "reduce")
+MAX_STEPS = 10**9   # fixed steps in a run: days of wall time at the fastest
+_RESOLUTION = 1e-12  # the shortest step, relative to the times it runs at
 _CHOICES = {"algorithm": ALGORITHMS, "extrapolation": tuple(EXTRAPOLATIONS),
             "acceleration": tuple(ACCELERATIONS), "on_divergence": ON_DIVERGENCE}
 
@@ -32,7 +35,7 @@ class MasterSettings:
         How predicted inputs are held over a step: ``constant`` (the value at t), or the
         mean over the step of the ``linear`` or ``quadratic`` extrapolation.
     predict:
-        Space-separated ``component.variable`` patterns (``*`` and ``[*]`` allowed) of
+        Space-separated ``component.variable`` patterns (``*``, ``?`` and ``[*]`` allowed) of
         the inputs that extrapolation, iteration and step control act on; ``*`` is all.
     iterations:
         Strong coupling: repeat each step from saved FMU states up to this many times
@@ -82,10 +85,15 @@ class MasterSettings:
                 continue
             else:
                 setattr(self, f.name, _convert(f.name, value, f.type))
+        for f in fields(self):  # numbers from a file may be INF or NaN: nothing finite follows
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise SystemDescriptionError(f"{f.name} must be a finite number, got {value}")
         if not self.step > 0:
             raise SystemDescriptionError(f"the communication step must be positive, got {self.step}")
         if not self.stop_time > self.start_time:
             raise SystemDescriptionError(f"stop time {self.stop_time} must come after start time {self.start_time}")
+        self._check_resolution()
         for name in ("coupling_tolerance", "tolerance", "min_step"):
             if not getattr(self, name) > 0:
                 raise SystemDescriptionError(f"{name} must be positive, got {getattr(self, name)}")
@@ -100,6 +108,25 @@ class MasterSettings:
             if not (ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) < 1e-6):
                 raise SystemDescriptionError(
                     f"output interval {self.output_interval} must be a whole multiple of the step {self.step}")
+
+    def _check_resolution(self) -> None:
+        """Refuse steps time cannot resolve (t + h == t) and runs of more than
+        :data:`MAX_STEPS` fixed steps, before anything counts or allocates them."""
+        scale = max(abs(self.start_time), abs(self.stop_time))
+        # min_step bounds the steps only when the master may shorten them
+        shortened = self.adaptive or self.on_divergence == "reduce"
+        for name in ("step", "min_step") if shortened else ("step",):
+            if getattr(self, name) < _RESOLUTION * scale:
+                raise SystemDescriptionError(f"{name} {getattr(self, name):g} is below the resolution of times "
+                                             f"up to {scale:g} s (at least {_RESOLUTION * scale:g})")
+        span = self.stop_time - self.start_time
+        if not self.adaptive and span / self.step > MAX_STEPS:
+            raise SystemDescriptionError(f"stop time {self.stop_time:g} at step {self.step:g} takes "
+                                         f"{span / self.step:.3g} steps, more than the limit of {MAX_STEPS:.0e}")
+        if self.adaptive:  # no step may be shorter than min_step: the first, the run, the outputs
+            for name, value in (("step", self.step), ("the run", span), ("output_interval", self.output_interval)):
+                if value is not None and value < self.min_step:
+                    raise SystemDescriptionError(f"{name} {value:g} is shorter than min_step {self.min_step:g}")
 
     @property
     def steps(self) -> int:

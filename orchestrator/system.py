@@ -17,6 +17,7 @@ never read by the engine).
 
 from __future__ import annotations
 
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -50,6 +51,38 @@ class Component:
     @property
     def fmu(self) -> Path:
         return self.model.path
+
+
+MAX_NAME_LENGTH = 255
+# Unicode categories that have no place in a name: control and format characters (a
+# newline, an escape sequence, a right-to-left override) and line separators.
+_HIDDEN = ("Cc", "Cf", "Cs", "Zl", "Zp")
+
+
+def check_component_name(name: object) -> None:
+    """Refuse what cannot be a component's name, in one line.
+
+    SSP names are free text and come from files anyone writes, so a name is only a
+    label: it is never used to build a path (FMUs are unpacked into folders numbered by
+    the master). Still, a name must read as one: not empty nor blank, at most
+    :data:`MAX_NAME_LENGTH` characters, no ``.`` (it separates component and variable in
+    ``component.variable``), no path separator, no control or invisible format character.
+    """
+    if not isinstance(name, str) or not name.strip():
+        fault = "is empty"
+    elif len(name) > MAX_NAME_LENGTH:
+        fault = f"is longer than {MAX_NAME_LENGTH} characters"
+    elif "." in name:
+        fault = "contains '.', which separates component and variable"
+    elif "/" in name or "\\" in name:
+        fault = "contains a path separator"
+    elif any(unicodedata.category(c) in _HIDDEN for c in name):
+        fault = "contains a control character"
+    else:
+        return
+    # repr: the name may hold anything; the message must stay one readable line
+    shown = repr(name[:100] + "...") if isinstance(name, str) and len(name) > 120 else repr(name)
+    raise SystemDescriptionError(f"component name {shown} is not valid: it {fault}")
 
 
 def split_reference(ref: str) -> tuple[str, str]:
@@ -112,9 +145,10 @@ class System:
 
     # -- building ----------------------------------------------------------------
     def add_component(self, name: str, fmu: str | Path | Model) -> Component:
-        if not name or "." in name or name in self.components:
-            reason = "already used" if name in self.components else "empty or contains '.'"
-            raise SystemDescriptionError(f"component name '{name}' is {reason}")
+        """Add the FMU ``fmu`` as component ``name`` (see :func:`check_component_name`)."""
+        check_component_name(name)
+        if name in self.components:
+            raise SystemDescriptionError(f"component name '{name}' is already used")
         model = fmu if isinstance(fmu, Model) else Model.load(fmu)
         component = Component(name, model)
         self.components[name] = component

@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
+import fmpy
 import pytest
+from fmpy.util import create_zip_archive
 
 from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
+
+# stand-ins for other tools' FMUs (their README tells what each is)
+FOREIGN = Path(__file__).resolve().parent / "orchestrator" / "foreign"
 
 
 @pytest.fixture(scope="session")
@@ -67,3 +73,32 @@ def fmu_instance(path, unzip, name: str, reals: dict[str, float] | None = None):
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
     return fmu, vr
+
+
+def build_c_fmu(source: Path, identifier: str, dest: Path) -> Path:
+    """Compile the C stand-in in the folder ``source`` (``FOREIGN / "c" / name``) into
+    ``dest/<identifier>.fmu``.
+
+    The FMU carries its sources too (``sources/``), as source FMUs from other tools do.
+    """
+    unzip = dest / identifier
+    sources = unzip / "sources"
+    sources.mkdir(parents=True)
+    shutil.copy(source / "modelDescription.xml", unzip)
+    for path in [source.parent / "fmi2_slave.h", *sorted(source.glob("*.c"))]:
+        shutil.copy(path, sources)
+    if shutil.which("cmake"):
+        from fmpy.build import build_platform_binary
+        build_dir = dest / f"{identifier}_build"
+        build_dir.mkdir()
+        build_platform_binary(unzip, build_dir, all_warnings=True)
+    else:  # the same compilation by hand: one shared library in binaries/<platform>
+        binaries = unzip / "binaries" / fmpy.platform
+        binaries.mkdir(parents=True)
+        headers = Path(fmpy.__file__).parent / "c-code"
+        library = binaries / f"{identifier}{fmpy.sharedLibraryExtension}"
+        subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", f"-I{headers}", f"-I{sources}",
+                        *map(str, sorted(sources.glob("*.c"))), "-o", str(library)], check=True)
+    fmu = dest / f"{identifier}.fmu"
+    create_zip_archive(fmu, unzip)
+    return fmu

@@ -329,7 +329,10 @@ def _add_component(system: System, el: etree._Element, origin: _Origin) -> None:
     fmu = origin.resolve(source, f"component '{name}'")
     if not fmu.is_file():
         raise origin.error(f"component '{name}' refers to missing FMU '{source}'")
-    component = system.add_component(name, fmu)
+    try:
+        component = system.add_component(name, fmu)
+    except ArchiveError as exc:  # the FMU is an untrusted archive too: say whose it is
+        raise origin.error(f"component '{name}': {exc}") from None
     # SSP: the connectors of a component name variables of its FMU
     for connector in el.iterfind("ssd:Connectors/ssd:Connector", NS):
         component.model.variable(connector.get("name", ""), name)

@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
-import subprocess
 from pathlib import Path
 
 import fmpy
@@ -29,7 +27,6 @@ import numpy as np
 import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
-from fmpy.util import create_zip_archive
 from fmpy.validation import validate_fmu
 
 from orchestrator import MasterSettings, simulate
@@ -41,7 +38,8 @@ from orchestrator.system import System
 
 from simuun.build import build_script_fmu
 
-FOREIGN = Path(__file__).resolve().parent / "foreign"
+from conftest import FOREIGN, build_c_fmu
+
 C_MODELS = {"mass": "Mass1D", "spring_damper": "SpringDamper", "event_counter": "EventCounter"}
 
 
@@ -49,39 +47,10 @@ C_MODELS = {"mass": "Mass1D", "spring_damper": "SpringDamper", "event_counter": 
 # Building the stand-ins
 # =====================================================================================
 
-def build_c_fmu(name: str, dest: Path) -> Path:
-    """Compile ``tests/orchestrator/foreign/c/<name>`` into ``dest/<ModelIdentifier>.fmu``.
-
-    The FMU carries its sources too (``sources/``), as source FMUs from other tools do.
-    """
-    identifier = C_MODELS[name]
-    unzip = dest / identifier
-    sources = unzip / "sources"
-    sources.mkdir(parents=True)
-    shutil.copy(FOREIGN / "c" / name / "modelDescription.xml", unzip)
-    for path in [FOREIGN / "c" / "fmi2_slave.h", *sorted((FOREIGN / "c" / name).glob("*.c"))]:
-        shutil.copy(path, sources)
-    if shutil.which("cmake"):
-        from fmpy.build import build_platform_binary
-        build_dir = dest / f"{identifier}_build"
-        build_dir.mkdir()
-        build_platform_binary(unzip, build_dir, all_warnings=True)
-    else:  # the same compilation by hand: one shared library in binaries/<platform>
-        binaries = unzip / "binaries" / fmpy.platform
-        binaries.mkdir(parents=True)
-        headers = Path(fmpy.__file__).parent / "c-code"
-        library = binaries / f"{identifier}{fmpy.sharedLibraryExtension}"
-        subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", f"-I{headers}", f"-I{sources}",
-                        *map(str, sorted(sources.glob("*.c"))), "-o", str(library)], check=True)
-    fmu = dest / f"{identifier}.fmu"
-    create_zip_archive(fmu, unzip)
-    return fmu
-
-
 @pytest.fixture(scope="module")
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
     dest = tmp_path_factory.mktemp("c_fmus")
-    return {name: build_c_fmu(name, dest) for name in C_MODELS}
+    return {name: build_c_fmu(FOREIGN / "c" / name, identifier, dest) for name, identifier in C_MODELS.items()}
 
 
 @pytest.fixture(scope="module")

@@ -186,6 +186,16 @@ def test_adaptive_steps_land_on_output_times(oscillator_fmus):
     np.testing.assert_allclose(r["time"], np.arange(9) * 0.25, atol=1e-12)
 
 
+def test_adaptive_steps_are_never_shorter_than_min_step(oscillator_fmus):
+    """Landing on output times and on the stop time takes no step below min_step: the
+    last output (2.0) is skipped for the stop time, only 0.01 later."""
+    r = simulate(oscillator(oscillator_fmus),
+                 MasterSettings(stop_time=2.01, step=0.025, output_interval=0.25, adaptive=True, tolerance=1e-9,
+                                min_step=0.02), output=["mass.x"])
+    assert r["master.step_size"][1:].min() >= 0.02 * (1 - 1e-9)
+    np.testing.assert_allclose(r["time"], [*np.arange(8) * 0.25, 2.01], atol=1e-12)
+
+
 @pytest.fixture(scope="module")
 def gain_fmus(tmp_path_factory):
     folder = tmp_path_factory.mktemp("gains")
