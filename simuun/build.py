@@ -16,6 +16,7 @@ outputs.
 from __future__ import annotations
 
 import hashlib
+import logging
 import shutil
 import sys
 import tempfile
@@ -33,11 +34,14 @@ from pythonfmu import FmuBuilder
 import fmus
 
 from fmus.workarounds import LOADER_FIX
+from orchestrator.archive import read_member, verify_archive
+from orchestrator.errors import ArchiveError
 from orchestrator.files import write_atomically
 
+_log = logging.getLogger(__name__)  # "building X.fmu": the command line shows it as progress
 PACKAGE_ROOT = Path(fmus.__file__).resolve().parent
 # modules every FMU carries beside its subsystem's folder
-_COMMON = ("__init__.py", "slave.py", "integrate.py", "workarounds.py")
+_COMMON = ("__init__.py", "slave.py", "integrate.py", "workarounds.py", "files.py")
 # the subsystem folder of each kind; the kind's adapter there follows from its name
 _FOLDERS = {
     "body_chain": "body_chain",
@@ -195,8 +199,9 @@ def build_fmu(spec: FmuSpec, dest: str | Path) -> Path:
     package = f"simuun_fmus_{digest}"
     module = f"simuun_{spec.model_identifier.lower()}_{digest}"
     target = dest / f"{spec.model_identifier}.fmu"
-    if target.exists() and _built_module(target) == module:
+    if _reusable(target, module):
         return target
+    _log.info("building %s", target.name)
     with tempfile.TemporaryDirectory(prefix="simuun_build_") as tmp:
         tmp = Path(tmp)
         for path in _sources(spec.kind):
@@ -237,12 +242,16 @@ def build_script_fmu(source: str, folder: str | Path, **options: Any) -> Path:
             return FmuBuilder.build_FMU(script, dest=folder, **options)
 
 
-def _built_module(fmu: Path) -> str | None:
+def _reusable(fmu: Path, module: str) -> bool:
+    """Whether the FMU at ``fmu`` was built from the sources that give ``module`` and is
+    undamaged: a cached FMU with a bad member is rebuilt, not reused on every run."""
+    if not fmu.is_file():
+        return False
     try:
-        with zipfile.ZipFile(fmu) as zf:
-            return zf.read("resources/slavemodule.txt").decode().strip()
-    except (OSError, KeyError, zipfile.BadZipFile):
-        return None
+        verify_archive(fmu)
+        return read_member(fmu, "resources/slavemodule.txt").decode(errors="replace").strip() == module
+    except ArchiveError:
+        return False
 
 
 def set_output_dependencies(fmu: str | Path, dependencies: dict[str, list[str]]) -> Path:

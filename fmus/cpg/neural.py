@@ -38,11 +38,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import csr_matrix
 
+from ..files import describe, read_text
+
 NEURON_TYPES = ("E", "C", "L", "M")
 SIDES = ("left", "right")
 NEURON_KEYS = ("theta", "gamma", "tau_d", "mu", "tau_a")
 CONNECTION_KEYS = ("from", "to", "side", "weight", "up", "down")
 CONFIG_KEYS = ("segments", "neurons", "tonic", "connections", "joint_segments")
+MAX_SEGMENTS = 200            # the weights are dense: 128 doubles per segment squared (41 MB here)
+MAX_CONFIG_BYTES = 1_000_000  # the report's set-up takes 3 kB
 _MAX_EXPONENT = 50.0  # exp((Theta - xi+) Gamma) beyond this gives u = 0 anyway
 
 
@@ -117,7 +121,7 @@ def _number(data: dict, key: str, where: str, positive: bool = False, non_negati
         raise _fail(f"{where}{key}", "is missing")
     value = data[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _fail(f"{where}{key}", f"must be a number, got {value!r}")
+        raise _fail(f"{where}{key}", f"must be a number, got {describe(value)}")
     if positive and not value > 0:
         raise _fail(f"{where}{key}", f"must be positive, got {value!r}")
     if non_negative and not value >= 0:
@@ -125,14 +129,16 @@ def _number(data: dict, key: str, where: str, positive: bool = False, non_negati
     return float(value)
 
 
-def _integer(data: dict, key: str, where: str, minimum: int) -> int:
+def _integer(data: dict, key: str, where: str, minimum: int, maximum: int | None = None) -> int:
     if key not in data:
         raise _fail(f"{where}{key}", "is missing")
     value = data[key]
     if isinstance(value, bool) or not isinstance(value, int):
-        raise _fail(f"{where}{key}", f"must be a whole number, got {value!r}")
+        raise _fail(f"{where}{key}", f"must be a whole number, got {describe(value)}")
     if value < minimum:
         raise _fail(f"{where}{key}", f"must be at least {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise _fail(f"{where}{key}", f"must be at most {maximum}, got {value!r}")
     return value
 
 
@@ -140,7 +146,7 @@ def _object(value: Any, key: str) -> dict:
     if value is None:
         raise _fail(key, "is missing")
     if not isinstance(value, dict):
-        raise _fail(key, f"must be an object, got {value!r}")
+        raise _fail(key, f"must be an object, got {describe(value)}")
     return value
 
 
@@ -155,7 +161,7 @@ def _choice(data: dict, key: str, where: str, choices: tuple[str, ...]) -> str:
         raise _fail(f"{where}{key}", "is missing")
     value = data[key]
     if value not in choices:
-        raise _fail(f"{where}{key}", f"must be one of {', '.join(choices)}, got {value!r}")
+        raise _fail(f"{where}{key}", f"must be one of {', '.join(choices)}, got {describe(value)}")
     return value
 
 
@@ -163,7 +169,7 @@ def parse_config(data: Any) -> CpgConfig:
     """Check a configuration (the parsed JSON) and return it; errors name the key."""
     data = _object(data, "the top level")
     _only(data, CONFIG_KEYS, "")
-    segments = _integer(data, "segments", "", 1)
+    segments = _integer(data, "segments", "", 1, MAX_SEGMENTS)
     neurons_data = _object(data.get("neurons"), "neurons")
     neurons = {}
     for name in NEURON_TYPES:
@@ -184,7 +190,7 @@ def parse_config(data: Any) -> CpgConfig:
     if "connections" not in data:
         raise _fail("connections", "is missing")
     if not isinstance(data["connections"], list):
-        raise _fail("connections", f"must be a list, got {data['connections']!r}")
+        raise _fail("connections", f"must be a list, got {describe(data['connections'])}")
     connections = []
     for k, entry in enumerate(data["connections"]):
         where = f"connections[{k}]."
@@ -200,10 +206,11 @@ def parse_config(data: Any) -> CpgConfig:
     joints = data.get("joint_segments", "even")
     if joints != "even":
         if not isinstance(joints, list) or not joints:
-            raise _fail("joint_segments", f"must be \"even\" or a list of segment numbers, got {joints!r}")
+            raise _fail("joint_segments", f"must be \"even\" or a list of segment numbers, got {describe(joints)}")
         for k, seg in enumerate(joints):
             if isinstance(seg, bool) or not isinstance(seg, int) or not 1 <= seg <= segments:
-                raise _fail(f"joint_segments[{k}]", f"must be a segment number from 1 to {segments}, got {seg!r}")
+                raise _fail(f"joint_segments[{k}]", f"must be a segment number from 1 to {segments}, "
+                                                    f"got {describe(seg)}")
         joints = tuple(joints)
     return CpgConfig(segments, neurons, tonic, tuple(connections), joints)
 
@@ -214,14 +221,11 @@ def load_config(path: str | Path | None = None) -> CpgConfig:
     if path is None or str(path) == "":
         from .lamprey import DEFAULT_CONFIG
         return parse_config(DEFAULT_CONFIG)
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise CpgConfigError(f"cpg config: cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    text = read_text(path, f"cpg config {str(path)!r}", MAX_CONFIG_BYTES, CpgConfigError)
     try:
         data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise CpgConfigError(f"cpg config: {str(path)!r} is not valid JSON: {exc}") from None
+    except json.JSONDecodeError as exc:  # its message gives the position, not the text
+        raise CpgConfigError(f"cpg config {str(path)!r}: not valid JSON: {exc}") from None
     try:
         return parse_config(data)
     except CpgConfigError as exc:
@@ -251,10 +255,8 @@ class Network:
             t_src, t_dst = NEURON_TYPES.index(c.source), NEURON_TYPES.index(c.target)
             row = 0 if c.weight >= 0 else n
             for k in range(n_seg):
-                for offset in range(-c.up, c.down + 1):
-                    j = k + offset
-                    if not 0 <= j < n_seg:
-                        continue
+                # only the segments there are: a reach beyond the chain's ends adds nothing
+                for j in range(max(k - c.up, 0), min(k + c.down, n_seg - 1) + 1):
                     for s in range(len(SIDES)):
                         s_dst = s if c.side == "same" else 1 - s
                         w[row + self.index(j, s_dst, t_dst), self.index(k, s, t_src)] += abs(c.weight)

@@ -21,7 +21,8 @@ keyword starts a block of that kind: ``wall`` (the default), ``midline``, ``exit
 rows), or ``start`` (one row ``x y heading_deg``).
 
 Every fault is a :class:`WallError` (a ``ValueError``) whose one-line message names the
-source and the fault, e.g. ``walls 'maze.txt': line 7: expected two numbers 'x y', got '1.0'``.
+source and the fault, e.g. ``walls 'maze.txt': line 7: expected 2 numbers 'x y', got 1 field``;
+no message repeats the file's content (it may be any file).
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from ..files import describe, read_text
 
 LAYOUTS = Path(__file__).resolve().parent / "layouts"   # the bundled ones, also in the FMU
 MAX_BYTES = 10_000_000       # a layout file larger than this is refused
@@ -112,17 +115,9 @@ def load_layout(source: str | Path, base: str | Path | None = None, layouts: Pat
     elif text in bundled_layouts(layouts) and not path.is_file():
         path = Path(layouts) / f"{text}.json"
     where = f"walls '{text}'"
-    if not path.is_file():
+    if not path.exists():
         raise WallError(f"{where}: no such file (nor a bundled layout: {', '.join(bundled_layouts(layouts))})")
-    size = path.stat().st_size
-    if size > MAX_BYTES:
-        raise WallError(f"{where}: file too large ({size} bytes, at most {MAX_BYTES})")
-    try:
-        content = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise WallError(f"{where}: not UTF-8 text") from None
-    except OSError as exc:
-        raise WallError(f"{where}: cannot read: {exc.strerror}") from None
+    content = read_text(path, where, MAX_BYTES, WallError)
     if path.suffix.lower() == ".json" or content.lstrip()[:1] in ("{", "["):
         layout = parse_json(content, text)
     else:
@@ -172,9 +167,9 @@ def parse_json(text: str, name: str = "inline JSON") -> Layout:
 
 def _number(value, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise WallError(f"{where} must be a number, got {value!r}")
+        raise WallError(f"{where} must be a number, got {describe(value)}")
     if not math.isfinite(value):
-        raise WallError(f"{where} must be finite, got {value!r}")
+        raise WallError(f"{where} must be finite, got {describe(value)}")
     return float(value)
 
 
@@ -184,7 +179,7 @@ def _polyline(value, where: str) -> np.ndarray:
     points = []
     for k, p in enumerate(value):
         if not isinstance(p, list) or len(p) != 2:
-            raise WallError(f"{where}[{k}] must be a point [x, y], got {p!r}")
+            raise WallError(f"{where}[{k}] must be a point [x, y], got {describe(p)}")
         points.append([_number(c, f"{where}[{k}]") for c in p])
     return np.array(points, dtype=float)
 
@@ -202,15 +197,11 @@ def parse_text(text: str, name: str = "text") -> Layout:
         if line.lower() in _KEYWORDS:
             kind, current = line.lower(), None
             continue
-        fields = line.replace(",", " ").split()
         wanted = 3 if kind == "start" else 2
-        try:
-            row = [float(f) for f in fields]
-        except ValueError:
-            row = []
-        if len(row) != wanted or not all(math.isfinite(v) for v in row):
+        row = _row(line.replace(",", " ").split(), wanted)
+        if isinstance(row, str):
             what = "'x y heading_deg'" if kind == "start" else "'x y'"
-            raise WallError(f"{where}: line {lineno}: expected {wanted} numbers {what}, got '{raw.strip()}'")
+            raise WallError(f"{where}: line {lineno}: expected {wanted} numbers {what}, got {row}")
         if current is None:
             current = []
             blocks.append((kind, lineno, current))
@@ -238,6 +229,23 @@ def parse_text(text: str, name: str = "text") -> Layout:
     if not walls:
         raise WallError(f"{where}: no walls (rows of 'x y', one polyline per block)")
     return _checked(Layout(walls, midline, exit_line, start), where)
+
+
+def _row(fields: list[str], wanted: int) -> list[float] | str:
+    """The numbers of a row, or what is wrong with it, told without repeating the line:
+    the file may be anything, and its text does not belong in a message."""
+    if len(fields) != wanted:
+        return f"{len(fields)} field{'s' if len(fields) != 1 else ''}"
+    row = []
+    for k, field_ in enumerate(fields, start=1):
+        try:
+            value = float(field_)
+        except ValueError:
+            return f"something other than a number in field {k}"
+        if not math.isfinite(value):
+            return f"a number that is not finite in field {k}"
+        row.append(value)
+    return row
 
 
 def _checked(layout: Layout, where: str) -> Layout:

@@ -102,9 +102,9 @@ def _broken(change) -> dict:
 
 BROKEN = {
     "weight not a number": (lambda d: d["connections"][3].update(weight="x"),
-                            "cpg config: connections[3].weight must be a number, got 'x'"),
+                            "cpg config: connections[3].weight must be a number, got text"),
     "unknown neuron type": (lambda d: d["connections"][0].update(to="Q"),
-                            "cpg config: connections[0].to must be one of E, C, L, M, got 'Q'"),
+                            "cpg config: connections[0].to must be one of E, C, L, M, got text"),
     "negative reach": (lambda d: d["connections"][10].update(up=-1),
                        "cpg config: connections[10].up must be at least 0, got -1"),
     "missing time constant": (lambda d: d["neurons"]["C"].pop("tau_d"),
@@ -115,7 +115,7 @@ BROKEN = {
     "segment out of range": (lambda d: d.update(joint_segments=[1, 2, 21]),
                              "cpg config: joint_segments[2] must be a segment number from 1 to 20, got 21"),
     "side": (lambda d: d["connections"][4].update(side="left"),
-             "cpg config: connections[4].side must be one of same, opposite, got 'left'"),
+             "cpg config: connections[4].side must be one of same, opposite, got text"),
 }
 
 
@@ -132,7 +132,7 @@ def test_configuration_file_errors_name_the_file(tmp_path):
     bad.write_text('{"segments": 20,')
     with pytest.raises(CpgConfigError, match="bad.json.*not valid JSON"):
         load_config(bad)
-    with pytest.raises(CpgConfigError, match="cannot read .*missing.json"):
+    with pytest.raises(CpgConfigError, match="missing.json': no such file$"):
         load_config(tmp_path / "missing.json")
     bad.write_text(json.dumps(_broken(lambda d: d["tonic"].update(E=-1))))
     with pytest.raises(CpgConfigError, match=r"tonic.E must be non-negative, got -1 \(in .*bad.json"):

@@ -161,12 +161,12 @@ def test_json_content_in_a_file_without_the_json_suffix(tmp_path):
 FAULTS = [
     ("text.json", "walls: [[0, 0], [1, 0]]", r"not valid JSON: Expecting value at line 1 column 1"),
     ("cut.json", '{"walls": [[[0, 0], [1, 0]]', r"not valid JSON: .* at line 1"),
-    ("one_coord.json", "[[[0, 0], [1]]]", r"walls\[0\]\[1\] must be a point \[x, y\], got \[1\]"),
-    ("three_coords.json", "[[[0, 0], [1, 2, 3]]]", r"walls\[0\]\[1\] must be a point \[x, y\], got \[1, 2, 3\]"),
+    ("one_coord.json", "[[[0, 0], [1]]]", r"walls\[0\]\[1\] must be a point \[x, y\], got a list of 1$"),
+    ("three_coords.json", "[[[0, 0], [1, 2, 3]]]", r"walls\[0\]\[1\] must be a point \[x, y\], got a list of 3$"),
     ("one_point.json", "[[[0, 0], [1, 0]], [[5, 5]]]", r"walls\[1\] must be a list of at least two \[x, y\] points"),
     ("repeat.json", "[[[0, 0], [1, 0], [1, 0], [2, 0]]]", r"wall 1 repeats point 2 \(1, 0\): a segment of zero length"),
-    ("word.json", '[[[0, 0], [1, "a"]]]', r"walls\[0\]\[1\] must be a number, got 'a'"),
-    ("bool.json", "[[[0, 0], [1, true]]]", r"walls\[0\]\[1\] must be a number, got True"),
+    ("word.json", '[[[0, 0], [1, "a"]]]', r"walls\[0\]\[1\] must be a number, got text$"),
+    ("bool.json", "[[[0, 0], [1, true]]]", r"walls\[0\]\[1\] must be a number, got true$"),
     ("nan.json", "[[[0, 0], [NaN, 1]]]", r"walls\[0\]\[1\] must be finite, got nan"),
     ("unknown.json", '{"walls": [[[0, 0], [1, 0]]], "wall": []}', r"unknown key 'wall'"),
     ("no_walls.json", '{"midline": [[0, 0], [1, 0]]}', r"no 'walls' key"),
@@ -177,7 +177,7 @@ FAULTS = [
     ("start.json", '{"walls": [[[0, 0], [1, 0]]], "start": {"x": 0, "y": 0}}',
      r"start must be an object with exactly x, y and heading_deg"),
     ("start_word.json", '{"walls": [[[0, 0], [1, 0]]], "start": {"x": 0, "y": "up", "heading_deg": 0}}',
-     r"start\.y must be a number, got 'up'"),
+     r"start\.y must be a number, got text$"),
     ("midline.json", '{"walls": [[[0, 0], [1, 0]]], "midline": [[0, 0], [0, 0]]}',
      r"the midline repeats a point \(a segment of zero length\)"),
     ("name.json", '{"name": 5, "walls": [[[0, 0], [1, 0]]]}', r"name must be text"),
@@ -185,14 +185,14 @@ FAULTS = [
     ("blank.json", "\n\n   \n", r"not valid JSON: Expecting value at line 4 column 1"),
     ("empty.txt", "", r"no walls \(rows of 'x y', one polyline per block\)"),
     ("comments.txt", "# nothing but\n# comments\n", r"no walls"),
-    ("one_coord.txt", "# walls\n0 0\n1.0\n", r"line 3: expected 2 numbers 'x y', got '1.0'"),
-    ("three_coords.txt", "0 0\n1 2 3\n", r"line 2: expected 2 numbers 'x y', got '1 2 3'"),
-    ("word.txt", "0 0\n1 a\n", r"line 2: expected 2 numbers 'x y', got '1 a'"),
-    ("inf.txt", "0 0\n1 inf\n", r"line 2: expected 2 numbers 'x y', got '1 inf'"),
+    ("one_coord.txt", "# walls\n0 0\n1.0\n", r"line 3: expected 2 numbers 'x y', got 1 field$"),
+    ("three_coords.txt", "0 0\n1 2 3\n", r"line 2: expected 2 numbers 'x y', got 3 fields$"),
+    ("word.txt", "0 0\n1 a\n", r"line 2: expected 2 numbers 'x y', got something other than a number in field 2$"),
+    ("inf.txt", "0 0\n1 inf\n", r"line 2: expected 2 numbers 'x y', got a number that is not finite in field 2$"),
     ("one_point.txt", "0 0\n1 0\n\n\n5 5\n", r"line 5: a wall needs at least two points, got one"),
     ("repeat.txt", "0 0\n1 0\n\nwall\n3 3\n3 3\n", r"wall 2 repeats point 1 \(3, 3\): a segment of zero length"),
     ("exit3.txt", "0 0\n1 0\n\nexit\n0 0\n1 0\n2 0\n", r"line 5: the exit is one segment of two points"),
-    ("start2.txt", "0 0\n1 0\n\nstart\n0 0\n", r"line 5: expected 3 numbers 'x y heading_deg', got '0 0'"),
+    ("start2.txt", "0 0\n1 0\n\nstart\n0 0\n", r"line 5: expected 3 numbers 'x y heading_deg', got 2 fields$"),
     ("starts.txt", "0 0\n1 0\n\nstart\n0 0 0\n\nstart\n1 1 0\n", r"line 8: give one start row 'x y heading_deg'"),
     ("midlines.txt", "0 0\n1 0\n\nmidline\n0 0\n1 0\n\nmidline\n0 1\n1 1\n", r"line 9: a second midline"),
     ("only_midline.txt", "midline\n0 0\n1 0\n", r"no walls"),
@@ -217,7 +217,7 @@ def test_missing_file_and_no_layout(tmp_path):
     bundled = r" \(nor a bundled layout: bend, corridor, maze\)$"
     with pytest.raises(WallError, match=rf"^walls '{re.escape(str(missing))}': no such file" + bundled):
         load_layout(missing)
-    with pytest.raises(WallError, match=r"^walls '.*': no such file" + bundled):
+    with pytest.raises(WallError, match=r"^walls '.*': not a regular file$"):
         load_layout(tmp_path)       # a folder is no layout file
     assert load_layout("maze").name.startswith("maze")          # a bundled name
     with pytest.raises(WallError, match=r"^walls: no wall layout given"):
@@ -225,7 +225,7 @@ def test_missing_file_and_no_layout(tmp_path):
 
 
 def test_inline_json_faults_name_inline_json():
-    with pytest.raises(WallError, match=r"^walls 'inline JSON': walls\[0\]\[1\] must be a point \[x, y\], got \[1\]$"):
+    with pytest.raises(WallError, match=r"^walls 'inline JSON': walls\[0\]\[1\] must be a point \[x, y\], got a list of 1$"):
         load_layout("[[[0, 0], [1]]]")
     with pytest.raises(WallError, match=r"^walls 'inline JSON': not valid JSON: "):
         load_layout("{walls")
