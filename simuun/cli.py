@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import os
+import shutil
+import signal
 import sys
 import tempfile
 import time
@@ -22,6 +25,7 @@ import numpy as np
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
 from orchestrator.errors import SimulationError, SimuunError
+from orchestrator.interrupt import GRACE, Interrupted, raising
 from orchestrator.master import SimulationInterrupted, simulate
 from orchestrator.results import write_results
 from orchestrator.settings import ALGORITHMS, ON_DIVERGENCE, MasterSettings
@@ -31,7 +35,7 @@ from orchestrator.system import System
 from .build import build_swimmer_fmus
 from .centering import Centering, layout_of
 from .figures import animate_body, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
-from .metrics import centering_metrics, summary
+from .metrics import MetricsUnavailable, centering_metrics, summary
 from .roles import Roles
 from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
 
@@ -230,16 +234,44 @@ def _settings(args, stored: dict[str, str]) -> MasterSettings:
     return MasterSettings.from_dict(stored, **{k: getattr(args, k) for k in _MASTER_OPTIONS})
 
 
-def _simulate(system: System, settings: MasterSettings, args) -> tuple[np.ndarray, float]:
-    """Simulate, writing the CSV even when the run stops early."""
-    start = time.perf_counter()
-    progress = not args.no_progress and not args.json and sys.stderr.isatty()
+def _stored_settings(args, stored: dict[str, str]) -> MasterSettings:
+    """The settings of ``simuun run``: those of the system file, then the options; a
+    fault of the file's own settings names the file."""
     try:
-        result = simulate(system, settings, progress=progress)
+        return _settings(args, stored)
+    except SimuunError as exc:
+        try:
+            MasterSettings.from_dict(stored)
+        except SimuunError:
+            raise SimuunError(f"{args.system.name}: {exc}") from None
+        raise
+
+
+def _simulate(system: System, settings: MasterSettings, args,
+              scratch: Path | None = None) -> tuple[np.ndarray, float]:
+    """Simulate, writing the CSV even when the run stops early; FMUs are unpacked into
+    ``scratch`` (a temporary folder of the command's) when given."""
+    start = time.perf_counter()
+
+    def abandon(result: np.ndarray, signum: int) -> None:
+        """An FMU stuck in native code after a signal: keep what there is, then exit."""
+        kept = ""
+        if args.out is not None and len(result):
+            try:
+                kept = f"; results up to then written to {write_results(result, args.out)}"
+            except SimuunError as exc:
+                kept = f"; {exc}"
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+        _say(f"simuun: interrupted by {signal.Signals(signum).name}; a component did not return from its "
+             f"call within {2 * GRACE:g} s, so the run was abandoned{kept}")
+
+    try:
+        result = simulate(system, settings, progress=_progress(args), workdir=scratch, on_hang=abandon)
     except SimulationError as exc:
         if args.out is not None and exc.result is not None and len(exc.result):
             write_results(exc.result, args.out)
-            raise type(exc)(f"{exc} (results up to then written to {args.out})", exc.result) from None
+            exc.args = (f"{exc} (results up to then written to {args.out})",)
         raise
     wall = time.perf_counter() - start
     if args.out is not None:
@@ -247,14 +279,79 @@ def _simulate(system: System, settings: MasterSettings, args) -> tuple[np.ndarra
     return result, wall
 
 
+def _passage_figures(plots: Path) -> dict[str, Path]:
+    """The files of Figs. 15-17 for the prefix ``plots``: ``PREFIX_path.png`` and so on."""
+    return {kind: plots.with_name(f"{plots.name}_{kind}.png") for kind in ("path", "sensors", "control")}
+
+
 def _draw_passage(result: np.ndarray, system: System, roles: Roles, plots: Path) -> dict[str, dict[str, str]]:
     """Figs. 15-17 of a run between walls, as ``PREFIX_path.png`` and so on."""
     layout = layout_of(system.get(f"{roles.sensors}.walls"))
-    drawn = {"path": plot_passage(result, roles, layout, plots.with_name(plots.name + "_path.png")),
-             "sensors": plot_sensor_readings(result, roles, plots.with_name(plots.name + "_sensors.png"))}
+    files = _passage_figures(plots)
+    drawn = {"path": plot_passage(result, roles, layout, files["path"]),
+             "sensors": plot_sensor_readings(result, roles, files["sensors"])}
     if roles.controller is not None:
-        drawn["control"] = plot_control(result, roles, plots.with_name(plots.name + "_control.png"))
+        drawn["control"] = plot_control(result, roles, files["control"])
     return {"figures": {k: str(v) for k, v in drawn.items()}}
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one is not there yet: compare where both would be
+        return a.resolve() == b.resolve()
+
+
+def _progress(args) -> bool:
+    """Whether to show progress: on a terminal, unless --no-progress or --json."""
+    return not getattr(args, "no_progress", False) and not getattr(args, "json", False) and sys.stderr.isatty()
+
+
+def _show_builds() -> None:
+    """Print simuun.build's "building X.fmu" on standard error (a build takes seconds)."""
+    log = logging.getLogger("simuun.build")
+    if not log.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        log.propagate = False
+
+
+def _say(message: str) -> None:
+    """A last word on standard error, which may be gone (SIGHUP: the terminal closed)."""
+    try:
+        print(message, file=sys.stderr, flush=True)
+    except OSError:
+        pass
+
+
+def _check_files(outputs: dict[str, Path | None], inputs: dict[str, Path | None]) -> None:
+    """Refuse, before anything is written, an output that is one of the inputs (writing
+    it would destroy them) or that another output names too (one would replace the other)."""
+    given = [(label, Path(path)) for label, path in outputs.items() if path is not None]
+    for k, (label, path) in enumerate(given):
+        for what, source in inputs.items():
+            if source is not None and _same_file(path, Path(source)):
+                raise SimuunError(f"{label} '{path}' is {what} '{source}': writing it would overwrite that input")
+        for other, earlier in given[:k]:
+            if _same_file(path, earlier):
+                raise SimuunError(f"{label} '{path}' and {other} '{earlier}' are the same file")
+
+
+def _inputs(system: System, **files: Path | None) -> dict[str, Path | None]:
+    """The files a command reads: ``files`` (by label) and the FMU of every component."""
+    fmus = {f"the FMU of component '{name}'": c.fmu for name, c in system.components.items()}
+    return {**files, **fmus}
+
+
+def _judged(result: np.ndarray, system: System) -> tuple[dict[str, object], str | None]:
+    """The figures of a run, or none and why (too short for U, a body that does not
+    undulate): the results stand either way."""
+    try:
+        return summary(result, system), None
+    except MetricsUnavailable as exc:
+        return {}, str(exc)
 
 
 def _lines(figures: dict[str, object]) -> list[str]:
@@ -285,11 +382,12 @@ def _plots_prefix(args) -> Path | None:
     return args.out.with_suffix("") if args.out is not None else None
 
 
-def _report(summary: dict, args, lines: list[str]) -> None:
+def _report(summary: dict, args, lines: list[str], note: str | None = None) -> None:
+    """Print the summary (JSON or lines); ``note`` says why figures are missing."""
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps({**summary, "note": note} if note else summary))
     else:
-        print("\n".join(lines))
+        print("\n".join(lines + ([f"note: {note}"] if note else [])))
 
 
 def _files(args, *names: str) -> str:
@@ -332,13 +430,15 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
 def cmd_swim(args) -> int:
     system = _swimmer(args).system(args.fmu_dir or _cache_dir())
     settings = _settings(args, SWIM_SETTINGS.as_dict())
-    if args.ssp is not None:
-        write_ssp(system, args.ssp, settings)
     if args.out is None:
         args.out = Path("swim.csv")
-    result, wall = _simulate(system, settings, args)
-    figures = summary(result, system)
     args.plot = args.plot or args.out.with_suffix(".png")
+    _check_files({"--out": args.out, "--plot": args.plot, "--ssp": args.ssp, "--animation": args.animation},
+                 _inputs(system, **{"--cpg-config": args.cpg_config}))
+    if args.ssp is not None:
+        write_ssp(system, args.ssp, settings)
+    result, wall = _simulate(system, settings, args)
+    figures, note = _judged(result, system)
     roles = Roles.of(system)
     plot_trajectories(result, roles, args.plot)
     if args.animation is not None:
@@ -349,7 +449,7 @@ def cmd_swim(args) -> int:
     lines = [*_lines(figures), f"simulated {settings.stop_time:g} s in {wall:.2f} s wall time "
                                 f"({settings.stop_time / wall:.1f}x real time)",
              _files(args, "out", "plot", "ssp", "animation")]
-    _report(report, args, lines)
+    _report(report, args, lines, note)
     return 0
 
 
@@ -365,11 +465,16 @@ def cmd_run(args) -> int:
             roles = Roles.of(system)
         except SimuunError as exc:
             raise SimuunError(f"{args.system.name}: {exc}") from None
-        settings = _settings(args, stored)
-        result, wall = _simulate(system, settings, args)
-        figures = {} if roles is None else summary(result, system)
-        plots = _plots_prefix(args)
-        if roles is not None and roles.sensors is not None and plots is not None:
+        settings = _stored_settings(args, stored)
+        plots = _plots_prefix(args) if roles is not None and roles.sensors is not None else None
+        given_set = Path(args.parameter_set) if args.parameter_set else None
+        _check_files({"--out": args.out, **({f"--plots {kind} figure": path
+                                              for kind, path in _passage_figures(plots).items()} if plots else {})},
+                     _inputs(system, **{"the system": args.system,
+                                        "--parameter-set": given_set if given_set and given_set.is_file() else None}))
+        result, wall = _simulate(system, settings, args, scratch=Path(workdir))
+        figures, note = ({}, None) if roles is None else _judged(result, system)
+        if plots is not None:
             figures.update(_draw_passage(result, system, roles, plots))
     report = {"wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,
               "algorithm": settings.algorithm, "rows": int(len(result)), **figures}
@@ -377,7 +482,7 @@ def cmd_run(args) -> int:
         report["csv"] = str(args.out)
     lines = [f"simulated {settings.stop_time:g} s of '{system.name}' ({len(system.components)} components, "
              f"{len(system.connections)} connections) in {wall:.2f} s", *_lines(figures), _files(args, "out")]
-    _report(report, args, lines)
+    _report(report, args, lines, note)
     return 0
 
 
@@ -394,13 +499,18 @@ def cmd_centering(args) -> int:
     setup = Centering(**{k: v for k, v in options.items() if v is not None}).calibrated(fmu_dir)
     system = setup.system(fmu_dir)
     settings = _settings(args, setup.settings().as_dict())
+    if args.out is None and not args.no_run:
+        args.out = Path("centering.csv")
+    figure_files = {} if args.no_run else {f"--plots {kind} figure": path
+                                           for kind, path in _passage_figures(_plots_prefix(args)).items()}
+    walls = Path(args.walls)
+    _check_files({"--out": args.out, "--ssp": args.ssp, **figure_files},
+                 _inputs(system, **{"--walls": walls if walls.is_file() else None}))
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
         if args.no_run:
             print(f"system written to {args.ssp}; run it with: simuun run {args.ssp} --out results/centering.csv")
             return 0
-    if args.out is None:
-        args.out = Path("centering.csv")
     result, wall = _simulate(system, settings, args)
     figures = centering_metrics(result, system).as_dict()
     figures.update(_draw_passage(result, system, Roles.of(system), _plots_prefix(args)))
@@ -414,6 +524,7 @@ def cmd_centering(args) -> int:
 def cmd_graph(args) -> int:
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
         system, _ = read_system(args.system, workdir)
+        _check_files({"--out": args.out}, _inputs(system, **{"the system": args.system}))
         path = draw_system(system, args.out)
     for bus in collapse_buses(system):
         print(bus)
@@ -425,14 +536,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     command = {"build": cmd_build, "swim": cmd_swim, "centering": cmd_centering, "run": cmd_run,
                "graph": cmd_graph}[args.command]
+    if _progress(args):
+        _show_builds()
     try:
-        return command(args)
+        with raising():  # SIGTERM and SIGHUP unwind like Ctrl-C: temporary folders go
+            return command(args)
     except SimulationInterrupted as exc:
-        print(f"simuun: {exc}", file=sys.stderr)
-        return 130
-    except KeyboardInterrupt:
-        print("simuun: interrupted", file=sys.stderr)
-        return 130
+        _say(f"simuun: {exc}")
+        return 128 + exc.signum
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        _say(f"simuun: interrupted by {signal.Signals(signum).name}")
+        return 128 + signum
     except SimuunError as exc:
         print(f"simuun: error: {exc}", file=sys.stderr)
         return 1

@@ -68,38 +68,72 @@ def middle_links(n_links: int) -> list[int]:
     return [(n_links + 1) // 2] if n_links % 2 else [n_links // 2, n_links // 2 + 1]
 
 
+class MetricsUnavailable(SimuunError):
+    """The run cannot be judged: too short for U, or a body that does not undulate.
+    The results stand; only the figures cannot be computed from them."""
+
+
+# Joint angles that vary by less than this (rad) over the last half of a run: no wave.
+STILL = 1e-6
+
+
+def _time_weights(t: NDArray) -> NDArray:
+    """Trapezoidal quadrature weights of the samples at ``t``: sums over them are then
+    integrals over time, whatever the grid (adaptive steps give non-uniform ones)."""
+    dt = np.diff(t)
+    w = np.zeros_like(t)
+    w[:-1] += dt / 2
+    w[1:] += dt / 2
+    return w
+
+
+def _sinusoids(t: NDArray, signals: NDArray, f: float) -> tuple[NDArray, float]:
+    """The least-squares fit, in the time-weighted norm, of ``a cos + b sin + c`` at the
+    frequency ``f`` (Hz) to each column of ``signals``: the complex amplitudes ``a - i b``
+    (the phase of each column, up to a common offset) and the residual."""
+    tc = t - t.mean()
+    basis = np.column_stack((np.cos(2 * np.pi * f * tc), np.sin(2 * np.pi * f * tc), np.ones_like(tc)))
+    root = np.sqrt(_time_weights(t))[:, None]
+    coef, *_ = np.linalg.lstsq(basis * root, signals * root, rcond=None)
+    residual = float((((signals - basis @ coef) * root) ** 2).sum())
+    return coef[0] - 1j * coef[1], residual
+
+
 def dominant_frequency(t: NDArray, signals: NDArray) -> float:
     """Frequency (Hz) of the strongest oscillation common to the columns of ``signals``.
 
     The peak of the windowed power spectrum locates it to a frequency bin; a least-squares
     fit of one sinusoid per column then refines it within the neighbouring bins, which is
-    exact for a pure sinusoid however few periods the record holds.
+    exact for a pure sinusoid however few periods the record holds. When the peak is the
+    lowest bin (a record of little more than a period, or less), the fit searches every
+    frequency below it too, on a grid before refining.
     """
     if len(t) < 8:
-        raise SimuunError("estimating the wave frequency needs at least 8 samples")
+        raise MetricsUnavailable("estimating the wave frequency needs at least 8 samples")
     # the spectrum wants a uniform grid (adaptive steps give others); the fit does not
     grid = np.linspace(t[0], t[-1], len(t))
     x = np.column_stack([np.interp(grid, t, a) for a in signals.T])
     x -= x.mean(axis=0)
     power = (np.abs(np.fft.rfft(x * np.hanning(len(t))[:, None], axis=0)) ** 2).sum(axis=1)
     bin_width = 1.0 / (len(t) * (grid[1] - grid[0]))
-    peak = (int(np.argmax(power[1:])) + 1) * bin_width
-    tc = t - t.mean()
+    peak_bin = int(np.argmax(power[1:])) + 1
+    peak = peak_bin * bin_width
 
     def misfit(f: float) -> float:
-        basis = np.column_stack((np.cos(2 * np.pi * f * tc), np.sin(2 * np.pi * f * tc), np.ones_like(tc)))
-        coef, *_ = np.linalg.lstsq(basis, signals, rcond=None)
-        return float(((signals - basis @ coef) ** 2).sum())
+        return _sinusoids(t, signals, f)[1]
 
-    best = minimize_scalar(misfit, bounds=(max(peak - bin_width, 0.5 * bin_width), peak + bin_width),
-                           method="bounded", options={"xatol": 1e-12})
+    low, high = max(peak - bin_width, 0.5 * bin_width), peak + bin_width
+    if peak_bin == 1:
+        candidates = np.geomspace(0.02 * bin_width, high, 200)
+        k = int(np.argmin([misfit(f) for f in candidates]))
+        low, high = candidates[max(k - 1, 0)], candidates[min(k + 1, len(candidates) - 1)]
+    best = minimize_scalar(misfit, bounds=(low, high), method="bounded", options={"xatol": 1e-12})
     return float(best.x)
 
 
 def _phase_lag(t: NDArray, angles: NDArray, frequency: float) -> float:
     """Mean phase advance from joint i to joint i+1 at the wave frequency."""
-    basis = np.exp(-2j * np.pi * frequency * t)
-    c = (angles - angles.mean(axis=0)).T @ basis
+    c, _ = _sinusoids(t, angles, frequency)
     return float(np.angle(np.sum(c[1:] * np.conj(c[:-1]))))
 
 
@@ -109,22 +143,42 @@ def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, join
 
     ``centre`` (T, 2) and ``heading`` (T,) are the middle link's centre and heading (for
     even N the mean of the two middle links'), ``joint_angles`` (T, N-1); ``frequency``
-    (Hz) is estimated from the joint angles when not given.
+    (Hz) is estimated from the joint angles when not given. Averages are over time (the
+    samples weighted by the intervals they stand for), so a non-uniform grid does not
+    bias them.
+
+    Raises
+    ------
+    MetricsUnavailable
+        When the joint angles do not oscillate (no wave: no frequency, no U), or when the
+        last half of the run holds no whole wave period; the message gives the duration
+        the run needs.
     """
     t, centre = np.asarray(t, dtype=float), np.asarray(centre, dtype=float)
     heading, angles = np.asarray(heading, dtype=float), np.asarray(joint_angles, dtype=float)
     half = t >= t[0] + 0.5 * (t[-1] - t[0])
-    f = dominant_frequency(t[half], angles[half]) if frequency is None else float(frequency)
+    if frequency is None:
+        if np.ptp(angles[half], axis=0).max(initial=0.0) < STILL:
+            raise MetricsUnavailable("the body does not undulate: its joint angles stay constant over the "
+                                     "last half of the run, so it has no wave, no frequency and no U")
+        f = dominant_frequency(t[half], angles[half])
+    else:
+        f = float(frequency)
     if not f > 0:
-        raise SimuunError("the body does not undulate: no wave frequency")
+        raise MetricsUnavailable("the body does not undulate: no wave frequency")
     periods = int(np.floor(0.5 * (t[-1] - t[0]) * f + 1e-9))
     if periods < 1:
-        raise SimuunError(f"the run is too short: it needs at least two wave periods ({2 / f:g} s)")
+        if frequency is None:  # the whole record tells the frequency better than its half
+            f = dominant_frequency(t, angles)
+        raise MetricsUnavailable(f"the run is too short for U, which needs a whole wave period in the last "
+                                 f"half of the run: at the {f:.3g} Hz of the joints, a run of at least "
+                                 f"{2 / f:.3g} s (this one is {t[-1] - t[0]:.3g} s)")
     t1 = t[-1]
     t0 = t1 - periods / f
     d = np.array([np.interp(t1, t, centre[:, k]) - np.interp(t0, t, centre[:, k]) for k in (0, 1)])
     window = t >= t0 - 1e-12
-    axis = np.array([np.cos(heading[window]).mean(), np.sin(heading[window]).mean()])
+    weights = _time_weights(t[window])
+    axis = np.array([np.cos(heading[window]) @ weights, np.sin(heading[window]) @ weights])
     lag = _phase_lag(t[window], angles[window], f)
     towards_head = 1.0 if d @ axis >= 0 else -1.0
     wave_towards_head = 1.0 if lag >= 0 else -1.0
