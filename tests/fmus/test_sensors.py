@@ -377,7 +377,7 @@ def test_sensors_fmu_noise_is_seeded(sensors_fmu, tmp_path):
 
 
 @pytest.mark.parametrize("walls,fault", [
-    ("[[[0, 0], [1]]]", r"walls 'inline JSON': walls\[0\]\[1\] must be a point \[x, y\], got \[1\]"),
+    ("[[[0, 0], [1]]]", r"walls 'inline JSON': walls\[0\]\[1\] must be a point \[x, y\], got a list of 1$"),
     ("no_such_layout.json", r"walls 'no_such_layout.json': no such file"),
     ("", r"walls: no wall layout given"),
 ])
