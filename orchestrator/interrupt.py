@@ -23,13 +23,13 @@ interpreter's C-level handler writes to even while the main thread is stuck.
 from __future__ import annotations
 
 import _thread
+import contextlib
 import os
 import signal
 import socket
 import sys
 import threading
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 GRACE = 2.0  # seconds a step may go on after a signal before the watchdog steps in
@@ -42,17 +42,12 @@ class Interrupted(KeyboardInterrupt):
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
 
-    @property
-    def exit_code(self) -> int:
-        """The shell's code for a process ended by the signal: 128 + its number."""
-        return 128 + self.signum
-
 
 def _raise(signum: int, frame) -> None:
     raise Interrupted(signum)
 
 
-@contextmanager
+@contextlib.contextmanager
 def raising() -> Iterator[None]:
     """Within the block, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`."""
     if threading.current_thread() is not threading.main_thread():
@@ -70,7 +65,7 @@ class StepGuard:
     """Signals noted during a run and acted on between steps (see the module).
 
     ``on_hang(signum)`` is called from the watchdog thread when an FMU call has not
-    returned ``2 grace`` seconds after a signal; the process then exits.
+    returned ``2 * grace`` seconds after a signal; the process then exits.
     """
 
     def __init__(self, on_hang: Callable[[int], None] | None = None, grace: float = GRACE):
@@ -79,7 +74,7 @@ class StepGuard:
         self._stopping = False  # Interrupted was raised: the run is on its way out
         self._ended = threading.Event()
 
-    @contextmanager
+    @contextlib.contextmanager
     def deferred(self) -> Iterator[StepGuard]:
         if threading.current_thread() is not threading.main_thread():
             yield self
@@ -95,7 +90,8 @@ class StepGuard:
         finally:
             self._ended.set()
             signal.set_wakeup_fd(previous_fd)
-            writer.send(b"\0")  # wakes the watchdog, which then sees the run has ended
+            with contextlib.suppress(BlockingIOError):  # full of signals: it is awake anyway
+                writer.send(b"\0")  # wakes the watchdog, which then sees the run has ended
             watchdog.join()
             reader.close()
             writer.close()

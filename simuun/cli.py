@@ -78,8 +78,9 @@ def _add_run_options(p: argparse.ArgumentParser, defaults: MasterSettings | None
     g.add_argument("--extrapolation", choices=tuple(EXTRAPOLATIONS),
                    help=f"predicted inputs are held at the step mean of this extrapolation ({default('extrapolation')})")
     g.add_argument("--predict", metavar="PATTERNS",
-                   help="space-separated component.variable patterns of the inputs that extrapolation, "
-                        f"iteration and step control act on ({default('predict')})")
+                   help="space-separated component.variable patterns (*, ? and [*] allowed; each must match a "
+                        "connected input) of the inputs that extrapolation, iteration and step control act on "
+                        f"({default('predict')})")
     g.add_argument("--iterations", type=_integer, metavar="N",
                    help=f"strong coupling: repeat each step up to N times until converged ({default('iterations')})")
     g.add_argument("--coupling-tolerance", type=_number, metavar="TOL",
@@ -284,6 +285,11 @@ def _passage_figures(plots: Path) -> dict[str, Path]:
     return {kind: plots.with_name(f"{plots.name}_{kind}.png") for kind in ("path", "sensors", "control")}
 
 
+def _figure_files(plots: Path | None) -> dict[str, Path]:
+    """The passage figures as outputs to check, by label (none without a prefix)."""
+    return {} if plots is None else {f"--plots {kind} figure": path for kind, path in _passage_figures(plots).items()}
+
+
 def _draw_passage(result: np.ndarray, system: System, roles: Roles, plots: Path) -> dict[str, dict[str, str]]:
     """Figs. 15-17 of a run between walls, as ``PREFIX_path.png`` and so on."""
     layout = layout_of(system.get(f"{roles.sensors}.walls"))
@@ -296,6 +302,7 @@ def _draw_passage(result: np.ndarray, system: System, roles: Roles, plots: Path)
 
 
 def _same_file(a: Path, b: Path) -> bool:
+    """Whether ``a`` and ``b`` name one file, through links too."""
     try:
         return os.path.samefile(a, b)
     except OSError:  # one is not there yet: compare where both would be
@@ -467,11 +474,10 @@ def cmd_run(args) -> int:
             raise SimuunError(f"{args.system.name}: {exc}") from None
         settings = _stored_settings(args, stored)
         plots = _plots_prefix(args) if roles is not None and roles.sensors is not None else None
-        given_set = Path(args.parameter_set) if args.parameter_set else None
-        _check_files({"--out": args.out, **({f"--plots {kind} figure": path
-                                              for kind, path in _passage_figures(plots).items()} if plots else {})},
+        parameter_file = Path(args.parameter_set or "")
+        _check_files({"--out": args.out, **_figure_files(plots)},
                      _inputs(system, **{"the system": args.system,
-                                        "--parameter-set": given_set if given_set and given_set.is_file() else None}))
+                                        "--parameter-set": parameter_file if parameter_file.is_file() else None}))
         result, wall = _simulate(system, settings, args, scratch=Path(workdir))
         figures, note = ({}, None) if roles is None else _judged(result, system)
         if plots is not None:
@@ -501,10 +507,8 @@ def cmd_centering(args) -> int:
     settings = _settings(args, setup.settings().as_dict())
     if args.out is None and not args.no_run:
         args.out = Path("centering.csv")
-    figure_files = {} if args.no_run else {f"--plots {kind} figure": path
-                                           for kind, path in _passage_figures(_plots_prefix(args)).items()}
     walls = Path(args.walls)
-    _check_files({"--out": args.out, "--ssp": args.ssp, **figure_files},
+    _check_files({"--out": args.out, "--ssp": args.ssp, **_figure_files(None if args.no_run else _plots_prefix(args))},
                  _inputs(system, **{"--walls": walls if walls.is_file() else None}))
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
