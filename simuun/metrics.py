@@ -170,9 +170,9 @@ def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, join
     if periods < 1:
         if frequency is None:  # the whole record tells the frequency better than its half
             f = dominant_frequency(t, angles)
-        raise MetricsUnavailable(f"the run is too short for U, which needs a whole wave period in the last "
-                                 f"half of the run: at the {f:.3g} Hz of the joints, a run of at least "
-                                 f"{2 / f:.3g} s (this one is {t[-1] - t[0]:.3g} s)")
+        raise MetricsUnavailable(f"the run is too short for U, which averages whole wave periods over the "
+                                 f"last half of the run: it needs two wave periods, at the {f:.3g} Hz of the "
+                                 f"joints at least {2 / f:.3g} s (this one is {t[-1] - t[0]:.3g} s)")
     t1 = t[-1]
     t0 = t1 - periods / f
     d = np.array([np.interp(t1, t, centre[:, k]) - np.interp(t0, t, centre[:, k]) for k in (0, 1)])

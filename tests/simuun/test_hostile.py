@@ -495,8 +495,9 @@ def test_8_a_run_too_short_for_U_keeps_its_results_with_a_note_and_exits_0(sandb
                                                                            stop_time, needs):
     proc = sandbox.main("swim", "--stop-time", stop_time, "--fmu-dir", str(fmu_dir))
     assert proc.returncode == 0 and proc.stderr == ""
-    assert proc.stdout.splitlines()[-1] == ("note: the run is too short for U, which needs a whole wave period "
-                                            f"in the last half of the run: at the 1 Hz of the joints, a run of {needs}")
+    assert proc.stdout.splitlines()[-1] == ("note: the run is too short for U, which averages whole wave periods "
+                                            "over the last half of the run: it needs two wave periods, at the 1 Hz "
+                                            f"of the joints {needs}")
     assert "U     =" not in proc.stdout
     assert read_csv(sandbox.work / "swim.csv")["time"][-1] == pytest.approx(float(stop_time))
     assert (sandbox.work / "swim.png").exists()
