@@ -5,8 +5,13 @@ hundred variables, so that dominates a communication step. Here every Real lives
 one numpy vector indexed by value reference, so ``fmi2GetReal`` and ``fmi2SetReal`` are
 single fancy-indexing operations. Subclasses declare their variables with
 :meth:`ArraySlave.declare`, each output with the inputs it depends on directly (its
-``<ModelStructure>`` entry), read inputs and parameters by name and write outputs through
-:meth:`ArraySlave.publish`.
+``<ModelStructure>`` entry) and each Real with its unit (:data:`fmus.units.UNITS`), read
+inputs and parameters by name and write outputs through :meth:`ArraySlave.publish`.
+
+An instance starts from the start values of its FMU's own ``modelDescription.xml``
+(FMI 2.0: a variable's start is its value after ``fmi2Instantiate``), which are the
+declared ones unless a tool rewrote them, as ``orchestrator.ssp.write_ssp`` does in the
+FMU copies it stores, so that a tool applying no parameter bindings runs the stored values.
 
 The whole internal state (every Real plus what :meth:`save_state` returns) is saved
 and restored by ``fmi2GetFMUstate``/``fmi2SetFMUstate``, not just the registered
@@ -17,14 +22,27 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
+from xml.etree import ElementTree
 
 import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 from .integrate import StepIntegrator
+from .units import UNITS
 from .workarounds import guard_interpreter_exit
+
+
+def _parse_start(kind: type, text: str) -> float | bool | int | str:
+    """A start attribute's text as a value of the Python type ``kind`` (XML Schema forms)."""
+    if kind is bool:
+        if text not in ("true", "false", "1", "0"):
+            raise ValueError(text)
+        return text in ("true", "1")
+    return kind(text)
+
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output}
@@ -48,10 +66,12 @@ class ArraySlave(Fmi2Slave):
         self._is_real: list[bool] = []
         self._causality: dict[str, str] = {}
         self._dependencies: dict[str, list[str]] = {}  # each output's direct inputs
+        self._units: dict[str, str] = {}                # each Real's unit
         self.other: dict[int, Any] = {}  # non-Real values by value reference
         self.declare_variables()
         self.real = np.array([v if isinstance(v, float) else 0.0 for v in self._starts])
         self._not_real = {vr for vr, real in enumerate(self._is_real) if not real}
+        self._start_from_model_description()
         self.time = 0.0
         self.started = False
         self.failure: str | None = None
@@ -59,13 +79,18 @@ class ArraySlave(Fmi2Slave):
 
     # -- declaration -------------------------------------------------------------
     def declare(self, name: str, causality: str, start: float | bool | int | str = 0.0,
-                description: str = "", tunable: bool = False, depends_on: Sequence[str] = ()) -> int:
+                description: str = "", tunable: bool = False, depends_on: Sequence[str] = (),
+                unit: str | None = None) -> int:
         """Register one scalar; the Python type of ``start`` sets the FMI type.
 
         ``depends_on`` names, for an output, the inputs it is direct feedthrough of; an
         output that names none is a function of the state alone. They must be declared
-        already, so a mistake stops the build (which instantiates the class).
+        already, so a mistake stops the build (which instantiates the class). ``unit``
+        (Reals only) is one of :data:`fmus.units.UNITS`, ``"1"`` when dimensionless.
         """
+        if unit is not None and (not isinstance(start, float) or unit not in UNITS):
+            raise ValueError(f"{name}: unit {unit!r} " + ("is not one of " + ", ".join(UNITS) if isinstance(start, float)
+                                                          else "given to a variable that is not Real"))
         if depends_on and causality != "output":
             raise ValueError(f"{name}: only outputs depend on inputs (causality {causality!r})")
         unknown = [dep for dep in depends_on if self._causality.get(dep) != "input"]
@@ -96,6 +121,8 @@ class ArraySlave(Fmi2Slave):
         self._causality[name] = causality
         if causality == "output":
             self._dependencies[name] = list(depends_on)
+        if unit is not None:
+            self._units[name] = unit
         return vr
 
     def declare_variables(self) -> None:
@@ -105,9 +132,9 @@ class ArraySlave(Fmi2Slave):
         """Parameters choosing how a communication step is integrated (see :meth:`integrator`)."""
         d = self.declare
         d("integrator", "parameter", "dopri5", "dopri5 (adaptive Dormand-Prince, as ode45) or rk4 (fixed step)")
-        d("rtol", "parameter", rtol, "dopri5 relative tolerance")
-        d("atol", "parameter", atol, "dopri5 absolute tolerance")
-        d("fixed_step", "parameter", fixed_step, "rk4 step (s); a communication step is split evenly")
+        d("rtol", "parameter", rtol, "dopri5 relative tolerance", unit="1")
+        d("atol", "parameter", atol, "dopri5 absolute tolerance (in the units of each state)", unit="1")
+        d("fixed_step", "parameter", fixed_step, "rk4 step (s); a communication step is split evenly", unit="s")
 
     def integrator(self) -> StepIntegrator:
         """The integrator the parameters declared by :meth:`declare_integrator` ask for."""
@@ -128,6 +155,42 @@ class ArraySlave(Fmi2Slave):
     def output_dependencies(self) -> dict[str, list[str]]:
         """The inputs each output depends on directly, as declared with it."""
         return {name: list(deps) for name, deps in self._dependencies.items()}
+
+    def units(self) -> dict[str, str]:
+        """The unit of each Real variable declared with one."""
+        return dict(self._units)
+
+    def _start_from_model_description(self) -> None:
+        """Take the start values of parameters and inputs from the FMU's modelDescription.xml.
+
+        At build time there is no FMU around the class yet (no resources): the declared
+        starts stand. A start the XML gives in a form the variable's type cannot take
+        is left at the declared value; the FMU's own file is trusted as far as that.
+        """
+        if not self.resources:
+            return
+        path = Path(self.resources).parent / "modelDescription.xml"
+        try:
+            variables = ElementTree.parse(path).getroot().find("ModelVariables")
+        except (OSError, ElementTree.ParseError):
+            return
+        for element in () if variables is None else variables:
+            name = element.get("name")
+            vr = self._vr.get(name)
+            if vr is None or self._causality[name] == "output" or len(element) != 1:
+                continue
+            text = element[0].get("start")
+            if text is None:
+                continue
+            declared = self._starts[vr]
+            try:
+                value = _parse_start(type(declared), text)
+            except ValueError:
+                continue
+            if self._is_real[vr]:
+                self.real[vr] = value
+            else:
+                self.other[vr] = value
 
     # -- the FMI calls -----------------------------------------------------------
     def _set_real_one(self, vr: int, value: float) -> None:

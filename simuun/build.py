@@ -8,9 +8,12 @@ named after a hash of its content, and the FMU's script a module named after the
 and that hash. FMUs whose code differs (kinds of one folder among them, by their
 adapters) therefore never share a module name: they load into one Python process side
 by side, none importing another's modules from an extraction folder that may be gone
-by then; and no FMU needs simuun installed. pythonfmu writes no output dependencies, so
-the builder rewrites ``<ModelStructure>`` from those each adapter declares with its
-outputs.
+by then; and no FMU needs simuun installed. pythonfmu writes no output dependencies and
+no units, so the builder rewrites ``<ModelStructure>`` from the dependencies each adapter
+declares with its outputs, gives each Real the unit declared with it (FMI 2.0
+``<UnitDefinitions>`` from :data:`fmus.units.UNITS`), and records that the FMU takes its
+start values from its own model description (:mod:`orchestrator.starts`), which lets a
+written ``.ssp`` carry a system's values inside its FMU copies.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import sys
 import tempfile
 import textwrap
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,12 +35,14 @@ from pythonfmu import FmuBuilder
 
 import fmus
 
+from fmus.units import UNITS
 from fmus.workarounds import LOADER_FIX
+from orchestrator import starts
 from orchestrator.files import write_atomically
 
 PACKAGE_ROOT = Path(fmus.__file__).resolve().parent
 # modules every FMU carries beside its subsystem's folder
-_COMMON = ("__init__.py", "slave.py", "integrate.py", "workarounds.py")
+_COMMON = ("__init__.py", "slave.py", "integrate.py", "units.py", "workarounds.py")
 # the subsystem folder of each kind; the kind's adapter there follows from its name
 _FOLDERS = {
     "body_chain": "body_chain",
@@ -47,6 +52,7 @@ _FOLDERS = {
     "sensors": "sensors",
     "centering": "cpg",
 }
+KINDS = tuple(_FOLDERS)
 _ADAPTER = "_slave"           # module <kind>_slave holds the kind's adapter, class <Kind>Slave
 # kinds whose variables also depend on a sensor array (FmuSpec.sensors)
 _SENSOR_KINDS = ("sensors", "centering")
@@ -141,6 +147,30 @@ def _script(spec: FmuSpec, package: str) -> str:
     )
 
 
+def _units(root: ET.Element, units: dict[str, str]) -> None:
+    """Give each Real its unit and define the units used in ``<UnitDefinitions>``."""
+    for variable in root.find("ModelVariables"):
+        unit = units.get(variable.get("name"))
+        real = variable.find("Real")
+        if unit is not None and real is not None:
+            real.set("unit", unit)
+    used = sorted(set(units.values()), key=list(UNITS).index)
+    if used:   # FMI 2.0 wants it right after the ModelExchange/CoSimulation elements
+        definitions = ET.Element("UnitDefinitions")
+        for name in used:
+            ET.SubElement(ET.SubElement(definitions, "Unit", name=name), "BaseUnit",
+                          {base: str(exponent) for base, exponent in UNITS[name].items()})
+        root.insert(list(root).index(root.find("CoSimulation")) + 1, definitions)
+
+
+def _reads_own_start_values(root: ET.Element) -> None:
+    """Declare (``<VendorAnnotations>``, just before the variables) that the FMU takes its
+    start values from this file, as :class:`fmus.slave.ArraySlave` does."""
+    vendor = ET.Element("VendorAnnotations")
+    ET.SubElement(ET.SubElement(vendor, "Tool", name=starts.TOOL), starts.ELEMENT, source=starts.SOURCE)
+    root.insert(list(root).index(root.find("ModelVariables")), vendor)
+
+
 def _model_structure(root: ET.Element, dependencies: dict[str, list[str]]) -> None:
     """Replace ``<ModelStructure>`` with the outputs and their true dependencies."""
     variables = root.find("ModelVariables")
@@ -157,7 +187,6 @@ def _model_structure(root: ET.Element, dependencies: dict[str, list[str]]) -> No
         deps = " ".join(str(i) for i in sorted(index[d] for d in dependencies.get(name, [])))
         ET.SubElement(node, "Unknown", index=str(index[name]), dependencies=deps)
         ET.SubElement(initial, "Unknown", index=str(index[name]))
-    ET.indent(root)
 
 
 @contextmanager
@@ -208,9 +237,10 @@ def build_fmu(spec: FmuSpec, dest: str | Path) -> Path:
         with _building(spec.model_identifier, module, package):
             built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=[tmp / package],
                                          canGetAndSetFMUstate=True)
-            model_class = getattr(sys.modules[module], spec.model_identifier)
-            dependencies = model_class(instance_name="dependencies").output_dependencies()
-        _rewrite(built, target, dependencies)
+            model = getattr(sys.modules[module], spec.model_identifier)(instance_name="interface")
+            dependencies, units = model.output_dependencies(), model.units()
+        _rewrite(built, target, lambda root: _model_structure(root, dependencies),
+                 lambda root: _units(root, units), _reads_own_start_values)
     return target
 
 
@@ -248,16 +278,18 @@ def _built_module(fmu: Path) -> str | None:
 def set_output_dependencies(fmu: str | Path, dependencies: dict[str, list[str]]) -> Path:
     """Rewrite an FMU's ``<ModelStructure>`` in place with these output dependencies."""
     fmu = Path(fmu)
-    _rewrite(fmu, fmu, dependencies)
+    _rewrite(fmu, fmu, lambda root: _model_structure(root, dependencies))
     return fmu
 
 
-def _rewrite(built: Path, target: Path, dependencies: dict[str, list[str]]) -> None:
+def _rewrite(built: Path, target: Path, *edits: Callable[[ET.Element], None]) -> None:
     """Write the FMU ``built`` to ``target`` (atomically: builds may run side by side)
-    with ``<ModelStructure>`` from ``dependencies`` and without compiled bytecode."""
+    with its model description changed by each of ``edits`` and without compiled bytecode."""
     with zipfile.ZipFile(built) as src:
         root = ET.fromstring(src.read("modelDescription.xml"))
-        _model_structure(root, dependencies)
+        for edit in edits:
+            edit(root)
+        ET.indent(root)
 
         def write(path: Path) -> None:
             with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as out:
@@ -268,6 +300,27 @@ def _rewrite(built: Path, target: Path, dependencies: dict[str, list[str]]) -> N
                         out.writestr(item, src.read(item.filename))
 
         write_atomically(target, write)
+
+
+def build_fmus(n_links: int, dest: str | Path, kinds: Sequence[str] = KINDS,
+               actuations: Sequence[str] = ACTUATIONS, sensors: tuple[int, ...] = (1, 1)) -> dict[FmuSpec, Path]:
+    """Build every FMU of ``kinds`` for ``n_links`` into the folder ``dest``: the body
+    chain once per actuation of ``actuations``, the sensors and the centering controller
+    for the sensor pairs on the links ``sensors`` (the report's: two pairs on the head).
+
+    Raises :class:`BuildError` naming an unknown kind or actuation, a bad sensor array or
+    a failed build.
+    """
+    unknown = [kind for kind in kinds if kind not in _FOLDERS]
+    if unknown:
+        raise BuildError(f"unknown FMU kind {unknown[0]!r}; choose from {', '.join(KINDS)}")
+    specs = []
+    for kind in dict.fromkeys(kinds):
+        if kind == "body_chain":
+            specs += [FmuSpec(kind, n_links, actuation) for actuation in dict.fromkeys(actuations)]
+        else:
+            specs.append(FmuSpec(kind, n_links, sensors=tuple(sensors) if kind in _SENSOR_KINDS else ()))
+    return {spec: build_fmu(spec, dest) for spec in specs}
 
 
 def build_swimmer_fmus(n_links: int, dest: str | Path, actuation: str = "prescribed") -> dict[str, Path]:

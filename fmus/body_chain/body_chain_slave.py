@@ -19,9 +19,13 @@ from typing import Any
 import numpy as np
 
 from ..slave import ArraySlave
+from ..units import LINK_UNITS
 from .dynamics import Chain, LinkShape, link_inertia
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
+_LINK_OUTPUT_MEANING = {"x": "link centre x", "y": "link centre y", "theta": "link heading, the angle of its axis e_i",
+                        "vx": "link centre velocity x", "vy": "link centre velocity y",
+                        "omega": "link angular velocity"}
 LINK_RATES = ("vx", "vy", "omega")
 LINK_INPUTS = ("fx", "fy", "torque")
 
@@ -35,27 +39,30 @@ class BodyChainSlave(ArraySlave):
         n = self.n_links
         d = self.declare
         for i in range(1, n + 1):
-            d(f"link[{i}].mass", "parameter", 0.1, "link mass (kg)")
-            d(f"link[{i}].length", "parameter", 0.1, "link length (m)")
-            d(f"link[{i}].width", "parameter", 0.0, "link width or diameter (m); 0 gives a thin rod")
+            d(f"link[{i}].mass", "parameter", 0.1, "link mass (kg)", unit="kg")
+            d(f"link[{i}].length", "parameter", 0.1, "link length (m)", unit="m")
+            d(f"link[{i}].width", "parameter", 0.0, "link width or diameter (m); 0 gives a thin rod", unit="m")
             d(f"link[{i}].shape", "parameter", "cylinder", "cylinder or rectangle (sets the inertia)")
-        d("x0", "parameter", 0.0, "initial centre of mass x (m)")
-        d("y0", "parameter", 0.0, "initial centre of mass y (m)")
-        d("heading0", "parameter", 0.0, "initial heading of link 1 (rad)")
+        d("x0", "parameter", 0.0, "initial centre of mass x (m)", unit="m")
+        d("y0", "parameter", 0.0, "initial centre of mass y (m)", unit="m")
+        d("heading0", "parameter", 0.0, "initial heading of link 1 (rad)", unit="rad")
         if self.actuation == "torque":
             for i in range(1, n):
-                d(f"joint[{i}].angle0", "parameter", 0.0, "initial joint angle (rad)")
+                d(f"joint[{i}].angle0", "parameter", 0.0, "initial joint angle (rad)", unit="rad")
         self.declare_integrator(rtol=1e-6, atol=1e-9, fixed_step=0.01)
         for i in range(1, n + 1):
             for q in LINK_INPUTS:
-                d(f"link[{i}].{q}", "input", 0.0, f"external {q} on the link centre (N, N m, world frame)")
+                d(f"link[{i}].{q}", "input", 0.0, f"external {q} on the link centre (N, N m, world frame)",
+                  unit=LINK_UNITS[q])
         for i in range(1, n):
             if self.actuation == "prescribed":
-                d(f"joint[{i}].angle_ref", "input", 0.0, "prescribed joint angle (rad)")
-                d(f"joint[{i}].rate_ref", "input", 0.0, "prescribed joint rate (rad/s)")
-                d(f"joint[{i}].acceleration_ref", "input", 0.0, "prescribed joint acceleration (rad/s2)")
+                d(f"joint[{i}].angle_ref", "input", 0.0, "prescribed joint angle (rad)", unit="rad")
+                d(f"joint[{i}].rate_ref", "input", 0.0, "prescribed joint rate (rad/s)", unit="rad/s")
+                d(f"joint[{i}].acceleration_ref", "input", 0.0, "prescribed joint acceleration (rad/s2)",
+                  unit="rad/s2")
             else:
-                d(f"joint[{i}].torque", "input", 0.0, "joint torque on link i+1, reaction on link i (N m)")
+                d(f"joint[{i}].torque", "input", 0.0, "joint torque on link i+1, reaction on link i (N m)",
+                  unit="N.m")
         # Prescribed motion: the poses follow the joint angles, the velocities also their
         # rates (a snapshot of the chain), and the loads act only through the state.
         # Driven by torques, every output is state: no references, no feedthrough.
@@ -66,19 +73,20 @@ class BodyChainSlave(ArraySlave):
             rates = [f"joint[{i}].rate_ref" for i in range(1, n)]
         for i in range(1, n + 1):
             for q in LINK_OUTPUTS:
-                d(f"link[{i}].{q}", "output", 0.0, f"link centre {q}",
+                d(f"link[{i}].{q}", "output", 0.0, f"{_LINK_OUTPUT_MEANING[q]} (world frame)", unit=LINK_UNITS[q],
                   depends_on=angles + rates if q in LINK_RATES else angles)
         for i in range(1, n):   # a joint's angle and rate follow its own references
-            d(f"joint[{i}].angle", "output", 0.0, "joint angle theta_{i+1} - theta_i (rad)",
+            d(f"joint[{i}].angle", "output", 0.0, "joint angle theta_{i+1} - theta_i (rad)", unit="rad",
               depends_on=angles[i - 1:i])
-            d(f"joint[{i}].rate", "output", 0.0, "joint rate (rad/s)", depends_on=rates[i - 1:i])
+            d(f"joint[{i}].rate", "output", 0.0, "joint rate (rad/s)", unit="rad/s", depends_on=rates[i - 1:i])
             if self.actuation == "prescribed":
-                d(f"joint[{i}].torque", "output", 0.0, "actuation torque realising the motion (N m)",
+                d(f"joint[{i}].torque", "output", 0.0, "actuation torque realising the motion (N m)", unit="N.m",
                   depends_on=self.inputs())
         for q in ("x", "y", "vx", "vy"):
-            d(f"com.{q}", "output", 0.0, f"centre of mass {q}")
-        d("kinetic_energy", "output", 0.0, "kinetic energy (J)", depends_on=angles + rates)
-        d("angular_momentum", "output", 0.0, "angular momentum about the centre of mass (kg m2/s)")
+            d(f"com.{q}", "output", 0.0, f"centre of mass {q}", unit=LINK_UNITS[q])
+        d("kinetic_energy", "output", 0.0, "kinetic energy (J)", unit="J", depends_on=angles + rates)
+        d("angular_momentum", "output", 0.0, "angular momentum about the centre of mass (kg m2/s)",
+          unit="kg.m2/s")
         self._index()
 
     def _index(self) -> None:

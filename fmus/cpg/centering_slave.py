@@ -35,27 +35,30 @@ class CenteringSlave(ArraySlave):
     def declare_variables(self) -> None:
         d = self.declare
         pairs = range(1, len(self.sensor_links) + 1)
-        d("k", "parameter", 0.029, "eq. 4 gain k (m): I_L = drive - k S, I_R = drive + k S", tunable=True)
+        d("k", "parameter", 0.029, "eq. 4 gain k (m): I_L = drive - k S, I_R = drive + k S", tunable=True,
+          unit="m")
         for j in pairs:
-            d(f"q[{j}]", "parameter", 1.0, f"eq. 5 weight q_{j} of sensor pair {j}", tunable=True)
-        d("drive", "parameter", 1.0, "nominal tonic drive of both sides", tunable=True)
-        d("limit", "parameter", 1.0, "bound on |k S| (1 keeps the drives within [0, 2 drive])", tunable=True)
-        d("k_psi", "parameter", 0.0, "explicit gait law psi = -k_psi S (rad m); > 0 turns a head-first swimmer away from the nearer wall", tunable=True)
+            d(f"q[{j}]", "parameter", 1.0, f"eq. 5 weight q_{j} of sensor pair {j}", tunable=True, unit="1")
+        d("drive", "parameter", 1.0, "nominal tonic drive of both sides", tunable=True, unit="1")
+        d("limit", "parameter", 1.0, "bound on |k S| (1 keeps the drives within [0, 2 drive])", tunable=True,
+          unit="1")
+        d("k_psi", "parameter", 0.0, "explicit gait law psi = -k_psi S (rad m); > 0 turns a head-first swimmer away from the nearer wall",
+          tunable=True, unit="rad.m")
         d("tau_psi", "parameter", 0.0, "derivative time of the explicit gait law (s): psi = -k_psi (S + tau_psi dS/dt)",
-          tunable=True)
-        d("psi_max", "parameter", 0.3, "bound on |psi| (rad)", tunable=True)
+          tunable=True, unit="s")
+        d("psi_max", "parameter", 0.3, "bound on |psi| (rad)", tunable=True, unit="rad")
         d("window", "parameter", 0.0, "S is averaged over the last window seconds (e.g. one period of the body "
-          "wave, 1/f); 0: the latest sample, held over each step")
+          "wave, 1/f); 0: the latest sample, held over each step", unit="s")
         d("fade_in", "parameter", 5.0, "psi fades in linearly over this many seconds once dS/dt is known "
-          "(after two windows), so that the gait's offset does not start with a jump", tunable=True)
-        d("d_min", "parameter", D_MIN, "floor of each weighted distance sum (m)")
+          "(after two windows), so that the gait's offset does not start with a jump", tunable=True, unit="s")
+        d("d_min", "parameter", D_MIN, "floor of each weighted distance sum (m)", unit="m")
         for j in pairs:
-            d(f"sensor[{j}].left", "input", 1.0, f"left distance of pair {j} (m)")
-            d(f"sensor[{j}].right", "input", 1.0, f"right distance of pair {j} (m)")
-        d("S", "output", 0.0, "eq. 5 distance metric (1/m), > 0 when the left wall is nearer")
-        d("tonic_left", "output", 1.0, "I_L, eq. 4")
-        d("tonic_right", "output", 1.0, "I_R, eq. 4")
-        d("offset", "output", 0.0, "psi for the explicit gait's offset_in (rad)")
+            d(f"sensor[{j}].left", "input", 1.0, f"left distance of pair {j} (m)", unit="m")
+            d(f"sensor[{j}].right", "input", 1.0, f"right distance of pair {j} (m)", unit="m")
+        d("S", "output", 0.0, "eq. 5 distance metric (1/m), > 0 when the left wall is nearer", unit="1/m")
+        d("tonic_left", "output", 1.0, "tonic drive of the left side I_L, eq. 4", unit="1")
+        d("tonic_right", "output", 1.0, "tonic drive of the right side I_R, eq. 4", unit="1")
+        d("offset", "output", 0.0, "psi for the explicit gait's offset_in (rad)", unit="rad")
         self._vr_left = self.vrs([f"sensor[{j}].left" for j in pairs])
         self._vr_right = self.vrs([f"sensor[{j}].right" for j in pairs])
         self._vr_q = self.vrs([f"q[{j}]" for j in pairs])

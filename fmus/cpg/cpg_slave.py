@@ -38,25 +38,25 @@ class CpgSlave(ArraySlave):
         d = self.declare
         d("config", "parameter", "", "CPG configuration JSON file; empty: the bundled default "
           "(fmus/cpg/lamprey.py)")
-        d("alpha", "parameter", 0.3, "muscle active gain alpha (N m per unit activity)")
-        d("beta", "parameter", 0.3, "muscle stiffness gain beta (N m/rad per unit activity)")
-        d("gamma", "parameter", 1.0, "muscle tonus gamma (units of activity)")
-        d("delta", "parameter", 0.005, "muscle damping delta (N m s/rad)")
+        d("alpha", "parameter", 0.3, "muscle active gain alpha (N m per unit activity)", unit="N.m")
+        d("beta", "parameter", 0.3, "muscle stiffness gain beta (N m/rad per unit activity)", unit="N.m/rad")
+        d("gamma", "parameter", 1.0, "muscle tonus gamma (units of activity)", unit="1")
+        d("delta", "parameter", 0.005, "muscle damping delta (N m s/rad)", unit="N.m.s/rad")
         d("left_bias", "parameter", 0.1, "initial excitatory state of the left neurons (breaks the "
-          "left-right symmetry so the oscillation starts)")
+          "left-right symmetry so the oscillation starts)", unit="1")
         self.declare_integrator(rtol=1e-4, atol=1e-6, fixed_step=0.0025)  # activities are of order 1
-        d("tonic_left", "input", 1.0, "tonic drive of the left side (I_L)")
-        d("tonic_right", "input", 1.0, "tonic drive of the right side (I_R)")
+        d("tonic_left", "input", 1.0, "tonic drive of the left side (I_L)", unit="1")
+        d("tonic_right", "input", 1.0, "tonic drive of the right side (I_R)", unit="1")
         joints = range(1, self.n_links)
         for i in joints:
-            d(f"joint[{i}].angle", "input", 0.0, "joint angle phi_i (rad)")
-            d(f"joint[{i}].rate", "input", 0.0, "joint rate (rad/s)")
+            d(f"joint[{i}].angle", "input", 0.0, "joint angle phi_i (rad)", unit="rad")
+            d(f"joint[{i}].rate", "input", 0.0, "joint rate (rad/s)", unit="rad/s")
         for k in range(1, self.n_segments + 1):
-            d(f"segment[{k}].left", "output", 0.0, f"left motoneuron activity of segment {k}")
-            d(f"segment[{k}].right", "output", 0.0, f"right motoneuron activity of segment {k}")
+            d(f"segment[{k}].left", "output", 0.0, f"left motoneuron activity of segment {k}", unit="1")
+            d(f"segment[{k}].right", "output", 0.0, f"right motoneuron activity of segment {k}", unit="1")
         for i in joints:   # the muscles' stiffness and damping act on the joint's own state
             d(f"joint[{i}].torque", "output", 0.0, "muscle torque on joint i, positive increases phi_i (N m)",
-              depends_on=[f"joint[{i}].angle", f"joint[{i}].rate"])
+              unit="N.m", depends_on=[f"joint[{i}].angle", f"joint[{i}].rate"])
         self._vr_tonic = self.vrs(["tonic_left", "tonic_right"])
         self._vr_angle = self.vrs([f"joint[{i}].angle" for i in joints])
         self._vr_rate = self.vrs([f"joint[{i}].rate" for i in joints])

@@ -25,21 +25,21 @@ class GaitSlave(ArraySlave):
     def declare_variables(self) -> None:
         n, d = self.n_links, self.declare
         for i in range(1, n):
-            d(f"joint[{i}].amplitude", "parameter", float(np.radians(30)), "amplitude A_i (rad)")
-        d("frequency", "parameter", 1.0, "frequency f (Hz)")
-        d("phase_lag", "parameter", float(2 * np.pi / n), "phase lag phi_lag between joints (rad)")
-        d("offset", "parameter", 0.0, "angular offset psi (rad), steers")
-        d("amplitude_in", "input", 0.0, "added to every joint amplitude (rad)")
-        d("frequency_in", "input", 0.0, "added to the frequency (Hz)")
-        d("offset_in", "input", 0.0, "added to the offset (rad)")
+            d(f"joint[{i}].amplitude", "parameter", float(np.radians(30)), "amplitude A_i (rad)", unit="rad")
+        d("frequency", "parameter", 1.0, "frequency f (Hz)", unit="Hz")
+        d("phase_lag", "parameter", float(2 * np.pi / n), "phase lag phi_lag between joints (rad)", unit="rad")
+        d("offset", "parameter", 0.0, "angular offset psi (rad), steers", unit="rad")
+        d("amplitude_in", "input", 0.0, "added to every joint amplitude (rad)", unit="rad")
+        d("frequency_in", "input", 0.0, "added to the frequency (Hz)", unit="Hz")
+        d("offset_in", "input", 0.0, "added to the offset (rad)", unit="rad")
         # eq. 3: the angle moves with A and psi at once; its derivatives with A and f
         # (the phase, integrated, follows f only through the state)
         feedthrough = {"angle": ["amplitude_in", "offset_in"], "rate": ["amplitude_in", "frequency_in"],
                        "acceleration": ["amplitude_in", "frequency_in"]}
         for i in range(1, n):
-            for q in JOINT_OUTPUTS:
-                d(f"joint[{i}].{q}", "output", 0.0, f"joint {q} (rad, rad/s, rad/s2)", depends_on=feedthrough[q])
-        d("phase", "output", 0.0, "oscillator phase 2 pi integral of f (rad)")
+            for q, unit in zip(JOINT_OUTPUTS, ("rad", "rad/s", "rad/s2")):
+                d(f"joint[{i}].{q}", "output", 0.0, f"joint {q} ({unit})", unit=unit, depends_on=feedthrough[q])
+        d("phase", "output", 0.0, "oscillator phase 2 pi integral of f (rad)", unit="rad")
         joints = range(1, n)
         self._vr_amp = self.vrs([f"joint[{i}].amplitude" for i in joints])
         self._vr_in = self.vrs(["amplitude_in", "frequency_in", "offset_in"])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..slave import ArraySlave
+from ..units import LINK_UNITS
 from .forces import distributed_drag, point_drag
 
 POSE_INPUTS = ("theta", "vx", "vy", "omega")
@@ -21,21 +22,22 @@ class DragModelSlave(ArraySlave):
 
     def declare_variables(self) -> None:
         n, d = self.n_links, self.declare
-        d("lambda_t", "parameter", 1.0, "tangential drag coefficient lambda_T (kg/m)", tunable=True)
-        d("lambda_n", "parameter", 10.0, "normal drag coefficient lambda_N (kg/m)", tunable=True)
+        d("lambda_t", "parameter", 1.0, "tangential drag coefficient lambda_T (kg/m)", tunable=True, unit="kg/m")
+        d("lambda_n", "parameter", 10.0, "normal drag coefficient lambda_N (kg/m)", tunable=True, unit="kg/m")
         d("distributed", "parameter", False, "integrate the drag along each link (adds a torque)")
         for i in range(1, n + 1):
-            d(f"link[{i}].scale_t", "parameter", 1.0, "factor on lambda_t for this link", tunable=True)
-            d(f"link[{i}].scale_n", "parameter", 1.0, "factor on lambda_n for this link", tunable=True)
-            d(f"link[{i}].length", "parameter", 0.1, "link length (m), for the distributed drag")
+            d(f"link[{i}].scale_t", "parameter", 1.0, "factor on lambda_t for this link", tunable=True, unit="1")
+            d(f"link[{i}].scale_n", "parameter", 1.0, "factor on lambda_n for this link", tunable=True, unit="1")
+            d(f"link[{i}].length", "parameter", 0.1, "link length (m), for the distributed drag", unit="m")
         for i in range(1, n + 1):
             for q in POSE_INPUTS:
-                d(f"link[{i}].{q}", "input", 0.0, f"link {q} (world frame)")
+                d(f"link[{i}].{q}", "input", 0.0, f"link {q} (world frame)", unit=LINK_UNITS[q])
         for i in range(1, n + 1):   # each link's drag follows from its own motion
             pose = [f"link[{i}].{q}" for q in POSE_INPUTS]
-            d(f"link[{i}].fx", "output", 0.0, "drag force x at the link centre (N)", depends_on=pose)
-            d(f"link[{i}].fy", "output", 0.0, "drag force y at the link centre (N)", depends_on=pose)
-            d(f"link[{i}].torque", "output", 0.0, "drag torque about the link centre (N m)", depends_on=pose)
+            d(f"link[{i}].fx", "output", 0.0, "drag force x at the link centre (N)", unit="N", depends_on=pose)
+            d(f"link[{i}].fy", "output", 0.0, "drag force y at the link centre (N)", unit="N", depends_on=pose)
+            d(f"link[{i}].torque", "output", 0.0, "drag torque about the link centre (N m)", unit="N.m",
+              depends_on=pose)
         links = range(1, n + 1)
         self._vr_pose = self.vrs([f"link[{i}].{q}" for i in links for q in POSE_INPUTS])
         self._vr_out = self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")])

@@ -4,8 +4,9 @@
 Built per number of links N and per sensor array: ``sensor_links`` holds the (1-based)
 link carrying each sensor pair j = 1..P, in order; these fix the variables. Everything
 else is a parameter: the walls (a layout file path, looked up in the FMU's resources
-first, or the layout itself as inline JSON), each pair's angle and range, the noise and
-its seed, the whiskers' length, the links' lengths and widths (for the body's clearance).
+first, a bundled layout's name, or the layout itself as inline JSON; by default the bundled
+``corridor``, so that the FMU runs alone), each pair's angle and range, the noise and its
+seed, the whiskers' length, the links' lengths and widths (for the body's clearance).
 
 Inputs: every link's ``x``, ``y``, ``theta`` (the body's outputs). Outputs:
 
@@ -40,6 +41,7 @@ import numpy as np
 from pythonfmu.enums import Fmi2Status
 
 from ..slave import ArraySlave
+from ..units import LINK_UNITS
 from .rays import body_clearance, pair_rays, ray_distances, segment_distances, signed_polyline_distance
 from .walls import load_layout
 
@@ -52,42 +54,43 @@ class SensorsSlave(ArraySlave):
     def declare_variables(self) -> None:
         n, d = self.n_links, self.declare
         pairs = range(1, len(self.sensor_links) + 1)
-        d("walls", "parameter", "", "wall layout: a JSON or two-column text file (relative paths are looked "
-          "up in the FMU's resources first), or the layout as inline JSON")
+        d("walls", "parameter", "corridor", "wall layout: a bundled one (corridor, bend, maze), a JSON or "
+          "two-column text file (relative paths are looked up in the FMU's resources first), or the layout as "
+          "inline JSON")
         for j, link in zip(pairs, self.sensor_links):
             d(f"sensor[{j}].angle", "parameter", float(0.5 * math.pi * j / len(self.sensor_links)),
-              f"pair {j} (on link {link}): aiming angle +/- from the link axis (rad)")
-            d(f"sensor[{j}].range", "parameter", 1.0, f"pair {j}: maximum range (m)")
-        d("noise", "parameter", 0.0, "standard deviation of the Gaussian error of each reading (m)")
+              f"pair {j} (on link {link}): aiming angle +/- from the link axis (rad)", unit="rad")
+            d(f"sensor[{j}].range", "parameter", 1.0, f"pair {j}: maximum range (m)", unit="m")
+        d("noise", "parameter", 0.0, "standard deviation of the Gaussian error of each reading (m)", unit="m")
         d("seed", "parameter", 0, "seed of the noise generator")
-        d("whisker_length", "parameter", 0.05, "length of the whisker contact elements (m)")
+        d("whisker_length", "parameter", 0.05, "length of the whisker contact elements (m)", unit="m")
         for i in range(1, n + 1):
-            d(f"link[{i}].length", "parameter", 0.1, "link length (m), for the clearance")
-            d(f"link[{i}].width", "parameter", 0.0, "link width (m), for the clearance")
+            d(f"link[{i}].length", "parameter", 0.1, "link length (m), for the clearance", unit="m")
+            d(f"link[{i}].width", "parameter", 0.0, "link width (m), for the clearance", unit="m")
         for i in range(1, n + 1):
             for q in ("x", "y", "theta"):
-                d(f"link[{i}].{q}", "input", 0.0, f"link centre {q} (m, rad)")
+                d(f"link[{i}].{q}", "input", 0.0, f"link centre {q} (world frame)", unit=LINK_UNITS[q])
         # a pair sees from the link carrying it; the clearance is the whole body's
         carrier = {j: [f"link[{link}].{q}" for q in ("x", "y", "theta")]
                    for j, link in zip(pairs, self.sensor_links)}
         for j in pairs:
             for side, sign in (("left", "+"), ("right", "-")):
-                d(f"sensor[{j}].{side}", "output", 0.0, f"pair {j}: distance seen at {sign}angle (m)",
+                d(f"sensor[{j}].{side}", "output", 0.0, f"pair {j}: distance seen at {sign}angle (m)", unit="m",
                   depends_on=carrier[j])
         for j in pairs:
             for side in ("left", "right"):
                 d(f"whisker[{j}].{side}", "output", 0.0, f"pair {j}: 1 when the {side} whisker touches a wall",
-                  depends_on=carrier[j])
+                  unit="1", depends_on=carrier[j])
         body = self.inputs()   # every link's pose
         d("clearance", "output", 0.0, "least distance between the body and a wall (m); <= 0: contact",
-          depends_on=body)
-        d("contact", "output", 0.0, "1 while the body touches a wall", depends_on=body)
-        d("min_clearance", "output", 0.0, "least clearance so far (m)", depends_on=body)
-        d("touched", "output", 0.0, "1 once the body has touched a wall", depends_on=body)
+          unit="m", depends_on=body)
+        d("contact", "output", 0.0, "1 while the body touches a wall", unit="1", depends_on=body)
+        d("min_clearance", "output", 0.0, "least clearance so far (m)", unit="m", depends_on=body)
+        d("touched", "output", 0.0, "1 once the body has touched a wall", unit="1", depends_on=body)
         head = ["link[1].x", "link[1].y"]
         d("head_offset", "output", 0.0, "signed distance of the head's centre from the midline (m), > 0: left",
-          depends_on=head)
-        d("exited", "output", 0.0, "1 once the head's centre has crossed the exit line", depends_on=head)
+          unit="m", depends_on=head)
+        d("exited", "output", 0.0, "1 once the head's centre has crossed the exit line", unit="1", depends_on=head)
         links = range(1, n + 1)
         self._vr_pose = [self.vrs([f"link[{i}].{q}" for i in links]) for q in ("x", "y", "theta")]
         self._vr_sensors = self.vrs([f"sensor[{j}].{s}" for s in ("left", "right") for j in pairs])

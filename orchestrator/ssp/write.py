@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import tempfile
 import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -17,9 +18,10 @@ from urllib.parse import quote
 
 from lxml import etree
 
-from ..errors import SimuunError, SSPError
+from ..errors import ArchiveError, SimuunError, SSPError
 from ..files import OutputError, write_atomically
 from ..model import Variable
+from ..starts import copy_with_start_values
 from ..system import Component, System, Value, coerce
 from .common import (_SET_NAME, FMU_MIME, MASTER_ANNOTATION, PARAMETER_SETS_ANNOTATION, SIMUUN_NS, SSC_NS,
                      SSD_NAME, SSD_NS, SSV_NS, _q, check_annotations, check_references)
@@ -61,7 +63,11 @@ def write_ssp(system: System, path: str | Path, settings: Settings | None = None
     Returns
     -------
     Path
-        ``path``. Each component's FMU is copied to ``resources/<component>.fmu``.
+        ``path``. Each component's FMU is copied to ``resources/<component>.fmu``; the
+        copy of an FMU that reads its start values from its own model description
+        (:mod:`orchestrator.starts`) gets the component's values as its start values,
+        so that a tool which ignores the parameter bindings (fmpy's ``simulate_ssp``)
+        runs the same system. The bindings say the same.
 
     Raises
     ------
@@ -78,16 +84,31 @@ def write_ssp(system: System, path: str | Path, settings: Settings | None = None
                              {name: quote(m) for name, m in set_members.items()})
 
     def write(tmp: Path) -> None:
-        with zipfile.ZipFile(tmp, "x") as zf:
+        with zipfile.ZipFile(tmp, "x") as zf, tempfile.TemporaryDirectory(prefix="simuun_ssp_") as copies:
             zf.writestr(SSD_NAME, document, compress_type=zipfile.ZIP_DEFLATED)
             for name, member in set_members.items():
                 zf.writestr(member, _ssv_document(sets[name], name), compress_type=zipfile.ZIP_DEFLATED)
-            for name, member in members.items():
+            for k, (name, member) in enumerate(members.items()):   # names may be anything: numbered copies
+                fmu = _fmu_with_values(system.components[name], Path(copies) / f"{k}.fmu")
                 # an FMU is a zip already: deflating it again costs time and saves nothing
-                zf.write(system.components[name].fmu, member, compress_type=zipfile.ZIP_STORED)
+                zf.write(fmu, member, compress_type=zipfile.ZIP_STORED)
 
     _write(path, write)
     return path
+
+
+def _fmu_with_values(component: Component, copy: Path) -> Path:
+    """``copy``, written with the component's values as start values where its FMU allows
+    (:func:`orchestrator.starts.copy_with_start_values`), else the FMU itself."""
+    if not component.values:
+        return component.fmu
+    starts = {name: _format_value(component.model.variables[name].type, value)
+              for name, value in component.values.items()}
+    try:
+        written = copy_with_start_values(component.fmu, starts, copy)
+    except ArchiveError as exc:
+        raise SSPError(f"component '{component.name}': {exc}") from None
+    return copy if written else component.fmu
 
 
 def write_ssd(system: System, path: str | Path, settings: Settings | None = None,
