@@ -56,7 +56,7 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory() as tmp:
-        for name, swimmer in (("7-link", Swimmer()), ("20-link eel", Swimmer.eel())):
+        for name, swimmer in (("7-link", Swimmer()), ("20-link eel", Swimmer.eel("backward"))):
             u_ref, _ = monolithic_U(swimmer, 1, rtol=1e-10, atol=1e-12, method="DOP853")
             u, wall = cosim_U(swimmer, Path(tmp), args.repeat)
             err = abs(u / u_ref - 1)

@@ -35,7 +35,7 @@ import numpy as np
 
 from .coupling import ACCELERATIONS, Extrapolator
 from .errors import SimulationError, SystemDescriptionError
-from .exchange import Exchange
+from .exchange import Exchange, pattern_regex
 from .graph import gauss_seidel_order
 from .instance import ComponentError, Instance, LogBook
 from .progress import Progress
@@ -84,13 +84,25 @@ class _Interrupt:
 
 
 def _recorded(system: System, output: list[str] | None) -> list[tuple[str, str]]:
-    """(component, variable) pairs to record; ``None`` records every numeric output."""
+    """(component, variable) pairs to record; ``None`` records every numeric output.
+
+    A name may hold ``[*]`` (any index) and ``*`` (anything, ``body.link[4].*``); one with
+    ``*`` outside ``[*]`` picks the numeric outputs it matches and must match one.
+    """
+    every = [(name, v.name) for name, comp in system.components.items()
+             for v in comp.model.variables.values()
+             if v.causality == "output" and v.type != "String"]
     if output is None:
-        return [(name, v.name) for name, comp in system.components.items()
-                for v in comp.model.variables.values()
-                if v.causality == "output" and v.type != "String"]
+        return every
     chosen: list[tuple[str, str]] = []
     for pattern in output:
+        if "*" in pattern.replace("[*]", ""):
+            match = pattern_regex(pattern)
+            found = [pair for pair in every if match.match(f"{pair[0]}.{pair[1]}")]
+            if not found:
+                raise SystemDescriptionError(f"'{pattern}' matches no numeric output of the system")
+            chosen += [pair for pair in found if pair not in chosen]
+            continue
         comp, matches = system.resolve(pattern)
         for var, _ in matches:
             if var.causality != "output" or var.type == "String":
@@ -328,7 +340,8 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
     settings:
         Stop time, communication step, algorithm, coupling and step control.
     output:
-        ``component.variable`` names (``[*]`` allowed) to record; default every output.
+        ``component.variable`` names to record, ``[*]`` (any index) and ``*`` (anything)
+        allowed; default every numeric output.
         With adaptive steps a column ``master.step_size`` is added, with strong coupling
         ``master.iterations``.
     progress:

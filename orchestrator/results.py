@@ -3,16 +3,28 @@
 The layout is fmpy's (``fmpy.simulate_fmu`` returns the same kind of array), so
 ``fmpy.util.write_csv`` and ``fmpy.util.read_csv`` work on it, and so does a
 spreadsheet on the CSV.
+
+What a column is (its unit and description, from the FMU that produced it) can go beside
+the CSV as W3C CSV on the Web metadata, ``<file>.csv-metadata.json``, the file a CSVW
+processor looks for first: one entry per column with its ``titles`` (the CSV header),
+``dc:description`` and ``schema:unitText``. The CSV itself stays as it was.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from urllib.parse import quote
 
 import numpy as np
 from fmpy.util import write_csv
 
+from .errors import SimuunError
 from .files import write_atomically
+from .system import System
+
+METADATA_SUFFIX = "-metadata.json"
+_MAX_METADATA_BYTES = 16 * 1024**2   # a column entry is ~100 bytes
 
 
 class Recorder:
@@ -46,3 +58,66 @@ def write_results(result: np.ndarray, path: str | Path) -> Path:
     :class:`~orchestrator.files.OutputError` naming the file.
     """
     return write_atomically(path, lambda tmp: write_csv(tmp, result))
+
+
+def select_columns(result: np.ndarray, names: list[str]) -> np.ndarray:
+    """``time`` and the columns ``names`` of ``result``, as a result array of its own."""
+    out = np.empty(len(result), dtype=[("time", np.float64)] + [(n, np.float64) for n in names])
+    for name in ("time", *names):
+        out[name] = result[name]
+    return out
+
+
+def column_metadata(result: np.ndarray, system: System, url: str) -> dict:
+    """CSVW metadata of ``result``, written as the CSV ``url`` (relative to the metadata):
+    each column's unit and description from ``system``'s FMUs.
+
+    A column that is no variable of the system (``master.step_size``) gets what the
+    master says of it; its unit is ``s`` or none.
+    """
+    columns = [{"titles": "time", "dc:description": "simulated time", "schema:unitText": "s"}]
+    for name in result.dtype.names[1:]:
+        entry: dict[str, str] = {"titles": name}
+        component, _, variable = name.partition(".")
+        if component in system.components and variable in system.components[component].model.variables:
+            var = system.components[component].model.variables[variable]
+            if var.description:
+                entry["dc:description"] = var.description
+            if var.unit:
+                entry["schema:unitText"] = var.unit
+        elif name == "master.step_size":
+            entry.update({"dc:description": "communication step taken", "schema:unitText": "s"})
+        elif name == "master.iterations":
+            entry["dc:description"] = "coupling iterations of the step"
+        columns.append(entry)
+    return {"@context": "http://www.w3.org/ns/csvw", "url": url, "dc:title": f"results of system '{system.name}'",
+            "tableSchema": {"columns": columns}}
+
+
+def metadata_path(csv: str | Path) -> Path:
+    """Where the CSVW metadata of the CSV ``csv`` is: ``<csv>-metadata.json``."""
+    csv = Path(csv)
+    return csv.with_name(csv.name + METADATA_SUFFIX)
+
+
+def write_metadata(result: np.ndarray, system: System, csv: str | Path) -> Path:
+    """Write :func:`column_metadata` beside the CSV ``csv`` (atomically); return its path."""
+    text = json.dumps(column_metadata(result, system, quote(Path(csv).name)), indent=1) + "\n"
+    return write_atomically(metadata_path(csv), lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def read_metadata(csv: str | Path) -> dict[str, dict[str, str]]:
+    """Each column's ``unit`` and ``description`` from the CSVW metadata beside ``csv``;
+    empty when there is none. A metadata file that is unreadable, too large or not of
+    this form is refused with :class:`~orchestrator.errors.SimuunError` naming it."""
+    path = metadata_path(csv)
+    if not path.is_file():
+        return {}
+    try:
+        if path.stat().st_size > _MAX_METADATA_BYTES:
+            raise SimuunError(f"{path}: more than {_MAX_METADATA_BYTES} bytes of metadata")
+        columns = json.loads(path.read_text(encoding="utf-8"))["tableSchema"]["columns"]
+        return {str(c["titles"]): {"unit": str(c.get("schema:unitText", "")),
+                                   "description": str(c.get("dc:description", ""))} for c in columns}
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        raise SimuunError(f"{path}: not CSVW column metadata ({type(exc).__name__}: {exc})") from None

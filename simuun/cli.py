@@ -1,9 +1,11 @@
 """The ``simuun`` command line: a thin layer over the Python API.
 
-    simuun build --links 7 --out fmus/         build the FMUs
+    simuun build --links 7 --out fmus/         build the FMUs of every kind
     simuun swim [--amplitude 30 ...]           run the report's swimmer
     simuun run SYSTEM.ssp [--set c.v=x ...]    run any SSP/SSD system
     simuun graph SYSTEM.ssp --out wiring.png   draw a system's wiring
+    simuun info FMU|SYSTEM [--json]            list the variables, components, connections
+    simuun plot RESULT.csv VARIABLE...         draw result columns against time
 """
 
 from __future__ import annotations
@@ -18,22 +20,28 @@ import time
 from pathlib import Path
 
 import numpy as np
+from fmpy.util import read_csv
 
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
 from orchestrator.errors import SimulationError, SimuunError
+from orchestrator.exchange import pattern_regex
 from orchestrator.master import SimulationInterrupted, simulate
-from orchestrator.results import write_results
+from orchestrator.results import read_metadata, select_columns, write_metadata, write_results
 from orchestrator.settings import ALGORITHMS, ON_DIVERGENCE, MasterSettings
 from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
-from .build import build_swimmer_fmus
+from .build import ACTUATIONS, KINDS, BuildError, build_fmus
 from .centering import Centering, layout_of
-from .figures import animate_body, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
-from .metrics import centering_metrics, summary
+from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
+from .info import describe, info
+from .metrics import centering_metrics, columns_read, summary
 from .roles import Roles
 from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
+
+
+PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
 
 
 def _cache_dir() -> Path:
@@ -94,7 +102,11 @@ def _add_run_options(p: argparse.ArgumentParser, defaults: MasterSettings | None
     r.add_argument("--output-interval", type=_number, metavar="S",
                    help="time between recorded rows, a multiple of the step (default: every step)")
     r.add_argument("--out", type=Path, default=None, metavar="CSV",
-                   help="write every recorded output to this CSV (columns time, component.variable)")
+                   help="write every recorded output to this CSV (columns time, component.variable), and "
+                        "their units and descriptions beside it (CSV.csv-metadata.json)")
+    r.add_argument("--outputs", metavar="PATTERNS",
+                   help="record only these space-separated component.variable patterns ([*]: any index, "
+                        "*: anything), e.g. \"body.link[4].* body.com.*\" (default: every output)")
     r.add_argument("--json", action="store_true", help="print one JSON object with the summary")
     r.add_argument("--no-progress", action="store_true", help="do not draw a progress bar")
 
@@ -118,10 +130,20 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 
     b = sub.add_parser("build", help="build the FMUs for a number of links",
-                       description="Build the body chain, drag model and gait FMUs into a folder.")
+                       description="Build FMI 2.0 Co-Simulation FMUs of every kind (or those chosen) for N "
+                                   "links into a folder, for use in any FMI tool: the body chain (prescribed "
+                                   "joint motion and joint torques), the fluid drag, the explicit gait, the "
+                                   "neural CPG, the distance sensors and the centering controller. The "
+                                   "number of links and the sensor pairs fix the variables; all else is a "
+                                   "parameter ('simuun info FMU' lists them).")
     b.add_argument("--links", type=_integer, default=7, help="number of links (default 7)")
-    b.add_argument("--actuation", choices=("prescribed", "torque"), default="prescribed",
-                   help="joint actuation of the body FMU (default prescribed)")
+    b.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS), metavar="KIND",
+                   help=f"which kinds to build (default all: {' '.join(KINDS)})")
+    b.add_argument("--actuation", choices=(*ACTUATIONS, "both"), default="both",
+                   help="joint actuation of the body chain FMU (default both)")
+    b.add_argument("--sensors", nargs="+", type=_integer, default=[1, 1], metavar="LINK",
+                   help="sensors and centering FMUs: the link carrying each distance-sensor pair, head = 1 "
+                        "(default 1 1: the report's two pairs on the head)")
     b.add_argument("--out", type=Path, default=Path("fmus_built"), metavar="DIR",
                    help="folder for the FMUs (default ./fmus_built)")
 
@@ -130,14 +152,19 @@ def parser() -> argparse.ArgumentParser:
                                    "and drag FMUs, or with --control cpg the neural CPG, a torque-driven "
                                    "body and drag FMUs. Prints U, V and |U/V|.")
     g = s.add_argument_group("swimmer (report sections 3.1, 3.2.1)")
-    g.add_argument("--links", type=_integer, default=7, help="number of links N (default 7)")
-    g.add_argument("--link-length", type=_number, default=0.1, metavar="M", help="link length in m (default 0.1)")
-    g.add_argument("--link-mass", type=_number, default=0.1, metavar="KG", help="link mass in kg (default 0.1)")
-    g.add_argument("--lambda-t", type=_number, default=1.0, metavar="KG/M",
+    g.add_argument("--preset", choices=tuple(PRESETS),
+                   help="the eel of section 6 swimming forward (head first, the amplitude growing towards the "
+                        "tail) or backward (tail first, a uniform amplitude): 20 links, L = 0.22 m, M = 13 g, "
+                        "lambda_N = 0.5, lambda_T = 0.01, f = 2 Hz; the options below given as well override it")
+    # the body's defaults are Body's (None: not given, so that a preset's values stand)
+    g.add_argument("--links", type=_integer, default=None, help="number of links N (default 7)")
+    g.add_argument("--link-length", type=_number, default=None, metavar="M", help="link length in m (default 0.1)")
+    g.add_argument("--link-mass", type=_number, default=None, metavar="KG", help="link mass in kg (default 0.1)")
+    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
                    help="tangential drag coefficient lambda_T (default 1: smooth body)")
-    g.add_argument("--lambda-n", type=_number, default=10.0, metavar="KG/M",
+    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
                    help="normal drag coefficient lambda_N (default 10: smooth body)")
-    g.add_argument("--distributed-drag", action="store_true",
+    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
                    help="integrate the drag along each link instead of at its centre")
     g.add_argument("--amplitude", type=_number, metavar="DEG",
                    help="explicit gait: joint amplitude A in degrees (default 30)")
@@ -223,6 +250,26 @@ def parser() -> argparse.ArgumentParser:
                                    "(buses of indexed signals collapsed), as PNG or SVG.")
     d.add_argument("system", type=Path, help="the .ssp or .ssd file")
     d.add_argument("--out", type=Path, required=True, metavar="FILE", help="picture to write (.png or .svg)")
+
+    i = sub.add_parser("info", help="list an FMU's or a system's variables",
+                       description="For an FMU: the model and every variable with its causality, type, unit, "
+                                   "start value and description (as 'fmpy info' does). For a system (.ssp or "
+                                   ".ssd): each component with the same table (start: the value the system "
+                                   "binds, marked *, else the FMU's), the connections, the parameter sets it "
+                                   "lists, the master settings and the annotations.")
+    i.add_argument("path", type=Path, metavar="FMU|SYSTEM", help="an .fmu, .ssp or .ssd file")
+    i.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+
+    q = sub.add_parser("plot", help="draw result columns against time",
+                       description="Draw columns of a results CSV (simuun's, or fmpy's) against time, one "
+                                   "panel per unit, with the units and descriptions of the CSV's metadata "
+                                   "(CSV.csv-metadata.json, which simuun writes beside its results).")
+    q.add_argument("result", type=Path, metavar="RESULT.csv", help="the results CSV")
+    q.add_argument("variables", nargs="+", metavar="VARIABLE",
+                   help="column names; [*] matches any index and * anything, e.g. 'body.link[4].*' "
+                        "(quote them for the shell)")
+    q.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="picture to write, .png or .svg (default: RESULT_plot.png)")
     return top
 
 
@@ -231,20 +278,38 @@ def _settings(args, stored: dict[str, str]) -> MasterSettings:
 
 
 def _simulate(system: System, settings: MasterSettings, args) -> tuple[np.ndarray, float]:
-    """Simulate, writing the CSV even when the run stops early."""
+    """Simulate, writing the CSV even when the run stops early.
+
+    With ``--outputs`` the run records those outputs and what simuun's figures of the
+    system read (:func:`~simuun.metrics.columns_read`), and the CSV holds the chosen ones.
+    """
     start = time.perf_counter()
     progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    chosen = None if args.outputs is None else args.outputs.split()
+    roles = Roles.of(system)
+    record = None if chosen is None else chosen + ([] if roles is None else columns_read(roles))
     try:
-        result = simulate(system, settings, progress=progress)
+        result = simulate(system, settings, output=record, progress=progress)
     except SimulationError as exc:
         if args.out is not None and exc.result is not None and len(exc.result):
-            write_results(exc.result, args.out)
+            _write_results(exc.result, system, chosen, args.out)
             raise type(exc)(f"{exc} (results up to then written to {args.out})", exc.result) from None
         raise
     wall = time.perf_counter() - start
     if args.out is not None:
-        write_results(result, args.out)
+        _write_results(result, system, chosen, args.out)
     return result, wall
+
+
+def _write_results(result: np.ndarray, system: System, chosen: list[str] | None, path: Path) -> None:
+    """The columns ``chosen`` patterns match (all when None) and the master's own, as CSV
+    with its CSVW metadata beside it."""
+    if chosen is not None:
+        match = pattern_regex(" ".join(chosen))
+        result = select_columns(result, [name for name in result.dtype.names[1:]
+                                         if match.match(name) or name.startswith("master.")])
+    write_results(result, path)
+    write_metadata(result, system, path)
 
 
 def _draw_passage(result: np.ndarray, system: System, roles: Roles, plots: Path) -> dict[str, dict[str, str]]:
@@ -301,21 +366,30 @@ def _files(args, *names: str) -> str:
 def cmd_build(args) -> int:
     if args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
-    for kind, path in build_swimmer_fmus(args.links, args.out, args.actuation).items():
-        print(f"{kind:11s} {path}")
+    actuations = ACTUATIONS if args.actuation == "both" else (args.actuation,)
+    try:
+        built = build_fmus(args.links, args.out, args.kinds, actuations, tuple(args.sensors))
+    except BuildError as exc:
+        raise SimuunError(str(exc)) from None
+    for spec, path in built.items():
+        print(f"{spec.kind:11s} {path}")
     return 0
 
 
 def _swimmer(args) -> Swimmer | CpgSwimmer:
-    """The swimmer the ``swim`` options describe; options of the other control are refused."""
-    if args.links < 2:
+    """The swimmer the ``swim`` options describe (over a ``--preset``); options of the other
+    control are refused."""
+    if args.links is not None and args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
-    body = dict(n_links=args.links, link_length=args.link_length, link_mass=args.link_mass,
-                lambda_t=args.lambda_t, lambda_n=args.lambda_n, distributed_drag=args.distributed_drag)
+    body = {k: v for k, v in dict(n_links=args.links, link_length=args.link_length, link_mass=args.link_mass,
+                                  lambda_t=args.lambda_t, lambda_n=args.lambda_n,
+                                  distributed_drag=args.distributed_drag).items() if v is not None}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
     gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
                     "offset": args.offset}
     if args.control == "cpg":
+        if args.preset is not None:
+            raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
         given = [k for k, v in gait_options.items() if v is not None]
         if given:
             raise SimuunError(f"--{given[0].replace('_', '-')} shapes the explicit gait; under --control cpg "
@@ -326,7 +400,10 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
         raise SimuunError(f"--{'cpg-config' if given[0] == 'config' else given[0].replace('_', '-')} "
                           "needs --control cpg")
     angles = {k: math.radians(v) for k, v in gait_options.items() if v is not None and k != "frequency"}
-    return Swimmer(**body, **angles, **({"frequency": args.frequency} if args.frequency is not None else {}))
+    gait = {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
+    if args.preset is not None:
+        return Swimmer.eel(PRESETS[args.preset], **body, **gait)
+    return Swimmer(**body, **gait)
 
 
 def cmd_swim(args) -> int:
@@ -421,10 +498,37 @@ def cmd_graph(args) -> int:
     return 0
 
 
+def cmd_info(args) -> int:
+    found = info(args.path)
+    print(json.dumps(found, default=str) if args.json else describe(found))
+    return 0
+
+
+def cmd_plot(args) -> int:
+    try:
+        result = read_csv(args.result)
+    except ValueError as exc:   # numpy's parser: a malformed row
+        raise SimuunError(f"{args.result}: not a results CSV ({exc})") from None
+    columns = [name for name in (result.dtype.names or ()) if name != "time"]
+    if "time" not in (result.dtype.names or ()):
+        raise SimuunError(f"{args.result}: no 'time' column")
+    chosen: list[str] = []
+    for pattern in args.variables:
+        match = pattern_regex(pattern)
+        found = [name for name in columns if match.match(name)]
+        if not found:
+            shown = ", ".join(columns[:6]) + (f", ... ({len(columns)} columns)" if len(columns) > 6 else "")
+            raise SimuunError(f"{args.result}: no column matches '{pattern}'; it has {shown}")
+        chosen += [name for name in found if name not in chosen]
+    out = args.out or args.result.with_name(args.result.stem + "_plot.png")
+    print(f"{len(chosen)} columns drawn to {plot_columns(result, chosen, out, read_metadata(args.result))}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     command = {"build": cmd_build, "swim": cmd_swim, "centering": cmd_centering, "run": cmd_run,
-               "graph": cmd_graph}[args.command]
+               "graph": cmd_graph, "info": cmd_info, "plot": cmd_plot}[args.command]
     try:
         return command(args)
     except SimulationInterrupted as exc:

@@ -176,3 +176,37 @@ def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
     return _save(plt, fig, path)
+
+
+_LEGEND_LINES = 12   # a panel with more lines names them in its title only
+
+
+def plot_columns(result: np.ndarray, names: list[str], path: str | Path,
+                 metadata: dict[str, dict[str, str]] | None = None) -> Path:
+    """Columns ``names`` of any result against time, one panel per unit, as PNG (or SVG...).
+
+    ``metadata`` gives each column's ``unit`` and ``description``
+    (:func:`orchestrator.results.read_metadata`): columns of one unit share a panel whose
+    axis says the unit, and few lines are labelled with their descriptions too.
+    """
+    if not names:
+        raise SimuunError("no columns to plot")
+    metadata = metadata or {}
+    panels: dict[str, list[str]] = {}
+    for name in names:
+        panels.setdefault(metadata.get(name, {}).get("unit", ""), []).append(name)
+    plt, fig, axes = _figure(rows=len(panels), size=(8, 1.2 + 2.4 * len(panels)))
+    t = result["time"]
+    for ax, (unit, columns) in zip(axes, panels.items()):
+        for name in columns:
+            description = metadata.get(name, {}).get("description", "")
+            label = f"{name}: {description}" if description and len(columns) <= 3 else name
+            ax.plot(t, result[name], lw=0.9, label=label)
+        ax.set_ylabel(f"({unit})" if unit and unit != "1" else "(no unit)" if unit == "1" else "(unit not known)")
+        if len(columns) <= _LEGEND_LINES:
+            ax.legend(loc="best", fontsize=7)
+        else:
+            ax.set_title(f"{len(columns)} columns: {columns[0]} ... {columns[-1]}", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    return _save(plt, fig, path)

@@ -210,6 +210,19 @@ def centering_metrics(result: np.ndarray, system: System) -> CenteringMetrics:
                             float(np.mean(np.abs(offset[:end]))), low <= 0.0)
 
 
+def columns_read(roles: Roles) -> list[str]:
+    """The outputs (``[*]`` patterns) that :func:`summary` and the figures of
+    :mod:`simuun.figures` read from a run of a system with these roles."""
+    body = [f"{roles.body}.link[*].{q}" for q in ("x", "y", "theta")] + [f"{roles.body}.joint[*].angle"]
+    cpg = [] if roles.cpg is None else [f"{roles.cpg}.segment[*].{side}" for side in ("left", "right")]
+    sensors = [] if roles.sensors is None else (
+        [f"{roles.sensors}.sensor[*].{side}" for side in ("left", "right")]
+        + [f"{roles.sensors}.{name}" for name in ("exited", "clearance", "min_clearance", "head_offset")])
+    controller = [] if roles.controller is None else [f"{roles.controller}.{name}"
+                                                      for name in ("tonic_left", "tonic_right", "offset")]
+    return body + cpg + sensors + controller
+
+
 def summary(result: np.ndarray, system: System) -> dict[str, object]:
     """The figures of a run, as ``simuun ... --json`` prints them, chosen by the system's roles:
     U, V, efficiency, heading rate, frequency and wavelength of the body; the CPG's rhythm

@@ -88,9 +88,15 @@ class Body:
 
 @dataclass(frozen=True)
 class Swimmer(Body):
-    """The explicit-gait swimmer; angles in radians, SI units."""
+    """The explicit-gait swimmer; angles in radians, SI units.
 
-    amplitude: float = math.radians(30)
+    ``amplitude`` is every joint's A_i of eq. 3, or one per joint, head first. With eq. 3's
+    ``+ i phi_lag``, a positive ``phase_lag`` makes the wave run from tail to head, and a
+    smooth body then swims tail first (U > 0: opposite to the wave); a negative one runs
+    the wave from head to tail and the body swims head first.
+    """
+
+    amplitude: float | tuple[float, ...] = math.radians(30)
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
     offset: float = 0.0
@@ -99,12 +105,39 @@ class Swimmer(Body):
         self.check(("frequency",))
         if self.phase_lag is None:
             object.__setattr__(self, "phase_lag", 2 * math.pi / self.n_links)
+        if isinstance(self.amplitude, (tuple, list)):
+            if len(self.amplitude) != self.n_links - 1 or not all(math.isfinite(a) for a in self.amplitude):
+                raise SimuunError(f"{self.n_links} links need {self.n_links - 1} finite joint amplitudes, "
+                                  f"got {self.amplitude!r}")
+            object.__setattr__(self, "amplitude", tuple(float(a) for a in self.amplitude))
 
     @classmethod
-    def eel(cls, **changes) -> Swimmer:
-        """Section 6: 20 equal links, L = 0.22 m, M = 0.013 kg, lambda_N = 0.5, lambda_T = 0.01."""
+    def eel(cls, direction: str = "forward", **changes) -> Swimmer:
+        """Section 6's eel: 20 equal links, L = 0.22 m, M = 0.013 kg, lambda_N = 0.5 and
+        lambda_T = 0.01 kg/m, the explicit gait at f = 2 Hz with a wave 360/27 = 13.3 links
+        (0.67 L) long; ``changes`` override any of these.
+
+        The report set f, A_i and phi_lag from the filmed sequences of D'Aout & Aerts (1999,
+        its [17]) without listing them; ours are chosen to show that paper's two patterns
+        (both with the wave running opposite to the swimming direction):
+
+        - ``forward`` (head first): the wave runs from head to tail (phi_lag = -27 deg),
+          and the joint amplitudes grow linearly from 4 deg at the first joint to 19 deg at
+          the last, so that the head barely yaws and the tail tip sweeps about 15 % of L;
+        - ``backward`` (tail first): the wave runs from tail to head (phi_lag = +27 deg) with
+          a uniform joint amplitude of 15 deg, which gives a lateral amplitude about uniform
+          along the body.
+        """
+        n = changes.get("n_links", 20)
+        if direction == "forward":
+            gait = dict(phase_lag=-math.radians(27),
+                        amplitude=tuple(math.radians(4 + 15 * k / max(n - 2, 1)) for k in range(n - 1)))
+        elif direction == "backward":
+            gait = dict(phase_lag=math.radians(27), amplitude=math.radians(15))
+        else:
+            raise SimuunError(f"an eel swims forward or backward, not {direction!r}")
         base = dict(n_links=20, link_length=0.22 / 20, link_mass=0.013 / 20, lambda_t=0.01,
-                    lambda_n=0.5, amplitude=math.radians(15), frequency=2.0, phase_lag=math.radians(27))
+                    lambda_n=0.5, frequency=2.0, **gait)
         base.update(changes)
         return cls(**base)
 
@@ -115,7 +148,11 @@ class Swimmer(Body):
         for q in ("angle", "rate", "acceleration"):
             s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
         self.wire_drag(s)
-        s.set("gait.joint[*].amplitude", self.amplitude)
+        if isinstance(self.amplitude, tuple):
+            for i, amplitude in enumerate(self.amplitude, start=1):
+                s.set(f"gait.joint[{i}].amplitude", amplitude)
+        else:
+            s.set("gait.joint[*].amplitude", self.amplitude)
         s.set("gait.frequency", self.frequency)
         s.set("gait.phase_lag", self.phase_lag)
         s.set("gait.offset", self.offset)

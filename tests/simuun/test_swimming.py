@@ -28,7 +28,8 @@ CASES = {
     "smooth, A=60": Swimmer(amplitude=math.radians(60)),
     "rough, A=30": Swimmer(lambda_t=10.0, lambda_n=1.0),
     "rough, A=60": Swimmer(lambda_t=10.0, lambda_n=1.0, amplitude=math.radians(60)),
-    "eel of section 6": Swimmer.eel(),
+    "eel of section 6, forward": Swimmer.eel(),
+    "eel of section 6, backward": Swimmer.eel("backward"),
 }
 
 
