@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+import sysconfig
 import textwrap
 from pathlib import Path
 
@@ -67,3 +69,27 @@ def fmu_instance(path, unzip, name: str, reals: dict[str, float] | None = None):
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
     return fmu, vr
+
+
+def libpython() -> Path:
+    """The shared libpython of this interpreter, as a new user finds it (sysconfig)."""
+    name, libdir = sysconfig.get_config_var("LDLIBRARY"), sysconfig.get_config_var("LIBDIR")
+    path = Path(libdir or "") / (name or "")
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not path.is_file():
+        pytest.fail(f"this Python ({sys.executable}) has no shared libpython ({path}); pythonfmu's "
+                    "FMUs need one in a non-Python host: use a Python built with --enable-shared")
+    return path
+
+
+def host_env(preload: bool = True, tunables: str | None = None) -> dict[str, str]:
+    """The environment a non-Python host runs our FMUs in: libpython preloaded, and the
+    site-packages holding numpy and scipy on the embedded interpreter's path."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONHOME", "PYTHONPATH", "LD_PRELOAD", "GLIBC_TUNABLES", "PYTHONEXECUTABLE")}
+    paths = dict.fromkeys([sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]])
+    env["PYTHONPATH"] = os.pathsep.join(paths)  # numpy, scipy; not simuun: FMUs carry their code
+    if preload:
+        env["LD_PRELOAD"] = str(libpython())
+    if tunables:
+        env["GLIBC_TUNABLES"] = tunables
+    return env

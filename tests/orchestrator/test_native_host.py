@@ -29,7 +29,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import sysconfig
 import textwrap
 from pathlib import Path
 
@@ -41,34 +40,14 @@ from fmpy.fmi2 import FMU2Slave
 
 from simuun.build import build_swimmer_fmus
 
+from conftest import host_env, libpython
+
 HOST_SOURCE = Path(__file__).resolve().parent / "hosts" / "fmi_host.c"
 FMI_HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"  # fmi2Functions.h and friends
 STRICT_HEAP = "glibc.malloc.mmap_threshold=0"
 STEPS, STEP = 30, 0.01
 # what a crash at exit leaves on stderr (glibc's malloc checks, faults, Python's fatal errors)
 CRASH = re.compile(r"abort|corrupt|free\(\)|double free|segmentation|fatal python", re.IGNORECASE)
-
-
-def libpython() -> Path:
-    """The shared libpython of this interpreter, as a new user finds it (sysconfig)."""
-    name, libdir = sysconfig.get_config_var("LDLIBRARY"), sysconfig.get_config_var("LIBDIR")
-    path = Path(libdir or "") / (name or "")
-    if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not path.is_file():
-        pytest.fail(f"this Python ({sys.executable}) has no shared libpython ({path}); pythonfmu's "
-                    "FMUs need one in a non-Python host: use a Python built with --enable-shared")
-    return path
-
-
-def host_env(preload: bool = True, tunables: str | None = None) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("PYTHONHOME", "PYTHONPATH", "LD_PRELOAD", "GLIBC_TUNABLES", "PYTHONEXECUTABLE")}
-    paths = dict.fromkeys([sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]])
-    env["PYTHONPATH"] = os.pathsep.join(paths)  # numpy, scipy; not simuun: FMUs carry their code
-    if preload:
-        env["LD_PRELOAD"] = str(libpython())
-    if tunables:
-        env["GLIBC_TUNABLES"] = tunables
-    return env
 
 
 @pytest.fixture(scope="module")

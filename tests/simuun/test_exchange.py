@@ -1,0 +1,211 @@
+"""Exchange with other tools: our .ssp files and FMUs run the same elsewhere.
+
+- fmpy's SSP runner applies no parameter bindings, only the FMUs' own start values: a
+  ``.ssp`` written by ``simuun swim`` or ``simuun centering`` carries its values in its
+  FMU copies, so fmpy runs the same system with no parameter set.
+- Every kind ``simuun build`` makes passes fmpy's validation and runs alone, under its
+  defaults, in ``fmpy.simulate_fmu`` and in the Rust FMI simulator ``fmi-sim`` (built
+  once with cargo into ``~/.cache/simuun``), with the same outputs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import io
+import json
+import math
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.validation import validate_fmu
+
+from orchestrator import MasterSettings, simulate
+from orchestrator.ssp import read_system
+from simuun.cli import main
+
+from conftest import host_env
+
+FMI_SIM_VERSION = "0.7.0"
+KINDS = ("BodyChain4Prescribed", "BodyChain4Torque", "DragModel4", "Gait4", "Cpg4", "Sensors4L1x2", "Centering2")
+# start values that make each FMU do something alone (the defaults leave the body at rest)
+STARTS = {
+    "BodyChain4Prescribed": {"joint[1].angle_ref": 0.3, "joint[2].rate_ref": 0.5, "link[1].fx": 0.05},
+    "BodyChain4Torque": {"joint[1].angle0": 0.2, "joint[2].torque": 0.01, "link[4].fy": -0.02},
+    "DragModel4": {"link[2].theta": 0.3, "link[2].vx": 0.2, "link[2].vy": -0.1, "link[3].omega": 1.0},
+    "Gait4": {"frequency": 1.5, "offset_in": 0.1},
+    "Cpg4": {"tonic_left": 1.3, "joint[2].angle": 0.2},
+    "Sensors4L1x2": {"link[1].y": 0.1, "link[1].theta": 0.2},
+    "Centering2": {"sensor[1].left": 0.5, "sensor[2].right": 0.4},
+}
+STOP, STEP = 0.3, 0.01
+
+
+def _cli(*args: str) -> str:
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(list(args)) == 0
+    return out.getvalue()
+
+
+# =====================================================================================
+# .ssp files in fmpy's runner, with no parameter set
+# =====================================================================================
+
+def _U(result: np.ndarray, middle: int, frequency: float, lag: float, h: float) -> float:
+    """The middle link's mean velocity over the whole periods in the last half, signed as
+    SPEC says (> 0: opposite to the wave), computed here from the raw columns."""
+    t = result["time"] + h    # fmpy labels each row with the start of the step it ends
+    periods = math.floor(0.5 * (t[-1] - t[0]) * frequency + 1e-9)
+    t1, t0 = t[-1], t[-1] - periods / frequency
+    d = np.array([np.interp(t1, t, result[f"body.link[{middle}].{q}"]) - np.interp(t0, t, result[f"body.link[{middle}].{q}"])
+                  for q in "xy"])
+    theta = result[f"body.link[{middle}].theta"][t >= t0]
+    towards_head = np.sign(d @ np.array([np.cos(theta).mean(), np.sin(theta).mean()]))
+    wave_towards_head = np.sign(lag)   # eq. 3 with + i phi_lag: a positive lag runs to the head
+    return float(-towards_head * wave_towards_head * np.hypot(*d) * frequency / periods)
+
+
+@pytest.fixture(scope="module")
+def rough_swimmer(tmp_path_factory, fmu_dir):
+    folder = tmp_path_factory.mktemp("rough")
+    ssp = folder / "s.ssp"
+    summary = json.loads(_cli("swim", "--lambda-t", "10", "--lambda-n", "1", "--amplitude", "60", "--ssp", str(ssp),
+                              "--json", "--out", str(folder / "swim.csv"), "--fmu-dir", str(fmu_dir)))
+    return ssp, summary
+
+
+def test_fmpy_runs_the_rough_swimmer_ssp_as_written_without_a_parameter_set(rough_swimmer):
+    ssp, ours = rough_swimmer
+    theirs = simulate_ssp(str(ssp), stop_time=15, step_size=1e-3)
+    U = _U(theirs, 4, 1.0, 2 * math.pi / 7, 1e-3)
+    assert ours["U"] < -0.2            # the rough body swims with the wave
+    assert abs(U / ours["U"] - 1) < 0.01, (U, ours["U"])
+    # the rough body's drag and the 60 degree gait came from the FMU copies' start values
+    assert np.max(theirs["gait.joint[1].angle"]) == pytest.approx(math.radians(60), rel=1e-3)
+
+
+def test_the_bindings_say_what_the_fmu_copies_start_from(rough_swimmer, tmp_path):
+    """Read back by our reader: each bound value is the copy's start value too."""
+    ssp, _ = rough_swimmer
+    system, _ = read_system(ssp, tmp_path / "read")
+    assert system.get("drag.lambda_t") == 10.0
+    for name, component in system.components.items():
+        assert component.values
+        for variable, value in component.values.items():
+            start = component.model.variables[variable].start
+            assert type(value)(start if type(value) is not bool else start == "true") == value, (name, variable)
+
+
+def test_the_centering_ssp_runs_in_fmpy(tmp_path, fmu_dir):
+    """``simuun centering --ssp ... --no-run`` (the README's examples/centering.ssp): the
+    walls are inline JSON in the sensors FMU's copy, the CPG's and the controller's values
+    are in theirs. fmpy's runner feeds every input one step late, which the CPG's muscles
+    survive only at small steps (at 0.01 s the body diverges at t = 0.23 s): 4 s at 0.0025 s,
+    against our run of the same file."""
+    ssp = tmp_path / "centering.ssp"
+    assert "system written to" in _cli("centering", "--ssp", str(ssp), "--no-run", "--fmu-dir", str(fmu_dir))
+    theirs = simulate_ssp(str(ssp), stop_time=4.0, step_size=0.0025)
+    assert theirs["time"][-1] + 0.0025 >= 4.0 - 1e-9
+    system, settings = read_system(ssp, tmp_path / "ours")
+    ours = simulate(system, MasterSettings.from_dict(settings, stop_time=4.0))
+    t = theirs["time"] + 0.0025          # fmpy labels each row with the start of the step it ends
+    for q in ("x", "y"):                 # the head swims 1 m along the maze's first straight
+        np.testing.assert_allclose(np.interp(ours["time"][10:], t, theirs[f"body.link[1].{q}"]),
+                                   ours[f"body.link[1].{q}"][10:], atol=0.05, err_msg=q)
+    assert ours["body.link[1].x"][-1] - ours["body.link[1].x"][0] > 0.9
+    # the sensors see the maze's walls, 0.6 m apart, and the controller steers the CPG
+    width = theirs["sensors.sensor[2].left"] + theirs["sensors.sensor[2].right"]
+    assert np.all(np.abs(width[400:] - 0.6) < 0.1)
+    assert np.ptp(theirs["centering.tonic_left"]) > 0.005 and theirs["sensors.touched"].max() == 0.0
+
+
+# =====================================================================================
+# every kind alone in fmpy and in fmi-sim
+# =====================================================================================
+
+def _cache() -> Path:
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "simuun"
+
+
+@pytest.fixture(scope="session")
+def fmi_sim() -> Path:
+    """The fmi-sim executable, built once into the cache by ``cargo install`` (crates.io).
+
+    A lock keeps two test workers from building it at once. Its build needs libclang
+    (for bindgen), which the ``libclang`` wheel of the test extras provides, and the C
+    compiler's own headers (stddef.h), which gcc names.
+    """
+    root = _cache() / f"fmi-sim-{FMI_SIM_VERSION}"
+    exe = root / "bin" / "fmi-sim"
+    root.parent.mkdir(parents=True, exist_ok=True)
+    with open(root.parent / "fmi-sim.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not exe.is_file():
+            cargo = shutil.which("cargo") or str(Path.home() / ".cargo" / "bin" / "cargo")
+            gcc = shutil.which("gcc")
+            if not Path(cargo).is_file() or gcc is None:
+                pytest.fail("building fmi-sim needs cargo (rustup.rs) and gcc")
+            import clang   # the libclang wheel
+            headers = subprocess.run([gcc, "-print-file-name=include"], capture_output=True, text=True).stdout.strip()
+            env = dict(os.environ, LIBCLANG_PATH=str(Path(clang.__file__).parent / "native"),
+                       BINDGEN_EXTRA_CLANG_ARGS=f"-I{headers}")
+            proc = subprocess.run([cargo, "install", "--root", str(root), "fmi-sim", "--version", FMI_SIM_VERSION,
+                                   "--locked"], env=env, capture_output=True, text=True, timeout=3600)
+            assert proc.returncode == 0 and exe.is_file(), f"cargo install fmi-sim failed:\n{proc.stderr[-4000:]}"
+    return exe
+
+
+@pytest.fixture(scope="module")
+def kit(tmp_path_factory) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("kit")
+    printed = _cli("build", "--links", "4", "--out", str(folder))
+    built = {Path(line.split()[-1]).stem: Path(line.split()[-1]) for line in printed.splitlines()}
+    assert sorted(built) == sorted(KINDS)
+    return built
+
+
+def _fmi_sim(exe: Path, fmu: Path, out: Path, starts: dict[str, float]) -> np.ndarray:
+    args = [str(exe), "--model", str(fmu), "-o", str(out), "co-simulation", "-f", repr(STOP),
+            "--output-interval", repr(STEP)]
+    for name, value in starts.items():
+        args += ["--init-values", f"{name}={value!r}"]
+    proc = subprocess.run(args, env=host_env(), capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, (fmu.name, proc.returncode, proc.stderr[-3000:])
+    assert "abort" not in proc.stderr.lower() and "panicked" not in proc.stderr
+    header, *rows = out.read_text().splitlines()
+    names = [n.strip('"') for n in header.split(",")]
+    return np.rec.fromarrays(np.array([[float(x) for x in row.split(",")] for row in rows]).T, names=names)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_every_kind_validates_and_runs_alone_in_fmpy_and_in_fmi_sim(kind, kit, fmi_sim, tmp_path):
+    fmu = kit[kind]
+    assert validate_fmu(str(fmu)) == []
+    for label, starts in (("defaults", {}), ("given starts", STARTS[kind])):
+        theirs = fmpy.simulate_fmu(str(fmu), stop_time=STOP, output_interval=STEP, start_values=starts)
+        native = _fmi_sim(fmi_sim, fmu, tmp_path / f"{label}.csv", starts)
+        outputs = [n for n in theirs.dtype.names if n != "time"]
+        assert len(native) == len(theirs) == round(STOP / STEP) + 1, label
+        np.testing.assert_allclose(native["time"], theirs["time"], atol=1e-12)
+        for name in outputs:   # the hosts' step sizes differ in the last bits; adaptive steps amplify that
+            np.testing.assert_allclose(native[name], theirs[name], rtol=1e-7, atol=1e-12, err_msg=f"{label} {name}")
+        assert all(np.all(np.isfinite(theirs[n])) for n in outputs)
+        if starts:   # the starts were applied: something moved or pushed
+            assert max(np.abs(theirs[n]).max() for n in outputs) > 1e-3, kind
+
+
+def test_the_sensors_fmu_alone_sees_the_bundled_corridor(kit):
+    """Defaults: the corridor's walls at y = +/-0.3 m, the body at the origin along x, the
+    pairs aiming at 45 and 90 degrees: 0.3 / sin 45 and 0.3 m on either side."""
+    r = fmpy.simulate_fmu(str(kit["Sensors4L1x2"]), stop_time=0.05, output_interval=0.01)
+    for side in ("left", "right"):
+        np.testing.assert_allclose(r[f"sensor[1].{side}"], 0.3 / math.sin(math.radians(45)), rtol=1e-12)
+        np.testing.assert_allclose(r[f"sensor[2].{side}"], 0.3, rtol=1e-12)
+    np.testing.assert_allclose(r["clearance"], 0.3, rtol=1e-12)   # a thin body on the midline
