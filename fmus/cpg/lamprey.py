@@ -3,22 +3,23 @@
 20 segmental oscillators; the motoneurons of every third one (segments 3, 6, ..., 18 for
 the 6 joints of the 7-link body, ``"joint_segments": "even"``) drive the joints.
 
-Sources of the numbers:
+Sources of the numbers: this is simuun's own tuned network, built on the structure of
+Ekeberg's lamprey network (Biol. Cybern. 69:363-374, 1993; reused by Ijspeert, Hallam &
+Willshaw, Adapt. Behav. 7:151-172, 1999), with values that were not read from those
+papers' tables:
 
 * neuron constants (Theta, Gamma, tau_D, mu, tau_A of the E, C, L and M neurons) and the
-  intrasegmental weights are those of Ekeberg's lamprey network (Biol. Cybern. 69:363-374,
-  1993, Tables 1-2, as reused by Ijspeert, Hallam & Willshaw, Adapt. Behav. 7:151-172,
-  1999), quoted from those papers as we know them; the original tables could not be
-  re-checked here. E excites its own side's E, C, L and M, C inhibits the other side's E,
-  C, L and M, L inhibits its own side's C. The L and M neurons have no adaptation
-  (mu = 0), so their tau_A has no effect.
-* intersegmental coupling and tonic weights are simuun's choice, tuned so that the chain
-  of 20 oscillates for tonic drives from about 0.3 to 3 with one wave per ~15 segments:
-  every synapse is repeated, at 0.3 of its weight, over its source's segment and the 2
-  segments above it (towards the head). These ascending projections make the head segments lead, so the
-  wave travels from head to tail (swapping ``up`` and ``down`` reverses it). The tonic
-  weights (ratio E:C:L:M = 2:7:5:5) place the report's nominal drive I = 1 (eq. 4) at
-  about 3.3 Hz.
+  intrasegmental weights listed in ``_INTRASEGMENTAL``: E excites its own side's E, C, L
+  and M, C inhibits the other side's E, C, L and M, L inhibits its own side's C. The L
+  and M neurons have no adaptation (mu = 0), so their tau_A has no effect.
+* intersegmental coupling and tonic weights, tuned so that the chain of 20 oscillates
+  for tonic drives from about 0.3 to 3 with one wave per ~15 segments: every synapse is
+  repeated, at 0.3 of its weight, over its source's segment and the 2 segments above it
+  (towards the head). That repetition includes the source's own segment, so each weight
+  the built network has within a segment is 1.3 times the listed one (E->L 16.9, crossed
+  C->E -2.6). These ascending projections make the head segments lead, so the wave
+  travels from head to tail (swapping ``up`` and ``down`` reverses it). The tonic weights
+  (ratio E:C:L:M = 2:7:5:5) place the report's nominal drive I = 1 (eq. 4) at about 3.3 Hz.
 
 Write it out as a file to edit and pass to ``simuun swim --cpg-config``::
 
