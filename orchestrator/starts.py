@@ -69,17 +69,24 @@ def set_start_values(root: etree._Element, starts: Mapping[str, str]) -> list[st
     return changed
 
 
+def model_description(fmu: str | Path) -> etree._Element:
+    """The ``modelDescription.xml`` of the FMU ``fmu``, read with the limits of
+    :mod:`orchestrator.archive` (the FMU may come from an untrusted file)."""
+    fmu = Path(fmu)
+    return parse_xml(read_member(fmu, MODEL_DESCRIPTION), f"{fmu.name}: {MODEL_DESCRIPTION}")
+
+
 def copy_with_start_values(fmu: str | Path, starts: Mapping[str, str], target: str | Path) -> bool:
     """Write to ``target`` a copy of ``fmu`` starting from ``starts``; False (and nothing
     written) when the FMU does not read its own start values or nothing would change.
 
-    The FMU may come from an untrusted file: its model description is read with the
-    limits of :mod:`orchestrator.archive`, and the members it claims to hold may add up
-    to at most :data:`~orchestrator.archive.MAX_UNPACKED_BYTES` (zipfile stops reading a
-    member at its claimed size), or :class:`~orchestrator.errors.ArchiveError` is raised.
+    The FMU may come from an untrusted file: see :func:`model_description`; and the
+    members it claims to hold may add up to at most
+    :data:`~orchestrator.archive.MAX_UNPACKED_BYTES` (zipfile stops reading a member at its
+    claimed size), or :class:`~orchestrator.errors.ArchiveError` is raised.
     """
     fmu = Path(fmu)
-    root = parse_xml(read_member(fmu, MODEL_DESCRIPTION), f"{fmu.name}: {MODEL_DESCRIPTION}")
+    root = model_description(fmu)
     if not reads_own_start_values(root) or not set_start_values(root, starts):
         return False
     try:

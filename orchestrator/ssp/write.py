@@ -21,7 +21,7 @@ from lxml import etree
 from ..errors import ArchiveError, SimuunError, SSPError
 from ..files import OutputError, write_atomically
 from ..model import Variable
-from ..starts import copy_with_start_values
+from ..starts import copy_with_start_values, model_description, reads_own_start_values
 from ..system import Component, System, Value, coerce
 from .common import (_SET_NAME, FMU_MIME, MASTER_ANNOTATION, PARAMETER_SETS_ANNOTATION, SIMUUN_NS, SSC_NS,
                      SSD_NAME, SSD_NS, SSV_NS, _q, check_annotations, check_references)
@@ -81,7 +81,7 @@ def write_ssp(system: System, path: str | Path, settings: Settings | None = None
     set_members = {name: f"resources/{name}.ssv" for name in sets}
     document = _ssd_document(system, {name: quote(m) for name, m in members.items()},
                              settings, path.name,
-                             {name: quote(m) for name, m in set_members.items()})
+                             {name: quote(m) for name, m in set_members.items()}, _carrying_values(system))
 
     def write(tmp: Path) -> None:
         with zipfile.ZipFile(tmp, "x") as zf, tempfile.TemporaryDirectory(prefix="simuun_ssp_") as copies:
@@ -95,6 +95,15 @@ def write_ssp(system: System, path: str | Path, settings: Settings | None = None
 
     _write(path, write)
     return path
+
+
+def _carrying_values(system: System) -> set[str]:
+    """The components whose FMU copies will start from their values (see :func:`_fmu_with_values`)."""
+    try:
+        return {name for name, c in system.components.items()
+                if c.values and reads_own_start_values(model_description(c.fmu))}
+    except ArchiveError as exc:
+        raise SSPError(str(exc)) from None
 
 
 def _fmu_with_values(component: Component, copy: Path) -> Path:
@@ -288,17 +297,19 @@ def _relative_uri(target: Path, folder: Path) -> str:
 
 
 def _ssd_document(system: System, sources: Mapping[str, str], settings: Settings | None,
-                  where: str, parameter_sets: Mapping[str, str] | None = None) -> bytes:
+                  where: str, parameter_sets: Mapping[str, str] | None = None,
+                  carrying: set[str] = frozenset()) -> bytes:
     """The ``SystemStructure.ssd`` of ``system`` as UTF-8 bytes.
 
-    ``parameter_sets`` maps each set's name to the URI of its ``.ssv``, relative to the SSD.
+    ``parameter_sets`` maps each set's name to the URI of its ``.ssv``, relative to the
+    SSD; ``carrying`` names the components whose FMUs start from their values.
     """
     settings = _settings_dict(settings)
     root = etree.Element(_q("ssd", "SystemStructureDescription"),
                          nsmap={"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS},
                          version="1.0", name=system.name, generationTool="simuun")
     system_el = etree.SubElement(root, _q("ssd", "System"), name=system.name)
-    used = _connectors_used(system)
+    used = _connectors_used(system, carrying)
     if system.components:
         elements = etree.SubElement(system_el, _q("ssd", "Elements"))
         for name, component in system.components.items():
@@ -326,19 +337,21 @@ def _settings_dict(settings: object) -> dict[str, "str | float | int | bool"]:
     return dict(settings)
 
 
-def _connectors_used(system: System) -> dict[str, set[str]]:
+def _connectors_used(system: System, carrying: set[str] = frozenset()) -> dict[str, set[str]]:
     """Per component, the variables to declare as connectors.
 
     Whatever the connections and parameter values refer to, and every numeric output,
     connected or not: other masters record only the signals an SSD declares (fmpy's
     ``simulate_ssp`` does), and a body's positions are worth recording. Inputs that are
     neither connected nor given a value stay out: fmpy's runner fails on an input
-    connector without a connection. String outputs stay out too: fmpy's runner cannot
-    read strings.
+    connector without a connection. So do the unconnected inputs given a value of the
+    components in ``carrying``, whose FMU copies start from those values: the binding
+    still says the value, and fmpy's runner, which would fail there, leaves them at it.
+    String outputs stay out too: fmpy's runner cannot read strings.
     """
     used: dict[str, set[str]] = {
-        name: set(c.values) | {v.name for v in c.model.variables.values()
-                               if v.causality == "output" and v.type != "String"}
+        name: {v for v in c.values if name not in carrying or c.model.variables[v].causality != "input"}
+        | {v.name for v in c.model.variables.values() if v.causality == "output" and v.type != "String"}
         for name, c in system.components.items()}
     for c in system.connections:
         used[c.source].add(c.source_var)

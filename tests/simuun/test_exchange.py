@@ -24,6 +24,7 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy.ssp.simulation import simulate_ssp
+from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
 from orchestrator import MasterSettings, simulate
@@ -124,6 +125,25 @@ def test_the_centering_ssp_runs_in_fmpy(tmp_path, fmu_dir):
     width = theirs["sensors.sensor[2].left"] + theirs["sensors.sensor[2].right"]
     assert np.all(np.abs(width[400:] - 0.6) < 0.1)
     assert np.ptp(theirs["centering.tonic_left"]) > 0.005 and theirs["sensors.touched"].max() == 0.0
+
+
+def test_a_cpg_swimmer_ssp_with_inputs_bound_but_not_connected_runs_in_fmpy(tmp_path, fmu_dir):
+    """The CPG's tonic inputs are set, not wired: the SSD declares them as no connectors
+    (fmpy's runner fails on an unconnected input connector), and the FMU copy starts from
+    them. Unequal drives turn the swimmer left in fmpy as in ours."""
+    ssp, csv = tmp_path / "cpg.ssp", tmp_path / "cpg.csv"
+    _cli("swim", "--control", "cpg", "--tonic-left", "1.2", "--tonic-right", "0.8", "--stop-time", "3",
+         "--ssp", str(ssp), "--out", str(csv), "--json", "--fmu-dir", str(fmu_dir))
+    theirs = simulate_ssp(str(ssp), stop_time=3.0, step_size=0.0025)
+    ours = read_csv(csv)
+    for q in ("x", "y"):
+        assert theirs[f"body.link[1].{q}"][-1] == pytest.approx(ours[f"body.link[1].{q}"][-1], abs=0.05), q
+    # the middle link's mean heading over the last half second against the first's
+    turned = [np.unwrap(r["body.link[4].theta"])[r["time"] > 2.5].mean()
+              - np.unwrap(r["body.link[4].theta"])[r["time"] < 0.5].mean() for r in (theirs, ours)]
+    assert turned[0] > 0.1 and turned[1] > 0.1   # counter-clockwise: to the left
+    assert turned[0] == pytest.approx(turned[1], rel=0.2)
+    assert read_system(ssp, tmp_path / "read")[0].components["cpg"].values == {"tonic_left": 1.2, "tonic_right": 0.8}
 
 
 # =====================================================================================
