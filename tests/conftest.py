@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import textwrap
 from pathlib import Path
 
@@ -102,3 +104,27 @@ def build_c_fmu(source: Path, identifier: str, dest: Path) -> Path:
     fmu = dest / f"{identifier}.fmu"
     create_zip_archive(fmu, unzip)
     return fmu
+
+
+def libpython() -> Path:
+    """The shared libpython of this interpreter, as a new user finds it (sysconfig)."""
+    name, libdir = sysconfig.get_config_var("LDLIBRARY"), sysconfig.get_config_var("LIBDIR")
+    path = Path(libdir or "") / (name or "")
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not path.is_file():
+        pytest.fail(f"this Python ({sys.executable}) has no shared libpython ({path}); pythonfmu's "
+                    "FMUs need one in a non-Python host: use a Python built with --enable-shared")
+    return path
+
+
+def host_env(preload: bool = True, tunables: str | None = None) -> dict[str, str]:
+    """The environment a non-Python host runs our FMUs in: libpython preloaded, and the
+    site-packages holding numpy and scipy on the embedded interpreter's path."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONHOME", "PYTHONPATH", "LD_PRELOAD", "GLIBC_TUNABLES", "PYTHONEXECUTABLE")}
+    paths = dict.fromkeys([sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]])
+    env["PYTHONPATH"] = os.pathsep.join(paths)  # numpy, scipy; not simuun: FMUs carry their code
+    if preload:
+        env["LD_PRELOAD"] = str(libpython())
+    if tunables:
+        env["GLIBC_TUNABLES"] = tunables
+    return env

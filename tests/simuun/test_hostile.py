@@ -271,7 +271,8 @@ def test_4_four_runs_and_four_builds_at_once_on_one_empty_cache_and_one_out(sand
         cache = sandbox.work / f"cache{round_}"
         swims = [sandbox.start("swim", "--stop-time", "2", "--amplitude", str(a), "--out", csv.name, "--json",
                                "--fmu-dir", str(cache)) for a in amplitudes]
-        builds = [sandbox.start("build", "--out", str(cache)) for _ in range(4)]
+        builds = [sandbox.start("build", "--kinds", "body_chain", "drag_model", "gait",
+                                "--actuation", "prescribed", "--out", str(cache)) for _ in range(4)]
         answers = [proc.communicate(timeout=300) for proc in swims + builds]
         for proc, (out, err) in zip(swims + builds, answers):
             assert proc.returncode == 0, err
@@ -457,7 +458,8 @@ def test_7_a_full_disk_names_the_file_and_leaves_no_partial_file(sandbox, swim_s
 
 def test_7_a_long_build_shows_progress_and_stops_on_the_first_ctrl_c(sandbox):
     leader, follower = pty.openpty()  # progress is for terminals
-    proc = subprocess.run([sys.executable, "-m", "simuun.cli", "build", "--links", "30", "--out", "built"],
+    proc = subprocess.run([sys.executable, "-m", "simuun.cli", "build", "--links", "30", "--kinds", "body_chain",
+                           "drag_model", "gait", "--actuation", "prescribed", "--out", "built"],
                           cwd=sandbox.work, env=sandbox.env, stdout=subprocess.PIPE, stderr=follower, timeout=120)
     os.close(follower)
     shown = os.read(leader, 4096).decode()
