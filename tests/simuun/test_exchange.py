@@ -11,12 +11,9 @@
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import io
 import json
 import math
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -32,8 +29,8 @@ from orchestrator.ssp import read_system
 from simuun.cli import main
 
 from conftest import host_env
+from fmi_sim import executable as fmi_sim_executable
 
-FMI_SIM_VERSION = "0.7.0"
 KINDS = ("BodyChain4Prescribed", "BodyChain4Torque", "DragModel4", "Gait4", "Cpg4", "Sensors4L1x2", "Centering2")
 # start values that make each FMU do something alone (the defaults leave the body at rest)
 STARTS = {
@@ -150,36 +147,12 @@ def test_a_cpg_swimmer_ssp_with_inputs_bound_but_not_connected_runs_in_fmpy(tmp_
 # every kind alone in fmpy and in fmi-sim
 # =====================================================================================
 
-def _cache() -> Path:
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "simuun"
-
-
 @pytest.fixture(scope="session")
 def fmi_sim() -> Path:
-    """The fmi-sim executable, built once into the cache by ``cargo install`` (crates.io).
-
-    A lock keeps two test workers from building it at once. Its build needs libclang
-    (for bindgen), which the ``libclang`` wheel of the test extras provides, and the C
-    compiler's own headers (stddef.h), which gcc names.
-    """
-    root = _cache() / f"fmi-sim-{FMI_SIM_VERSION}"
-    exe = root / "bin" / "fmi-sim"
-    root.parent.mkdir(parents=True, exist_ok=True)
-    with open(root.parent / "fmi-sim.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if not exe.is_file():
-            cargo = shutil.which("cargo") or str(Path.home() / ".cargo" / "bin" / "cargo")
-            gcc = shutil.which("gcc")
-            if not Path(cargo).is_file() or gcc is None:
-                pytest.fail("building fmi-sim needs cargo (rustup.rs) and gcc")
-            import clang   # the libclang wheel
-            headers = subprocess.run([gcc, "-print-file-name=include"], capture_output=True, text=True).stdout.strip()
-            env = dict(os.environ, LIBCLANG_PATH=str(Path(clang.__file__).parent / "native"),
-                       BINDGEN_EXTRA_CLANG_ARGS=f"-I{headers}")
-            proc = subprocess.run([cargo, "install", "--root", str(root), "fmi-sim", "--version", FMI_SIM_VERSION,
-                                   "--locked"], env=env, capture_output=True, text=True, timeout=3600)
-            assert proc.returncode == 0 and exe.is_file(), f"cargo install fmi-sim failed:\n{proc.stderr[-4000:]}"
-    return exe
+    try:
+        return fmi_sim_executable()
+    except RuntimeError as exc:
+        pytest.fail(str(exc))
 
 
 @pytest.fixture(scope="module")
