@@ -28,6 +28,7 @@ from .figures import _save
 from .metrics import (body_points, lateral_amplitudes, link_positions, mean_paths, path_offset, roles_of,
                       swimming_metrics)
 from .sweeps import SweepOutcome, in_case_order, prepare, run_sweep
+from .swimmers import EEL_AMPLITUDE, Swimmer
 
 SMOOTH = {"lambda-t": "1", "lambda-n": "10"}
 ROUGH = {"lambda-t": "10", "lambda-n": "1"}
@@ -40,13 +41,10 @@ FIG10_FREQUENCIES = (0.5, 1.0, 1.5, 2.0, 2.5)
 # the explicit coupling at 0.01 s unstable on this 0.1 kg-per-link body
 FIG11_RATIOS = (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50)
 FIG11_LEVELS = (1.0, math.sqrt(10), 4.0)
-# Section 6: the eel, and D'Aout & Aerts's amplitude (left to right) at the tail tip forward,
-# and along the whole body backward, as a fraction of the body length (their abstract)
-EEL_LENGTH, EEL_LINKS = 0.22, 20
-EEL = {"links": str(EEL_LINKS), "link-length": repr(EEL_LENGTH / EEL_LINKS), "link-mass": repr(0.013 / EEL_LINKS),
-       "lambda-t": "0.01", "lambda-n": "0.5", "frequency": "2"}
-EEL_LAG = 27.0          # deg between joints: a body wave of 360/27 = 13.3 links (0.67 L), Swimmer.eel()'s
-DAOUT_AMPLITUDE = 0.15  # of L
+# Section 6: the eel, forward and backward, as `simuun swim --preset` gives it (Swimmer.eel)
+EEL_PRESETS = {"forward": "eel", "backward": "eel-backward"}
+EEL = Swimmer.eel()
+EEL_LENGTH, EEL_LINKS = EEL.n_links * EEL.link_length, EEL.n_links
 
 
 def _study(name: str, out: Path, study: str, vary=None, cases=None, fixed=None, *, stop_time=None, workers=None,
@@ -221,49 +219,20 @@ def fig12(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
     return outcome, lines + [f"table {Path(out) / 'fig12.csv'}, figure {Path(out) / 'fig12.png'}"]
 
 
-def eel_amplitudes(envelope: Callable[[np.ndarray], np.ndarray]) -> str:
-    """Joint amplitudes (deg, head first) that bend the eel into a travelling wave of lateral
-    peak-to-peak amplitude ``envelope(s)`` (fraction of L at the fraction s of the body):
-    for a small wave y = a sin(k s - w t), the bending angle over one link of length l is
-    a k^2 l, with k = 2 pi / (wavelength) and the wavelength 360/EEL_LAG links."""
-    l = EEL_LENGTH / EEL_LINKS
-    k = 2 * math.pi / (l * 360.0 / EEL_LAG)
-    s = np.arange(1, EEL_LINKS) / EEL_LINKS
-    return " ".join(f"{math.degrees(0.5 * a * EEL_LENGTH * k * k * l):.4g}" for a in envelope(s))
-
-
-def _forward_envelope(s: np.ndarray) -> np.ndarray:
-    # D'Aout & Aerts: head yaw minimal, rising to 15 % of L at the tail tip; the shape in
-    # between is not in their abstract: a straight rise from the head
-    return DAOUT_AMPLITUDE * s
-
-
-def _backward_envelope(s: np.ndarray) -> np.ndarray:
-    # D'Aout & Aerts: about uniform along the body, near the forward tail-tip value
-    return np.full_like(s, DAOUT_AMPLITUDE)
-
-
-EEL_CASES = {
-    "forward": {"direction": "forward", "phase-lag": repr(-EEL_LAG), "amplitude": eel_amplitudes(_forward_envelope)},
-    "backward": {"direction": "backward", "phase-lag": repr(EEL_LAG), "amplitude": eel_amplitudes(_backward_envelope)},
-}
-
-
 def fig18(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
     """Fig. 18: the eel of section 6 forward (wave head to tail, amplitude growing to the
     tail) and backward (wave tail to head, uniform amplitude): body contours over a cycle,
     lateral amplitude along the body, speed, against D'Aout & Aerts (1999)."""
-    cases = [{k: v for k, v in case.items() if k != "direction"} for case in EEL_CASES.values()]
-    outcome, table, runs = _results(out, "fig18", "swim", cases, EEL, **options)
+    cases = [{"preset": preset} for preset in EEL_PRESETS.values()]
+    outcome, table, runs = _results(out, "fig18", "swim", cases, {}, **options)
     plt, fig, _ = _figure(1, (15, 6.5))
     fig.clf()
     grid = fig.add_gridspec(2, 2, width_ratios=(1, 1.6))
     ax_a, ax_f, ax_b = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
     s = np.arange(EEL_LINKS + 1) / EEL_LINKS
     lines = []
-    f = float(EEL["frequency"])
-    for (name, case), row, (result, system), style, ax_c in zip(EEL_CASES.items(), table, runs,
-                                                              ("-", "--"), (ax_f, ax_b)):
+    f = EEL.frequency
+    for name, row, (result, system), style, ax_c in zip(EEL_PRESETS, table, runs, ("-", "--"), (ax_f, ax_b)):
         if result is None:
             ax_c.set_title(f"{name}: the case failed ({row['error']})", fontsize=8)
             continue
@@ -296,9 +265,9 @@ def fig18(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
                      f"|U/V| = {row['efficiency']:.3f}; lateral amplitude head {amplitude[0]:.3f} L, "
                      f"middle {amplitude[EEL_LINKS // 2]:.3f} L, tail tip {amplitude[-1]:.3f} L; "
                      f"head yaw +/-{head_yaw:.1f} deg")
-    ax_a.plot([1.0], [DAOUT_AMPLITUDE], "*", color="tab:orange", ms=12,
+    ax_a.plot([1.0], [EEL_AMPLITUDE], "*", color="tab:orange", ms=12,
               label="D'Aout & Aerts 1999: forward, tail tip ~0.15 L (head yaw minimal)")
-    ax_a.axhline(DAOUT_AMPLITUDE, color="tab:orange", ls=":", lw=1.5,
+    ax_a.axhline(EEL_AMPLITUDE, color="tab:orange", ls=":", lw=1.5,
                  label="D'Aout & Aerts 1999: backward, about uniform ~0.15 L")
     ax_a.set(xlabel="position along the body (head 0, tail 1)", ylabel="lateral amplitude, left to right (L)",
              title="amplitude profile")
@@ -306,7 +275,8 @@ def fig18(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
     ax_a.grid(alpha=0.3)
     ax_a.legend(fontsize=7)
     fig.suptitle("Fig. 18: eel (20 links, L = 0.22 m, M = 13 g, lambda_N = 0.5, lambda_T = 0.01 kg/m), "
-                 f"f = {f:g} Hz, |phi_lag| = {EEL_LAG:g} deg; joint amplitudes from D'Aout & Aerts's envelopes",
+                 f"f = {f:g} Hz, |phi_lag| = {math.degrees(abs(EEL.phase_lag)):g} deg; joint amplitudes from D'Aout & "
+                 "Aerts's envelopes",
                  fontsize=10)
     _save(plt, fig, Path(out) / "fig18.png")
     return outcome, lines + [f"table {Path(out) / 'fig18.csv'}, figure {Path(out) / 'fig18.png'}"]

@@ -30,6 +30,24 @@ DRAG_FORCES = "body.link[*].fx body.link[*].fy body.link[*].torque"
 SWIM_SETTINGS = MasterSettings(stop_time=15.0, step=0.01, extrapolation="linear", predict=DRAG_FORCES)
 
 
+# Section 6: the lateral amplitude (left to right) D'Aout & Aerts (1999) report for eels,
+# as a fraction of the body length: at the tail tip forward, along the body backward
+EEL_AMPLITUDE = 0.15
+
+
+def wave_amplitudes(envelope: list[float], length: float, n_links: int, phase_lag: float) -> tuple[float, ...]:
+    """Joint amplitudes A_i (rad, head first) that bend ``n_links`` equal links of a body
+    ``length`` long into a travelling wave of lateral peak-to-peak amplitude
+    ``envelope[i] * length`` at joint i, with ``phase_lag`` between joints (eq. 3).
+
+    For a small wave y = a sin(k s - w t) the bend across one link of length l is a k^2 l,
+    with k = 2 pi / wavelength and the wavelength 2 pi / |phase_lag| links.
+    """
+    link = length / n_links
+    k = abs(phase_lag) / link
+    return tuple(0.5 * e * length * k * k * link for e in envelope)
+
+
 def add_fmu(system: System, name: str, spec: FmuSpec, fmu_dir: str | Path) -> None:
     """Add component ``name``: the FMU of ``spec``, built into (or reused from) ``fmu_dir``."""
     try:
@@ -119,27 +137,25 @@ class Swimmer(Body):
         (0.67 L) long; ``changes`` override any of these.
 
         The report set f, A_i and phi_lag from the filmed sequences of D'Aout & Aerts (1999,
-        its [17]) without listing them; ours are chosen to show that paper's two patterns
-        (both with the wave running opposite to the swimming direction):
+        its [17]) without listing them. Ours follow the amplitude envelopes that paper's
+        abstract gives, the body wave running opposite to the swimming direction in both
+        (:data:`EEL_AMPLITUDE`, :func:`wave_amplitudes`):
 
         - ``forward`` (head first): the wave runs from head to tail (phi_lag = -27 deg),
-          and the joint amplitudes grow linearly from 4 deg at the first joint to 19 deg at
-          the last, so that the head barely yaws and the tail tip sweeps about 15 % of L;
-        - ``backward`` (tail first): the wave runs from tail to head (phi_lag = +27 deg) with
-          a uniform joint amplitude of 15 deg, which gives a lateral amplitude about uniform
-          along the body.
+          its lateral amplitude rising linearly from the head (which barely yaws) to 15 % of
+          L at the tail tip;
+        - ``backward`` (tail first): the wave runs from tail to head (phi_lag = +27 deg),
+          its lateral amplitude about uniform along the body, 15 % of L.
         """
-        n = changes.get("n_links", 20)
-        if direction == "forward":
-            gait = dict(phase_lag=-math.radians(27),
-                        amplitude=tuple(math.radians(4 + 15 * k / max(n - 2, 1)) for k in range(n - 1)))
-        elif direction == "backward":
-            gait = dict(phase_lag=math.radians(27), amplitude=math.radians(15))
-        else:
+        if direction not in ("forward", "backward"):
             raise SimuunError(f"an eel swims forward or backward, not {direction!r}")
         base = dict(n_links=20, link_length=0.22 / 20, link_mass=0.013 / 20, lambda_t=0.01,
-                    lambda_n=0.5, frequency=2.0, **gait)
-        base.update(changes)
+                    lambda_n=0.5, frequency=2.0, phase_lag=math.radians(27) * (-1 if direction == "forward" else 1))
+        base.update({k: v for k, v in changes.items() if k != "amplitude"})
+        n, lag = base["n_links"], base["phase_lag"]
+        along = [i / n for i in range(1, n)]                     # the joints, head 0 to tail 1
+        envelope = [EEL_AMPLITUDE * (s if direction == "forward" else 1.0) for s in along]
+        base["amplitude"] = changes.get("amplitude", wave_amplitudes(envelope, n * base["link_length"], n, lag))
         return cls(**base)
 
     def system(self, fmu_dir: str | Path) -> System:

@@ -42,7 +42,7 @@ def test_fig18_eel_forward_and_backward_as_daout_and_aerts_describe(tmp_path, fm
     system = Swimmer.eel().system(fmu_dir)   # the same body: its roles and link lengths
     profiles, head_first = {}, {}
     for row in table:
-        name = "forward" if row["phase-lag"] < 0 else "backward"
+        name = {"eel": "forward", "eel-backward": "backward"}[row["preset"]]
         result = read_csv(tmp_path / "fig18_results" / row["results"])
         m = swimming_metrics(result, system)
         points = body_points(result, system)
