@@ -7,18 +7,25 @@ step-size guess between calls, which is what a co-simulation slave needs.
 
 ``dopri5`` is the Dormand-Prince 5(4) pair with error control, the method behind
 MATLAB's ode45 that the report used; ``rk4`` is the classical fixed-step method.
+
+A right-hand side whose dependence on time is costly but known in advance (a body
+following a prescribed shape) can be split: ``coefficients(times)`` evaluates the
+time-dependent part for all the stages of a step at once, one row per time, and
+``f(row, y)`` the derivative from one row. That makes one batched evaluation per step
+instead of one per stage.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
-Rhs = Callable[[float, NDArray], NDArray]
+Rhs = Callable[[Any, NDArray], NDArray]           # f(t, y), or f(row, y) with coefficients
+Coefficients = Callable[[NDArray], NDArray]       # times -> one row per time
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = [
@@ -40,11 +47,13 @@ class StepFailure(RuntimeError):
 
 
 def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
-           h: float | None = None, max_steps: int = 100_000) -> tuple[NDArray, float, int]:
+           h: float | None = None, max_steps: int = 100_000,
+           coefficients: Coefficients | None = None) -> tuple[NDArray, float, int]:
     """Integrate ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
     Returns the state at ``t1``, the step size to try next and the number of accepted
-    steps. ``h`` is the first step to try (defaults to the whole interval).
+    steps. ``h`` is the first step to try (defaults to the whole interval). With
+    ``coefficients`` the derivative is ``f(coefficients(times)[k], y)`` (module docstring).
     """
     span = t1 - t0
     if span <= 0:
@@ -52,15 +61,24 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
     h = h or span  # a longer step is cut to t1 in the loop, keeping it as the next guess
     t, y = t0, y0.astype(float, copy=True)
     k = np.empty((7, y.size))
-    k[0] = f(t, y)
+    if coefficients is None:
+        def stage(s: int, ys: NDArray) -> NDArray:
+            return f(t + _C[s] * h, ys)
+    else:
+        def stage(s: int, ys: NDArray) -> NDArray:
+            return f(rows[s], ys)
     steps = 0
-    for _ in range(max_steps):
+    for attempt in range(max_steps):
         planned = h
         last = t + h >= t1 - 1e-12 * abs(span)
         if last:
             h = t1 - t
+        if coefficients is not None:
+            rows = coefficients(t + _C * h)
+        if attempt == 0:
+            k[0] = stage(0, y)   # later steps start from the last stage of the one before
         for s in range(1, 7):
-            k[s] = f(t + _C[s] * h, y + h * (_A[s] @ k[:s]))
+            k[s] = stage(s, y + h * (_A[s] @ k[:s]))
         y_new = y + h * (_B @ k[:6])
         err = h * (_E @ k)
         scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
@@ -81,17 +99,21 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
     raise StepFailure(f"more than {max_steps} steps between t={t0:.6g} and t={t1:.6g}")
 
 
-def rk4(f: Rhs, t0: float, y0: NDArray, t1: float, substeps: int = 1) -> NDArray:
-    """Integrate ``y' = f(t, y)`` from ``t0`` to ``t1`` in equal classical RK4 steps."""
+def rk4(f: Rhs, t0: float, y0: NDArray, t1: float, substeps: int = 1,
+        coefficients: Coefficients | None = None) -> NDArray:
+    """Integrate ``y' = f(t, y)`` from ``t0`` to ``t1`` in equal classical RK4 steps
+    (``coefficients``: as for :func:`dopri5`, evaluated once for every substep)."""
     h = (t1 - t0) / substeps
-    t, y = t0, y0.astype(float, copy=True)
-    for _ in range(substeps):
-        k1 = f(t, y)
-        k2 = f(t + h / 2, y + h / 2 * k1)
-        k3 = f(t + h / 2, y + h / 2 * k2)
-        k4 = f(t + h, y + h * k3)
+    y = y0.astype(float, copy=True)
+    times = t0 + h * (np.arange(substeps)[:, None] + np.array([0.0, 0.5, 1.0])).ravel()
+    at = times if coefficients is None else coefficients(times)
+    for i in range(substeps):
+        start, mid, end = at[3 * i], at[3 * i + 1], at[3 * i + 2]
+        k1 = f(start, y)
+        k2 = f(mid, y + h / 2 * k1)
+        k3 = f(mid, y + h / 2 * k2)
+        k4 = f(end, y + h * k3)
         y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        t += h
     return y
 
 
@@ -116,8 +138,11 @@ class StepIntegrator:
         if not (self.rtol > 0 and self.atol > 0 and self.fixed_step > 0):
             raise ValueError("rtol, atol and fixed_step must be positive")
 
-    def step(self, f: Rhs, t0: float, y0: NDArray, t1: float) -> NDArray:
+    def step(self, f: Rhs, t0: float, y0: NDArray, t1: float,
+             coefficients: Coefficients | None = None) -> NDArray:
         if self.method == "dopri5":
-            y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next)
+            y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,
+                                        coefficients=coefficients)
             return y1
-        return rk4(f, t0, y0, t1, max(1, math.ceil((t1 - t0) / self.fixed_step - 1e-9)))
+        return rk4(f, t0, y0, t1, max(1, math.ceil((t1 - t0) / self.fixed_step - 1e-9)),
+                   coefficients=coefficients)

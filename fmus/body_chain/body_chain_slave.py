@@ -20,7 +20,7 @@ import numpy as np
 
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
-from .dynamics import Chain, LinkShape, link_inertia
+from .dynamics import Chain, LinkShape, PrescribedStep, link_inertia
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
 _LINK_OUTPUT_MEANING = {"x": "link centre x", "y": "link centre y", "theta": "link heading, the angle of its axis e_i",
@@ -107,8 +107,12 @@ class BodyChainSlave(ArraySlave):
             self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in joints])
             self._ref_mask = np.zeros(len(self._names), bool)
             self._ref_mask[self._vr_ref] = True
+            self._actuation_mask = np.zeros(len(self._names), bool)
+            self._actuation_mask[self._vr_actuation] = True
         else:
             self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in joints])
+        self._motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._torque_stale = True
 
     # -- lifecycle -----------------------------------------------------------------
     def start(self) -> None:
@@ -134,7 +138,7 @@ class BodyChainSlave(ArraySlave):
             theta = heading + self.chain.S @ phi0
             self.y = np.concatenate((com, theta, np.zeros(2 + n)))
         self.shape: np.ndarray | None = None
-        self._kinematics_stale = True
+        self._stale()
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
         return self.real[self._vr_force].reshape(-1, 2), self.real[self._vr_torque]
@@ -144,40 +148,55 @@ class BodyChainSlave(ArraySlave):
         return self.real[self._vr_ref].reshape(3, -1) if self.shape is None else self.shape
 
     def inputs_set(self, vrs: np.ndarray) -> None:
+        self._torque_stale = True
         if self.actuation == "prescribed" and self._ref_mask[vrs].any():
             self.shape = None
-            self._kinematics_stale = True
+            self._stale()
+
+    def _stale(self) -> None:
+        """The state or the joint references changed: every output with them."""
+        self._kinematics_stale = self._torque_stale = True
+        self._motion = None
+
+    def _prescribed_motion(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Headings, angular rates and axes of the prescribed-motion body now."""
+        if self._motion is None:
+            phi, rate, _ = self._reference()
+            self._motion = self.chain.prescribed_rates(self.y[2], self.y[5], phi, rate)
+        return self._motion
 
     def advance(self, t: float, h: float) -> None:
         force, torque = self._loads()
         chain = self.chain
         if self.actuation == "prescribed":
             phi, rate, acc = self._reference()
-
-            def rhs(s: float, y: np.ndarray) -> np.ndarray:
-                dt = s - t
-                return chain.prescribed_rhs(y, phi + dt * (rate + 0.5 * dt * acc), rate + dt * acc,
-                                            force, torque)
+            step = PrescribedStep(chain, t, phi, rate, acc, force, torque)
+            z = self.stepper.step(step.rhs, t, self.y[[2, 5]], t + h, coefficients=step.coefficients)
+            self.y = step.state(self.y, h, z)
+            # until new inputs arrive, the shape is the one reached along the expansion
+            self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
         else:
             u = self.real[self._vr_actuation]
 
             def rhs(s: float, y: np.ndarray) -> np.ndarray:
                 return chain.torque_rhs(y, u, force, torque)
-        self.y = self.stepper.step(rhs, t, self.y, t + h)
-        if self.actuation == "prescribed":
-            # until new inputs arrive, the shape is the one reached along the expansion
-            self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
+            self.y = self.stepper.step(rhs, t, self.y, t + h)
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the chain state is no longer finite")
-        self._kinematics_stale = True
+        self._stale()
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        # The actuation torques depend on every input: computed when asked for, so not
+        # before the loads they work against have arrived.
+        if (self.actuation == "prescribed" and self.started and self._torque_stale
+                and self._actuation_mask[vrs].any()):
+            force, torque = self._loads()
+            self.publish(self._vr_actuation, self.chain.realising_torque(
+                self._prescribed_motion(), self._reference()[2], force, torque))
+            self._torque_stale = False
+        return super().get_real(vrs)
 
     def compute_outputs(self) -> None:
-        chain, y = self.chain, self.y
-        if self.actuation == "prescribed":
-            force, torque = self._loads()
-            phi, rate, acc = self._reference()
-            self.publish(self._vr_actuation,
-                         chain.actuation_torque(y[2], y[5], phi, rate, acc, force, torque))
         # the kinematics change with the state and the joint references, not with the loads
         if self._kinematics_stale:
             self._publish_kinematics()
@@ -186,9 +205,8 @@ class BodyChainSlave(ArraySlave):
     def _publish_kinematics(self) -> None:
         chain, y, n = self.chain, self.y, self.n_links
         if self.actuation == "prescribed":
-            phi, rate, _ = self._reference()
             com, v_c = y[0:2], y[3:5]
-            theta, omega, _ = chain.prescribed_rates(y[2], y[5], phi, rate)
+            theta, omega, _ = self._prescribed_motion()
         else:
             com, theta, v_c, omega = y[0:2], y[2:2 + n], y[2 + n:4 + n], y[4 + n:]
         state = chain.snapshot(com, v_c, theta, omega)
@@ -203,4 +221,4 @@ class BodyChainSlave(ArraySlave):
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]
-        self._kinematics_stale = True
+        self._stale()

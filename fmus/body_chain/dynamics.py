@@ -27,10 +27,16 @@ the state then carries the body's angular momentum about its centre of mass,
 ``L = 1^T H theta'``, whose rate is the external torque about the centre of mass
 ``1^T Q``. Using ``L`` rather than the head's angular rate keeps ``L`` exactly conserved
 when no external force acts, whatever the prescribed joint motion does.
+
+Planar vectors are held as complex numbers where that keeps the numpy calls few (a
+call's cost is mostly its overhead for the few links of a swimmer): ``e_j = exp(i
+theta_j)``, ``n_j = i e_j``, so ``cos(theta_j - theta_k) = Re(conj(e_j) e_k)`` and
+products with ``H`` need no N x N matrix of cosines (:meth:`Chain.mass_matrix_product`).
 """
 
 from __future__ import annotations
 
+import cmath
 from dataclasses import dataclass
 from enum import Enum
 
@@ -116,15 +122,25 @@ class Chain:
         # S maps (theta_1, phi) to the headings: theta = theta_1 + S phi.
         self.S = np.tril(np.ones((n, n - 1)), -1)
         self._diagonal = np.arange(n) * (n + 1)  # flat indices of a matrix's diagonal
+        # complex copies, so that products with complex vectors need no conversion per call
+        self._A = self.A.astype(complex)
+        self._At = np.ascontiguousarray(self.A.T).astype(complex)
+        self._G = self.G.astype(complex)
 
     # -- kinematics -------------------------------------------------------------
+    @staticmethod
+    def axes(theta: NDArray) -> NDArray:
+        """Each link's axis ``e_j = exp(i theta_j)`` as a complex number."""
+        return np.exp(1j * theta)
+
     def positions(self, com: NDArray, theta: NDArray) -> NDArray:
-        e = np.column_stack((np.cos(theta), np.sin(theta)))
-        return com + self.A @ e
+        p = self._A @ self.axes(theta)
+        return com + np.column_stack((p.real, p.imag))
 
     def velocities(self, com_velocity: NDArray, theta: NDArray, omega: NDArray) -> NDArray:
-        n = np.column_stack((-np.sin(theta), np.cos(theta)))
-        return com_velocity + self.A @ (omega[:, None] * n)
+        """``v_i = c' + sum_j A_ij theta_j' n_j``."""
+        v = self._A @ (1j * omega * self.axes(theta))
+        return com_velocity + np.column_stack((v.real, v.imag))
 
     def snapshot(self, com: NDArray, com_velocity: NDArray, theta: NDArray,
                  omega: NDArray) -> ChainState:
@@ -139,9 +155,17 @@ class Chain:
         h.flat[self._diagonal] += self.inertia
         return h
 
+    def mass_matrix_product(self, e: NDArray, x: NDArray) -> NDArray:
+        """``H x`` for the axes ``e``: ``Re(conj(e_j) sum_k G_jk e_k x_k) + I_j x_j``.
+
+        ``x`` may hold one vector per row (shape (K, N), axes of the same shape).
+        """
+        return (e.conj() * ((e * x) @ self._G)).real + self.inertia * x   # G is symmetric
+
     def coriolis(self, theta: NDArray, omega: NDArray) -> NDArray:
-        """C_j = sum_k G_jk sin(theta_j - theta_k) omega_k^2."""
-        return (self.G * np.sin(np.subtract.outer(theta, theta))) @ omega**2
+        """C_j = sum_k G_jk sin(theta_j - theta_k) omega_k^2 = Im(e_j sum_k G_jk conj(e_k) omega_k^2)."""
+        e = self.axes(theta)
+        return (e * (self._G @ (e.conj() * omega**2))).imag
 
     def generalised_force(self, theta: NDArray, force: NDArray, torque: NDArray) -> NDArray:
         """Q_j = n_j . sum_i A_ij F_i + tau_j for forces at the link centres."""
@@ -149,13 +173,12 @@ class Chain:
         return -np.sin(theta) * af[:, 0] + np.cos(theta) * af[:, 1] + torque
 
     def energy(self, com_velocity: NDArray, theta: NDArray, omega: NDArray) -> float:
-        h = self.mass_matrix(theta)
-        return 0.5 * (self.total_mass * float(com_velocity @ com_velocity) + float(omega @ h @ omega))
+        h_omega = self.mass_matrix_product(self.axes(theta), omega)
+        return 0.5 * (self.total_mass * float(com_velocity @ com_velocity) + float(omega @ h_omega))
 
     def angular_momentum(self, theta: NDArray, omega: NDArray) -> float:
         """Angular momentum about the centre of mass, 1^T H omega."""
-        h = self.mass_matrix(theta)
-        return float(np.sum(h @ omega))
+        return float(np.sum(self.mass_matrix_product(self.axes(theta), omega)))
 
     # -- torque-driven joints ----------------------------------------------------
     def torque_rhs(self, y: NDArray, joint_torque: NDArray, force: NDArray,
@@ -173,13 +196,16 @@ class Chain:
     # -- prescribed joint motion -------------------------------------------------
     def prescribed_rates(self, theta1: float, momentum: float, phi: NDArray,
                          phi_rate: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        """Headings, angular rates and H for the shape ``phi``, ``phi'`` and momentum L."""
+        """Headings, angular rates and axes ``e`` for the shape ``phi``, ``phi'`` and momentum L.
+
+        ``L = 1^T H theta'`` with ``theta' = theta_1' + S phi'`` gives the head's rate.
+        """
         theta = theta1 + self.S @ phi
-        h = self.mass_matrix(theta)
-        hs = h.sum(axis=0)  # 1^T H
+        e = self.axes(theta)
+        hs = self.mass_matrix_product(e, np.ones(self.n_links))  # 1^T H (H is symmetric)
         relative = self.S @ phi_rate
         omega1 = (momentum - hs @ relative) / hs.sum()
-        return theta, omega1 + relative, h
+        return theta, omega1 + relative, e
 
     def prescribed_rhs(self, y: NDArray, phi: NDArray, phi_rate: NDArray, force: NDArray,
                        torque: NDArray) -> NDArray:
@@ -190,15 +216,70 @@ class Chain:
 
     def actuation_torque(self, theta1: float, momentum: float, phi: NDArray, phi_rate: NDArray,
                          phi_acc: NDArray, force: NDArray, torque: NDArray) -> NDArray:
-        """Joint torques u that realise the prescribed acceleration ``phi''``.
+        """Joint torques u that realise the prescribed acceleration ``phi''``."""
+        return self.realising_torque(self.prescribed_rates(theta1, momentum, phi, phi_rate), phi_acc,
+                                     force, torque)
+
+    def realising_torque(self, motion: tuple[NDArray, NDArray, NDArray], phi_acc: NDArray,
+                         force: NDArray, torque: NDArray) -> NDArray:
+        """Joint torques u that realise ``phi''`` in the ``motion`` :meth:`prescribed_rates` gave.
 
         The head's angular acceleration follows from ``1^T (H theta'' + C) = 1^T Q``;
         the residual ``r = H theta'' + C - Q = D^T u`` then gives ``u_j = -sum_{k<=j} r_k``.
         """
-        theta, omega, h = self.prescribed_rates(theta1, momentum, phi, phi_rate)
-        q = self.generalised_force(theta, force, torque) - self.coriolis(theta, omega)
+        _, omega, e = motion
+        # Q - C, with Q_j = Im(conj(e_j) (A^T F)_j) + tau_j and C as in :meth:`coriolis`
+        q = (e.conj() * (self._At @ (force @ (1, 1j))) - e * (self._G @ (e.conj() * omega**2))).imag + torque
         s_acc = self.S @ phi_acc
-        hs = h.sum(axis=0)
+        hs = self.mass_matrix_product(e, np.ones(self.n_links))
         alpha1 = (q.sum() - hs @ s_acc) / hs.sum()
-        r = h @ (alpha1 + s_acc) - q
+        r = self.mass_matrix_product(e, alpha1 + s_acc) - q
         return -np.cumsum(r)[:-1]
+
+
+class PrescribedStep:
+    """The chain over one communication step of prescribed motion, with the loads held
+    (report section 2.1).
+
+    The shape follows the second-order Taylor expansion of the joint motion given at the
+    step's start ``t0``: ``phi(s) = phi + d phi' + d^2 phi''/2`` with ``d = s - t0``. The
+    centre of mass then moves with the constant acceleration ``sum_i F_i / M``, which is
+    integrated in closed form; what is left are the head heading ``theta_1`` and the
+    momentum ``L``, with the relative headings ``psi = S phi`` and rates ``rho = S phi'``:
+
+        theta_1' = (L - 1^T H rho) / 1^T H 1,        L' = 1^T Q
+                 = Im(exp(-i theta_1) gamma) + sum_i tau_i,   gamma = sum_j exp(-i psi_j) (A^T F)_j
+
+    where ``H`` depends on the shape alone (``cos(theta_j - theta_k) = cos(psi_j - psi_k)``).
+    The shape-dependent coefficients are functions of time only, so
+    :meth:`coefficients` evaluates them for all stages of an integration step at once
+    (``fmus.integrate`` passes them back to :meth:`rhs` one stage at a time).
+    """
+
+    def __init__(self, chain: Chain, t0: float, phi: NDArray, rate: NDArray, acc: NDArray,
+                 force: NDArray, torque: NDArray):
+        self.chain, self.t0 = chain, t0
+        self.psi = np.stack((chain.S @ phi, chain.S @ rate, 0.5 * (chain.S @ acc)))  # psi(d) = [1, d, d^2] @ .
+        self.rho = np.stack((chain.S @ rate, chain.S @ acc))                         # rho(d) = [1, d] @ .
+        self.com_acceleration = force.sum(axis=0) / chain.total_mass
+        self.moments = chain._At @ (force @ (1, 1j))   # (A^T F)_j as complex numbers
+        self.torque = float(torque.sum())
+
+    def coefficients(self, times: NDArray) -> NDArray:
+        """Rows ``(1^T H 1, 1^T H rho, gamma)`` at each of ``times``, shape (K, 3), complex."""
+        d = times - self.t0
+        powers = np.stack((np.ones_like(d), d, d * d), axis=1)
+        u = np.exp(1j * (powers @ self.psi))            # exp(i psi_j(s)), (K, N)
+        hs = self.chain.mass_matrix_product(u, np.ones_like(self.psi[0]))
+        return np.column_stack((hs.sum(axis=1), np.sum(hs * (powers[:, :2] @ self.rho), axis=1),
+                                u.conj() @ self.moments))
+
+    def rhs(self, row: NDArray, z: NDArray) -> NDArray:
+        """``(theta_1', L')`` for ``z = (theta_1, L)`` and one row of :meth:`coefficients`."""
+        m, p, gamma = row.tolist()
+        return np.array(((z[1] - p.real) / m.real, (cmath.exp(-1j * z[0]) * gamma).imag + self.torque))
+
+    def state(self, y: NDArray, h: float, z: NDArray) -> NDArray:
+        """``y = (c, theta_1, c', L)`` at ``t0 + h`` from ``y`` at ``t0`` and ``z`` reached."""
+        a = self.com_acceleration
+        return np.array((*(y[0:2] + h * (y[3:5] + 0.5 * h * a)), z[0], *(y[3:5] + h * a), z[1]))

@@ -13,9 +13,10 @@ import pytest
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from fmus.body_chain.dynamics import Chain, link_inertia
+from fmus.body_chain.dynamics import Chain, PrescribedStep, link_inertia
 from fmus.cpg.gait import joint_motion
 from fmus.drag_model.forces import distributed_drag, point_drag
+from fmus.integrate import dopri5
 from simuun.monolithic import SwimmerParams, simulate_swimmer, swimmer_rhs
 
 
@@ -355,6 +356,43 @@ def test_prescribed_undulation_without_forces_conserves_com_and_momentum():
         rotations.append(y[2])
     # the shape changes do reorient the body (no momentum, yet the head heading moves)
     assert np.ptp(rotations) > 0.01
+
+
+@pytest.mark.parametrize("n", [2, 7])
+def test_prescribed_step_matches_newton_euler_and_integrates_like_the_full_state(n):
+    """The reduced step (closed-form centre of mass, batched shape coefficients) gives the
+    Newton-Euler head rate and torque about the centre of mass at every time of the step,
+    and over the step lands where the full six-state ODE does."""
+    rng = np.random.default_rng(40 + n)
+    chain, mass, length, inertia = random_chain(rng, n)
+    phi, rate, acc = rng.normal(size=(3, n - 1))
+    force, torque = rng.normal(size=(n, 2)), rng.normal(scale=0.1, size=n)
+    t0, h = 0.3, 0.05
+    y0 = np.array((*rng.normal(size=2), rng.uniform(-3, 3), *rng.normal(size=2), rng.normal()))
+    step = PrescribedStep(chain, t0, phi, rate, acc, force, torque)
+    times = t0 + np.array([0.0, 0.2, 0.7, 1.0]) * h
+    for s, row in zip(times, step.coefficients(times)):
+        d = s - t0
+        phi_s, rate_s = phi + d * rate + d * d / 2 * acc, rate + d * acc
+        z = np.array((rng.uniform(-3, 3), rng.normal()))
+        theta = headings(z[0], phi_s)
+        omega1 = zero_momentum_rates(mass, length, inertia, theta, np.concatenate(([0.0], np.cumsum(rate_s))))[0]
+        # the head rate for momentum z[1]: the zero-momentum rate plus z[1] over the
+        # body's moment of inertia about its centre of mass with the shape frozen
+        p, v1 = walk(mass, length, np.zeros(2), np.zeros(2), theta, np.ones(n))
+        spin = momentum_about_com(mass, inertia, p, v1, np.ones(n))
+        p_c = p - mass @ p / mass.sum()
+        np.testing.assert_allclose(step.rhs(row, z), [omega1 + z[1] / spin,
+                                                      np.sum(cross(p_c, force)) + torque.sum()],
+                                   rtol=1e-10, atol=1e-12)
+
+    def full(t, y):
+        d = t - t0
+        return chain.prescribed_rhs(y, phi + d * rate + d * d / 2 * acc, rate + d * acc, force, torque)
+
+    reference = solve_ivp(full, (t0, t0 + h), y0, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+    z, _, _ = dopri5(step.rhs, t0, y0[[2, 5]], t0 + h, 1e-10, 1e-12, coefficients=step.coefficients)
+    np.testing.assert_allclose(step.state(y0, h, z), reference, rtol=1e-9, atol=1e-11)
 
 
 def zero_momentum_rates(mass, length, inertia, theta, omega):

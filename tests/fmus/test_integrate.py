@@ -105,3 +105,27 @@ def test_rk4_time_dependent_rhs():
     # y' = cos t with y(0) = 0: y = sin t
     y = rk4(lambda t, y: np.array([np.cos(t)]), 0.0, np.zeros(1), 2.0, 200)
     assert y[0] == pytest.approx(np.sin(2.0), abs=1e-9)
+
+
+@pytest.mark.parametrize("method", ["dopri5", "rk4"])
+def test_batched_coefficients_give_the_same_solution(method):
+    """y' = -y + sin(3t) written as f(t, y) and split as f(row, y) with rows of sin(3t)
+    evaluated for a whole step at once: the same numbers, to rounding."""
+    def plain(t, y):
+        return -y + np.sin(3 * t)
+
+    def split(row, y):
+        return -y + row
+
+    y0 = np.array([1.0, -0.5])
+    if method == "dopri5":
+        a, _, n_a = dopri5(plain, 0.0, y0, 2.0, 1e-8, 1e-10)
+        b, _, n_b = dopri5(split, 0.0, y0, 2.0, 1e-8, 1e-10, coefficients=lambda t: np.sin(3 * t))
+        assert n_a == n_b > 5
+    else:
+        a = rk4(plain, 0.0, y0, 2.0, 40)
+        b = rk4(split, 0.0, y0, 2.0, 40, coefficients=lambda t: np.sin(3 * t))
+    np.testing.assert_allclose(b, a, rtol=1e-13)
+    # and that is the solution: y = (y0 - y_p(0)) e^-t + y_p(t), y_p = (sin 3t - 3 cos 3t) / 10
+    exact = (y0 + 0.3) * np.exp(-2.0) + (np.sin(6.0) - 3 * np.cos(6.0)) / 10
+    np.testing.assert_allclose(b, exact, rtol=1e-6)
