@@ -6,7 +6,7 @@
 from pathlib import Path
 
 from orchestrator import System, simulate, write_results
-from simuun import SWIM_SETTINGS
+from simuun import Swimmer
 from simuun.build import build_swimmer_fmus
 from simuun.metrics import swimming_metrics
 from simuun.roles import Roles
@@ -27,7 +27,7 @@ system.set("drag.lambda_t", 1.0)                             # smooth body
 system.set("drag.lambda_n", 10.0)
 Roles(body="body", links=7, gait="gait").record(system)      # what the metrics look at
 
-result = simulate(system, SWIM_SETTINGS)   # simuun swim's master settings; a numpy structured array
+result = simulate(system, Swimmer().settings())   # simuun swim's master settings; a numpy structured array
 write_results(result, "results/swimmer_api.csv")
 m = swimming_metrics(result, system)
 print(f"U = {m.U:.4f} m/s, V = {m.V:.4f} m/s, |U/V| = {m.efficiency:.4f}")

@@ -49,7 +49,7 @@ from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
@@ -78,9 +78,12 @@ def _number(text: str) -> float:
     return value
 
 
-def _add_run_options(p: argparse.ArgumentParser, defaults: MasterSettings | None) -> None:
+def _add_run_options(p: argparse.ArgumentParser, defaults: MasterSettings | None,
+                     step_default: str | None = None) -> None:
     """Master options; unset ones come from ``defaults`` (swim) or the system file (run)."""
     def default(name: str) -> str:
+        if name == "step" and step_default:
+            return step_default
         if defaults is None:
             return "default: the system's, else " + str(getattr(MasterSettings(), name))
         return f"default {getattr(defaults, name)}"
@@ -206,7 +209,9 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--cpg-config", type=Path, default=None, metavar="JSON",
                    help="CPG configuration file (default: the bundled 20-oscillator lamprey set-up; "
                         "'python -m fmus.cpg.lamprey' prints it to start from)")
-    _add_run_options(s, SWIM_SETTINGS)
+    _add_run_options(s, SWIM_SETTINGS, f"default: from the drag coupling's gain, at most 1/({STEPS_PER_PERIOD} f); "
+                                        f"{Swimmer().settings().step:g} for the default swimmer, "
+                                        f"{SWIM_SETTINGS.step:g} under --control cpg")
     s.add_argument("--ssp", type=Path, default=None, metavar="FILE", help="also write the system as an SSP file")
     s.add_argument("--plot", type=Path, default=None, metavar="PNG",
                    help="link trajectories picture (default: the CSV's name with .png)")
@@ -596,7 +601,8 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
 
 def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system and master settings ``simuun swim`` runs with these options."""
-    return _swimmer(args).system(args.fmu_dir or _cache_dir()), _settings(args, SWIM_SETTINGS.as_dict())
+    swimmer = _swimmer(args)
+    return swimmer.system(args.fmu_dir or _cache_dir()), _settings(args, swimmer.settings().as_dict())
 
 
 def cmd_swim(args) -> int:

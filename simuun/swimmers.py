@@ -12,7 +12,7 @@ values and records the parts' roles; it never simulates.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from fmus.cpg.lamprey import DEFAULT_CONFIG
@@ -28,6 +28,13 @@ from .roles import Roles
 # the joint references are not predicted, the body expands them itself.
 DRAG_FORCES = "body.link[*].fx body.link[*].fy body.link[*].torque"
 SWIM_SETTINGS = MasterSettings(stop_time=15.0, step=0.01, extrapolation="linear", predict=DRAG_FORCES)
+# The explicit-gait swimmer's communication step keeps the drag coupling's gain
+# h f A lambda l / m (the step against the time a link's drag takes to change its motion)
+# at that of the report's 7-link swimmer at 40 steps per wave period: there the error in U
+# is 0.01 to 0.09 % (README, "Accuracy and speed") and it grows as the gain squared;
+# twice the gain makes the rough body at 80 deg diverge.
+STEPS_PER_PERIOD = 40
+COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
 
 
 def add_fmu(system: System, name: str, spec: FmuSpec, fmu_dir: str | Path) -> None:
@@ -142,6 +149,17 @@ class Swimmer(Body):
         base.update(changes)
         return cls(**base)
 
+    def settings(self) -> MasterSettings:
+        """``simuun swim``'s master settings for this swimmer: :data:`SWIM_SETTINGS` with the
+        step that gives the drag coupling the gain :data:`COUPLING_GAIN`, at most
+        :data:`STEPS_PER_PERIOD` steps per wave period: 0.025 s for the default swimmer, 0.0125 s
+        for the rough body at 60 deg and for the eel (2 Hz)."""
+        amplitude = max(map(abs, self.amplitude)) if isinstance(self.amplitude, tuple) else abs(self.amplitude)
+        gain = self.frequency * amplitude * max(self.lambda_t, self.lambda_n) * self.link_length / self.link_mass
+        if not gain > 0:   # a body that does not move: no coupling to resolve
+            return SWIM_SETTINGS
+        return replace(SWIM_SETTINGS, step=min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain))
+
     def system(self, fmu_dir: str | Path) -> System:
         s = System("swimmer")
         add_fmu(s, "gait", FmuSpec("gait", self.n_links), fmu_dir)
@@ -191,6 +209,10 @@ class CpgSwimmer(Body):
             if not path.is_file():
                 raise SimuunError(f"CPG configuration '{path}' is not a file")
             object.__setattr__(self, "config", path.resolve())
+
+    def settings(self) -> MasterSettings:
+        """``simuun swim``'s master settings under neural control: :data:`SWIM_SETTINGS`."""
+        return SWIM_SETTINGS
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("cpg_swimmer")

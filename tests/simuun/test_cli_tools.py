@@ -157,4 +157,4 @@ def test_the_readme_s_api_script_gives_simuun_swim_s_number(tmp_path, fmu_dir, c
     cli = _json(capsys)["U"]
     monkeypatch.chdir(tmp_path)
     api = runpy.run_path(str(EXAMPLE))["m"].U
-    assert api == pytest.approx(cli, rel=1e-12) and round(api, 4) == 0.2038
+    assert api == pytest.approx(cli, rel=1e-12) and round(api, 4) == 0.2037

@@ -41,6 +41,25 @@ def test_default_cosimulation_matches_monolithic_integration(name, fmu_dir):
     assert abs(u / u_ref - 1) < 0.005, (u, u_ref)
 
 
+@pytest.mark.parametrize("name", ["smooth, A=30", "rough, A=30", "eel of section 6, backward"])
+def test_simuun_swim_s_own_step_stays_within_a_tenth_of_a_percent(name, fmu_dir):
+    """``Swimmer.settings()`` (what ``simuun swim`` runs) takes larger steps than
+    SWIM_SETTINGS where the drag coupling allows them; U stays within 0.1 %."""
+    swimmer = CASES[name]
+    assert swimmer.settings().step >= SWIM_SETTINGS.step
+    u, u_ref = cosim_U(swimmer, fmu_dir, swimmer.settings()), reference_U(swimmer)
+    assert abs(u / u_ref - 1) < 0.001, (u, u_ref)
+
+
+def test_the_step_shrinks_with_the_drag_coupling_s_gain():
+    """Twice the amplitude (above 30 deg), the drag or the frequency: half the step."""
+    base = Swimmer(amplitude=math.radians(40)).settings().step
+    assert Swimmer(amplitude=math.radians(80)).settings().step == pytest.approx(base / 2)
+    assert Swimmer(amplitude=math.radians(40), lambda_n=20.0).settings().step == pytest.approx(base / 2)
+    assert Swimmer(amplitude=math.radians(40), frequency=2.0).settings().step == pytest.approx(base / 2)
+    assert Swimmer().settings().step == pytest.approx(0.025)
+
+
 def test_smooth_body_swims_against_the_wave_and_rough_body_with_it(fmu_dir):
     """Report section 3.1: lambda_N/lambda_T > 1 eel-like (U > 0), < 1 polychaete-like."""
     settings = MasterSettings(stop_time=6.0, step=0.01)
