@@ -109,7 +109,7 @@ def fig10(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
         ax.grid(alpha=0.3)
     fig.suptitle("Fig. 10: 7-link swimmer, explicit gait (eq. 3), phi_lag = 360/7 deg; "
                  "smooth: lambda_T = 1, lambda_N = 10; rough: 10, 1 (kg/m)", fontsize=10)
-    _save(plt, fig, Path(out) / "fig10.png")
+    _save(fig, Path(out) / "fig10.png", plt)
     lines = []
     for body in BODIES:
         mine = ok & (t["lambda-t"] == float(BODIES[body]["lambda-t"])) & (t["frequency"] == 1.0)
@@ -166,7 +166,7 @@ def fig11(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
            title="Fig. 11: U against the drag ratio (7 links, f = 1 Hz); dashed: |V|")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, loc="upper left")
-    _save(plt, fig, Path(out) / "fig11.png")
+    _save(fig, Path(out) / "fig11.png", plt)
     return outcome, lines + [f"table {Path(out) / 'fig11.csv'}, figure {Path(out) / 'fig11.png'}"]
 
 
@@ -217,7 +217,7 @@ def fig12(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
                      "from the middle link's")
     fig.suptitle("Fig. 12: turning, 7 links, A = 30 deg, phi_lag = 51.4 deg, psi = 12 deg, f = 1 Hz; "
                  "thin: link centres, thick: their mean paths over one period", fontsize=10)
-    _save(plt, fig, Path(out) / "fig12.png")
+    _save(fig, Path(out) / "fig12.png", plt)
     return outcome, lines + [f"table {Path(out) / 'fig12.csv'}, figure {Path(out) / 'fig12.png'}"]
 
 
@@ -308,7 +308,7 @@ def fig18(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
     fig.suptitle("Fig. 18: eel (20 links, L = 0.22 m, M = 13 g, lambda_N = 0.5, lambda_T = 0.01 kg/m), "
                  f"f = {f:g} Hz, |phi_lag| = {EEL_LAG:g} deg; joint amplitudes from D'Aout & Aerts's envelopes",
                  fontsize=10)
-    _save(plt, fig, Path(out) / "fig18.png")
+    _save(fig, Path(out) / "fig18.png", plt)
     return outcome, lines + [f"table {Path(out) / 'fig18.csv'}, figure {Path(out) / 'fig18.png'}"]
 
 

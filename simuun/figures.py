@@ -21,29 +21,35 @@ from .roles import Roles
 
 
 def _figure(rows: int = 1, size: tuple[float, float] = (8, 4.5), dpi: int = 120):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(rows, 1, figsize=size, dpi=dpi, sharex=rows > 1, squeeze=False)
-    return plt, fig, axes[:, 0]
+    """A figure on the Agg canvas, made without pyplot: importing pyplot alone takes half a
+    second, a third of a ``simuun swim``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=size, dpi=dpi)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, 1, sharex=rows > 1, squeeze=False)
+    return fig, axes[:, 0]
 
 
-def _save(plt, fig, path: str | Path) -> Path:
+def _save(fig, path: str | Path, plt=None) -> Path:
+    """Write ``fig``; ``plt``: the pyplot that made it, to close it there."""
     fig.tight_layout()
     path = Path(path)
     try:
         return write_atomically(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".").lower() or "png"))
     finally:
-        plt.close(fig)
+        if plt is not None:
+            plt.close(fig)
 
 
 def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapshots: int = 6,
                       title: str | None = None) -> Path:
     """Save a PNG (or SVG, by suffix) of every link centre's path and a few body outlines."""
-    plt, fig, (ax,) = _figure()
+    fig, (ax,) = _figure()
     x, y = link_positions(result, roles)
     n = x.shape[1]
-    colours = plt.cm.viridis(np.linspace(0, 1, n))
+    from matplotlib import colormaps
+    colours = colormaps["viridis"](np.linspace(0, 1, n))
     for i in range(n):
         ax.plot(x[:, i], y[:, i], lw=0.8, color=colours[i], label=f"link {i + 1}" if i in (0, n - 1) else None)
     for k in np.linspace(0, len(result) - 1, snapshots).astype(int):
@@ -56,7 +62,7 @@ def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapsh
                  f"{(result['time'][-1] - result['time'][0]) / max(snapshots - 1, 1):.3g} s, red: head")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    return _save(plt, fig, path)
+    return _save(fig, path)
 
 
 def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 25,
@@ -75,7 +81,7 @@ def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 
         frame_times = np.linspace(t[0], t[-1], max_frames)
     rows = np.clip(np.searchsorted(t, frame_times), 0, len(t) - 1)
     mid = (x.shape[1] - 1) // 2
-    plt, fig, (ax,) = _figure(size=(5, 4), dpi=72)
+    fig, (ax,) = _figure(size=(5, 4), dpi=72)
     pad = 0.05 * max(np.ptp(x), np.ptp(y), 0.1)
     ax.set_xlim(x.min() - pad, x.max() + pad)
     ax.set_ylim(y.min() - pad, y.max() + pad)
@@ -97,10 +103,7 @@ def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 
         return trail, chain, head, label
 
     animation = FuncAnimation(fig, draw, frames=len(rows), blit=False)
-    try:
-        return write_atomically(path, lambda tmp: animation.save(tmp, writer=PillowWriter(fps=fps)))
-    finally:
-        plt.close(fig)
+    return write_atomically(path, lambda tmp: animation.save(tmp, writer=PillowWriter(fps=fps)))
 
 
 def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | Path,
@@ -108,7 +111,7 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
     """The walls and the head's path through them, with a few body outlines (Fig. 15)."""
     points = np.vstack(layout.walls)
     width, height = np.ptp(points, axis=0) + 1e-9
-    plt, fig, (ax,) = _figure(size=(9, float(np.clip(9 * height / width, 2.5, 8)) + 0.8))
+    fig, (ax,) = _figure(size=(9, float(np.clip(9 * height / width, 2.5, 8)) + 0.8))
     for k, wall in enumerate(layout.walls):
         ax.plot(wall[:, 0], wall[:, 1], "-", color="0.1", lw=2, label="walls" if k == 0 else None)
     if layout.midline is not None:
@@ -124,7 +127,7 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
                  f"{(result['time'][-1] - result['time'][0]) / max(snapshots - 1, 1):.3g} s")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    return _save(plt, fig, path)
+    return _save(fig, path)
 
 
 def plot_sensor_readings(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
@@ -132,7 +135,7 @@ def plot_sensor_readings(result: np.ndarray, roles: Roles, path: str | Path) -> 
     if roles.sensors is None:
         raise SimuunError(f"the system has no distance sensors to draw (roles: {roles})")
     pairs = range(1, roles.pairs + 1)
-    plt, fig, axes = _figure(rows=len(pairs), size=(8, 1.8 + 1.6 * len(pairs)))
+    fig, axes = _figure(rows=len(pairs), size=(8, 1.8 + 1.6 * len(pairs)))
     t = result["time"]
     for ax, j in zip(axes, pairs):
         ax.plot(t, result[f"{roles.sensors}.sensor[{j}].left"], lw=0.8, label=f"d_L,{j}")
@@ -142,7 +145,7 @@ def plot_sensor_readings(result: np.ndarray, roles: Roles, path: str | Path) -> 
         ax.grid(alpha=0.3)
     axes[0].set_title("Outputs of the sensing array")
     axes[-1].set_xlabel("time (s)")
-    return _save(plt, fig, path)
+    return _save(fig, path)
 
 
 def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
@@ -151,7 +154,7 @@ def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     the joint angles and the offset psi."""
     if roles.controller is None:
         raise SimuunError(f"the system has no controller to draw (roles: {roles})")
-    plt, fig, (top, bottom) = _figure(rows=2, size=(8, 6))
+    fig, (top, bottom) = _figure(rows=2, size=(8, 6))
     t = result["time"]
     if roles.cpg is not None:
         for k, style in ((1, "-"), (roles.segments, ":")):
@@ -175,7 +178,7 @@ def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     bottom.set_xlabel("time (s)")
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
-    return _save(plt, fig, path)
+    return _save(fig, path)
 
 
 _LEGEND_LINES = 12   # a panel with more lines names them in its title only
@@ -195,7 +198,7 @@ def plot_columns(result: np.ndarray, names: list[str], path: str | Path,
     panels: dict[str, list[str]] = {}
     for name in names:
         panels.setdefault(metadata.get(name, {}).get("unit", ""), []).append(name)
-    plt, fig, axes = _figure(rows=len(panels), size=(8, 1.2 + 2.4 * len(panels)))
+    fig, axes = _figure(rows=len(panels), size=(8, 1.2 + 2.4 * len(panels)))
     t = result["time"]
     for ax, (unit, columns) in zip(axes, panels.items()):
         for name in columns:
@@ -209,4 +212,4 @@ def plot_columns(result: np.ndarray, names: list[str], path: str | Path,
             ax.set_title(f"{len(columns)} columns: {columns[0]} ... {columns[-1]}", fontsize=8)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time (s)")
-    return _save(plt, fig, path)
+    return _save(fig, path)
