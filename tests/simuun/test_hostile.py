@@ -29,7 +29,7 @@ import tempfile
 import time
 import zipfile
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -279,10 +279,11 @@ def test_4_four_runs_and_four_builds_at_once_on_one_empty_cache_and_one_out(sand
         U = {a: json.loads(out)["U"] for a, (out, _) in zip(amplitudes, answers)}
         assert len(set(U.values())) == 4
         result = read_csv(csv)
-        assert len(result) == 201 and np.all(np.diff(result["time"]) > 0)
         amplitude = float(np.degrees(np.abs(result["body.joint[1].angle"]).max()))
         mine = min(amplitudes, key=lambda a: abs(a - amplitude))
         assert abs(mine - amplitude) < 0.5
+        steps = replace(Swimmer(amplitude=np.radians(mine)).settings(), stop_time=2.0).steps  # its own step
+        assert len(result) == steps + 1 and np.all(np.diff(result["time"]) > 0)
         middle = (result["body.link[4].x"], result["body.link[4].y"])
         angles = np.column_stack([result[f"body.joint[{i}].angle"] for i in range(1, 7)])
         m = undulation_metrics(result["time"], np.column_stack(middle), result["body.link[4].theta"], angles,
