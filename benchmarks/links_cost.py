@@ -1,9 +1,10 @@
 """Cost of one communication step of the explicit-gait swimmer against its number of links.
 
 The smooth body of 7, 20, 50 and 100 links of 0.1 m and 0.1 kg (gait, prescribed-motion
-body and drag FMUs, ``SWIM_SETTINGS`` at its fixed 0.01 s step, so that every size takes
-the same steps). A step's cost is the wall time of a run of ``--steps`` steps less that of
-a one-step run (unpacking, loading and initialising the FMUs), divided by the steps; the
+body and drag FMUs, ``SWIM_SETTINGS`` at a fixed step of ``--step`` s, 0.002 by default, at
+which the drag coupling of the longest body is stable too; every size takes the same
+steps). A step's cost is the wall time of a run of ``--steps`` steps less that of a
+one-step run (unpacking, loading and initialising the FMUs), divided by the steps; the
 best of ``--repeat``. Printed beside it: the cost per link and the growth from the
 smallest body, to compare with the growth in links.
 
@@ -37,10 +38,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300, help="communication steps of each timed run")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each; the best is kept")
+    ap.add_argument("--step", type=float, default=0.002, help="communication step (s)")
     args = ap.parse_args()
-    step = SWIM_SETTINGS.step
-    run = replace(SWIM_SETTINGS, stop_time=args.steps * step)
-    one = replace(SWIM_SETTINGS, stop_time=step)
+    step = args.step
+    run = replace(SWIM_SETTINGS, step=step, stop_time=args.steps * step)
+    one = replace(SWIM_SETTINGS, step=step, stop_time=step)
     print(f"{args.steps} steps of {step:g} s; best of {args.repeat}")
     print(f"{'links':>6s} {'us per step':>12s} {'us per link':>12s} {'cost / 7-link cost':>19s} {'links / 7':>10s}")
     with tempfile.TemporaryDirectory() as tmp:
@@ -51,7 +53,7 @@ def main() -> None:
             per_step = (best_wall(system, run, args.repeat) - best_wall(system, one, args.repeat)) / (args.steps - 1)
             first = first or per_step
             print(f"{n:6d} {1e6 * per_step:12.1f} {1e6 * per_step / n:12.2f} {per_step / first:19.2f} "
-                  f"{n / SIZES[0]:10.2f}")
+                  f"{n / SIZES[0]:10.2f}", flush=True)
 
 
 if __name__ == "__main__":
