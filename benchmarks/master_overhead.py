@@ -4,9 +4,13 @@ Two pass-through FMUs with N Real inputs and N outputs each (``y_i`` holds ``u_i
 feedthrough) are wired in a ring of 2N connections. The floor is a hand-written loop
 making the same FMI calls through ctypes with nothing else (doStep, then one
 getReal and one setReal per FMU per step); the master's overhead is the rest of
-``orchestrator.simulate``'s wall time, fitted as ``a + b * connections`` per step.
+``orchestrator.simulate``'s time, fitted as ``a + b * connections`` per step.
 
-    ./venv-run python benchmarks/master_overhead.py [--steps 2000]
+Times are the process's CPU time (the FMUs run in this process), which another
+program's load on a shared machine disturbs far less than wall time; floor and master
+runs alternate, and the best of ``--repeat`` of each is kept.
+
+    ./venv-run python benchmarks/master_overhead.py [--steps 2000] [--repeat 5]
 """
 
 from __future__ import annotations
@@ -78,7 +82,7 @@ def floor_loop(path: Path, n: int, steps: int, folder: Path) -> float:
     buf = [np.zeros(n), np.zeros(n)]
     ptr = [b.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for b in buf]
     calls = [f._functions for f in fmus]
-    start = time.perf_counter()
+    start = time.process_time()
     for k in range(steps):
         for f, c in zip(fmus, calls):
             c["fmi2DoStep"](f.component, ctypes.c_double(k * 0.01), ctypes.c_double(0.01), 1)
@@ -86,7 +90,7 @@ def floor_loop(path: Path, n: int, steps: int, folder: Path) -> float:
             c["fmi2GetReal"](f.component, vr_y, n, ptr[i])
         for i, (f, c) in enumerate(zip(fmus, calls)):
             c["fmi2SetReal"](f.component, vr_u, n, ptr[1 - i])
-    wall = time.perf_counter() - start
+    wall = time.process_time() - start
     for f in fmus:
         f.terminate()
         f.freeInstance()
@@ -100,17 +104,18 @@ def master_run(path: Path, n: int, steps: int) -> float:
     s.connect("a.y[*]", "b.u[*]")
     s.connect("b.y[*]", "a.u[*]")
     settings = MasterSettings(stop_time=steps * 0.01, step=0.01, output_interval=steps * 0.01)
-    start = time.perf_counter()
+    start = time.process_time()
     simulate(s, settings, output=["a.y[1]"])
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--repeat", type=int, default=5, help="runs of each; the best is kept")
     args = ap.parse_args()
     sizes = (1, 10, 100, 1000)
-    print(f"{args.steps} steps; two pass-through FMUs in a ring of 2N connections")
+    print(f"{args.steps} steps; two pass-through FMUs in a ring of 2N connections; CPU time, best of {args.repeat}")
     print(f"{'N':>6s} {'connections':>12s} {'floor us/step':>14s} {'master us/step':>15s} {'overhead us/step':>17s}")
     overheads = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -118,11 +123,13 @@ def main() -> None:
         for n in sizes:
             path = fmu_for(n, tmp)
             master_run(path, n, 50)  # warm-up: imports and first loads
-            floor = min(floor_loop(path, n, args.steps, tmp / f"w{n}{k}") for k in range(3)) / args.steps
-            full = min(master_run(path, n, args.steps) for _ in range(3)) / args.steps
-            # the master's run also instantiates and initialises; measure that with a short run
-            setup = min(master_run(path, n, 1) for _ in range(3))
-            per_step = (full * args.steps - setup) / args.steps
+            floor = full = setup = float("inf")
+            for k in range(args.repeat):
+                floor = min(floor, floor_loop(path, n, args.steps, tmp / f"w{n}{k}") / args.steps)
+                full = min(full, master_run(path, n, args.steps))
+                # the master's run also instantiates and initialises; measure that with a short run
+                setup = min(setup, master_run(path, n, 1))
+            per_step = (full - setup) / args.steps
             overheads.append(per_step - floor)
             print(f"{n:6d} {2 * n:12d} {1e6 * floor:14.1f} {1e6 * per_step:15.1f} {1e6 * (per_step - floor):17.1f}")
     slope, intercept = np.polyfit([2 * n for n in sizes], overheads, 1)

@@ -17,63 +17,69 @@ Anderson mixing) builds a secant model of the inverse Jacobian from the iterates
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 EXTRAPOLATIONS = {"constant": 0, "linear": 1, "quadratic": 2}
 
 
 class Extrapolator:
-    """Predicts coupled values over the next step from the last accepted points."""
+    """Predicts coupled values over the next step from the last accepted points.
+
+    The extrapolating polynomial through the last ``order + 1`` points is linear in
+    their values, so a prediction is one product of the stored values with weights
+    that depend on the times alone (its Lagrange form, computed on Python floats)."""
 
     def __init__(self, order: int):
         self.order = order
-        self.history: deque[tuple[float, np.ndarray]] = deque(maxlen=order + 1)
+        self.times: list[float] = []            # newest first
+        self.values = np.empty((order + 1, 0))  # row k: the values at times[k]
 
     def push(self, t: float, values: np.ndarray) -> None:
-        if self.history and t <= self.history[-1][0]:
-            # a rolled-back step or a re-initialisation at the same time replaces the point
-            while self.history and self.history[-1][0] >= t:
-                self.history.pop()
-        self.history.append((t, values.copy()))
+        # a rolled-back step or a re-initialisation at the same time replaces the point
+        stale = next((k for k, s in enumerate(self.times) if s < t), len(self.times))
+        if stale:
+            del self.times[:stale]
+            self.values[:len(self.times)] = self.values[stale:stale + len(self.times)]
+        if self.values.shape[1] != len(values):
+            self.values = np.empty((self.order + 1, len(values)))
+            self.times.clear()
+        kept = min(len(self.times), self.order)
+        if kept:
+            self.values[1:kept + 1] = self.values[:kept]
+        self.values[0] = values
+        self.times[kept:] = []
+        self.times.insert(0, t)
 
-    def _newton(self) -> tuple[list[float], list[np.ndarray]]:
-        """Times and Newton divided differences, newest point first."""
-        pts = list(reversed(self.history))
-        times = [p[0] for p in pts]
-        coef = [p[1] for p in pts]
-        table = list(coef)
-        diffs = [table[0]]
-        for level in range(1, len(pts)):
-            table = [(table[i] - table[i + 1]) / (times[i] - times[i + level]) for i in range(len(table) - 1)]
-            diffs.append(table[0])
-        return times, diffs
+    @property
+    def latest(self) -> np.ndarray:
+        """The values at the newest point."""
+        return self.values[0]
+
+    def _weights(self, h: float, mean: bool) -> list[float]:
+        """Weight of each stored point in the polynomial's value at ``t_k + h`` or, with
+        ``mean``, in its mean over ``[t_k, t_k + h]``."""
+        s = [t - self.times[0] for t in self.times]  # times after the newest point
+        weights = []
+        for j, sj in enumerate(s):
+            coefficients = [1.0]  # of the Lagrange basis polynomial in powers of (t - t_k)
+            for i, si in enumerate(s):
+                if i != j:
+                    scaled = [c / (sj - si) for c in coefficients]
+                    coefficients = [a - si * b for a, b in zip([0.0] + scaled, scaled + [0.0])]
+            weights.append(sum(c * h ** p / ((p + 1) if mean else 1) for p, c in enumerate(coefficients)))
+        return weights
 
     def mean(self, h: float) -> np.ndarray:
         """Mean over ``[t_k, t_k + h]`` of the extrapolating polynomial (the held value)."""
-        times, d = self._newton()
-        out = d[0].copy()
-        if len(d) > 1:
-            out = out + d[1] * (h / 2)
-        if len(d) > 2:
-            # mean of (s - t_k)(s - t_{k-1}) over s in [t_k, t_k + h]
-            out = out + d[2] * (h * h / 3 + h * (times[0] - times[1]) / 2)
-        return out
+        return np.dot(self._weights(h, mean=True), self.values[:len(self.times)])
 
     def at(self, h: float) -> np.ndarray:
         """The extrapolating polynomial at ``t_k + h``: the prediction the step is checked against."""
-        times, d = self._newton()
-        out = d[0].copy()
-        if len(d) > 1:
-            out = out + d[1] * h
-        if len(d) > 2:
-            out = out + d[2] * h * (times[0] + h - times[1])
-        return out
+        return np.dot(self._weights(h, mean=False), self.values[:len(self.times)])
 
     @property
     def reached_order(self) -> int:
-        return max(len(self.history) - 1, 0)
+        return max(len(self.times) - 1, 0)
 
 
 class Relaxation:

@@ -41,35 +41,46 @@ def _check_patterns(system: System, predict: str) -> None:
 
 
 class _Op:
-    """One compiled batch."""
+    """One compiled batch, bound to the exchange's ``signals``.
 
-    def __init__(self, batch: Batch, instance: Instance, slots: dict, source_of: dict):
-        self.batch, self.instance = batch, instance
+    A get batch whose outputs have consecutive slots reads them straight into
+    ``signals`` (no copy); a set batch gathers its sources into its own buffer."""
+
+    def __init__(self, batch: Batch, instance: Instance, slots: dict, source_of: dict, signals: np.ndarray):
+        self.batch, self.instance, self.signals = batch, instance, signals
         self.component, self.kind = batch.component, batch.kind
         variables = instance.component.model.variables
         real = [v for v in batch.variables if variables[v].type == "Real"]
         self.real_names = real
         self.other = [(v, variables[v]) for v in batch.variables if variables[v].type != "Real"]
-        self.real = RealBatch(instance, [variables[v].value_reference for v in real])
         key = (lambda v: (batch.component, v)) if batch.kind == "get" else (lambda v: source_of[(batch.component, v)])
         self.index = np.array([slots[key(v)] for v in real], dtype=np.intp)
         self.other_index = [slots[key(v)] for v, _ in self.other]
+        start = int(self.index[0]) if len(real) else 0
+        self.direct = batch.kind == "get" and np.array_equal(self.index, np.arange(start, start + len(real)))
+        vrs = [variables[v].value_reference for v in real]
+        self.real = RealBatch(instance, vrs, signals[start:start + len(real)] if self.direct else None)
+        self._zeros = np.zeros(len(real))  # values . 0 is NaN exactly when a value is not finite
 
-    def run(self, signals: np.ndarray) -> None:
-        inst = self.instance
+    def run(self, source: np.ndarray | None = None) -> None:
+        """A get reads into the signals; a set sends ``source`` (the signals by default)."""
+        inst, signals = self.instance, self.signals
         if self.kind == "get":
             values = self.real.get()
-            if not np.isfinite(values).all():
+            if np.dot(values, self._zeros) != 0.0:
                 k = int(np.flatnonzero(~np.isfinite(values))[0])
                 raise SimulationError(f"component '{self.component}' output '{self.real_names[k]}' is "
                                       f"{values[k]} at t={inst.time:g}")
-            signals[self.index] = values
+            if not self.direct:
+                signals[self.index] = values
             for (name, var), slot in zip(self.other, self.other_index):
                 signals[slot] = float(inst.get_values(var.type, [var.value_reference])[0])
         else:
-            self.real.set(signals[self.index])
+            source = signals if source is None else source
+            source.take(self.index, out=self.real.values)
+            self.real.send()
             if self.other:
-                inst.set_values({name: _typed(var.type, signals[slot])
+                inst.set_values({name: _typed(var.type, source[slot])
                                  for (name, var), slot in zip(self.other, self.other_index)})
 
 
@@ -80,24 +91,25 @@ def _typed(kind: str, value: float):
 class _LoopOp:
     """An algebraic loop: iterate set-inputs / get-outputs until the inputs stop changing."""
 
-    def __init__(self, loop: Loop, instances: dict[str, Instance], slots, source_of, tolerance: float,
-                 iterations: int):
-        self.loop = loop
+    def __init__(self, loop: Loop, instances: dict[str, Instance], slots, source_of, signals: np.ndarray,
+                 tolerance: float, iterations: int):
+        self.loop, self.signals = loop, signals
         self.instances = [instances[c] for c in loop.components]
         for inst in self.instances:
             if not inst.component.model.can_get_set_state:
                 raise SystemDescriptionError(
                     f"algebraic loop through {loop.describe()} cannot be solved: component '{inst.name}' "
                     "cannot save and restore its state (canGetAndSetFMUstate)")
-        self.sets = [_Op(b, instances[b.component], slots, source_of) for b in loop.inputs]
-        self.gets = [_Op(b, instances[b.component], slots, source_of) for b in loop.outputs]
+        self.sets = [_Op(b, instances[b.component], slots, source_of, signals) for b in loop.inputs]
+        self.gets = [_Op(b, instances[b.component], slots, source_of, signals) for b in loop.outputs]
         # the loop's unknowns: the slots its inputs read
         self.unknowns = np.unique(np.concatenate([op.index for op in self.sets] +
                                                  [np.array(op.other_index, dtype=np.intp) for op in self.sets]))
         self.tolerance, self.iterations = tolerance, iterations
         self.accelerator = IQNILS(omega=1.0)
 
-    def run(self, signals: np.ndarray) -> None:
+    def run(self) -> None:
+        signals = self.signals
         states = [(inst, inst.get_state()) for inst in self.instances]
         try:
             self.accelerator.reset()
@@ -108,9 +120,9 @@ class _LoopOp:
                         inst.set_state(state)
                     signals[self.unknowns] = x
                 for op in self.sets:
-                    op.run(signals)
+                    op.run()
                 for op in self.gets:
-                    op.run(signals)
+                    op.run()
                 hx = signals[self.unknowns].copy()
                 scale = max(float(np.max(np.abs(hx), initial=0.0)), 1e-300)
                 if scaled_norm(hx - x, hx, self.tolerance, self.tolerance * scale) <= 1.0:
@@ -146,9 +158,10 @@ class Exchange:
         self.ops: list[_Op | _LoopOp] = []
         for item in schedule:
             if isinstance(item, Loop):
-                self.ops.append(_LoopOp(item, instances, slots, source_of, loop_tolerance, loop_iterations))
+                self.ops.append(_LoopOp(item, instances, slots, source_of, self.signals, loop_tolerance,
+                                        loop_iterations))
             else:
-                self.ops.append(_Op(item, instances[item.component], slots, source_of))
+                self.ops.append(_Op(item, instances[item.component], slots, source_of, self.signals))
         plain = [op for op in self.ops if isinstance(op, _Op)]
         loop_parts = [o for op in self.ops if isinstance(op, _LoopOp) for o in op.sets + op.gets]
         every = plain + loop_parts
@@ -162,17 +175,22 @@ class Exchange:
                      and system.components[c.target].model.variables[c.target_var].type == "Real"]
         self.predicted_slots = np.array(sorted({slots[(c.source, c.source_var)] for c in predicted}), dtype=np.intp)
         targets = {(c.target, c.target_var) for c in predicted}
-        self.predicted_sets = [op for op in every if op.kind == "set"
-                               and any((op.component, v) in targets for v in op.real_names)]
-        self._predicted_mask = {id(op): np.array([(op.component, v) in targets for v in op.real_names], bool)
-                                for op in self.predicted_sets}
+        # per set batch holding predicted inputs: a batch of just those, and where each
+        # one's value is in a vector over predicted_slots
+        self._predicted_sets: list[tuple[RealBatch, np.ndarray]] = []
+        for op in every:
+            chosen = [k for k, v in enumerate(op.real_names) if op.kind == "set" and (op.component, v) in targets]
+            if chosen:
+                variables = op.instance.component.model.variables
+                batch = RealBatch(op.instance, [variables[op.real_names[k]].value_reference for k in chosen])
+                self._predicted_sets.append((batch, np.searchsorted(self.predicted_slots, op.index[chosen])))
 
     def propagate(self) -> None:
         for op in self.ops:
-            op.run(self.signals)
+            op.run()
 
-    def set_predicted(self, held: np.ndarray) -> None:
-        """Write held values (a full signals vector) into the predicted inputs only."""
-        for op in self.predicted_sets:
-            mask = self._predicted_mask[id(op)]
-            op.real.set(np.where(mask, held[op.index], self.signals[op.index]))
+    def set_predicted(self, values: np.ndarray) -> None:
+        """Set the predicted inputs (only those) to ``values``, one per ``predicted_slots``."""
+        for batch, rows in self._predicted_sets:
+            values.take(rows, out=batch.values)
+            batch.send()

@@ -167,24 +167,30 @@ def propagation_schedule(system: System, read: dict[str, set[str]]) -> list[Batc
                          for c in order if any(cc == c and k == "out" for cc, _, k in members))
             schedule.append(Loop(ins, outs))
             finish({i})
-    return _add_reads(schedule, read)
+    return _add_reads(schedule, read, system)
 
 
-def _add_reads(schedule: list[Batch | Loop], read: dict[str, set[str]]) -> list[Batch | Loop]:
-    def touches(item, comp: str, kind: str) -> bool:
-        if isinstance(item, Loop):
-            return any(b.component == comp for b in (item.inputs if kind == "set" else item.outputs))
-        return item.component == comp and item.kind == kind
+def _add_reads(schedule: list[Batch | Loop], read: dict[str, set[str]],
+               system: System) -> list[Batch | Loop]:
+    """Put each output in ``read`` into the component's first get batch after the last
+    set of the inputs it depends on directly (a new batch at the end when there is none):
+    an output of the state alone, or of inputs set early, costs no FMI call of its own."""
+    def sets(item, comp: str) -> set[str]:
+        batches = item.inputs if isinstance(item, Loop) else [item]
+        return {v for b in batches if b.component == comp and b.kind == "set" for v in b.variables}
 
     for comp, variables in read.items():
-        last_set = max((i for i, b in enumerate(schedule) if touches(b, comp, "set")), default=-1)
-        last_get = max((i for i, b in enumerate(schedule) if isinstance(b, Batch) and touches(b, comp, "get")),
-                       default=-1)
-        if last_get > last_set:
-            batch = schedule[last_get]
-            schedule[last_get] = Batch(comp, "get", tuple(sorted(set(batch.variables) | variables)))
-        else:
-            schedule.append(Batch(comp, "get", tuple(sorted(variables))))
+        dependencies = system.components[comp].model.dependencies
+        for var in sorted(variables):
+            needs = set(dependencies.get(var, ()))
+            ready = max((i for i, b in enumerate(schedule) if needs & sets(b, comp)), default=-1)
+            target = next((i for i, b in enumerate(schedule) if i > ready and isinstance(b, Batch)
+                           and b.component == comp and b.kind == "get"), None)
+            if target is None:
+                schedule.append(Batch(comp, "get", (var,)))
+            elif var not in schedule[target].variables:
+                batch = schedule[target]
+                schedule[target] = Batch(comp, "get", tuple(sorted((*batch.variables, var))))
     return schedule
 
 

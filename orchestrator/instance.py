@@ -63,26 +63,40 @@ def _callbacks(log: LogBook) -> fmi2CallbackFunctions:
 
 
 class RealBatch:
-    """Preallocated value references and values for one repeated getReal/setReal."""
+    """Preallocated value references and values for one repeated getReal/setReal.
 
-    def __init__(self, instance: "Instance", vrs: list[int]):
+    ``values``, when given, is the float64 buffer to read into and send from (a
+    contiguous slice of the master's signals, so that a get needs no copy); otherwise
+    the batch has its own."""
+
+    def __init__(self, instance: "Instance", vrs: list[int], values: np.ndarray | None = None):
         self.instance = instance
         self.n = len(vrs)
         self.vr = (ctypes.c_uint32 * self.n)(*vrs)
-        self.values = np.zeros(self.n)
+        self.values = np.zeros(self.n) if values is None else values
+        if self.values.shape != (self.n,) or self.values.dtype != np.float64 or not self.values.flags.c_contiguous:
+            raise ValueError("a batch's buffer must be a contiguous float64 vector of one value per reference")
         self._ptr = self.values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
     def get(self) -> np.ndarray:
         if self.n:
-            self.instance.check(self.instance._get_real(self.instance.handle, self.vr, self.n, self._ptr),
-                                "fmi2GetReal")
+            inst = self.instance
+            status = inst._get_real(inst.handle, self.vr, self.n, self._ptr)
+            if status > 1:
+                raise inst.failure("fmi2GetReal", status)
         return self.values
 
     def set(self, values: np.ndarray) -> None:
+        self.values[:] = values
+        self.send()
+
+    def send(self) -> None:
+        """Set the inputs to the values in the buffer."""
         if self.n:
-            self.values[:] = values
-            self.instance.check(self.instance._set_real(self.instance.handle, self.vr, self.n, self._ptr),
-                                "fmi2SetReal")
+            inst = self.instance
+            status = inst._set_real(inst.handle, self.vr, self.n, self._ptr)
+            if status > 1:
+                raise inst.failure("fmi2SetReal", status)
 
 
 class Instance:
@@ -114,10 +128,6 @@ class Instance:
         self.broken = 0  # 1: failed with an error, 2: with a fatal error
 
     # -- error handling -----------------------------------------------------------
-    def check(self, status: int, function: str) -> None:
-        if status > 1:
-            raise self.failure(function, status)
-
     def failure(self, function: str, status: int | str) -> ComponentError:
         # after an error an FMU may only be freed; after a fatal error not even that
         if status in (3, 4, "failed"):
@@ -177,7 +187,7 @@ class Instance:
         self._guard("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
 
     def do_step(self, t: float, h: float) -> None:
-        status = self._do_step(self.handle, ctypes.c_double(t), ctypes.c_double(h), 1)
+        status = self._do_step(self.handle, t, h, 1)  # the prototype converts the floats
         if status > 1:
             raise self.failure("fmi2DoStep", status)
         self.time = t + h

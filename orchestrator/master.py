@@ -128,8 +128,16 @@ class _Master:
         self.recorder.record(t, np.concatenate((values, extra)) if extra else values)
 
     def accept(self, t: float) -> None:
+        """Keep what the next steps predict from: the extrapolation's points and, for the
+        convergence and error tests of strong coupling and step control, each predicted
+        signal's magnitude."""
+        s = self.settings
+        checked = s.iterations or s.adaptive
+        if not checked and not (s.order and len(self.predicted)):
+            return  # nothing reads them
         values = self.exchange.signals[self.predicted]
-        np.maximum(self.size, np.abs(values), out=self.size)
+        if checked:
+            np.maximum(self.size, np.abs(values), out=self.size)
         self.extrapolator.push(t, values)
 
     # -- initialization ----------------------------------------------------------
@@ -159,31 +167,35 @@ class _Master:
         raise SimulationError(f"outputs did not settle during {when} after {passes} propagation passes")
 
     # -- one step -------------------------------------------------------------------
-    def _held(self, h: float, end: np.ndarray | None = None) -> np.ndarray:
-        """Signals to drive the step with: predicted ones extrapolated (or iterated)."""
-        held = self.exchange.signals.copy()
+    def _prediction(self, h: float, end: np.ndarray | None = None) -> np.ndarray:
+        """The predicted signals to drive the step with: extrapolated, or with ``end``
+        (the iterate at t + h) interpolated by the implicitness."""
         if end is None:
-            held[self.predicted] = self.extrapolator.mean(h)
-        else:
-            theta = self.settings.implicitness
-            held[self.predicted] = (1 - theta) * self.extrapolator.history[-1][1] + theta * end
-        return held
+            return self.extrapolator.mean(h)
+        theta = self.settings.implicitness
+        return (1 - theta) * self.extrapolator.latest + theta * end
 
-    def _advance(self, t: float, h: float, held: np.ndarray | None) -> None:
+    def _advance(self, t: float, h: float, prediction: np.ndarray | None) -> None:
         ex = self.exchange
-        if held is not None and not self.gauss_seidel:
-            ex.set_predicted(held)
+        if not self.gauss_seidel:
+            if prediction is not None:
+                ex.set_predicted(prediction)
+            for name in self.order:
+                self.instances[name].do_step(t, h)
+            ex.propagate()
+            return
+        held = None
+        if prediction is not None:
+            held = ex.signals.copy()
+            held[self.predicted] = prediction
         for name in self.order:
-            if self.gauss_seidel:
-                drive = ex.signals if held is None else held
-                for op in ex.sets_of[name]:
-                    op.run(drive)
+            for op in ex.sets_of[name]:
+                op.run(held)
             self.instances[name].do_step(t, h)
-            if self.gauss_seidel:
-                for op in ex.gets_of[name]:
-                    op.run(ex.signals)
-                    if held is not None:
-                        held[op.index] = ex.signals[op.index]
+            for op in ex.gets_of[name]:
+                op.run()
+                if held is not None:
+                    held[op.index] = ex.signals[op.index]
         ex.propagate()
 
     def step(self, t: float, h: float) -> None:
@@ -191,8 +203,8 @@ class _Master:
         if self.settings.iterations:
             self._iterate(t, h)
         else:
-            held = self._held(h) if len(self.predicted) and self.settings.order else None
-            self._advance(t, h, held)
+            predicting = len(self.predicted) and self.settings.order
+            self._advance(t, h, self._prediction(h) if predicting else None)
 
     def _iterate(self, t: float, h: float) -> None:
         """Strong coupling: repeat the step from the saved states until the predicted
@@ -206,7 +218,7 @@ class _Master:
             for k in range(1, s.iterations + 1):
                 if k > 1:
                     self._restore(states, start)
-                self._advance(t, h, self._held(h, end=x))
+                self._advance(t, h, self._prediction(h, end=x))
                 hx = ex.signals[self.predicted].copy()
                 change = np.abs(hx - x) / (np.maximum(self.size, np.abs(hx)) + 1e-300)
                 if np.all(change <= s.coupling_tolerance):
