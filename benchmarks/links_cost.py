@@ -6,7 +6,9 @@ which the drag coupling of the longest body is stable too; every size takes the 
 steps). A step's cost is the wall time of a run of ``--steps`` steps less that of a
 one-step run (unpacking, loading and initialising the FMUs), divided by the steps; the
 best of ``--repeat``. Printed beside it: the cost per link and the growth from the
-smallest body, to compare with the growth in links.
+smallest body, to compare with the growth in links. Times are the process's CPU time
+(the FMUs run in this process; helper threads count too), which the load of other
+programs on a shared machine disturbs far less than wall time.
 
     ./venv-run python benchmarks/links_cost.py [--steps 300] [--repeat 3]
 """
@@ -28,9 +30,9 @@ SIZES = (7, 20, 50, 100)
 def best_wall(system, settings, repeat: int) -> float:
     best = float("inf")
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = time.process_time()
         simulate(system, settings, output=["body.com.x"])
-        best = min(best, time.perf_counter() - start)
+        best = min(best, time.process_time() - start)
     return best
 
 

@@ -32,6 +32,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .archive import MAX_UNPACKED_BYTES
 from .coupling import ACCELERATIONS, Extrapolator
@@ -382,7 +383,11 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
     names += ["master.iterations"] if settings.iterations else []
     recorder = _recorder(names, settings)
     log = LogBook()
-    with tempfile.TemporaryDirectory(prefix="simuun_run_", dir=workdir) as unpack:
+    # FMUs that run in this process (pythonfmu ones) share its BLAS: their small matrix
+    # products gain nothing from threads, whose spinning on a busy machine made a
+    # 100-link body cost 27 times a 7-link one (benchmarks/links_cost.py) instead of 1.6
+    with threadpool_limits(limits=1, user_api="blas"), \
+            tempfile.TemporaryDirectory(prefix="simuun_run_", dir=workdir) as unpack:
         instances: dict[str, Instance] = {}
 
         def abandon(signum: int) -> None:

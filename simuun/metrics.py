@@ -19,12 +19,12 @@ the head reached the exit, the least body-wall clearance, the mean offset from t
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize_scalar
-from scipy.spatial import cKDTree
 
 from orchestrator.errors import SimuunError
 from orchestrator.system import System
@@ -128,8 +128,32 @@ def dominant_frequency(t: NDArray, signals: NDArray) -> float:
         candidates = np.geomspace(0.02 * bin_width, high, 200)
         k = int(np.argmin([misfit(f) for f in candidates]))
         low, high = candidates[max(k - 1, 0)], candidates[min(k + 1, len(candidates) - 1)]
-    best = minimize_scalar(misfit, bounds=(low, high), method="bounded", options={"xatol": 1e-12})
-    return float(best.x)
+    return _golden_section(misfit, low, high)
+
+
+_GOLDEN = (math.sqrt(5) - 1) / 2
+_RESOLUTION = math.sqrt(np.finfo(float).eps)
+
+
+def _golden_section(f: Callable[[float], float], low: float, high: float) -> float:
+    """Where the unimodal ``f`` is least in ``[low, high]``, by golden-section search down
+    to the resolution its values allow, a relative sqrt(machine epsilon) in the argument
+    (near a smooth minimum ``f`` changes quadratically, so finer steps change it by less
+    than its rounding). Done here because importing scipy.optimize alone took a third of
+    a ``simuun swim`` command."""
+    a, b = low, high
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc, fd = f(c), f(d)
+    while b - a > 2 * _RESOLUTION * max(abs(c), abs(d), 1e-300):
+        if fc <= fd:
+            b, d, fd = d, c, fc
+            c = b - _GOLDEN * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _GOLDEN * (b - a)
+            fd = f(d)
+    return c if fc <= fd else d
 
 
 def _phase_lag(t: NDArray, angles: NDArray, frequency: float) -> float:
@@ -243,6 +267,7 @@ def path_offset(xm: ArrayLike, ym: ArrayLike, link: int, reference: int) -> floa
     :func:`mean_paths`) from that of column ``reference``, over the second half of the run
     and where the reference path runs beside it (the leading link is also where the
     reference has not been yet)."""
+    from scipy.spatial import cKDTree   # only here: importing scipy costs a command a third of its time
     xm, ym = np.asarray(xm, dtype=float), np.asarray(ym, dtype=float)
     tree = cKDTree(np.column_stack((xm[:, reference], ym[:, reference])))
     half = len(xm) // 2

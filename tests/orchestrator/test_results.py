@@ -7,7 +7,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
-from fmpy.util import read_csv
+from fmpy.util import read_csv, write_csv
 
 from orchestrator.files import OutputError
 from orchestrator.results import Recorder, write_results
@@ -28,6 +28,15 @@ def test_a_result_survives_the_csv(tmp_path):
     assert read.dtype.names == written.dtype.names
     for name in written.dtype.names:
         assert np.array_equal(read[name], written[name])
+
+
+def test_the_csv_is_the_one_fmpy_writes(tmp_path):
+    """Our row writer gives fmpy's text to the byte, odd values included."""
+    written = result(1, rows=40)
+    odd = [np.nan, np.inf, -np.inf, -0.0, 1e-300, 1e16, 1e-5, 0.1, 123456789.125, -2.5e-7]
+    written["body.link[1].x"][:len(odd)] = odd
+    write_csv(tmp_path / "fmpy.csv", written)
+    assert write_results(written, tmp_path / "ours.csv").read_bytes() == (tmp_path / "fmpy.csv").read_bytes()
 
 
 def test_concurrent_writes_leave_one_whole_csv_and_no_temporary(tmp_path):
