@@ -34,6 +34,9 @@ def _figure(rows: int = 1, size: tuple[float, float] = (8, 4.5), dpi: int = 120)
 def _save(fig, path: str | Path, plt=None) -> Path:
     """Write ``fig``; ``plt``: the pyplot that made it, to close it there."""
     fig.tight_layout()
+    # tight_layout leaves a placeholder layout engine, for which savefig lays the figure
+    # out in a dry-run draw first: a third of the saving, for a layout already done
+    fig.set_layout_engine(None)
     path = Path(path)
     try:
         return write_atomically(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".").lower() or "png"))

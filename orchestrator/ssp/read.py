@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ParamSpec, TypeVar
 from urllib.parse import unquote, urlsplit
-from urllib.request import url2pathname
 
 from lxml import etree
 
@@ -247,6 +246,7 @@ class _Origin:
         if parts.scheme == "file":
             if parts.netloc not in ("", "localhost"):
                 raise self.error(f"{who}: source '{uri}' is on another host")
+            from urllib.request import url2pathname  # here: urllib.request's import costs a command 30 ms
             path = Path(url2pathname(parts.path))
         elif len(parts.scheme) > 1:  # a one-letter "scheme" is a Windows drive
             raise self.error(f"{who}: source '{uri}' is not a relative path or file: URI")
