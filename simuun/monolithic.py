@@ -31,9 +31,13 @@ from scipy.integrate import solve_ivp
 
 from fmus.body_chain.dynamics import Chain, link_inertia
 from fmus.cpg.gait import joint_motion
-from fmus.drag_model.forces import distributed_drag
+from fmus.cpg.muscle import MuscleGains, joint_torque
+from fmus.cpg.neural import Network, load_config
+from fmus.drag_model.forces import distributed_drag, point_drag
+from orchestrator.system import System
 
 from .metrics import SwimmingMetrics, middle_links, undulation_metrics
+from .roles import Roles
 from .swimmers import Swimmer
 
 
@@ -230,3 +234,71 @@ def reference_metrics(swimmer: Swimmer, stop_time: float = 15.0, rtol: float = 1
     co-simulation's are measured against (tests, benchmarks)."""
     run = simulate_swimmer(SwimmerParams.of(swimmer), stop_time=stop_time, rtol=rtol, atol=atol)
     return run.metrics([swimmer.link_length] * swimmer.n_links)
+
+
+# -- the neural-control swimmer (section 3.2.2) -------------------------------------------
+
+def cpg_swimmer_rhs(system: System) -> tuple[Callable[[float, NDArray], NDArray], NDArray, Chain]:
+    """Right-hand side ``f(t, y)`` of :class:`~simuun.swimmers.CpgSwimmer`'s system as one
+    ODE, its initial state and the body's chain, from the values the system gives its FMUs
+    (set or their start values), so that the reference runs what the co-simulation runs.
+
+    ``y = (neural state, c, theta, c', omega)``: the CPG's leaky integrators
+    (:class:`fmus.cpg.neural.Network`), whose motoneurons drive the muscles of
+    :mod:`fmus.cpg.muscle` on the body's current joint angles and rates, the torque-driven
+    chain (:meth:`Chain.torque_rhs`) and the drag of eq. 1 on its current link velocities:
+    no input is held over any interval.
+    """
+    n = Roles.of(system).links
+    value = system.get
+    mass = np.array([value(f"body.link[{i}].mass") for i in range(1, n + 1)], dtype=float)
+    length = np.array([value(f"body.link[{i}].length") for i in range(1, n + 1)], dtype=float)
+    width = np.array([value(f"body.link[{i}].width") for i in range(1, n + 1)], dtype=float)
+    shapes = [str(value(f"body.link[{i}].shape")) for i in range(1, n + 1)]
+    chain = Chain(mass, length, link_inertia(mass, length, width, shapes))
+    network = Network(load_config(str(value("cpg.config") or "")))
+    driving = network.motoneurons[np.array(network.config.joint_map(n - 1)) - 1]   # (joints, 2)
+    gains = MuscleGains(*(float(value(f"cpg.{k}")) for k in ("alpha", "beta", "gamma", "delta")))
+    neural = network.field((float(value("cpg.tonic_left")), float(value("cpg.tonic_right"))))
+    lambda_t = float(value("drag.lambda_t")) * np.array([value(f"drag.link[{i}].scale_t") for i in range(1, n + 1)])
+    lambda_n = float(value("drag.lambda_n")) * np.array([value(f"drag.link[{i}].scale_n") for i in range(1, n + 1)])
+    drag_length = np.array([value(f"drag.link[{i}].length") for i in range(1, n + 1)], dtype=float)
+    distributed = bool(value("drag.distributed"))
+    m = network.n_states
+
+    def rhs(t: float, y: NDArray) -> NDArray:
+        neurons, body = y[:m], y[m:]
+        theta, v_c, omega = body[2:2 + n], body[2 + n:4 + n], body[4 + n:]
+        activity = network.output(neurons)[driving]
+        u = joint_torque(activity[:, 0], activity[:, 1], np.diff(theta), np.diff(omega), gains)
+        velocity = chain.velocities(v_c, theta, omega)
+        if distributed:
+            force, torque = distributed_drag(theta, velocity, omega, drag_length, lambda_t, lambda_n)
+        else:
+            force, torque = point_drag(theta, velocity, lambda_t, lambda_n), np.zeros(n)
+        return np.concatenate((neural(t, neurons), chain.torque_rhs(body, u, force, torque)))
+
+    com = np.array([value("body.x0"), value("body.y0")], dtype=float)
+    phi0 = np.array([value(f"body.joint[{i}].angle0") for i in range(1, n)], dtype=float)
+    theta0 = float(value("body.heading0")) + chain.S @ phi0
+    y0 = np.concatenate((network.initial_state(float(value("cpg.left_bias"))), com, theta0, np.zeros(2 + n)))
+    return rhs, y0, chain
+
+
+def cpg_reference_metrics(system: System, stop_time: float = 15.0, output_interval: float = 0.01,
+                          rtol: float = 1e-9, atol: float = 1e-11, method: str = "DOP853") -> SwimmingMetrics:
+    """The metrics of the CPG swimmer ``system`` integrated monolithically, tightly by
+    default: what its co-simulation is measured against. The motoneurons' kinks (activity
+    cut at zero) keep the steps short: 15 s take minutes at these tolerances."""
+    rhs, y0, chain = cpg_swimmer_rhs(system)
+    n = chain.n_links
+    t_eval = np.linspace(0.0, stop_time, int(round(stop_time / output_interval)) + 1)
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(f"monolithic CPG swimmer integration failed: {sol.message}")
+    body = sol.y[len(y0) - 4 - 2 * n:].T                     # (T, 4 + 2N)
+    heading = body[:, 2:2 + n]
+    centres = body[:, None, :2] + np.stack(((np.cos(heading) @ chain.A.T), np.sin(heading) @ chain.A.T), axis=-1)
+    middle = np.array(middle_links(n)) - 1
+    return undulation_metrics(t_eval, centres[:, middle].mean(axis=1), heading[:, middle].mean(axis=1),
+                              np.diff(heading, axis=1), chain.length)

@@ -34,6 +34,13 @@ SWIM_SETTINGS = MasterSettings(stop_time=15.0, step=0.01, extrapolation="linear"
 # is 0.01 to 0.09 % (README, "Accuracy and speed") and it grows as the gain squared;
 # twice the gain makes the rough body at 80 deg diverge.
 STEPS_PER_PERIOD = 40
+# The CPG swimmer's muscles, as the body takes them; predicted by the same extrapolation,
+# their kinks (a motoneuron's activity is cut at zero) and the drag on a torque-driven
+# body's joints (stiffer than on a prescribed shape: the body diverges at 0.02 s) leave
+# U 0.18 % from the monolithic integration at 0.01 s, 0.068 % at 0.0075 s, 0.036 % at
+# this step and 0.021 % at 0.005 s (6 s runs of the default CPG swimmer; README).
+MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
+CPG_STEP = 0.00625
 COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
 
 
@@ -227,15 +234,25 @@ class CpgSwimmer(Body):
             object.__setattr__(self, "config", path.resolve())
 
     def settings(self) -> MasterSettings:
-        """``simuun swim``'s master settings under neural control: :data:`SWIM_SETTINGS`."""
-        return SWIM_SETTINGS
+        """``simuun swim``'s master settings under neural control: :data:`SWIM_SETTINGS` with
+        the muscles' active torque and stiffness predicted like the drag forces, at
+        :data:`CPG_STEP`, half of it for a rough body (lambda_T > lambda_N), whose U is then
+        0.053 % from the monolithic integration (0.41 % at the whole step)."""
+        step = CPG_STEP / 2 if self.lambda_t > self.lambda_n else CPG_STEP
+        return replace(SWIM_SETTINGS, step=step, predict=f"{DRAG_FORCES} {MUSCLES}")
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("cpg_swimmer")
         add_fmu(s, "cpg", FmuSpec("cpg", self.n_links), fmu_dir)
         self.add_body_and_drag(s, "torque", fmu_dir)
-        s.connect("cpg.joint[*].torque", "body.joint[*].torque")
-        for q in ("angle", "rate"):
+        # the muscles reach the body as a spring-damper, which the body applies at its own
+        # joint angles and rates within a step: held at the angles a step started from,
+        # their stiffness and damping put U 3.6 % off the monolithic integration at 0.01 s
+        s.connect("cpg.joint[*].active_torque", "body.joint[*].torque")
+        for q in ("stiffness", "damping"):
+            s.connect(f"cpg.joint[*].{q}", f"body.joint[*].{q}")
+        for q in ("angle", "rate"):   # for the CPG's own joint[i].torque outputs
+
             s.connect(f"body.joint[*].{q}", f"cpg.joint[*].{q}")
         self.wire_drag(s)
         if not self.driven:

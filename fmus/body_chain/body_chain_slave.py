@@ -10,6 +10,11 @@ The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` 
 actuation torques that realise the motion and depend on every input.
 
 Torque mode: ``joint[i].torque`` are inputs and every output is a function of state.
+A joint may also be given a stiffness and a damping (``joint[i].stiffness``,
+``joint[i].damping``): its torque is then ``torque - stiffness phi - damping phi'`` at
+every instant within the step, on the body's own angle and rate. A spring-damper such as
+the CPG's muscles (:mod:`fmus.cpg.muscle`) whose coefficients change slowly is then
+integrated with the body instead of being held over the step at the angles it started from.
 """
 
 from __future__ import annotations
@@ -63,6 +68,10 @@ class BodyChainSlave(ArraySlave):
             else:
                 d(f"joint[{i}].torque", "input", 0.0, "joint torque on link i+1, reaction on link i (N m)",
                   unit="N.m")
+                d(f"joint[{i}].stiffness", "input", 0.0, "joint stiffness k_i: adds -k_i phi_i to the torque "
+                  "(N m/rad)", unit="N.m/rad")
+                d(f"joint[{i}].damping", "input", 0.0, "joint damping c_i: adds -c_i phi_i' to the torque "
+                  "(N m s/rad)", unit="N.m.s/rad")
         # Prescribed motion: the poses follow the joint angles, the velocities also their
         # rates (a snapshot of the chain), and the loads act only through the state.
         # Driven by torques, every output is state: no references, no feedthrough.
@@ -111,6 +120,8 @@ class BodyChainSlave(ArraySlave):
             self._actuation_mask[self._vr_actuation] = True
         else:
             self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in joints])
+            self._vr_stiffness = self.vrs([f"joint[{i}].stiffness" for i in joints])
+            self._vr_damping = self.vrs([f"joint[{i}].damping" for i in joints])
         self._motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._torque_stale = True
 
@@ -176,10 +187,10 @@ class BodyChainSlave(ArraySlave):
             # until new inputs arrive, the shape is the one reached along the expansion
             self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
         else:
-            u = self.real[self._vr_actuation]
+            u, k, c = (self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness, self._vr_damping))
 
             def rhs(s: float, y: np.ndarray) -> np.ndarray:
-                return chain.torque_rhs(y, u, force, torque)
+                return chain.torque_rhs(y, u, force, torque, k, c)
             self.y = self.stepper.step(rhs, t, self.y, t + h)
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the chain state is no longer finite")

@@ -44,6 +44,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 
+_COMPLEX_UNITS = np.array([1.0, 1.0j])  # (x, y) @ this: the planar vector x + i y
+
+
 class LinkShape(str, Enum):
     """Cross-section of a link, which sets its moment of inertia."""
 
@@ -181,17 +184,39 @@ class Chain:
         return float(np.sum(self.mass_matrix_product(self.axes(theta), omega)))
 
     # -- torque-driven joints ----------------------------------------------------
-    def torque_rhs(self, y: NDArray, joint_torque: NDArray, force: NDArray,
-                   torque: NDArray) -> NDArray:
-        """Time derivative of ``y = (c, theta, c', omega)`` with joint torques given."""
+    def torque_rhs(self, y: NDArray, joint_torque: NDArray, force: NDArray, torque: NDArray,
+                   stiffness: NDArray | None = None, damping: NDArray | None = None) -> NDArray:
+        """Time derivative of ``y = (c, theta, c', omega)`` with joint torques given.
+
+        With a ``stiffness`` k and a ``damping`` c per joint, each joint's torque is
+        ``joint_torque - k phi - c phi'`` on its own angle and rate (a spring-damper).
+        In complex form (module docstring): ``H`` from the products ``conj(e_j) e_k``,
+        ``Q - C`` as :meth:`net_generalised_force`; a dozen numpy calls in all.
+        """
         n = self.n_links
-        theta, v_c, omega = y[2:2 + n], y[2 + n:4 + n], y[4 + n:]
-        h = self.mass_matrix(theta)
-        q = self.generalised_force(theta, force, torque) - self.coriolis(theta, omega)
-        q[:-1] -= joint_torque
-        q[1:] += joint_torque
-        return np.concatenate((v_c, omega, force.sum(axis=0) / self.total_mass,
-                               np.linalg.solve(h, q)))
+        theta, omega = y[2:2 + n], y[4 + n:]
+        e = np.exp(1j * theta)
+        h = self.G * np.multiply.outer(e.conj(), e).real   # G_jk cos(theta_j - theta_k)
+        h.flat[self._diagonal] += self.inertia
+        q = self.net_generalised_force(e, omega, force, torque)
+        u = joint_torque
+        if stiffness is not None:
+            u = u - stiffness * (theta[1:] - theta[:-1])
+        if damping is not None:
+            u = u - damping * (omega[1:] - omega[:-1])
+        q[:-1] -= u
+        q[1:] += u
+        rate = np.empty_like(y)
+        rate[:2 + n] = y[2 + n:]
+        rate[2 + n:4 + n] = force.sum(axis=0) / self.total_mass
+        rate[4 + n:] = np.linalg.solve(h, q)
+        return rate
+
+    def net_generalised_force(self, e: NDArray, omega: NDArray, force: NDArray, torque: NDArray) -> NDArray:
+        """``Q - C`` (:meth:`generalised_force` less :meth:`coriolis`) for the axes ``e``:
+        ``Im(conj(e_j) (A^T F)_j - e_j (G conj(e) omega^2)_j) + tau_j``."""
+        return (e.conj() * (self._At @ (force @ _COMPLEX_UNITS))
+                - e * (self._G @ (e.conj() * omega * omega))).imag + torque
 
     # -- prescribed joint motion -------------------------------------------------
     def prescribed_rates(self, theta1: float, momentum: float, phi: NDArray,

@@ -11,7 +11,10 @@ report's I_L, I_R of eq. 4, nominally 1), ``joint[i].angle`` and ``joint[i].rate
 joint state. Within a communication step the neural ODE is integrated with the tonic
 inputs held. Outputs: every motoneuron's activity ``segment[k].left``/``.right`` (a
 function of the neural state only) and the muscle torques ``joint[i].torque``, which also
-depend, directly, on that joint's angle and rate.
+depend, directly, on that joint's angle and rate; the same muscles as a spring-damper
+whose coefficients are functions of the state alone (``joint[i].active_torque``,
+``.stiffness``, ``.damping``), for a body that applies them at its own angles and rates
+within a step (the torque-mode body chain's ``joint[i].stiffness`` and ``.damping``).
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import numpy as np
 
 from ..slave import ArraySlave
 from .lamprey import DEFAULT_CONFIG
-from .muscle import MuscleGains, joint_torque
+from .muscle import MuscleGains, joint_torque, spring_damper
 from .neural import Network, load_config
 
 
@@ -57,12 +60,21 @@ class CpgSlave(ArraySlave):
         for i in joints:   # the muscles' stiffness and damping act on the joint's own state
             d(f"joint[{i}].torque", "output", 0.0, "muscle torque on joint i, positive increases phi_i (N m)",
               unit="N.m", depends_on=[f"joint[{i}].angle", f"joint[{i}].rate"])
+        for i in joints:   # the same muscles as a spring-damper, for a body to apply at its own angles
+            d(f"joint[{i}].active_torque", "output", 0.0, "muscle torque on joint i at phi_i = 0 and "
+              "phi_i' = 0: alpha (M_R - M_L) (N m)", unit="N.m")
+            d(f"joint[{i}].stiffness", "output", 0.0, "muscle stiffness on joint i: beta (M_L + M_R + gamma) "
+              "(N m/rad)", unit="N.m/rad")
+            d(f"joint[{i}].damping", "output", 0.0, "muscle damping on joint i: delta (N m s/rad)",
+              unit="N.m.s/rad")
         self._vr_tonic = self.vrs(["tonic_left", "tonic_right"])
         self._vr_angle = self.vrs([f"joint[{i}].angle" for i in joints])
         self._vr_rate = self.vrs([f"joint[{i}].rate" for i in joints])
         self._vr_motoneurons = self.vrs([f"segment[{k}].{s}" for k in range(1, self.n_segments + 1)
                                          for s in ("left", "right")])
         self._vr_torque = self.vrs([f"joint[{i}].torque" for i in joints])
+        self._vr_spring_damper = self.vrs([f"joint[{i}].{q}" for q in ("active_torque", "stiffness", "damping")
+                                           for i in joints])
 
     def start(self) -> None:
         config = load_config(str(self.value("config")))
@@ -88,6 +100,8 @@ class CpgSlave(ArraySlave):
         motoneurons = self.network.motoneuron_output(self.y)       # (segments, 2)
         self.publish(self._vr_motoneurons, motoneurons.ravel())
         driving = motoneurons[self.joint_segments]
+        active, stiffness, damping = spring_damper(driving[:, 0], driving[:, 1], self.gains)
+        self.publish(self._vr_spring_damper, np.concatenate((active, stiffness, np.full(len(active), damping))))
         self.publish(self._vr_torque, joint_torque(driving[:, 0], driving[:, 1], self.real[self._vr_angle],
                                                    self.real[self._vr_rate], self.gains))
 

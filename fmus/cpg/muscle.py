@@ -49,10 +49,15 @@ class MuscleGains:
                 raise ValueError(f"muscle gain {name} must be a non-negative number, got {value}")
 
 
+def spring_damper(m_left: ArrayLike, m_right: ArrayLike, gains: MuscleGains) -> tuple[NDArray, NDArray, float]:
+    """The muscle pair as an active torque ``alpha (M_R - M_L)``, a stiffness
+    ``beta (M_L + M_R + gamma)`` and a damping ``delta``: ``u = active - stiffness phi - damping phi'``."""
+    m_left, m_right = np.asarray(m_left, dtype=float), np.asarray(m_right, dtype=float)
+    return gains.alpha * (m_right - m_left), gains.beta * (m_left + m_right + gains.gamma), gains.delta
+
+
 def joint_torque(m_left: ArrayLike, m_right: ArrayLike, angle: ArrayLike, rate: ArrayLike,
                  gains: MuscleGains) -> NDArray:
     """Torque on each joint (positive increases ``phi``) from its pair of muscles."""
-    m_left, m_right = np.asarray(m_left, dtype=float), np.asarray(m_right, dtype=float)
-    return (gains.alpha * (m_right - m_left)
-            - gains.beta * (m_left + m_right + gains.gamma) * np.asarray(angle, dtype=float)
-            - gains.delta * np.asarray(rate, dtype=float))
+    active, stiffness, damping = spring_damper(m_left, m_right, gains)
+    return active - stiffness * np.asarray(angle, dtype=float) - damping * np.asarray(rate, dtype=float)

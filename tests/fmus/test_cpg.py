@@ -315,7 +315,9 @@ def test_cpg_fmu_validates_and_declares_its_true_dependencies(cpg7, fmu_dir):
     deps = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in md.outputs}
     assert deps["joint[4].torque"] == {"joint[4].angle", "joint[4].rate"}
     assert deps["segment[20].left"] == set() and deps["segment[1].right"] == set()
-    assert len(deps) == 2 * 20 + 6
+    # the muscles as a spring-damper are functions of the neural state alone
+    assert deps["joint[4].active_torque"] == deps["joint[4].stiffness"] == deps["joint[1].damping"] == set()
+    assert len(deps) == 2 * 20 + 6 + 3 * 6
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     assert {"tonic_left", "tonic_right", "joint[6].angle", "joint[1].rate"} <= inputs
     assert validate_fmu(str(build_fmu(FmuSpec("cpg", 3), fmu_dir))) == []

@@ -633,3 +633,35 @@ def test_swimming_velocity_depends_only_on_drag_to_mass_ratio():
     u_heavy, _ = mean_velocity(simulate_swimmer(heavier, stop_time=4.0, rtol=1e-8,
                                                 atol=1e-10), 1.0)
     assert abs(u_heavy - u[0][0]) > 1e-3 * abs(u[0][0])
+
+
+def test_joint_spring_damper_stores_and_dissipates_energy():
+    """Joints with stiffness k and damping c and no other load: kinetic energy plus the
+    springs' sum k phi^2 / 2 falls at the rate sum c phi'^2 (and the body keeps its
+    momentum), integrated independently of how torque_rhs applies them."""
+    rng = np.random.default_rng(5)
+    n = 5
+    chain, mass, length, inertia = random_chain(rng, n, width=0.02)
+    k, c = rng.uniform(0.05, 0.2, n - 1), rng.uniform(0.001, 0.004, n - 1)
+    none = np.zeros(n - 1)
+
+    def f(t, y):
+        state = y[:-1]
+        omega = state[4 + n:]
+        return np.append(chain.torque_rhs(state, none, np.zeros((n, 2)), np.zeros(n), k, c),
+                         c @ np.diff(omega) ** 2)
+
+    theta0, omega0 = rng.uniform(-0.5, 0.5, n), rng.normal(size=n)
+    y0 = np.concatenate((np.zeros(2), theta0, [0.1, 0.0], omega0, [0.0]))
+    sol = solve_ivp(f, (0, 1.0), y0, method="DOP853", rtol=1e-12, atol=1e-14, t_eval=np.linspace(0, 1.0, 11))
+    assert sol.success
+
+    def energy(y):
+        theta, vc, omega = y[2:2 + n], y[2 + n:4 + n], y[4 + n:-1]
+        _, v = walk(mass, length, y[:2], vc, theta, omega)
+        return kinetic_energy(mass, inertia, v, omega) + 0.5 * k @ np.diff(theta) ** 2
+
+    total = np.array([energy(y) + y[-1] for y in sol.y.T])      # energy plus what was dissipated
+    np.testing.assert_allclose(total, total[0], rtol=1e-9)
+    assert sol.y[-1, -1] > 0.1 * energy(sol.y[:, 0])             # the dampers took a good part
+    np.testing.assert_allclose(sol.y[2 + n:4 + n].T, [[0.1, 0.0]] * len(sol.t), atol=1e-12)

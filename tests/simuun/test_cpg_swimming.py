@@ -10,9 +10,12 @@ import math
 
 import pytest
 
+from dataclasses import replace
+
 from orchestrator import MasterSettings, simulate
 from simuun.metrics import swimming_metrics
 from simuun.cli import main
+from simuun.monolithic import cpg_reference_metrics
 from simuun.swimmers import CpgSwimmer
 
 RUN = MasterSettings(stop_time=6.0, step=0.01)
@@ -64,3 +67,15 @@ def test_rough_body_swims_with_the_wave(fmu_dir):
     assert m.U < -0.03
     assert m.phase_lag < 0                               # the wave still runs head to tail
     assert abs(degrees_per_cycle(m.heading_rate, m.frequency)) < 1.0
+
+
+@pytest.mark.parametrize("swimmer", [CpgSwimmer(), CpgSwimmer(lambda_t=10.0, lambda_n=1.0)], ids=["smooth", "rough"])
+def test_simuun_swim_s_settings_stay_within_a_tenth_of_a_percent_of_the_monolithic_integration(swimmer, fmu_dir):
+    """``CpgSwimmer.settings()``: U over 2 s (six CPG cycles) against the same equations
+    integrated as one ODE (neurons, muscles on the current joint state, body, drag), to a
+    tolerance whose own error in U is 1e-5 of it."""
+    system = swimmer.system(fmu_dir)
+    u = swimming_metrics(simulate(system, replace(swimmer.settings(), stop_time=2.0)), system).U
+    u_ref = cpg_reference_metrics(system, stop_time=2.0, rtol=1e-6, atol=1e-8, method="RK45").U
+    assert abs(u_ref) > 0.05  # it swims
+    assert abs(u / u_ref - 1) < 0.001, (u, u_ref)
