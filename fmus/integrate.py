@@ -6,7 +6,11 @@ at every communication step; these steppers are lean, restartable and keep their
 step-size guess between calls, which is what a co-simulation slave needs.
 
 ``dopri5`` is the Dormand-Prince 5(4) pair with error control, the method behind
-MATLAB's ode45 that the report used; ``rk4`` is the classical fixed-step method.
+MATLAB's ode45 that the report used; ``rk4`` is the classical fixed-step method;
+``ros34pw2`` is the L-stable linearly implicit Rosenbrock method of Rang and Angermann
+(BIT 45, 2005), order 3 with an embedded order-2 solution for error control, for stiff
+right-hand sides (a body carrying its ground friction, :mod:`fmus.body_chain.environment`),
+where an explicit method needs steps below the friction's time constant.
 
 A right-hand side whose dependence on time is costly but known in advance (a body
 following a prescribed shape) can be split: ``coefficients(times)`` evaluates the
@@ -117,14 +121,99 @@ def rk4(f: Rhs, t0: float, y0: NDArray, t1: float, substeps: int = 1,
     return y
 
 
-INTEGRATORS = ("dopri5", "rk4")
+# ROS34PW2 (Rang & Angermann 2005): stages (I - h gamma J) k_i = h f(t + c_i h, y + sum_j
+# alpha_ij k_j) + h J sum_j gamma_ij k_j + d_i h^2 df/dt, y1 = y + sum_i b_i k_i. Stiffly
+# accurate (b is the last row of alpha + gamma, b_4 = gamma), hence L-stable.
+_ROS_GAMMA = 4.3586652150845900e-01
+_ROS_ALPHA = np.array([[0.0, 0.0, 0.0],
+                       [8.7173304301691801e-01, 0.0, 0.0],
+                       [8.4457060015369423e-01, -1.1299064236484185e-01, 0.0],
+                       [0.0, 0.0, 1.0]])
+_ROS_GAMMAS = np.array([[0.0, 0.0, 0.0],
+                        [-8.7173304301691801e-01, 0.0, 0.0],
+                        [-9.0338057013044082e-01, 5.4180672388095326e-02, 0.0],
+                        [2.4212380706095346e-01, -1.2232505839045147e+00, 5.4526025533510214e-01]])
+_ROS_B = np.array([2.4212380706095346e-01, -1.2232505839045147e+00, 1.5452602553351020e+00, _ROS_GAMMA])
+_ROS_E = _ROS_B - np.array([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01])
+_ROS_C = _ROS_ALPHA.sum(axis=1)
+_ROS_D = _ROS_GAMMA + _ROS_GAMMAS.sum(axis=1)
+_FD = 1.5e-8   # relative increment of the finite-difference Jacobian, about sqrt(machine epsilon)
+
+
+def jacobian(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None = None) -> NDArray:
+    """Forward-difference ``df/dy`` at ``(t, y)`` with ``f0 = f(t, y)``; only ``columns``
+    (the states ``f`` depends on; None: all) are differenced, the others are zero."""
+    jac = np.zeros((y.size, y.size))
+    for j in range(y.size) if columns is None else columns:
+        delta = _FD * max(abs(y[j]), 1e-3)
+        shifted = y.copy()
+        shifted[j] += delta
+        jac[:, j] = (f(t, shifted) - f0) / delta
+    return jac
+
+
+def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
+             h: float | None = None, max_steps: int = 100_000,
+             columns: NDArray | None = None, fresh_jacobian: bool = True) -> tuple[NDArray, float, int]:
+    """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
+
+    Returns as :func:`dopri5`. The Jacobian (``columns``: see :func:`jacobian`) and
+    ``df/dt`` are finite differences at the start of each step (``fresh_jacobian``), or
+    of the first step only, kept when a step is rejected and retried shorter. A step
+    costs 4 evaluations of ``f`` and one small matrix inverse, and ``len(columns) + 1``
+    more with a fresh Jacobian.
+    """
+    span = t1 - t0
+    if span <= 0:
+        return y0.copy(), h or 0.0, 0
+    h = h or span
+    t, y = t0, y0.astype(float, copy=True)
+    identity = np.eye(y.size)
+    k = np.empty((4, y.size))
+    steps = 0
+    fresh = True
+    for _ in range(max_steps):
+        if fresh:
+            f0 = f(t, y)
+            if fresh_jacobian or steps == 0:
+                jac = jacobian(f, t, y, f0, columns)
+                dt = _FD * max(abs(t), 1.0)
+                f_t = (f(t + dt, y) - f0) / dt
+            fresh = False
+        planned = h
+        last = t + h >= t1 - 1e-12 * abs(span)
+        if last:
+            h = t1 - t
+        inverse = np.linalg.inv(identity - (h * _ROS_GAMMA) * jac)
+        for s in range(4):
+            f_s = f0 if s == 0 else f(t + _ROS_C[s] * h, y + _ROS_ALPHA[s, :s] @ k[:s])
+            k[s] = inverse @ (h * (f_s + jac @ (_ROS_GAMMAS[s, :s] @ k[:s])) + (_ROS_D[s] * h * h) * f_t)
+        y_new = y + _ROS_B @ k
+        scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
+        norm = float(np.sqrt(np.mean((_ROS_E @ k / scale) ** 2)))
+        if norm <= 1.0:
+            steps += 1
+            factor = min(5.0, 0.9 * norm ** (-1 / 3)) if norm > 0 else 5.0
+            if last:
+                return y_new, max(planned, h * factor), steps
+            t, y = t + h, y_new
+            fresh = True
+        else:
+            factor = max(0.2, 0.9 * norm ** (-1 / 3)) if np.isfinite(norm) else 0.1
+        h *= factor
+        if h < 1e-14 * max(1.0, abs(t)):
+            raise StepFailure(f"step size underflow at t={t:.6g}")
+    raise StepFailure(f"more than {max_steps} steps between t={t0:.6g} and t={t1:.6g}")
+
+
+INTEGRATORS = ("dopri5", "rk4", "ros34pw2")
 
 
 @dataclass
 class StepIntegrator:
-    """What an FMU integrates a communication step with: ``dopri5`` to ``rtol``/``atol``,
-    remembering its step size between calls, or ``rk4`` in equal steps of at most
-    ``fixed_step``."""
+    """What an FMU integrates a communication step with: ``dopri5`` (or, for a stiff
+    right-hand side, ``ros34pw2``) to ``rtol``/``atol``, remembering its step size between
+    calls, or ``rk4`` in equal steps of at most ``fixed_step``."""
 
     method: str = "dopri5"
     rtol: float = 1e-6
@@ -139,7 +228,17 @@ class StepIntegrator:
             raise ValueError("rtol, atol and fixed_step must be positive")
 
     def step(self, f: Rhs, t0: float, y0: NDArray, t1: float,
-             coefficients: Coefficients | None = None) -> NDArray:
+             coefficients: Coefficients | None = None, columns: NDArray | None = None) -> NDArray:
+        """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5` (not for ``ros34pw2``,
+        whose ``f`` takes the time), ``columns`` as for :func:`ros34pw2`."""
+        if self.method == "ros34pw2":
+            if coefficients is not None:
+                raise ValueError("ros34pw2 takes f(t, y), not coefficients")
+            # one Jacobian per communication step, for all its substeps: ROS34PW2 is a
+            # W-method, built to keep its order with an approximate Jacobian
+            y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
+                                          fresh_jacobian=False)
+            return y1
         if self.method == "dopri5":
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,
                                         coefficients=coefficients)

@@ -31,7 +31,9 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Intege
 from pythonfmu.enums import Fmi2Status
 
 from .integrate import StepIntegrator
-from .units import UNITS
+from .units import LINK_UNITS, UNITS
+
+ENVIRONMENT_INPUTS = ("theta", "vx", "vy", "omega")   # the link motion an environment FMU reads
 from .workarounds import guard_interpreter_exit
 
 
@@ -131,15 +133,34 @@ class ArraySlave(Fmi2Slave):
     def declare_integrator(self, rtol: float, atol: float, fixed_step: float) -> None:
         """Parameters choosing how a communication step is integrated (see :meth:`integrator`)."""
         d = self.declare
-        d("integrator", "parameter", "dopri5", "dopri5 (adaptive Dormand-Prince, as ode45) or rk4 (fixed step)")
-        d("rtol", "parameter", rtol, "dopri5 relative tolerance", unit="1")
-        d("atol", "parameter", atol, "dopri5 absolute tolerance (in the units of each state)", unit="1")
+        d("integrator", "parameter", "dopri5", "dopri5 (adaptive Dormand-Prince, as ode45), ros34pw2 (adaptive "
+          "Rosenbrock, L-stable, for stiff forces) or rk4 (fixed step)")
+        d("rtol", "parameter", rtol, "dopri5 and ros34pw2 relative tolerance", unit="1")
+        d("atol", "parameter", atol, "dopri5 and ros34pw2 absolute tolerance (in the units of each state)", unit="1")
         d("fixed_step", "parameter", fixed_step, "rk4 step (s); a communication step is split evenly", unit="s")
 
     def integrator(self) -> StepIntegrator:
         """The integrator the parameters declared by :meth:`declare_integrator` ask for."""
         return StepIntegrator(str(self.value("integrator")), float(self.value("rtol")),
                               float(self.value("atol")), float(self.value("fixed_step")))
+
+    def declare_link_environment(self, what: str) -> tuple[np.ndarray, np.ndarray]:
+        """The ports every environment FMU (fluid drag, ground friction) has, so a system
+        swaps one for another: each link's ``theta``, ``vx``, ``vy``, ``omega`` in and its
+        ``fx``, ``fy``, ``torque`` out, each link's forces from its own motion. Returns the
+        value references of the inputs and of the outputs, link by link."""
+        d, links = self.declare, range(1, self.n_links + 1)
+        for i in links:
+            for q in ENVIRONMENT_INPUTS:
+                d(f"link[{i}].{q}", "input", 0.0, f"link {q} (world frame)", unit=LINK_UNITS[q])
+        for i in links:
+            pose = [f"link[{i}].{q}" for q in ENVIRONMENT_INPUTS]
+            d(f"link[{i}].fx", "output", 0.0, f"{what} force x at the link centre (N)", unit="N", depends_on=pose)
+            d(f"link[{i}].fy", "output", 0.0, f"{what} force y at the link centre (N)", unit="N", depends_on=pose)
+            d(f"link[{i}].torque", "output", 0.0, f"{what} torque about the link centre (N m)", unit="N.m",
+              depends_on=pose)
+        return (self.vrs([f"link[{i}].{q}" for i in links for q in ENVIRONMENT_INPUTS]),
+                self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")]))
 
     def vrs(self, names: list[str]) -> np.ndarray:
         return np.array([self._vr[n] for n in names], dtype=np.intp)

@@ -52,12 +52,16 @@ _COMMON = ("__init__.py", "slave.py", "integrate.py", "units.py", "workarounds.p
 _FOLDERS = {
     "body_chain": "body_chain",
     "drag_model": "drag_model",
+    "friction": "drag_model",
     "gait": "cpg",
     "cpg": "cpg",
     "sensors": "sensors",
     "centering": "cpg",
 }
 KINDS = tuple(_FOLDERS)
+# other folders whose physics (not adapters) a kind's FMU also carries: the body can
+# evaluate the environment forces from its own motion (fmus/body_chain/environment.py)
+_ALSO_CARRIES = {"body_chain": ("drag_model",)}
 _ADAPTER = "_slave"           # module <kind>_slave holds the kind's adapter, class <Kind>Slave
 # kinds whose variables also depend on a sensor array (FmuSpec.sensors)
 _SENSOR_KINDS = ("sensors", "centering")
@@ -121,12 +125,16 @@ def _adapter(kind: str) -> tuple[str, str]:
 
 def _sources(kind: str) -> list[Path]:
     """What an FMU of this kind carries: the common modules, its folder's physics
-    modules and data, and its own adapter (not the other kinds' of that folder)."""
-    folder = PACKAGE_ROOT / _FOLDERS[kind]
-    physics = [path for path in sorted(folder.glob("*.py")) if not path.stem.endswith(_ADAPTER)]
-    # data the physics reads from its own package (the sensors' bundled wall layouts)
-    data = sorted(path for path in folder.glob("*/*") if path.suffix in _DATA)
-    adapter = folder / f"{_adapter(kind)[0]}.py"
+    modules and data (and those of :data:`_ALSO_CARRIES`), and its own adapter (not the
+    other kinds' of that folder)."""
+    physics: list[Path] = []
+    data: list[Path] = []
+    for name in (_FOLDERS[kind], *_ALSO_CARRIES.get(kind, ())):
+        folder = PACKAGE_ROOT / name
+        physics += [path for path in sorted(folder.glob("*.py")) if not path.stem.endswith(_ADAPTER)]
+        # data the physics reads from its own package (the sensors' bundled wall layouts)
+        data += sorted(path for path in folder.glob("*/*") if path.suffix in _DATA)
+    adapter = PACKAGE_ROOT / _FOLDERS[kind] / f"{_adapter(kind)[0]}.py"
     return [PACKAGE_ROOT / name for name in _COMMON] + physics + [adapter] + data
 
 

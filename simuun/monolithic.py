@@ -32,6 +32,7 @@ from scipy.integrate import solve_ivp
 from fmus.body_chain.dynamics import Chain, link_inertia
 from fmus.cpg.gait import joint_motion
 from fmus.drag_model.forces import distributed_drag
+from fmus.drag_model.friction import GroundFriction
 
 from .metrics import SwimmingMetrics, middle_links, undulation_metrics
 from .swimmers import Swimmer
@@ -118,6 +119,32 @@ class SwimmerRun:
                                   self.joint_angle, link_lengths)
 
 
+def _gait_kinematics(params: SwimmerParams, chain: Chain) -> Callable[[float, NDArray], tuple]:
+    """``kinematics(t, y)``: the axes ``e_j`` (complex), angular rates and link-centre
+    velocities (complex) of the body under eq. 3 in the state ``y = (c, theta_1, c', L)``."""
+    n = chain.n_links
+    a_mat = chain.A.astype(complex)
+    g_mat = chain.G.astype(complex)
+    inertia = chain.inertia
+    w_gait = 2 * pi * params.frequency
+    # eq. 3 summed along the chain: theta_j - theta_1 = sum_{i<j} phi_i. With
+    # K_j = sum_{i<j} A_i exp(i i phi_lag), the headings are Im(K exp(i 2 pi f t)) - (j-1) psi
+    # and their rates 2 pi f Re(K exp(i 2 pi f t)).
+    k_gait = np.concatenate(([0.0], np.cumsum(params.joint_amplitudes()
+                                                * np.exp(1j * params.lag * np.arange(1, n)))))
+    offset_sum = params.offset * np.arange(n)
+
+    def kinematics(t: float, y: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        kr = k_gait * cmath.exp(1j * w_gait * t)
+        z = np.exp(1j * (kr.imag + (y[2] - offset_sum)))   # e_j
+        rho = w_gait * kr.real                              # theta_j' - theta_1'
+        # 1^T H with H_jk = G_jk cos(theta_j - theta_k) + I_j delta_jk (G symmetric)
+        hs = (z.conj() * (g_mat @ z)).real + inertia
+        omega = rho + (y[5] - hs @ rho) / hs.sum()          # L = 1^T H omega
+        return z, omega, complex(y[3], y[4]) + 1j * (a_mat @ (omega * z))
+    return kinematics
+
+
 def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None
                 ) -> Callable[[float, NDArray], NDArray]:
     """Right-hand side ``f(t, y)`` of the swimmer for ``y = (c, theta_1, c', L)``.
@@ -132,31 +159,13 @@ def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None
     """
     chain = chain or params.chain()
     n = chain.n_links
-    a_mat = chain.A.astype(complex)
     a_t = np.ascontiguousarray(chain.A.T).astype(complex)
-    g_mat = chain.G.astype(complex)
-    inertia = chain.inertia
     total_mass = chain.total_mass
-    w_gait = 2 * pi * params.frequency
-    # eq. 3 summed along the chain: theta_j - theta_1 = sum_{i<j} phi_i. With
-    # K_j = sum_{i<j} A_i exp(i i phi_lag), the headings are Im(K exp(i 2 pi f t)) - (j-1) psi
-    # and their rates 2 pi f Re(K exp(i 2 pi f t)).
-    k_gait = np.concatenate(([0.0], np.cumsum(params.joint_amplitudes()
-                                                * np.exp(1j * params.lag * np.arange(1, n)))))
-    offset_sum = params.offset * np.arange(n)
+    kinematics = _gait_kinematics(params, chain)
     lam_t, lam_n = params.per_link(params.lambda_t), params.per_link(params.lambda_n)
     lam_tn = np.column_stack((lam_t, lam_n)).ravel()   # matches a complex array's float view
     length = chain.length
     vdot = np.vdot
-
-    def kinematics(t: float, y: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        kr = k_gait * cmath.exp(1j * w_gait * t)
-        z = np.exp(1j * (kr.imag + (y[2] - offset_sum)))   # e_j
-        rho = w_gait * kr.real                              # theta_j' - theta_1'
-        # 1^T H with H_jk = G_jk cos(theta_j - theta_k) + I_j delta_jk (G symmetric)
-        hs = (z.conj() * (g_mat @ z)).real + inertia
-        omega = rho + (y[5] - hs @ rho) / hs.sum()          # L = 1^T H omega
-        return z, omega, complex(y[3], y[4]) + 1j * (a_mat @ (omega * z))
 
     def rhs(t: float, y: NDArray) -> NDArray:
         z, omega, v = kinematics(t, y)
@@ -180,10 +189,32 @@ def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None
     return rhs_distributed if params.distributed else rhs
 
 
+def crawler_rhs(params: SwimmerParams, law: GroundFriction, chain: Chain | None = None
+                ) -> Callable[[float, NDArray], NDArray]:
+    """Right-hand side ``f(t, y)`` of the explicit-gait crawler for ``y = (c, theta_1, c', L)``:
+    the swimmer's kinematics (exact eq. 3, no expansion) with the ground friction ``law``
+    (report 2.2, :class:`fmus.drag_model.friction.GroundFriction`) at each link centre."""
+    chain = chain or params.chain()
+    n = chain.n_links
+    a_t = np.ascontiguousarray(chain.A.T).astype(complex)
+    total_mass = chain.total_mass
+    mass = chain.mass
+    kinematics = _gait_kinematics(params, chain)
+
+    def rhs(t: float, y: NDArray) -> NDArray:
+        z, omega, v = kinematics(t, y)
+        force = law.forces(np.angle(z), v.view(float).reshape(n, 2), mass).view(complex).ravel()
+        f_sum = force.sum() / total_mass
+        # torque about the centre of mass, as in swimmer_rhs
+        return np.array((y[3], y[4], omega[0], f_sum.real, f_sum.imag, np.vdot(z, a_t @ force).imag))
+    return rhs
+
+
 def simulate_swimmer(params: SwimmerParams | None = None, stop_time: float = 15.0,
                      output_interval: float = 0.01, rtol: float = 1e-10, atol: float = 1e-12,
-                     method: str = "DOP853") -> SwimmerRun:
-    """Integrate the explicit-gait swimmer (eq. 1 drag, eq. 3 gait) from rest.
+                     method: str = "DOP853", rhs: Callable[[float, NDArray], NDArray] | None = None) -> SwimmerRun:
+    """Integrate the explicit-gait swimmer (eq. 1 drag, eq. 3 gait) from rest; with ``rhs``
+    (e.g. :func:`crawler_rhs`) the same body under other forces.
 
     Initial condition: centre of mass at the origin and at rest, zero angular momentum,
     head heading 0, shape given by eq. 3 at ``t = 0``. Samples every ``output_interval``
@@ -198,10 +229,10 @@ def simulate_swimmer(params: SwimmerParams | None = None, stop_time: float = 15.
     chain = params.chain()
     n_out = int(round(stop_time / output_interval))
     t_eval = np.linspace(0.0, n_out * output_interval, n_out + 1)
-    sol = solve_ivp(swimmer_rhs(params, chain), (0.0, t_eval[-1]), np.zeros(6), method=method,
+    sol = solve_ivp(rhs or swimmer_rhs(params, chain), (0.0, t_eval[-1]), np.zeros(6), method=method,
                     t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
-        raise RuntimeError(f"monolithic swimmer integration failed: {sol.message}")
+        raise RuntimeError(f"monolithic integration failed: {sol.message}")
     y = sol.y.T                                          # (T, 6)
 
     # reconstruct the body on the output grid, vectorised over time
@@ -230,3 +261,12 @@ def reference_metrics(swimmer: Swimmer, stop_time: float = 15.0, rtol: float = 1
     co-simulation's are measured against (tests, benchmarks)."""
     run = simulate_swimmer(SwimmerParams.of(swimmer), stop_time=stop_time, rtol=rtol, atol=atol)
     return run.metrics([swimmer.link_length] * swimmer.n_links)
+
+
+def simulate_crawler(params: SwimmerParams, law: GroundFriction, stop_time: float = 15.0,
+                     output_interval: float = 0.01, rtol: float = 1e-9, atol: float = 1e-12,
+                     method: str = "Radau") -> SwimmerRun:
+    """Integrate the explicit-gait crawler (ground friction ``law``, eq. 3) from rest, by an
+    implicit method: the friction's slope near rest makes the equations stiff."""
+    return simulate_swimmer(params, stop_time, output_interval, rtol, atol, method,
+                            rhs=crawler_rhs(params, law, params.chain()))

@@ -103,12 +103,13 @@ class Body:
         s.set("drag.distributed", self.distributed_drag)
 
     @staticmethod
-    def wire_drag(s: System) -> None:
-        """Link motion into the drag model, drag forces back onto the links (Fig. 4)."""
+    def wire_drag(s: System, environment: str = "drag") -> None:
+        """Link motion into the ``environment`` component (the drag model, or another with its
+        ports), its forces back onto the links (Fig. 4)."""
         for q in ("theta", "vx", "vy", "omega"):
-            s.connect(f"body.link[*].{q}", f"drag.link[*].{q}")
+            s.connect(f"body.link[*].{q}", f"{environment}.link[*].{q}")
         for q in ("fx", "fy", "torque"):
-            s.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
+            s.connect(f"{environment}.link[*].{q}", f"body.link[*].{q}")
 
 
 @dataclass(frozen=True)
@@ -178,11 +179,15 @@ class Swimmer(Body):
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("swimmer")
-        add_fmu(s, "gait", FmuSpec("gait", self.n_links), fmu_dir)
+        self.add_gait(s, fmu_dir)
         self.add_body_and_drag(s, "prescribed", fmu_dir)
-        for q in ("angle", "rate", "acceleration"):
-            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
+        self.wire_gait(s)
         self.wire_drag(s)
+        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+
+    def add_gait(self, s: System, fmu_dir: str | Path) -> None:
+        """Add the explicit gait (eq. 3) component ``gait`` with this swimmer's values."""
+        add_fmu(s, "gait", FmuSpec("gait", self.n_links), fmu_dir)
         if isinstance(self.amplitude, tuple):
             for i, amplitude in enumerate(self.amplitude, start=1):
                 s.set(f"gait.joint[{i}].amplitude", amplitude)
@@ -191,7 +196,12 @@ class Swimmer(Body):
         s.set("gait.frequency", self.frequency)
         s.set("gait.phase_lag", self.phase_lag)
         s.set("gait.offset", self.offset)
-        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+
+    @staticmethod
+    def wire_gait(s: System) -> None:
+        """The gait drives the body's joint motion (Fig. 4)."""
+        for q in ("angle", "rate", "acceleration"):
+            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,12 @@ The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` 
 actuation torques that realise the motion and depend on every input.
 
 Torque mode: ``joint[i].torque`` are inputs and every output is a function of state.
+
+With ``ground_friction`` on, the body evaluates the ground friction of
+:mod:`fmus.drag_model.friction` (coefficients ``friction.*``) from its own link motion
+inside its right-hand side (:mod:`fmus.body_chain.environment`), and the ``link[i].fx``,
+``fy``, ``torque`` inputs add to it; the friction is stiff, so ``integrator`` should then
+be ``ros34pw2``.
 """
 
 from __future__ import annotations
@@ -18,9 +24,11 @@ from typing import Any
 
 import numpy as np
 
+from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
 from .dynamics import Chain, LinkShape, PrescribedStep, link_inertia
+from .environment import Environment, PrescribedWithEnvironment, ground, link_loads, torque_rhs_with_environment
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
 _LINK_OUTPUT_MEANING = {"x": "link centre x", "y": "link centre y", "theta": "link heading, the angle of its axis e_i",
@@ -50,6 +58,10 @@ class BodyChainSlave(ArraySlave):
             for i in range(1, n):
                 d(f"joint[{i}].angle0", "parameter", 0.0, "initial joint angle (rad)", unit="rad")
         self.declare_integrator(rtol=1e-6, atol=1e-9, fixed_step=0.01)
+        d("ground_friction", "parameter", False, "evaluate the ground friction (report 2.2) from the body's own "
+          "motion within its integration, added to the link force inputs")
+        for name, start, unit, meaning in PARAMETERS:
+            d(f"friction.{name}", "parameter", start, f"ground friction: {meaning}", unit=unit)
         for i in range(1, n + 1):
             for q in LINK_INPUTS:
                 d(f"link[{i}].{q}", "input", 0.0, f"external {q} on the link centre (N, N m, world frame)",
@@ -128,6 +140,10 @@ class BodyChainSlave(ArraySlave):
             raise ValueError(f"link widths must be non-negative, got {width}")
         self.chain = Chain(mass, length, link_inertia(mass, length, width, shapes))
         self.stepper = self.integrator()
+        self.environment: Environment | None = None
+        if self.value("ground_friction"):
+            law = GroundFriction.of({name: self.value(f"friction.{name}") for name, *_ in PARAMETERS})
+            self.environment = ground(law, mass)
         com = np.array([self.value("x0"), self.value("y0")])
         heading = float(self.value("heading0"))
         if self.actuation == "prescribed":
@@ -141,7 +157,17 @@ class BodyChainSlave(ArraySlave):
         self._stale()
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
+        """The external loads on the links (inputs)."""
         return self.real[self._vr_force].reshape(-1, 2), self.real[self._vr_torque]
+
+    def _loads_now(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every load on the prescribed-motion body's links now: the external ones and the
+        embedded environment's."""
+        force, torque = self._loads()
+        if self.environment is None:
+            return force, torque
+        theta, omega, _ = self._prescribed_motion()
+        return link_loads(self.chain, self.environment, self.y[3:5], theta, omega, force, torque)
 
     def _reference(self) -> np.ndarray:
         """Joint angles, rates and accelerations (3, N-1) the body follows now."""
@@ -170,17 +196,24 @@ class BodyChainSlave(ArraySlave):
         chain = self.chain
         if self.actuation == "prescribed":
             phi, rate, acc = self._reference()
-            step = PrescribedStep(chain, t, phi, rate, acc, force, torque)
-            z = self.stepper.step(step.rhs, t, self.y[[2, 5]], t + h, coefficients=step.coefficients)
-            self.y = step.state(self.y, h, z)
+            if self.environment is None:
+                step = PrescribedStep(chain, t, phi, rate, acc, force, torque)
+                z = self.stepper.step(step.rhs, t, self.y[[2, 5]], t + h, coefficients=step.coefficients)
+                self.y = step.state(self.y, h, z)
+            else:
+                grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque)
+                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, columns=grounded.COLUMNS)
             # until new inputs arrive, the shape is the one reached along the expansion
             self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
         else:
             u = self.real[self._vr_actuation]
-
-            def rhs(s: float, y: np.ndarray) -> np.ndarray:
-                return chain.torque_rhs(y, u, force, torque)
-            self.y = self.stepper.step(rhs, t, self.y, t + h)
+            if self.environment is None:
+                def rhs(s: float, y: np.ndarray) -> np.ndarray:
+                    return chain.torque_rhs(y, u, force, torque)
+                self.y = self.stepper.step(rhs, t, self.y, t + h)
+            else:
+                rhs = torque_rhs_with_environment(chain, self.environment, u, force, torque)
+                self.y = self.stepper.step(rhs, t, self.y, t + h, columns=np.arange(2, self.y.size))
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the chain state is no longer finite")
         self._stale()
@@ -190,7 +223,7 @@ class BodyChainSlave(ArraySlave):
         # before the loads they work against have arrived.
         if (self.actuation == "prescribed" and self.started and self._torque_stale
                 and self._actuation_mask[vrs].any()):
-            force, torque = self._loads()
+            force, torque = self._loads_now()
             self.publish(self._vr_actuation, self.chain.realising_torque(
                 self._prescribed_motion(), self._reference()[2], force, torque))
             self._torque_stale = False

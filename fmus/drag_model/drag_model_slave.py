@@ -10,10 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..slave import ArraySlave
-from ..units import LINK_UNITS
 from .forces import distributed_drag, point_drag
-
-POSE_INPUTS = ("theta", "vx", "vy", "omega")
 
 
 class DragModelSlave(ArraySlave):
@@ -29,18 +26,8 @@ class DragModelSlave(ArraySlave):
             d(f"link[{i}].scale_t", "parameter", 1.0, "factor on lambda_t for this link", tunable=True, unit="1")
             d(f"link[{i}].scale_n", "parameter", 1.0, "factor on lambda_n for this link", tunable=True, unit="1")
             d(f"link[{i}].length", "parameter", 0.1, "link length (m), for the distributed drag", unit="m")
-        for i in range(1, n + 1):
-            for q in POSE_INPUTS:
-                d(f"link[{i}].{q}", "input", 0.0, f"link {q} (world frame)", unit=LINK_UNITS[q])
-        for i in range(1, n + 1):   # each link's drag follows from its own motion
-            pose = [f"link[{i}].{q}" for q in POSE_INPUTS]
-            d(f"link[{i}].fx", "output", 0.0, "drag force x at the link centre (N)", unit="N", depends_on=pose)
-            d(f"link[{i}].fy", "output", 0.0, "drag force y at the link centre (N)", unit="N", depends_on=pose)
-            d(f"link[{i}].torque", "output", 0.0, "drag torque about the link centre (N m)", unit="N.m",
-              depends_on=pose)
+        self._vr_pose, self._vr_out = self.declare_link_environment("drag")
         links = range(1, n + 1)
-        self._vr_pose = self.vrs([f"link[{i}].{q}" for i in links for q in POSE_INPUTS])
-        self._vr_out = self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")])
         self._vr_scale = self.vrs([f"link[{i}].scale_{q}" for q in ("t", "n") for i in links])
         self._vr_length = self.vrs([f"link[{i}].length" for i in links])
 

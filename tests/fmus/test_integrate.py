@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fmus.integrate import StepFailure, dopri5, rk4
+from fmus.integrate import StepFailure, dopri5, rk4, ros34pw2
 
 W = 2.0   # harmonic oscillator angular frequency
 
@@ -129,3 +129,43 @@ def test_batched_coefficients_give_the_same_solution(method):
     # and that is the solution: y = (y0 - y_p(0)) e^-t + y_p(t), y_p = (sin 3t - 3 cos 3t) / 10
     exact = (y0 + 0.3) * np.exp(-2.0) + (np.sin(6.0) - 3 * np.cos(6.0)) / 10
     np.testing.assert_allclose(b, exact, rtol=1e-6)
+
+
+def test_ros34pw2_is_third_order_on_a_nonautonomous_problem():
+    """Fixed steps (loose tolerance, step guess kept): the error shrinks 8 times per halving."""
+    def f(t, y):
+        return np.array([-y[0] + np.sin(3 * t), y[0] * y[1] - t])
+    reference, _, _ = dopri5(f, 0.0, np.array([1.0, 0.5]), 1.0, 1e-13, 1e-15)
+    errors = []
+    for n in (10, 20, 40):
+        y, h = np.array([1.0, 0.5]), None
+        for i in range(n):
+            y, _, _ = ros34pw2(f, i / n, y, (i + 1) / n, 1e3, 1e3, h=1.0 / n)
+        errors.append(np.abs(y - reference).max())
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all((orders > 2.7) & (orders < 3.5)), orders
+
+
+def test_ros34pw2_is_l_stable_where_dopri5_must_crawl():
+    """y' = -k (y - cos t), k = 1e5, on its slow solution: the implicit method takes steps
+    set by the slow motion, the explicit pair steps below its stability limit 3.3 / k."""
+    k = 1e5
+    def f(t, y):
+        return -k * (y - np.cos(t))
+    def slow(t):
+        return k * (k * np.cos(t) + np.sin(t)) / (k * k + 1)
+    y, _, steps = ros34pw2(f, 0.0, np.array([slow(0.0)]), 1.0, 1e-6, 1e-9)
+    assert y[0] == pytest.approx(slow(1.0), rel=1e-6) and steps < 60
+    _, _, explicit = dopri5(f, 0.0, np.array([slow(0.0)]), 0.01, 1e-6, 1e-9)
+    assert explicit > 0.5 * 0.01 * k / 3.3   # about 300 steps in 0.01 s
+
+
+def test_ros34pw2_only_differences_the_columns_it_is_told():
+    calls = []
+    def f(t, y):
+        calls.append(1)
+        return np.array([-y[1], -1e4 * y[1], 0.0])   # depends on y[1] only
+    y, _, steps = ros34pw2(f, 0.0, np.array([0.0, 1.0, 2.0]), 0.1, 1e-6, 1e-9, columns=np.array([1]))
+    assert y[1] == pytest.approx(np.exp(-1e3), abs=1e-9) and y[2] == 2.0
+    assert y[0] == pytest.approx(-1e-4 * (1 - np.exp(-1e3)), rel=1e-5)
+    assert len(calls) <= steps * (1 + 5) + 4 * 6   # 1 + 5 per step, and rejected tries

@@ -1,0 +1,83 @@
+"""Ground friction on the links of a crawling body (report section 2.2).
+
+The report names the effects (Coulomb friction that depends on the direction of motion,
+stiction, viscous friction) but gives no equation; simuun uses this one (SPEC, "Crawling
+friction"), so that runs compare. Per element (a link, or an appendage), with its centre
+velocity split into ``v_T = v . e`` (towards the head) and ``v_N = v . n`` and the normal
+load ``W = m g``::
+
+    F_d = -W [muC_d + (muS_d - muC_d) exp(-(v_d / v_S)^2)] tanh(v_d / v_eps) - c_d v_d,   d in {T, N}
+
+with ``muS_d = r_S muC_d``; the tangential Coulomb coefficient is ``muC_T+`` when
+``v_T > 0`` (moving head-first) and ``muC_T-`` when ``v_T < 0``. The ``tanh`` is the
+smooth stand-in for ``sgn`` that an ODE solver can take, and the Stribeck term makes the
+force peak at about ``W muS`` just above ``v_eps`` (stiction) before it falls to the
+Coulomb level ``W muC`` past ``v_S``. Near ``v = 0`` its slope is ``W muS / v_eps``: with
+the default ``v_eps`` = 1 mm/s, a stiff force (see the body's embedded environment,
+:mod:`fmus.body_chain.environment`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+# coefficients that must be positive rather than only non-negative (they divide)
+_POSITIVE = ("stribeck_velocity", "regularisation_velocity")
+
+
+def _coefficient(default: float, unit: str, meaning: str) -> Any:
+    return field(default=default, metadata={"unit": unit, "meaning": meaning})
+
+
+@dataclass(frozen=True)
+class GroundFriction:
+    """The coefficients of the law (module docstring), SI units; defaults from the SPEC."""
+
+    mu_t_forward: float = _coefficient(0.1, "1", "tangential Coulomb coefficient muC_T+ when moving head-first "
+                                                 "(v_T > 0)")
+    mu_t_backward: float = _coefficient(0.2, "1", "tangential Coulomb coefficient muC_T- when moving tail-first "
+                                                  "(v_T < 0)")
+    mu_n: float = _coefficient(0.4, "1", "normal Coulomb coefficient muC_N")
+    stiction_ratio: float = _coefficient(1.3, "1", "stiction ratio r_S = muS / muC")
+    stribeck_velocity: float = _coefficient(0.01, "m/s", "Stribeck velocity v_S")
+    regularisation_velocity: float = _coefficient(0.001, "m/s", "regularisation velocity v_eps of tanh(v / v_eps)")
+    viscous_t: float = _coefficient(0.0, "N.s/m", "tangential viscous coefficient c_T")
+    viscous_n: float = _coefficient(0.0, "N.s/m", "normal viscous coefficient c_N")
+    gravity: float = _coefficient(9.81, "m/s2", "gravitational acceleration g (normal load W = m g)")
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in _POSITIVE and not (value > 0 and np.isfinite(value)):
+                raise ValueError(f"{f.name} must be positive, got {value}")
+            if not (value >= 0 and np.isfinite(value)):
+                raise ValueError(f"{f.name} must be a non-negative number, got {value}")
+
+    def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
+        """World-frame friction forces (K, 2) on K elements of ``mass`` (kg) with these
+        headings (K,) and centre velocities (K, 2)."""
+        e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
+        # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
+        v = np.ascontiguousarray(velocity, dtype=float).view(complex).ravel() * e.conj()
+        f = self.link_frame(v.view(float).reshape(-1, 2), np.asarray(mass, dtype=float) * self.gravity)
+        return (f.view(complex).ravel() * e).view(float).reshape(-1, 2)
+
+    def link_frame(self, v: NDArray, weight: NDArray) -> NDArray:
+        """``(F_T, F_N)`` (K, 2) from ``(v_T, v_N)`` (K, 2) and the normal loads ``W`` (K,)."""
+        mu = np.where(v > 0, (self.mu_t_forward, self.mu_n), (self.mu_t_backward, self.mu_n))
+        stribeck = 1.0 + (self.stiction_ratio - 1.0) * np.exp(-np.square(v / self.stribeck_velocity))
+        return (-weight[:, None] * mu * stribeck * np.tanh(v / self.regularisation_velocity)
+                - (self.viscous_t, self.viscous_n) * v)
+
+    @classmethod
+    def of(cls, values: dict[str, float]) -> GroundFriction:
+        """The law from ``values`` by parameter name (missing ones: the defaults)."""
+        return cls(**{name: float(values[name]) for name, *_ in PARAMETERS if name in values})
+
+
+# (name, default, unit, meaning) of each coefficient, as the FMUs declare them as parameters
+PARAMETERS = tuple((f.name, f.default, f.metadata["unit"], f.metadata["meaning"]) for f in fields(GroundFriction))

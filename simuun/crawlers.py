@@ -1,0 +1,131 @@
+"""The report's crawler: the explicit-gait body on the ground (sections 2.2, 3.2.1, 4).
+
+The gait drives the prescribed-motion body as in the swimmer; the environment is the
+ground friction of :mod:`fmus.drag_model.friction` instead of the fluid drag. That force
+is stiff: its slope near rest, ``W muS / v_eps``, is about 5000 1/s on a 0.1 kg link
+under the defaults, so a force held over a communication step h is unstable unless
+h < 2 m v_eps / (W muS), 0.4 ms. Two couplings:
+
+- ``embedded`` (the default, as the report embeds the force model in each body segment
+  module): the body evaluates the friction from its own motion inside its right-hand
+  side (its ``ground_friction``) and integrates it with the L-stable Rosenbrock method
+  ``ros34pw2`` (:mod:`fmus.body_chain.environment`); the communication step is the
+  swimmer's, set by the gait alone;
+- ``separate``: a friction FMU beside the body, wired like the drag model, at a step of
+  half that stability limit (``benchmarks/crawl_coupling.py`` compares the two).
+
+A builder only wires: it builds (or reuses) the FMUs, connects them, sets their values and
+records the parts' roles; it never simulates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmus.drag_model.friction import PARAMETERS, GroundFriction
+from orchestrator.errors import SimuunError
+from orchestrator.settings import MasterSettings
+from orchestrator.system import System
+
+from .build import FmuSpec
+from .roles import Roles
+from .swimmers import Body, Swimmer, add_fmu
+
+COUPLINGS = ("embedded", "separate")
+# The body expands the gait's joint motion to second order over a step, and the friction
+# near stiction is steep in the link velocities that this motion sets: at 40 steps per
+# period (the swimmer's) U is 1.4 % off, at 100 steps 0.02 % (README, "Crawling").
+STEPS_PER_PERIOD = 100
+# the body's integration of the embedded friction: 0.1 % of U, about (README, "Crawling")
+EMBEDDED_RTOL = 1e-3
+EMBEDDED_ATOL = 1e-6
+FRICTION_FORCES = "body.link[*].fx body.link[*].fy"
+
+
+@dataclass(frozen=True)
+class Crawler:
+    """The explicit-gait crawler; angles in radians, SI units. The body and gait fields
+    mean what they mean for :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's
+    coefficients, ``coupling`` one of :data:`COUPLINGS`."""
+
+    n_links: int = 7
+    link_length: float = 0.1
+    link_mass: float = 0.1
+    amplitude: float | tuple[float, ...] = math.radians(30)
+    frequency: float = 1.0
+    phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
+    offset: float = 0.0
+    friction: GroundFriction = field(default_factory=GroundFriction)
+    coupling: str = "embedded"
+
+    def __post_init__(self) -> None:
+        if self.coupling not in COUPLINGS:
+            raise SimuunError(f"coupling must be one of {', '.join(COUPLINGS)}, got {self.coupling!r}")
+        gait = self.gait()   # checks the body and the gait as the swimmer does
+        object.__setattr__(self, "phase_lag", gait.phase_lag)
+        object.__setattr__(self, "amplitude", gait.amplitude)
+
+    @classmethod
+    def with_friction(cls, coefficients: dict[str, float], **fields_: object) -> Crawler:
+        """A crawler with the friction ``coefficients`` by parameter name (the others the
+        defaults); a bad coefficient is a :class:`SimuunError` naming it."""
+        try:
+            law = GroundFriction(**coefficients)
+        except ValueError as exc:
+            raise SimuunError(f"ground friction: {exc}") from None
+        return cls(friction=law, **fields_)
+
+    def gait(self) -> Swimmer:
+        """The swimmer with this body and gait: the gait and its wiring are the same."""
+        return Swimmer(n_links=self.n_links, link_length=self.link_length, link_mass=self.link_mass,
+                       amplitude=self.amplitude, frequency=self.frequency, phase_lag=self.phase_lag,
+                       offset=self.offset)
+
+    def stable_step(self) -> float:
+        """Half the step below which a friction force held over a step is stable on a
+        lone link: ``m v_eps / (W muS)`` with the largest coefficient."""
+        law = self.friction
+        slope = law.gravity * law.stiction_ratio * max(law.mu_t_forward, law.mu_t_backward, law.mu_n)
+        return law.regularisation_velocity / slope if slope > 0 else self.settings_step()
+
+    def settings_step(self) -> float:
+        """The embedded coupling's step: the gait's, :data:`STEPS_PER_PERIOD` per wave period."""
+        return 1.0 / (STEPS_PER_PERIOD * self.frequency) if self.frequency > 0 else 0.025
+
+    def settings(self) -> MasterSettings:
+        """``simuun crawl``'s master settings: 15 s, Jacobi; the embedded coupling's step
+        follows the gait, the separate one's the friction's stability (:meth:`stable_step`),
+        with the friction forces held at their value at the step's start."""
+        if self.coupling == "embedded":
+            return MasterSettings(stop_time=15.0, step=self.settings_step())
+        return MasterSettings(stop_time=15.0, step=min(self.stable_step(), self.settings_step()),
+                              predict=FRICTION_FORCES)
+
+    def system(self, fmu_dir: str | Path) -> System:
+        s = System("crawler")
+        gait = self.gait()
+        gait.add_gait(s, fmu_dir)
+        add_fmu(s, "body", FmuSpec("body_chain", self.n_links, "prescribed"), fmu_dir)
+        s.set("body.link[*].mass", self.link_mass)
+        s.set("body.link[*].length", self.link_length)
+        gait.wire_gait(s)
+        values = {name: getattr(self.friction, name) for name, *_ in PARAMETERS}
+        if self.coupling == "embedded":
+            s.set("body.ground_friction", True)
+            s.set("body.integrator", "ros34pw2")
+            s.set("body.rtol", EMBEDDED_RTOL)
+            s.set("body.atol", EMBEDDED_ATOL)
+            for name, value in values.items():
+                s.set(f"body.friction.{name}", value)
+        else:
+            add_fmu(s, "ground", FmuSpec("friction", self.n_links), fmu_dir)
+            s.set("ground.link[*].mass", self.link_mass)
+            for name, value in values.items():
+                s.set(f"ground.{name}", value)
+            Body.wire_drag(s, "ground")
+        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+
+
+
