@@ -2,6 +2,7 @@
 
     simuun build --links 7 --out fmus/         build the FMUs of every kind
     simuun swim [--amplitude 30 ...]           run the report's swimmer
+    simuun crawl [--mu-n 0.4 ...]              run the report's crawler (ground friction)
     simuun run SYSTEM.ssp [--set c.v=x ...]    run any SSP/SSD system
     simuun graph SYSTEM.ssp --out wiring.png   draw a system's wiring
     simuun sweep swim --vary amplitude=10:80:10 --out table.csv    a parameter sweep
@@ -31,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import read_csv
 
+from fmus.drag_model.friction import PARAMETERS, GroundFriction
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
 from orchestrator.errors import SimulationError, SimuunError
@@ -44,12 +46,15 @@ from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
 from .centering import Centering, layout_of
+from .crawlers import COUPLINGS, Crawler
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
 from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+
+_METAVARS = {"1": "MU", "m/s": "M/S", "N.s/m": "NS/M", "m/s2": "M/S2"}   # crawl's friction options, by unit
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
@@ -76,6 +81,36 @@ def _number(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"'{text}' is not a finite number")
     return value
+
+
+def _add_link_options(g: argparse._ArgumentGroup) -> None:
+    """The body's links, for swim and crawl (None: not given, so that a preset's values stand)."""
+    g.add_argument("--links", type=_integer, default=None, help="number of links N (default 7)")
+    g.add_argument("--link-length", type=_number, default=None, metavar="M", help="link length in m (default 0.1)")
+    g.add_argument("--link-mass", type=_number, default=None, metavar="KG", help="link mass in kg (default 0.1)")
+
+
+def _add_gait_options(g: argparse._ArgumentGroup) -> None:
+    """The explicit gait of eq. 3, for swim and crawl."""
+    g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
+                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
+                        "(N-1 values, head first; default 30)")
+    g.add_argument("--frequency", type=_number, metavar="HZ", help="explicit gait: wave frequency f (default 1)")
+    g.add_argument("--phase-lag", type=_number, metavar="DEG",
+                   help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
+    g.add_argument("--offset", type=_number, metavar="DEG",
+                   help="explicit gait: joint offset psi in degrees; non-zero turns (default 0)")
+
+
+def _add_figure_options(p: argparse.ArgumentParser) -> None:
+    """A locomotor run's files beside its CSV, for swim and crawl."""
+    p.add_argument("--ssp", type=Path, default=None, metavar="FILE", help="also write the system as an SSP file")
+    p.add_argument("--plot", type=Path, default=None, metavar="PNG",
+                   help="link trajectories picture (default: the CSV's name with .png)")
+    p.add_argument("--animation", type=Path, default=None, metavar="GIF",
+                   help="also write an animated GIF of the body moving")
+    p.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
+                   help=f"where FMUs are built and reused (default {_cache_dir()})")
 
 
 def _add_run_options(p: argparse.ArgumentParser, defaults: MasterSettings | None,
@@ -155,7 +190,7 @@ def parser() -> argparse.ArgumentParser:
     b = sub.add_parser("build", help="build the FMUs for a number of links",
                        description="Build FMI 2.0 Co-Simulation FMUs of every kind (or those chosen) for N "
                                    "links into a folder, for use in any FMI tool: the body chain (prescribed "
-                                   "joint motion and joint torques), the fluid drag, the explicit gait, the "
+                                   "joint motion and joint torques), the fluid drag, the ground friction, the explicit gait, the "
                                    "neural CPG, the distance sensors and the centering controller. The "
                                    "number of links and the sensor pairs fix the variables; all else is a "
                                    "parameter ('simuun info FMU' lists them).")
@@ -179,24 +214,14 @@ def parser() -> argparse.ArgumentParser:
                    help="the eel of section 6 swimming forward (head first, the amplitude growing towards the "
                         "tail) or backward (tail first, a uniform amplitude): 20 links, L = 0.22 m, M = 13 g, "
                         "lambda_N = 0.5, lambda_T = 0.01, f = 2 Hz; the options below given as well override it")
-    # the body's defaults are Body's (None: not given, so that a preset's values stand)
-    g.add_argument("--links", type=_integer, default=None, help="number of links N (default 7)")
-    g.add_argument("--link-length", type=_number, default=None, metavar="M", help="link length in m (default 0.1)")
-    g.add_argument("--link-mass", type=_number, default=None, metavar="KG", help="link mass in kg (default 0.1)")
+    _add_link_options(g)
     g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
                    help="tangential drag coefficient lambda_T (default 1: smooth body)")
     g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
                    help="normal drag coefficient lambda_N (default 10: smooth body)")
     g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
                    help="integrate the drag along each link instead of at its centre")
-    g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
-                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
-                        "(N-1 values, head first; default 30)")
-    g.add_argument("--frequency", type=_number, metavar="HZ", help="explicit gait: wave frequency f (default 1)")
-    g.add_argument("--phase-lag", type=_number, metavar="DEG",
-                   help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
-    g.add_argument("--offset", type=_number, metavar="DEG",
-                   help="explicit gait: joint offset psi in degrees; non-zero turns (default 0)")
+    _add_gait_options(g)
     c = s.add_argument_group("neural control (report section 3.2.2)")
     c.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
                    help="body shape control: the explicit gait of eq. 3 driving the joint motion (default), "
@@ -212,13 +237,30 @@ def parser() -> argparse.ArgumentParser:
     _add_run_options(s, SWIM_SETTINGS, f"default: from the drag coupling's gain, at most 1/({STEPS_PER_PERIOD} f); "
                                         f"{Swimmer().settings().step:g} for the default swimmer, "
                                         f"{SWIM_SETTINGS.step:g} under --control cpg")
-    s.add_argument("--ssp", type=Path, default=None, metavar="FILE", help="also write the system as an SSP file")
-    s.add_argument("--plot", type=Path, default=None, metavar="PNG",
-                   help="link trajectories picture (default: the CSV's name with .png)")
-    s.add_argument("--animation", type=Path, default=None, metavar="GIF",
-                   help="also write an animated GIF of the body swimming")
-    s.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
-                   help=f"where FMUs are built and reused (default {_cache_dir()})")
+    _add_figure_options(s)
+
+    k = sub.add_parser("crawl", help="run the report's crawler: the explicit gait on the ground",
+                       description="Co-simulate the N-link crawler (report sections 2.2, 3.2.1): gait and body "
+                                   "FMUs, the body carrying the ground friction in its own integration "
+                                   "(--coupling embedded, the default), or a friction FMU beside it. Prints "
+                                   "U, V and |U/V|. Friction per link: F_d = -W [muC_d + (muS_d - muC_d) "
+                                   "exp(-(v_d/v_S)^2)] tanh(v_d/v_eps) - c_d v_d, d = T, N, W = m g, "
+                                   "muS_d = r_S muC_d.")
+    g = k.add_argument_group("crawler (report sections 2.2, 3.2.1)")
+    _add_link_options(g)
+    _add_gait_options(g)
+    f = k.add_argument_group("ground friction (report 2.2)")
+    for name, start, unit, meaning in PARAMETERS:
+        f.add_argument(f"--{name.replace('_', '-')}", type=_number, default=None,
+                       metavar="R" if name == "stiction_ratio" else _METAVARS[unit],
+                       help=f"{meaning} (default {start:g}{'' if unit == '1' else ' ' + unit})")
+    f.add_argument("--coupling", choices=COUPLINGS, default="embedded",
+                   help="embedded: the body evaluates the friction from its own motion inside its L-stable "
+                        "(ROS34PW2) integration, at the gait's step (default); separate: a friction FMU beside "
+                        "the body, its forces held over steps short enough for stability (slow)")
+    _add_run_options(k, Crawler().settings(), "default: 1/(100 f), the gait's; under --coupling separate "
+                                             "v_eps / (g r_S muC), 0.196 ms by default")
+    _add_figure_options(k)
 
     w = sub.add_parser("centering", help="run the report's centering behaviour between walls",
                        description="Co-simulate the report's closed loop of section 5: distance sensors on "
@@ -273,7 +315,7 @@ def parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("sweep", help="run a command or a system over many cases, in parallel, into one table",
                        allow_abbrev=False,
-                       description="Run 'simuun swim' or 'simuun centering' (with that command's options as fixed "
+                       description="Run 'simuun swim', 'simuun crawl' or 'simuun centering' (with that command's options as fixed "
                                    "values), or an .ssp/.ssd system as 'simuun run' runs it, for every case: the "
                                    "cartesian product of the --vary values, times the rows of --cases. One CSV "
                                    "row per case, written as it finishes: the varied columns, the figures "
@@ -285,7 +327,7 @@ def parser() -> argparse.ArgumentParser:
                               "  simuun sweep swim --lambda-t 10 --lambda-n 1 --vary amplitude=30,60 --out rough.csv\n"
                               "  simuun sweep swimmer.ssp --vary drag.lambda_n=1:10:1 --stop-time 5 --out n.csv",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    v.add_argument("study", metavar="swim|centering|SYSTEM",
+    v.add_argument("study", metavar="swim|crawl|centering|SYSTEM",
                    help="the command to run, or an .ssp/.ssd file; options after it that the sweep does not "
                         "take are that command's (or 'simuun run's) options, the same for every case")
     v.add_argument("--vary", action="append", default=[], metavar="OPTION=VALUES",
@@ -566,14 +608,28 @@ def cmd_build(args) -> int:
     return 0
 
 
+def _links(args) -> dict[str, object]:
+    """The body's link options given, as fields of a swimmer or crawler."""
+    if args.links is not None and args.links < 2:
+        raise SimuunError(f"--links must be at least 2, got {args.links}")
+    return {k: v for k, v in dict(n_links=args.links, link_length=args.link_length,
+                                  link_mass=args.link_mass).items() if v is not None}
+
+
+def _gait(args) -> dict[str, object]:
+    """The explicit gait's options given, in radians, as fields of a swimmer or crawler."""
+    angles = {k: math.radians(getattr(args, k)) for k in ("phase_lag", "offset") if getattr(args, k) is not None}
+    if args.amplitude is not None:  # one for every joint, or one per joint
+        amplitudes = tuple(math.radians(a) for a in args.amplitude)
+        angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
+    return {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
+
+
 def _swimmer(args) -> Swimmer | CpgSwimmer:
     """The swimmer the ``swim`` options describe (over a ``--preset``); options of the other
     control are refused."""
-    if args.links is not None and args.links < 2:
-        raise SimuunError(f"--links must be at least 2, got {args.links}")
-    body = {k: v for k, v in dict(n_links=args.links, link_length=args.link_length, link_mass=args.link_mass,
-                                  lambda_t=args.lambda_t, lambda_n=args.lambda_n,
-                                  distributed_drag=args.distributed_drag).items() if v is not None}
+    body = {**_links(args), **{k: v for k, v in dict(lambda_t=args.lambda_t, lambda_n=args.lambda_n,
+                                                      distributed_drag=args.distributed_drag).items() if v is not None}}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
     gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
                     "offset": args.offset}
@@ -589,11 +645,7 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     if given:
         raise SimuunError(f"--{'cpg-config' if given[0] == 'config' else given[0].replace('_', '-')} "
                           "needs --control cpg")
-    angles = {k: math.radians(v) for k, v in gait_options.items() if v is not None and k in ("phase_lag", "offset")}
-    if args.amplitude is not None:  # one for every joint, or one per joint
-        amplitudes = tuple(math.radians(a) for a in args.amplitude)
-        angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
-    gait = {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
+    gait = _gait(args)
     if args.preset is not None:
         return Swimmer.eel(PRESETS[args.preset], **body, **gait)
     return Swimmer(**body, **gait)
@@ -606,12 +658,34 @@ def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
 
 
 def cmd_swim(args) -> int:
-    system, settings = swim_setup(args, Path.cwd())
+    return _locomote(args, *swim_setup(args, Path.cwd()), Path("swim.csv"), {"--cpg-config": args.cpg_config})
+
+
+def crawl_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
+    """The system and master settings ``simuun crawl`` runs with these options."""
+    friction = {name: getattr(args, name) for name, *_ in PARAMETERS if getattr(args, name) is not None}
+    for name, value in friction.items():   # a bad coefficient named by its option
+        try:
+            GroundFriction(**{name: value})
+        except ValueError as exc:
+            raise SimuunError(str(exc).replace(name, "--" + name.replace("_", "-"), 1)) from None
+    crawler = Crawler.with_friction(friction, coupling=args.coupling, **_links(args), **_gait(args))
+    return crawler.system(args.fmu_dir or _cache_dir()), _settings(args, crawler.settings().as_dict())
+
+
+def cmd_crawl(args) -> int:
+    return _locomote(args, *crawl_setup(args, Path.cwd()), Path("crawl.csv"), {})
+
+
+def _locomote(args, system: System, settings: MasterSettings, default_out: Path,
+              read: dict[str, Path | None]) -> int:
+    """Run a swimmer or crawler, write its results and figures and report its figures;
+    ``read``: the files the command reads besides the FMUs, by option."""
     if args.out is None:
-        args.out = Path("swim.csv")
+        args.out = default_out
     args.plot = args.plot or args.out.with_suffix(".png")
     _check_files({"--out": args.out, "--plot": args.plot, "--ssp": args.ssp, "--animation": args.animation},
-                 _inputs(system, **{"--cpg-config": args.cpg_config}))
+                 _inputs(system, **read))
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
     result, wall = _simulate(system, settings, args)
@@ -725,6 +799,7 @@ class Sweepable:
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
     "swim": Sweepable(swim_setup, ("links", "control")),
+    "crawl": Sweepable(crawl_setup, ("links", "coupling")),
     "centering": Sweepable(centering_setup, ("control", "angles")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }
@@ -856,7 +931,7 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(exc, file=sys.stderr)
         return 2
-    command = {"build": cmd_build, "swim": cmd_swim, "centering": cmd_centering, "run": cmd_run,
+    command = {"build": cmd_build, "swim": cmd_swim, "crawl": cmd_crawl, "centering": cmd_centering, "run": cmd_run,
                "graph": cmd_graph, "sweep": cmd_sweep, "experiment": cmd_experiment, "info": cmd_info,
                "plot": cmd_plot}[args.command]
     if _progress(args):

@@ -2,7 +2,7 @@
 one system, run in parallel on local worker processes or a Dask cluster, into one table.
 
 A sweep runs a *study*: a command of the ``simuun`` command line that
-:data:`simuun.cli.SWEEPABLE` registers (``swim``, ``centering``), or a system file
+:data:`simuun.cli.SWEEPABLE` registers (``swim``, ``crawl``, ``centering``), or a system file
 (``.ssp``/``.ssd``), run the way ``simuun run`` runs it. A case gives a value to each
 varied column: an option of the command without its dashes (``amplitude``,
 ``lambda-t``) or, for a system, a ``component.variable`` (``[*]`` allowed, applied as

@@ -16,7 +16,8 @@ from simuun.build import BuildError, FmuSpec, build_fmu, build_script_fmu, sourc
 
 from conftest import fmu_instance, run_without_simuun
 
-SPECS = (FmuSpec("body_chain", 7), FmuSpec("drag_model", 7), FmuSpec("gait", 7), FmuSpec("cpg", 7),
+SPECS = (FmuSpec("body_chain", 7), FmuSpec("drag_model", 7), FmuSpec("friction", 7), FmuSpec("gait", 7),
+         FmuSpec("cpg", 7),
          FmuSpec("sensors", 7, sensors=(1, 1)), FmuSpec("centering", 7, sensors=(1, 1)))
 CPG_FOLDER = ("gait", "cpg", "centering")   # the kinds whose adapters share fmus/cpg/
 
@@ -43,6 +44,12 @@ def test_an_fmu_carries_its_own_adapter_and_no_other_kind_s(one_of_each):
     for kind in CPG_FOLDER:   # and the whole physics of its folder
         assert {"cpg/gait.py", "cpg/neural.py", "cpg/centering.py"} <= _carried(one_of_each[kind])[1]
     assert "sensors/layouts/corridor.json" in _carried(one_of_each["sensors"])[1]
+    for kind in ("drag_model", "friction"):   # one folder, two environments
+        assert {"drag_model/forces.py", "drag_model/friction.py"} <= _carried(one_of_each[kind])[1]
+    # the body carries the environments' physics (not their adapters), to evaluate them itself
+    body = _carried(one_of_each["body_chain"])[1]
+    assert {"body_chain/environment.py", "drag_model/friction.py", "drag_model/forces.py"} <= body
+    assert not {"drag_model/drag_model_slave.py", "drag_model/friction_slave.py"} & body
 
 
 def test_kinds_of_one_folder_get_their_own_package_names(one_of_each):

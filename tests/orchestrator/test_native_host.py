@@ -38,7 +38,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from simuun.build import build_swimmer_fmus
+from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
 
 from conftest import host_env, libpython
 
@@ -175,6 +175,20 @@ def swimmer(tmp_path_factory) -> dict[str, Case]:
     return {"gait": gait, "body_chain": body, "drag_model": drag}
 
 
+@pytest.fixture(scope="module")
+def ground(tmp_path_factory) -> Case:
+    """The friction FMU, its link inputs slow enough to pass through stiction and back."""
+    folder = tmp_path_factory.mktemp("native_friction")
+    inputs = {}
+    for i in LINKS:
+        inputs[f"link[{i}].theta"] = 0.5 * np.sin(2 * T + i)
+        inputs[f"link[{i}].vx"] = 0.02 * np.cos(3 * T + i)
+        inputs[f"link[{i}].vy"] = -0.01 * np.sin(4 * T - i)
+        inputs[f"link[{i}].omega"] = 0.3 * np.cos(T * i)
+    return Case(build_fmu(FmuSpec("friction", 7), folder / "fmus"), folder / "friction",
+                {"mu_n": 0.5, "link[2].mass": 0.2}, inputs)
+
+
 TRIVIAL = '''
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Real
@@ -234,12 +248,13 @@ def trivial(tmp_path_factory) -> dict[str, Case]:
 
 # --- the tests -----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("kind", ["gait", "body_chain", "drag_model"])
-def test_each_fmu_in_the_c_host_matches_fmpy_and_exits_cleanly(host, swimmer, kind):
+@pytest.mark.parametrize("kind", ["gait", "body_chain", "drag_model", "friction"])
+def test_each_fmu_in_the_c_host_matches_fmpy_and_exits_cleanly(host, swimmer, ground, kind):
     """Two instances at once (pythonfmu's second-instance trap), libraries dlclose()d after."""
-    proc = run_host(host, [swimmer[kind]], instances=2)
+    case = ground if kind == "friction" else swimmer[kind]
+    proc = run_host(host, [case], instances=2)
     assert_clean_exit(proc)
-    assert_matches_fmpy(proc, [swimmer[kind]])
+    assert_matches_fmpy(proc, [case])
 
 
 def test_all_three_in_one_host_process_libpython_dlopened_and_libraries_kept(host, swimmer):

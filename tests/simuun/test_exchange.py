@@ -31,12 +31,14 @@ from simuun.cli import main
 from conftest import host_env
 from fmi_sim import executable as fmi_sim_executable
 
-KINDS = ("BodyChain4Prescribed", "BodyChain4Torque", "DragModel4", "Gait4", "Cpg4", "Sensors4L1x2", "Centering2")
+KINDS = ("BodyChain4Prescribed", "BodyChain4Torque", "DragModel4", "Friction4", "Gait4", "Cpg4", "Sensors4L1x2",
+         "Centering2")
 # start values that make each FMU do something alone (the defaults leave the body at rest)
 STARTS = {
     "BodyChain4Prescribed": {"joint[1].angle_ref": 0.3, "joint[2].rate_ref": 0.5, "link[1].fx": 0.05},
     "BodyChain4Torque": {"joint[1].angle0": 0.2, "joint[2].torque": 0.01, "link[4].fy": -0.02},
     "DragModel4": {"link[2].theta": 0.3, "link[2].vx": 0.2, "link[2].vy": -0.1, "link[3].omega": 1.0},
+    "Friction4": {"link[2].theta": 0.3, "link[2].vx": 0.002, "link[3].vy": -0.02, "mu_n": 0.5, "link[3].mass": 2.0},
     "Gait4": {"frequency": 1.5, "offset_in": 0.1},
     "Cpg4": {"tonic_left": 1.3, "joint[2].angle": 0.2},
     "Sensors4L1x2": {"link[1].y": 0.1, "link[1].theta": 0.2},

@@ -178,8 +178,8 @@ def test_a_bad_cases_file_and_an_unknown_study_get_one_line_errors(tmp_path, cap
     cases.write_text("lambda-t,lambda-n\n1,10\n10\n")
     assert main(["sweep", "swim", "--cases", str(cases), "--out", str(tmp_path / "t.csv")]) == 1
     assert "cases.csv: line 3: 1 values for 2 columns" in one_line(capsys)
-    assert main(["sweep", "crawl", "--vary", "a=1", "--out", str(tmp_path / "t.csv")]) == 1
-    assert "'crawl' is neither a command a sweep can run" in one_line(capsys)
+    assert main(["sweep", "walk", "--vary", "a=1", "--out", str(tmp_path / "t.csv")]) == 1
+    assert "'walk' is neither a command a sweep can run (centering, crawl, swim)" in one_line(capsys)
 
 
 def test_a_centering_sweep_tables_the_passage(fmu_dir):
@@ -200,3 +200,20 @@ def test_the_fmus_are_built_once_before_the_workers_start(tmp_path):
     # the lock is taken after the parent set up the first case; no worker wrote an FMU since
     started = (tmp_path / ".t.csv.lock").stat().st_mtime
     assert max(p.stat().st_mtime for p in built) <= started
+
+
+def test_a_crawl_sweep_runs_each_case_as_simuun_crawl_does(tmp_path, fmu_dir, capsys):
+    """Two friction coefficients in one process; a case's U is simuun crawl's to the last digit,
+    and a bad coefficient is recorded as the command's own error."""
+    table = tmp_path / "crawl.csv"
+    common = ["--stop-time", "2", "--fmu-dir", str(fmu_dir)]
+    assert main(["sweep", "crawl", *common, "--vary", "mu-n=0.3,-1", "--workers", "1", "--out", str(table)]) == 1
+    capsys.readouterr()
+    t = read_table(table)
+    assert list(t["status"]) == ["ok", "error"]
+    assert "--mu-n must be a non-negative number, got -1" in t["error"][1]
+    assert main(["crawl", *common, "--mu-n", "0.3", "--json", "--out", str(tmp_path / "one.csv")]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    assert {"U", "V", "efficiency", "heading_rate", "wall_time_s"} <= set(figures)
+    assert figures["efficiency"] == pytest.approx(abs(figures["U"] / figures["V"]), rel=1e-12)
+    assert t["U"][0] == figures["U"] != 0

@@ -1,0 +1,83 @@
+"""The co-simulated crawler (``simuun crawl``) against an independent monolithic integration
+of the same equations (:mod:`simuun.monolithic`), and the body's embedded ground friction."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from fmus.drag_model.friction import GroundFriction
+from orchestrator import MasterSettings, System, simulate
+from simuun.build import FmuSpec, build_fmu
+from simuun.cli import main
+from simuun.crawlers import Crawler
+from simuun.metrics import swimming_metrics
+from simuun.monolithic import crawler_reference_metrics
+
+STOP = 3.0   # s: the last half holds one whole wave period
+CASES = {
+    "anisotropic (defaults)": GroundFriction(),
+    "isotropic": GroundFriction(mu_t_forward=0.4, mu_t_backward=0.4, mu_n=0.4),
+}
+
+
+@pytest.fixture(scope="module")
+def crawls(fmu_dir) -> dict[str, tuple[float, float, float]]:
+    """Per case: U co-simulated, U monolithic, x real time of the co-simulation."""
+    out = {}
+    for name, law in CASES.items():
+        crawler = Crawler(friction=law)
+        system = crawler.system(fmu_dir)
+        settings = replace(crawler.settings(), stop_time=STOP)
+        simulate(system, replace(settings, stop_time=0.05))   # unpacked and warm, as in a long run
+        start = time.perf_counter()
+        result = simulate(system, settings)
+        wall = time.perf_counter() - start
+        out[name] = (swimming_metrics(result, system).U, crawler_reference_metrics(crawler, STOP, rtol=1e-6).U,
+                     STOP / wall)
+    return out
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_crawl_matches_the_monolithic_integration_within_1_percent(name, crawls):
+    u, u_ref, _ = crawls[name]
+    assert abs(u_ref) > 0.01   # it crawls
+    assert u == pytest.approx(u_ref, rel=0.01)
+
+
+def test_direction_dependent_friction_changes_the_crawl(crawls):
+    """Anisotropy of the coefficients, the report's steering of the direction of motion."""
+    u_aniso, u_iso = crawls["anisotropic (defaults)"][1], crawls["isotropic"][1]
+    assert abs(u_aniso - u_iso) > 0.2 * abs(u_iso)
+
+
+def test_the_body_adds_its_external_force_inputs_to_the_embedded_friction(fmu_dir):
+    """A straight body pushed head-first by 0.4 N per link against Coulomb (muC_T+ W =
+    0.0981 N) and viscous friction (c_T = 2 N s/m) slides at (0.4 - 0.0981) / 2 m/s, reached
+    with the time constant m / c_T = 0.05 s; pushed tail-first, muC_T- = 0.2 holds it."""
+    s = System("pushed")
+    s.add_component("body", build_fmu(FmuSpec("body_chain", 3), fmu_dir))
+    for name, value in (("ground_friction", True), ("integrator", "ros34pw2"), ("friction.viscous_t", 2.0),
+                        ("link[*].fx", 0.4)):
+        s.set(f"body.{name}", value)
+    settings = MasterSettings(stop_time=1.0, step=0.01)
+    result = simulate(s, settings)
+    expected = (0.4 - 0.1 * 0.1 * 9.81) / 2
+    assert result["body.com.vx"][-1] == pytest.approx(expected, rel=1e-4)
+    assert abs(result["body.com.vy"][-1]) < 1e-9
+    s.set("body.link[*].fx", -0.4)
+    result = simulate(s, settings)
+    assert result["body.com.vx"][-1] == pytest.approx(-(0.4 - 0.2 * 0.1 * 9.81) / 2, rel=1e-4)
+
+
+def test_simuun_crawl_refuses_bad_coefficients_in_one_line(fmu_dir, tmp_path, capsys):
+    """(Its figures: tests/simuun/test_sweeps.py, against a sweep of it.)"""
+    for option, value, message in (("--mu-n", "-0.1", "--mu-n must be a non-negative number, got -0.1"),
+                                   ("--regularisation-velocity", "0", "--regularisation-velocity must be positive"),
+                                   ("--coupling", "loose", "argument --coupling: invalid choice: 'loose'")):
+        code = main(["crawl", option, value, "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "d.csv")])
+        err = capsys.readouterr().err.strip()
+        assert code != 0 and message in err and len(err.splitlines()) == 1, err
