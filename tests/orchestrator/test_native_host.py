@@ -149,6 +149,17 @@ T = np.arange(STEPS) * STEP
 LINKS = np.arange(1, 8)
 
 
+def link_motion(speed: float) -> dict[str, np.ndarray]:
+    """Inputs of an environment FMU: every link turning and moving at up to ``speed`` m/s."""
+    inputs = {}
+    for i in LINKS:
+        inputs[f"link[{i}].theta"] = 0.5 * np.sin(2 * T + i)
+        inputs[f"link[{i}].vx"] = speed * np.cos(3 * T + i)
+        inputs[f"link[{i}].vy"] = -0.5 * speed * np.sin(4 * T - i)
+        inputs[f"link[{i}].omega"] = 0.3 * np.cos(T * i)
+    return inputs
+
+
 @pytest.fixture(scope="module")
 def swimmer(tmp_path_factory) -> dict[str, Case]:
     folder = tmp_path_factory.mktemp("native")
@@ -165,13 +176,7 @@ def swimmer(tmp_path_factory) -> dict[str, Case]:
         body_inputs[f"link[{i}].fx"] = -0.02 * np.cos(4 * T + i)
         body_inputs[f"link[{i}].fy"] = 0.03 * np.sin(3 * T + i)
     body = Case(fmus["body_chain"], folder / "body", {"link[1].mass": 0.15}, body_inputs)
-    drag_inputs = {}
-    for i in LINKS:
-        drag_inputs[f"link[{i}].theta"] = 0.5 * np.sin(2 * T + i)
-        drag_inputs[f"link[{i}].vx"] = 0.2 * np.cos(3 * T + i)
-        drag_inputs[f"link[{i}].vy"] = -0.1 * np.sin(4 * T - i)
-        drag_inputs[f"link[{i}].omega"] = 0.3 * np.cos(T * i)
-    drag = Case(fmus["drag_model"], folder / "drag", {"lambda_t": 1.0, "lambda_n": 10.0}, drag_inputs)
+    drag = Case(fmus["drag_model"], folder / "drag", {"lambda_t": 1.0, "lambda_n": 10.0}, link_motion(0.2))
     return {"gait": gait, "body_chain": body, "drag_model": drag}
 
 
@@ -179,14 +184,8 @@ def swimmer(tmp_path_factory) -> dict[str, Case]:
 def ground(tmp_path_factory) -> Case:
     """The friction FMU, its link inputs slow enough to pass through stiction and back."""
     folder = tmp_path_factory.mktemp("native_friction")
-    inputs = {}
-    for i in LINKS:
-        inputs[f"link[{i}].theta"] = 0.5 * np.sin(2 * T + i)
-        inputs[f"link[{i}].vx"] = 0.02 * np.cos(3 * T + i)
-        inputs[f"link[{i}].vy"] = -0.01 * np.sin(4 * T - i)
-        inputs[f"link[{i}].omega"] = 0.3 * np.cos(T * i)
     return Case(build_fmu(FmuSpec("friction", 7), folder / "fmus"), folder / "friction",
-                {"mu_n": 0.5, "link[2].mass": 0.2}, inputs)
+                {"mu_n": 0.5, "link[2].mass": 0.2}, link_motion(0.02))
 
 
 TRIVIAL = '''
