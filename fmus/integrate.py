@@ -152,34 +152,48 @@ def jacobian(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None 
     return jac
 
 
+@dataclass
+class Linearisation:
+    """The Jacobian ``df/dy`` and ``df/dt`` a Rosenbrock step uses, and the time they were taken at."""
+
+    jac: NDArray
+    f_t: NDArray
+    t: float
+
+
+def linearise(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None) -> Linearisation:
+    """Finite differences of ``f`` at ``(t, y)``, ``f0 = f(t, y)`` (``columns``: see :func:`jacobian`)."""
+    dt = _FD * max(abs(t), 1.0)
+    return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt, t)
+
+
 def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
-             h: float | None = None, max_steps: int = 100_000,
-             columns: NDArray | None = None, fresh_jacobian: bool = True) -> tuple[NDArray, float, int]:
+             h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
+             linearisation: Linearisation | None = None,
+             max_age: float = 0.0) -> tuple[NDArray, float, int, Linearisation]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
-    Returns as :func:`dopri5`. The Jacobian (``columns``: see :func:`jacobian`) and
-    ``df/dt`` are finite differences at the start of each step (``fresh_jacobian``), or
-    of the first step only, kept when a step is rejected and retried shorter. A step
-    costs 4 evaluations of ``f`` and one small matrix inverse, and ``len(columns) + 1``
-    more with a fresh Jacobian.
+    Returns as :func:`dopri5`, and the :class:`Linearisation` last used, to pass to the next
+    call. ROS34PW2 is a W-method: it keeps its accuracy with an approximate Jacobian, so a
+    linearisation is reused for steps up to ``max_age`` after it was taken (0: a fresh one
+    every step, the classical Rosenbrock method) and taken afresh where a step is rejected.
+    A step costs 4 evaluations of ``f`` and one small matrix inverse; a linearisation
+    ``len(columns) + 1`` more.
     """
     span = t1 - t0
     if span <= 0:
-        return y0.copy(), h or 0.0, 0
+        return y0.copy(), h or 0.0, 0, linearisation
     h = h or span
     t, y = t0, y0.astype(float, copy=True)
     identity = np.eye(y.size)
     k = np.empty((4, y.size))
     steps = 0
-    fresh = True
+    f0 = f(t, y)
+    lin = linearisation
     for _ in range(max_steps):
-        if fresh:
-            f0 = f(t, y)
-            if fresh_jacobian or steps == 0:
-                jac = jacobian(f, t, y, f0, columns)
-                dt = _FD * max(abs(t), 1.0)
-                f_t = (f(t + dt, y) - f0) / dt
-            fresh = False
+        if lin is None or t - lin.t > max_age:
+            lin = linearise(f, t, y, f0, columns)
+        jac, f_t = lin.jac, lin.f_t
         planned = h
         last = t + h >= t1 - 1e-12 * abs(span)
         if last:
@@ -195,11 +209,13 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
             steps += 1
             factor = min(5.0, 0.9 * norm ** (-1 / 3)) if norm > 0 else 5.0
             if last:
-                return y_new, max(planned, h * factor), steps
+                return y_new, max(planned, h * factor), steps, lin
             t, y = t + h, y_new
-            fresh = True
+            f0 = f(t, y)
         else:
             factor = max(0.2, 0.9 * norm ** (-1 / 3)) if np.isfinite(norm) else 0.1
+            if lin.t != t:    # perhaps the linearisation was stale: take it here
+                lin = None
         h *= factor
         if h < 1e-14 * max(1.0, abs(t)):
             raise StepFailure(f"step size underflow at t={t:.6g}")
@@ -212,14 +228,17 @@ INTEGRATORS = ("dopri5", "rk4", "ros34pw2")
 @dataclass
 class StepIntegrator:
     """What an FMU integrates a communication step with: ``dopri5`` (or, for a stiff
-    right-hand side, ``ros34pw2``) to ``rtol``/``atol``, remembering its step size between
-    calls, or ``rk4`` in equal steps of at most ``fixed_step``."""
+    right-hand side, ``ros34pw2``, reusing a linearisation for up to ``max_age``) to
+    ``rtol``/``atol``, remembering its step size (and linearisation) between calls, or
+    ``rk4`` in equal steps of at most ``fixed_step``."""
 
     method: str = "dopri5"
     rtol: float = 1e-6
     atol: float = 1e-9
     fixed_step: float = 0.01
     h_next: float | None = None
+    max_age: float = 0.0
+    linearisation: Linearisation | None = None
 
     def __post_init__(self) -> None:
         if self.method not in INTEGRATORS:
@@ -234,10 +253,9 @@ class StepIntegrator:
         if self.method == "ros34pw2":
             if coefficients is not None:
                 raise ValueError("ros34pw2 takes f(t, y), not coefficients")
-            # one Jacobian per communication step, for all its substeps: ROS34PW2 is a
-            # W-method, built to keep its order with an approximate Jacobian
-            y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
-                                          fresh_jacobian=False)
+            y1, self.h_next, _, self.linearisation = ros34pw2(
+                f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
+                linearisation=self.linearisation, max_age=self.max_age)
             return y1
         if self.method == "dopri5":
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,

@@ -64,26 +64,25 @@ class PrescribedWithEnvironment:
     def __init__(self, chain: Chain, environment: Environment, t0: float, phi: NDArray, rate: NDArray,
                  acc: NDArray, force: NDArray, torque: NDArray):
         self.chain, self.environment, self.t0 = chain, environment, t0
-        # relative headings psi(d) = theta - theta_1 = [1, d, d^2] @ psi, rates rho(d) = [1, d] @ rho
-        self.psi = np.stack((chain.S @ phi, chain.S @ rate, 0.5 * (chain.S @ acc)))
-        self.rho = np.stack((chain.S @ rate, chain.S @ acc))
+        # relative headings psi(d) = theta - theta_1 = psi0 + d psi1 + d^2 psi2, rates rho0 + d rho1
+        self.psi0, self.psi1, self.psi2 = chain.S @ phi, chain.S @ rate, 0.5 * (chain.S @ acc)
+        self.rho0, self.rho1 = self.psi1, chain.S @ acc
         self.force = np.ascontiguousarray(force, dtype=float).view(complex).ravel()
-        self.torque = torque
-        self._ones = np.ones(chain.n_links)
+        self.torque = float(np.sum(torque))
 
     def rhs(self, t: float, y: NDArray) -> NDArray:
         chain, d = self.chain, t - self.t0
-        theta = y[2] + self.psi[0] + d * (self.psi[1] + d * self.psi[2])
-        rho = self.rho[0] + d * self.rho[1]
+        theta = y[2] + self.psi0 + d * (self.psi1 + d * self.psi2)
+        rho = self.rho0 + d * self.rho1
         e = np.exp(1j * theta)
-        hs = chain.mass_matrix_product(e, self._ones)               # 1^T H
+        hs = (e.conj() * (e @ chain._G)).real + chain.inertia       # 1^T H (G symmetric)
         omega = rho + (y[5] - hs @ rho) / hs.sum()                  # L = 1^T H theta'
         v = complex(y[3], y[4]) + 1j * (chain._A @ (omega * e))     # link-centre velocities
         f_env, tau_env = self.environment(theta, v.view(float).reshape(-1, 2), omega)
         force = f_env.view(complex).ravel() + self.force
         a = force.sum() / chain.total_mass
         # 1^T Q = sum_j n_j . (A^T F)_j + sum_i tau_i = Im(sum_j conj(e_j) (A^T F)_j) + ...
-        moment = np.vdot(e, chain._At @ force).imag + tau_env.sum() + self.torque.sum()
+        moment = np.vdot(e, chain._At @ force).imag + tau_env.sum() + self.torque
         return np.array((y[3], y[4], omega[0], a.real, a.imag, moment))
 
 

@@ -56,6 +56,12 @@ class GroundFriction:
                 raise ValueError(f"{f.name} must be positive, got {value}")
             if not (value >= 0 and np.isfinite(value)):
                 raise ValueError(f"{f.name} must be a non-negative number, got {value}")
+        # the law's constants as (T, N) pairs, for link_frame: it runs thousands of times
+        # per simulated second inside a body's integration, and tuples would be converted each time
+        constants = {"_mu_positive": (self.mu_t_forward, self.mu_n), "_mu_negative": (self.mu_t_backward, self.mu_n),
+                     "_viscous": (self.viscous_t, self.viscous_n)}
+        for name, pair in constants.items():
+            object.__setattr__(self, name, np.array(pair))
 
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
         """World-frame friction forces (K, 2) on K elements of ``mass`` (kg) with these
@@ -63,15 +69,19 @@ class GroundFriction:
         e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
         # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
         v = np.ascontiguousarray(velocity, dtype=float).view(complex).ravel() * e.conj()
-        f = self.link_frame(v.view(float).reshape(-1, 2), np.asarray(mass, dtype=float) * self.gravity)
+        weight = np.asarray(mass, dtype=float)[:, None] * self.gravity
+        f = self.link_frame(v.view(float).reshape(-1, 2), weight)
         return (f.view(complex).ravel() * e).view(float).reshape(-1, 2)
 
     def link_frame(self, v: NDArray, weight: NDArray) -> NDArray:
-        """``(F_T, F_N)`` (K, 2) from ``(v_T, v_N)`` (K, 2) and the normal loads ``W`` (K,)."""
-        mu = np.where(v > 0, (self.mu_t_forward, self.mu_n), (self.mu_t_backward, self.mu_n))
-        stribeck = 1.0 + (self.stiction_ratio - 1.0) * np.exp(-np.square(v / self.stribeck_velocity))
-        return (-weight[:, None] * mu * stribeck * np.tanh(v / self.regularisation_velocity)
-                - (self.viscous_t, self.viscous_n) * v)
+        """``(F_T, F_N)`` (K, 2) from ``(v_T, v_N)`` (K, 2) and the normal loads ``W`` (K, 1)."""
+        mu = np.where(v > 0, self._mu_positive, self._mu_negative)
+        s = v * (1.0 / self.stribeck_velocity)
+        stribeck = 1.0 + (self.stiction_ratio - 1.0) * np.exp(-(s * s))
+        force = (weight * mu) * stribeck * np.tanh(v * (1.0 / self.regularisation_velocity))
+        if self.viscous_t or self.viscous_n:
+            force += self._viscous * v
+        return -force
 
     @classmethod
     def of(cls, values: dict[str, float]) -> GroundFriction:
