@@ -161,16 +161,33 @@ class Linearisation:
     t: float
 
 
-def linearise(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None) -> Linearisation:
-    """Finite differences of ``f`` at ``(t, y)``, ``f0 = f(t, y)`` (``columns``: see :func:`jacobian`)."""
+Batch = Callable[[NDArray, NDArray], NDArray]     # f at times (B,) and states (B, n), rows (B, n)
+
+
+def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None,
+              batch: Batch | None = None) -> tuple[Linearisation, NDArray]:
+    """Finite differences of ``f`` at ``(t, y)`` (``columns``: see :func:`jacobian`), and
+    ``f(t, y)``; ``batch`` evaluates them all in one call."""
     dt = _FD * max(abs(t), 1.0)
-    return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt, t)
+    if batch is None:
+        f0 = f(t, y)
+        return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt, t), f0
+    cols = np.arange(y.size) if columns is None else np.asarray(columns)
+    delta = _FD * np.maximum(np.abs(y[cols]), 1e-3)
+    ys = np.repeat(y[None, :], cols.size + 2, axis=0)   # y, y + delta_j e_j, y (at t + dt)
+    ys[1 + np.arange(cols.size), cols] += delta
+    times = np.full(cols.size + 2, t)
+    times[-1] += dt
+    rows = batch(times, ys)
+    jac = np.zeros((y.size, y.size))
+    jac[:, cols] = (rows[1:-1] - rows[0]).T / delta
+    return Linearisation(jac, (rows[-1] - rows[0]) / dt, t), rows[0]
 
 
 def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
              h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
-             linearisation: Linearisation | None = None,
-             max_age: float = 0.0) -> tuple[NDArray, float, int, Linearisation]:
+             linearisation: Linearisation | None = None, max_age: float = 0.0,
+             batch: Batch | None = None) -> tuple[NDArray, float, int, Linearisation]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
     Returns as :func:`dopri5`, and the :class:`Linearisation` last used, to pass to the next
@@ -178,7 +195,7 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     linearisation is reused for steps up to ``max_age`` after it was taken (0: a fresh one
     every step, the classical Rosenbrock method) and taken afresh where a step is rejected.
     A step costs 4 evaluations of ``f`` and one small matrix inverse; a linearisation
-    ``len(columns) + 1`` more.
+    ``len(columns) + 1`` more, or one call of ``batch`` (``f`` for many states at once).
     """
     span = t1 - t0
     if span <= 0:
@@ -188,11 +205,13 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     identity = np.eye(y.size)
     k = np.empty((4, y.size))
     steps = 0
-    f0 = f(t, y)
+    f0 = None
     lin = linearisation
     for _ in range(max_steps):
-        if lin is None or t - lin.t > max_age:
-            lin = linearise(f, t, y, f0, columns)
+        if lin is None or abs(t - lin.t) > max_age:
+            lin, f0 = linearise(f, t, y, columns, batch)
+        elif f0 is None:
+            f0 = f(t, y)
         jac, f_t = lin.jac, lin.f_t
         planned = h
         last = t + h >= t1 - 1e-12 * abs(span)
@@ -211,7 +230,7 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
             if last:
                 return y_new, max(planned, h * factor), steps, lin
             t, y = t + h, y_new
-            f0 = f(t, y)
+            f0 = None
         else:
             factor = max(0.2, 0.9 * norm ** (-1 / 3)) if np.isfinite(norm) else 0.1
             if lin.t != t:    # perhaps the linearisation was stale: take it here
@@ -246,16 +265,16 @@ class StepIntegrator:
         if not (self.rtol > 0 and self.atol > 0 and self.fixed_step > 0):
             raise ValueError("rtol, atol and fixed_step must be positive")
 
-    def step(self, f: Rhs, t0: float, y0: NDArray, t1: float,
-             coefficients: Coefficients | None = None, columns: NDArray | None = None) -> NDArray:
+    def step(self, f: Rhs, t0: float, y0: NDArray, t1: float, coefficients: Coefficients | None = None,
+             columns: NDArray | None = None, batch: Batch | None = None) -> NDArray:
         """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5` (not for ``ros34pw2``,
-        whose ``f`` takes the time), ``columns`` as for :func:`ros34pw2`."""
+        whose ``f`` takes the time), ``columns`` and ``batch`` as for :func:`ros34pw2`."""
         if self.method == "ros34pw2":
             if coefficients is not None:
                 raise ValueError("ros34pw2 takes f(t, y), not coefficients")
             y1, self.h_next, _, self.linearisation = ros34pw2(
                 f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
-                linearisation=self.linearisation, max_age=self.max_age)
+                linearisation=self.linearisation, max_age=self.max_age, batch=batch)
             return y1
         if self.method == "dopri5":
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,

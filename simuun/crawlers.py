@@ -38,9 +38,10 @@ COUPLINGS = ("embedded", "separate")
 # near stiction is steep in the link velocities that this motion sets: at 40 steps per
 # period (the swimmer's) U is 1.4 % off, at 100 steps 0.02 % (README, "Crawling").
 STEPS_PER_PERIOD = 100
-# the body's integration of the embedded friction: 0.1 % of U, about (README, "Crawling")
+# the body's integration of the embedded friction: 0.02-0.05 % off in U over 4 s (README,
+# "Crawling on the ground"); rtol 3e-3 or 1e-2 are 0.6-0.9 % off
 EMBEDDED_RTOL = 1e-3
-EMBEDDED_ATOL = 1e-6
+EMBEDDED_ATOL = 1e-5
 FRICTION_FORCES = "body.link[*].fx body.link[*].fy"
 
 

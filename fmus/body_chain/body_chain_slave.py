@@ -202,7 +202,8 @@ class BodyChainSlave(ArraySlave):
                 self.y = step.state(self.y, h, z)
             else:
                 grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque)
-                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, columns=grounded.COLUMNS)
+                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, columns=grounded.COLUMNS,
+                                           batch=grounded.batch)
             # until new inputs arrive, the shape is the one reached along the expansion
             self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
         else:
@@ -250,8 +251,10 @@ class BodyChainSlave(ArraySlave):
                                              chain.angular_momentum(theta, omega)]))
 
     def save_state(self) -> Any:
-        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape}
+        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape,
+                "linearisation": self.stepper.linearisation}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]
+        self.stepper.linearisation = state["linearisation"]
         self._stale()

@@ -9,9 +9,10 @@ near rest is ``W muS / v_eps`` (:mod:`fmus.drag_model.friction`): on a 0.1 kg li
 h < 0.4 ms. Evaluated inside the right-hand side and integrated by an L-stable method
 (:func:`fmus.integrate.ros34pw2`), it takes steps set by accuracy alone.
 
-An :data:`Environment` maps the headings (K,), centre velocities (K, 2) and angular rates
-(K,) of K elements (links, or appendages) to the world-frame forces (K, 2) and torques
-(K,) on them, so one law serves any set of elements.
+An :data:`Environment` maps the headings (..., K), centre velocities (..., K, 2) and
+angular rates (..., K) of K elements (links, or appendages) to the world-frame forces
+(..., K, 2) and torques (..., K) on them, so one law serves any set of elements; leading
+axes are a batch of states, evaluated in one call (the integrator's finite differences).
 """
 
 from __future__ import annotations
@@ -30,10 +31,9 @@ Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray]]
 def ground(law: GroundFriction, mass: ArrayLike) -> Environment:
     """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque."""
     mass = np.asarray(mass, dtype=float).copy()
-    no_torque = np.zeros(mass.size)
 
     def forces(heading: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray]:
-        return law.forces(heading, velocity, mass), no_torque
+        return law.forces(heading, velocity, mass), np.zeros(np.shape(heading))
     return forces
 
 
@@ -71,19 +71,31 @@ class PrescribedWithEnvironment:
         self.torque = float(np.sum(torque))
 
     def rhs(self, t: float, y: NDArray) -> NDArray:
-        chain, d = self.chain, t - self.t0
-        theta = y[2] + self.psi0 + d * (self.psi1 + d * self.psi2)
+        """``y'`` at time ``t``."""
+        return self.batch(np.array([t]), y[None, :])[0]
+
+    def batch(self, times: NDArray, ys: NDArray) -> NDArray:
+        """``y'`` for a batch of times (B,) and states (B, 6), in one pass of numpy calls
+        (few of them: on a 7-link body their overhead is most of the cost)."""
+        chain, d = self.chain, (times - self.t0)[:, None]
+        total = np.add.reduce
+        theta = ys[:, 2:3] + self.psi0 + d * (self.psi1 + d * self.psi2)
         rho = self.rho0 + d * self.rho1
         e = np.exp(1j * theta)
-        hs = (e.conj() * (e @ chain._G)).real + chain.inertia       # 1^T H (G symmetric)
-        omega = rho + (y[5] - hs @ rho) / hs.sum()                  # L = 1^T H theta'
-        v = complex(y[3], y[4]) + 1j * (chain._A @ (omega * e))     # link-centre velocities
-        f_env, tau_env = self.environment(theta, v.view(float).reshape(-1, 2), omega)
-        force = f_env.view(complex).ravel() + self.force
-        a = force.sum() / chain.total_mass
+        hs = (e.conj() * (e @ chain._G)).real + chain.inertia                  # 1^T H (G symmetric)
+        omega = rho + ((ys[:, 5] - total(hs * rho, axis=1)) / total(hs, axis=1))[:, None]   # L = 1^T H theta'
+        v = (ys[:, 3] + 1j * ys[:, 4])[:, None] + 1j * ((omega * e) @ chain._At)  # link-centre velocities
+        f_env, tau_env = self.environment(theta, v.view(float).reshape(v.shape + (2,)), omega)
+        force = f_env.view(complex)[..., 0] + self.force
+        a = total(force, axis=1) / chain.total_mass
+        out = np.empty_like(ys)
+        out[:, 0:2] = ys[:, 3:5]
+        out[:, 2] = omega[:, 0]
+        out[:, 3] = a.real
+        out[:, 4] = a.imag
         # 1^T Q = sum_j n_j . (A^T F)_j + sum_i tau_i = Im(sum_j conj(e_j) (A^T F)_j) + ...
-        moment = np.vdot(e, chain._At @ force).imag + tau_env.sum() + self.torque
-        return np.array((y[3], y[4], omega[0], a.real, a.imag, moment))
+        out[:, 5] = total(e.conj() * (force @ chain._A), axis=1).imag + total(tau_env, axis=1) + self.torque
+        return out
 
 
 def torque_rhs_with_environment(chain: Chain, environment: Environment, joint_torque: NDArray, force: NDArray,

@@ -64,17 +64,18 @@ class GroundFriction:
             object.__setattr__(self, name, np.array(pair))
 
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
-        """World-frame friction forces (K, 2) on K elements of ``mass`` (kg) with these
-        headings (K,) and centre velocities (K, 2)."""
+        """World-frame friction forces (..., K, 2) on K elements of ``mass`` (kg) with these
+        headings (..., K) and centre velocities (..., K, 2); leading axes are a batch."""
         e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
         # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
-        v = np.ascontiguousarray(velocity, dtype=float).view(complex).ravel() * e.conj()
+        v = np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0] * e.conj()
         weight = np.asarray(mass, dtype=float)[:, None] * self.gravity
-        f = self.link_frame(v.view(float).reshape(-1, 2), weight)
-        return (f.view(complex).ravel() * e).view(float).reshape(-1, 2)
+        f = self.link_frame(v.view(float).reshape(v.shape + (2,)), weight)
+        world = f.view(complex)[..., 0] * e
+        return world.view(float).reshape(world.shape + (2,))
 
     def link_frame(self, v: NDArray, weight: NDArray) -> NDArray:
-        """``(F_T, F_N)`` (K, 2) from ``(v_T, v_N)`` (K, 2) and the normal loads ``W`` (K, 1)."""
+        """``(F_T, F_N)`` (..., K, 2) from ``(v_T, v_N)`` (..., K, 2) and the normal loads ``W`` (K, 1)."""
         mu = np.where(v > 0, self._mu_positive, self._mu_negative)
         s = v * (1.0 / self.stribeck_velocity)
         stribeck = 1.0 + (self.stiction_ratio - 1.0) * np.exp(-(s * s))
