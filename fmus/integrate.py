@@ -154,11 +154,10 @@ def jacobian(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None 
 
 @dataclass
 class Linearisation:
-    """The Jacobian ``df/dy`` and ``df/dt`` a Rosenbrock step uses, and the time they were taken at."""
+    """The Jacobian ``df/dy`` and ``df/dt`` a Rosenbrock step uses."""
 
     jac: NDArray
     f_t: NDArray
-    t: float
 
 
 Batch = Callable[[NDArray, NDArray], NDArray]     # f at times (B,) and states (B, n), rows (B, n)
@@ -171,7 +170,7 @@ def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None,
     dt = _FD * max(abs(t), 1.0)
     if batch is None:
         f0 = f(t, y)
-        return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt, t), f0
+        return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt), f0
     cols = np.arange(y.size) if columns is None else np.asarray(columns)
     delta = _FD * np.maximum(np.abs(y[cols]), 1e-3)
     ys = np.repeat(y[None, :], cols.size + 2, axis=0)   # y, y + delta_j e_j, y (at t + dt)
@@ -181,37 +180,32 @@ def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None,
     rows = batch(times, ys)
     jac = np.zeros((y.size, y.size))
     jac[:, cols] = (rows[1:-1] - rows[0]).T / delta
-    return Linearisation(jac, (rows[-1] - rows[0]) / dt, t), rows[0]
+    return Linearisation(jac, (rows[-1] - rows[0]) / dt), rows[0]
 
 
 def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
              h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
-             linearisation: Linearisation | None = None, max_age: float = 0.0,
-             batch: Batch | None = None) -> tuple[NDArray, float, int, Linearisation]:
+             batch: Batch | None = None) -> tuple[NDArray, float, int]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
-    Returns as :func:`dopri5`, and the :class:`Linearisation` last used, to pass to the next
-    call. ROS34PW2 is a W-method: it keeps its accuracy with an approximate Jacobian, so a
-    linearisation is reused for steps up to ``max_age`` after it was taken (0: a fresh one
-    every step, the classical Rosenbrock method) and taken afresh where a step is rejected.
-    A step costs 4 evaluations of ``f`` and one small matrix inverse; a linearisation
-    ``len(columns) + 1`` more, or one call of ``batch`` (``f`` for many states at once).
+    Returns as :func:`dopri5`. Each step linearises ``f`` at its start by finite
+    differences (:func:`linearise`; kept when the step is rejected and retried shorter),
+    costs 3 more evaluations of ``f`` and one small matrix inverse. Reusing a
+    linearisation over several steps, as a W-method may, saved evaluations on the crawler
+    but lost more accuracy than a tighter tolerance costs.
     """
     span = t1 - t0
     if span <= 0:
-        return y0.copy(), h or 0.0, 0, linearisation
+        return y0.copy(), h or 0.0, 0
     h = h or span
     t, y = t0, y0.astype(float, copy=True)
     identity = np.eye(y.size)
     k = np.empty((4, y.size))
     steps = 0
-    f0 = None
-    lin = linearisation
+    lin = None
     for _ in range(max_steps):
-        if lin is None or abs(t - lin.t) > max_age:
+        if lin is None:
             lin, f0 = linearise(f, t, y, columns, batch)
-        elif f0 is None:
-            f0 = f(t, y)
         jac, f_t = lin.jac, lin.f_t
         planned = h
         last = t + h >= t1 - 1e-12 * abs(span)
@@ -228,13 +222,11 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
             steps += 1
             factor = min(5.0, 0.9 * norm ** (-1 / 3)) if norm > 0 else 5.0
             if last:
-                return y_new, max(planned, h * factor), steps, lin
+                return y_new, max(planned, h * factor), steps
             t, y = t + h, y_new
-            f0 = None
+            lin = None
         else:
             factor = max(0.2, 0.9 * norm ** (-1 / 3)) if np.isfinite(norm) else 0.1
-            if lin.t != t:    # perhaps the linearisation was stale: take it here
-                lin = None
         h *= factor
         if h < 1e-14 * max(1.0, abs(t)):
             raise StepFailure(f"step size underflow at t={t:.6g}")
@@ -247,17 +239,14 @@ INTEGRATORS = ("dopri5", "rk4", "ros34pw2")
 @dataclass
 class StepIntegrator:
     """What an FMU integrates a communication step with: ``dopri5`` (or, for a stiff
-    right-hand side, ``ros34pw2``, reusing a linearisation for up to ``max_age``) to
-    ``rtol``/``atol``, remembering its step size (and linearisation) between calls, or
-    ``rk4`` in equal steps of at most ``fixed_step``."""
+    right-hand side, ``ros34pw2``) to ``rtol``/``atol``, remembering its step size between
+    calls, or ``rk4`` in equal steps of at most ``fixed_step``."""
 
     method: str = "dopri5"
     rtol: float = 1e-6
     atol: float = 1e-9
     fixed_step: float = 0.01
     h_next: float | None = None
-    max_age: float = 0.0
-    linearisation: Linearisation | None = None
 
     def __post_init__(self) -> None:
         if self.method not in INTEGRATORS:
@@ -272,9 +261,8 @@ class StepIntegrator:
         if self.method == "ros34pw2":
             if coefficients is not None:
                 raise ValueError("ros34pw2 takes f(t, y), not coefficients")
-            y1, self.h_next, _, self.linearisation = ros34pw2(
-                f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
-                linearisation=self.linearisation, max_age=self.max_age, batch=batch)
+            y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
+                                          batch=batch)
             return y1
         if self.method == "dopri5":
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,

@@ -251,10 +251,8 @@ class BodyChainSlave(ArraySlave):
                                              chain.angular_momentum(theta, omega)]))
 
     def save_state(self) -> Any:
-        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape,
-                "linearisation": self.stepper.linearisation}
+        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]
-        self.stepper.linearisation = state["linearisation"]
         self._stale()

@@ -140,7 +140,7 @@ def test_ros34pw2_is_third_order_on_a_nonautonomous_problem():
     for n in (10, 20, 40):
         y, h = np.array([1.0, 0.5]), None
         for i in range(n):
-            y, _, _, _ = ros34pw2(f, i / n, y, (i + 1) / n, 1e3, 1e3, h=1.0 / n)
+            y, _, _ = ros34pw2(f, i / n, y, (i + 1) / n, 1e3, 1e3, h=1.0 / n)
         errors.append(np.abs(y - reference).max())
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all((orders > 2.7) & (orders < 3.5)), orders
@@ -154,7 +154,7 @@ def test_ros34pw2_is_l_stable_where_dopri5_must_crawl():
         return -k * (y - np.cos(t))
     def slow(t):
         return k * (k * np.cos(t) + np.sin(t)) / (k * k + 1)
-    y, _, steps, _ = ros34pw2(f, 0.0, np.array([slow(0.0)]), 1.0, 1e-6, 1e-9)
+    y, _, steps = ros34pw2(f, 0.0, np.array([slow(0.0)]), 1.0, 1e-6, 1e-9)
     assert y[0] == pytest.approx(slow(1.0), rel=1e-6) and steps < 60
     _, _, explicit = dopri5(f, 0.0, np.array([slow(0.0)]), 0.01, 1e-6, 1e-9)
     assert explicit > 0.5 * 0.01 * k / 3.3   # about 300 steps in 0.01 s
@@ -165,23 +165,22 @@ def test_ros34pw2_only_differences_the_columns_it_is_told():
     def f(t, y):
         calls.append(1)
         return np.array([-y[1], -1e4 * y[1], 0.0])   # depends on y[1] only
-    y, _, steps, _ = ros34pw2(f, 0.0, np.array([0.0, 1.0, 2.0]), 0.1, 1e-6, 1e-9, columns=np.array([1]))
+    y, _, steps = ros34pw2(f, 0.0, np.array([0.0, 1.0, 2.0]), 0.1, 1e-6, 1e-9, columns=np.array([1]))
     assert y[1] == pytest.approx(np.exp(-1e3), abs=1e-9) and y[2] == 2.0
     assert y[0] == pytest.approx(-1e-4 * (1 - np.exp(-1e3)), rel=1e-5)
-    assert len(calls) <= 1 + steps * (4 + 2) + 4 * 5   # 4 per step and 2 per linearisation, and rejected tries
+    # per step: f, the one column, df/dt and 3 stages; a rejected try 3 more stages
+    assert steps * 6 <= len(calls) <= steps * 6 + 3 * 10
 
 
-def test_ros34pw2_as_a_w_method_keeps_second_order_with_one_old_jacobian():
-    """One linearisation, at t = 0, for the whole interval: still at least second order."""
+def test_ros34pw2_linearises_in_one_batch_call_when_given_one():
+    """The same steps with the finite differences of f evaluated as one batch."""
     def f(t, y):
-        return np.array([-y[0] + np.sin(3 * t), y[0] * y[1] - t])
-    reference, _, _ = dopri5(f, 0.0, np.array([1.0, 0.5]), 1.0, 1e-13, 1e-15)
-    errors = []
-    for n in (10, 20, 40):
-        y, lin = np.array([1.0, 0.5]), None
-        for i in range(n):
-            y, _, _, lin = ros34pw2(f, i / n, y, (i + 1) / n, 1e3, 1e3, h=1.0 / n, linearisation=lin, max_age=1.0)
-        assert lin.t == 0.0
-        errors.append(np.abs(y - reference).max())
-    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    assert np.all(orders > 1.8), orders
+        return np.array([-1e3 * (y[0] - np.cos(t)), y[0] - y[1]])
+    singles = []
+    def batch(times, ys):
+        singles.append(len(times))
+        return np.array([f(t, y) for t, y in zip(times, ys)])
+    plain = ros34pw2(f, 0.0, np.array([1.0, 0.0]), 0.5, 1e-6, 1e-9)
+    batched = ros34pw2(f, 0.0, np.array([1.0, 0.0]), 0.5, 1e-6, 1e-9, batch=batch)
+    np.testing.assert_array_equal(batched[0], plain[0])
+    assert batched[2] == plain[2] == len(singles) and set(singles) == {4}   # y, 2 columns, t + dt
