@@ -54,12 +54,13 @@ def test_direction_dependent_friction_changes_the_crawl(crawls):
     assert abs(u_aniso - u_iso) > 0.2 * abs(u_iso)
 
 
-def test_the_body_adds_its_external_force_inputs_to_the_embedded_friction(fmu_dir):
+@pytest.mark.parametrize("actuation", ["prescribed", "torque"])
+def test_the_body_adds_its_external_force_inputs_to_the_embedded_friction(fmu_dir, actuation):
     """A straight body pushed head-first by 0.4 N per link against Coulomb (muC_T+ W =
     0.0981 N) and viscous friction (c_T = 2 N s/m) slides at (0.4 - 0.0981) / 2 m/s, reached
     with the time constant m / c_T = 0.05 s; pushed tail-first, muC_T- = 0.2 holds it."""
     s = System("pushed")
-    s.add_component("body", build_fmu(FmuSpec("body_chain", 3), fmu_dir))
+    s.add_component("body", build_fmu(FmuSpec("body_chain", 3, actuation), fmu_dir))
     for name, value in (("ground_friction", True), ("integrator", "ros34pw2"), ("friction.viscous_t", 2.0),
                         ("link[*].fx", 0.4)):
         s.set(f"body.{name}", value)
