@@ -2,10 +2,18 @@
 
     ./venv-run python examples/make_wall_layouts.py
 
-Each layout is a passage of constant width around a midline made of straight runs and
-circular bends (:func:`simuun.passages.passage`). The
-files written are the ones committed here: corridor.json, bend.json (and bend.txt, the
-same layout in the two-column text form), maze.json.
+Each layout is a passage of constant width around a midline made of straight runs,
+circular bends and sharp corners (:func:`simuun.passages.passage`), the maze with a blind
+side branch (:func:`simuun.passages.with_dead_end`). The files written are the ones
+committed here: corridor.json, bend.json (and bend.txt, the same layout in the two-column
+text form), bends.json (the gentle winding passage that was called maze), corners.json,
+uturn.json and maze.json.
+
+The passages with corners are 1 m wide, a width a user would draw for the 0.7 m body: it
+sways by about +/-0.1 m about its path, and the tightest turn it can swim (a radius of
+about 0.6 m at the CPG's largest drive asymmetry, 0.2 m under the explicit gait's largest
+offset) fits through a right-angle corner of a 1 m passage, whose midline turns at 0.5 m
+around the inner corner.
 """
 
 from __future__ import annotations
@@ -14,11 +22,18 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from simuun.passages import passage  # noqa: E402
+from simuun.passages import passage, with_dead_end  # noqa: E402
 from fmus.sensors.walls import LAYOUTS, write_text  # noqa: E402
+
+WIDTH = 1.0     # m, of the passages with corners
+DIVIDER = 0.3   # m, the wall between the U-turn's two lanes
 
 
 def main() -> None:
+    maze = passage("maze: corners right, left, left and right, 1 m wide, a dead end 1.2 m deep to "
+                   "the right of the third run", [("straight", 2.0, 0.0), ("turn", 0.0, -90.0), ("straight", 2.0, 0.0),
+                                     ("turn", 0.0, 90.0), ("straight", 3.0, 0.0), ("turn", 0.0, 90.0),
+                                     ("straight", 2.0, 0.0), ("turn", 0.0, -90.0), ("straight", 2.0, 0.0)], WIDTH)
     layouts = {
         "corridor": passage("straight corridor, 0.6 m wide", [("straight", 30.0, 0.0)], 0.6),
         "bend": passage("corridor with a 60 degree bend to the left of radius 12 m, 0.6 m wide",
@@ -27,11 +42,20 @@ def main() -> None:
         # without touching: it turns at about 27 deg/s per unit of k S (I_R - I_L = 2 k S),
         # so a bend of radius R at 0.3 m/s needs S = 0.3 / (R 0.47 k) (1/m), read only
         # within about 0.1 m of the outer wall when R = 12 m.
-        "maze": passage("maze: a winding passage, bends of 45, -90 and 45 degrees of radius 12 m, "
-                        "0.6 m wide (like Fig. 15)",
-                        [("straight", 2.5, 0.0), ("turn", 12.0, 45.0), ("straight", 4.0, 0.0),
-                         ("turn", 12.0, -90.0), ("straight", 4.0, 0.0), ("turn", 12.0, 45.0),
-                         ("straight", 4.0, 0.0)], 0.6),
+        "bends": passage("bends: a winding passage, bends of 45, -90 and 45 degrees of radius 12 m, "
+                         "0.6 m wide (like Fig. 15)",
+                         [("straight", 2.5, 0.0), ("turn", 12.0, 45.0), ("straight", 4.0, 0.0),
+                          ("turn", 12.0, -90.0), ("straight", 4.0, 0.0), ("turn", 12.0, 45.0),
+                          ("straight", 4.0, 0.0)], 0.6),
+        "corners": passage("corners: right-angle corners to the left and to the right, 1 m wide",
+                           [("straight", 2.0, 0.0), ("turn", 0.0, 90.0), ("straight", 2.0, 0.0),
+                            ("turn", 0.0, -90.0), ("straight", 2.0, 0.0)], WIDTH),
+        "uturn": passage(f"uturn: a U-turn to the left around a wall {DIVIDER} m thick, lanes 1 m wide",
+                         [("straight", 2.5, 0.0), ("turn", 0.0, 90.0), ("straight", WIDTH + DIVIDER, 0.0),
+                          ("turn", 0.0, 90.0), ("straight", 2.0, 0.0)], WIDTH),
+        # the dead end opens off the right wall of the third run (wall 1, segment 2), its
+        # outer wall, in the middle of the run
+        "maze": with_dead_end(maze, wall=1, segment=2, at=1.5, width=WIDTH, depth=1.2),
     }
     for name, layout in layouts.items():
         (LAYOUTS / f"{name}.json").write_text(layout.to_json(pretty=True) + "\n")

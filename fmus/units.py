@@ -29,6 +29,8 @@ UNITS: dict[str, dict[str, int]] = {
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
     "J": {"kg": 1, "m": 2, "s": -2},
     "kg.m2/s": {"kg": 1, "m": 2, "s": -1},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
 }
 
 # the planar link quantities the body, the environment and the sensors exchange

@@ -52,12 +52,16 @@ _COMMON = ("__init__.py", "slave.py", "integrate.py", "units.py", "workarounds.p
 _FOLDERS = {
     "body_chain": "body_chain",
     "drag_model": "drag_model",
+    "environment": "drag_model",
     "gait": "cpg",
     "cpg": "cpg",
     "sensors": "sensors",
     "centering": "cpg",
 }
 KINDS = tuple(_FOLDERS)
+# modules of other folders a kind also carries: the environment reads wall layouts as the
+# sensors do
+_BORROWED = {"environment": ("sensors/__init__.py", "sensors/walls.py", "sensors/layouts/*.json")}
 _ADAPTER = "_slave"           # module <kind>_slave holds the kind's adapter, class <Kind>Slave
 # kinds whose variables also depend on a sensor array (FmuSpec.sensors)
 _SENSOR_KINDS = ("sensors", "centering")
@@ -127,7 +131,8 @@ def _sources(kind: str) -> list[Path]:
     # data the physics reads from its own package (the sensors' bundled wall layouts)
     data = sorted(path for path in folder.glob("*/*") if path.suffix in _DATA)
     adapter = folder / f"{_adapter(kind)[0]}.py"
-    return [PACKAGE_ROOT / name for name in _COMMON] + physics + [adapter] + data
+    borrowed = [path for pattern in _BORROWED.get(kind, ()) for path in sorted(PACKAGE_ROOT.glob(pattern))]
+    return [PACKAGE_ROOT / name for name in _COMMON] + physics + [adapter] + data + borrowed
 
 
 def source_hash(kind: str) -> str:

@@ -24,9 +24,27 @@ from .roles import Roles
 from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu
 
 CONTROLS = ("cpg", "explicit")
-# m/s: a little below what the report's body swims at under each control (CPG about 0.3,
-# explicit gait about 0.2), so that a run of length/speed reaches the end of a layout
-NOMINAL_SPEED = {"cpg": 0.25, "explicit": 0.15}
+# m/s: a little below what the 7-link body swims at under each control, so that a run of
+# length/speed reaches the end of a layout: smooth body, CPG about 0.3, explicit gait 0.2
+# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.15 (A = 50 deg)
+NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
+                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.11}
+# The explicit gait's amplitude when none is given: the rough body at A = 30 deg swims at
+# 0.055 m/s and turns 20 times more slowly per degree of psi than the smooth one (0.011
+# against 0.2 rad/s at psi = 5 deg); at 50 deg it swims at 0.15 m/s and turns at 0.18 rad/s
+# at psi = 10 deg, a radius of 0.85 m
+AMPLITUDE = {"smooth": math.radians(30), "rough": math.radians(50)}
+# the contact capsule's diameter (m): a 0.1 m link of 0.1 kg as a neutrally buoyant cylinder
+LINK_WIDTH = 0.035
+# The contact mass m_c as a fraction of a link's mass: a lower bound of the effective mass a
+# contact meets (fmus.drag_model.contact). In the torque-driven body under the CPG, a free
+# end of an end link: a quarter. In the body whose shape the explicit gait prescribes, a
+# point of the whole rigid shape: 1/m_eff = 1/M + r^2/I at r = L/2 from the centre of a
+# rod of mass M = 7 m, I = M L^2/12, gives m_eff = M/4 = 1.75 m
+# The report's gains (section 5: k = 0.029; the explicit gait's law is ours, with the gains
+# that centre it in a straight corridor): `simuun centering --preset report`
+REPORT_GAINS = {"k": 0.029, "k_psi": 0.01, "tau_psi": 5.0}
+CONTACT_MASS_FRACTION = {"cpg": 0.25, "explicit": 0.5}
 
 
 def layout_of(walls: str | Path) -> Layout:
@@ -54,6 +72,11 @@ class Centering(Body):
 
     walls: str | Path = "maze"
     control: str = "cpg"
+    solid: bool = True                         # walls push back (contact) or are only seen
+    link_width: float = LINK_WIDTH             # m, of the links' contact capsules and clearance
+    stiffness: float | None = None             # contact k (N/m), c (N s/m) and mu; None: the FMU's
+    damping: float | None = None
+    friction: float | None = None
     sensor_links: tuple[int, ...] = (1, 1)
     angles: tuple[float, ...] = (math.radians(45), math.radians(90))
     range: float = 1.0
@@ -70,13 +93,16 @@ class Centering(Body):
     start: tuple[float, float, float] | None = None
     stop_time: float | None = None            # None: long enough to swim the whole midline
     config: str | Path | None = None          # CPG configuration (control="cpg")
-    amplitude: float = math.radians(30)       # explicit gait (control="explicit")
+    amplitude: float | None = None            # explicit gait (control="explicit"); None: AMPLITUDE
     frequency: float = 1.0
     drift: float | None = None                # rad, explicit gait: see calibrated()
     layout: Layout = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "fade_in"))
+        self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "fade_in", "link_width", "stiffness",
+                    "damping", "friction"))
+        if self.amplitude is None:
+            object.__setattr__(self, "amplitude", AMPLITUDE[self.texture])
         if self.control not in CONTROLS:
             raise SimuunError(f"control must be cpg or explicit, got {self.control!r}")
         if not self.frequency > 0:
@@ -93,24 +119,53 @@ class Centering(Body):
             if layout.midline is None:
                 raise SimuunError("the wall layout has no midline to size the run by; pass stop_time")
             length = float(np.sum(np.hypot(*np.diff(layout.midline, axis=0).T)))
-            object.__setattr__(self, "stop_time", math.ceil(length / NOMINAL_SPEED[self.control]))
+            object.__setattr__(self, "stop_time", math.ceil(length / NOMINAL_SPEED[self.control, self.texture]))
         elif not self.stop_time > 0:
             raise SimuunError(f"stop_time must be positive, got {self.stop_time}")
 
-    def swimmer(self) -> Swimmer | CpgSwimmer:
-        """The swimmer the controller steers, in open water."""
+    @property
+    def texture(self) -> str:
+        """``smooth`` (lambda_N > lambda_T: the body swims against its wave) or ``rough``
+        (lambda_T > lambda_N: with it, the way a polychaete does)."""
+        return "smooth" if self.lambda_n > self.lambda_t else "rough"
+
+    @property
+    def leading(self) -> str:
+        """The end of the body that leads, ``head`` or ``tail``. The explicit gait's wave is
+        run so that either body swims head first (head to tail for the smooth body, tail to
+        head for the rough one); the CPG's wave runs head to tail, so the rough body swims
+        under it tail first."""
+        return "tail" if self.control == "cpg" and self.texture == "rough" else "head"
+
+    def sensor_pairs(self) -> tuple[tuple[int, ...], tuple[float, ...]]:
+        """The links carrying the sensor pairs and their angles from the link axis: on the
+        leading end, aimed at ``angles`` from the direction of travel (the link axis
+        points to the head, so on a leading tail the angles turn by 180 degrees: the pair's
+        "left" ray then still looks to the left of the direction of travel)."""
+        if self.leading == "head":
+            return tuple(self.sensor_links), tuple(self.angles)
+        mirrored = sorted(zip((self.n_links + 1 - k for k in self.sensor_links), (a + math.pi for a in self.angles)),
+                          key=lambda pair: pair[0])
+        return tuple(k for k, _ in mirrored), tuple(a for _, a in mirrored)
+
+    def swimmer(self, solid: bool | None = None) -> Swimmer | CpgSwimmer:
+        """The swimmer the controller steers, in this set-up's walls when they are solid
+        (``solid``: override, False for open water)."""
+        solid = self.solid if solid is None else solid
+        body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None}
         if self.control == "cpg":
-            return CpgSwimmer(config=self.config, driven=True, **self.body())
-        # head first: the wave runs head to tail (phase lag < 0), as under the CPG
-        return Swimmer(amplitude=self.amplitude, frequency=self.frequency,
-                       phase_lag=-2 * math.pi / self.n_links, **self.body())
+            return CpgSwimmer(config=self.config, driven=True, **body)
+        # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body
+        lag = 2 * math.pi / self.n_links * (-1 if self.texture == "smooth" else 1)
+        return Swimmer(amplitude=self.amplitude, frequency=self.frequency, phase_lag=lag, **body)
 
     def calibrated(self, fmu_dir: str | Path) -> Centering:
-        """This set-up with its ``drift`` measured (explicit gait; cached) or 0 (the CPG
-        swimmer starts straight and at rest, so it swims off along its heading)."""
+        """This set-up with its ``drift`` measured (explicit gait, in open water; cached), or
+        that of the CPG swimmer, which starts straight and at rest and so swims off along
+        its heading: 0 head first, pi tail first."""
         if self.control == "cpg":
-            return replace(self, drift=0.0)
-        return replace(self, drift=explicit_gait_drift(self.swimmer(), fmu_dir))
+            return replace(self, drift=0.0 if self.leading == "head" else math.pi)
+        return replace(self, drift=explicit_gait_drift(self.swimmer(solid=False), fmu_dir))
 
     def start_pose(self) -> tuple[float, float, float]:
         """The body's start: centre of mass and the heading of its direction of travel."""
@@ -121,12 +176,14 @@ class Centering(Body):
         return replace(SWIM_SETTINGS, stop_time=self.stop_time, **changes)
 
     def system(self, fmu_dir: str | Path) -> System:
-        drift = 0.0 if self.control == "cpg" and self.drift is None else self.drift
+        drift = self.drift
         if drift is None:
-            raise SimuunError("the explicit gait's drift is not measured: build Centering(...).calibrated(fmu_dir)")
+            if self.control == "explicit":
+                raise SimuunError("the explicit gait's drift is not measured: build Centering(...).calibrated(fmu_dir)")
+            drift = self.calibrated(fmu_dir).drift
         s = self.swimmer().system(fmu_dir)
         s.name = f"centering_{self.control}"
-        pairs = tuple(self.sensor_links)
+        pairs, angles = self.sensor_pairs()
         add_fmu(s, "sensors", FmuSpec("sensors", self.n_links, sensors=pairs), fmu_dir)
         add_fmu(s, "centering", FmuSpec("centering", self.n_links, sensors=pairs), fmu_dir)
         x, y, heading = self.start_pose()
@@ -135,7 +192,14 @@ class Centering(Body):
         s.set("body.heading0", heading - drift)
         s.set("sensors.walls", self.layout.to_json())   # inline, so that a system file carries its walls
         s.set("sensors.link[*].length", self.link_length)
-        for j, (angle, q) in enumerate(zip(self.angles, self.q or [1.0] * len(self.angles)), start=1):
+        s.set("sensors.link[*].width", self.link_width)
+        if self.solid:
+            s.set("drag.link[*].width", self.link_width)
+            s.set("drag.contact_mass_fraction", CONTACT_MASS_FRACTION[self.control])
+            for name in ("stiffness", "damping", "friction"):
+                if getattr(self, name) is not None:
+                    s.set(f"drag.{name}", getattr(self, name))
+        for j, (angle, q) in enumerate(zip(angles, self.q or [1.0] * len(angles)), start=1):
             s.set(f"sensors.sensor[{j}].angle", angle)
             s.set(f"centering.q[{j}]", q)
         s.set("sensors.sensor[*].range", self.range)

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import read_csv
 
+from fmus.sensors.walls import bundled_layouts
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
 from orchestrator.errors import SimulationError, SimuunError
@@ -43,7 +44,7 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import Centering, layout_of
+from .centering import LINK_WIDTH, REPORT_GAINS, Centering, layout_of
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
@@ -53,6 +54,7 @@ from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
+CENTERING_PRESETS = {"report": REPORT_GAINS}                 # simuun centering --preset
 
 
 def _cache_dir() -> Path:
@@ -146,6 +148,26 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
 
 
+def _add_body_options(g) -> None:
+    """The body's and the drag's options, ``simuun swim``'s and ``simuun centering``'s (None:
+    not given, so that a preset's values or Body's defaults stand)."""
+    g.add_argument("--link-length", type=_number, default=None, metavar="M", help="link length in m (default 0.1)")
+    g.add_argument("--link-mass", type=_number, default=None, metavar="KG", help="link mass in kg (default 0.1)")
+    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
+                   help="tangential drag coefficient lambda_T (default 1: smooth body; 10 with --lambda-n 1: rough)")
+    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
+                   help="normal drag coefficient lambda_N (default 10: smooth body)")
+    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
+                   help="integrate the drag along each link instead of at its centre")
+
+
+def _body(args) -> dict[str, object]:
+    """The body and drag options given (:func:`_add_body_options`), as Body's fields."""
+    return {k: v for k, v in dict(link_length=args.link_length, link_mass=args.link_mass, lambda_t=args.lambda_t,
+                                  lambda_n=args.lambda_n, distributed_drag=args.distributed_drag).items()
+            if v is not None}
+
+
 def parser() -> argparse.ArgumentParser:
     top = _Parser(
         prog="simuun",
@@ -181,14 +203,7 @@ def parser() -> argparse.ArgumentParser:
                         "lambda_N = 0.5, lambda_T = 0.01, f = 2 Hz; the options below given as well override it")
     # the body's defaults are Body's (None: not given, so that a preset's values stand)
     g.add_argument("--links", type=_integer, default=None, help="number of links N (default 7)")
-    g.add_argument("--link-length", type=_number, default=None, metavar="M", help="link length in m (default 0.1)")
-    g.add_argument("--link-mass", type=_number, default=None, metavar="KG", help="link mass in kg (default 0.1)")
-    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
-                   help="tangential drag coefficient lambda_T (default 1: smooth body)")
-    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
-                   help="normal drag coefficient lambda_N (default 10: smooth body)")
-    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
-                   help="integrate the drag along each link instead of at its centre")
+    _add_body_options(g)
     g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
                    help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
                         "(N-1 values, head first; default 30)")
@@ -228,15 +243,24 @@ def parser() -> argparse.ArgumentParser:
                                    "control (Fig. 17) as PNG; with --ssp the system as an SSP file.")
     g = w.add_argument_group("set-up (report section 5)")
     g.add_argument("--walls", default="maze", metavar="NAME|FILE",
-                   help="wall layout: a bundled one (corridor, bend, maze; default maze) or a .json or "
-                        "two-column text file")
+                   help=f"wall layout: a bundled one ({', '.join(bundled_layouts())}; default maze, 1 m wide with "
+                        "four right-angle corners and a dead end) or a .json or two-column text file")
+    solid = g.add_mutually_exclusive_group()
+    solid.add_argument("--walls-solid", dest="solid", action="store_const", const=True, default=None,
+                       help="the walls push back: penalty contact with friction on every link (default)")
+    solid.add_argument("--walls-ghost", dest="solid", action="store_const", const=False,
+                       help="the walls are only seen: the body passes through them")
     g.add_argument("--control", choices=("cpg", "explicit"), default="cpg",
                    help="CPG steered by tonic inputs (default, the report's), or explicit gait steered by psi")
-    g.add_argument("--k", type=_number, default=None, metavar="K", help="eq. 4 gain k (default 0.029)")
+    g.add_argument("--preset", choices=tuple(CENTERING_PRESETS),
+                   help="report: the report's gains (k = 0.029; explicit gait k_psi = 0.01 rad m, tau_psi = 5 s), "
+                        "which follow gentle bends but not corners; options given as well override it")
+    g.add_argument("--k", type=_number, default=None, metavar="K",
+                   help=f"eq. 4 gain k in m (default {Centering.k:g}; the report's 0.029 is --preset report)")
     g.add_argument("--k-psi", type=_number, default=None, metavar="K",
-                   help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default 0.01)")
+                   help=f"explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default {Centering.k_psi:g})")
     g.add_argument("--tau-psi", type=_number, default=None, metavar="S",
-                   help="explicit gait: derivative time tau_psi in s (default 5)")
+                   help=f"explicit gait: derivative time tau_psi in s (default {Centering.tau_psi:g})")
     g.add_argument("--angles", type=_number, nargs="+", default=None, metavar="DEG",
                    help="aiming angle of each sensor pair on the head, degrees (default 45 90)")
     g.add_argument("--range", type=_number, default=None, metavar="M", help="sensor range in m (default 1)")
@@ -245,6 +269,21 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=_integer, default=None, help="seed of the sensor noise (default 0)")
     g.add_argument("--start-offset", type=_number, default=None, metavar="M",
                    help="start this far left of the layout's start point (m, negative: right; default 0)")
+    g.add_argument("--wall-stiffness", type=_number, default=None, metavar="N/M",
+                   help="solid walls: contact stiffness k_c in N/m (default 1e4)")
+    g.add_argument("--wall-damping", type=_number, default=None, metavar="NS/M",
+                   help="solid walls: contact damping c_c in N s/m (default 10)")
+    g.add_argument("--wall-friction", type=_number, default=None, metavar="MU",
+                   help="solid walls: wall friction coefficient (default 0.3)")
+    g.add_argument("--link-width", type=_number, default=None, metavar="M",
+                   help=f"links' width for contact and clearance in m (default {LINK_WIDTH:g})")
+    b = w.add_argument_group("body and drag (as for simuun swim; lambda_T > lambda_N: the rough body, which "
+                             "swims tail first under the CPG, so the sensors go on its tail)")
+    _add_body_options(b)
+    b.add_argument("--amplitude", type=_number, default=None, metavar="DEG",
+                   help="explicit gait: joint amplitude A in degrees (default 30 for the smooth body, 50 for the rough)")
+    b.add_argument("--frequency", type=_number, default=None, metavar="HZ",
+                   help="explicit gait: wave frequency f (default 1)")
     _add_run_options(w, SWIM_SETTINGS)
     for action in w._actions:
         if action.dest == "stop_time":
@@ -571,9 +610,7 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     control are refused."""
     if args.links is not None and args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
-    body = {k: v for k, v in dict(n_links=args.links, link_length=args.link_length, link_mass=args.link_mass,
-                                  lambda_t=args.lambda_t, lambda_n=args.lambda_n,
-                                  distributed_drag=args.distributed_drag).items() if v is not None}
+    body = {**({"n_links": args.links} if args.links is not None else {}), **_body(args)}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
     gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
                     "offset": args.offset}
@@ -672,9 +709,13 @@ def cmd_run(args) -> int:
 def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system (its set-up measured, see :meth:`Centering.calibrated`) and master
     settings ``simuun centering`` runs with these options."""
-    options = {"walls": args.walls, "control": args.control, "k": args.k, "k_psi": args.k_psi,
-               "tau_psi": args.tau_psi, "range": args.range,
-               "noise": args.noise, "seed": args.seed, "start_offset": args.start_offset}
+    options = {**CENTERING_PRESETS.get(args.preset, {}), **_body(args)}
+    options.update({k: v for k, v in {
+        "walls": args.walls, "control": args.control, "solid": args.solid, "k": args.k, "k_psi": args.k_psi,
+        "tau_psi": args.tau_psi, "range": args.range, "noise": args.noise, "seed": args.seed,
+        "start_offset": args.start_offset, "stiffness": args.wall_stiffness, "damping": args.wall_damping,
+        "friction": args.wall_friction, "link_width": args.link_width, "frequency": args.frequency,
+        "amplitude": None if args.amplitude is None else math.radians(args.amplitude)}.items() if v is not None})
     if args.angles is not None:
         options["angles"] = tuple(math.radians(a) for a in args.angles)
         options["sensor_links"] = (1,) * len(args.angles)

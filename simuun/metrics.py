@@ -290,14 +290,15 @@ class CenteringMetrics:
     min_clearance: float       # m, least distance between body and wall; <= 0: contact
     mean_offset: float         # m, mean |distance of the head from the passage's midline|
     touched: bool              # the body touched a wall
+    contact_time: float        # s, how long the body touched a wall (each recorded row held to the next)
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
 def centering_metrics(result: np.ndarray, system: System) -> CenteringMetrics:
-    """Exit, clearance and midline offset from the sensors component's ``exited``,
-    ``clearance``, ``min_clearance`` and ``head_offset``."""
+    """Exit, clearance, midline offset and contact time from the sensors component's
+    ``exited``, ``clearance``, ``min_clearance`` and ``head_offset``."""
     roles = roles_of(system)
     if roles.sensors is None:
         raise SimuunError(f"system '{system.name}' has no distance sensors")
@@ -309,8 +310,10 @@ def centering_metrics(result: np.ndarray, system: System) -> CenteringMetrics:
     end = int(np.argmax(exited)) + 1 if exited.any() else len(t)
     # the FMU's running minimum also covers the steps between recorded rows
     low = float(min(clearance[:end].min(), _column(result, f"{sensors}.min_clearance")[end - 1]))
+    touching = clearance[:end - 1] <= 0.0
     return CenteringMetrics(bool(exited.any()), float(t[end - 1]) if exited.any() else None, low,
-                            float(np.mean(np.abs(offset[:end]))), low <= 0.0)
+                            float(np.mean(np.abs(offset[:end]))), low <= 0.0,
+                            float(np.sum(np.diff(t[:end])[touching])))
 
 
 # what summary() gives of every body, in order

@@ -1,6 +1,7 @@
 """Passages of constant width: wall layouts (:class:`~fmus.sensors.walls.Layout`) built
-around a midline of straight runs and circular bends, the walls being the midline's
-offsets to either side. The bundled layouts are made this way
+around a midline of straight runs, circular bends and sharp corners (bends of radius 0),
+the walls being the midline's offsets to either side, and optionally side branches that
+end blind (:func:`with_dead_end`). The bundled layouts are made this way
 (``examples/make_wall_layouts.py``), and so can a user's or a test's.
 """
 
@@ -18,7 +19,8 @@ Piece = tuple[str, float, float]   # ("straight", length, 0) or ("turn", radius,
 def midline(pieces: list[Piece], start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
             arc_step: float = math.radians(3.0)) -> tuple[np.ndarray, float]:
     """Points of a path of ``("straight", length, 0)`` and ``("turn", radius, degrees)``
-    pieces (degrees > 0: counter-clockwise), and the heading (rad) at its end."""
+    pieces (degrees > 0: counter-clockwise; radius 0: a sharp corner, of less than 180
+    degrees), and the heading (rad) at its end."""
     x, y = start
     points = [(x, y)]
     for kind, a, b in pieces:
@@ -29,6 +31,11 @@ def midline(pieces: list[Piece], start: tuple[float, float] = (0.0, 0.0), headin
         if kind != "turn":
             raise ValueError(f"a passage is made of 'straight' and 'turn' pieces, got {kind!r}")
         radius, angle = a, math.radians(b)
+        if radius == 0:   # a corner: the next run starts here in the new direction
+            if not abs(b) < 180:
+                raise ValueError(f"a sharp corner turns by less than 180 degrees, got {b}")
+            heading += angle
+            continue
         side = 1.0 if angle > 0 else -1.0
         cx, cy = x - side * radius * math.sin(heading), y + side * radius * math.cos(heading)
         n = max(1, int(math.ceil(abs(angle) / arc_step)))
@@ -67,3 +74,30 @@ def passage(name: str, pieces: list[Piece], width: float, lead_in: float = 1.0, 
     return Layout(walls=[np.round(w, 6) for w in walls], midline=np.round(line, 6),
                   exit=np.round(np.array([right[-1], left[-1]]), 6),
                   start=(start_at, 0.0, 0.0), name=name)
+
+
+def with_dead_end(layout: Layout, wall: int, segment: int, at: float, width: float, depth: float,
+                  name: str | None = None) -> Layout:
+    """``layout`` with a blind side branch: an opening ``width`` wide in segment ``segment``
+    (0-based) of wall polyline ``wall``, starting ``at`` metres from the segment's start,
+    into a branch ``depth`` metres deep that ends in a wall, on the side of the wall away
+    from the layout's midline."""
+    if layout.midline is None:
+        raise ValueError("a dead end is placed away from the midline; the layout has none")
+    polyline = layout.walls[wall]
+    a, b = polyline[segment], polyline[segment + 1]
+    length = float(np.hypot(*(b - a)))
+    if not (0 < at and at + width < length):
+        raise ValueError(f"the dead end's opening must lie within the segment ({length:g} m long)")
+    along = (b - a) / length
+    normal = np.array([-along[1], along[0]])
+    middle = 0.5 * (a + b)
+    nearest = layout.midline[int(np.argmin(np.hypot(*(layout.midline - middle).T)))]
+    if float(normal @ (nearest - middle)) > 0:
+        normal = -normal
+    p, q = a + at * along, a + (at + width) * along
+    notch = np.round(np.array([p, p + depth * normal, q + depth * normal, q]), 6)
+    walls = list(layout.walls)
+    walls[wall] = np.vstack((polyline[:segment + 1], notch, polyline[segment + 1:]))
+    return Layout(walls=walls, midline=layout.midline, exit=layout.exit, start=layout.start,
+                  name=layout.name if name is None else name)

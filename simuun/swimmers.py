@@ -66,7 +66,9 @@ def add_fmu(system: System, name: str, spec: FmuSpec, fmu_dir: str | Path) -> No
 
 @dataclass(frozen=True)
 class Body:
-    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1."""
+    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1;
+    ``solid_walls``: a wall layout (inline JSON) whose walls push back, the ``drag``
+    component then being the environment FMU (drag and wall contact, :mod:`fmus.drag_model.contact`)."""
 
     n_links: int = 7
     link_length: float = 0.1
@@ -74,6 +76,7 @@ class Body:
     lambda_t: float = 1.0
     lambda_n: float = 10.0
     distributed_drag: bool = False
+    solid_walls: str | None = None
 
     def check(self, non_negative: tuple[str, ...] = ()) -> None:
         """Refuse a body that cannot be built, and negative values of ``non_negative`` fields."""
@@ -94,7 +97,11 @@ class Body:
     def add_body_and_drag(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
         """Add the body (``actuation``: prescribed or torque) and the drag model with their values."""
         add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation), fmu_dir)
-        add_fmu(s, "drag", FmuSpec("drag_model", self.n_links), fmu_dir)
+        add_fmu(s, "drag", FmuSpec("drag_model" if self.solid_walls is None else "environment", self.n_links),
+                fmu_dir)
+        if self.solid_walls is not None:
+            s.set("drag.walls", self.solid_walls)
+            s.set("drag.link[*].mass", self.link_mass)
         s.set("body.link[*].mass", self.link_mass)
         s.set("body.link[*].length", self.link_length)
         s.set("drag.link[*].length", self.link_length)
@@ -105,7 +112,9 @@ class Body:
     @staticmethod
     def wire_drag(s: System) -> None:
         """Link motion into the drag model, drag forces back onto the links (Fig. 4)."""
-        for q in ("theta", "vx", "vy", "omega"):
+        # the environment FMU (solid walls) also takes the links' positions
+        poses = ("x", "y") if "link[1].x" in s.component("drag").model.variables else ()
+        for q in (*poses, "theta", "vx", "vy", "omega"):
             s.connect(f"body.link[*].{q}", f"drag.link[*].{q}")
         for q in ("fx", "fy", "torque"):
             s.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
