@@ -26,14 +26,27 @@ from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu
 CONTROLS = ("cpg", "explicit")
 # m/s: a little below what the 7-link body swims at under each control, so that a run of
 # length/speed reaches the end of a layout: smooth body, CPG about 0.3, explicit gait 0.2
-# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.15 (A = 50 deg)
+# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.12 (A growing to 70 deg)
 NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
-                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.11}
-# The explicit gait's amplitude when none is given: the rough body at A = 30 deg swims at
-# 0.055 m/s and turns 20 times more slowly per degree of psi than the smooth one (0.011
-# against 0.2 rad/s at psi = 5 deg); at 50 deg it swims at 0.15 m/s and turns at 0.18 rad/s
-# at psi = 10 deg, a radius of 0.85 m
-AMPLITUDE = {"smooth": math.radians(30), "rough": math.radians(50)}
+                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.08}
+# The explicit gait's amplitudes when none are given: growing linearly along the body to
+# TAIL_AMPLITUDE at the last joint (from 2/7 of it at the first), so that the head, which
+# carries the sensors, yaws little, as an eel's does (D'Aout & Aerts 1999): under a uniform
+# 30 deg the head yaws by about +/-50 degrees a period, the 45 degree rays sweep from along
+# a wall to across it, and the swimmer loops in the U-turn. The rough body at a uniform
+# 30 deg swims at 0.055 m/s and turns 20 times more slowly per degree of psi than the
+# smooth one (0.011 against 0.2 rad/s at psi = 5 deg); at 50 deg it swims at 0.15 m/s and
+# turns at 0.18 rad/s at psi = 10 deg, a radius of 0.85 m
+TAIL_AMPLITUDE = {"smooth": math.radians(35), "rough": math.radians(70)}
+# The explicit gait's gain k_psi (rad m) when none is given: the rough body turns less per
+# radian of psi, and needs the larger gain to take a corner
+K_PSI = {"smooth": 0.1, "rough": 0.3}
+
+
+def growing_amplitudes(tail: float, n_joints: int) -> tuple[float, ...]:
+    """Joint amplitudes (rad, head first) growing linearly to ``tail`` at the last joint,
+    from 2 / (n_joints + 1) of it at the first."""
+    return tuple(tail * (i + 1) / (n_joints + 1) for i in range(1, n_joints + 1))
 # the contact capsule's diameter (m): a 0.1 m link of 0.1 kg as a neutrally buoyant cylinder
 LINK_WIDTH = 0.035
 # The contact mass m_c as a fraction of a link's mass: a lower bound of the effective mass a
@@ -41,9 +54,13 @@ LINK_WIDTH = 0.035
 # end of an end link: a quarter. In the body whose shape the explicit gait prescribes, a
 # point of the whole rigid shape: 1/m_eff = 1/M + r^2/I at r = L/2 from the centre of a
 # rod of mass M = 7 m, I = M L^2/12, gives m_eff = M/4 = 1.75 m
-# The report's gains (section 5: k = 0.029; the explicit gait's law is ours, with the gains
-# that centre it in a straight corridor): `simuun centering --preset report`
-REPORT_GAINS = {"k": 0.029, "k_psi": 0.01, "tau_psi": 5.0}
+# The report's set-up (section 5: k = 0.029 on the latest readings; the explicit gait's law
+# is ours, with the gains and the uniform 30 deg that centre it in a straight corridor),
+# per control: `simuun centering --preset report`
+REPORT_SETUP = {"cpg": {"k": 0.029, "window": 0.0},
+                "explicit": {"k_psi": 0.01, "tau_psi": 5.0, "amplitude": math.radians(30)}}
+# s: one cycle of the CPG's rhythm (3.3 Hz), over which its controller averages S by default
+CPG_CYCLE = 0.3
 CONTACT_MASS_FRACTION = {"cpg": 0.25, "explicit": 0.5}
 
 
@@ -82,27 +99,31 @@ class Centering(Body):
     range: float = 1.0
     noise: float = 0.0
     seed: int = 0
-    k: float = 0.029
+    k: float = 4.0
     q: tuple[float, ...] | None = None
-    k_psi: float = 0.01                        # explicit gait: psi = -k_psi (S + tau_psi dS/dt)
-    tau_psi: float = 5.0
+    k_psi: float | None = None                 # explicit gait: psi = -k_psi (S + tau_psi dS/dt); None: K_PSI
+    tau_psi: float = 1.0
     psi_max: float = 0.3
+    psi_rate: float = 0.2                      # rad/s: psi follows its law at most this fast
     fade_in: float = 5.0                       # s: psi fades in once dS/dt is known
-    window: float | None = None       # None: one wave period 1/f for the explicit gait, 0 for the CPG
+    window: float | None = None       # s, S averaged over it; None: one wave period (CPG_CYCLE, 1/f)
     start_offset: float = 0.0
     start: tuple[float, float, float] | None = None
     stop_time: float | None = None            # None: long enough to swim the whole midline
     config: str | Path | None = None          # CPG configuration (control="cpg")
-    amplitude: float | None = None            # explicit gait (control="explicit"); None: AMPLITUDE
+    amplitude: float | tuple[float, ...] | None = None   # explicit gait: every joint's, or one per joint;
+    #                                                      None: growing_amplitudes(TAIL_AMPLITUDE)
     frequency: float = 1.0
     drift: float | None = None                # rad, explicit gait: see calibrated()
     layout: Layout = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "fade_in", "link_width", "stiffness",
+        self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in", "link_width", "stiffness",
                     "damping", "friction"))
+        if self.k_psi is None:
+            object.__setattr__(self, "k_psi", K_PSI[self.texture])
         if self.amplitude is None:
-            object.__setattr__(self, "amplitude", AMPLITUDE[self.texture])
+            object.__setattr__(self, "amplitude", growing_amplitudes(TAIL_AMPLITUDE[self.texture], self.n_links - 1))
         if self.control not in CONTROLS:
             raise SimuunError(f"control must be cpg or explicit, got {self.control!r}")
         if not self.frequency > 0:
@@ -205,9 +226,10 @@ class Centering(Body):
         s.set("sensors.sensor[*].range", self.range)
         s.set("sensors.noise", self.noise)
         s.set("sensors.seed", self.seed)
-        for name in ("k", "k_psi", "tau_psi", "psi_max", "fade_in"):
+        for name in ("k", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in"):
             s.set(f"centering.{name}", getattr(self, name))
-        window = self.window if self.window is not None else (1.0 / self.frequency if self.control == "explicit" else 0.0)
+        window = self.window if self.window is not None else (1.0 / self.frequency if self.control == "explicit"
+                                                              else CPG_CYCLE)
         s.set("centering.window", window)
         for q in ("x", "y", "theta"):
             s.connect(f"body.link[*].{q}", f"sensors.link[*].{q}")

@@ -44,7 +44,7 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import LINK_WIDTH, REPORT_GAINS, Centering, layout_of
+from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, Centering, layout_of
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
@@ -54,7 +54,7 @@ from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
-CENTERING_PRESETS = {"report": REPORT_GAINS}                 # simuun centering --preset
+CENTERING_PRESETS = {"report": REPORT_SETUP}                 # simuun centering --preset, per control
 
 
 def _cache_dir() -> Path:
@@ -253,14 +253,19 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--control", choices=("cpg", "explicit"), default="cpg",
                    help="CPG steered by tonic inputs (default, the report's), or explicit gait steered by psi")
     g.add_argument("--preset", choices=tuple(CENTERING_PRESETS),
-                   help="report: the report's gains (k = 0.029; explicit gait k_psi = 0.01 rad m, tau_psi = 5 s), "
-                        "which follow gentle bends but not corners; options given as well override it")
+                   help="report: the report's set-up (k = 0.029 on the latest readings; explicit gait: k_psi = "
+                        "0.01 rad m, tau_psi = 5 s, a uniform A = 30 deg), which follows gentle bends (--walls bends) "
+                        "but not corners; options given as well override it")
     g.add_argument("--k", type=_number, default=None, metavar="K",
                    help=f"eq. 4 gain k in m (default {Centering.k:g}; the report's 0.029 is --preset report)")
     g.add_argument("--k-psi", type=_number, default=None, metavar="K",
-                   help=f"explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default {Centering.k_psi:g})")
+                   help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default "
+                        + " for the smooth body, ".join(f"{K_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--tau-psi", type=_number, default=None, metavar="S",
                    help=f"explicit gait: derivative time tau_psi in s (default {Centering.tau_psi:g})")
+    g.add_argument("--window", type=_number, default=None, metavar="S",
+                   help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
+                        "under the explicit gait; 0: the latest reading)")
     g.add_argument("--angles", type=_number, nargs="+", default=None, metavar="DEG",
                    help="aiming angle of each sensor pair on the head, degrees (default 45 90)")
     g.add_argument("--range", type=_number, default=None, metavar="M", help="sensor range in m (default 1)")
@@ -281,7 +286,8 @@ def parser() -> argparse.ArgumentParser:
                              "swims tail first under the CPG, so the sensors go on its tail)")
     _add_body_options(b)
     b.add_argument("--amplitude", type=_number, default=None, metavar="DEG",
-                   help="explicit gait: joint amplitude A in degrees (default 30 for the smooth body, 50 for the rough)")
+                   help="explicit gait: every joint's amplitude A in degrees (default: growing along the body, "
+                        "from 10 to 35 deg on the smooth body, 17 to 60 on the rough, so the head yaws little)")
     b.add_argument("--frequency", type=_number, default=None, metavar="HZ",
                    help="explicit gait: wave frequency f (default 1)")
     _add_run_options(w, SWIM_SETTINGS)
@@ -709,9 +715,10 @@ def cmd_run(args) -> int:
 def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system (its set-up measured, see :meth:`Centering.calibrated`) and master
     settings ``simuun centering`` runs with these options."""
-    options = {**CENTERING_PRESETS.get(args.preset, {}), **_body(args)}
+    options = {**(CENTERING_PRESETS[args.preset][args.control] if args.preset else {}), **_body(args)}
     options.update({k: v for k, v in {
-        "walls": args.walls, "control": args.control, "solid": args.solid, "k": args.k, "k_psi": args.k_psi,
+        "walls": args.walls, "control": args.control, "solid": args.solid, "k": args.k, "window": args.window,
+        "k_psi": args.k_psi,
         "tau_psi": args.tau_psi, "range": args.range, "noise": args.noise, "seed": args.seed,
         "start_offset": args.start_offset, "stiffness": args.wall_stiffness, "damping": args.wall_damping,
         "friction": args.wall_friction, "link_width": args.link_width, "frequency": args.frequency,

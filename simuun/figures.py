@@ -17,6 +17,7 @@ from orchestrator.errors import SimuunError
 from orchestrator.files import write_atomically
 
 from .metrics import link_positions
+from .passages import half_width, stations
 from .roles import Roles
 
 
@@ -108,18 +109,35 @@ def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 
 
 def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | Path,
                  snapshots: int = 8) -> Path:
-    """The walls and the head's path through them, with a few body outlines (Fig. 15)."""
+    """Fig. 15: the walls and the head's path through them (up to the exit), over faint
+    body outlines; and, for a layout with a midline, the head's offset from it against the
+    distance along it, on a scale where a few centimetres show, with the walls at +/- half
+    the width (where the head cuts a corner it is nearest the corner's point, and its
+    distance along stands still while its offset changes)."""
+    from matplotlib.gridspec import GridSpec
+
     points = np.vstack(layout.walls)
     width, height = np.ptp(points, axis=0) + 1e-9
-    fig, (ax,) = _figure(size=(9, float(np.clip(9 * height / width, 2.5, 8)) + 0.8))
+    map_height = float(np.clip(7 * height / width, 2.5, 7))
+    with_offset = layout.midline is not None
+    fig, _ = _figure(size=(9, map_height + (3.0 if with_offset else 0.8)))
+    fig.clear()
+    grid = GridSpec(2 if with_offset else 1, 1, figure=fig, height_ratios=[map_height, 2.2] if with_offset else [1])
+    ax = fig.add_subplot(grid[0])
     for k, wall in enumerate(layout.walls):
         ax.plot(wall[:, 0], wall[:, 1], "-", color="0.1", lw=2, label="walls" if k == 0 else None)
-    if layout.midline is not None:
+    if layout.exit is not None:
+        ax.plot(layout.exit[:, 0], layout.exit[:, 1], "-", color="tab:green", lw=3, alpha=0.6, label="exit")
+    if with_offset:
         ax.plot(layout.midline[:, 0], layout.midline[:, 1], "--", color="0.6", lw=0.8, label="midline")
     x, y = link_positions(result, roles)
-    ax.plot(x[:, 0], y[:, 0], "-", color="crimson", lw=1, label="head")
+    exited = f"{roles.sensors}.exited"
+    if roles.sensors is not None and exited in result.dtype.names and np.any(result[exited] > 0.5):
+        end = int(np.argmax(result[exited] > 0.5)) + 1      # up to the exit, as the metrics are
+        result, x, y = result[:end], x[:end], y[:end]
     for k in np.linspace(0, len(result) - 1, snapshots).astype(int):
-        ax.plot(x[k], y[k], "-o", color="0.3", ms=2, lw=1, alpha=0.8)
+        ax.plot(x[k], y[k], "-", color="0.45", lw=2.5, alpha=0.45, solid_capstyle="round")
+    ax.plot(x[:, 0], y[:, 0], "-", color="crimson", lw=1.2, label="head", zorder=5)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -127,6 +145,19 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
                  f"{(result['time'][-1] - result['time'][0]) / max(snapshots - 1, 1):.3g} s")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
+    if with_offset:
+        along, offset = stations(np.column_stack((x[:, 0], y[:, 0])), layout.midline)
+        half = half_width(layout)
+        below = fig.add_subplot(grid[1])
+        below.plot(along, offset, "-", color="crimson", lw=0.8, label="head")
+        for side in (half, -half):
+            below.axhline(side, color="0.1", lw=2)
+        below.axhline(0.0, color="0.6", ls="--", lw=0.8)
+        below.set_ylim(-1.15 * half, 1.15 * half)
+        below.set_xlabel("distance along the midline (m)")
+        below.set_ylabel("offset (m), > 0: left")
+        below.set_title("Head's offset from the midline; black: the walls of the passage")
+        below.grid(alpha=0.3)
     return _save(fig, path)
 
 

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from fmus.sensors.rays import point_segment_distances
 from fmus.sensors.walls import Layout
 
 Piece = tuple[str, float, float]   # ("straight", length, 0) or ("turn", radius, degrees)
@@ -101,3 +102,29 @@ def with_dead_end(layout: Layout, wall: int, segment: int, at: float, width: flo
     walls[wall] = np.vstack((polyline[:segment + 1], notch, polyline[segment + 1:]))
     return Layout(walls=walls, midline=layout.midline, exit=layout.exit, start=layout.start,
                   name=layout.name if name is None else name)
+
+
+def stations(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each point (T, 2): its distance along the polyline ``line`` (n, 2) to the nearest
+    point of it, and its signed distance from it (> 0 to its left), both in metres."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    a, b = line[:-1], line[1:]
+    d = b - a
+    length = np.hypot(d[:, 0], d[:, 1])
+    start = np.concatenate(([0.0], np.cumsum(length)[:-1]))
+    w = points[:, None, :] - a[None, :, :]                                   # (T, n-1, 2)
+    u = np.clip(np.einsum("tsk,sk->ts", w, d) / length**2, 0.0, 1.0)
+    gap = w - u[..., None] * d
+    distance = np.hypot(gap[..., 0], gap[..., 1])
+    k = np.argmin(distance, axis=1)
+    rows = np.arange(len(points))
+    side = np.sign(d[k, 0] * w[rows, k, 1] - d[k, 1] * w[rows, k, 0])
+    return start[k] + u[rows, k] * length[k], np.where(side < 0, -1.0, 1.0) * distance[rows, k]
+
+
+def half_width(layout: Layout) -> float:
+    """Half the width of a passage of constant width: the median distance from the points
+    of its midline (every 1 cm) to the nearest wall, in metres."""
+    line = layout.midline
+    samples = np.vstack([np.linspace(p, q, max(2, int(np.hypot(*(q - p)) / 0.01))) for p, q in zip(line[:-1], line[1:])])
+    return float(np.median(point_segment_distances(samples, layout.segments).min(axis=1)))

@@ -6,8 +6,9 @@ Parameters: ``k`` (eq. 4 gain, the report's 0.029), ``q[j]`` (eq. 5 weights, 1),
 ``psi_max`` (the explicit gait's law psi = -k_psi (S + tau_psi dS/dt), eq. 3's offset),
 ``window`` (S averaged over this many seconds, 0: none; dS/dt is taken between means this
 far apart), ``fade_in`` (psi is 0 until dS/dt is known, then fades in over this many
-seconds), ``d_min``. Outputs: ``S`` (1/m), ``tonic_left``, ``tonic_right`` (to a CPG's
-inputs of the same names) and ``offset`` (psi in rad, to a gait's ``offset_in``).
+seconds), ``psi_rate`` (psi follows its law at most this fast, rad/s), ``d_min``.
+Outputs: ``S`` (1/m), ``tonic_left``, ``tonic_right`` (to a CPG's inputs of the same
+names) and ``offset`` (psi in rad, to a gait's ``offset_in``).
 
 The outputs are the controller's state: S is sampled from the inputs at the start of
 each communication step and held (or lagged) over it, so they do not feed the inputs
@@ -51,6 +52,9 @@ class CenteringSlave(ArraySlave):
           "wave, 1/f); 0: the latest sample, held over each step", unit="s")
         d("fade_in", "parameter", 5.0, "psi fades in linearly over this many seconds once dS/dt is known "
           "(after two windows), so that the gait's offset does not start with a jump", tunable=True, unit="s")
+        d("psi_rate", "parameter", 0.2, "psi follows its law at most this fast (rad/s): eq. 3's offset bends "
+          "every joint at once, so a quick change of psi whips the tail sideways (into a wall)", tunable=True,
+          unit="rad/s")
         d("d_min", "parameter", D_MIN, "floor of each weighted distance sum (m)", unit="m")
         for j in pairs:
             d(f"sensor[{j}].left", "input", 1.0, f"left distance of pair {j} (m)", unit="m")
@@ -65,10 +69,10 @@ class CenteringSlave(ArraySlave):
         self._vr_out = self.vrs(["S", "tonic_left", "tonic_right", "offset"])
 
     def _check(self) -> None:
-        for name in ("k", "drive", "limit", "k_psi", "tau_psi", "psi_max", "window", "fade_in", "d_min"):
+        for name in ("k", "drive", "limit", "k_psi", "tau_psi", "psi_max", "window", "fade_in", "psi_rate", "d_min"):
             if not math.isfinite(float(self.value(name))):
                 raise ValueError(f"{name} must be a finite number, got {self.value(name)}")
-        for name in ("limit", "tau_psi", "psi_max", "window", "fade_in"):
+        for name in ("limit", "tau_psi", "psi_max", "window", "fade_in", "psi_rate"):
             if self.value(name) < 0:
                 raise ValueError(f"{name} must be non-negative, got {self.value(name)}")
         if not self.value("d_min") > 0:
@@ -79,7 +83,7 @@ class CenteringSlave(ArraySlave):
 
     def start(self) -> None:
         self._check()
-        self.s, self.s_rate = 0.0, 0.0
+        self.s, self.s_rate, self.psi = 0.0, 0.0, 0.0
         self.active, self.fade = 0.0, 0.0   # time since dS/dt is known (s), psi's fade-in factor
         self.average = MovingAverage(float(self.value("window")))
         self.rate = WindowRate(float(self.value("window")))
@@ -101,20 +105,22 @@ class CenteringSlave(ArraySlave):
             fade_in = float(self.value("fade_in"))
             self.fade = min(1.0, self.active / fade_in) if fade_in > 0 else 1.0
             self.active += h
+        v = self.value
+        law = self.fade * offset_law(self.s, self.s_rate, float(v("k_psi")), float(v("tau_psi")), float(v("psi_max")))
+        reach = float(v("psi_rate")) * h
+        self.psi += float(np.clip(law - self.psi, -reach, reach))
 
     def compute_outputs(self) -> None:
         v = self.value
         left, right = tonic_inputs(self.s, float(v("k")), float(v("limit")), float(v("drive")))
-        psi = self.fade * offset_law(self.s, self.s_rate, float(v("k_psi")), float(v("tau_psi")),
-                                     float(v("psi_max")))
-        self.publish(self._vr_out, np.array([self.s, left, right, psi]))
+        self.publish(self._vr_out, np.array([self.s, left, right, self.psi]))
 
     def save_state(self) -> Any:
-        return {"s": self.s, "s_rate": self.s_rate, "samples": list(self.average.samples),
+        return {"s": self.s, "s_rate": self.s_rate, "psi": self.psi, "samples": list(self.average.samples),
                 "rate_samples": list(self.rate.samples), "active": self.active, "fade": self.fade}
 
     def restore_state(self, state: Any) -> None:
-        self.s, self.s_rate = state["s"], state["s_rate"]
+        self.s, self.s_rate, self.psi = state["s"], state["s_rate"], state["psi"]
         self.average.samples = list(state["samples"])
         self.rate.samples = list(state["rate_samples"])
         self.active, self.fade = state["active"], state["fade"]

@@ -50,10 +50,10 @@ _EPS = 1e-12
 
 
 def segment_gaps(a: NDArray, b: NDArray) -> NDArray:
-    """Least distance between every segment of ``a`` (N, 4) and of ``b`` (M, 4): (N, M)
+    """Least distance between segments ``a`` (K, 4) and ``b`` (K, 4), row by row: (K,)
     (the closest points of two segments, Ericson, Real-Time Collision Detection, 5.1.9)."""
-    p1, d1 = a[:, None, 0:2], a[:, None, 2:4] - a[:, None, 0:2]          # (N, 1, 2)
-    p2, d2 = b[None, :, 0:2], b[None, :, 2:4] - b[None, :, 0:2]          # (1, M, 2)
+    p1, d1 = a[:, 0:2], a[:, 2:4] - a[:, 0:2]
+    p2, d2 = b[:, 0:2], b[:, 2:4] - b[:, 0:2]
     r = p1 - p2
     aa = np.sum(d1 * d1, axis=-1)
     ee = np.sum(d2 * d2, axis=-1)
@@ -66,8 +66,8 @@ def segment_gaps(a: NDArray, b: NDArray) -> NDArray:
         u = (bb * s + f) / ee
         s = np.where(u < 0, np.clip(-c / aa, 0.0, 1.0), np.where(u > 1, np.clip((bb - c) / aa, 0.0, 1.0), s))
     u = np.clip(u, 0.0, 1.0)
-    gap = p1 + s[..., None] * d1 - (p2 + u[..., None] * d2)
-    return np.hypot(gap[..., 0], gap[..., 1])
+    gap = p1 + s[:, None] * d1 - (p2 + u[:, None] * d2)
+    return np.hypot(gap[:, 0], gap[:, 1])
 
 
 def continued_ends(walls: list[NDArray]) -> NDArray:
@@ -135,20 +135,36 @@ class WallContact:
         self.tangents = d / self.lengths_of_segments[:, None]
         self.normals = np.column_stack((-self.tangents[:, 1], self.tangents[:, 0]))   # to each segment's left
         self.sides: NDArray | None = None       # (N, M): +1 left of a segment's line, -1 right
+        self._last = None                       # the last pose and its geometry
 
     def _geometry(self, x: NDArray, y: NDArray, theta: NDArray):
+        """Each element's axis ends (N, 4); for every element and segment the least distance
+        between the axis and the segment (N, M; inf where the centre is out of reach of
+        the segment, farther than half the element's length and its radius), the centre's
+        signed distance from the segment's line (> 0 on its left) and whether the centre
+        lies abreast of the segment. Kept for the last pose: the FMU asks for the forces
+        and then steps from the same pose."""
+        key = np.concatenate((x, y, theta)).tobytes()
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
         half = 0.5 * self.lengths
         axis = np.column_stack((np.cos(theta), np.sin(theta)))
         centres = np.column_stack((x, y))
         ends = np.hstack((centres - half[:, None] * axis, centres + half[:, None] * axis))   # tail end, head end
-        distance = segment_gaps(ends, self.segments)
-        # the centre's signed distance from each segment's line, > 0 on its left
-        offset = (centres[:, None, :] - self.segments[None, :, 0:2])
-        line = np.einsum("nmk,mk->nm", offset, self.normals)
-        # and whether it lies abreast of the segment (its projection on the segment)
-        along = np.einsum("nmk,mk->nm", offset, self.tangents)
-        abreast = (along >= 0) & (along <= self.lengths_of_segments[None, :])
-        return centres, ends, distance, line, abreast
+        ox = x[:, None] - self.segments[None, :, 0]
+        oy = y[:, None] - self.segments[None, :, 1]
+        along = ox * self.tangents[None, :, 0] + oy * self.tangents[None, :, 1]
+        line = ox * self.normals[None, :, 0] + oy * self.normals[None, :, 1]
+        beyond = along - np.clip(along, 0.0, self.lengths_of_segments[None, :])
+        near = np.hypot(beyond, line) <= (half + self.radii)[:, None]
+        distance = np.full(line.shape, np.inf)
+        i, j = np.nonzero(near)
+        if len(i):
+            distance[i, j] = segment_gaps(ends[i], self.segments[j])
+        abreast = beyond == 0.0
+        geometry = centres, ends, distance, line, abreast
+        self._last = (key, geometry)
+        return geometry
 
     def remember(self, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> None:
         """Note, for each element and segment it does not overlap, the side of the

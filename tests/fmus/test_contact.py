@@ -29,8 +29,8 @@ def _push(depth: float, rate: float, m: float) -> float:
 def test_segment_gaps_by_hand():
     a = np.array([[0.0, 1.0, 2.0, 1.0], [0.0, -1.0, 2.0, 1.0]])
     b = np.array([[1.0, 0.0, 1.0, 0.5], [3.0, 0.0, 4.0, 0.0]])
-    gaps = segment_gaps(a, b)
-    np.testing.assert_allclose(gaps, [[0.5, math.sqrt(2)], [0.0, math.sqrt(2)]], atol=1e-12)
+    np.testing.assert_allclose(segment_gaps(a, b), [0.5, math.sqrt(2)], atol=1e-12)
+    np.testing.assert_allclose(segment_gaps(a, b[::-1]), [math.sqrt(2), 0.0], atol=1e-12)   # crossing
 
 
 def test_a_link_lying_on_a_wall_is_pushed_straight_out_at_both_ends():

@@ -2,10 +2,13 @@
 control, sensors and controller between walls, as ``simuun`` builds and runs it.
 
 Runs use a straight corridor 0.6 m wide (bundled), an S-bend 0.6 m wide with bends of 45
-and -90 degrees of radius 12 m (the bundled maze up to the end of its second bend, built
-here), and once the bundled maze itself, as ``simuun centering`` runs it by default. The CPG swimmer runs
-under the report's gain k = 0.029 (q = 1, sensors at +/-45 and +/-90 degrees on the head,
-range 1 m). The controller on its own is tested in ``tests/fmus/test_centering_control.py``.
+and -90 degrees of radius 12 m (the bundled ``bends`` up to the end of its second bend, built
+here), and once ``bends`` itself, as ``simuun centering --walls bends --preset report`` runs it.
+The swimmers run under the report's set-up (:data:`~simuun.centering.REPORT_SETUP`: the CPG
+under k = 0.029 on the latest readings, q = 1, sensors at +/-45 and +/-90 degrees on the
+head, range 1 m; the explicit gait under k_psi = 0.01, tau_psi = 5 s at a uniform 30 deg).
+The walls are solid, as by default. The corner layouts are run in ``test_corners.py``; the
+controller on its own is tested in ``tests/fmus/test_centering_control.py``.
 """
 
 from __future__ import annotations
@@ -17,19 +20,19 @@ import numpy as np
 import pytest
 
 from orchestrator import simulate
-from simuun.centering import Centering
+from simuun.centering import REPORT_SETUP, Centering
 from simuun.cli import main
 from simuun.metrics import centering_metrics
 from simuun.passages import passage
 
-# the bundled maze up to the end of its second bend (a quarter shorter, the same bends)
-S_BEND = passage("S-bend: the maze's bends of 45 and -90 degrees of radius 12 m, 0.6 m wide",
+# the bundled bends up to the end of its second bend (a quarter shorter, the same bends)
+S_BEND = passage("S-bend: the bends' bends of 45 and -90 degrees of radius 12 m, 0.6 m wide",
                  [("straight", 2.5, 0.0), ("turn", 12.0, 45.0), ("straight", 4.0, 0.0),
                   ("turn", 12.0, -90.0), ("straight", 4.0, 0.0)], 0.6).to_json()
 
 
 def _run(fmu_dir, **setup):
-    centering = Centering(**setup).calibrated(fmu_dir)
+    centering = Centering(**{**REPORT_SETUP[setup.get("control", "cpg")], **setup}).calibrated(fmu_dir)
     system = centering.system(fmu_dir)
     result = simulate(system, centering.settings())
     return result, centering_metrics(result, system)
@@ -87,22 +90,23 @@ def test_swimmer_passes_both_bends_without_touching(fmu_dir, control, noise):
 
 # -- the CLI and the SSP file -------------------------------------------------------------
 
-def test_the_reports_set_up_leaves_the_bundled_maze(tmp_path, fmu_dir, capsys):
-    """`simuun centering` as it comes: the CPG swimmer under k = 0.029 through the maze's
-    three bends (exit at about 173 s), with Figs. 15-17 written beside the CSV."""
-    assert main(["centering", "--stop-time", "185", "--output-interval", "0.1", "--json",
-                 "--out", str(tmp_path / "maze.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+def test_the_reports_set_up_leaves_the_bundled_bends(tmp_path, fmu_dir, capsys):
+    """`simuun centering --walls bends --preset report`: the CPG swimmer under k = 0.029
+    through the three bends (exit at about 173 s), with Figs. 15-17 written beside the CSV."""
+    assert main(["centering", "--walls", "bends", "--preset", "report", "--stop-time", "185",
+                 "--output-interval", "0.1", "--json", "--out", str(tmp_path / "bends.csv"),
+                 "--fmu-dir", str(fmu_dir)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["reached_exit"] is True and summary["touched"] is False, summary
     assert summary["min_clearance"] > 0.01 and summary["exit_time"] < 185.0
     for kind in ("path", "sensors", "control"):
-        assert (tmp_path / f"maze_{kind}.png").stat().st_size > 10_000
+        assert (tmp_path / f"bends_{kind}.png").stat().st_size > 10_000
 
 
 def test_centering_ssp_runs_with_simuun_run_and_gives_figures_and_summary(tmp_path, fmu_dir, capsys):
     ssp = tmp_path / "centering.ssp"
-    assert main(["centering", "--walls", "corridor", "--start-offset", "0.1", "--stop-time", "4",
-                 "--ssp", str(ssp), "--no-run", "--fmu-dir", str(fmu_dir)]) == 0
+    assert main(["centering", "--walls", "corridor", "--preset", "report", "--start-offset", "0.1",
+                 "--stop-time", "4", "--ssp", str(ssp), "--no-run", "--fmu-dir", str(fmu_dir)]) == 0
     capsys.readouterr()
     assert main(["run", str(ssp), "--out", str(tmp_path / "c.csv"), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
@@ -113,8 +117,9 @@ def test_centering_ssp_runs_with_simuun_run_and_gives_figures_and_summary(tmp_pa
         assert (tmp_path / f"c_{kind}.png").stat().st_size > 10_000
     # the same set-up run directly gives the same result, also from rows 0.5 s apart (the
     # least clearance is the FMU's running minimum over every step)
-    assert main(["centering", "--walls", "corridor", "--start-offset", "0.1", "--stop-time", "4", "--json",
-                 "--output-interval", "0.5", "--out", str(tmp_path / "d.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+    assert main(["centering", "--walls", "corridor", "--preset", "report", "--start-offset", "0.1",
+                 "--stop-time", "4", "--json", "--output-interval", "0.5", "--out", str(tmp_path / "d.csv"),
+                 "--fmu-dir", str(fmu_dir)]) == 0
     direct = json.loads(capsys.readouterr().out)
     assert len((tmp_path / "d.csv").read_text().splitlines()) == 1 + 9      # header, t = 0, 0.5, ..., 4
     assert direct["min_clearance"] == pytest.approx(summary["min_clearance"], rel=1e-12)

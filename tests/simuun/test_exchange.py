@@ -31,12 +31,14 @@ from simuun.cli import main
 from conftest import host_env
 from fmi_sim import executable as fmi_sim_executable
 
-KINDS = ("BodyChain4Prescribed", "BodyChain4Torque", "DragModel4", "Gait4", "Cpg4", "Sensors4L1x2", "Centering2")
+KINDS = ("BodyChain4Prescribed", "BodyChain4Torque", "DragModel4", "Environment4", "Gait4", "Cpg4", "Sensors4L1x2",
+         "Centering2")
 # start values that make each FMU do something alone (the defaults leave the body at rest)
 STARTS = {
     "BodyChain4Prescribed": {"joint[1].angle_ref": 0.3, "joint[2].rate_ref": 0.5, "link[1].fx": 0.05},
     "BodyChain4Torque": {"joint[1].angle0": 0.2, "joint[2].torque": 0.01, "link[4].fy": -0.02},
     "DragModel4": {"link[2].theta": 0.3, "link[2].vx": 0.2, "link[2].vy": -0.1, "link[3].omega": 1.0},
+    "Environment4": {"link[2].theta": 0.3, "link[2].vx": 0.2, "link[2].vy": -0.1, "link[3].omega": 1.0},
     "Gait4": {"frequency": 1.5, "offset_in": 0.1},
     "Cpg4": {"tonic_left": 1.3, "joint[2].angle": 0.2},
     "Sensors4L1x2": {"link[1].y": 0.1, "link[1].theta": 0.2},
@@ -108,17 +110,18 @@ def test_the_centering_ssp_runs_in_fmpy(tmp_path, fmu_dir):
     survive only at small steps (at 0.01 s the body diverges at t = 0.23 s): 4 s at 0.0025 s,
     against our run of the same file."""
     ssp = tmp_path / "centering.ssp"
-    assert "system written to" in _cli("centering", "--ssp", str(ssp), "--no-run", "--fmu-dir", str(fmu_dir))
+    assert "system written to" in _cli("centering", "--walls", "bends", "--preset", "report", "--ssp", str(ssp),
+                                       "--no-run", "--fmu-dir", str(fmu_dir))
     theirs = simulate_ssp(str(ssp), stop_time=4.0, step_size=0.0025)
     assert theirs["time"][-1] + 0.0025 >= 4.0 - 1e-9
     system, settings = read_system(ssp, tmp_path / "ours")
     ours = simulate(system, MasterSettings.from_dict(settings, stop_time=4.0))
     t = theirs["time"] + 0.0025          # fmpy labels each row with the start of the step it ends
-    for q in ("x", "y"):                 # the head swims 1 m along the maze's first straight
+    for q in ("x", "y"):                 # the head swims 1 m along the first straight of bends
         np.testing.assert_allclose(np.interp(ours["time"][10:], t, theirs[f"body.link[1].{q}"]),
                                    ours[f"body.link[1].{q}"][10:], atol=0.05, err_msg=q)
     assert ours["body.link[1].x"][-1] - ours["body.link[1].x"][0] > 0.9
-    # the sensors see the maze's walls, 0.6 m apart, and the controller steers the CPG
+    # the sensors see the walls of bends, 0.6 m apart, and the controller steers the CPG
     width = theirs["sensors.sensor[2].left"] + theirs["sensors.sensor[2].right"]
     assert np.all(np.abs(width[400:] - 0.6) < 0.1)
     assert np.ptp(theirs["centering.tonic_left"]) > 0.005 and theirs["sensors.touched"].max() == 0.0

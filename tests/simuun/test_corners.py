@@ -1,0 +1,94 @@
+"""Closed loops in mazes with right-angle corners, between solid walls (issue 11).
+
+Each bundled layout with corners (``corners``: a left and a right corner; ``uturn``; ``maze``:
+four corners and a dead end; all 1 m wide) is run once per control and body, module-scoped,
+with the defaults ``simuun centering`` runs with; the tests read that one run. The least
+clearance and the contact time of each run are recorded as the test's properties (and in
+the failure message). A swimmer driven straight at a wall is held by it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fmus.sensors.rays import segment_distances
+from orchestrator import simulate
+from simuun.centering import LINK_WIDTH, Centering
+from simuun.metrics import centering_metrics
+from simuun.passages import passage
+
+ROUGH = {"lambda_t": 10.0, "lambda_n": 1.0}
+# layout x control x body: the smooth body under both controls; the rough body under the
+# explicit gait, which turns it far more sharply than the CPG can (README)
+CASES = {f"{walls}-{control}-{body}": (walls, control, body)
+         for walls in ("corners", "uturn", "maze")
+         for control, body in (("cpg", "smooth"), ("explicit", "smooth"), ("explicit", "rough"))}
+
+
+def _axis_paths(result: np.ndarray, n_links: int, length: float) -> np.ndarray:
+    """Where every link's centre and both ends of its axis went from row to row: segments (K, 4)."""
+    paths = []
+    for i in range(1, n_links + 1):
+        x, y, theta = (result[f"body.link[{i}].{q}"] for q in ("x", "y", "theta"))
+        for along in (-0.5 * length, 0.0, 0.5 * length):
+            px, py = x + along * np.cos(theta), y + along * np.sin(theta)
+            paths.append(np.column_stack((px[:-1], py[:-1], px[1:], py[1:])))
+    return np.vstack(paths)
+
+
+def _crossings(result: np.ndarray, centering: Centering) -> int:
+    """How many of the links' centre and end paths cross a wall segment."""
+    paths = _axis_paths(result, centering.n_links, centering.link_length)
+    return int(np.count_nonzero(segment_distances(paths, centering.layout.segments) == 0.0))
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def run(request, fmu_dir):
+    walls, control, body = CASES[request.param]
+    centering = Centering(walls=walls, control=control, **(ROUGH if body == "rough" else {})).calibrated(fmu_dir)
+    system = centering.system(fmu_dir)
+    result = simulate(system, centering.settings())
+    return request.param, centering, result, centering_metrics(result, system)
+
+
+def test_each_corner_layout_is_exited_and_no_link_crosses_a_wall(run, record_property):
+    name, centering, result, metrics = run
+    record_property("min_clearance", metrics.min_clearance)
+    record_property("contact_time", metrics.contact_time)
+    record_property("exit_time", metrics.exit_time)
+    assert metrics.reached_exit, (name, metrics)
+    assert _crossings(result, centering) == 0, (name, metrics)
+
+
+# -- driven at a wall ----------------------------------------------------------------------
+
+# a closed box 1 m wide from x = -1 to 0.5 m, the swimmer's head 0.65 m from its end wall, heading at it
+END = 0.5
+BOX = passage("box", [("straight", END, 0.0)], 1.0, lead_in=1.0, start_at=-0.5)
+BOX.walls.append(BOX.exit.copy())     # the far end is a wall
+
+
+@pytest.mark.parametrize("control, solid", [("cpg", True), ("explicit", True), ("cpg", False)],
+                         ids=["cpg-solid", "explicit-solid", "cpg-ghost"])
+def test_a_swimmer_driven_straight_at_a_wall_never_crosses_it(fmu_dir, control, solid):
+    """No steering (k = 0, k_psi = 0): the CPG swimmer reaches the end wall after about
+    3 s and presses on it for 3 s more, the explicit one (0.2 m/s) after 5 s; with ghost
+    walls the same CPG swimmer goes through (which shows the check can fail)."""
+    centering = Centering(walls=BOX.to_json(), control=control, solid=solid, k=0.0, k_psi=0.0,
+                          stop_time=6.0 if control == "cpg" else 9.0).calibrated(fmu_dir)
+    system = centering.system(fmu_dir)
+    result = simulate(system, centering.settings())
+    metrics = centering_metrics(result, system)
+    head = result["body.link[1].x"]
+    if not solid:
+        assert _crossings(result, centering) > 0 and head.max() > END
+        return
+    assert _crossings(result, centering) == 0, metrics
+    assert metrics.contact_time > 1.0, metrics                       # it did press on the wall
+    front = head + 0.5 * centering.link_length * np.cos(result["body.link[1].theta"])
+    assert front.max() < END - LINK_WIDTH / 2 + 0.01                 # the head at most 1 cm into it
+    assert result["drag.contacts"].max() >= 1 and result["drag.contact_force"].max() > 0
+    assert not math.isnan(float(result["drag.overlap"].max()))
