@@ -17,17 +17,16 @@ squeezed to |y| from 0.01 to 0.06 m, where several links overlap a wall at every
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import extract
 
-from sensors_cost import LINK_LENGTH, N_LINKS, N_POSES, body_poses, corridor_json, kernel_runner, per_call
+from sensors_cost import (LINK_LENGTH, N_LINKS, N_POSES, SensorsInstance, body_poses, corridor_json,
+                          kernel_runner, per_call)
 from simuun.build import FmuSpec, build_fmu
 from fmus.drag_model.contact import WallContact, continued_ends
 from fmus.drag_model.forces import point_drag
@@ -76,53 +75,6 @@ def drag_runner(poses: np.ndarray, rates: np.ndarray):
     return run
 
 
-class Instance:
-    """One FMU instance stepped through fmpy's ctypes calls with preallocated buffers."""
-
-    def __init__(self, path: Path, unzip: Path, name: str, strings: dict[str, str], inputs: list[str]):
-        md = read_model_description(str(path))
-        vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzip),
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
-        for key, value in strings.items():
-            self.fmu.setString([vr[key]], [value])
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        self.names = inputs
-        refs = [vr[n] for n in inputs]
-        outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
-        self.n_in, self.n_out = len(refs), len(outputs)
-        self.vr_in = (ctypes.c_uint32 * self.n_in)(*refs)
-        self.vr_out = (ctypes.c_uint32 * self.n_out)(*outputs)
-        self.inputs, self.outputs = np.zeros(self.n_in), np.zeros(self.n_out)
-        dbl = ctypes.POINTER(ctypes.c_double)
-        self.p_in, self.p_out = self.inputs.ctypes.data_as(dbl), self.outputs.ctypes.data_as(dbl)
-        f = self.fmu._functions
-        self.set_real, self.get_real, self.do_step = f["fmi2SetReal"], f["fmi2GetReal"], f["fmi2DoStep"]
-        self.t = 0.0
-
-    def runner(self, rows: np.ndarray):
-        c, h = self.fmu.component, 0.01
-
-        def run(count: int) -> None:
-            for k in range(count):
-                self.inputs[:] = rows[k % N_POSES]
-                status = self.set_real(c, self.vr_in, self.n_in, self.p_in)
-                status |= self.do_step(c, ctypes.c_double(self.t), ctypes.c_double(h), 1)
-                status |= self.get_real(c, self.vr_out, self.n_out, self.p_out)
-                if status > 1:
-                    raise RuntimeError(f"an FMI call failed (status {status}) at t={self.t:g}")
-                self.t += h
-
-        return run
-
-    def free(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="timed batches per figure; the best is kept")
@@ -163,7 +115,7 @@ def main() -> None:
         for label, kind, strings, names, data in cases:
             path = build_fmu(FmuSpec(kind, N_LINKS), folder)
             unzip = Path(extract(str(path), str(folder / f"unzip_{label.replace(' ', '_').replace(',', '')}")))
-            inst = Instance(path, unzip, kind, strings, names)
+            inst = SensorsInstance(path, unzip, None, kind, strings, names)
             try:
                 cost = per_call(inst.runner(data), args.repeat, args.batch)
             finally:

@@ -191,19 +191,24 @@ def kernel_level(pairs, sizes, poses, repeat: int, batch: float) -> dict[tuple[i
 
 # -- level 2: through the FMU ----------------------------------------------------------
 class SensorsInstance:
-    """One sensors FMU instance with preallocated buffers, as ``orchestrator.instance`` does."""
+    """One FMU instance with preallocated buffers, as ``orchestrator.instance`` does: by
+    default a sensors FMU given ``walls``, its inputs the links' x, y, theta; or any FMU
+    given the string parameters ``strings`` and stepped with the inputs ``inputs``."""
 
-    def __init__(self, path: Path, unzip: Path, walls: str, name: str):
+    def __init__(self, path: Path, unzip: Path, walls: str | None, name: str,
+                 strings: dict[str, str] | None = None, inputs: list[str] | None = None):
         md = read_model_description(str(path))
         vr = {v.name: v.valueReference for v in md.modelVariables}
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzip),
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
         self.fmu.instantiate()
-        self.fmu.setString([vr["walls"]], [walls])
+        for key, value in ({"walls": walls} if strings is None else strings).items():
+            self.fmu.setString([vr[key]], [value])
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
-        inputs = [vr[f"link[{i}].{q}"] for q in ("x", "y", "theta") for i in range(1, N_LINKS + 1)]
+        names = inputs or [f"link[{i}].{q}" for q in ("x", "y", "theta") for i in range(1, N_LINKS + 1)]
+        inputs = [vr[n] for n in names]
         outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
         self.n_in, self.n_out = len(inputs), len(outputs)
         self.vr_in = (ctypes.c_uint32 * self.n_in)(*inputs)
@@ -216,7 +221,9 @@ class SensorsInstance:
         self.t = 0.0
 
     def runner(self, poses: np.ndarray):
-        rows = poses.reshape(len(poses), -1)   # x[1..7], y[1..7], theta[1..7]: the input order
+        """Steps through ``poses``, one row of inputs each (x[1..7], y[1..7], theta[1..7] for
+        the sensors; any array whose rows flatten to the inputs' order)."""
+        rows = poses.reshape(len(poses), -1)
         h = 0.01
         c, set_real, get_real, do_step = self.fmu.component, self.set_real, self.get_real, self.do_step
 
