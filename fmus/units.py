@@ -14,6 +14,7 @@ UNITS: dict[str, dict[str, int]] = {
     "1": {},
     "m": {"m": 1},
     "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
     "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1},
     "rad/s2": {"rad": 1, "s": -2},
@@ -24,13 +25,13 @@ UNITS: dict[str, dict[str, int]] = {
     "kg": {"kg": 1},
     "kg/m": {"kg": 1, "m": -1},
     "N": {"kg": 1, "m": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
     "J": {"kg": 1, "m": 2, "s": -2},
     "kg.m2/s": {"kg": 1, "m": 2, "s": -1},
     "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
 }
 
 # the planar link quantities the body, the environment and the sensors exchange

@@ -53,15 +53,17 @@ _FOLDERS = {
     "body_chain": "body_chain",
     "drag_model": "drag_model",
     "environment": "drag_model",
+    "friction": "drag_model",
     "gait": "cpg",
     "cpg": "cpg",
     "sensors": "sensors",
     "centering": "cpg",
 }
 KINDS = tuple(_FOLDERS)
-# modules of other folders a kind also carries: the environment reads wall layouts as the
-# sensors do
-_BORROWED = {"environment": ("sensors/__init__.py", "sensors/walls.py", "sensors/layouts/*.json")}
+# other folders whose physics (not adapters) a kind's FMU also carries: the body can
+# evaluate the environment forces from its own motion (fmus/body_chain/environment.py);
+# the environment of drag and wall contact reads wall layouts as the sensors do
+_ALSO_CARRIES = {"body_chain": ("drag_model",), "environment": ("sensors",)}
 _ADAPTER = "_slave"           # module <kind>_slave holds the kind's adapter, class <Kind>Slave
 # kinds whose variables also depend on a sensor array (FmuSpec.sensors)
 _SENSOR_KINDS = ("sensors", "centering")
@@ -125,14 +127,17 @@ def _adapter(kind: str) -> tuple[str, str]:
 
 def _sources(kind: str) -> list[Path]:
     """What an FMU of this kind carries: the common modules, its folder's physics
-    modules and data, and its own adapter (not the other kinds' of that folder)."""
-    folder = PACKAGE_ROOT / _FOLDERS[kind]
-    physics = [path for path in sorted(folder.glob("*.py")) if not path.stem.endswith(_ADAPTER)]
-    # data the physics reads from its own package (the sensors' bundled wall layouts)
-    data = sorted(path for path in folder.glob("*/*") if path.suffix in _DATA)
-    adapter = folder / f"{_adapter(kind)[0]}.py"
-    borrowed = [path for pattern in _BORROWED.get(kind, ()) for path in sorted(PACKAGE_ROOT.glob(pattern))]
-    return [PACKAGE_ROOT / name for name in _COMMON] + physics + [adapter] + data + borrowed
+    modules and data (and those of :data:`_ALSO_CARRIES`), and its own adapter (not the
+    other kinds' of that folder)."""
+    physics: list[Path] = []
+    data: list[Path] = []
+    for name in (_FOLDERS[kind], *_ALSO_CARRIES.get(kind, ())):
+        folder = PACKAGE_ROOT / name
+        physics += [path for path in sorted(folder.glob("*.py")) if not path.stem.endswith(_ADAPTER)]
+        # data the physics reads from its own package (the sensors' bundled wall layouts)
+        data += sorted(path for path in folder.glob("*/*") if path.suffix in _DATA)
+    adapter = PACKAGE_ROOT / _FOLDERS[kind] / f"{_adapter(kind)[0]}.py"
+    return [PACKAGE_ROOT / name for name in _COMMON] + physics + [adapter] + data
 
 
 def source_hash(kind: str) -> str:

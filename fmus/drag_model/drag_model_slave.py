@@ -10,10 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..slave import ArraySlave
-from ..units import LINK_UNITS
 from .fluid import FluidDrag
-
-POSE_INPUTS = ("theta", "vx", "vy", "omega")
 
 
 class DragModelSlave(FluidDrag, ArraySlave):
@@ -21,20 +18,8 @@ class DragModelSlave(FluidDrag, ArraySlave):
     description = "Resistive fluid drag on each link (SIMUUN force model, report eq. 1)"
 
     def declare_variables(self) -> None:
-        n, d = self.n_links, self.declare
         self.declare_drag()
-        for i in range(1, n + 1):
-            for q in POSE_INPUTS:
-                d(f"link[{i}].{q}", "input", 0.0, f"link {q} (world frame)", unit=LINK_UNITS[q])
-        for i in range(1, n + 1):   # each link's drag follows from its own motion
-            pose = [f"link[{i}].{q}" for q in POSE_INPUTS]
-            d(f"link[{i}].fx", "output", 0.0, "drag force x at the link centre (N)", unit="N", depends_on=pose)
-            d(f"link[{i}].fy", "output", 0.0, "drag force y at the link centre (N)", unit="N", depends_on=pose)
-            d(f"link[{i}].torque", "output", 0.0, "drag torque about the link centre (N m)", unit="N.m",
-              depends_on=pose)
-        links = range(1, n + 1)
-        self._vr_pose = self.vrs([f"link[{i}].{q}" for i in links for q in POSE_INPUTS])
-        self._vr_out = self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")])
+        self._vr_pose, self._vr_out = self.declare_link_environment("drag")
 
     def start(self) -> None:
         self.check_drag()
