@@ -31,6 +31,7 @@ UNITS: dict[str, dict[str, int]] = {
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
     "J": {"kg": 1, "m": 2, "s": -2},
     "kg.m2/s": {"kg": 1, "m": 2, "s": -1},
+    "N/m": {"kg": 1, "s": -2},
 }
 
 # the planar link quantities the body, the environment and the sensors exchange
