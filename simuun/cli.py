@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import read_csv
 
+from fmus.cpg.gait import GAITS
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
 from orchestrator.errors import SimulationError, SimuunError
@@ -49,7 +50,7 @@ from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .swimmers import GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
@@ -126,6 +127,38 @@ def _add_run_options(p: argparse.ArgumentParser, defaults: MasterSettings | None
     r.add_argument("--no-progress", action="store_true", help="do not draw a progress bar")
 
 
+def _add_gait_options(g: argparse._ArgumentGroup) -> None:
+    """The explicit gait's options (eq. 3 and its variations, :mod:`fmus.cpg.gait`), shared by
+    the commands that drive a body with it; :func:`_gait_values` reads them."""
+    g.add_argument("--gait", choices=GAITS, default=None,
+                   help="explicit gait: the joint law phi_i = sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi]: "
+                        "travelling (eq. 3, k_i = i, sigma_i = 1; default), rotation in place (the rear half the "
+                        "front half turned 180 deg: k_i = min(i, N-i), sigma_i = sign(N-2i)) or parking sideways "
+                        "(the rear half the front half's mirror image: k_i = min(i, N-i), sigma_i = 1)")
+    g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
+                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
+                        "(N-1 values, head first; default 30)")
+    g.add_argument("--frequency", type=_number, metavar="HZ", help="explicit gait: wave frequency f (default 1)")
+    g.add_argument("--phase-lag", type=_number, metavar="DEG",
+                   help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
+    g.add_argument("--offset", type=_number, metavar="DEG",
+                   help="explicit gait: joint offset psi in degrees; travelling: non-zero turns (default 0); "
+                        f"rotation and parking: bends the half-bodies, its sign sets the direction (default "
+                        f"{math.degrees(GAIT_BEND):g})")
+
+
+def _gait_values(args) -> dict[str, object]:
+    """The explicit gait's fields (:class:`~simuun.swimmers.Swimmer`) that the options of
+    :func:`_add_gait_options` give, in radians; those not given are left out."""
+    values: dict[str, object] = {k: math.radians(v) for k in ("phase_lag", "offset")
+                                 if (v := getattr(args, k)) is not None}
+    if args.amplitude is not None:  # one for every joint, or one per joint
+        amplitudes = tuple(math.radians(a) for a in args.amplitude)
+        values["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
+    values.update({k: v for k in ("frequency", "gait") if (v := getattr(args, k)) is not None})
+    return values
+
+
 _MASTER_OPTIONS = ("stop_time", "step", "algorithm", "extrapolation", "predict", "iterations",
                    "coupling_tolerance", "acceleration", "on_divergence", "adaptive", "tolerance",
                    "min_step", "max_step", "output_interval")
@@ -189,14 +222,7 @@ def parser() -> argparse.ArgumentParser:
                    help="normal drag coefficient lambda_N (default 10: smooth body)")
     g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
                    help="integrate the drag along each link instead of at its centre")
-    g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
-                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
-                        "(N-1 values, head first; default 30)")
-    g.add_argument("--frequency", type=_number, metavar="HZ", help="explicit gait: wave frequency f (default 1)")
-    g.add_argument("--phase-lag", type=_number, metavar="DEG",
-                   help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
-    g.add_argument("--offset", type=_number, metavar="DEG",
-                   help="explicit gait: joint offset psi in degrees; non-zero turns (default 0)")
+    _add_gait_options(g)
     c = s.add_argument_group("neural control (report section 3.2.2)")
     c.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
                    help="body shape control: the explicit gait of eq. 3 driving the joint motion (default), "
@@ -517,8 +543,14 @@ def _lines(figures: dict[str, object]) -> list[str]:
     if "U" in figures:
         lines += [f"U     = {figures['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
                   f"V     = {figures['V']:.5f} m/s    (wave speed f w, w = {figures['wavelength']:.4g} m)",
-                  f"|U/V| = {figures['efficiency']:.5f}",
-                  f"heading rate = {figures['heading_rate']:+.3e} rad/s"]
+                  f"|U/V| = {figures['efficiency']:.5f}"]
+    if "lateral_velocity" in figures:
+        lines += [f"lateral velocity = {figures['lateral_velocity']:+.5f} m/s   (sideways; > 0: to the body's left)",
+                  f"axial velocity   = {figures['axial_velocity']:+.5f} m/s   (along the body; > 0: towards the head)"]
+    if "heading_rate" in figures:
+        lines.append(f"heading rate = {figures['heading_rate']:+.3e} rad/s")
+    if "drift_speed" in figures:
+        lines.append(f"drift speed  = {figures['drift_speed']:.3e} m/s   (of the middle of the body)")
     if "cpg_frequency" in figures:
         lines.append(f"CPG frequency = {figures['cpg_frequency']:.4f} Hz, joint amplitudes = "
                      + ", ".join(f"{a:.1f}" for a in figures["joint_amplitudes"]) + " deg")
@@ -575,8 +607,7 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
                                   lambda_t=args.lambda_t, lambda_n=args.lambda_n,
                                   distributed_drag=args.distributed_drag).items() if v is not None}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
-    gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
-                    "offset": args.offset}
+    gait_options = {k: getattr(args, k) for k in ("gait", "amplitude", "frequency", "phase_lag", "offset")}
     if args.control == "cpg":
         if args.preset is not None:
             raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
@@ -589,11 +620,7 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     if given:
         raise SimuunError(f"--{'cpg-config' if given[0] == 'config' else given[0].replace('_', '-')} "
                           "needs --control cpg")
-    angles = {k: math.radians(v) for k, v in gait_options.items() if v is not None and k in ("phase_lag", "offset")}
-    if args.amplitude is not None:  # one for every joint, or one per joint
-        amplitudes = tuple(math.radians(a) for a in args.amplitude)
-        angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
-    gait = {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
+    gait = _gait_values(args)
     if args.preset is not None:
         return Swimmer.eel(PRESETS[args.preset], **body, **gait)
     return Swimmer(**body, **gait)
@@ -715,16 +742,18 @@ class Sweepable:
     master settings the command runs (``workdir``: a scratch folder kept while the system
     runs); ``build_options`` are the options (argparse ``dest`` names) that choose the
     FMUs the system is built from, by which a sweep groups its cases to build each FMU set
-    once.
+    once; ``figure_options`` those that change which figures a case gives (the table's
+    columns), by which a sweep groups them too.
     """
 
     setup: Callable[[argparse.Namespace, Path], tuple[System, MasterSettings]]
     build_options: tuple[str, ...]
+    figure_options: tuple[str, ...] = ()
 
 
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
-    "swim": Sweepable(swim_setup, ("links", "control")),
+    "swim": Sweepable(swim_setup, ("links", "control"), ("gait",)),
     "centering": Sweepable(centering_setup, ("control", "angles")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }

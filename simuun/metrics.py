@@ -7,6 +7,9 @@
 - V = f w, with w the wavelength along the body: ``2 pi / |phase lag|`` joints of
   spacing the mean link length; efficiency ``|U / V|``.
 - heading rate: mean rate of change of the middle link's heading over the same window.
+- for the gaits that do not travel along the body (``fmus.cpg.gait``: rotation, parking),
+  the middle's mean velocity along its mean axis (axial) and across it (lateral, positive
+  to the body's left) and its drift speed, over the same window (:func:`drift_metrics`).
 
 Wave direction, frequency and phase lag come from the joint angles themselves, so the
 analysis serves any shape control (explicit gait or CPG) alike. Which component is the
@@ -26,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 from scipy.spatial import cKDTree
 
+from fmus.cpg.gait import GAITS
 from orchestrator.errors import SimuunError
 from orchestrator.system import System
 
@@ -138,6 +142,70 @@ def _phase_lag(t: NDArray, angles: NDArray, frequency: float) -> float:
     return float(np.angle(np.sum(c[1:] * np.conj(c[:-1]))))
 
 
+def _wave_window(t: NDArray, angles: NDArray, frequency: float | None, what: str) -> tuple[float, int]:
+    """The wave frequency (given, else estimated from the joint angles over the last half
+    of the run) and the number of whole wave periods in the last half of the run, over
+    which ``what`` is averaged.
+
+    Raises
+    ------
+    MetricsUnavailable
+        When the joint angles do not oscillate (no wave: no frequency), or when the last
+        half of the run holds no whole wave period; the message gives the duration the run
+        needs.
+    """
+    half = t >= t[0] + 0.5 * (t[-1] - t[0])
+    if frequency is None:
+        if np.ptp(angles[half], axis=0).max(initial=0.0) < STILL:
+            raise MetricsUnavailable("the body does not undulate: its joint angles stay constant over the "
+                                     f"last half of the run, so it has no wave, no frequency and no {what}")
+        f = dominant_frequency(t[half], angles[half])
+    else:
+        f = float(frequency)
+    if not f > 0:
+        raise MetricsUnavailable("the body does not undulate: no wave frequency")
+    periods = int(np.floor(0.5 * (t[-1] - t[0]) * f + 1e-9))
+    if periods < 1:
+        if frequency is None:  # the whole record tells the frequency better than its half
+            f = dominant_frequency(t, angles)
+        raise MetricsUnavailable(f"the run is too short for {what}, which averages whole wave periods over the "
+                                 f"last half of the run: it needs two wave periods, at the {f:.3g} Hz of the "
+                                 f"joints at least {2 / f:.3g} s (this one is {t[-1] - t[0]:.3g} s)")
+    return f, periods
+
+
+def _displacement(t: NDArray, centre: NDArray, t0: float, t1: float) -> NDArray:
+    """How far ``centre`` (T, 2) moved from ``t0`` to ``t1``."""
+    return np.array([np.interp(t1, t, centre[:, k]) - np.interp(t0, t, centre[:, k]) for k in (0, 1)])
+
+
+def _turned(t: NDArray, heading: NDArray, t0: float, t1: float) -> float:
+    """How far ``heading`` turned from ``t0`` to ``t1`` (rad, counter-clockwise positive)."""
+    return float(np.interp(t1, t, np.unwrap(heading)) - np.interp(t0, t, np.unwrap(heading)))
+
+
+def _mean_axis(t: NDArray, heading: NDArray, t0: float) -> NDArray:
+    """The time-weighted mean of the axis ``(cos, sin)`` of ``heading`` from ``t0`` on."""
+    window = t >= t0 - 1e-12
+    weights = _time_weights(t[window])
+    return np.array([np.cos(heading[window]) @ weights, np.sin(heading[window]) @ weights])
+
+
+def _window_motion(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike,
+                   frequency: float | None, what: str):
+    """The samples as arrays (time, heading, joint angles), the wave frequency, the number
+    of whole periods in the last half of the run and that window ``(t0, t1)``, the middle's
+    displacement over it and its mean axis (unnormalised), for :func:`undulation_metrics`
+    and :func:`drift_metrics`; ``what`` they judge goes into :func:`_wave_window`'s message."""
+    t, centre = np.asarray(t, dtype=float), np.asarray(centre, dtype=float)
+    heading, angles = np.asarray(heading, dtype=float), np.asarray(joint_angles, dtype=float)
+    f, periods = _wave_window(t, angles, frequency, what)
+    t1 = t[-1]
+    t0 = t1 - periods / f
+    return (t, heading, angles, f, periods, (t0, t1), _displacement(t, centre, t0, t1),
+            _mean_axis(t, heading, t0))
+
+
 def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike,
                        link_lengths: ArrayLike, frequency: float | None = None) -> SwimmingMetrics:
     """U, V, |U/V| and heading rate from the middle of the body and the joint angles.
@@ -155,31 +223,9 @@ def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, join
         last half of the run holds no whole wave period; the message gives the duration
         the run needs.
     """
-    t, centre = np.asarray(t, dtype=float), np.asarray(centre, dtype=float)
-    heading, angles = np.asarray(heading, dtype=float), np.asarray(joint_angles, dtype=float)
-    half = t >= t[0] + 0.5 * (t[-1] - t[0])
-    if frequency is None:
-        if np.ptp(angles[half], axis=0).max(initial=0.0) < STILL:
-            raise MetricsUnavailable("the body does not undulate: its joint angles stay constant over the "
-                                     "last half of the run, so it has no wave, no frequency and no U")
-        f = dominant_frequency(t[half], angles[half])
-    else:
-        f = float(frequency)
-    if not f > 0:
-        raise MetricsUnavailable("the body does not undulate: no wave frequency")
-    periods = int(np.floor(0.5 * (t[-1] - t[0]) * f + 1e-9))
-    if periods < 1:
-        if frequency is None:  # the whole record tells the frequency better than its half
-            f = dominant_frequency(t, angles)
-        raise MetricsUnavailable(f"the run is too short for U, which averages whole wave periods over the "
-                                 f"last half of the run: it needs two wave periods, at the {f:.3g} Hz of the "
-                                 f"joints at least {2 / f:.3g} s (this one is {t[-1] - t[0]:.3g} s)")
-    t1 = t[-1]
-    t0 = t1 - periods / f
-    d = np.array([np.interp(t1, t, centre[:, k]) - np.interp(t0, t, centre[:, k]) for k in (0, 1)])
+    t, heading, angles, f, periods, (t0, t1), d, axis = _window_motion(t, centre, heading, joint_angles,
+                                                                       frequency, "U")
     window = t >= t0 - 1e-12
-    weights = _time_weights(t[window])
-    axis = np.array([np.cos(heading[window]) @ weights, np.sin(heading[window]) @ weights])
     lag = _phase_lag(t[window], angles[window], f)
     towards_head = 1.0 if d @ axis >= 0 else -1.0
     wave_towards_head = 1.0 if lag >= 0 else -1.0
@@ -187,9 +233,46 @@ def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, join
     lengths = np.asarray(link_lengths, dtype=float)
     wavelength = float(lengths.mean() * 2 * np.pi / abs(lag)) if lag else float("inf")
     V = f * wavelength
-    turned = np.interp(t1, t, np.unwrap(heading)) - np.interp(t0, t, np.unwrap(heading))
-    return SwimmingMetrics(U, V, abs(U / V) if np.isfinite(V) and V else 0.0, float(turned * f / periods), f,
+    turned = _turned(t, heading, t0, t1)
+    return SwimmingMetrics(U, V, abs(U / V) if np.isfinite(V) and V else 0.0, turned * f / periods, f,
                            wavelength, lag, (float(t0), float(t1)))
+
+
+@dataclass(frozen=True)
+class DriftMetrics:
+    """How the middle of the body moved in the frame of its own mean axis, over the whole
+    wave periods in the last half of the run (the window of :class:`SwimmingMetrics`):
+    what the gaits that do not travel along the body (rotation, parking) produce."""
+
+    axial_velocity: float    # m/s, mean velocity along the mean axis e (towards the head)
+    lateral_velocity: float  # m/s, mean velocity along the mean normal n (to the body's left)
+    drift_speed: float       # m/s, |displacement| / duration, whatever its direction
+    heading_rate: float      # rad/s, counter-clockwise positive, as SwimmingMetrics'
+    frequency: float         # Hz, of the joint angles
+    window: tuple[float, float]
+
+
+def drift_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike,
+                  frequency: float | None = None) -> DriftMetrics:
+    """The middle of the body's mean velocity along and across its mean axis, its speed and
+    heading rate, from the same samples as :func:`undulation_metrics`.
+
+    The mean axis ``e`` is the time-weighted mean over the window of the middle link's axis
+    ``(cos theta, sin theta)`` (for even N: of the two middle links' mean heading),
+    normalised; ``n`` is ``e`` turned 90 degrees counter-clockwise (the SPEC's link normal).
+    ``lateral_velocity = (d . n) / duration`` and ``axial_velocity = (d . e) / duration`` for
+    the middle's displacement ``d`` over the window: parking's sideways speed and its
+    leftover along the body. They mean something while the heading stays nearly fixed, as
+    in parking; when it turns (rotation) ``drift_speed`` (``|d| / duration``) says how far
+    the centre wandered.
+    """
+    t, heading, _, f, periods, (t0, t1), d, axis = _window_motion(t, centre, heading, joint_angles,
+                                                                  frequency, "the drift")
+    duration = periods / f
+    e = axis / np.hypot(*axis) if np.hypot(*axis) > 0 else np.array([np.cos(heading[-1]), np.sin(heading[-1])])
+    axial, lateral = float(d @ e) / duration, float(d @ np.array([-e[1], e[0]])) / duration
+    return DriftMetrics(axial, lateral, float(np.hypot(*d)) / duration, _turned(t, heading, t0, t1) / duration,
+                        f, (float(t0), float(t1)))
 
 
 def _joint_angles(result: np.ndarray, roles: Roles) -> NDArray:
@@ -251,18 +334,46 @@ def path_offset(xm: ArrayLike, ym: ArrayLike, link: int, reference: int) -> floa
     return float(distance[beside].mean()) if beside.any() else float("nan")
 
 
-def swimming_metrics(result: np.ndarray, system: System, frequency: float | None = None) -> SwimmingMetrics:
-    """U, V, |U/V| and heading rate of the body of ``system`` in its ``result``."""
-    roles = roles_of(system)
-
+def _middle_samples(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Time, the middle of the body's centre (T, 2) and heading, and the joint angles."""
     def middle(q: str) -> NDArray:
         return np.mean([_column(result, f"{roles.body}.link[{i}].{q}") for i in middle_links(roles.links)], axis=0)
 
-    return undulation_metrics(_column(result, "time"), np.column_stack((middle("x"), middle("y"))),
-                              middle("theta"), _joint_angles(result, roles), roles.link_lengths(system), frequency)
+    return (_column(result, "time"), np.column_stack((middle("x"), middle("y"))), middle("theta"),
+            _joint_angles(result, roles))
 
 
-def cpg_metrics(result: np.ndarray, system: System, window: tuple[float, float]) -> dict[str, float | list[float]]:
+def swimming_metrics(result: np.ndarray, system: System, frequency: float | None = None,
+                     roles: Roles | None = None) -> SwimmingMetrics:
+    """U, V, |U/V| and heading rate of the body of ``system`` in its ``result``; ``roles``:
+    those of one of several bodies (:func:`simuun.school.member_roles`), else the system's."""
+    roles = roles or roles_of(system)
+    t, centre, heading, angles = _middle_samples(result, roles)
+    return undulation_metrics(t, centre, heading, angles, roles.link_lengths(system), frequency)
+
+
+def body_drift(result: np.ndarray, system: System, roles: Roles | None = None) -> DriftMetrics:
+    """:func:`drift_metrics` of the body of ``system`` (or of ``roles``) in its ``result``."""
+    return drift_metrics(*_middle_samples(result, roles or roles_of(system)))
+
+
+def gait_law(system: System, roles: Roles) -> str:
+    """The joint law (:data:`fmus.cpg.gait.GAITS`) the system's explicit gait runs, from its
+    ``law`` value; eq. 3's travelling wave when no gait component drives the body, or when
+    the gait component (someone else's FMU) has no ``law``."""
+    if roles.gait is None:
+        return GAITS[0]
+    try:
+        law = system.get(f"{roles.gait}.law")
+    except SimuunError:
+        return GAITS[0]
+    if law not in GAITS:
+        raise SimuunError(f"{roles.gait}.law is {law!r}, not one of {', '.join(GAITS)}")
+    return str(law)
+
+
+def cpg_metrics(result: np.ndarray, system: System, window: tuple[float, float],
+                roles: Roles | None = None) -> dict[str, float | list[float]]:
     """What the CPG of ``system`` produced over ``window`` (e.g. :attr:`SwimmingMetrics.window`):
     the frequency of its motoneuron rhythm (Hz, from left minus right activity of every
     segment) and each joint's amplitude (degrees, half the range of its angle)."""
@@ -295,10 +406,10 @@ class CenteringMetrics:
         return asdict(self)
 
 
-def centering_metrics(result: np.ndarray, system: System) -> CenteringMetrics:
+def centering_metrics(result: np.ndarray, system: System, roles: Roles | None = None) -> CenteringMetrics:
     """Exit, clearance and midline offset from the sensors component's ``exited``,
     ``clearance``, ``min_clearance`` and ``head_offset``."""
-    roles = roles_of(system)
+    roles = roles or roles_of(system)
     if roles.sensors is None:
         raise SimuunError(f"system '{system.name}' has no distance sensors")
     sensors = roles.sensors
@@ -313,15 +424,21 @@ def centering_metrics(result: np.ndarray, system: System) -> CenteringMetrics:
                             float(np.mean(np.abs(offset[:end]))), low <= 0.0)
 
 
-# what summary() gives of every body, in order
+# what summary() gives of every body, in order, by the gait that drives it: U and its kin
+# for eq. 3's travelling wave (and the CPG), the turn and how still the centre stays for
+# in-place rotation, the sideways speed and how still the heading stays for parking
 SWIMMING_FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
+GAIT_FIGURES = {"travelling": SWIMMING_FIGURES,
+                "rotation": ("heading_rate", "drift_speed", "frequency"),
+                "parking": ("lateral_velocity", "axial_velocity", "heading_rate", "frequency")}
 
 
-def summary_names(roles: Roles) -> list[str]:
-    """The figures :func:`summary` gives for a system with these roles, in its order, a
-    list figure as one name per element (``joint_amplitudes[1]``, ... per joint): the
-    columns of a sweep's table, known before any case has run."""
-    names = list(SWIMMING_FIGURES)
+def summary_names(roles: Roles, gait: str = GAITS[0]) -> list[str]:
+    """The figures :func:`summary` gives for a system with these roles whose explicit gait
+    runs the law ``gait`` (:func:`gait_law`), in its order, a list figure as one name per
+    element (``joint_amplitudes[1]``, ... per joint): the columns of a sweep's table, known
+    before any case has run."""
+    names = list(GAIT_FIGURES[gait])
     if roles.cpg is not None:
         names += ["cpg_frequency"] + [f"joint_amplitudes[{i}]" for i in range(1, roles.links)]
     if roles.sensors is not None:
@@ -342,16 +459,19 @@ def columns_read(roles: Roles) -> list[str]:
     return body + cpg + sensors + controller
 
 
-def summary(result: np.ndarray, system: System) -> dict[str, object]:
-    """The figures of a run, as ``simuun ... --json`` prints them, chosen by the system's roles:
-    U, V, efficiency, heading rate, frequency and wavelength of the body; the CPG's rhythm
-    and joint amplitudes when a CPG drives it; exit, clearance and midline offset when
+def summary(result: np.ndarray, system: System, roles: Roles | None = None) -> dict[str, object]:
+    """The figures of a run, as ``simuun ... --json`` prints them, chosen by the system's roles
+    (or ``roles``, those of one of several bodies) and its gait's law: U, V, efficiency,
+    heading rate, frequency and wavelength of a travelling body; heading rate and drift speed
+    of a rotating one; lateral and axial velocity and heading rate of a parking one; the CPG's
+    rhythm and joint amplitudes when a CPG drives it; exit, clearance and midline offset when
     sensors see walls (:func:`summary_names` lists them)."""
-    roles = roles_of(system)
-    m = swimming_metrics(result, system)
-    figures: dict[str, object] = {name: getattr(m, name) for name in SWIMMING_FIGURES}
+    roles = roles or roles_of(system)
+    gait = gait_law(system, roles)
+    m = swimming_metrics(result, system, roles=roles) if gait == GAITS[0] else body_drift(result, system, roles)
+    figures: dict[str, object] = {name: getattr(m, name) for name in GAIT_FIGURES[gait]}
     if roles.cpg is not None:
-        figures.update(cpg_metrics(result, system, m.window))
+        figures.update(cpg_metrics(result, system, m.window, roles))
     if roles.sensors is not None:
-        figures.update(centering_metrics(result, system).as_dict())
+        figures.update(centering_metrics(result, system, roles).as_dict())
     return figures

@@ -10,7 +10,8 @@ the right-hand side, so there is no coupling error at all:
 * fluid drag (section 3.1, eq. 1): ``F_T = -lambda_T sgn(v_T) v_T^2`` and
   ``F_N = -lambda_N sgn(v_N) v_N^2`` at each link centre, or optionally the same law per
   unit length integrated along each link (:func:`fmus.drag_model.forces.distributed_drag`);
-* explicit gait (section 3.2.1, eq. 3): ``phi_i(t) = A_i sin(2 pi f t + i phi_lag) - psi``.
+* explicit gait (section 3.2.1, eq. 3): ``phi_i(t) = A_i sin(2 pi f t + i phi_lag) - psi``,
+  or its variations ``sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi]`` (:mod:`fmus.cpg.gait`).
 
 ``scipy.integrate.solve_ivp`` integrates it with tight tolerances and samples it on a
 uniform output grid; the mean swimming velocity U obtained from this run is what the
@@ -30,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from fmus.body_chain.dynamics import Chain, link_inertia
-from fmus.cpg.gait import joint_motion
+from fmus.cpg.gait import GAITS, joint_motion, joint_pattern
 from fmus.drag_model.forces import distributed_drag
 
 from .metrics import SwimmingMetrics, middle_links, undulation_metrics
@@ -58,6 +59,7 @@ class SwimmerParams:
     phase_lag: float | None = None             # rad, phi_lag of eq. 3 (None: 2 pi / N)
     offset: float = 0.0                        # rad, psi of eq. 3
     distributed: bool = False                  # drag integrated along each link
+    gait: str = GAITS[0]                       # joint law, fmus.cpg.gait
 
     @classmethod
     def of(cls, swimmer: Swimmer) -> SwimmerParams:
@@ -65,7 +67,7 @@ class SwimmerParams:
         return cls(n_links=swimmer.n_links, link_length=swimmer.link_length, link_mass=swimmer.link_mass,
                    lambda_t=swimmer.lambda_t, lambda_n=swimmer.lambda_n, amplitude=swimmer.amplitude,
                    frequency=swimmer.frequency, phase_lag=swimmer.phase_lag, offset=swimmer.offset,
-                   distributed=swimmer.distributed_drag)
+                   distributed=swimmer.distributed_drag, gait=swimmer.gait)
 
     def per_link(self, value: float | ArrayLike) -> NDArray:
         return np.broadcast_to(np.asarray(value, dtype=float), (self.n_links,)).copy()
@@ -139,11 +141,11 @@ def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None
     total_mass = chain.total_mass
     w_gait = 2 * pi * params.frequency
     # eq. 3 summed along the chain: theta_j - theta_1 = sum_{i<j} phi_i. With
-    # K_j = sum_{i<j} A_i exp(i i phi_lag), the headings are Im(K exp(i 2 pi f t)) - (j-1) psi
-    # and their rates 2 pi f Re(K exp(i 2 pi f t)).
-    k_gait = np.concatenate(([0.0], np.cumsum(params.joint_amplitudes()
-                                                * np.exp(1j * params.lag * np.arange(1, n)))))
-    offset_sum = params.offset * np.arange(n)
+    # K_j = sum_{i<j} sigma_i A_i exp(i k_i phi_lag), the headings are
+    # Im(K exp(i 2 pi f t)) - psi sum_{i<j} sigma_i and their rates 2 pi f Re(K exp(i 2 pi f t)).
+    k, sigma = joint_pattern(params.gait, n - 1)
+    k_gait = np.concatenate(([0.0], np.cumsum(sigma * params.joint_amplitudes() * np.exp(1j * params.lag * k))))
+    offset_sum = params.offset * np.concatenate(([0.0], np.cumsum(sigma)))
     lam_t, lam_n = params.per_link(params.lambda_t), params.per_link(params.lambda_n)
     lam_tn = np.column_stack((lam_t, lam_n)).ravel()   # matches a complex array's float view
     length = chain.length
@@ -207,7 +209,7 @@ def simulate_swimmer(params: SwimmerParams | None = None, stop_time: float = 15.
     # reconstruct the body on the output grid, vectorised over time
     amp, lag = params.joint_amplitudes(), params.lag
     phi, phi_rate, _ = joint_motion(2 * pi * params.frequency * t_eval[:, None], amp,
-                                    params.frequency, lag, params.offset)
+                                    params.frequency, lag, params.offset, params.gait)
     heading = y[:, 2:3] + np.concatenate((np.zeros((len(t_eval), 1)),
                                           np.cumsum(phi, axis=1)), axis=1)
     rho = np.concatenate((np.zeros((len(t_eval), 1)), np.cumsum(phi_rate, axis=1)), axis=1)

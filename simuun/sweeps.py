@@ -54,7 +54,7 @@ from orchestrator.progress import Progress
 from orchestrator.results import write_results
 from orchestrator.system import parse_boolean
 
-from .metrics import summary, summary_names
+from .metrics import gait_law, summary, summary_names
 from .roles import Roles
 
 Case = dict[str, str]  # column -> value as text; an empty value leaves the command's default
@@ -228,9 +228,11 @@ class CommandStudy:
         return _cli().SWEEPABLE[self.command].setup(self.options(case), workdir)
 
     def group(self, case: Mapping[str, str]) -> tuple:
-        """The case's build-time choices: cases that share them share their FMUs."""
+        """The case's build-time choices and the options that choose its figures: cases that
+        share them share their FMUs and their figures."""
         args = self.options(case)
-        return tuple(_hashable(getattr(args, dest)) for dest in _cli().SWEEPABLE[self.command].build_options)
+        sweepable = _cli().SWEEPABLE[self.command]
+        return tuple(_hashable(getattr(args, dest)) for dest in sweepable.build_options + sweepable.figure_options)
 
 
 def option_args(actions: Mapping[str, argparse.Action], name: str, value: str) -> list[str]:
@@ -544,7 +546,7 @@ def _prepare(study: CommandStudy, cases: Sequence[Case], refused: dict[int, dict
                     refused[k] = {"status": "error", "error": _one_line(str(exc)), "wall_time_s": 0.0}
                     continue
             roles = Roles.of(system)
-            names += [n for n in (summary_names(roles) if roles else []) if n not in names]
+            names += [n for n in (summary_names(roles, gait_law(system, roles)) if roles else []) if n not in names]
             break
     return names
 

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from fmus.cpg.gait import GAITS
 from fmus.cpg.lamprey import DEFAULT_CONFIG
 from orchestrator.errors import SimuunError
 from orchestrator.settings import MasterSettings
@@ -35,6 +36,17 @@ SWIM_SETTINGS = MasterSettings(stop_time=15.0, step=0.01, extrapolation="linear"
 # twice the gain makes the rough body at 80 deg diverge.
 STEPS_PER_PERIOD = 40
 COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
+
+
+# Rotation and parking bend the half-bodies by psi (fmus.cpg.gait): without it they do not
+# move. At 20 deg (7 links, A = 30 deg, f = 1 Hz) the smooth body rotates at -0.094 rad/s
+# and parks at -0.094 m/s, the rough one at +0.082 rad/s and +0.081 m/s (README, "Gaits").
+GAIT_BEND = math.radians(20)
+# Parking moves every link along its normal at once, which stiffens the drag coupling: at
+# the travelling wave's step the smooth body at 30 deg diverges (0.025 s); at half of it the
+# middle link's heading stays within 3e-3 rad and the sideways speed within 1 % of a
+# monolithic integration's. Steps per communication step of eq. 3's, by gait:
+GAIT_STEP_DIVISOR = {"travelling": 1, "rotation": 1, "parking": 2}
 
 
 # Section 6: the lateral amplitude (left to right) D'Aout & Aerts (1999) report for eels,
@@ -119,15 +131,25 @@ class Swimmer(Body):
     ``+ i phi_lag``, a positive ``phase_lag`` makes the wave run from tail to head, and a
     smooth body then swims tail first (U > 0: opposite to the wave); a negative one runs
     the wave from head to tail and the body swims head first.
+
+    ``gait`` is the joint law of :mod:`fmus.cpg.gait`: eq. 3's ``travelling`` wave, or its
+    variations ``rotation`` (in place) and ``parking`` (sideways); ``offset`` psi steers the
+    travelling wave (default 0) and bends the half-bodies of the others (default
+    :data:`GAIT_BEND`).
     """
 
     amplitude: float | tuple[float, ...] = math.radians(30)
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
-    offset: float = 0.0
+    offset: float | None = None     # None: 0 travelling, GAIT_BEND rotation and parking
+    gait: str = GAITS[0]
 
     def __post_init__(self) -> None:
         self.check(("frequency",))
+        if self.gait not in GAITS:
+            raise SimuunError(f"gait must be one of {', '.join(GAITS)}, got {self.gait!r}")
+        if self.offset is None:
+            object.__setattr__(self, "offset", 0.0 if self.gait == GAITS[0] else GAIT_BEND)
         if self.phase_lag is None:
             object.__setattr__(self, "phase_lag", 2 * math.pi / self.n_links)
         if not isinstance(self.amplitude, (int, float)):   # one per joint
@@ -169,12 +191,14 @@ class Swimmer(Body):
         """``simuun swim``'s master settings for this swimmer: :data:`SWIM_SETTINGS` with the
         step that gives the drag coupling the gain :data:`COUPLING_GAIN`, at most
         :data:`STEPS_PER_PERIOD` steps per wave period: 0.025 s for the default swimmer, 0.0125 s
-        for the rough body at 60 deg and for the eel (2 Hz)."""
+        for the rough body at 60 deg and for the eel (2 Hz); divided by
+        :data:`GAIT_STEP_DIVISOR` of the gait (0.0125 s for the default swimmer parking)."""
         amplitude = max(map(abs, self.amplitude)) if isinstance(self.amplitude, tuple) else abs(self.amplitude)
         gain = self.frequency * amplitude * max(self.lambda_t, self.lambda_n) * self.link_length / self.link_mass
         if not gain > 0:   # a body that does not move: no coupling to resolve
             return SWIM_SETTINGS
-        return replace(SWIM_SETTINGS, step=min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain))
+        step = min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain)
+        return replace(SWIM_SETTINGS, step=step / GAIT_STEP_DIVISOR[self.gait])
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("swimmer")
@@ -191,6 +215,7 @@ class Swimmer(Body):
         s.set("gait.frequency", self.frequency)
         s.set("gait.phase_lag", self.phase_lag)
         s.set("gait.offset", self.offset)
+        s.set("gait.law", self.gait)
         return Roles(body="body", links=self.n_links, gait="gait").record(s)
 
 

@@ -1,11 +1,32 @@
-"""Explicit joint-angle control: the travelling wave of eq. 3 (report section 3.2.1).
+"""Explicit joint-angle control: the travelling wave of eq. 3 (report section 3.2.1) and
+the two variations of it that section 4 names, in-place rotation and parallel parking.
 
-    phi_i(t) = A_i sin(2 pi f t + i phi_lag) - psi,    i = 1 .. N-1
+Every gait is eq. 3 with each joint's phase index ``k_i`` and sign ``sigma_i`` chosen:
 
-The wave runs from link N to link 1 when ``phi_lag > 0``; ``phi_lag = +-2 pi / N`` puts
-one wavelength on the body. When ``A``, ``f`` or ``psi`` change in closed loop, the phase
-``2 pi f t`` is replaced by the integral of ``2 pi f``, so a change of frequency bends
-the phase instead of making the angle jump.
+    phi_i(t) = sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi],    i = 1 .. N-1
+
+- ``travelling`` (eq. 3 itself): ``k_i = i``, ``sigma_i = 1``. The wave runs from link N
+  to link 1 when ``phi_lag > 0``; ``phi_lag = +-2 pi / N`` puts one wavelength on the body;
+  ``psi`` bends the body into an arc and turns it.
+- ``parking``: ``k_i = min(i, N - i)``, ``sigma_i = 1``. The rear half-body is the mirror
+  image of the front half in the line across the middle of the body (``phi_{N-i} = phi_i``):
+  two waves running in opposite directions, each half bent by ``psi`` into one arc. The
+  mirror cancels the halves' pushes along the body axis and their turning moments and adds
+  their pushes across it: the body moves sideways with its middle link's heading fixed.
+- ``rotation``: ``k_i = min(i, N - i)``, ``sigma_i = sgn(N - 2 i)`` (0 for the middle
+  joint of an even N). The rear half is the front half turned by 180 degrees about the
+  middle of the body (``phi_{N-i} = -phi_i``): an S-shape whose halves push in opposite
+  directions. The point symmetry cancels their forces and adds their turning moments: the
+  body turns with its centre of mass fixed.
+
+A sinusoid's half-period shift mirrors the shape in the body axis (``phi(t + 1/2f) =
+-phi(t)`` when ``psi = 0``), which averages sideways pushes and turning moments to zero,
+so rotation and parking need ``psi != 0``; its sign sets their direction, and swapping
+the drag coefficients' ratio lambda_N/lambda_T across 1 reverses it (section 4).
+
+When ``A``, ``f`` or ``psi`` change in closed loop, the phase ``2 pi f t`` is replaced by
+the integral of ``2 pi f``, so a change of frequency bends the phase instead of making
+the angle jump.
 """
 
 from __future__ import annotations
@@ -13,18 +34,36 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+GAITS = ("travelling", "rotation", "parking")
 
-def joint_motion(phase: float, amplitude: ArrayLike, frequency: float, phase_lag: float,
-                 offset: float) -> tuple[NDArray, NDArray, NDArray]:
-    """Angle, rate and acceleration of each joint (eq. 3) at oscillator ``phase``.
+
+def joint_pattern(gait: str, n_joints: int) -> tuple[NDArray, NDArray]:
+    """The phase indices ``k_i`` and signs ``sigma_i`` of ``gait``'s joints, i = 1 .. N-1."""
+    i = np.arange(1, n_joints + 1)
+    n_links = n_joints + 1
+    if gait == "travelling":
+        return i, np.ones(n_joints)
+    mirrored = np.minimum(i, n_links - i)   # joints N - i and i move alike
+    if gait == "parking":
+        return mirrored, np.ones(n_joints)
+    if gait == "rotation":
+        return mirrored, np.sign(n_links - 2 * i).astype(float)
+    raise ValueError(f"gait must be one of {', '.join(GAITS)}, got {gait!r}")
+
+
+def joint_motion(phase: float | NDArray, amplitude: ArrayLike, frequency: float, phase_lag: float,
+                 offset: float, gait: str = "travelling") -> tuple[NDArray, NDArray, NDArray]:
+    """Angle, rate and acceleration of each joint (eq. 3 or a variation) at oscillator ``phase``.
 
     Rate and acceleration are the exact derivatives for constant ``A``, ``f`` and ``psi``.
     """
     amplitude = np.asarray(amplitude, dtype=float)
-    arg = phase + phase_lag * np.arange(1, amplitude.size + 1)
+    k, sign = joint_pattern(gait, amplitude.size)
+    arg = phase + phase_lag * k
     w = 2 * np.pi * frequency
     s, c = np.sin(arg), np.cos(arg)
-    return amplitude * s - offset, amplitude * w * c, -amplitude * w**2 * s
+    a = sign * amplitude
+    return a * s - sign * offset, a * w * c, -a * w**2 * s
 
 
 def wavelength(link_length: float, phase_lag: float) -> float:

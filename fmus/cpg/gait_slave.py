@@ -1,6 +1,7 @@
-"""FMI adapter for the explicit gait of :mod:`fmus.cpg.gait` (eq. 3).
+"""FMI adapter for the explicit gaits of :mod:`fmus.cpg.gait` (eq. 3 and its variations).
 
-The parameters give the open-loop gait; the inputs ``amplitude_in``, ``frequency_in``
+The parameter ``law`` chooses the gait (travelling, rotation or parking); the others give
+the open-loop gait; the inputs ``amplitude_in``, ``frequency_in``
 and ``offset_in`` are added to them (to every joint's amplitude for the first), so a
 controller can change A, f and psi in closed loop. The phase is integrated, so a
 change of frequency never makes an angle jump.
@@ -13,14 +14,15 @@ from typing import Any
 import numpy as np
 
 from ..slave import ArraySlave
-from .gait import joint_motion
+from .gait import GAITS, joint_motion, joint_pattern
 
 JOINT_OUTPUTS = ("angle", "rate", "acceleration")
 
 
 class GaitSlave(ArraySlave):
     n_links: int = 7
-    description = "Explicit travelling-wave gait phi_i = A_i sin(2 pi f t + i phi_lag) - psi (report eq. 3)"
+    description = ("Explicit gait phi_i = sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi]: the travelling wave "
+                   "of report eq. 3, in-place rotation or parallel parking")
 
     def declare_variables(self) -> None:
         n, d = self.n_links, self.declare
@@ -29,6 +31,7 @@ class GaitSlave(ArraySlave):
         d("frequency", "parameter", 1.0, "frequency f (Hz)", unit="Hz")
         d("phase_lag", "parameter", float(2 * np.pi / n), "phase lag phi_lag between joints (rad)", unit="rad")
         d("offset", "parameter", 0.0, "angular offset psi (rad), steers", unit="rad")
+        d("law", "parameter", GAITS[0], "joint law: " + ", ".join(GAITS) + " (fmus.cpg.gait)")
         d("amplitude_in", "input", 0.0, "added to every joint amplitude (rad)", unit="rad")
         d("frequency_in", "input", 0.0, "added to the frequency (Hz)", unit="Hz")
         d("offset_in", "input", 0.0, "added to the offset (rad)", unit="rad")
@@ -53,6 +56,7 @@ class GaitSlave(ArraySlave):
     def start(self) -> None:
         if not self.value("frequency") >= 0:
             raise ValueError(f"frequency must be non-negative, got {self.value('frequency')}")
+        joint_pattern(str(self.value("law")), self.n_links - 1)   # refuses an unknown law
         self.phase = 2 * np.pi * self.value("frequency") * self.time  # eq. 3 at the start time
 
     def advance(self, t: float, h: float) -> None:
@@ -60,7 +64,8 @@ class GaitSlave(ArraySlave):
 
     def compute_outputs(self) -> None:
         amplitude, frequency, offset = self._command()
-        angle, rate, acc = joint_motion(self.phase, amplitude, frequency, self.value("phase_lag"), offset)
+        angle, rate, acc = joint_motion(self.phase, amplitude, frequency, self.value("phase_lag"), offset,
+                                       str(self.value("law")))
         self.publish(self._vr_out, np.column_stack((angle, rate, acc)).ravel())
         self.real[self._vr["phase"]] = self.phase
 

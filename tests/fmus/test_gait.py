@@ -93,3 +93,34 @@ def test_wavelength():
     # the shape repeats after one wavelength: joints 2 pi / lag apart move together
     angles, _, _ = joint_motion(0.37, np.full(12, 0.4), 1.0, 2 * np.pi / 5, 0.0)
     np.testing.assert_allclose(angles[:-5], angles[5:], atol=1e-14)
+
+
+@pytest.mark.parametrize("n_joints", [6, 7])
+def test_parking_mirrors_and_rotation_turns_the_front_half_onto_the_rear(n_joints):
+    """Parking: phi_{N-i} = phi_i (the rear half the front half's mirror image in the line
+    across the middle); rotation: phi_{N-i} = -phi_i (the front half turned by 180 degrees),
+    so an odd number of joints holds the middle one straight. Both keep eq. 3's offset and
+    amplitude on each half, and the front half is eq. 3's wave."""
+    amp = np.radians(np.linspace(20, 40, n_joints))
+    amp = 0.5 * (amp + amp[::-1])                       # the same amplitude on mirrored joints
+    t = np.linspace(0, 1.3, 27)[:, None]
+    front = slice(0, n_joints // 2)
+    for psi in (0.0, 0.3):
+        wave, wave_rate, _ = joint_motion(2 * np.pi * t, amp, 1.0, 0.9, psi)
+        parking, parking_rate, _ = joint_motion(2 * np.pi * t, amp, 1.0, 0.9, psi, "parking")
+        rotation, rotation_rate, rotation_acc = joint_motion(2 * np.pi * t, amp, 1.0, 0.9, psi, "rotation")
+        np.testing.assert_allclose(parking, parking[:, ::-1], atol=1e-15)
+        np.testing.assert_allclose(parking_rate, parking_rate[:, ::-1], atol=1e-15)
+        np.testing.assert_allclose(rotation, -rotation[:, ::-1], atol=1e-15)
+        np.testing.assert_allclose(rotation_rate, -rotation_rate[:, ::-1], atol=1e-15)
+        for law in (parking, rotation):
+            np.testing.assert_allclose(law[:, front], wave[:, front], atol=1e-15)
+        if n_joints % 2:
+            middle = n_joints // 2
+            assert not rotation[:, middle].any() and not rotation_acc[:, middle].any()
+            np.testing.assert_allclose(parking[:, middle], wave[:, middle], atol=1e-15)
+
+
+def test_an_unknown_law_is_refused():
+    with pytest.raises(ValueError, match="gait must be one of travelling, rotation, parking, got 'crab'"):
+        joint_motion(0.0, [0.1, 0.2], 1.0, 0.5, 0.0, "crab")

@@ -1,0 +1,130 @@
+"""The gaits beyond eq. 3 (report section 4: in-place rotation and parallel parking,
+:mod:`fmus.cpg.gait`) co-simulated on the 7-link body: what each does, and that swapping
+the smooth and the rough body (lambda_N/lambda_T above and below 1) reverses it."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from orchestrator import simulate
+from simuun.metrics import drift_metrics, summary
+from simuun.monolithic import SwimmerParams, simulate_swimmer
+from simuun.swimmers import Swimmer
+
+STOP = 4.0   # s: four wave periods, the last two judged
+BODIES = {"smooth": dict(lambda_t=1.0, lambda_n=10.0), "rough": dict(lambda_t=10.0, lambda_n=1.0)}
+# the travelling wave turns with psi (Fig. 12's 12 deg); the others need it (GAIT_BEND)
+GAITS = {"travelling": dict(offset=math.radians(12)), "rotation": {}, "parking": {}}
+
+
+@pytest.fixture(scope="module")
+def runs(fmu_dir):
+    """One run of each gait on each body: (swimmer, system, result)."""
+    out = {}
+    for gait, options in GAITS.items():
+        for body, drag in BODIES.items():
+            swimmer = Swimmer(gait=gait, **options, **drag)
+            system = swimmer.system(fmu_dir)
+            out[gait, body] = swimmer, system, simulate(system, replace(swimmer.settings(), stop_time=STOP))
+    return out
+
+
+def figures(runs, gait, body):
+    _, system, result = runs[gait, body]
+    return summary(result, system)
+
+
+# the motion each gait produces, translational and rotational, and how large it is at least
+MOTIONS = {"travelling": {"U": 0.03, "heading_rate": 0.05}, "rotation": {"heading_rate": 0.05},
+           "parking": {"lateral_velocity": 0.05}}
+
+
+@pytest.mark.parametrize("gait", GAITS)
+def test_swapping_smooth_and_rough_body_reverses_the_motion(runs, gait):
+    """Section 4: "the direction of motion, both translational and rotational, is determined
+    by the lambda_N/lambda_T ratio", in every gait."""
+    smooth, rough = figures(runs, gait, "smooth"), figures(runs, gait, "rough")
+    for name, least in MOTIONS[gait].items():
+        assert min(abs(smooth[name]), abs(rough[name])) > least, (name, smooth[name], rough[name])
+        assert np.sign(smooth[name]) == -np.sign(rough[name]), (name, smooth[name], rough[name])
+
+
+def test_the_summary_gives_each_gait_its_own_figures(runs):
+    assert set(figures(runs, "travelling", "smooth")) >= {"U", "V", "efficiency", "heading_rate"}
+    assert set(figures(runs, "rotation", "smooth")) == {"heading_rate", "drift_speed", "frequency"}
+    assert set(figures(runs, "parking", "rough")) == {"lateral_velocity", "axial_velocity", "heading_rate",
+                                                      "frequency"}
+
+
+@pytest.mark.parametrize("body", BODIES)
+def test_rotation_turns_about_a_fixed_centre_of_mass(runs, body):
+    """The rear half is the front half turned by 180 degrees about the middle: the drag
+    forces cancel in pairs, so the centre of mass (at the middle link's centre) stays put
+    while the body turns."""
+    _, system, result = runs["rotation", body]
+    com = np.column_stack((result["body.com.x"], result["body.com.y"]))
+    middle = np.column_stack((result["body.link[4].x"], result["body.link[4].y"]))
+    turned = np.ptp(np.unwrap(result["body.link[4].theta"]))
+    assert turned > 0.2                                    # rad over the run
+    assert np.abs(com - com[0]).max() < 1e-12              # m
+    assert np.abs(middle - com).max() < 1e-12
+    # the travelling wave with the same drag moves its centre by decimetres
+    _, _, travelling = runs["travelling", body]
+    assert np.hypot(np.ptp(travelling["body.com.x"]), np.ptp(travelling["body.com.y"])) > 0.1
+
+
+@pytest.mark.parametrize("body", BODIES)
+def test_parking_moves_sideways_with_a_fixed_heading(runs, body):
+    """The rear half is the front half's mirror image in the line across the middle link:
+    the body moves along that line, perpendicular to its axis, and does not turn."""
+    _, system, result = runs["parking", body]
+    heading = result["body.link[4].theta"]
+    x, y = result["body.link[4].x"], result["body.link[4].y"]
+    moved = np.array([x[-1] - x[0], y[-1] - y[0]])
+    axis = np.array([np.cos(heading[0]), np.sin(heading[0])])
+    assert np.hypot(*moved) > 0.2                                    # m in 4 s
+    assert abs(moved @ axis) < 0.02 * np.hypot(*moved)               # across the axis
+    assert np.ptp(heading) < 0.005                                   # rad: the co-simulation's error
+    f = figures(runs, "parking", body)
+    assert abs(f["axial_velocity"]) < 0.01 * abs(f["lateral_velocity"])
+    assert abs(f["heading_rate"]) < 0.01 * abs(figures(runs, "travelling", body)["heading_rate"])
+
+
+@pytest.mark.parametrize("gait, name", [("rotation", "heading_rate"), ("parking", "lateral_velocity")])
+def test_the_gaits_agree_with_a_monolithic_integration(runs, gait, name):
+    """The co-simulated smooth body against the same equations integrated as one ODE."""
+    swimmer, system, result = runs[gait, "smooth"]
+    run = simulate_swimmer(SwimmerParams.of(swimmer), stop_time=STOP, rtol=1e-8, atol=1e-10)
+    middle = run.middle
+    t0 = STOP / 2
+    k = np.searchsorted(run.time, t0)
+    if name == "heading_rate":
+        reference = (run.heading[-1, 3] - run.heading[k, 3]) / (STOP - t0)
+    else:
+        e = np.array([np.cos(run.heading[k, 3]), np.sin(run.heading[k, 3])])
+        reference = (middle[-1] - middle[k]) @ np.array([-e[1], e[0]]) / (STOP - t0)
+    assert summary(result, system)[name] == pytest.approx(reference, rel=0.01)
+
+
+def test_drift_metrics_split_the_middle_s_velocity_along_and_across_its_mean_axis():
+    """A middle that oscillates at the wave frequency about a straight drift: the window's
+    whole periods average the oscillation out, leaving the drift in the body's frame."""
+    t = np.linspace(0.0, 5.0, 2001)
+    theta0 = 0.7
+    e, n = np.array([np.cos(theta0), np.sin(theta0)]), np.array([-np.sin(theta0), np.cos(theta0)])
+    wiggle = 0.01 * np.sin(2 * np.pi * 1.25 * t)
+    centre = (np.outer(0.03 * t + wiggle, e) + np.outer(-0.08 * t + 0.5 * wiggle, n)) + (2.0, -1.0)
+    heading = theta0 + 0.05 * np.sin(2 * np.pi * 1.25 * t)     # yaws about a fixed axis
+    angles = np.column_stack([np.sin(2 * np.pi * 1.25 * t + k) for k in range(6)])
+    m = drift_metrics(t, centre, heading, angles)
+    assert m.frequency == pytest.approx(1.25, rel=1e-9)
+    # the mean axis averages the samples from the first one in the window: a part of a
+    # sample interval (2.5 ms of 2.4 s) off whole periods tilts it by 5e-5 rad
+    assert m.axial_velocity == pytest.approx(0.03, rel=1e-3)
+    assert m.lateral_velocity == pytest.approx(-0.08, rel=1e-4)
+    assert m.drift_speed == pytest.approx(math.hypot(0.03, 0.08), rel=1e-6)
+    assert m.heading_rate == pytest.approx(0.0, abs=1e-9)
