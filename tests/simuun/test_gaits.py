@@ -4,6 +4,7 @@ the smooth and the rough body (lambda_N/lambda_T above and below 1) reverses it.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
 
@@ -11,8 +12,10 @@ import numpy as np
 import pytest
 
 from orchestrator import simulate
+from simuun.cli import main
 from simuun.metrics import drift_metrics, summary
 from simuun.monolithic import SwimmerParams, simulate_swimmer
+from simuun.sweeps import read_table
 from simuun.swimmers import Swimmer
 
 STOP = 4.0   # s: four wave periods, the last two judged
@@ -128,3 +131,20 @@ def test_drift_metrics_split_the_middle_s_velocity_along_and_across_its_mean_axi
     assert m.lateral_velocity == pytest.approx(-0.08, rel=1e-4)
     assert m.drift_speed == pytest.approx(math.hypot(0.03, 0.08), rel=1e-6)
     assert m.heading_rate == pytest.approx(0.0, abs=1e-9)
+
+
+def test_simuun_swim_gait_reports_each_gait_s_figures_and_a_sweep_tables_them_all(tmp_path, fmu_dir, capsys):
+    """``--gait`` picks the law; ``--json`` gives the figures that gait has, and a sweep over
+    gaits gets the columns of every one (its cases grouped by gait), each case its own."""
+    assert main(["swim", "--gait", "parking", "--stop-time", "2", "--json", "--no-progress",
+                 "--out", str(tmp_path / "p.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+    single = json.loads(capsys.readouterr().out)
+    assert single["lateral_velocity"] < -0.05 and "U" not in single
+    assert single["step"] == Swimmer(gait="parking").settings().step == Swimmer().settings().step / 2
+    table = tmp_path / "gaits.csv"
+    assert main(["sweep", "swim", "--vary", "gait=travelling,parking", "--stop-time", "2", "--workers", "1",
+                 "--no-progress", "--out", str(table), "--fmu-dir", str(fmu_dir)]) == 0
+    rows = read_table(table)
+    travelling, parking = rows[rows["gait"] == "travelling"][0], rows[rows["gait"] == "parking"][0]
+    assert travelling["U"] > 0.05 and np.isnan(travelling["lateral_velocity"])
+    assert parking["lateral_velocity"] == single["lateral_velocity"] and np.isnan(parking["U"])
