@@ -414,8 +414,8 @@ def _simulate(system: System, settings: MasterSettings, args,
     """
     start = time.perf_counter()
     chosen = None if args.outputs is None else args.outputs.split()
-    roles = Roles.of(system)
-    record = None if chosen is None else chosen + ([] if roles is None else columns_read(roles))
+    judged = [r for r in (Roles.of(system), *Roles.members(system).values()) if r is not None]
+    record = None if chosen is None else chosen + [c for r in judged for c in columns_read(r)]
 
     def abandon(result: np.ndarray, signum: int) -> None:
         """An FMU stuck in native code after a signal: keep what there is, then exit."""
@@ -537,9 +537,25 @@ def _judged(result: np.ndarray, system: System) -> tuple[dict[str, object], str 
         return {}, str(exc)
 
 
+def _judged_members(result: np.ndarray, system: System) -> tuple[dict[str, object], str | None]:
+    """The figures of each of several bodies (:mod:`simuun.groups`) as ``{"bodies": {name:
+    figures}}``, and why those of any are missing."""
+    bodies: dict[str, object] = {}
+    notes = []
+    for member, roles in Roles.members(system).items():
+        try:
+            bodies[member] = summary(result, system, roles)
+        except MetricsUnavailable as exc:
+            bodies[member] = {}
+            notes.append(f"{member}: {exc}")
+    return {"bodies": bodies}, "; ".join(notes) or None
+
+
 def _lines(figures: dict[str, object]) -> list[str]:
-    """The figures as text, one line per kind."""
+    """The figures as text, one line per kind; those of several bodies under each one's name."""
     lines = []
+    for member, own in figures.get("bodies", {}).items():
+        lines += [f"{member}:"] + ["  " + line for line in _lines(own)]
     if "U" in figures:
         lines += [f"U     = {figures['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
                   f"V     = {figures['V']:.5f} m/s    (wave speed f w, w = {figures['wavelength']:.4g} m)",
@@ -668,6 +684,7 @@ def run_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
         system.set(ref.strip(), value.strip())
     try:
         Roles.of(system)
+        Roles.members(system)
     except SimuunError as exc:
         raise SimuunError(f"{args.system.name}: {exc}") from None
     return system, _stored_settings(args, stored)
@@ -684,6 +701,8 @@ def cmd_run(args) -> int:
                                         "--parameter-set": parameter_file if parameter_file.is_file() else None}))
         result, wall = _simulate(system, settings, args, scratch=Path(workdir))
         figures, note = ({}, None) if roles is None else _judged(result, system)
+        if roles is None and Roles.members(system):
+            figures, note = _judged_members(result, system)
         if plots is not None:
             figures.update(_draw_passage(result, system, roles, plots))
     report = {"wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,

@@ -377,7 +377,7 @@ def cpg_metrics(result: np.ndarray, system: System, window: tuple[float, float],
     """What the CPG of ``system`` produced over ``window`` (e.g. :attr:`SwimmingMetrics.window`):
     the frequency of its motoneuron rhythm (Hz, from left minus right activity of every
     segment) and each joint's amplitude (degrees, half the range of its angle)."""
-    roles = roles_of(system)
+    roles = roles or roles_of(system)
     if roles.cpg is None:
         raise SimuunError(f"system '{system.name}' has no CPG")
     t = _column(result, "time")
@@ -475,3 +475,9 @@ def summary(result: np.ndarray, system: System, roles: Roles | None = None) -> d
     if roles.sensors is not None:
         figures.update(centering_metrics(result, system, roles).as_dict())
     return figures
+
+
+def member_summaries(result: np.ndarray, system: System) -> dict[str, dict[str, object]]:
+    """The :func:`summary` of each of the several bodies of ``system`` (:mod:`simuun.groups`),
+    by body name, each from the roles recorded under its name."""
+    return {member: summary(result, system, roles) for member, roles in Roles.members(system).items()}

@@ -7,16 +7,23 @@ it and record it with the system, as an annotation of type ``org.simuun.roles`` 
 SSP file keeps (``ssd:Annotations``), so ``simuun run`` judges a system read back from a
 file exactly as the command that built it did. Nothing is guessed from component,
 variable or column names.
+
+A system of several bodies (:mod:`simuun.groups`) records each body's roles under the
+body's name, as an annotation of type ``org.simuun.roles.NAME``, and none of the plain type.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+import re
+from dataclasses import dataclass, fields, replace
 
 from orchestrator.errors import SimuunError
 from orchestrator.system import System
 
 ROLES = "org.simuun.roles"
+# a body's name in a system of several (simuun.groups): it starts its components' names,
+# and its roles' annotation type, so it must be safe in both and in SSP names
+MEMBER_NAME = re.compile(r"[A-Za-z][A-Za-z0-9-]{0,63}")
 # bounds on what an annotation from someone else's file may claim
 _MAX_LINKS = 10_000
 _MAX_COUNT = 10_000
@@ -53,11 +60,18 @@ class Roles:
         """The link lengths the body will run with: the system's values, else the FMU's starts."""
         return [float(system.get(f"{self.body}.link[{i}].length")) for i in range(1, self.links + 1)]
 
-    def record(self, system: System) -> System:
-        """Store these roles in ``system``'s annotations (kept by SSP files)."""
-        system.annotations[ROLES] = {f.name: str(getattr(self, f.name)) for f in fields(self)
-                                     if getattr(self, f.name) is not None}
+    def record(self, system: System, member: str | None = None) -> System:
+        """Store these roles in ``system``'s annotations (kept by SSP files); ``member``: as
+        those of one of its several bodies, by that body's name."""
+        kind = ROLES if member is None else f"{ROLES}.{check_member_name(member)}"
+        system.annotations[kind] = {f.name: str(getattr(self, f.name)) for f in fields(self)
+                                    if getattr(self, f.name) is not None}
         return system
+
+    def renamed(self, rename) -> Roles:
+        """These roles with every component name passed through ``rename``."""
+        return replace(self, **{f.name: rename(getattr(self, f.name)) for f in fields(self)
+                                if f.type != "int" and getattr(self, f.name) is not None})
 
     @classmethod
     def of(cls, system: System) -> Roles | None:
@@ -67,31 +81,49 @@ class Roles:
         the system does not have (the system may come from anyone's file).
         """
         found = system.annotations.get(ROLES)
-        if found is None:
-            return None
+        return None if found is None else cls._parse(found, system, "roles annotation")
+
+    @classmethod
+    def members(cls, system: System) -> dict[str, Roles]:
+        """The roles of each of the system's several bodies, by body name (in the order
+        recorded), checked as :meth:`of` checks; empty for a system of one body."""
+        prefix = ROLES + "."
+        return {kind[len(prefix):]: cls._parse(found, system, f"roles annotation of '{kind[len(prefix):]}'")
+                for kind, found in system.annotations.items() if kind.startswith(prefix)}
+
+    @classmethod
+    def _parse(cls, found: dict[str, str], system: System, where: str) -> Roles:
         known = {f.name: f for f in fields(cls)}
         unknown = sorted(set(found) - set(known))
         if unknown:
-            raise SimuunError(f"roles annotation: unknown role '{unknown[0]}'")
+            raise SimuunError(f"{where}: unknown role '{unknown[0]}'")
         if "body" not in found or "links" not in found:
-            raise SimuunError("roles annotation: needs a body and its number of links")
+            raise SimuunError(f"{where}: needs a body and its number of links")
         values: dict[str, object] = {}
         for name, text in found.items():
             if known[name].type == "int":
                 values[name] = _count(name, text, 2 if name == "links" else 0,
-                                      _MAX_LINKS if name == "links" else _MAX_COUNT)
+                                      _MAX_LINKS if name == "links" else _MAX_COUNT, where)
             else:
                 if text not in system.components:
-                    raise SimuunError(f"roles annotation: {name} '{text}' is not a component of the system")
+                    raise SimuunError(f"{where}: {name} '{text}' is not a component of the system")
                 values[name] = text
         return cls(**values)
 
 
-def _count(name: str, text: str, low: int, high: int) -> int:
+def check_member_name(name: object) -> str:
+    """``name`` if it can name one of several bodies (:data:`MEMBER_NAME`), else an error."""
+    if not isinstance(name, str) or not MEMBER_NAME.fullmatch(name):
+        raise SimuunError(f"body name {name!r} is not valid: it must start with a letter and hold only letters, "
+                          "digits and '-', at most 64 characters")
+    return name
+
+
+def _count(name: str, text: str, low: int, high: int, where: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise SimuunError(f"roles annotation: {name} must be a whole number, got {text!r}") from None
+        raise SimuunError(f"{where}: {name} must be a whole number, got {text!r}") from None
     if not low <= value <= high:
-        raise SimuunError(f"roles annotation: {name} must be between {low} and {high}, got {value}")
+        raise SimuunError(f"{where}: {name} must be between {low} and {high}, got {value}")
     return value

@@ -1,0 +1,109 @@
+"""Several bodies in one system: two or more mechanisms, each with its own body,
+environment and control, co-simulated together and stored as one ``.ssp``.
+
+The report builds one mechanism per Simulink model (section 2); nothing in its equations
+ties a body to being alone. :class:`Group` wires each body's set-up (a
+:class:`~simuun.swimmers.Swimmer`, :class:`~simuun.swimmers.CpgSwimmer`, or anything
+with ``system(fmu_dir)`` and ``settings()``) into one system, its components named
+``NAME_COMPONENT`` (``eel1_body``, ``eel1_drag``, ``eel1_gait``): a component name may not
+hold a dot, which separates component and variable (``eel1_body.link[1].x``), and a body's
+name holds no ``_`` (:data:`simuun.roles.MEMBER_NAME`), so no two bodies' names can meet.
+Each body starts at its own pose and keeps its roles under its name
+(:meth:`simuun.roles.Roles.members`), so its figures are computed per body
+(:func:`simuun.metrics.member_summaries`). The bodies do not interact: with no
+connection between them each runs exactly as it would alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Protocol
+
+from orchestrator.errors import SimuunError
+from orchestrator.settings import MasterSettings
+from orchestrator.system import Connection, System
+
+from .roles import Roles, check_member_name
+
+
+class SetUp(Protocol):
+    """What a group's body is made from: a builder of its system and its master settings."""
+
+    def system(self, fmu_dir: str | Path) -> System: ...
+
+    def settings(self) -> MasterSettings: ...
+
+
+@dataclass(frozen=True)
+class Placed:
+    """One body of a :class:`Group`: its set-up and where it starts, the centre of mass at
+    ``(x, y)`` (m) and link 1 at ``heading`` (rad), the body FMU's ``x0``, ``y0`` and
+    ``heading0``; None keeps the set-up's own."""
+
+    setup: SetUp
+    x: float | None = None
+    y: float | None = None
+    heading: float | None = None
+
+    def pose(self) -> dict[str, float]:
+        """The start values this placement gives the body: parameter name to value."""
+        return {name: float(value) for name, value in (("x0", self.x), ("y0", self.y), ("heading0", self.heading))
+                if value is not None}
+
+
+def component_name(member: str, component: str) -> str:
+    """The name the group gives ``member``'s ``component``: ``member_component``."""
+    return f"{member}_{component}"
+
+
+def _renamed_patterns(member: str, patterns: str) -> list[str]:
+    """``component.variable`` patterns of a body's settings as the group names them; a
+    pattern with no component part (``*``: every input) stays as it is."""
+    return [component_name(member, p) if "." in p else p for p in patterns.split()]
+
+
+@dataclass(frozen=True)
+class Group:
+    """Bodies by name (letters, digits and ``-``, starting with a letter), in one system
+    called ``name``."""
+
+    members: Mapping[str, Placed]
+    name: str = "group"
+
+    def __post_init__(self) -> None:
+        if len(self.members) < 1:
+            raise SimuunError("a group needs at least one body")
+        for member, placed in self.members.items():
+            check_member_name(member)
+            if not isinstance(placed, Placed):
+                raise SimuunError(f"body '{member}' must be given as Placed(setup, x, y, heading)")
+
+    def system(self, fmu_dir: str | Path) -> System:
+        """Every body's system, its components renamed, poses set and roles recorded by name."""
+        group = System(self.name)
+        for member, placed in self.members.items():
+            alone = placed.setup.system(fmu_dir)
+            roles = Roles.of(alone)
+            if roles is None:
+                raise SimuunError(f"body '{member}': its system records no roles, so it has no body to place")
+            for name, component in alone.components.items():
+                group.add_component(component_name(member, name), component.model).values.update(component.values)
+            for c in alone.connections:
+                group.add_connection(Connection(component_name(member, c.source), c.source_var,
+                                                component_name(member, c.target), c.target_var))
+            for parameter, value in placed.pose().items():
+                group.set(f"{component_name(member, roles.body)}.{parameter}", value)
+            roles.renamed(lambda name, m=member: component_name(m, name)).record(group, member)
+        return group
+
+    def settings(self) -> MasterSettings:
+        """The first body's master settings at the smallest of the bodies' steps, with every
+        body's predicted inputs (each body runs as it would alone when their steps agree)."""
+        each = {member: placed.setup.settings() for member, placed in self.members.items()}
+        first = next(iter(each.values()))
+        predicted: list[str] = []
+        for member, settings in each.items():
+            predicted += [p for p in _renamed_patterns(member, settings.predict) if p not in predicted]
+        return replace(first, step=min(s.step for s in each.values()), predict=" ".join(predicted))
