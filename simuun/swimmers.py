@@ -40,10 +40,10 @@ COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
 
 # Rotation and parking bend the half-bodies by psi (fmus.cpg.gait): without it they do not
 # move. At 20 deg (7 links, A = 30 deg, f = 1 Hz) the smooth body rotates at -0.094 rad/s
-# and parks at -0.094 m/s, the rough one at +0.082 rad/s and +0.081 m/s (README, "Gaits").
+# and parks at -0.094 m/s, the rough one at +0.081 rad/s and +0.081 m/s (README, "Gaits").
 GAIT_BEND = math.radians(20)
 # Parking moves every link along its normal at once, which stiffens the drag coupling: at
-# the travelling wave's step the smooth body at 30 deg diverges (0.025 s); at half of it the
+# the travelling wave's step (0.025 s) the smooth body at 30 deg fails; at half of it the
 # middle link's heading stays within 3e-3 rad and the sideways speed within 1 % of a
 # monolithic integration's. Steps per communication step of eq. 3's, by gait:
 GAIT_STEP_DIVISOR = {"travelling": 1, "rotation": 1, "parking": 2}
