@@ -11,7 +11,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from orchestrator import simulate
+from orchestrator import MasterSettings, simulate
+from orchestrator.errors import SimuunError
+from orchestrator.system import System
 from simuun.cli import main
 from simuun.metrics import drift_metrics, summary
 from simuun.monolithic import SwimmerParams, simulate_swimmer
@@ -148,3 +150,27 @@ def test_simuun_swim_gait_reports_each_gait_s_figures_and_a_sweep_tables_them_al
     travelling, parking = rows[rows["gait"] == "travelling"][0], rows[rows["gait"] == "parking"][0]
     assert travelling["U"] > 0.05 and np.isnan(travelling["lateral_velocity"])
     assert parking["lateral_velocity"] == single["lateral_velocity"] and np.isnan(parking["U"])
+
+
+def test_the_gait_fmu_runs_each_law_with_its_closed_loop_inputs(swimmer7):
+    """The FMU's ``law`` parameter chooses the law; ``amplitude_in``, ``frequency_in`` and
+    ``offset_in`` add to A, f and psi under each one (mirrored with the joints' signs)."""
+    amplitude, psi, lag = 0.4, 0.1, 2 * np.pi / 7
+    d_amp, d_freq, d_off = 0.05, 0.5, -0.3
+    patterns = {"travelling": ([1, 2, 3, 4, 5, 6], [1] * 6), "parking": ([1, 2, 3, 3, 2, 1], [1] * 6),
+                "rotation": ([1, 2, 3, 3, 2, 1], [1, 1, 1, -1, -1, -1])}
+    for law, (k, sigma) in patterns.items():
+        system = System("gait")
+        system.add_component("gait", swimmer7["gait"])
+        for name, value in (("law", law), ("joint[*].amplitude", amplitude), ("offset", psi),
+                            ("amplitude_in", d_amp), ("frequency_in", d_freq), ("offset_in", d_off)):
+            system.set(f"gait.{name}", value)
+        result = simulate(system, MasterSettings(stop_time=0.5, step=0.01))
+        t = result["time"][:, None]
+        expected = np.array(sigma) * ((amplitude + d_amp) * np.sin(2 * np.pi * 1.5 * t + np.array(k) * lag)
+                                      - (psi + d_off))
+        angles = np.column_stack([result[f"gait.joint[{i}].angle"] for i in range(1, 7)])
+        np.testing.assert_allclose(angles, expected, atol=1e-12, err_msg=law)
+    system.set("gait.law", "crab")
+    with pytest.raises(SimuunError, match="gait must be one of travelling, rotation, parking, got 'crab'"):
+        simulate(system, MasterSettings(stop_time=0.1, step=0.01))
