@@ -18,7 +18,7 @@ from simuun import Group, Placed, Swimmer, member_summaries
 
 group = Group({
     "eel1": Placed(Swimmer()),                                            # smooth, at the origin
-    "eel2": Placed(Swimmer(gait="rotation", lambda_t=10.0, lambda_n=1.0),  # rough, 1 m to the left
+    "eel2": Placed(Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0),  # rough, 1 m to the left
                    x=0.0, y=1.0, heading=math.radians(90)),
 }, name="two_swimmers")
 system = group.system(Path("results/fmus"))          # builds (or reuses) the FMUs there

@@ -2,7 +2,7 @@
 one system, run in parallel on local worker processes or a Dask cluster, into one table.
 
 A sweep runs a *study*: a command of the ``simuun`` command line that
-:data:`simuun.cli.SWEEPABLE` registers (``swim``, ``centering``), or a system file
+:data:`simuun.cli.SWEEPABLE` registers (``swim``, ``crawl``, ``centering``), or a system file
 (``.ssp``/``.ssd``), run the way ``simuun run`` runs it. A case gives a value to each
 varied column: an option of the command without its dashes (``amplitude``,
 ``lambda-t``) or, for a system, a ``component.variable`` (``[*]`` allowed, applied as
@@ -332,8 +332,8 @@ def _cell(value: object) -> str:
         return ""
     if isinstance(value, bool):  # numbers, so the column stays numeric
         return str(int(value))
-    if isinstance(value, float):
-        return repr(value)       # round-trips: the table holds the very number computed
+    if isinstance(value, float):  # numpy's too, whose repr reads np.float64(...) since numpy 2
+        return repr(float(value))  # round-trips: the table holds the very number computed
     return str(value)
 
 

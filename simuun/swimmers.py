@@ -115,12 +115,13 @@ class Body:
         s.set("drag.distributed", self.distributed_drag)
 
     @staticmethod
-    def wire_drag(s: System) -> None:
-        """Link motion into the drag model, drag forces back onto the links (Fig. 4)."""
+    def wire_drag(s: System, environment: str = "drag") -> None:
+        """Link motion into the ``environment`` component (the drag model, or another with its
+        ports), its forces back onto the links (Fig. 4)."""
         for q in ("theta", "vx", "vy", "omega"):
-            s.connect(f"body.link[*].{q}", f"drag.link[*].{q}")
+            s.connect(f"body.link[*].{q}", f"{environment}.link[*].{q}")
         for q in ("fx", "fy", "torque"):
-            s.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
+            s.connect(f"{environment}.link[*].{q}", f"body.link[*].{q}")
 
 
 @dataclass(frozen=True)
@@ -132,7 +133,7 @@ class Swimmer(Body):
     smooth body then swims tail first (U > 0: opposite to the wave); a negative one runs
     the wave from head to tail and the body swims head first.
 
-    ``gait`` is the joint law of :mod:`fmus.cpg.gait`: eq. 3's ``travelling`` wave, or its
+    ``law`` is the joint law of :mod:`fmus.cpg.gait`: eq. 3's ``travelling`` wave, or its
     variations ``rotation`` (in place) and ``parking`` (sideways); ``offset`` psi steers the
     travelling wave (default 0) and bends the half-bodies of the others (default
     :data:`GAIT_BEND`).
@@ -142,14 +143,14 @@ class Swimmer(Body):
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
     offset: float | None = None     # None: 0 travelling, GAIT_BEND rotation and parking
-    gait: str = GAITS[0]
+    law: str = GAITS[0]
 
     def __post_init__(self) -> None:
         self.check(("frequency",))
-        if self.gait not in GAITS:
-            raise SimuunError(f"gait must be one of {', '.join(GAITS)}, got {self.gait!r}")
+        if self.law not in GAITS:
+            raise SimuunError(f"gait must be one of {', '.join(GAITS)}, got {self.law!r}")
         if self.offset is None:
-            object.__setattr__(self, "offset", 0.0 if self.gait == GAITS[0] else GAIT_BEND)
+            object.__setattr__(self, "offset", 0.0 if self.law == GAITS[0] else GAIT_BEND)
         if self.phase_lag is None:
             object.__setattr__(self, "phase_lag", 2 * math.pi / self.n_links)
         if not isinstance(self.amplitude, (int, float)):   # one per joint
@@ -198,15 +199,19 @@ class Swimmer(Body):
         if not gain > 0:   # a body that does not move: no coupling to resolve
             return SWIM_SETTINGS
         step = min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain)
-        return replace(SWIM_SETTINGS, step=step / GAIT_STEP_DIVISOR[self.gait])
+        return replace(SWIM_SETTINGS, step=step / GAIT_STEP_DIVISOR[self.law])
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("swimmer")
-        add_fmu(s, "gait", FmuSpec("gait", self.n_links), fmu_dir)
+        self.add_gait(s, fmu_dir)
         self.add_body_and_drag(s, "prescribed", fmu_dir)
-        for q in ("angle", "rate", "acceleration"):
-            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
+        self.wire_gait(s)
         self.wire_drag(s)
+        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+
+    def add_gait(self, s: System, fmu_dir: str | Path) -> None:
+        """Add the explicit gait (eq. 3 or a variation) component ``gait`` with this swimmer's values."""
+        add_fmu(s, "gait", FmuSpec("gait", self.n_links), fmu_dir)
         if isinstance(self.amplitude, tuple):
             for i, amplitude in enumerate(self.amplitude, start=1):
                 s.set(f"gait.joint[{i}].amplitude", amplitude)
@@ -215,8 +220,13 @@ class Swimmer(Body):
         s.set("gait.frequency", self.frequency)
         s.set("gait.phase_lag", self.phase_lag)
         s.set("gait.offset", self.offset)
-        s.set("gait.law", self.gait)
-        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+        s.set("gait.law", self.law)
+
+    @staticmethod
+    def wire_gait(s: System) -> None:
+        """The gait drives the body's joint motion (Fig. 4)."""
+        for q in ("angle", "rate", "acceleration"):
+            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
 
 
 @dataclass(frozen=True)

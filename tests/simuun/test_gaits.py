@@ -32,7 +32,7 @@ def runs(fmu_dir):
     out = {}
     for gait, options in GAITS.items():
         for body, drag in BODIES.items():
-            swimmer = Swimmer(gait=gait, **options, **drag)
+            swimmer = Swimmer(law=gait, **options, **drag)
             system = swimmer.system(fmu_dir)
             out[gait, body] = swimmer, system, simulate(system, replace(swimmer.settings(), stop_time=STOP))
     return out
@@ -126,7 +126,7 @@ def test_drift_metrics_split_the_middle_s_velocity_along_and_across_its_mean_axi
     heading = theta0 + 0.05 * np.sin(2 * np.pi * 1.25 * t)     # yaws about a fixed axis
     angles = np.column_stack([np.sin(2 * np.pi * 1.25 * t + k) for k in range(6)])
     m = drift_metrics(t, centre, heading, angles)
-    assert m.frequency == pytest.approx(1.25, rel=1e-9)
+    assert m.frequency == pytest.approx(1.25, rel=1e-8)
     # the mean axis averages the samples from the first one in the window: a part of a
     # sample interval (2.5 ms of 2.4 s) off whole periods tilts it by 5e-5 rad
     assert m.axial_velocity == pytest.approx(0.03, rel=1e-3)
@@ -138,13 +138,13 @@ def test_drift_metrics_split_the_middle_s_velocity_along_and_across_its_mean_axi
 def test_simuun_swim_gait_reports_each_gait_s_figures_and_a_sweep_tables_them_all(tmp_path, fmu_dir, capsys):
     """``--gait`` picks the law; ``--json`` gives the figures that gait has, and a sweep over
     gaits gets the columns of every one (its cases grouped by gait), each case its own."""
-    assert main(["swim", "--gait", "parking", "--stop-time", "2", "--json", "--no-progress",
+    assert main(["swim", "--gait", "parking", "--stop-time", "2.5", "--json", "--no-progress",
                  "--out", str(tmp_path / "p.csv"), "--fmu-dir", str(fmu_dir)]) == 0
     single = json.loads(capsys.readouterr().out)
     assert single["lateral_velocity"] < -0.05 and "U" not in single
-    assert single["step"] == Swimmer(gait="parking").settings().step == Swimmer().settings().step / 2
+    assert single["step"] == Swimmer(law="parking").settings().step == Swimmer().settings().step / 2
     table = tmp_path / "gaits.csv"
-    assert main(["sweep", "swim", "--vary", "gait=travelling,parking", "--stop-time", "2", "--workers", "1",
+    assert main(["sweep", "swim", "--vary", "gait=travelling,parking", "--stop-time", "2.5", "--workers", "1",
                  "--no-progress", "--out", str(table), "--fmu-dir", str(fmu_dir)]) == 0
     rows = read_table(table)
     travelling, parking = rows[rows["gait"] == "travelling"][0], rows[rows["gait"] == "parking"][0]

@@ -17,9 +17,9 @@ from simuun import CpgSwimmer, Group, Placed, Roles, Swimmer, member_summaries
 from simuun.cli import main
 from simuun.sweeps import flatten
 
-STOP = 2.0
+STOP = 2.5   # s: the last half holds one whole wave period of each body
 GROUP = Group({"eel1": Placed(Swimmer()),
-               "eel2": Placed(Swimmer(gait="rotation", lambda_t=10.0, lambda_n=1.0), x=0.3, y=-0.2, heading=1.0),
+               "eel2": Placed(Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0), x=0.3, y=-0.2, heading=1.0),
                "lamprey": Placed(CpgSwimmer(tonic_left=1.1), x=-0.5, y=0.4, heading=-2.0)}, name="three")
 
 
