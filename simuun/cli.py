@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import read_csv
 
+from fmus.cpg.gait import GAITS
 from fmus.drag_model.friction import PARAMETERS, GroundFriction
 from fmus.sensors.walls import bundled_layouts
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
@@ -53,7 +54,7 @@ from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .swimmers import GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 _METAVARS = {"1": "MU", "m/s": "M/S", "N.s/m": "NS/M", "m/s2": "M/S2"}   # crawl's friction options, by unit
 
@@ -93,7 +94,12 @@ def _add_link_options(g: argparse._ArgumentGroup) -> None:
 
 
 def _add_gait_options(g: argparse._ArgumentGroup) -> None:
-    """The explicit gait of eq. 3, for swim and crawl."""
+    """The explicit gait of eq. 3 and its variations (:mod:`fmus.cpg.gait`), for swim and crawl."""
+    g.add_argument("--gait", choices=GAITS, default=None,
+                   help="explicit gait: the joint law phi_i = sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi]: "
+                        "travelling (eq. 3, k_i = i, sigma_i = 1; default), rotation in place (the rear half the "
+                        "front half turned 180 deg: k_i = min(i, N-i), sigma_i = sign(N-2i)) or parking sideways "
+                        "(the rear half the front half's mirror image: k_i = min(i, N-i), sigma_i = 1)")
     g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
                    help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
                         "(N-1 values, head first; default 30)")
@@ -101,7 +107,9 @@ def _add_gait_options(g: argparse._ArgumentGroup) -> None:
     g.add_argument("--phase-lag", type=_number, metavar="DEG",
                    help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
     g.add_argument("--offset", type=_number, metavar="DEG",
-                   help="explicit gait: joint offset psi in degrees; non-zero turns (default 0)")
+                   help="explicit gait: joint offset psi in degrees; travelling: non-zero turns (default 0); "
+                        f"rotation and parking: bends the half-bodies, its sign sets the direction (default "
+                        f"{math.degrees(GAIT_BEND):g})")
 
 
 def _add_figure_options(p: argparse.ArgumentParser) -> None:
@@ -476,8 +484,8 @@ def _simulate(system: System, settings: MasterSettings, args,
     """
     start = time.perf_counter()
     chosen = None if args.outputs is None else args.outputs.split()
-    roles = Roles.of(system)
-    record = None if chosen is None else chosen + ([] if roles is None else columns_read(roles))
+    judged = [r for r in (Roles.of(system), *Roles.members(system).values()) if r is not None]
+    record = None if chosen is None else chosen + [c for r in judged for c in columns_read(r)]
 
     def abandon(result: np.ndarray, signum: int) -> None:
         """An FMU stuck in native code after a signal: keep what there is, then exit."""
@@ -599,14 +607,36 @@ def _judged(result: np.ndarray, system: System) -> tuple[dict[str, object], str 
         return {}, str(exc)
 
 
+def _judged_members(result: np.ndarray, system: System) -> tuple[dict[str, object], str | None]:
+    """The figures of each of several bodies (:mod:`simuun.groups`) as ``{"bodies": {name:
+    figures}}``, and why those of any are missing."""
+    bodies: dict[str, object] = {}
+    notes = []
+    for member, roles in Roles.members(system).items():
+        try:
+            bodies[member] = summary(result, system, roles)
+        except MetricsUnavailable as exc:
+            bodies[member] = {}
+            notes.append(f"{member}: {exc}")
+    return {"bodies": bodies}, "; ".join(notes) or None
+
+
 def _lines(figures: dict[str, object]) -> list[str]:
-    """The figures as text, one line per kind."""
+    """The figures as text, one line per kind; those of several bodies under each one's name."""
     lines = []
+    for member, own in figures.get("bodies", {}).items():
+        lines += [f"{member}:"] + ["  " + line for line in _lines(own)]
     if "U" in figures:
         lines += [f"U     = {figures['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
                   f"V     = {figures['V']:.5f} m/s    (wave speed f w, w = {figures['wavelength']:.4g} m)",
-                  f"|U/V| = {figures['efficiency']:.5f}",
-                  f"heading rate = {figures['heading_rate']:+.3e} rad/s"]
+                  f"|U/V| = {figures['efficiency']:.5f}"]
+    if "lateral_velocity" in figures:
+        lines += [f"lateral velocity = {figures['lateral_velocity']:+.5f} m/s   (sideways; > 0: to the body's left)",
+                  f"axial velocity   = {figures['axial_velocity']:+.5f} m/s   (along the body; > 0: towards the head)"]
+    if "heading_rate" in figures:
+        lines.append(f"heading rate = {figures['heading_rate']:+.3e} rad/s")
+    if "drift_speed" in figures:
+        lines.append(f"drift speed  = {figures['drift_speed']:.3e} m/s   (of the middle of the body)")
     if "cpg_frequency" in figures:
         lines.append(f"CPG frequency = {figures['cpg_frequency']:.4f} Hz, joint amplitudes = "
                      + ", ".join(f"{a:.1f}" for a in figures["joint_amplitudes"]) + " deg")
@@ -668,7 +698,8 @@ def _gait(args) -> dict[str, object]:
     if args.amplitude is not None:  # one for every joint, or one per joint
         amplitudes = tuple(math.radians(a) for a in args.amplitude)
         angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
-    return {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
+    return {**angles, **{field: v for field, option in (("frequency", "frequency"), ("law", "gait"))
+                         if (v := getattr(args, option)) is not None}}
 
 
 def _swimmer(args) -> Swimmer | CpgSwimmer:
@@ -676,8 +707,7 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     control are refused."""
     body = {**_links(args), **_drag(args)}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
-    gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
-                    "offset": args.offset}
+    gait_options = {k: getattr(args, k) for k in ("gait", "amplitude", "frequency", "phase_lag", "offset")}
     if args.control == "cpg":
         if args.preset is not None:
             raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
@@ -760,6 +790,7 @@ def run_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
         system.set(ref.strip(), value.strip())
     try:
         Roles.of(system)
+        Roles.members(system)
     except SimuunError as exc:
         raise SimuunError(f"{args.system.name}: {exc}") from None
     return system, _stored_settings(args, stored)
@@ -776,6 +807,8 @@ def cmd_run(args) -> int:
                                         "--parameter-set": parameter_file if parameter_file.is_file() else None}))
         result, wall = _simulate(system, settings, args, scratch=Path(workdir))
         figures, note = ({}, None) if roles is None else _judged(result, system)
+        if roles is None and Roles.members(system):
+            figures, note = _judged_members(result, system)
         if plots is not None:
             figures.update(_draw_passage(result, system, roles, plots))
     report = {"wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,
@@ -842,17 +875,19 @@ class Sweepable:
     master settings the command runs (``workdir``: a scratch folder kept while the system
     runs); ``build_options`` are the options (argparse ``dest`` names) that choose the
     FMUs the system is built from, by which a sweep groups its cases to build each FMU set
-    once.
+    once; ``figure_options`` those that change which figures a case gives (the table's
+    columns), by which a sweep groups them too.
     """
 
     setup: Callable[[argparse.Namespace, Path], tuple[System, MasterSettings]]
     build_options: tuple[str, ...]
+    figure_options: tuple[str, ...] = ()
 
 
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
-    "swim": Sweepable(swim_setup, ("links", "control")),
-    "crawl": Sweepable(crawl_setup, ("links", "coupling")),
+    "swim": Sweepable(swim_setup, ("links", "control"), ("gait",)),
+    "crawl": Sweepable(crawl_setup, ("links", "coupling"), ("gait",)),
     "centering": Sweepable(centering_setup, ("control", "angles", "links")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }

@@ -48,7 +48,8 @@ FRICTION_FORCES = "body.link[*].fx body.link[*].fy"
 @dataclass(frozen=True)
 class Crawler:
     """The explicit-gait crawler; angles in radians, SI units. The body and gait fields
-    mean what they mean for :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's
+    (``law`` among them: travelling, rotation or parking) mean what they mean for
+    :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's
     coefficients, ``coupling`` one of :data:`COUPLINGS`."""
 
     n_links: int = 7
@@ -57,7 +58,8 @@ class Crawler:
     amplitude: float | tuple[float, ...] = math.radians(30)
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
-    offset: float = 0.0
+    offset: float | None = None     # None: the swimmer's default for the law
+    law: str = "travelling"
     friction: GroundFriction = field(default_factory=GroundFriction)
     coupling: str = "embedded"
 
@@ -67,6 +69,7 @@ class Crawler:
         gait = self.gait()   # checks the body and the gait as the swimmer does
         object.__setattr__(self, "phase_lag", gait.phase_lag)
         object.__setattr__(self, "amplitude", gait.amplitude)
+        object.__setattr__(self, "offset", gait.offset)
 
     @classmethod
     def with_friction(cls, coefficients: dict[str, float], **fields_: object) -> Crawler:
@@ -82,7 +85,7 @@ class Crawler:
         """The swimmer with this body and gait: the gait and its wiring are the same."""
         return Swimmer(n_links=self.n_links, link_length=self.link_length, link_mass=self.link_mass,
                        amplitude=self.amplitude, frequency=self.frequency, phase_lag=self.phase_lag,
-                       offset=self.offset)
+                       offset=self.offset, law=self.law)
 
     def stable_step(self) -> float:
         """Half the step below which a friction force held over a step is stable on a

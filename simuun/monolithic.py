@@ -10,7 +10,8 @@ the right-hand side, so there is no coupling error at all:
 * fluid drag (section 3.1, eq. 1): ``F_T = -lambda_T sgn(v_T) v_T^2`` and
   ``F_N = -lambda_N sgn(v_N) v_N^2`` at each link centre, or optionally the same law per
   unit length integrated along each link (:func:`fmus.drag_model.forces.distributed_drag`);
-* explicit gait (section 3.2.1, eq. 3): ``phi_i(t) = A_i sin(2 pi f t + i phi_lag) - psi``.
+* explicit gait (section 3.2.1, eq. 3): ``phi_i(t) = A_i sin(2 pi f t + i phi_lag) - psi``,
+  or its variations ``sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi]`` (:mod:`fmus.cpg.gait`).
 
 ``scipy.integrate.solve_ivp`` integrates it with tight tolerances and samples it on a
 uniform output grid; the mean swimming velocity U obtained from this run is what the
@@ -30,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from fmus.body_chain.dynamics import Chain, link_inertia
-from fmus.cpg.gait import joint_motion
+from fmus.cpg.gait import GAITS, joint_motion, joint_pattern
 from fmus.drag_model.forces import distributed_drag
 from fmus.drag_model.friction import GroundFriction
 
@@ -59,6 +60,7 @@ class SwimmerParams:
     frequency: float = 1.0                     # Hz, f of eq. 3
     phase_lag: float | None = None             # rad, phi_lag of eq. 3 (None: 2 pi / N)
     offset: float = 0.0                        # rad, psi of eq. 3
+    law: str = GAITS[0]                        # joint law, fmus.cpg.gait
     distributed: bool = False                  # drag integrated along each link
 
     @classmethod
@@ -67,7 +69,7 @@ class SwimmerParams:
         return cls(n_links=swimmer.n_links, link_length=swimmer.link_length, link_mass=swimmer.link_mass,
                    lambda_t=swimmer.lambda_t, lambda_n=swimmer.lambda_n, amplitude=swimmer.amplitude,
                    frequency=swimmer.frequency, phase_lag=swimmer.phase_lag, offset=swimmer.offset,
-                   distributed=swimmer.distributed_drag)
+                   distributed=swimmer.distributed_drag, law=swimmer.law)
 
     def per_link(self, value: float | ArrayLike) -> NDArray:
         return np.broadcast_to(np.asarray(value, dtype=float), (self.n_links,)).copy()
@@ -129,11 +131,11 @@ def _gait_kinematics(params: SwimmerParams, chain: Chain) -> Callable[[float, ND
     inertia = chain.inertia
     w_gait = 2 * pi * params.frequency
     # eq. 3 summed along the chain: theta_j - theta_1 = sum_{i<j} phi_i. With
-    # K_j = sum_{i<j} A_i exp(i i phi_lag), the headings are Im(K exp(i 2 pi f t)) - (j-1) psi
-    # and their rates 2 pi f Re(K exp(i 2 pi f t)).
-    k_gait = np.concatenate(([0.0], np.cumsum(params.joint_amplitudes()
-                                                * np.exp(1j * params.lag * np.arange(1, n)))))
-    offset_sum = params.offset * np.arange(n)
+    # K_j = sum_{i<j} sigma_i A_i exp(i k_i phi_lag), the headings are
+    # Im(K exp(i 2 pi f t)) - psi sum_{i<j} sigma_i and their rates 2 pi f Re(K exp(i 2 pi f t)).
+    k, sigma = joint_pattern(params.law, n - 1)
+    k_gait = np.concatenate(([0.0], np.cumsum(sigma * params.joint_amplitudes() * np.exp(1j * params.lag * k))))
+    offset_sum = params.offset * np.concatenate(([0.0], np.cumsum(sigma)))
 
     def kinematics(t: float, y: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         kr = k_gait * cmath.exp(1j * w_gait * t)
@@ -239,7 +241,7 @@ def simulate_swimmer(params: SwimmerParams | None = None, stop_time: float = 15.
     # reconstruct the body on the output grid, vectorised over time
     amp, lag = params.joint_amplitudes(), params.lag
     phi, phi_rate, _ = joint_motion(2 * pi * params.frequency * t_eval[:, None], amp,
-                                    params.frequency, lag, params.offset)
+                                    params.frequency, lag, params.offset, params.law)
     heading = y[:, 2:3] + np.concatenate((np.zeros((len(t_eval), 1)),
                                           np.cumsum(phi, axis=1)), axis=1)
     rho = np.concatenate((np.zeros((len(t_eval), 1)), np.cumsum(phi_rate, axis=1)), axis=1)
@@ -279,6 +281,6 @@ def crawler_reference_metrics(crawler: Crawler, stop_time: float = 15.0, rtol: f
     """The metrics of ``crawler`` integrated monolithically, what ``simuun crawl`` is measured against."""
     params = SwimmerParams(n_links=crawler.n_links, link_length=crawler.link_length, link_mass=crawler.link_mass,
                            amplitude=crawler.amplitude, frequency=crawler.frequency, phase_lag=crawler.phase_lag,
-                           offset=crawler.offset)
+                           offset=crawler.offset, law=crawler.law)
     run = simulate_crawler(params, crawler.friction, stop_time=stop_time, rtol=rtol, atol=atol)
     return run.metrics([crawler.link_length] * crawler.n_links)
