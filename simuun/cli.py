@@ -2,6 +2,7 @@
 
     simuun build --links 7 --out fmus/         build the FMUs of every kind
     simuun swim [--amplitude 30 ...]           run the report's swimmer
+    simuun crawl [--mu-n 0.4 ...]              run the report's crawler (ground friction)
     simuun run SYSTEM.ssp [--set c.v=x ...]    run any SSP/SSD system
     simuun graph SYSTEM.ssp --out wiring.png   draw a system's wiring
     simuun sweep swim --vary amplitude=10:80:10 --out table.csv    a parameter sweep
@@ -31,6 +32,9 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import read_csv
 
+from fmus.cpg.gait import GAITS
+from fmus.drag_model.friction import PARAMETERS, GroundFriction
+from fmus.sensors.walls import bundled_layouts
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
 from orchestrator.errors import SimulationError, SimuunError
@@ -43,16 +47,20 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import Centering, layout_of
+from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, Centering, layout_of
+from .crawlers import COUPLINGS, Crawler
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .swimmers import GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+
+_METAVARS = {"1": "MU", "m/s": "M/S", "N.s/m": "NS/M", "m/s2": "M/S2"}   # crawl's friction options, by unit
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
+CENTERING_PRESETS = {"report": REPORT_SETUP}                 # simuun centering --preset, per control
 
 
 def _cache_dir() -> Path:
@@ -76,6 +84,43 @@ def _number(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"'{text}' is not a finite number")
     return value
+
+
+def _add_link_options(g: argparse._ArgumentGroup) -> None:
+    """The body's links, for swim and crawl (None: not given, so that a preset's values stand)."""
+    g.add_argument("--links", type=_integer, default=None, help="number of links N (default 7)")
+    g.add_argument("--link-length", type=_number, default=None, metavar="M", help="link length in m (default 0.1)")
+    g.add_argument("--link-mass", type=_number, default=None, metavar="KG", help="link mass in kg (default 0.1)")
+
+
+def _add_gait_options(g: argparse._ArgumentGroup) -> None:
+    """The explicit gait of eq. 3 and its variations (:mod:`fmus.cpg.gait`), for swim and crawl."""
+    g.add_argument("--gait", choices=GAITS, default=None,
+                   help="explicit gait: the joint law phi_i = sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi]: "
+                        "travelling (eq. 3, k_i = i, sigma_i = 1; default), rotation in place (the rear half the "
+                        "front half turned 180 deg: k_i = min(i, N-i), sigma_i = sign(N-2i)) or parking sideways "
+                        "(the rear half the front half's mirror image: k_i = min(i, N-i), sigma_i = 1)")
+    g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
+                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
+                        "(N-1 values, head first; default 30)")
+    g.add_argument("--frequency", type=_number, metavar="HZ", help="explicit gait: wave frequency f (default 1)")
+    g.add_argument("--phase-lag", type=_number, metavar="DEG",
+                   help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
+    g.add_argument("--offset", type=_number, metavar="DEG",
+                   help="explicit gait: joint offset psi in degrees; travelling: non-zero turns (default 0); "
+                        f"rotation and parking: bends the half-bodies, its sign sets the direction (default "
+                        f"{math.degrees(GAIT_BEND):g})")
+
+
+def _add_figure_options(p: argparse.ArgumentParser) -> None:
+    """A locomotor run's files beside its CSV, for swim and crawl."""
+    p.add_argument("--ssp", type=Path, default=None, metavar="FILE", help="also write the system as an SSP file")
+    p.add_argument("--plot", type=Path, default=None, metavar="PNG",
+                   help="link trajectories picture (default: the CSV's name with .png)")
+    p.add_argument("--animation", type=Path, default=None, metavar="GIF",
+                   help="also write an animated GIF of the body moving")
+    p.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
+                   help=f"where FMUs are built and reused (default {_cache_dir()})")
 
 
 def _add_run_options(p: argparse.ArgumentParser, defaults: MasterSettings | None,
@@ -146,6 +191,23 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
 
 
+def _add_drag_options(g) -> None:
+    """The fluid drag's options, for swim and centering (None: not given, so that a preset's
+    values or Body's defaults stand)."""
+    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
+                   help="tangential drag coefficient lambda_T (default 1: smooth body; 10 with --lambda-n 1: rough)")
+    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
+                   help="normal drag coefficient lambda_N (default 10: smooth body)")
+    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
+                   help="integrate the drag along each link instead of at its centre")
+
+
+def _drag(args) -> dict[str, object]:
+    """The drag options given (:func:`_add_drag_options`), as Body's fields."""
+    return {k: v for k, v in dict(lambda_t=args.lambda_t, lambda_n=args.lambda_n,
+                                  distributed_drag=args.distributed_drag).items() if v is not None}
+
+
 def parser() -> argparse.ArgumentParser:
     top = _Parser(
         prog="simuun",
@@ -155,7 +217,7 @@ def parser() -> argparse.ArgumentParser:
     b = sub.add_parser("build", help="build the FMUs for a number of links",
                        description="Build FMI 2.0 Co-Simulation FMUs of every kind (or those chosen) for N "
                                    "links into a folder, for use in any FMI tool: the body chain (prescribed "
-                                   "joint motion and joint torques), the fluid drag, the explicit gait, the "
+                                   "joint motion and joint torques), the fluid drag, the ground friction, the explicit gait, the "
                                    "neural CPG, the distance sensors and the centering controller. The "
                                    "number of links and the sensor pairs fix the variables; all else is a "
                                    "parameter ('simuun info FMU' lists them).")
@@ -179,24 +241,9 @@ def parser() -> argparse.ArgumentParser:
                    help="the eel of section 6 swimming forward (head first, the amplitude growing towards the "
                         "tail) or backward (tail first, a uniform amplitude): 20 links, L = 0.22 m, M = 13 g, "
                         "lambda_N = 0.5, lambda_T = 0.01, f = 2 Hz; the options below given as well override it")
-    # the body's defaults are Body's (None: not given, so that a preset's values stand)
-    g.add_argument("--links", type=_integer, default=None, help="number of links N (default 7)")
-    g.add_argument("--link-length", type=_number, default=None, metavar="M", help="link length in m (default 0.1)")
-    g.add_argument("--link-mass", type=_number, default=None, metavar="KG", help="link mass in kg (default 0.1)")
-    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
-                   help="tangential drag coefficient lambda_T (default 1: smooth body)")
-    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
-                   help="normal drag coefficient lambda_N (default 10: smooth body)")
-    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
-                   help="integrate the drag along each link instead of at its centre")
-    g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
-                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
-                        "(N-1 values, head first; default 30)")
-    g.add_argument("--frequency", type=_number, metavar="HZ", help="explicit gait: wave frequency f (default 1)")
-    g.add_argument("--phase-lag", type=_number, metavar="DEG",
-                   help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
-    g.add_argument("--offset", type=_number, metavar="DEG",
-                   help="explicit gait: joint offset psi in degrees; non-zero turns (default 0)")
+    _add_link_options(g)
+    _add_drag_options(g)
+    _add_gait_options(g)
     c = s.add_argument_group("neural control (report section 3.2.2)")
     c.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
                    help="body shape control: the explicit gait of eq. 3 driving the joint motion (default), "
@@ -212,13 +259,30 @@ def parser() -> argparse.ArgumentParser:
     _add_run_options(s, SWIM_SETTINGS, f"default: from the drag coupling's gain, at most 1/({STEPS_PER_PERIOD} f); "
                                         f"{Swimmer().settings().step:g} for the default swimmer, "
                                         f"{SWIM_SETTINGS.step:g} under --control cpg")
-    s.add_argument("--ssp", type=Path, default=None, metavar="FILE", help="also write the system as an SSP file")
-    s.add_argument("--plot", type=Path, default=None, metavar="PNG",
-                   help="link trajectories picture (default: the CSV's name with .png)")
-    s.add_argument("--animation", type=Path, default=None, metavar="GIF",
-                   help="also write an animated GIF of the body swimming")
-    s.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
-                   help=f"where FMUs are built and reused (default {_cache_dir()})")
+    _add_figure_options(s)
+
+    k = sub.add_parser("crawl", help="run the report's crawler: the explicit gait on the ground",
+                       description="Co-simulate the N-link crawler (report sections 2.2, 3.2.1): gait and body "
+                                   "FMUs, the body carrying the ground friction in its own integration "
+                                   "(--coupling embedded, the default), or a friction FMU beside it. Prints "
+                                   "U, V and |U/V|. Friction per link: F_d = -W [muC_d + (muS_d - muC_d) "
+                                   "exp(-(v_d/v_S)^2)] tanh(v_d/v_eps) - c_d v_d, d = T, N, W = m g, "
+                                   "muS_d = r_S muC_d.")
+    g = k.add_argument_group("crawler (report sections 2.2, 3.2.1)")
+    _add_link_options(g)
+    _add_gait_options(g)
+    f = k.add_argument_group("ground friction (report 2.2)")
+    for name, start, unit, meaning in PARAMETERS:
+        f.add_argument(f"--{name.replace('_', '-')}", type=_number, default=None,
+                       metavar="R" if name == "stiction_ratio" else _METAVARS[unit],
+                       help=f"{meaning} (default {start:g}{'' if unit == '1' else ' ' + unit})")
+    f.add_argument("--coupling", choices=COUPLINGS, default="embedded",
+                   help="embedded: the body evaluates the friction from its own motion inside its L-stable "
+                        "(ROS34PW2) integration, at the gait's step (default); separate: a friction FMU beside "
+                        "the body, its forces held over steps short enough for stability (slow)")
+    _add_run_options(k, Crawler().settings(), "default: 1/(100 f), the gait's; under --coupling separate "
+                                             "v_eps / (g r_S muC), 0.196 ms by default")
+    _add_figure_options(k)
 
     w = sub.add_parser("centering", help="run the report's centering behaviour between walls",
                        description="Co-simulate the report's closed loop of section 5: distance sensors on "
@@ -228,15 +292,29 @@ def parser() -> argparse.ArgumentParser:
                                    "control (Fig. 17) as PNG; with --ssp the system as an SSP file.")
     g = w.add_argument_group("set-up (report section 5)")
     g.add_argument("--walls", default="maze", metavar="NAME|FILE",
-                   help="wall layout: a bundled one (corridor, bend, maze; default maze) or a .json or "
-                        "two-column text file")
+                   help=f"wall layout: a bundled one ({', '.join(bundled_layouts())}; default maze, 1 m wide with "
+                        "four right-angle corners and a dead end) or a .json or two-column text file")
+    solid = g.add_mutually_exclusive_group()
+    solid.add_argument("--walls-solid", dest="solid", action="store_const", const=True, default=None,
+                       help="the walls push back: penalty contact with friction on every link (default)")
+    solid.add_argument("--walls-ghost", dest="solid", action="store_const", const=False,
+                       help="the walls are only seen: the body passes through them")
     g.add_argument("--control", choices=("cpg", "explicit"), default="cpg",
                    help="CPG steered by tonic inputs (default, the report's), or explicit gait steered by psi")
-    g.add_argument("--k", type=_number, default=None, metavar="K", help="eq. 4 gain k (default 0.029)")
+    g.add_argument("--preset", choices=tuple(CENTERING_PRESETS),
+                   help="report: the report's set-up (k = 0.029 on the latest readings; explicit gait: k_psi = "
+                        "0.01 rad m, tau_psi = 5 s, a uniform A = 30 deg), which follows gentle bends (--walls bends) "
+                        "but not corners; options given as well override it")
+    g.add_argument("--k", type=_number, default=None, metavar="K",
+                   help=f"eq. 4 gain k in m (default {Centering.k:g}; the report's 0.029 is --preset report)")
     g.add_argument("--k-psi", type=_number, default=None, metavar="K",
-                   help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default 0.01)")
+                   help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default "
+                        + " for the smooth body, ".join(f"{K_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--tau-psi", type=_number, default=None, metavar="S",
-                   help="explicit gait: derivative time tau_psi in s (default 5)")
+                   help=f"explicit gait: derivative time tau_psi in s (default {Centering.tau_psi:g})")
+    g.add_argument("--window", type=_number, default=None, metavar="S",
+                   help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
+                        "under the explicit gait; 0: the latest reading)")
     g.add_argument("--angles", type=_number, nargs="+", default=None, metavar="DEG",
                    help="aiming angle of each sensor pair on the head, degrees (default 45 90)")
     g.add_argument("--range", type=_number, default=None, metavar="M", help="sensor range in m (default 1)")
@@ -245,6 +323,24 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=_integer, default=None, help="seed of the sensor noise (default 0)")
     g.add_argument("--start-offset", type=_number, default=None, metavar="M",
                    help="start this far left of the layout's start point (m, negative: right; default 0)")
+    g.add_argument("--wall-stiffness", type=_number, default=None, metavar="N/M",
+                   help="solid walls: contact stiffness k_c in N/m (default 1e4)")
+    g.add_argument("--wall-damping", type=_number, default=None, metavar="NS/M",
+                   help="solid walls: contact damping c_c in N s/m (default 10)")
+    g.add_argument("--wall-friction", type=_number, default=None, metavar="MU",
+                   help="solid walls: wall friction coefficient (default 0.3)")
+    g.add_argument("--link-width", type=_number, default=None, metavar="M",
+                   help=f"links' width for contact and clearance in m (default {LINK_WIDTH:g})")
+    b = w.add_argument_group("body and drag (as for simuun swim; lambda_T > lambda_N: the rough body, which "
+                             "swims tail first under the CPG, so the sensors go on its tail)")
+    _add_link_options(b)
+    _add_drag_options(b)
+    b.add_argument("--amplitude", type=_number, nargs="+", default=None, metavar="DEG",
+                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint (default: "
+                        "growing along the body, from 10 to 35 deg on the smooth body, 20 to 70 on the rough, so "
+                        "that the head, which carries the sensors, yaws little)")
+    b.add_argument("--frequency", type=_number, default=None, metavar="HZ",
+                   help="explicit gait: wave frequency f (default 1)")
     _add_run_options(w, SWIM_SETTINGS)
     for action in w._actions:
         if action.dest == "stop_time":
@@ -273,7 +369,7 @@ def parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("sweep", help="run a command or a system over many cases, in parallel, into one table",
                        allow_abbrev=False,
-                       description="Run 'simuun swim' or 'simuun centering' (with that command's options as fixed "
+                       description="Run 'simuun swim', 'simuun crawl' or 'simuun centering' (with that command's options as fixed "
                                    "values), or an .ssp/.ssd system as 'simuun run' runs it, for every case: the "
                                    "cartesian product of the --vary values, times the rows of --cases. One CSV "
                                    "row per case, written as it finishes: the varied columns, the figures "
@@ -285,7 +381,7 @@ def parser() -> argparse.ArgumentParser:
                               "  simuun sweep swim --lambda-t 10 --lambda-n 1 --vary amplitude=30,60 --out rough.csv\n"
                               "  simuun sweep swimmer.ssp --vary drag.lambda_n=1:10:1 --stop-time 5 --out n.csv",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    v.add_argument("study", metavar="swim|centering|SYSTEM",
+    v.add_argument("study", metavar="swim|crawl|centering|SYSTEM",
                    help="the command to run, or an .ssp/.ssd file; options after it that the sweep does not "
                         "take are that command's (or 'simuun run's) options, the same for every case")
     v.add_argument("--vary", action="append", default=[], metavar="OPTION=VALUES",
@@ -388,8 +484,8 @@ def _simulate(system: System, settings: MasterSettings, args,
     """
     start = time.perf_counter()
     chosen = None if args.outputs is None else args.outputs.split()
-    roles = Roles.of(system)
-    record = None if chosen is None else chosen + ([] if roles is None else columns_read(roles))
+    judged = [r for r in (Roles.of(system), *Roles.members(system).values()) if r is not None]
+    record = None if chosen is None else chosen + [c for r in judged for c in columns_read(r)]
 
     def abandon(result: np.ndarray, signum: int) -> None:
         """An FMU stuck in native code after a signal: keep what there is, then exit."""
@@ -511,14 +607,36 @@ def _judged(result: np.ndarray, system: System) -> tuple[dict[str, object], str 
         return {}, str(exc)
 
 
+def _judged_members(result: np.ndarray, system: System) -> tuple[dict[str, object], str | None]:
+    """The figures of each of several bodies (:mod:`simuun.groups`) as ``{"bodies": {name:
+    figures}}``, and why those of any are missing."""
+    bodies: dict[str, object] = {}
+    notes = []
+    for member, roles in Roles.members(system).items():
+        try:
+            bodies[member] = summary(result, system, roles)
+        except MetricsUnavailable as exc:
+            bodies[member] = {}
+            notes.append(f"{member}: {exc}")
+    return {"bodies": bodies}, "; ".join(notes) or None
+
+
 def _lines(figures: dict[str, object]) -> list[str]:
-    """The figures as text, one line per kind."""
+    """The figures as text, one line per kind; those of several bodies under each one's name."""
     lines = []
+    for member, own in figures.get("bodies", {}).items():
+        lines += [f"{member}:"] + ["  " + line for line in _lines(own)]
     if "U" in figures:
         lines += [f"U     = {figures['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
                   f"V     = {figures['V']:.5f} m/s    (wave speed f w, w = {figures['wavelength']:.4g} m)",
-                  f"|U/V| = {figures['efficiency']:.5f}",
-                  f"heading rate = {figures['heading_rate']:+.3e} rad/s"]
+                  f"|U/V| = {figures['efficiency']:.5f}"]
+    if "lateral_velocity" in figures:
+        lines += [f"lateral velocity = {figures['lateral_velocity']:+.5f} m/s   (sideways; > 0: to the body's left)",
+                  f"axial velocity   = {figures['axial_velocity']:+.5f} m/s   (along the body; > 0: towards the head)"]
+    if "heading_rate" in figures:
+        lines.append(f"heading rate = {figures['heading_rate']:+.3e} rad/s")
+    if "drift_speed" in figures:
+        lines.append(f"drift speed  = {figures['drift_speed']:.3e} m/s   (of the middle of the body)")
     if "cpg_frequency" in figures:
         lines.append(f"CPG frequency = {figures['cpg_frequency']:.4f} Hz, joint amplitudes = "
                      + ", ".join(f"{a:.1f}" for a in figures["joint_amplitudes"]) + " deg")
@@ -566,17 +684,30 @@ def cmd_build(args) -> int:
     return 0
 
 
+def _links(args) -> dict[str, object]:
+    """The body's link options given, as fields of a swimmer or crawler."""
+    if args.links is not None and args.links < 2:
+        raise SimuunError(f"--links must be at least 2, got {args.links}")
+    return {k: v for k, v in dict(n_links=args.links, link_length=args.link_length,
+                                  link_mass=args.link_mass).items() if v is not None}
+
+
+def _gait(args) -> dict[str, object]:
+    """The explicit gait's options given, in radians, as fields of a swimmer or crawler."""
+    angles = {k: math.radians(getattr(args, k)) for k in ("phase_lag", "offset") if getattr(args, k) is not None}
+    if args.amplitude is not None:  # one for every joint, or one per joint
+        amplitudes = tuple(math.radians(a) for a in args.amplitude)
+        angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
+    return {**angles, **{field: v for field, option in (("frequency", "frequency"), ("law", "gait"))
+                         if (v := getattr(args, option)) is not None}}
+
+
 def _swimmer(args) -> Swimmer | CpgSwimmer:
     """The swimmer the ``swim`` options describe (over a ``--preset``); options of the other
     control are refused."""
-    if args.links is not None and args.links < 2:
-        raise SimuunError(f"--links must be at least 2, got {args.links}")
-    body = {k: v for k, v in dict(n_links=args.links, link_length=args.link_length, link_mass=args.link_mass,
-                                  lambda_t=args.lambda_t, lambda_n=args.lambda_n,
-                                  distributed_drag=args.distributed_drag).items() if v is not None}
+    body = {**_links(args), **_drag(args)}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
-    gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
-                    "offset": args.offset}
+    gait_options = {k: getattr(args, k) for k in ("gait", "amplitude", "frequency", "phase_lag", "offset")}
     if args.control == "cpg":
         if args.preset is not None:
             raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
@@ -589,11 +720,7 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     if given:
         raise SimuunError(f"--{'cpg-config' if given[0] == 'config' else given[0].replace('_', '-')} "
                           "needs --control cpg")
-    angles = {k: math.radians(v) for k, v in gait_options.items() if v is not None and k in ("phase_lag", "offset")}
-    if args.amplitude is not None:  # one for every joint, or one per joint
-        amplitudes = tuple(math.radians(a) for a in args.amplitude)
-        angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
-    gait = {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
+    gait = _gait(args)
     if args.preset is not None:
         return Swimmer.eel(PRESETS[args.preset], **body, **gait)
     return Swimmer(**body, **gait)
@@ -606,12 +733,34 @@ def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
 
 
 def cmd_swim(args) -> int:
-    system, settings = swim_setup(args, Path.cwd())
+    return _locomote(args, *swim_setup(args, Path.cwd()), Path("swim.csv"), {"--cpg-config": args.cpg_config})
+
+
+def crawl_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
+    """The system and master settings ``simuun crawl`` runs with these options."""
+    friction = {name: getattr(args, name) for name, *_ in PARAMETERS if getattr(args, name) is not None}
+    for name, value in friction.items():   # a bad coefficient named by its option
+        try:
+            GroundFriction(**{name: value})
+        except ValueError as exc:
+            raise SimuunError(str(exc).replace(name, "--" + name.replace("_", "-"), 1)) from None
+    crawler = Crawler.with_friction(friction, coupling=args.coupling, **_links(args), **_gait(args))
+    return crawler.system(args.fmu_dir or _cache_dir()), _settings(args, crawler.settings().as_dict())
+
+
+def cmd_crawl(args) -> int:
+    return _locomote(args, *crawl_setup(args, Path.cwd()), Path("crawl.csv"), {})
+
+
+def _locomote(args, system: System, settings: MasterSettings, default_out: Path,
+              read: dict[str, Path | None]) -> int:
+    """Run a swimmer or crawler, write its results and figures and report its figures;
+    ``read``: the files the command reads besides the FMUs, by option."""
     if args.out is None:
-        args.out = Path("swim.csv")
+        args.out = default_out
     args.plot = args.plot or args.out.with_suffix(".png")
     _check_files({"--out": args.out, "--plot": args.plot, "--ssp": args.ssp, "--animation": args.animation},
-                 _inputs(system, **{"--cpg-config": args.cpg_config}))
+                 _inputs(system, **read))
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
     result, wall = _simulate(system, settings, args)
@@ -641,6 +790,7 @@ def run_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
         system.set(ref.strip(), value.strip())
     try:
         Roles.of(system)
+        Roles.members(system)
     except SimuunError as exc:
         raise SimuunError(f"{args.system.name}: {exc}") from None
     return system, _stored_settings(args, stored)
@@ -657,6 +807,8 @@ def cmd_run(args) -> int:
                                         "--parameter-set": parameter_file if parameter_file.is_file() else None}))
         result, wall = _simulate(system, settings, args, scratch=Path(workdir))
         figures, note = ({}, None) if roles is None else _judged(result, system)
+        if roles is None and Roles.members(system):
+            figures, note = _judged_members(result, system)
         if plots is not None:
             figures.update(_draw_passage(result, system, roles, plots))
     report = {"wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,
@@ -672,9 +824,17 @@ def cmd_run(args) -> int:
 def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system (its set-up measured, see :meth:`Centering.calibrated`) and master
     settings ``simuun centering`` runs with these options."""
-    options = {"walls": args.walls, "control": args.control, "k": args.k, "k_psi": args.k_psi,
-               "tau_psi": args.tau_psi, "range": args.range,
-               "noise": args.noise, "seed": args.seed, "start_offset": args.start_offset}
+    options = {**(CENTERING_PRESETS[args.preset][args.control] if args.preset else {}), **_links(args), **_drag(args)}
+    if args.amplitude is not None:  # one for every joint, or one per joint
+        amplitudes = tuple(math.radians(a) for a in args.amplitude)
+        options["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
+    options.update({k: v for k, v in {
+        "walls": args.walls, "control": args.control, "solid": args.solid, "k": args.k, "window": args.window,
+        "k_psi": args.k_psi,
+        "tau_psi": args.tau_psi, "range": args.range, "noise": args.noise, "seed": args.seed,
+        "start_offset": args.start_offset, "stiffness": args.wall_stiffness, "damping": args.wall_damping,
+        "friction": args.wall_friction, "link_width": args.link_width, "frequency": args.frequency}.items()
+        if v is not None})
     if args.angles is not None:
         options["angles"] = tuple(math.radians(a) for a in args.angles)
         options["sensor_links"] = (1,) * len(args.angles)
@@ -715,17 +875,20 @@ class Sweepable:
     master settings the command runs (``workdir``: a scratch folder kept while the system
     runs); ``build_options`` are the options (argparse ``dest`` names) that choose the
     FMUs the system is built from, by which a sweep groups its cases to build each FMU set
-    once.
+    once; ``figure_options`` those that change which figures a case gives (the table's
+    columns), by which a sweep groups them too.
     """
 
     setup: Callable[[argparse.Namespace, Path], tuple[System, MasterSettings]]
     build_options: tuple[str, ...]
+    figure_options: tuple[str, ...] = ()
 
 
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
-    "swim": Sweepable(swim_setup, ("links", "control")),
-    "centering": Sweepable(centering_setup, ("control", "angles")),
+    "swim": Sweepable(swim_setup, ("links", "control"), ("gait",)),
+    "crawl": Sweepable(crawl_setup, ("links", "coupling"), ("gait",)),
+    "centering": Sweepable(centering_setup, ("control", "angles", "links")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }
 # options that write the files of one run, which a sweep does not take
@@ -856,7 +1019,7 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(exc, file=sys.stderr)
         return 2
-    command = {"build": cmd_build, "swim": cmd_swim, "centering": cmd_centering, "run": cmd_run,
+    command = {"build": cmd_build, "swim": cmd_swim, "crawl": cmd_crawl, "centering": cmd_centering, "run": cmd_run,
                "graph": cmd_graph, "sweep": cmd_sweep, "experiment": cmd_experiment, "info": cmd_info,
                "plot": cmd_plot}[args.command]
     if _progress(args):

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from fmus.cpg.gait import GAITS
 from fmus.cpg.lamprey import DEFAULT_CONFIG
 from orchestrator.errors import SimuunError
 from orchestrator.settings import MasterSettings
@@ -42,6 +43,17 @@ STEPS_PER_PERIOD = 40
 MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
 CPG_STEP = 0.00625
 COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
+
+
+# Rotation and parking bend the half-bodies by psi (fmus.cpg.gait): without it they do not
+# move. At 20 deg (7 links, A = 30 deg, f = 1 Hz) the smooth body rotates at -0.094 rad/s
+# and parks at -0.094 m/s, the rough one at +0.081 rad/s and +0.081 m/s (README, "Gaits").
+GAIT_BEND = math.radians(20)
+# Parking moves every link along its normal at once, which stiffens the drag coupling: at
+# the travelling wave's step (0.025 s) the smooth body at 30 deg fails; at half of it the
+# middle link's heading stays within 3e-3 rad and the sideways speed within 1 % of a
+# monolithic integration's. Steps per communication step of eq. 3's, by gait:
+GAIT_STEP_DIVISOR = {"travelling": 1, "rotation": 1, "parking": 2}
 
 
 # Section 6: the lateral amplitude (left to right) D'Aout & Aerts (1999) report for eels,
@@ -73,7 +85,9 @@ def add_fmu(system: System, name: str, spec: FmuSpec, fmu_dir: str | Path) -> No
 
 @dataclass(frozen=True)
 class Body:
-    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1."""
+    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1;
+    ``solid_walls``: a wall layout (inline JSON) whose walls push back, the ``drag``
+    component then being the environment FMU (drag and wall contact, :mod:`fmus.drag_model.contact`)."""
 
     n_links: int = 7
     link_length: float = 0.1
@@ -81,6 +95,7 @@ class Body:
     lambda_t: float = 1.0
     lambda_n: float = 10.0
     distributed_drag: bool = False
+    solid_walls: str | None = None
 
     def check(self, non_negative: tuple[str, ...] = ()) -> None:
         """Refuse a body that cannot be built, and negative values of ``non_negative`` fields."""
@@ -101,7 +116,11 @@ class Body:
     def add_body_and_drag(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
         """Add the body (``actuation``: prescribed or torque) and the drag model with their values."""
         add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation), fmu_dir)
-        add_fmu(s, "drag", FmuSpec("drag_model", self.n_links), fmu_dir)
+        add_fmu(s, "drag", FmuSpec("drag_model" if self.solid_walls is None else "environment", self.n_links),
+                fmu_dir)
+        if self.solid_walls is not None:
+            s.set("drag.walls", self.solid_walls)
+            s.set("drag.link[*].mass", self.link_mass)
         s.set("body.link[*].mass", self.link_mass)
         s.set("body.link[*].length", self.link_length)
         s.set("drag.link[*].length", self.link_length)
@@ -110,12 +129,15 @@ class Body:
         s.set("drag.distributed", self.distributed_drag)
 
     @staticmethod
-    def wire_drag(s: System) -> None:
-        """Link motion into the drag model, drag forces back onto the links (Fig. 4)."""
-        for q in ("theta", "vx", "vy", "omega"):
-            s.connect(f"body.link[*].{q}", f"drag.link[*].{q}")
+    def wire_drag(s: System, environment: str = "drag") -> None:
+        """Link motion into the ``environment`` component (the drag model, or another with its
+        ports), its forces back onto the links (Fig. 4)."""
+        # the environment of drag and wall contact (solid walls) also takes the links' positions
+        poses = ("x", "y") if "link[1].x" in s.component(environment).model.variables else ()
+        for q in (*poses, "theta", "vx", "vy", "omega"):
+            s.connect(f"body.link[*].{q}", f"{environment}.link[*].{q}")
         for q in ("fx", "fy", "torque"):
-            s.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
+            s.connect(f"{environment}.link[*].{q}", f"body.link[*].{q}")
 
 
 @dataclass(frozen=True)
@@ -126,15 +148,25 @@ class Swimmer(Body):
     ``+ i phi_lag``, a positive ``phase_lag`` makes the wave run from tail to head, and a
     smooth body then swims tail first (U > 0: opposite to the wave); a negative one runs
     the wave from head to tail and the body swims head first.
+
+    ``law`` is the joint law of :mod:`fmus.cpg.gait`: eq. 3's ``travelling`` wave, or its
+    variations ``rotation`` (in place) and ``parking`` (sideways); ``offset`` psi steers the
+    travelling wave (default 0) and bends the half-bodies of the others (default
+    :data:`GAIT_BEND`).
     """
 
     amplitude: float | tuple[float, ...] = math.radians(30)
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
-    offset: float = 0.0
+    offset: float | None = None     # None: 0 travelling, GAIT_BEND rotation and parking
+    law: str = GAITS[0]
 
     def __post_init__(self) -> None:
         self.check(("frequency",))
+        if self.law not in GAITS:
+            raise SimuunError(f"gait must be one of {', '.join(GAITS)}, got {self.law!r}")
+        if self.offset is None:
+            object.__setattr__(self, "offset", 0.0 if self.law == GAITS[0] else GAIT_BEND)
         if self.phase_lag is None:
             object.__setattr__(self, "phase_lag", 2 * math.pi / self.n_links)
         if not isinstance(self.amplitude, (int, float)):   # one per joint
@@ -176,20 +208,26 @@ class Swimmer(Body):
         """``simuun swim``'s master settings for this swimmer: :data:`SWIM_SETTINGS` with the
         step that gives the drag coupling the gain :data:`COUPLING_GAIN`, at most
         :data:`STEPS_PER_PERIOD` steps per wave period: 0.025 s for the default swimmer, 0.0125 s
-        for the rough body at 60 deg and for the eel (2 Hz)."""
+        for the rough body at 60 deg and for the eel (2 Hz); divided by
+        :data:`GAIT_STEP_DIVISOR` of the gait (0.0125 s for the default swimmer parking)."""
         amplitude = max(map(abs, self.amplitude)) if isinstance(self.amplitude, tuple) else abs(self.amplitude)
         gain = self.frequency * amplitude * max(self.lambda_t, self.lambda_n) * self.link_length / self.link_mass
         if not gain > 0:   # a body that does not move: no coupling to resolve
             return SWIM_SETTINGS
-        return replace(SWIM_SETTINGS, step=min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain))
+        step = min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain)
+        return replace(SWIM_SETTINGS, step=step / GAIT_STEP_DIVISOR[self.law])
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("swimmer")
-        add_fmu(s, "gait", FmuSpec("gait", self.n_links), fmu_dir)
+        self.add_gait(s, fmu_dir)
         self.add_body_and_drag(s, "prescribed", fmu_dir)
-        for q in ("angle", "rate", "acceleration"):
-            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
+        self.wire_gait(s)
         self.wire_drag(s)
+        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+
+    def add_gait(self, s: System, fmu_dir: str | Path) -> None:
+        """Add the explicit gait (eq. 3 or a variation) component ``gait`` with this swimmer's values."""
+        add_fmu(s, "gait", FmuSpec("gait", self.n_links), fmu_dir)
         if isinstance(self.amplitude, tuple):
             for i, amplitude in enumerate(self.amplitude, start=1):
                 s.set(f"gait.joint[{i}].amplitude", amplitude)
@@ -198,7 +236,13 @@ class Swimmer(Body):
         s.set("gait.frequency", self.frequency)
         s.set("gait.phase_lag", self.phase_lag)
         s.set("gait.offset", self.offset)
-        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+        s.set("gait.law", self.law)
+
+    @staticmethod
+    def wire_gait(s: System) -> None:
+        """The gait drives the body's joint motion (Fig. 4)."""
+        for q in ("angle", "rate", "acceleration"):
+            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
 
 
 @dataclass(frozen=True)
