@@ -1,9 +1,11 @@
 """Wall time per simulated second: the CPG swimmer beside the explicit-gait swimmer.
 
 Both are the report's smooth 7-link body co-simulated through their FMUs in this process
-with `simuun swim`'s master settings (15 s, Jacobi, step 0.01 s): the explicit gait (gait,
+with the master settings `simuun swim` gives each (``settings()``: 15 s, Jacobi, the
+explicit gait at 0.025 s, the CPG swimmer at 0.00625 s): the explicit gait (gait,
 prescribed-motion body, drag) and neural control (CPG with 20 oscillators and muscles,
-torque-driven body, drag). The best of ``--repeat`` runs is kept; the CPG swimmer's time
+torque-driven body, drag). The best of ``--repeat`` runs is kept, in wall and in CPU time
+(which other programs' load on a shared machine disturbs less); the CPG swimmer's time
 is also split by FMU: the time each spends integrating its own equations.
 
     ./venv-run python benchmarks/cpg_speed.py [--repeat 3]
@@ -23,22 +25,22 @@ from simuun.metrics import swimming_metrics
 from simuun.swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 
-def best_wall(system, repeat: int) -> tuple[float, float, float]:
-    """Best wall time of ``repeat`` runs, and the run's U and wave frequency."""
-    best = float("inf")
+def best_times(system, settings, repeat: int) -> tuple[float, float, float, float]:
+    """Best wall and CPU time of ``repeat`` runs, and the run's U and wave frequency."""
+    wall = cpu = float("inf")
     for _ in range(repeat):
-        start = time.perf_counter()
-        result = simulate(system, SWIM_SETTINGS)
-        best = min(best, time.perf_counter() - start)
+        start, start_cpu = time.perf_counter(), time.process_time()
+        result = simulate(system, settings)
+        wall, cpu = min(wall, time.perf_counter() - start), min(cpu, time.process_time() - start_cpu)
     m = swimming_metrics(result, system)
-    return best, m.U, m.frequency
+    return wall, cpu, m.U, m.frequency
 
 
-def fmu_shares(system) -> dict[str, float]:
+def fmu_shares(system, settings) -> dict[str, float]:
     """Seconds each FMU spends integrating over its steps (the slaves' ``advance``, found by
     the physics package it lives in), from one profiled run."""
     profile = cProfile.Profile()
-    profile.runcall(simulate, system, SWIM_SETTINGS)
+    profile.runcall(simulate, system, settings)
     shares: dict[str, float] = {}
     for (filename, _, function), (_, _, _, cumulative, _) in pstats.Stats(profile).stats.items():
         if function == "advance" and "/resources/" in filename:
@@ -52,20 +54,21 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="runs per swimmer; the best is kept")
     args = ap.parse_args()
     stop = SWIM_SETTINGS.stop_time
-    print(f"{stop:g} s simulated, communication step {SWIM_SETTINGS.step:g} s, {SWIM_SETTINGS.algorithm}; "
-          f"best of {args.repeat}")
-    header = f"{'swimmer':22s} {'wall (s)':>9s} {'wall per sim. s':>16s} {'x real time':>12s} {'U (m/s)':>9s} {'f (Hz)':>7s}"
+    print(f"{stop:g} s simulated, {SWIM_SETTINGS.algorithm}; best of {args.repeat}")
+    header = (f"{'swimmer':22s} {'step (s)':>9s} {'wall (s)':>9s} {'x real time':>12s} {'CPU (s)':>8s} "
+              f"{'x real time':>12s} {'U (m/s)':>9s} {'f (Hz)':>7s}")
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory() as tmp:
         rows = {}
         for name, swimmer in (("explicit gait", Swimmer()), ("neural control (CPG)", CpgSwimmer())):
-            system = swimmer.system(Path(tmp))
-            wall, u, f = best_wall(system, args.repeat)
-            rows[name] = wall
-            print(f"{name:22s} {wall:9.3f} {wall / stop:15.4f}s {stop / wall:11.1f}x {u:+9.4f} {f:7.3f}")
-        print(f"CPG / explicit: {rows['neural control (CPG)'] / rows['explicit gait']:.2f}")
-        shares = fmu_shares(CpgSwimmer().system(Path(tmp)))
+            system, settings = swimmer.system(Path(tmp)), swimmer.settings()
+            wall, cpu, u, f = best_times(system, settings, args.repeat)
+            rows[name] = cpu
+            print(f"{name:22s} {settings.step:9.5f} {wall:9.3f} {stop / wall:11.1f}x {cpu:8.3f} {stop / cpu:11.1f}x "
+                  f"{u:+9.4f} {f:7.3f}")
+        print(f"CPG / explicit (CPU): {rows['neural control (CPG)'] / rows['explicit gait']:.2f}")
+        shares = fmu_shares(CpgSwimmer().system(Path(tmp)), CpgSwimmer().settings())
         print("CPG swimmer, integration time per FMU (one profiled run, so slower): "
               + ", ".join(f"{k} {v:.2f} s" for k, v in sorted(shares.items())))
 

@@ -42,6 +42,7 @@ STEPS_PER_PERIOD = 40
 # this step and 0.021 % at 0.005 s (6 s runs of the default CPG swimmer; README).
 MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
 CPG_STEP = 0.00625
+CPG_BODY_RTOL, CPG_NEURAL_RTOL = 1e-5, 1e-3
 COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
 
 
@@ -281,7 +282,7 @@ class CpgSwimmer(Body):
         """``simuun swim``'s master settings under neural control: :data:`SWIM_SETTINGS` with
         the muscles' active torque and stiffness predicted like the drag forces, at
         :data:`CPG_STEP`, half of it for a rough body (lambda_T > lambda_N), whose U is then
-        0.053 % from the monolithic integration (0.41 % at the whole step)."""
+        0.047 % from the monolithic integration over 2 s (0.41 % at the whole step)."""
         step = CPG_STEP / 2 if self.lambda_t > self.lambda_n else CPG_STEP
         return replace(SWIM_SETTINGS, step=step, predict=f"{DRAG_FORCES} {MUSCLES}")
 
@@ -299,6 +300,11 @@ class CpgSwimmer(Body):
 
             s.connect(f"body.joint[*].{q}", f"cpg.joint[*].{q}")
         self.wire_drag(s)
+        # the integrators' tolerances: tighter ones (1e-6, 1e-4) move U by 5e-5 of it
+        # (0.036 % instead of 0.041 % from the monolithic integration, 6 s) and cost
+        # half as much again
+        s.set("body.rtol", CPG_BODY_RTOL)
+        s.set("cpg.rtol", CPG_NEURAL_RTOL)
         if not self.driven:
             s.set("cpg.tonic_left", self.tonic_left)
             s.set("cpg.tonic_right", self.tonic_right)
