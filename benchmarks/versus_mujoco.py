@@ -9,9 +9,10 @@ scripting a gait would. Its drag is MuJoCo's own, so its speed differs from ours
 pace is compared. Ours: ``simuun swim``'s defaults (``Swimmer().settings()``), whose U is
 checked against the monolithic tight-tolerance integration in the same run.
 
-Each wall time is the best of ``--repeat`` and covers everything a run needs after the
+Each time is the best of ``--repeat`` and covers everything a run needs after the
 model exists: for MuJoCo compiling the model and stepping it, for us ``simulate`` (unpacking
-and loading the FMUs, initialising, stepping, freeing).
+and loading the FMUs, initialising, stepping, freeing). Wall and CPU time are both printed:
+on a machine shared with other programs, CPU time is the steadier measure of the work.
 
     ./venv-run pip install -e '.[bench]'       # mujoco, for this benchmark only
     ./venv-run python benchmarks/versus_mujoco.py [--repeat 5]
@@ -54,11 +55,11 @@ def mujoco_xml(kp: float = 5.0, kv: float = 0.05) -> str:
             f'gravity="0 0 0"/><worldbody>{bodies}{closing}</worldbody><actuator>{servos}</actuator></mujoco>')
 
 
-def mujoco_run(stop_time: float) -> tuple[float, float, float]:
-    """Wall time, mean speed of the head over the second half, and the worst servo lag (rad)."""
+def mujoco_run(stop_time: float) -> tuple[float, float, float, float]:
+    """Wall and CPU time, mean speed of the head over the second half, and the worst servo lag (rad)."""
     import mujoco
 
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     model = mujoco.MjModel.from_xml_string(mujoco_xml())
     data = mujoco.MjData(model)
     amplitude, omega = math.radians(30), 2 * math.pi
@@ -73,16 +74,16 @@ def mujoco_run(stop_time: float) -> tuple[float, float, float]:
             half = data.qpos[:2].copy()
             worst = 0.0   # the start-up transient is over
         worst = max(worst, float(np.abs(data.qpos[3:] - data.ctrl).max()))
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
     speed = float(np.linalg.norm(data.qpos[:2] - half)) / (stop_time - steps // 2 * model.opt.timestep)
-    return wall, speed, worst
+    return wall, cpu, speed, worst
 
 
-def ours_run(system, settings) -> tuple[float, float]:
-    start = time.perf_counter()
+def ours_run(system, settings) -> tuple[float, float, float]:
+    start, start_cpu = time.perf_counter(), time.process_time()
     result = simulate(system, settings)
-    wall = time.perf_counter() - start
-    return wall, swimming_metrics(result, system).U
+    wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
+    return wall, cpu, swimming_metrics(result, system).U
 
 
 def main() -> None:
@@ -104,15 +105,18 @@ def main() -> None:
         for _ in range(args.repeat):   # interleaved, so that a load change hits both
             ours.append(ours_run(system, settings))
             theirs.append(mujoco_run(stop))
-    wall, u = min(ours)
-    wall_m, speed_m, servo = min(theirs)
+    wall, u = min(r[0] for r in ours), ours[0][2]
+    cpu = min(r[1] for r in ours)
+    wall_m, cpu_m = min(r[0] for r in theirs), min(r[1] for r in theirs)
+    _, _, speed_m, servo = theirs[0]
     print(f"{stop:g} s simulated; best of {args.repeat}, interleaved; mujoco {mujoco.__version__}")
-    print(f"simuun (3 FMUs, step {settings.step:g} s, {settings.extrapolation} drag coupling): {wall:.3f} s, "
-          f"{stop / wall:.1f}x real time, U = {u:+.5f} m/s, {100 * abs(u / u_ref - 1):.4f} % from the monolithic "
-          f"integration ({u_ref:+.5f} m/s)")
-    print(f"MuJoCo (RK4 at 1 ms, fluid model, Python loop): {wall_m:.3f} s, {stop / wall_m:.1f}x real time, "
-          f"head speed {speed_m:.4f} m/s, servo lag up to {math.degrees(servo):.1f} deg")
-    print(f"real-time factor, simuun / MuJoCo: {wall_m / wall:.2f}")
+    print(f"simuun (3 FMUs, step {settings.step:g} s, {settings.extrapolation} drag coupling): wall {wall:.3f} s "
+          f"({stop / wall:.1f}x real time), CPU {cpu:.3f} s ({stop / cpu:.1f}x), U = {u:+.5f} m/s, "
+          f"{100 * abs(u / u_ref - 1):.4f} % from the monolithic integration ({u_ref:+.5f} m/s)")
+    print(f"MuJoCo (RK4 at 1 ms, fluid model, Python loop): wall {wall_m:.3f} s ({stop / wall_m:.1f}x real time), "
+          f"CPU {cpu_m:.3f} s ({stop / cpu_m:.1f}x), head speed {speed_m:.4f} m/s, servo lag up to "
+          f"{math.degrees(servo):.1f} deg")
+    print(f"real-time factor, simuun / MuJoCo: {wall_m / wall:.2f} in wall time, {cpu_m / cpu:.2f} in CPU time")
 
 
 if __name__ == "__main__":

@@ -41,6 +41,7 @@ STEPS_PER_PERIOD = 40
 # U 0.18 % from the monolithic integration at 0.01 s, 0.068 % at 0.0075 s, 0.036 % at
 # this step and 0.021 % at 0.005 s (6 s runs of the default CPG swimmer; README).
 MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
+MUSCLE_COUPLINGS = ("spring-damper", "torque")
 CPG_STEP = 0.00625
 CPG_BODY_RTOL, CPG_NEURAL_RTOL = 1e-5, 1e-3
 COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
@@ -256,6 +257,9 @@ class CpgSwimmer(Body):
     ``config`` a CPG configuration JSON file (None: the bundled default); the muscle gains
     left at None keep the FMU's defaults. ``driven``: the tonic inputs are left free for a
     controller to drive (section 5) instead of being set to the constant drives.
+    ``muscles``: how the muscles reach the body, ``spring-damper`` (applied by the body at
+    its own joint state within a step) or ``torque`` (the CPG's torque, held over a step;
+    3.6 % off the monolithic U at 0.01 s, what the centering set-ups were tuned with).
     """
 
     tonic_left: float = 1.0
@@ -266,9 +270,12 @@ class CpgSwimmer(Body):
     gamma: float | None = None
     delta: float | None = None
     driven: bool = False
+    muscles: str = "spring-damper"
 
     def __post_init__(self) -> None:
         self.check(("alpha", "beta", "gamma", "delta"))
+        if self.muscles not in MUSCLE_COUPLINGS:
+            raise SimuunError(f"muscles reach the body as one of {', '.join(MUSCLE_COUPLINGS)}, not {self.muscles!r}")
         for name in ("tonic_left", "tonic_right"):
             if not math.isfinite(getattr(self, name)):
                 raise SimuunError(f"{name.replace('_', ' ')} must be a finite number, got {getattr(self, name)}")
@@ -282,7 +289,10 @@ class CpgSwimmer(Body):
         """``simuun swim``'s master settings under neural control: :data:`SWIM_SETTINGS` with
         the muscles' active torque and stiffness predicted like the drag forces, at
         :data:`CPG_STEP`, half of it for a rough body (lambda_T > lambda_N), whose U is then
-        0.047 % from the monolithic integration over 2 s (0.41 % at the whole step)."""
+        0.047 % from the monolithic integration over 2 s (0.41 % at the whole step). With
+        the muscles' ``torque``: :data:`SWIM_SETTINGS`."""
+        if self.muscles == "torque":
+            return SWIM_SETTINGS
         step = CPG_STEP / 2 if self.lambda_t > self.lambda_n else CPG_STEP
         return replace(SWIM_SETTINGS, step=step, predict=f"{DRAG_FORCES} {MUSCLES}")
 
@@ -293,18 +303,21 @@ class CpgSwimmer(Body):
         # the muscles reach the body as a spring-damper, which the body applies at its own
         # joint angles and rates within a step: held at the angles a step started from,
         # their stiffness and damping put U 3.6 % off the monolithic integration at 0.01 s
-        s.connect("cpg.joint[*].active_torque", "body.joint[*].torque")
-        for q in ("stiffness", "damping"):
-            s.connect(f"cpg.joint[*].{q}", f"body.joint[*].{q}")
-        for q in ("angle", "rate"):   # for the CPG's own joint[i].torque outputs
+        if self.muscles == "torque":
+            s.connect("cpg.joint[*].torque", "body.joint[*].torque")
+        else:
+            s.connect("cpg.joint[*].active_torque", "body.joint[*].torque")
+            for q in ("stiffness", "damping"):
+                s.connect(f"cpg.joint[*].{q}", f"body.joint[*].{q}")
+            # the integrators' tolerances: tighter ones (the FMUs' 1e-6, 1e-4) move U by
+            # 5e-5 of it (0.036 % instead of 0.041 % from the monolithic integration, 6 s)
+            # and cost half as much again
+            s.set("body.rtol", CPG_BODY_RTOL)
+            s.set("cpg.rtol", CPG_NEURAL_RTOL)
+        for q in ("angle", "rate"):   # for the CPG's joint[i].torque outputs
 
             s.connect(f"body.joint[*].{q}", f"cpg.joint[*].{q}")
         self.wire_drag(s)
-        # the integrators' tolerances: tighter ones (1e-6, 1e-4) move U by 5e-5 of it
-        # (0.036 % instead of 0.041 % from the monolithic integration, 6 s) and cost
-        # half as much again
-        s.set("body.rtol", CPG_BODY_RTOL)
-        s.set("cpg.rtol", CPG_NEURAL_RTOL)
         if not self.driven:
             s.set("cpg.tonic_left", self.tonic_left)
             s.set("cpg.tonic_right", self.tonic_right)

@@ -1,0 +1,53 @@
+"""The CPG swimmer's error in U against its monolithic integration, by coupling and step.
+
+The default CPG swimmer (or the rough one, ``--rough``) co-simulated through its FMUs for
+``--stop-time`` s at several communication steps, with the drag forces predicted by
+linear extrapolation and the muscles' active torque and stiffness either held over the
+step or predicted the same way, against ``simuun.monolithic.cpg_reference_metrics`` (the
+same equations as one ODE, RK45 at ``--rtol``). CPU times beside each run.
+
+    ./venv-run python benchmarks/cpg_accuracy.py [--stop-time 6] [--rough] [--rtol 1e-7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from orchestrator import simulate
+from simuun.cli import _cache_dir
+from simuun.metrics import swimming_metrics
+from simuun.monolithic import cpg_reference_metrics
+from simuun.swimmers import DRAG_FORCES, CpgSwimmer
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--stop-time", type=float, default=6.0, help="simulated seconds")
+    ap.add_argument("--rough", action="store_true", help="the rough body (lambda_T = 10, lambda_N = 1)")
+    ap.add_argument("--rtol", type=float, default=1e-7, help="the monolithic integration's tolerance")
+    args = ap.parse_args()
+    swimmer = CpgSwimmer(lambda_t=10.0, lambda_n=1.0) if args.rough else CpgSwimmer()
+    system = swimmer.system(_cache_dir())
+    start = time.process_time()
+    reference = cpg_reference_metrics(system, args.stop_time, rtol=args.rtol, atol=args.rtol * 1e-2, method="RK45")
+    print(f"monolithic U {reference.U:+.6f} m/s (RK45 rtol {args.rtol:g}, {time.process_time() - start:.1f} s CPU)")
+    settings = swimmer.settings()
+    print(f"{'muscles':>10s} {'step (s)':>9s} {'U (m/s)':>10s} {'error':>9s} {'CPU (s)':>8s}")
+    for predict, label in ((DRAG_FORCES, "held"), (settings.predict, "predicted")):
+        for step in sorted({0.01, 0.0075, 0.005, settings.step}, reverse=True):
+            run = replace(settings, stop_time=args.stop_time, step=step, predict=predict)
+            start = time.process_time()
+            try:
+                u = swimming_metrics(simulate(system, run), system).U
+            except Exception as exc:  # noqa: BLE001 - a step that diverges is a result here
+                print(f"{label:>10s} {step:9.5f} diverged: {str(exc)[:60]}")
+                continue
+            print(f"{label:>10s} {step:9.5f} {u:+10.6f} {100 * (u / reference.U - 1):+8.4f}% "
+                  f"{time.process_time() - start:8.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
