@@ -26,9 +26,10 @@ from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu
 CONTROLS = ("cpg", "explicit")
 # m/s: a little below what the 7-link body swims at under each control, so that a run of
 # length/speed reaches the end of a layout: smooth body, CPG about 0.3, explicit gait 0.2
-# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.12 (A growing to 70 deg)
+# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.12 in open water (A growing
+# to 70 deg), 0.07 through the maze
 NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
-                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.08}
+                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.06}
 # The explicit gait's amplitudes when none are given: growing linearly along the body to
 # TAIL_AMPLITUDE at the last joint (from 2/7 of it at the first), so that the head, which
 # carries the sensors, yaws little, as an eel's does (D'Aout & Aerts 1999): under a uniform
@@ -47,13 +48,10 @@ def growing_amplitudes(tail: float, n_joints: int) -> tuple[float, ...]:
     """Joint amplitudes (rad, head first) growing linearly to ``tail`` at the last joint,
     from 2 / (n_joints + 1) of it at the first."""
     return tuple(tail * (i + 1) / (n_joints + 1) for i in range(1, n_joints + 1))
+
+
 # the contact capsule's diameter (m): a 0.1 m link of 0.1 kg as a neutrally buoyant cylinder
 LINK_WIDTH = 0.035
-# The contact mass m_c as a fraction of a link's mass: a lower bound of the effective mass a
-# contact meets (fmus.drag_model.contact). In the torque-driven body under the CPG, a free
-# end of an end link: a quarter. In the body whose shape the explicit gait prescribes, a
-# point of the whole rigid shape: 1/m_eff = 1/M + r^2/I at r = L/2 from the centre of a
-# rod of mass M = 7 m, I = M L^2/12, gives m_eff = M/4 = 1.75 m
 # The report's set-up (section 5: k = 0.029 on the latest readings; the explicit gait's law
 # is ours, with the gains and the uniform 30 deg that centre it in a straight corridor),
 # per control: `simuun centering --preset report`
@@ -61,7 +59,16 @@ REPORT_SETUP = {"cpg": {"k": 0.029, "window": 0.0},
                 "explicit": {"k_psi": 0.01, "tau_psi": 5.0, "amplitude": math.radians(30)}}
 # s: one cycle of the CPG's rhythm (3.3 Hz), over which its controller averages S by default
 CPG_CYCLE = 0.3
-CONTACT_MASS_FRACTION = {"cpg": 0.25, "explicit": 0.5}
+# The contact mass m_c as a fraction of a link's mass: a lower bound of the effective mass a
+# contact meets (fmus.drag_model.contact), with a factor of 2 to spare. In the torque-driven
+# body under the CPG, a free end of an end link meets a quarter of its mass; at a quarter,
+# a CPG swimmer pressed into a corner (k = 0.029) had its tail link's spin grow step by step
+# until the body's integrator failed: a push and a friction force at one point, and contacts
+# on neighbouring links, share that mass. In the body whose shape the explicit gait
+# prescribes, a point of the whole rigid shape: 1/m_eff = 1/M + r^2/I at r = L/2 from the
+# centre of a rod of mass M = 7 m, I = M L^2/12, gives m_eff = M/4 = 1.75 m; at 1.5 the
+# body's integrator failed, and several links may touch at once
+CONTACT_MASS_FRACTION = {"cpg": 0.125, "explicit": 0.25}
 
 
 def layout_of(walls: str | Path) -> Layout:

@@ -8,7 +8,7 @@ back along the contact normal ``n`` at the element's deepest point ``p`` and res
 sliding along the wall::
 
     F_N = max(0, (k (delta + h delta_dot) + c delta_dot) / (1 + (h c + h^2 k) / m_c))
-    F_T = -min(mu F_N, m_c |v_T| / h) v_T / |v_T|
+    F_T = -min(mu F_N, m_c |v_T| / (2 h)) v_T / |v_T|
 
 with ``delta_dot = -v_p . n`` the rate of penetration and ``v_T`` the sliding velocity of
 ``p`` (the element's velocity plus ``omega x (p - centre)``), and the force's moment
@@ -26,9 +26,11 @@ element moved as a free mass ``m_c``: a linearly implicit penalty. For any effec
 ``m >= m_c`` the coupled map is then stable whatever ``k`` and ``c`` (the stiffer, the
 closer the force comes to removing a penetration of a mass ``m_c`` in one step, an
 effective stiffness of at most ``m_c / h^2``); ``m_c`` is therefore a lower bound of the
-effective masses, a quarter of the element's mass by default. The friction is treated
-the same way: it never exceeds the force that would stop a mass ``m_c`` sliding within
-the step, nor the Coulomb bound ``mu F_N``.
+effective masses, a quarter of the element's mass by default. The friction is bounded
+the same way: it never exceeds the Coulomb bound ``mu F_N``, nor the force that would
+stop half the sliding of a mass ``m_c`` within the step (stopping all of it, a damper of
+``h c / m = 1``, is at the edge of stability under linear extrapolation, and beyond it
+for any lighter effective mass).
 
 The far side. The normal points from the wall's nearest point to the element's axis, so
 an axis that crossed a wall would be pushed on through. Each element therefore keeps,
@@ -205,7 +207,7 @@ class WallContact:
         push = np.maximum(0.0, (k * (depth + h * rate) + c * rate) / (1.0 + (h * c + h * h * k) / m))
         sliding = velocity - normal_speed[:, None] * normal
         slip = np.hypot(sliding[:, 0], sliding[:, 1])
-        grip = np.minimum(self.friction * push, m * slip / h)
+        grip = np.minimum(self.friction * push, 0.5 * m * slip / h)   # half the sliding stopped per step
         with np.errstate(divide="ignore", invalid="ignore"):
             friction = np.where(slip[:, None] > _EPS, -grip[:, None] * sliding / slip[:, None], 0.0)
         pair_force = push[:, None] * normal + friction

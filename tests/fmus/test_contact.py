@@ -47,14 +47,15 @@ def test_a_link_lying_on_a_wall_is_pushed_straight_out_at_both_ends():
 def test_a_tilted_link_touches_at_its_lower_end_with_a_moment_and_friction():
     """Tilted by 30 degrees, its lower end 4 mm into the wall, moving down and along it:
     the push follows the rate of penetration, the friction opposes the sliding and is
-    bounded by mu F_N, and both act at the end, giving a moment about the centre."""
+    bounded by mu F_N and by half the force that would stop it in a step, and both act at
+    the end, giving a moment about the centre."""
     contact = _contact(mass=0.025)
     tilt, depth, vx, vy = math.radians(30), 0.004, 0.2, -0.05
     y = WIDTH / 2 - depth + 0.5 * LENGTH * math.sin(tilt)      # the tail end (lower) 4 mm in
     c = contact.forces([0.0], [y], [tilt], [vx], [vy], [0.0], H)
     assert c.count[0] == 1
     push = _push(depth, -vy, 0.025)
-    grip = min(MU * push, 0.025 * abs(vx) / H)
+    grip = min(MU * push, 0.5 * 0.025 * abs(vx) / H)    # half the sliding stopped in a step
     np.testing.assert_allclose(c.force[0], [-grip, push], rtol=1e-12)
     arm = np.array([-0.5 * LENGTH * math.cos(tilt), -0.5 * LENGTH * math.sin(tilt) - WIDTH / 2])
     assert c.torque[0] == pytest.approx(arm[0] * push - arm[1] * (-grip), rel=1e-12)

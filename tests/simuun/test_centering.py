@@ -20,11 +20,14 @@ import numpy as np
 import pytest
 
 from orchestrator import simulate
-from simuun.centering import REPORT_SETUP, Centering
+from simuun.centering import LINK_WIDTH, REPORT_SETUP, Centering
 from simuun.cli import main
 from simuun.metrics import centering_metrics
 from simuun.passages import passage
 
+# clearances are measured from the links' surfaces, LINK_WIDTH/2 off their axes; the bounds
+# below are on the axes' distance from the walls
+HALF_WIDTH = LINK_WIDTH / 2
 # the bundled bends up to the end of its second bend (a quarter shorter, the same bends)
 S_BEND = passage("S-bend: the bends' bends of 45 and -90 degrees of radius 12 m, 0.6 m wide",
                  [("straight", 2.5, 0.0), ("turn", 12.0, 45.0), ("straight", 4.0, 0.0),
@@ -66,7 +69,7 @@ def test_swimmer_converges_to_the_corridor_midline(fmu_dir, control, noise):
     first, last = abs(result["sensors.head_offset"][0]), _path_offset(result, run - 10, run)
     assert first == pytest.approx(0.15, abs=0.01)
     assert last < 0.2 * first, (first, last)           # shrinks by more than 80 %
-    assert not metrics.touched and metrics.min_clearance > 0.03, metrics
+    assert not metrics.touched and metrics.min_clearance + HALF_WIDTH > 0.03, metrics
 
 
 @pytest.mark.parametrize("control", ["cpg", "explicit"])
@@ -83,7 +86,7 @@ def test_swimmer_keeps_its_offset_without_the_law(fmu_dir, control):
 def test_swimmer_passes_both_bends_without_touching(fmu_dir, control, noise):
     result, metrics = _run(fmu_dir, walls=S_BEND, control=control, noise=noise, seed=3, stop_time=BENDS_RUN[control])
     assert metrics.reached_exit, metrics
-    assert not metrics.touched and metrics.min_clearance > 0.01, metrics
+    assert not metrics.touched and metrics.min_clearance + HALF_WIDTH > 0.01, metrics
     heading = np.unwrap(result["body.link[4].theta"])            # it turned through both bends
     assert np.max(heading) > math.radians(35) and np.min(heading) < math.radians(-35)
 
@@ -98,7 +101,7 @@ def test_the_reports_set_up_leaves_the_bundled_bends(tmp_path, fmu_dir, capsys):
                  "--fmu-dir", str(fmu_dir)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["reached_exit"] is True and summary["touched"] is False, summary
-    assert summary["min_clearance"] > 0.01 and summary["exit_time"] < 185.0
+    assert summary["min_clearance"] + HALF_WIDTH > 0.01 and summary["exit_time"] < 185.0
     for kind in ("path", "sensors", "control"):
         assert (tmp_path / f"bends_{kind}.png").stat().st_size > 10_000
 
@@ -111,7 +114,7 @@ def test_centering_ssp_runs_with_simuun_run_and_gives_figures_and_summary(tmp_pa
     assert main(["run", str(ssp), "--out", str(tmp_path / "c.csv"), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["reached_exit"] is False and summary["touched"] is False
-    assert 0.1 < summary["min_clearance"] < 0.3
+    assert 0.1 < summary["min_clearance"] + HALF_WIDTH < 0.3
     assert summary["mean_offset"] == pytest.approx(0.1, abs=0.03)
     for kind in ("path", "sensors", "control"):
         assert (tmp_path / f"c_{kind}.png").stat().st_size > 10_000
