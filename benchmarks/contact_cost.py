@@ -52,7 +52,7 @@ def velocities(poses: np.ndarray) -> np.ndarray:
 def contact_runner(walls: str, poses: np.ndarray, rates: np.ndarray, touching: list[int]):
     layout = parse_json(walls)
     contact = WallContact(layout.segments, continued_ends(layout.walls), [LINK_LENGTH] * N_LINKS,
-                          [WIDTH] * N_LINKS, 1.0e4, 10.0, 0.3, 0.25 * MASS)
+                          [WIDTH] * N_LINKS, 1.0e4, 10.0, 0.3, MASS, 0.5)
 
     def run(count: int) -> None:
         for k in range(count):

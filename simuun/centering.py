@@ -59,16 +59,18 @@ REPORT_SETUP = {"cpg": {"k": 0.029, "window": 0.0},
                 "explicit": {"k_psi": 0.01, "tau_psi": 5.0, "amplitude": math.radians(30)}}
 # s: one cycle of the CPG's rhythm (3.3 Hz), over which its controller averages S by default
 CPG_CYCLE = 0.3
-# The contact mass m_c as a fraction of a link's mass: a lower bound of the effective mass a
-# contact meets (fmus.drag_model.contact), with a factor of 2 to spare. In the torque-driven
-# body under the CPG, a free end of an end link meets a quarter of its mass; at a quarter,
-# a CPG swimmer pressed into a corner (k = 0.029) had its tail link's spin grow step by step
-# until the body's integrator failed: a push and a friction force at one point, and contacts
-# on neighbouring links, share that mass. In the body whose shape the explicit gait
-# prescribes, a point of the whole rigid shape: 1/m_eff = 1/M + r^2/I at r = L/2 from the
-# centre of a rod of mass M = 7 m, I = M L^2/12, gives m_eff = M/4 = 1.75 m; at 1.5 the
-# body's integrator failed, and several links may touch at once
-CONTACT_MASS_FRACTION = {"cpg": 0.125, "explicit": 0.25}
+# The contact mass m_c as a fraction of the mass the link alone offers a contact's force
+# (fmus.drag_model.contact.WallContact.effective_masses: a quarter of its mass across a link
+# end, all of it along the link), a lower bound of the mass the contact meets, since the
+# rest of the chain only adds to it. Under the CPG a half, to spare: a push and a friction
+# force at one point, and contacts on neighbouring links, share that mass (with a flat
+# quarter of a link's mass, a CPG swimmer pressed into a corner spun its tail link up, step
+# by step, until the body's integrator failed). Under the explicit gait twice the link's:
+# the prescribed joint motion makes the body answer a force as one rigid body, whose mass
+# across an end of the straight 0.7 kg body is 7 times a link's; at 1 the tail's axis ends
+# crossed the walls' lines by a few mm at corners, at 3.5 (half the rigid body's mass,
+# tried as such) the body's integrator failed in the U-turn
+CONTACT_MASS_FRACTION = {"cpg": 0.5, "explicit": 2.0}
 
 
 def layout_of(walls: str | Path) -> Layout:

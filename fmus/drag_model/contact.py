@@ -121,17 +121,22 @@ class WallContact:
 
     ``segments`` (M, 4) rows ``x1, y1, x2, y2``; ``continued`` (M,): whether the next
     segment continues each one (:func:`continued_ends`); ``stiffness`` k (N/m),
-    ``damping`` c (N s/m), ``friction`` mu, ``contact_mass`` m_c (kg, per element).
+    ``damping`` c (N s/m), ``friction`` mu; ``masses`` (kg, per element) and ``mass_fraction``:
+    each contact's m_c is that fraction of the element's own effective mass at the contact
+    point in the direction of the force (:meth:`effective_masses`), shared among the
+    element's contacts.
     """
 
     def __init__(self, segments: ArrayLike, continued: ArrayLike, lengths: ArrayLike, widths: ArrayLike,
-                 stiffness: float, damping: float, friction: float, contact_mass: ArrayLike):
+                 stiffness: float, damping: float, friction: float, masses: ArrayLike, mass_fraction: float):
         self.segments = np.asarray(segments, dtype=float).reshape(-1, 4)
         self.continued = np.asarray(continued, dtype=bool).reshape(-1)
         self.lengths = np.asarray(lengths, dtype=float)
         self.radii = 0.5 * np.asarray(widths, dtype=float)
         self.stiffness, self.damping, self.friction = float(stiffness), float(damping), float(friction)
-        self.contact_mass = np.broadcast_to(np.asarray(contact_mass, dtype=float), self.lengths.shape).copy()
+        self.masses = np.broadcast_to(np.asarray(masses, dtype=float), self.lengths.shape).copy()
+        self.inertias = self.masses * self.lengths**2 / 12      # of a thin rod: less than the capsule's
+        self.mass_fraction = float(mass_fraction)
         d = self.segments[:, 2:4] - self.segments[:, 0:2]
         self.lengths_of_segments = np.hypot(d[:, 0], d[:, 1])
         self.tangents = d / self.lengths_of_segments[:, None]
@@ -198,8 +203,9 @@ class WallContact:
         # each contact of an element gets its share of the contact mass, so that an element
         # touching at two points is not pushed twice as hard as one mass m_c allows
         count = np.bincount(element, minlength=n).astype(float)
-        m = self.contact_mass[element] / count[element]
         arm = point - centres[element]
+        share = self.mass_fraction / count[element]
+        m = share * self.effective_masses(element, arm, normal)
         velocity = np.column_stack((vx[element] - omega[element] * arm[:, 1], vy[element] + omega[element] * arm[:, 0]))
         normal_speed = np.einsum("pk,pk->p", velocity, normal)
         rate = -normal_speed                                       # of the penetration
@@ -207,9 +213,11 @@ class WallContact:
         push = np.maximum(0.0, (k * (depth + h * rate) + c * rate) / (1.0 + (h * c + h * h * k) / m))
         sliding = velocity - normal_speed[:, None] * normal
         slip = np.hypot(sliding[:, 0], sliding[:, 1])
-        grip = np.minimum(self.friction * push, 0.5 * m * slip / h)   # half the sliding stopped per step
         with np.errstate(divide="ignore", invalid="ignore"):
-            friction = np.where(slip[:, None] > _EPS, -grip[:, None] * sliding / slip[:, None], 0.0)
+            along = np.where(slip[:, None] > _EPS, sliding / slip[:, None], 0.0)
+        m_t = share * self.effective_masses(element, arm, along)
+        grip = np.minimum(self.friction * push, 0.5 * m_t * slip / h)   # half the sliding stopped per step
+        friction = -grip[:, None] * along
         pair_force = push[:, None] * normal + friction
         force = np.zeros((n, 2))
         np.add.at(force, element, pair_force)
@@ -218,6 +226,14 @@ class WallContact:
         deepest = np.zeros(n)
         np.maximum.at(deepest, element, depth)
         return Contacts(force, torque, count, deepest)
+
+    def effective_masses(self, element: NDArray, arm: NDArray, direction: NDArray) -> NDArray:
+        """The mass a force along ``direction`` (unit rows) at ``arm`` from an element's centre
+        meets in that element alone, free: ``1 / (1/m + (arm x direction)^2 / I)``; a quarter
+        of its mass across the end of a rod, all of it along the rod or at the centre. Joined
+        to a chain, the element only drags more mass along."""
+        moment = arm[:, 0] * direction[:, 1] - arm[:, 1] * direction[:, 0]
+        return 1.0 / (1.0 / self.masses[element] + moment**2 / self.inertias[element])
 
     def _contact_points(self, i: NDArray, j: NDArray, ends: NDArray, distance: NDArray, line: NDArray,
                         abreast: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:

@@ -10,7 +10,8 @@ Parameters: the drag's (``lambda_t``, ``lambda_n``, ``distributed``, per-link sc
 lengths); ``walls`` (a layout as for the sensors FMU: inline JSON, a file, or a bundled
 layout's name; empty: no walls, the drag alone); ``stiffness`` k (N/m), ``damping`` c
 (N s/m), ``friction`` mu (wall friction coefficient); per link its ``width`` (the capsule's
-diameter) and ``mass``, of which ``contact_mass_fraction`` is the contact mass m_c;
+diameter) and ``mass``; ``contact_mass_fraction``: each contact's mass m_c as a fraction
+of the link's own effective mass at the contact (:meth:`.contact.WallContact.effective_masses`);
 ``step``: the communication step assumed before the first step (later, the last step's).
 
 Inputs: every link's ``x``, ``y``, ``theta``, ``vx``, ``vy``, ``omega``. Outputs: per link
@@ -48,8 +49,8 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
         d("stiffness", "parameter", 1.0e4, "contact stiffness k (N/m)", unit="N/m")
         d("damping", "parameter", 10.0, "contact damping c (N s/m)", unit="N.s/m")
         d("friction", "parameter", 0.3, "wall friction coefficient mu", unit="1")
-        d("contact_mass_fraction", "parameter", 0.25, "contact mass m_c as a fraction of each link's mass: a "
-          "lower bound of the effective mass a contact meets (a quarter at a free link end)", unit="1")
+        d("contact_mass_fraction", "parameter", 0.5, "each contact's mass m_c as a fraction of the link's own "
+          "effective mass at the contact point: a lower bound of the mass the contact meets", unit="1")
         d("step", "parameter", 0.01, "communication step (s) the contact force is held over, before the first "
           "step; then the last step's", unit="s")
         for i in range(1, n + 1):
@@ -101,7 +102,7 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
             layout = load_layout(walls, base=self.resources, layouts=layouts)
             self.contact = WallContact(layout.segments, continued_ends(layout.walls), self.real[self._vr_length],
                                        widths, values["stiffness"], values["damping"], values["friction"],
-                                       values["contact_mass_fraction"] * masses)
+                                       masses, values["contact_mass_fraction"])
 
     def _inputs(self) -> list[np.ndarray]:
         return [self.real[vr] for vr in self._vr_in]

@@ -15,10 +15,16 @@ WIDTH, LENGTH, MASS = 0.04, 0.1, 0.1
 WALL = np.array([[-1.0, 0.0], [1.0, 0.0]])          # the x axis, the body above it
 
 
-def _contact(walls=(WALL,), n=1, mass=MASS) -> WallContact:
+def _contact(walls=(WALL,), n=1, fraction=1.0) -> WallContact:
     walls = [np.asarray(w, dtype=float) for w in walls]
     segments = np.vstack([np.hstack((w[:-1], w[1:])) for w in walls])
-    return WallContact(segments, continued_ends(walls), [LENGTH] * n, [WIDTH] * n, K, C, MU, mass)
+    return WallContact(segments, continued_ends(walls), [LENGTH] * n, [WIDTH] * n, K, C, MU, MASS, fraction)
+
+
+def _rod_mass(arm_across: float) -> float:
+    """The mass a free thin rod (MASS, LENGTH) offers a push whose line passes ``arm_across``
+    from its centre: from F = m a + the torque F d spinning it, I = m l^2 / 12."""
+    return 1.0 / (1.0 / MASS + arm_across**2 / (MASS * LENGTH**2 / 12))
 
 
 def _push(depth: float, rate: float, m: float) -> float:
@@ -35,27 +41,32 @@ def test_segment_gaps_by_hand():
 
 def test_a_link_lying_on_a_wall_is_pushed_straight_out_at_both_ends():
     """Lying along the wall, overlapping it by 5 mm and at rest: a push at each end, each
-    worked with half the contact mass, no torque and no friction."""
-    contact = _contact(mass=0.025)
+    worked with half the mass the rod offers there (a quarter of its mass), no torque and
+    no friction."""
+    contact = _contact(fraction=0.5)
     depth = 0.005
     c = contact.forces([0.0], [WIDTH / 2 - depth], [0.0], [0.0], [0.0], [0.0], H)
     assert c.count[0] == 2 and c.depth[0] == pytest.approx(depth)
-    np.testing.assert_allclose(c.force[0], [0.0, 2 * _push(depth, 0.0, 0.0125)], rtol=1e-12, atol=1e-12)
+    assert _rod_mass(LENGTH / 2) == pytest.approx(MASS / 4)
+    np.testing.assert_allclose(c.force[0], [0.0, 2 * _push(depth, 0.0, 0.5 * 0.5 * MASS / 4)], rtol=1e-12,
+                               atol=1e-12)
     assert c.torque[0] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_a_tilted_link_touches_at_its_lower_end_with_a_moment_and_friction():
     """Tilted by 30 degrees, its lower end 4 mm into the wall, moving down and along it:
     the push follows the rate of penetration, the friction opposes the sliding and is
-    bounded by mu F_N and by half the force that would stop it in a step, and both act at
+    bounded by mu F_N and by half the force that would stop it in a step (each with the mass
+    the rod offers in its direction), and both act at
     the end, giving a moment about the centre."""
-    contact = _contact(mass=0.025)
+    contact = _contact()
     tilt, depth, vx, vy = math.radians(30), 0.004, 0.2, -0.05
     y = WIDTH / 2 - depth + 0.5 * LENGTH * math.sin(tilt)      # the tail end (lower) 4 mm in
     c = contact.forces([0.0], [y], [tilt], [vx], [vy], [0.0], H)
     assert c.count[0] == 1
-    push = _push(depth, -vy, 0.025)
-    grip = min(MU * push, 0.5 * 0.025 * abs(vx) / H)    # half the sliding stopped in a step
+    # the push's line passes the centre at the end's x, the friction's at its height
+    push = _push(depth, -vy, _rod_mass(0.5 * LENGTH * math.cos(tilt)))
+    grip = min(MU * push, 0.5 * _rod_mass(0.5 * LENGTH * math.sin(tilt) + WIDTH / 2) * abs(vx) / H)
     np.testing.assert_allclose(c.force[0], [-grip, push], rtol=1e-12)
     arm = np.array([-0.5 * LENGTH * math.cos(tilt), -0.5 * LENGTH * math.sin(tilt) - WIDTH / 2])
     assert c.torque[0] == pytest.approx(arm[0] * push - arm[1] * (-grip), rel=1e-12)
@@ -98,8 +109,9 @@ def test_a_wall_end_poking_into_a_links_side_pushes_it_there():
     contact = _contact(walls=([[0.0, -1.0], [0.0, 0.0]],))
     c = contact.forces([0.02], [WIDTH / 2 - 0.003], [0.0], [0.0], [0.0], [0.0], H)
     assert c.count[0] == 1
-    np.testing.assert_allclose(c.force[0], [0.0, _push(0.003, 0.0, MASS)], rtol=1e-12, atol=1e-12)
-    assert c.torque[0] == pytest.approx(-0.02 * _push(0.003, 0.0, MASS), rel=1e-12)
+    push = _push(0.003, 0.0, _rod_mass(0.02))
+    np.testing.assert_allclose(c.force[0], [0.0, push], rtol=1e-12, atol=1e-12)
+    assert c.torque[0] == pytest.approx(-0.02 * push, rel=1e-12)
 
 
 @pytest.mark.parametrize("mass_ratio", [1.0, 2.0, 7.0, 28.0])
@@ -118,8 +130,8 @@ def test_the_spectral_radius_is_that_of_a_mass_falling_on_the_wall():
     """An independent check of coupling_spectral_radius: a point-like link of mass m
     resting on the wall under a steady load, its force from WallContact held over each
     step and integrated exactly; the deviation from rest shrinks at the predicted rate."""
-    m = 0.1
-    contact = _contact(mass=0.025)
+    m = MASS
+    contact = _contact()                         # m_c = 0.025 kg at each end, shared by the two
     load = -1.0                                               # N, pressing it into the wall
     y, v = WIDTH / 2 - 0.001, -0.1
     deviations = []
@@ -132,7 +144,7 @@ def test_the_spectral_radius_is_that_of_a_mass_falling_on_the_wall():
     size = [math.hypot(y_ - y_rest, H * v_) for y_, v_ in deviations[50:150]]
     rate = (size[-1] / size[0]) ** (1 / (len(size) - 1))
     # lying flat it touches at both ends, each with half of m_c: as one contact of 2 k, 2 c and m_c
-    predicted = coupling_spectral_radius(H * H * 2 * K / m, H * 2 * C / m, m / 0.025, True, "constant")
+    predicted = coupling_spectral_radius(H * H * 2 * K / m, H * 2 * C / m, m / (MASS / 4), True, "constant")
     assert rate == pytest.approx(predicted, abs=0.01)
     # at rest the wall holds the load: the depth is what the effective stiffness gives
     k_eff = 2 * K / (1 + (H * C + H * H * K) / 0.0125)

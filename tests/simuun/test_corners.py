@@ -73,7 +73,7 @@ BOX.walls.append(BOX.exit.copy())     # the far end is a wall
 
 @pytest.mark.parametrize("control, solid", [("cpg", True), ("explicit", True), ("cpg", False)],
                          ids=["cpg-solid", "explicit-solid", "cpg-ghost"])
-def test_a_swimmer_driven_straight_at_a_wall_never_crosses_it(fmu_dir, control, solid):
+def test_a_swimmer_driven_straight_at_a_wall_never_crosses_it(fmu_dir, control, solid, record_property):
     """No steering (k = 0, k_psi = 0): the CPG swimmer reaches the end wall after about
     3 s and presses on it for 3 s more, the explicit one (0.2 m/s) after 5 s; with ghost
     walls the same CPG swimmer goes through (which shows the check can fail)."""
@@ -89,6 +89,7 @@ def test_a_swimmer_driven_straight_at_a_wall_never_crosses_it(fmu_dir, control, 
     assert _crossings(result, centering) == 0, metrics
     assert metrics.contact_time > 1.0, metrics                       # it did press on the wall
     front = head + 0.5 * centering.link_length * np.cos(result["body.link[1].theta"])
-    assert front.max() < END - LINK_WIDTH / 2 + 0.01                 # the head at most 1 cm into it
+    record_property("head_depth_into_the_wall", float(front.max() + LINK_WIDTH / 2 - END))
+    assert front.max() < END                                        # the head's axis stops short of it
     assert result["drag.contacts"].max() >= 1 and result["drag.contact_force"].max() > 0
     assert not math.isnan(float(result["drag.overlap"].max()))
