@@ -39,6 +39,10 @@ NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
 # smooth one (0.011 against 0.2 rad/s at psi = 5 deg); at 50 deg it swims at 0.15 m/s and
 # turns at 0.18 rad/s at psi = 10 deg, a radius of 0.85 m
 TAIL_AMPLITUDE = {"smooth": math.radians(35), "rough": math.radians(70)}
+# The sensor pairs' angles (rad) when none are given: the report's 45 and 90 degrees for the
+# smooth body; 30 and 60 for the rough, which turns more widely for a given psi and needs
+# to see a wall ahead sooner (at 45 and 90 it turned back at the top of the U-turn)
+ANGLES = {"smooth": (math.radians(45), math.radians(90)), "rough": (math.radians(30), math.radians(60))}
 # The explicit gait's gain k_psi (rad m) when none is given: the rough body turns less per
 # radian of psi, and needs the larger gain to take a corner
 K_PSI = {"smooth": 0.1, "rough": 0.3}
@@ -104,7 +108,7 @@ class Centering(Body):
     damping: float | None = None
     friction: float | None = None
     sensor_links: tuple[int, ...] = (1, 1)
-    angles: tuple[float, ...] = (math.radians(45), math.radians(90))
+    angles: tuple[float, ...] | None = None   # rad, from the direction of travel; None: ANGLES
     range: float = 1.0
     noise: float = 0.0
     seed: int = 0
@@ -131,6 +135,8 @@ class Centering(Body):
                     "damping", "friction"))
         if self.k_psi is None:
             object.__setattr__(self, "k_psi", K_PSI[self.texture])
+        if self.angles is None:
+            object.__setattr__(self, "angles", ANGLES[self.texture])
         if self.amplitude is None:
             object.__setattr__(self, "amplitude", growing_amplitudes(TAIL_AMPLITUDE[self.texture], self.n_links - 1))
         if self.control not in CONTROLS:

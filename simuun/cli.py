@@ -308,7 +308,9 @@ def parser() -> argparse.ArgumentParser:
                    help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
                         "under the explicit gait; 0: the latest reading)")
     g.add_argument("--angles", type=_number, nargs="+", default=None, metavar="DEG",
-                   help="aiming angle of each sensor pair on the head, degrees (default 45 90)")
+                   help="aiming angle of each sensor pair on the leading link (the head; the tail of a rough body "
+                        "under the CPG), degrees from the direction of travel (default 45 90 for the smooth body, "
+                        "30 60 for the rough)")
     g.add_argument("--range", type=_number, default=None, metavar="M", help="sensor range in m (default 1)")
     g.add_argument("--noise", type=_number, default=None, metavar="M",
                    help="standard deviation of the sensors' Gaussian noise in m (default 0)")
