@@ -117,6 +117,7 @@ class Chain:
             b[i] = b[i - 1]
             b[i, i - 1] -= half[i - 1]
             b[i, i] -= half[i]
+        self.B = b
         self.A = b - (self.mass @ b) / self.total_mass
         self.G = self.A.T @ (self.mass[:, None] * self.A)
         # S maps (theta_1, phi) to the headings: theta = theta_1 + S phi.
@@ -202,7 +203,7 @@ class Chain:
         """
         theta = theta1 + self.S @ phi
         e = self.axes(theta)
-        hs = self.mass_matrix_product(e, np.ones(self.n_links))  # 1^T H (H is symmetric)
+        hs = self.mass_matrix_product(e, np.ones_like(self.inertia))  # 1^T H (H is symmetric)
         relative = self.S @ phi_rate
         omega1 = (momentum - hs @ relative) / hs.sum()
         return theta, omega1 + relative, e
@@ -222,19 +223,23 @@ class Chain:
 
     def realising_torque(self, motion: tuple[NDArray, NDArray, NDArray], phi_acc: NDArray,
                          force: NDArray, torque: NDArray) -> NDArray:
-        """Joint torques u that realise ``phi''`` in the ``motion`` :meth:`prescribed_rates` gave.
+        """Joint torques u that realise ``phi''`` in the ``motion`` :meth:`prescribed_rates` gave:
+        from the residual ``r = D^T u`` of :meth:`residual`, ``u_j = -sum_{k<=j} r_k``."""
+        return -np.cumsum(self.residual(motion, phi_acc, force, torque))[:-1]
 
-        The head's angular acceleration follows from ``1^T (H theta'' + C) = 1^T Q``;
-        the residual ``r = H theta'' + C - Q = D^T u`` then gives ``u_j = -sum_{k<=j} r_k``.
+    def residual(self, motion: tuple[NDArray, NDArray, NDArray], phi_acc: NDArray,
+                 force: NDArray, torque: NDArray) -> NDArray:
+        """``r = H theta'' + C - Q``, the generalised actuation force of the prescribed motion.
+
+        The head's angular acceleration follows from ``1^T (H theta'' + C) = 1^T Q``.
         """
         _, omega, e = motion
         # Q - C, with Q_j = Im(conj(e_j) (A^T F)_j) + tau_j and C as in :meth:`coriolis`
         q = (e.conj() * (self._At @ (force @ (1, 1j))) - e * (self._G @ (e.conj() * omega**2))).imag + torque
         s_acc = self.S @ phi_acc
-        hs = self.mass_matrix_product(e, np.ones(self.n_links))
+        hs = self.mass_matrix_product(e, np.ones_like(self.inertia))
         alpha1 = (q.sum() - hs @ s_acc) / hs.sum()
-        r = self.mass_matrix_product(e, alpha1 + s_acc) - q
-        return -np.cumsum(r)[:-1]
+        return self.mass_matrix_product(e, alpha1 + s_acc) - q
 
 
 class PrescribedStep:
