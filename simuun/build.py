@@ -37,6 +37,7 @@ from pythonfmu import FmuBuilder
 
 import fmus
 
+from fmus.body_chain.parapodia import check_parapodia_links
 from fmus.units import UNITS
 from fmus.workarounds import LOADER_FIX
 from orchestrator import starts
@@ -61,6 +62,8 @@ KINDS = tuple(_FOLDERS)
 _ADAPTER = "_slave"           # module <kind>_slave holds the kind's adapter, class <Kind>Slave
 # kinds whose variables also depend on a sensor array (FmuSpec.sensors)
 _SENSOR_KINDS = ("sensors", "centering")
+# kinds whose variables also depend on the links carrying parapodia (FmuSpec.parapodia)
+_PARAPODIA_KINDS = ("body_chain", "gait")
 ACTUATIONS = ("prescribed", "torque")
 _DATA = (".json", ".txt")     # package data files copied into the FMUs
 
@@ -71,14 +74,17 @@ class BuildError(RuntimeError):
 
 @dataclass(frozen=True)
 class FmuSpec:
-    """What fixes an FMU's variables: its kind, the number of links, the actuation, and
-    for the ``sensors`` and ``centering`` kinds the sensor array: the link carrying each
-    sensor pair, in order (e.g. ``(1, 1)``: two pairs on the head)."""
+    """What fixes an FMU's variables: its kind, the number of links, the actuation, for
+    the ``sensors`` and ``centering`` kinds the sensor array: the link carrying each
+    sensor pair, in order (e.g. ``(1, 1)``: two pairs on the head), and for the
+    ``body_chain`` (prescribed motion) and ``gait`` kinds the links carrying parapodia
+    (report section 2.1), increasing (e.g. ``(1, 2, 3)``)."""
 
     kind: str
     n_links: int
     actuation: str = "prescribed"
     sensors: tuple[int, ...] = ()
+    parapodia: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in _FOLDERS:
@@ -97,6 +103,16 @@ class FmuSpec:
             object.__setattr__(self, "sensors", links)
         elif self.sensors:
             raise BuildError(f"a {self.kind} FMU has no sensors")
+        if self.parapodia:
+            if self.kind not in _PARAPODIA_KINDS:
+                raise BuildError(f"a {self.kind} FMU has no parapodia (only {' and '.join(_PARAPODIA_KINDS)} do)")
+            if self.actuation != "prescribed":
+                raise BuildError("parapodia move by prescribed joint motion only: build the body chain with "
+                                 "actuation prescribed, not torque")
+            try:
+                object.__setattr__(self, "parapodia", check_parapodia_links(tuple(self.parapodia), self.n_links))
+            except ValueError as exc:
+                raise BuildError(str(exc)) from None
 
     @property
     def model_identifier(self) -> str:
@@ -106,7 +122,11 @@ class FmuSpec:
         if self.kind == "centering":   # only the number of pairs fixes its variables
             return f"Centering{len(self.sensors)}"
         name = _camel(self.kind) + str(self.n_links)
-        return name + self.actuation.capitalize() if self.kind == "body_chain" else name
+        if self.kind == "body_chain":
+            name += self.actuation.capitalize()
+        if self.parapodia:   # e.g. BodyChain7PrescribedP1_2_3: a pair on links 1, 2 and 3
+            name += "P" + "_".join(map(str, self.parapodia))
+        return name
 
 
 def _camel(kind: str) -> str:
@@ -149,6 +169,7 @@ def _script(spec: FmuSpec, package: str) -> str:
         f"    n_links = {spec.n_links}\n"
         f"    actuation = {spec.actuation!r}\n"
         + (f"    sensor_links = {spec.sensors!r}\n" if spec.sensors else "")
+        + (f"    parapodia = {spec.parapodia!r}\n" if spec.parapodia else "")
     )
 
 
@@ -332,13 +353,15 @@ def _rewrite(built: Path, target: Path, *edits: Callable[[ET.Element], None]) ->
 
 
 def build_fmus(n_links: int, dest: str | Path, kinds: Sequence[str] = KINDS,
-               actuations: Sequence[str] = ACTUATIONS, sensors: tuple[int, ...] = (1, 1)) -> dict[FmuSpec, Path]:
+               actuations: Sequence[str] = ACTUATIONS, sensors: tuple[int, ...] = (1, 1),
+               parapodia: tuple[int, ...] = ()) -> dict[FmuSpec, Path]:
     """Build every FMU of ``kinds`` for ``n_links`` into the folder ``dest``: the body
     chain once per actuation of ``actuations``, the sensors and the centering controller
-    for the sensor pairs on the links ``sensors`` (the report's: two pairs on the head).
+    for the sensor pairs on the links ``sensors`` (the report's: two pairs on the head),
+    the body chain and the gait with a pair of parapodia on each of the links ``parapodia``.
 
-    Raises :class:`BuildError` naming an unknown kind or actuation, a bad sensor array or
-    a failed build.
+    Raises :class:`BuildError` naming an unknown kind or actuation, a bad sensor array,
+    parapodia on a torque-driven body or a failed build.
     """
     unknown = [kind for kind in kinds if kind not in _FOLDERS]
     if unknown:
@@ -346,9 +369,11 @@ def build_fmus(n_links: int, dest: str | Path, kinds: Sequence[str] = KINDS,
     specs = []
     for kind in dict.fromkeys(kinds):
         if kind == "body_chain":
-            specs += [FmuSpec(kind, n_links, actuation) for actuation in dict.fromkeys(actuations)]
+            specs += [FmuSpec(kind, n_links, actuation, parapodia=tuple(parapodia))
+                      for actuation in dict.fromkeys(actuations)]
         else:
-            specs.append(FmuSpec(kind, n_links, sensors=tuple(sensors) if kind in _SENSOR_KINDS else ()))
+            specs.append(FmuSpec(kind, n_links, sensors=tuple(sensors) if kind in _SENSOR_KINDS else (),
+                                 parapodia=tuple(parapodia) if kind in _PARAPODIA_KINDS else ()))
     return {spec: build_fmu(spec, dest) for spec in specs}
 
 

@@ -49,7 +49,7 @@ from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, Body, CpgSwimmer, Swimmer
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
@@ -146,6 +146,48 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
 
 
+def add_parapodia_options(p: argparse.ArgumentParser) -> None:
+    """The options of a body with parapodia and their stroke (read by :func:`parapodia_options`)."""
+    g = p.add_argument_group("parapodia (report section 2.1, Fig. 3-f; explicit gait only)")
+    g.add_argument("--parapodia", type=_integer, nargs="*", default=None, metavar="LINK",
+                   help="give these links (head = 1; no LINK: every link) twin appendages on active joints at "
+                        "their sides, driven by the stroke alpha_i = A_p sin(2 pi f t + i phi_lag + phi_p) on "
+                        "the left and -alpha_i on the right, and dragged by the environment from their own "
+                        "velocities")
+    g.add_argument("--stroke-amplitude", type=_number, metavar="DEG",
+                   help="stroke amplitude A_p in degrees (default 30)")
+    g.add_argument("--stroke-phase", type=_number, metavar="DEG",
+                   help="stroke phase phi_p in degrees: link i's stroke leads eq. 3's joint i by phi_p; phi_p "
+                        "and phi_p + 180 are mirror images of one gait (default 0)")
+    g.add_argument("--parapodium-length", type=_number, metavar="M", help="appendage length in m (default 0.03)")
+    g.add_argument("--parapodium-mass", type=_number, metavar="KG", help="appendage mass in kg (default 0.005)")
+    g.add_argument("--parapodium-width", type=_number, metavar="M",
+                   help="appendage width in m (a flat plate; sets its inertia; default 0.01)")
+    g.add_argument("--parapodium-lambda-t", type=_number, metavar="KG/M",
+                   help="drag coefficient along each appendage (eq. 1 at its centre; default 0.1)")
+    g.add_argument("--parapodium-lambda-n", type=_number, metavar="KG/M",
+                   help="drag coefficient across each appendage, the paddle's (default 1)")
+
+
+_STROKE = ("stroke_amplitude", "stroke_phase")
+_APPENDAGE = ("parapodium_length", "parapodium_mass", "parapodium_width", "parapodium_lambda_t",
+              "parapodium_lambda_n")
+
+
+def parapodia_options(args, n_links: int) -> dict[str, object]:
+    """The body's and gait's parapodia fields from :func:`add_parapodia_options`'s options
+    (empty without ``--parapodia``; its other options then refused)."""
+    if args.parapodia is None:
+        given = [k for k in _STROKE + _APPENDAGE if getattr(args, k) is not None]
+        if given:
+            raise SimuunError(f"--{given[0].replace('_', '-')} needs --parapodia")
+        return {}
+    fields: dict[str, object] = {"parapodia": tuple(args.parapodia) or tuple(range(1, n_links + 1))}
+    fields.update({k: math.radians(getattr(args, k)) for k in _STROKE if getattr(args, k) is not None})
+    fields.update({k: getattr(args, k) for k in _APPENDAGE if getattr(args, k) is not None})
+    return fields
+
+
 def parser() -> argparse.ArgumentParser:
     top = _Parser(
         prog="simuun",
@@ -167,6 +209,10 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--sensors", nargs="+", type=_integer, default=[1, 1], metavar="LINK",
                    help="sensors and centering FMUs: the link carrying each distance-sensor pair, head = 1 "
                         "(default 1 1: the report's two pairs on the head)")
+    b.add_argument("--parapodia", type=_integer, nargs="*", default=None, metavar="LINK",
+                   help="give the body chain and the gait twin parapodia (report section 2.1, Fig. 3-f) on "
+                        "these links, head = 1 (no LINK: on every link); the body chain is then built for "
+                        "prescribed joint motion only (appendages cannot be torque-driven)")
     b.add_argument("--out", type=Path, default=Path("fmus_built"), metavar="DIR",
                    help="folder for the FMUs (default ./fmus_built)")
 
@@ -197,6 +243,7 @@ def parser() -> argparse.ArgumentParser:
                    help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
     g.add_argument("--offset", type=_number, metavar="DEG",
                    help="explicit gait: joint offset psi in degrees; non-zero turns (default 0)")
+    add_parapodia_options(s)
     c = s.add_argument_group("neural control (report section 3.2.2)")
     c.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
                    help="body shape control: the explicit gait of eq. 3 driving the joint motion (default), "
@@ -557,8 +604,13 @@ def cmd_build(args) -> int:
     if args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
     actuations = ACTUATIONS if args.actuation == "both" else (args.actuation,)
+    parapodia: tuple[int, ...] = ()
+    if args.parapodia is not None:
+        if args.actuation == "torque":
+            raise SimuunError("--parapodia needs --actuation prescribed: appendages move by prescribed joint motion only")
+        actuations, parapodia = ("prescribed",), tuple(args.parapodia) or tuple(range(1, args.links + 1))
     try:
-        built = build_fmus(args.links, args.out, args.kinds, actuations, tuple(args.sensors))
+        built = build_fmus(args.links, args.out, args.kinds, actuations, tuple(args.sensors), parapodia)
     except BuildError as exc:
         raise SimuunError(str(exc)) from None
     for spec, path in built.items():
@@ -577,7 +629,11 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
     gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
                     "offset": args.offset}
+    parapodia = parapodia_options(args, args.links or (Swimmer.eel().n_links if args.preset else Body.n_links))
     if args.control == "cpg":
+        if parapodia:
+            raise SimuunError("--parapodia needs the explicit gait: appendages move by prescribed joint motion, "
+                              "and --control cpg drives joint torques")
         if args.preset is not None:
             raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
         given = [k for k, v in gait_options.items() if v is not None]
@@ -595,8 +651,8 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
         angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
     gait = {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
     if args.preset is not None:
-        return Swimmer.eel(PRESETS[args.preset], **body, **gait)
-    return Swimmer(**body, **gait)
+        return Swimmer.eel(PRESETS[args.preset], **body, **gait, **parapodia)
+    return Swimmer(**body, **gait, **parapodia)
 
 
 def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
@@ -724,7 +780,7 @@ class Sweepable:
 
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
-    "swim": Sweepable(swim_setup, ("links", "control")),
+    "swim": Sweepable(swim_setup, ("links", "control", "parapodia")),
     "centering": Sweepable(centering_setup, ("control", "angles")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }

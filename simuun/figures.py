@@ -16,7 +16,7 @@ from fmus.sensors.walls import Layout
 from orchestrator.errors import SimuunError
 from orchestrator.files import write_atomically
 
-from .metrics import link_positions
+from .metrics import appendage_segments, link_positions
 from .roles import Roles
 
 
@@ -42,6 +42,13 @@ def _save(fig, path: str | Path, plt=None) -> Path:
             plt.close(fig)
 
 
+def _segments(ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x and y of segments (S, 2, 2) as one line broken by NaNs, for a single plot call."""
+    gaps = np.full((len(ends), 1, 2), np.nan)
+    line = np.concatenate((ends, gaps), axis=1).reshape(-1, 2)
+    return line[:, 0], line[:, 1]
+
+
 def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapshots: int = 6,
                       title: str | None = None) -> Path:
     """Save a PNG (or SVG, by suffix) of every link centre's path and a few body outlines."""
@@ -52,14 +59,18 @@ def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapsh
     colours = colormaps["viridis"](np.linspace(0, 1, n))
     for i in range(n):
         ax.plot(x[:, i], y[:, i], lw=0.8, color=colours[i], label=f"link {i + 1}" if i in (0, n - 1) else None)
+    appendages = appendage_segments(result, roles)
     for k in np.linspace(0, len(result) - 1, snapshots).astype(int):
         ax.plot(x[k], y[k], "-o", color="0.25", ms=2.5, lw=1.2, alpha=0.7)
+        if appendages.shape[1]:
+            ax.plot(*_segments(appendages[k]), "-", color="tab:orange", lw=1, alpha=0.8)
         ax.plot(x[k, 0], y[k, 0], "o", color="crimson", ms=4)  # the head
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title or f"Link trajectories ({n} links); grey: body every "
-                 f"{(result['time'][-1] - result['time'][0]) / max(snapshots - 1, 1):.3g} s, red: head")
+                 f"{(result['time'][-1] - result['time'][0]) / max(snapshots - 1, 1):.3g} s, red: head"
+                 + (", orange: parapodia" if appendages.shape[1] else ""))
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, path)
@@ -91,6 +102,8 @@ def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 
     ax.grid(alpha=0.3)
     trail, = ax.plot([], [], "-", color="0.6", lw=0.8)
     chain, = ax.plot([], [], "-o", color="0.2", ms=3, lw=2)
+    appendages = appendage_segments(result, roles)
+    parapodia, = ax.plot([], [], "-", color="tab:orange", lw=1.5)
     head, = ax.plot([], [], "o", color="crimson", ms=6)
     label = ax.set_title("")
 
@@ -98,9 +111,10 @@ def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 
         r = rows[k]
         trail.set_data(x[: r + 1, mid], y[: r + 1, mid])
         chain.set_data(x[r], y[r])
+        parapodia.set_data(*_segments(appendages[r]))
         head.set_data([x[r, 0]], [y[r, 0]])
         label.set_text(f"t = {t[r]:.2f} s")
-        return trail, chain, head, label
+        return trail, chain, parapodia, head, label
 
     animation = FuncAnimation(fig, draw, frames=len(rows), blit=False)
     return write_atomically(path, lambda tmp: animation.save(tmp, writer=PillowWriter(fps=fps)))

@@ -203,6 +203,19 @@ def link_positions(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray]:
             np.column_stack([_column(result, f"{roles.body}.link[{i}].y") for i in links]))
 
 
+def appendage_segments(result: np.ndarray, roles: Roles) -> NDArray:
+    """Each parapodium as a segment from its link's centre through its own centre to as far
+    again (its tip when the links are thin), shape (T, 2K, 2, 2): time, appendage, end, x-y."""
+    links = np.array([link for link, _ in roles.appendages()], dtype=int)
+    if not links.size:
+        return np.zeros((len(result), 0, 2, 2))
+    x, y = link_positions(result, roles)
+    base = np.stack((x[:, links - 1], y[:, links - 1]), axis=-1)
+    centre = np.stack([np.column_stack([_column(result, f"{roles.body}.parapodium[{k}].{q}")
+                                        for k in range(1, links.size + 1)]) for q in ("x", "y")], axis=-1)
+    return np.stack((base, 2 * centre - base), axis=2)
+
+
 def body_points(result: np.ndarray, system: System) -> NDArray:
     """The ends of the links of the body of ``system``, head tip first, shape (T, N + 1, 2):
     the points between body sections that D'Aout & Aerts (1999) digitise (report Fig. 18)."""
@@ -333,6 +346,8 @@ def columns_read(roles: Roles) -> list[str]:
     """The outputs (``[*]`` patterns) that :func:`summary` and the figures of
     :mod:`simuun.figures` read from a run of a system with these roles."""
     body = [f"{roles.body}.link[*].{q}" for q in ("x", "y", "theta")] + [f"{roles.body}.joint[*].angle"]
+    if roles.parapodia:
+        body += [f"{roles.body}.parapodium[*].{q}" for q in ("x", "y")]
     cpg = [] if roles.cpg is None else [f"{roles.cpg}.segment[*].{side}" for side in ("left", "right")]
     sensors = [] if roles.sensors is None else (
         [f"{roles.sensors}.sensor[*].{side}" for side in ("left", "right")]

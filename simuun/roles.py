@@ -38,6 +38,10 @@ class Roles:
         The distance-sensors component (section 2.4) and its number of sensor pairs.
     controller:
         The centering controller component (eq. 4-5).
+    parapodia:
+        The links whose body segments carry twin parapodia (section 2.1, Fig. 3-f),
+        increasing: the body's ``parapodium[2m-1]`` and ``[2m]`` are the left and right
+        appendages of the m-th of them.
     """
 
     body: str
@@ -48,6 +52,7 @@ class Roles:
     sensors: str | None = None
     pairs: int = 0
     controller: str | None = None
+    parapodia: tuple[int, ...] = ()
 
     def link_lengths(self, system: System) -> list[float]:
         """The link lengths the body will run with: the system's values, else the FMU's starts."""
@@ -55,9 +60,13 @@ class Roles:
 
     def record(self, system: System) -> System:
         """Store these roles in ``system``'s annotations (kept by SSP files)."""
-        system.annotations[ROLES] = {f.name: str(getattr(self, f.name)) for f in fields(self)
-                                     if getattr(self, f.name) is not None}
+        system.annotations[ROLES] = {f.name: _text(getattr(self, f.name)) for f in fields(self)
+                                     if getattr(self, f.name) not in (None, ())}
         return system
+
+    def appendages(self) -> list[tuple[int, str]]:
+        """``(link, "left" or "right")`` of each of the body's ``parapodium[k]``, k = 1, 2, ..."""
+        return [(link, side) for link in self.parapodia for side in ("left", "right")]
 
     @classmethod
     def of(cls, system: System) -> Roles | None:
@@ -80,11 +89,18 @@ class Roles:
             if known[name].type == "int":
                 values[name] = _count(name, text, 2 if name == "links" else 0,
                                       _MAX_LINKS if name == "links" else _MAX_COUNT)
+            elif name == "parapodia":
+                values[name] = tuple(_count(name, word, 1, _MAX_LINKS) for word in text.split()[:_MAX_LINKS])
             else:
                 if text not in system.components:
                     raise SimuunError(f"roles annotation: {name} '{text}' is not a component of the system")
                 values[name] = text
         return cls(**values)
+
+
+def _text(value: object) -> str:
+    """A role's value as the annotation holds it: links as ``"1 2 3"``."""
+    return " ".join(map(str, value)) if isinstance(value, tuple) else str(value)
 
 
 def _count(name: str, text: str, low: int, high: int) -> int:

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from fmus.body_chain.parapodia import PARAPODIUM_DEFAULTS, check_parapodia_links
 from fmus.cpg.lamprey import DEFAULT_CONFIG
 from orchestrator.errors import SimuunError
 from orchestrator.settings import MasterSettings
@@ -27,6 +28,7 @@ from .roles import Roles
 # extrapolation over a step makes the coupling second order (0.01 % in U at this step);
 # the joint references are not predicted, the body expands them itself.
 DRAG_FORCES = "body.link[*].fx body.link[*].fy body.link[*].torque"
+APPENDAGE_DRAG_FORCES = "body.parapodium[*].fx body.parapodium[*].fy body.parapodium[*].torque"
 SWIM_SETTINGS = MasterSettings(stop_time=15.0, step=0.01, extrapolation="linear", predict=DRAG_FORCES)
 # The explicit-gait swimmer's communication step keeps the drag coupling's gain
 # h f A lambda l / m (the step against the time a link's drag takes to change its motion)
@@ -66,7 +68,15 @@ def add_fmu(system: System, name: str, spec: FmuSpec, fmu_dir: str | Path) -> No
 
 @dataclass(frozen=True)
 class Body:
-    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1."""
+    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1.
+
+    ``parapodia``: the links whose segments carry twin appendages (section 2.1, Fig. 3-f),
+    each ``parapodium_length`` long and wide and heavy as given, dragged by the fluid as
+    eq. 1 with their own coefficients (along and across the appendage) from their own
+    velocities. Their drag is a second instance, ``pdrag``, of the same drag FMU: the law
+    is the links', only the elements and the coefficients differ, and a system swaps the
+    environment of links and appendages alike.
+    """
 
     n_links: int = 7
     link_length: float = 0.1
@@ -74,6 +84,12 @@ class Body:
     lambda_t: float = 1.0
     lambda_n: float = 10.0
     distributed_drag: bool = False
+    parapodia: tuple[int, ...] = ()
+    parapodium_length: float = PARAPODIUM_DEFAULTS["length"]
+    parapodium_mass: float = PARAPODIUM_DEFAULTS["mass"]
+    parapodium_width: float = PARAPODIUM_DEFAULTS["width"]
+    parapodium_lambda_t: float = 0.1
+    parapodium_lambda_n: float = 1.0
 
     def check(self, non_negative: tuple[str, ...] = ()) -> None:
         """Refuse a body that cannot be built, and negative values of ``non_negative`` fields."""
@@ -86,29 +102,52 @@ class Body:
             value = getattr(self, name)
             if value is not None and not value >= 0:
                 raise SimuunError(f"{name.replace('_', ' ')} must be non-negative, got {value}")
+        if self.parapodia:
+            try:
+                object.__setattr__(self, "parapodia", check_parapodia_links(tuple(self.parapodia), self.n_links))
+            except ValueError as exc:
+                raise SimuunError(str(exc)) from None
+            if not self.parapodium_length > 0:
+                raise SimuunError(f"parapodium length must be positive, got {self.parapodium_length}")
+            for name in ("parapodium_mass", "parapodium_width", "parapodium_lambda_t", "parapodium_lambda_n"):
+                if not getattr(self, name) >= 0:
+                    raise SimuunError(f"{name.replace('_', ' ')} must be non-negative, got {getattr(self, name)}")
 
     def body(self) -> dict[str, object]:
         """This body's fields, to build another set-up on the same body."""
         return {name: getattr(self, name) for name in Body.__dataclass_fields__}
 
     def add_body_and_drag(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
-        """Add the body (``actuation``: prescribed or torque) and the drag model with their values."""
-        add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation), fmu_dir)
+        """Add the body (``actuation``: prescribed or torque) and the drag model with their
+        values, and the appendages' drag model if the body has parapodia."""
+        if self.parapodia and actuation != "prescribed":
+            raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
+                              f"not by {actuation} actuation")
+        add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation, parapodia=self.parapodia), fmu_dir)
         add_fmu(s, "drag", FmuSpec("drag_model", self.n_links), fmu_dir)
         s.set("body.link[*].mass", self.link_mass)
         s.set("body.link[*].length", self.link_length)
-        s.set("drag.link[*].length", self.link_length)
-        s.set("drag.lambda_t", self.lambda_t)
-        s.set("drag.lambda_n", self.lambda_n)
-        s.set("drag.distributed", self.distributed_drag)
+        drags = [("drag", self.link_length, self.lambda_t, self.lambda_n)]
+        if self.parapodia:
+            add_fmu(s, "pdrag", FmuSpec("drag_model", 2 * len(self.parapodia)), fmu_dir)
+            for q in ("length", "mass", "width"):
+                s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
+            drags.append(("pdrag", self.parapodium_length, self.parapodium_lambda_t, self.parapodium_lambda_n))
+        for name, length, lambda_t, lambda_n in drags:
+            s.set(f"{name}.link[*].length", length)
+            s.set(f"{name}.lambda_t", lambda_t)
+            s.set(f"{name}.lambda_n", lambda_n)
+            s.set(f"{name}.distributed", self.distributed_drag)
 
-    @staticmethod
-    def wire_drag(s: System) -> None:
-        """Link motion into the drag model, drag forces back onto the links (Fig. 4)."""
-        for q in ("theta", "vx", "vy", "omega"):
-            s.connect(f"body.link[*].{q}", f"drag.link[*].{q}")
-        for q in ("fx", "fy", "torque"):
-            s.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
+    def wire_drag(self, s: System) -> None:
+        """Link motion into the drag model, drag forces back onto the links (Fig. 4); the
+        same for the appendages and their drag model."""
+        pairs = [("link", "drag")] + ([("parapodium", "pdrag")] if self.parapodia else [])
+        for element, drag in pairs:
+            for q in ("theta", "vx", "vy", "omega"):
+                s.connect(f"body.{element}[*].{q}", f"{drag}.link[*].{q}")
+            for q in ("fx", "fy", "torque"):
+                s.connect(f"{drag}.link[*].{q}", f"body.{element}[*].{q}")
 
 
 @dataclass(frozen=True)
@@ -125,6 +164,8 @@ class Swimmer(Body):
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
     offset: float = 0.0
+    stroke_amplitude: float = math.radians(30)   # A_p of the parapodial stroke
+    stroke_phase: float = 0.0                    # phi_p, relative to the body wave
 
     def __post_init__(self) -> None:
         self.check(("frequency",))
@@ -172,17 +213,24 @@ class Swimmer(Body):
         for the rough body at 60 deg and for the eel (2 Hz)."""
         amplitude = max(map(abs, self.amplitude)) if isinstance(self.amplitude, tuple) else abs(self.amplitude)
         gain = self.frequency * amplitude * max(self.lambda_t, self.lambda_n) * self.link_length / self.link_mass
+        settings = replace(SWIM_SETTINGS, predict=f"{DRAG_FORCES} {APPENDAGE_DRAG_FORCES}") if self.parapodia \
+            else SWIM_SETTINGS
         if not gain > 0:   # a body that does not move: no coupling to resolve
-            return SWIM_SETTINGS
-        return replace(SWIM_SETTINGS, step=min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain))
+            return settings
+        return replace(settings, step=min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain))
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("swimmer")
-        add_fmu(s, "gait", FmuSpec("gait", self.n_links), fmu_dir)
+        add_fmu(s, "gait", FmuSpec("gait", self.n_links, parapodia=self.parapodia), fmu_dir)
         self.add_body_and_drag(s, "prescribed", fmu_dir)
         for q in ("angle", "rate", "acceleration"):
             s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
+            if self.parapodia:   # the stroke drives the appendage joints
+                s.connect(f"gait.parapodium[*].{q}", f"body.parapodium[*].{q}_ref")
         self.wire_drag(s)
+        if self.parapodia:
+            s.set("gait.stroke_amplitude", self.stroke_amplitude)
+            s.set("gait.stroke_phase", self.stroke_phase)
         if isinstance(self.amplitude, tuple):
             for i, amplitude in enumerate(self.amplitude, start=1):
                 s.set(f"gait.joint[{i}].amplitude", amplitude)
@@ -191,7 +239,7 @@ class Swimmer(Body):
         s.set("gait.frequency", self.frequency)
         s.set("gait.phase_lag", self.phase_lag)
         s.set("gait.offset", self.offset)
-        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+        return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia).record(s)
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,15 @@ The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` 
 actuation torques that realise the motion and depend on every input.
 
 Torque mode: ``joint[i].torque`` are inputs and every output is a function of state.
+
+Parapodia (built with ``parapodia``, the links carrying a pair; prescribed mode only):
+appendage ``parapodium[k]``, ``k = 2m-1`` on the left and ``2m`` on the right of the
+m-th carrying link, has its own mass, length and width, a joint reference like the body
+joints', its own load inputs and the pose and velocity outputs of a link (its ``theta``
+is the heading of its axis from hinge to tip; ``joint_torque`` is the torque realising
+its stroke), so an environment model treats it as one
+more element (:mod:`fmus.body_chain.parapodia`). Every link's motion then also depends on
+the appendages' references: they move the centre of mass.
 """
 
 from __future__ import annotations
@@ -21,6 +30,7 @@ import numpy as np
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
 from .dynamics import Chain, LinkShape, PrescribedStep, link_inertia
+from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
 _LINK_OUTPUT_MEANING = {"x": "link centre x", "y": "link centre y", "theta": "link heading, the angle of its axis e_i",
@@ -28,21 +38,37 @@ _LINK_OUTPUT_MEANING = {"x": "link centre x", "y": "link centre y", "theta": "li
                         "omega": "link angular velocity"}
 LINK_RATES = ("vx", "vy", "omega")
 LINK_INPUTS = ("fx", "fy", "torque")
+REFERENCES = ("angle", "rate", "acceleration")
 
 
 class BodyChainSlave(ArraySlave):
     n_links: int = 7
     actuation: str = "prescribed"
+    parapodia: tuple[int, ...] = ()   # the links carrying a pair of appendages
     description = "Planar chain of rigid links (SIMUUN body, report section 2.1)"
+
+    def appendages(self) -> list[str]:
+        """``parapodium[k]`` for every appendage, left and right of each carrying link."""
+        return [f"parapodium[{k}]" for k in range(1, 2 * len(self.parapodia) + 1)]
 
     def declare_variables(self) -> None:
         n = self.n_links
         d = self.declare
+        if self.parapodia:
+            check_parapodia_links(self.parapodia, n)
+            if self.actuation != "prescribed":
+                raise ValueError("a body with parapodia moves by prescribed joint motion only, not by joint torques")
+        sides = [(link, side) for link in self.parapodia for side in ("left", "right")]
+        appendages = self.appendages()
         for i in range(1, n + 1):
             d(f"link[{i}].mass", "parameter", 0.1, "link mass (kg)", unit="kg")
             d(f"link[{i}].length", "parameter", 0.1, "link length (m)", unit="m")
             d(f"link[{i}].width", "parameter", 0.0, "link width or diameter (m); 0 gives a thin rod", unit="m")
             d(f"link[{i}].shape", "parameter", "cylinder", "cylinder or rectangle (sets the inertia)")
+        for a, (link, side) in zip(appendages, sides):
+            for q, unit in (("mass", "kg"), ("length", "m"), ("width", "m")):
+                d(f"{a}.{q}", "parameter", PARAPODIUM_DEFAULTS[q], f"{q} of the {side} appendage of link {link} ({unit})",
+                  unit=unit)
         d("x0", "parameter", 0.0, "initial centre of mass x (m)", unit="m")
         d("y0", "parameter", 0.0, "initial centre of mass y (m)", unit="m")
         d("heading0", "parameter", 0.0, "initial heading of link 1 (rad)", unit="rad")
@@ -54,6 +80,10 @@ class BodyChainSlave(ArraySlave):
             for q in LINK_INPUTS:
                 d(f"link[{i}].{q}", "input", 0.0, f"external {q} on the link centre (N, N m, world frame)",
                   unit=LINK_UNITS[q])
+        for a, (link, side) in zip(appendages, sides):
+            for q in LINK_INPUTS:
+                d(f"{a}.{q}", "input", 0.0, f"external {q} on the centre of the {side} appendage of link {link} "
+                  "(N, N m, world frame)", unit=LINK_UNITS[q])
         for i in range(1, n):
             if self.actuation == "prescribed":
                 d(f"joint[{i}].angle_ref", "input", 0.0, "prescribed joint angle (rad)", unit="rad")
@@ -63,18 +93,31 @@ class BodyChainSlave(ArraySlave):
             else:
                 d(f"joint[{i}].torque", "input", 0.0, "joint torque on link i+1, reaction on link i (N m)",
                   unit="N.m")
+        for a, (link, side) in zip(appendages, sides):
+            what = f"of the {side} appendage's joint on link {link}, 0 along the link's {side} normal"
+            d(f"{a}.angle_ref", "input", 0.0, f"prescribed angle {what} (rad)", unit="rad")
+            d(f"{a}.rate_ref", "input", 0.0, f"prescribed rate {what} (rad/s)", unit="rad/s")
+            d(f"{a}.acceleration_ref", "input", 0.0, f"prescribed acceleration {what} (rad/s2)", unit="rad/s2")
         # Prescribed motion: the poses follow the joint angles, the velocities also their
         # rates (a snapshot of the chain), and the loads act only through the state.
         # Driven by torques, every output is state: no references, no feedthrough.
         angles: list[str] = []
         rates: list[str] = []
+        joints = [f"joint[{i}]" for i in range(1, n)] + appendages
         if self.actuation == "prescribed":
-            angles = [f"joint[{i}].angle_ref" for i in range(1, n)]
-            rates = [f"joint[{i}].rate_ref" for i in range(1, n)]
+            angles = [f"{j}.angle_ref" for j in joints]
+            rates = [f"{j}.rate_ref" for j in joints]
         for i in range(1, n + 1):
             for q in LINK_OUTPUTS:
                 d(f"link[{i}].{q}", "output", 0.0, f"{_LINK_OUTPUT_MEANING[q]} (world frame)", unit=LINK_UNITS[q],
                   depends_on=angles + rates if q in LINK_RATES else angles)
+        for a, (link, side) in zip(appendages, sides):
+            for q in LINK_OUTPUTS:
+                meaning = _LINK_OUTPUT_MEANING[q].replace("link centre", "appendage centre").replace(
+                    "link heading, the angle of its axis e_i", "heading of its axis from hinge to tip").replace(
+                    "link angular", "appendage angular")
+                d(f"{a}.{q}", "output", 0.0, f"{meaning}, {side} appendage of link {link} (world frame)",
+                  unit=LINK_UNITS[q], depends_on=angles + rates if q in LINK_RATES else angles)
         for i in range(1, n):   # a joint's angle and rate follow its own references
             d(f"joint[{i}].angle", "output", 0.0, "joint angle theta_{i+1} - theta_i (rad)", unit="rad",
               depends_on=angles[i - 1:i])
@@ -82,6 +125,12 @@ class BodyChainSlave(ArraySlave):
             if self.actuation == "prescribed":
                 d(f"joint[{i}].torque", "output", 0.0, "actuation torque realising the motion (N m)", unit="N.m",
                   depends_on=self.inputs())
+        for k, a in enumerate(appendages, n):
+            d(f"{a}.angle", "output", 0.0, "appendage joint angle, from the link's side normal (rad)", unit="rad",
+              depends_on=angles[k - 1:k])
+            d(f"{a}.rate", "output", 0.0, "appendage joint rate (rad/s)", unit="rad/s", depends_on=rates[k - 1:k])
+            d(f"{a}.joint_torque", "output", 0.0, "actuation torque of the appendage joint realising its stroke "
+              "(N m)", unit="N.m", depends_on=self.inputs())
         for q in ("x", "y", "vx", "vy"):
             d(f"com.{q}", "output", 0.0, f"centre of mass {q}", unit=LINK_UNITS[q])
         d("kinetic_energy", "output", 0.0, "kinetic energy (J)", unit="J", depends_on=angles + rates)
@@ -93,24 +142,25 @@ class BodyChainSlave(ArraySlave):
         n = self.n_links
         self.shape = None
         self._kinematics_stale = True
-        links = range(1, n + 1)
-        joints = range(1, n)
-        self._vr_force = self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy")])
-        self._vr_torque = self.vrs([f"link[{i}].torque" for i in links])
-        self._vr_links = self.vrs([f"link[{i}].{q}" for i in links for q in LINK_OUTPUTS])
-        self._vr_joints = self.vrs([f"joint[{i}].{q}" for i in joints for q in ("angle", "rate")])
+        # the elements (links, then appendages) and the joints (body's, then appendages')
+        elements = [f"link[{i}]" for i in range(1, n + 1)] + self.appendages()
+        joints = [f"joint[{i}]" for i in range(1, n)] + self.appendages()
+        self._vr_force = self.vrs([f"{e}.{q}" for e in elements for q in ("fx", "fy")])
+        self._vr_torque = self.vrs([f"{e}.torque" for e in elements])
+        self._vr_links = self.vrs([f"{e}.{q}" for e in elements for q in LINK_OUTPUTS])
+        self._vr_joints = self.vrs([f"{j}.{q}" for j in joints for q in ("angle", "rate")])
         self._vr_com = self.vrs(["com.x", "com.y", "com.vx", "com.vy", "kinetic_energy",
                                  "angular_momentum"])
         if self.actuation == "prescribed":
-            self._vr_ref = self.vrs([f"joint[{i}].{q}_ref" for q in ("angle", "rate", "acceleration")
-                                     for i in joints])
-            self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in joints])
+            self._vr_ref = self.vrs([f"{j}.{q}_ref" for q in REFERENCES for j in joints])
+            self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in range(1, n)]
+                                          + [f"{a}.joint_torque" for a in self.appendages()])
             self._ref_mask = np.zeros(len(self._names), bool)
             self._ref_mask[self._vr_ref] = True
             self._actuation_mask = np.zeros(len(self._names), bool)
             self._actuation_mask[self._vr_actuation] = True
         else:
-            self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in joints])
+            self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in range(1, n)])
         self._motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._torque_stale = True
 
@@ -126,7 +176,16 @@ class BodyChainSlave(ArraySlave):
                 raise ValueError(f"link[{i}].shape must be 'cylinder' or 'rectangle', got {s!r}")
         if np.any(~(width >= 0)):
             raise ValueError(f"link widths must be non-negative, got {width}")
-        self.chain = Chain(mass, length, link_inertia(mass, length, width, shapes))
+        inertia = link_inertia(mass, length, width, shapes)
+        if self.parapodia:
+            appendage = {q: np.array([self.value(f"{a}.{q}") for a in self.appendages()]) for q in PARAPODIUM_DEFAULTS}
+            for q, values in appendage.items():
+                if np.any(~(values >= 0)):
+                    raise ValueError(f"appendage {q}es must be non-negative, got {values}")
+            self.chain: Chain = ParapodialChain(mass, length, inertia, width, self.parapodia, appendage["mass"],
+                                                appendage["length"], appendage["width"])
+        else:
+            self.chain = Chain(mass, length, inertia)
         self.stepper = self.integrator()
         com = np.array([self.value("x0"), self.value("y0")])
         heading = float(self.value("heading0"))
@@ -144,7 +203,7 @@ class BodyChainSlave(ArraySlave):
         return self.real[self._vr_force].reshape(-1, 2), self.real[self._vr_torque]
 
     def _reference(self) -> np.ndarray:
-        """Joint angles, rates and accelerations (3, N-1) the body follows now."""
+        """Joint angles, rates and accelerations (3, N-1+2K) the body follows now."""
         return self.real[self._vr_ref].reshape(3, -1) if self.shape is None else self.shape
 
     def inputs_set(self, vrs: np.ndarray) -> None:
@@ -210,9 +269,9 @@ class BodyChainSlave(ArraySlave):
         else:
             com, theta, v_c, omega = y[0:2], y[2:2 + n], y[2 + n:4 + n], y[4 + n:]
         state = chain.snapshot(com, v_c, theta, omega)
-        links = np.column_stack((state.position, theta, state.velocity, omega))
+        links = np.column_stack((state.position, chain.axis_headings(theta), state.velocity, omega))
         self.publish(self._vr_links, links.ravel())
-        self.publish(self._vr_joints, np.column_stack((state.joint_angle, state.joint_rate)).ravel())
+        self.publish(self._vr_joints, np.column_stack((chain.joint_angles(theta), chain.joint_angles(omega))).ravel())
         self.publish(self._vr_com, np.array([*com, *v_c, chain.energy(v_c, theta, omega),
                                              chain.angular_momentum(theta, omega)]))
 

@@ -77,14 +77,6 @@ class ChainState:
     com: NDArray            # (2,) centre of mass
     com_velocity: NDArray   # (2,)
 
-    @property
-    def joint_angle(self) -> NDArray:
-        return self.heading[1:] - self.heading[:-1]
-
-    @property
-    def joint_rate(self) -> NDArray:
-        return self.angular_rate[1:] - self.angular_rate[:-1]
-
 
 class Chain:
     """Mass properties and kinematics of an N-link planar chain.
@@ -148,6 +140,15 @@ class Chain:
         return ChainState(self.positions(com, theta), theta.copy(),
                           self.velocities(com_velocity, theta, omega), omega.copy(),
                           com.copy(), com_velocity.copy())
+
+    @staticmethod
+    def axis_headings(theta: NDArray) -> NDArray:
+        """Heading of each link's axis: its own (a subclass's elements may differ)."""
+        return theta
+
+    def joint_angles(self, theta: NDArray) -> NDArray:
+        """``phi = D theta``, the joint angles of the headings ``theta`` (or rates of rates)."""
+        return theta[1:] - theta[:-1]
 
     # -- mass matrix and generalised forces --------------------------------------
     def mass_matrix(self, theta: NDArray) -> NDArray:

@@ -55,6 +55,9 @@ from numpy.typing import ArrayLike, NDArray
 from .dynamics import Chain, LinkShape, link_inertia
 
 SIDES = (1, -1)   # left (along n_j at alpha = 0), right (along -n_j)
+# an appendage of the default 7-link mechanism (0.1 m, 0.1 kg links), where the report
+# gives no number: a thin paddle a third of a link long, 5 % of its mass
+PARAPODIUM_DEFAULTS = {"mass": 0.005, "length": 0.03, "width": 0.01}
 
 
 def appendage_inertia(mass: ArrayLike, length: ArrayLike, width: ArrayLike) -> NDArray:
@@ -141,6 +144,11 @@ class ParapodialChain(Chain):
         out = np.array(theta, dtype=float)
         out[self.n_links:] += self.side * (np.pi / 2)
         return out
+
+    def joint_angles(self, theta: NDArray) -> NDArray:
+        """``sigma = D Theta``: the body's joint angles, then each appendage's from its link."""
+        n = self.n_links
+        return np.concatenate((theta[1:n] - theta[:n - 1], theta[n:] - theta[self.parent]))
 
     def mass_matrix(self, theta: NDArray) -> NDArray:
         """H(Theta): ``Re(conj(u_j) G_jk u_k) + I_j delta_jk``."""

@@ -4,6 +4,11 @@ The parameters give the open-loop gait; the inputs ``amplitude_in``, ``frequency
 and ``offset_in`` are added to them (to every joint's amplitude for the first), so a
 controller can change A, f and psi in closed loop. The phase is integrated, so a
 change of frequency never makes an angle jump.
+
+Built with ``parapodia`` (the links carrying a pair of appendages), it also drives the
+appendage joints ``parapodium[k]`` (left and right of each carrying link, as the body
+numbers them) with the stroke phase-locked to the body wave, ``alpha_i = +-A_p sin(phase
++ i phi_lag + phi_p)``; ``stroke_amplitude_in`` is added to A_p for closed loops.
 """
 
 from __future__ import annotations
@@ -13,13 +18,14 @@ from typing import Any
 import numpy as np
 
 from ..slave import ArraySlave
-from .gait import joint_motion
+from .gait import joint_motion, stroke_motion
 
 JOINT_OUTPUTS = ("angle", "rate", "acceleration")
 
 
 class GaitSlave(ArraySlave):
     n_links: int = 7
+    parapodia: tuple[int, ...] = ()   # the links carrying a pair of appendages
     description = "Explicit travelling-wave gait phi_i = A_i sin(2 pi f t + i phi_lag) - psi (report eq. 3)"
 
     def declare_variables(self) -> None:
@@ -44,6 +50,25 @@ class GaitSlave(ArraySlave):
         self._vr_amp = self.vrs([f"joint[{i}].amplitude" for i in joints])
         self._vr_in = self.vrs(["amplitude_in", "frequency_in", "offset_in"])
         self._vr_out = self.vrs([f"joint[{i}].{q}" for i in joints for q in JOINT_OUTPUTS])
+        if self.parapodia:
+            self._declare_stroke()
+
+    def _declare_stroke(self) -> None:
+        d = self.declare
+        d("stroke_amplitude", "parameter", float(np.radians(30)), "parapodial stroke amplitude A_p (rad)", unit="rad")
+        d("stroke_phase", "parameter", 0.0, "parapodial stroke phase phi_p relative to the body wave (rad)",
+          unit="rad")
+        d("stroke_amplitude_in", "input", 0.0, "added to the stroke amplitude A_p (rad)", unit="rad")
+        # as the joints': the angle moves with A_p at once, its derivatives with A_p and f
+        feedthrough = {"angle": ["stroke_amplitude_in"], "rate": ["stroke_amplitude_in", "frequency_in"],
+                       "acceleration": ["stroke_amplitude_in", "frequency_in"]}
+        appendages = [f"parapodium[{2 * m + s + 1}]" for m in range(len(self.parapodia)) for s in (0, 1)]
+        for k, a in enumerate(appendages):
+            what = f"{('left', 'right')[k % 2]} appendage joint of link {self.parapodia[k // 2]}"
+            for q, unit in zip(JOINT_OUTPUTS, ("rad", "rad/s", "rad/s2")):
+                d(f"{a}.{q}", "output", 0.0, f"stroke {q} of the {what} ({unit})", unit=unit,
+                  depends_on=feedthrough[q])
+        self._vr_stroke = self.vrs([f"{a}.{q}" for a in appendages for q in JOINT_OUTPUTS])
 
     def _command(self) -> tuple[np.ndarray, float, float]:
         d_amp, d_freq, d_off = self.real[self._vr_in]
@@ -62,6 +87,11 @@ class GaitSlave(ArraySlave):
         amplitude, frequency, offset = self._command()
         angle, rate, acc = joint_motion(self.phase, amplitude, frequency, self.value("phase_lag"), offset)
         self.publish(self._vr_out, np.column_stack((angle, rate, acc)).ravel())
+        if self.parapodia:
+            stroke = stroke_motion(self.phase, self.parapodia, self.value("stroke_amplitude")
+                                   + self.real[self._vr["stroke_amplitude_in"]], frequency, self.value("phase_lag"),
+                                   self.value("stroke_phase"))
+            self.publish(self._vr_stroke, np.column_stack(stroke).ravel())
         self.real[self._vr["phase"]] = self.phase
 
     def save_state(self) -> Any:
