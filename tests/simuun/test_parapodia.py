@@ -1,0 +1,126 @@
+"""The swimmer with parapodia (report sections 2.1, 3.1; Fig. 3-f) through its FMUs: the
+co-simulation against an independent tight-tolerance integration of the same equations,
+the stroke the gait FMU sends, conservation without a fluid, the pedundulatory effect of
+the stroke's phase on the rough body, and the command line's options and errors."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from fmus.body_chain.dynamics import link_inertia
+from fmus.body_chain.parapodia import ParapodialChain
+from fmus.cpg.gait import joint_motion, stroke_motion
+from fmus.drag_model.forces import point_drag
+from orchestrator import simulate
+from simuun.cli import main
+from simuun.metrics import swimming_metrics
+from simuun.swimmers import Swimmer
+
+# the rough, polychaete-like body (lambda_T 10, lambda_N 1) with a pair on every link
+ROUGH = Swimmer(lambda_t=10.0, lambda_n=1.0, parapodia=tuple(range(1, 8)))
+STOP = 6.0
+
+
+def run(swimmer: Swimmer, fmu_dir, stop_time: float = STOP):
+    system = swimmer.system(fmu_dir)
+    return system, simulate(system, replace(swimmer.settings(), stop_time=stop_time))
+
+
+@pytest.fixture(scope="module")
+def rough_runs(fmu_dir):
+    """U of the rough body with its appendages held still and stroking at two phases, and
+    the run at 45 degrees."""
+    cases = {"held": replace(ROUGH, stroke_amplitude=0.0),
+             "45": replace(ROUGH, stroke_phase=math.radians(45)),
+             "135": replace(ROUGH, stroke_phase=math.radians(135))}
+    out = {}
+    for name, swimmer in cases.items():
+        system, result = run(swimmer, fmu_dir)
+        out[name] = swimming_metrics(result, system).U
+        if name == "45":
+            out["result"] = result
+    return out
+
+
+def reference(swimmer: Swimmer, stop_time: float) -> np.ndarray:
+    """Centre of mass at ``stop_time`` from one tight-tolerance integration of the body, the
+    body wave and stroke (eq. 3 and the stroke law) and eq. 1 on links and appendages."""
+    n, k = swimmer.n_links, 2 * len(swimmer.parapodia)
+    mass, length = np.full(n, swimmer.link_mass), np.full(n, swimmer.link_length)
+    chain = ParapodialChain(mass, length, link_inertia(mass, length, np.zeros(n)), np.zeros(n), swimmer.parapodia,
+                            np.full(k, swimmer.parapodium_mass), np.full(k, swimmer.parapodium_length),
+                            np.full(k, swimmer.parapodium_width))
+    lambda_t = np.concatenate((np.full(n, swimmer.lambda_t), np.full(k, swimmer.parapodium_lambda_t)))
+    lambda_n = np.concatenate((np.full(n, swimmer.lambda_n), np.full(k, swimmer.parapodium_lambda_n)))
+
+    def rhs(t, y):
+        phase = 2 * np.pi * swimmer.frequency * t
+        body = joint_motion(phase, np.full(n - 1, swimmer.amplitude), swimmer.frequency, swimmer.phase_lag, 0.0)
+        stroke = stroke_motion(phase, swimmer.parapodia, swimmer.stroke_amplitude, swimmer.frequency,
+                               swimmer.phase_lag, swimmer.stroke_phase)
+        sigma, rate = np.concatenate((body[0], stroke[0])), np.concatenate((body[1], stroke[1]))
+        theta, omega, _ = chain.prescribed_rates(y[2], y[5], sigma, rate)
+        force = point_drag(chain.axis_headings(theta), chain.velocities(y[3:5], theta, omega), lambda_t, lambda_n)
+        return chain.prescribed_rhs(y, sigma, rate, force, np.zeros(n + k))
+    return solve_ivp(rhs, (0, stop_time), np.zeros(6), rtol=1e-9, atol=1e-12).y[:2, -1]
+
+
+def test_cosimulation_matches_an_independent_integration(fmu_dir):
+    """Wiring, numbering and master: the co-simulated centre of mass after 4 s agrees with
+    the monolithic integration to 0.2 % of the distance swum at half simuun swim's step
+    (0.0125 s; the coupling error is second order: 0.4 % at 0.025 s, 0.1 % at 0.0125 s)."""
+    swimmer = replace(ROUGH, parapodia=(1, 4, 6), stroke_phase=math.radians(60), parapodium_lambda_n=3.0)
+    system = swimmer.system(fmu_dir)
+    result = simulate(system, replace(swimmer.settings(), stop_time=4.0, step=swimmer.settings().step / 2))
+    expected = reference(swimmer, 4.0)
+    got = np.array([result["body.com.x"][-1], result["body.com.y"][-1]])
+    assert np.hypot(*expected) > 0.1   # it swims
+    assert np.hypot(*(got - expected)) < 0.002 * np.hypot(*expected), (got, expected)
+
+
+def test_gait_sends_the_mirrored_stroke_locked_to_the_wave(rough_runs):
+    result = rough_runs["result"]
+    phase, lag = result["gait.phase"], 2 * np.pi / 7
+    for link in (1, 4, 7):
+        left, right = (result[f"gait.parapodium[{2 * link - s}].angle"] for s in (1, 0))
+        np.testing.assert_allclose(left, ROUGH.stroke_amplitude * np.sin(phase + link * lag + math.radians(45)),
+                                   atol=1e-12)
+        np.testing.assert_allclose(right, -left, atol=1e-15)
+        np.testing.assert_allclose(result[f"body.parapodium[{2 * link}].angle"], right, atol=1e-12)
+
+
+def test_without_a_fluid_the_centre_of_mass_stays_and_the_momentum_is_zero(fmu_dir):
+    swimmer = replace(ROUGH, lambda_t=0.0, lambda_n=0.0, parapodium_lambda_t=0.0, parapodium_lambda_n=0.0,
+                      stroke_phase=1.0)
+    _, result = run(swimmer, fmu_dir, 2.0)
+    np.testing.assert_allclose(result["body.com.x"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(result["body.com.y"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(result["body.angular_momentum"], 0.0, atol=1e-12)
+    assert np.ptp(result["body.parapodium[3].x"]) > 0.01 and np.ptp(result["body.link[1].theta"]) > 0.1
+
+
+def test_the_stroke_phase_changes_the_rough_body_s_speed(rough_runs):
+    """Pedundulatory locomotion: on the rough body (swimming with the wave, U < 0) the
+    stroke at 45 degrees speeds it up against appendages held still; at 135 degrees much less."""
+    held, best, worse = rough_runs["held"], rough_runs["45"], rough_runs["135"]
+    assert held < -0.02
+    assert best < 1.04 * held, (best, held)        # at least 4 % faster
+    assert abs(best - worse) > 0.025 * abs(held), (best, worse)
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["swim", "--parapodia", "--control", "cpg"], "--parapodia needs the explicit gait"),
+    (["swim", "--stroke-phase", "90"], "--stroke-phase needs --parapodia"),
+    (["swim", "--parapodia", "8"], "parapodia go on links 1..7"),
+    (["swim", "--parapodia", "--parapodium-length", "0"], "parapodium length must be positive"),
+    (["build", "--parapodia", "--actuation", "torque"], "--parapodia needs --actuation prescribed"),
+])
+def test_bad_parapodia_options_are_refused_in_one_line(args, fragment, capsys, tmp_path):
+    assert main([*args, "--out", str(tmp_path / "x")]) != 0
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and fragment in err, err
