@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 from fmus.body_chain.dynamics import Chain, PrescribedStep, link_inertia
 from fmus.body_chain.parapodia import ParapodialChain, appendage_inertia
 from fmus.cpg.gait import joint_motion, stroke_motion
 from fmus.drag_model.forces import point_drag
+from simuun.build import BuildError, FmuSpec, build_fmu
 
 N = 3
 CARRIERS = (1, 3)
@@ -193,3 +196,45 @@ def test_bad_carriers_are_refused(carriers, message):
     with pytest.raises(ValueError, match=message):
         ParapodialChain(LINK_MASS, LINK_LENGTH, link_inertia(LINK_MASS, LINK_LENGTH, 0), LINK_WIDTH, carriers,
                         np.zeros(2 * len(carriers)), np.zeros(2 * len(carriers)), np.zeros(2 * len(carriers)))
+
+
+def test_stroke_rates_are_time_derivatives_and_the_sides_mirror():
+    h = 1e-5
+    for t in np.linspace(0, 2, 9):
+        at = [stroke_motion(2 * np.pi * 1.3 * s, (2, 5), 0.4, 1.3, -0.8, 0.6) for s in (t - h, t, t + h)]
+        (a_m, r_m, _), (a_0, r_0, acc), (a_p, r_p, _) = at
+        np.testing.assert_allclose(r_0, (a_p - a_m) / (2 * h), atol=1e-8 * 2 * np.pi * 1.3)
+        np.testing.assert_allclose(acc, (r_p - r_m) / (2 * h), atol=1e-7 * (2 * np.pi * 1.3) ** 2)
+        np.testing.assert_allclose(a_0[1::2], -a_0[::2], atol=0)   # right = -left
+        np.testing.assert_allclose(a_0[::2], 0.4 * np.sin(2 * np.pi * 1.3 * t + np.array([2, 5]) * -0.8 + 0.6))
+
+
+@pytest.fixture(scope="module")
+def parapodial_fmus(fmu_dir):
+    return {kind: build_fmu(FmuSpec(kind, 3, parapodia=(1, 3)), fmu_dir) for kind in ("body_chain", "gait")}
+
+
+def test_parapodial_fmus_are_valid_and_declare_their_feedthrough(parapodial_fmus):
+    for path in parapodial_fmus.values():
+        assert validate_fmu(str(path)) == [], path.name
+    assert parapodial_fmus["body_chain"].name == "BodyChain3PrescribedP1_3.fmu"
+    md = read_model_description(str(parapodial_fmus["body_chain"]))
+    deps = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in md.outputs}
+    angles = {f"joint[{i}].angle_ref" for i in (1, 2)} | {f"parapodium[{k}].angle_ref" for k in range(1, 5)}
+    assert deps["link[2].x"] == angles and deps["parapodium[3].theta"] == angles   # appendages move the COM
+    assert deps["parapodium[4].angle"] == {"parapodium[4].angle_ref"}
+    assert {"parapodium[2].fx", "link[1].fy", "parapodium[1].acceleration_ref"} <= deps["parapodium[1].joint_torque"]
+    gait = {u.variable.name: {d.name for d in (u.dependencies or [])}
+            for u in read_model_description(str(parapodial_fmus["gait"])).outputs}
+    assert gait["parapodium[2].angle"] == {"stroke_amplitude_in"}
+    assert gait["parapodium[2].rate"] == {"stroke_amplitude_in", "frequency_in"}
+
+
+@pytest.mark.parametrize("spec, message", [
+    (dict(kind="body_chain", n_links=3, actuation="torque", parapodia=(1,)), "prescribed joint motion only"),
+    (dict(kind="drag_model", n_links=3, parapodia=(1,)), "has no parapodia"),
+    (dict(kind="gait", n_links=3, parapodia=(4,)), "links 1..3"),
+])
+def test_bad_parapodial_specs_are_refused(spec, message):
+    with pytest.raises(BuildError, match=message):
+        FmuSpec(**spec)
