@@ -33,15 +33,16 @@ def run(swimmer: Swimmer, fmu_dir, stop_time: float = STOP):
 
 @pytest.fixture(scope="module")
 def rough_runs(fmu_dir):
-    """U of the rough body with its appendages held still and stroking at two phases, and
-    the run at 45 degrees."""
+    """The metrics of the rough body with its appendages held still and stroking at three
+    phases, and the run at 45 degrees."""
     cases = {"held": replace(ROUGH, stroke_amplitude=0.0),
              "45": replace(ROUGH, stroke_phase=math.radians(45)),
-             "135": replace(ROUGH, stroke_phase=math.radians(135))}
+             "135": replace(ROUGH, stroke_phase=math.radians(135)),
+             "225": replace(ROUGH, stroke_phase=math.radians(225))}
     out = {}
     for name, swimmer in cases.items():
         system, result = run(swimmer, fmu_dir)
-        out[name] = swimming_metrics(result, system).U
+        out[name] = swimming_metrics(result, system)
         if name == "45":
             out["result"] = result
     return out
@@ -107,10 +108,19 @@ def test_without_a_fluid_the_centre_of_mass_stays_and_the_momentum_is_zero(fmu_d
 def test_the_stroke_phase_changes_the_rough_body_s_speed(rough_runs):
     """Pedundulatory locomotion: on the rough body (swimming with the wave, U < 0) the
     stroke at 45 degrees speeds it up against appendages held still; at 135 degrees much less."""
-    held, best, worse = rough_runs["held"], rough_runs["45"], rough_runs["135"]
+    held, best, worse = (rough_runs[name].U for name in ("held", "45", "135"))
     assert held < -0.02
     assert best < 1.04 * held, (best, held)        # at least 4 % faster
     assert abs(best - worse) > 0.025 * abs(held), (best, worse)
+
+
+def test_a_stroke_half_a_period_later_is_the_mirror_image(rough_runs):
+    """phi_p + 180 deg is phi_p's gait reflected (the wave half a period on is -phi, and the
+    pair's strokes swap sides): the same U, the opposite turn."""
+    a, b = rough_runs["45"], rough_runs["225"]
+    assert abs(a.heading_rate) > 0.01
+    assert b.U == pytest.approx(a.U, rel=0.005)
+    assert b.heading_rate == pytest.approx(-a.heading_rate, rel=0.01)
 
 
 @pytest.mark.parametrize("args, fragment", [
