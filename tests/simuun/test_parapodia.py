@@ -16,9 +16,12 @@ from fmus.body_chain.dynamics import link_inertia
 from fmus.body_chain.parapodia import ParapodialChain
 from fmus.cpg.gait import joint_motion, stroke_motion
 from fmus.drag_model.forces import point_drag
-from orchestrator import simulate
+from orchestrator import read_system, simulate, write_ssp
+from orchestrator.errors import SimuunError
 from simuun.cli import main
-from simuun.metrics import swimming_metrics
+from simuun.figures import plot_trajectories
+from simuun.metrics import appendage_segments, swimming_metrics
+from simuun.roles import ROLES, Roles
 from simuun.swimmers import Swimmer
 
 # the rough, polychaete-like body (lambda_T 10, lambda_N 1) with a pair on every link
@@ -134,3 +137,26 @@ def test_bad_parapodia_options_are_refused_in_one_line(args, fragment, capsys, t
     assert main([*args, "--out", str(tmp_path / "x")]) != 0
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err, err
+
+
+def test_the_carrying_links_survive_an_ssp_file_and_bad_ones_are_refused(fmu_dir, tmp_path):
+    system = replace(ROUGH, parapodia=(2, 5)).system(fmu_dir)
+    assert Roles.of(system).appendages() == [(2, "left"), (2, "right"), (5, "left"), (5, "right")]
+    read, _ = read_system(write_ssp(system, tmp_path / "p.ssp"), tmp_path / "unpacked")
+    assert Roles.of(read) == Roles.of(system)
+    read.annotations[ROLES]["parapodia"] = "2 x"
+    with pytest.raises(SimuunError, match="parapodia must be a whole number"):
+        Roles.of(read)
+
+
+def test_the_figures_draw_each_appendage_from_its_link_to_its_tip(rough_runs, tmp_path):
+    result = rough_runs["result"]
+    roles = Roles(body="body", links=7, gait="gait", parapodia=ROUGH.parapodia)
+    segments = appendage_segments(result, roles)
+    assert segments.shape == (len(result), 14, 2, 2)
+    np.testing.assert_allclose(segments[:, 9, 0, 0], result["body.link[5].x"])   # parapodium[10]: link 5, right
+    lengths = np.hypot(*(segments[:, :, 1] - segments[:, :, 0]).transpose(2, 0, 1))
+    np.testing.assert_allclose(lengths, ROUGH.parapodium_length, rtol=1e-9)   # thin links: hinge to tip
+    tip_heading = np.arctan2(*(segments[:, 9, 1] - segments[:, 9, 0])[:, ::-1].T)
+    np.testing.assert_allclose(np.cos(tip_heading - result["body.parapodium[10].theta"]), 1.0, atol=1e-9)
+    assert plot_trajectories(result, roles, tmp_path / "p.png").stat().st_size > 10_000
