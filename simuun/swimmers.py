@@ -210,11 +210,19 @@ class Swimmer(Body):
         """``simuun swim``'s master settings for this swimmer: :data:`SWIM_SETTINGS` with the
         step that gives the drag coupling the gain :data:`COUPLING_GAIN`, at most
         :data:`STEPS_PER_PERIOD` steps per wave period: 0.025 s for the default swimmer, 0.0125 s
-        for the rough body at 60 deg and for the eel (2 Hz)."""
+        for the rough body at 60 deg and for the eel (2 Hz).
+
+        A pair of parapodia adds the gain ``2 f A_p lambda_p l_p / m`` of its stroke's drag
+        on the link's mass (lambda_p the larger of its coefficients): negligible for the
+        default appendages, it sets the step of large ones (``--parapodium-lambda-n 30
+        --parapodium-length 0.05`` on the rough body: 0.0083 s; 0.0125 s diverges there)."""
         amplitude = max(map(abs, self.amplitude)) if isinstance(self.amplitude, tuple) else abs(self.amplitude)
         gain = self.frequency * amplitude * max(self.lambda_t, self.lambda_n) * self.link_length / self.link_mass
-        settings = replace(SWIM_SETTINGS, predict=f"{DRAG_FORCES} {APPENDAGE_DRAG_FORCES}") if self.parapodia \
-            else SWIM_SETTINGS
+        settings = SWIM_SETTINGS
+        if self.parapodia:
+            settings = replace(SWIM_SETTINGS, predict=f"{DRAG_FORCES} {APPENDAGE_DRAG_FORCES}")
+            gain = max(gain, 2 * self.frequency * abs(self.stroke_amplitude) * self.parapodium_length
+                       * max(self.parapodium_lambda_t, self.parapodium_lambda_n) / self.link_mass)
         if not gain > 0:   # a body that does not move: no coupling to resolve
             return settings
         return replace(settings, step=min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain))

@@ -160,3 +160,11 @@ def test_the_figures_draw_each_appendage_from_its_link_to_its_tip(rough_runs, tm
     tip_heading = np.arctan2(*(segments[:, 9, 1] - segments[:, 9, 0])[:, ::-1].T)
     np.testing.assert_allclose(np.cos(tip_heading - result["body.parapodium[10].theta"]), 1.0, atol=1e-9)
     assert plot_trajectories(result, roles, tmp_path / "p.png").stat().st_size > 10_000
+
+
+def test_large_appendages_shorten_simuun_swim_s_step():
+    """The default appendages leave the rough body's step; a large paddle's drag sets it,
+    and the run at that step stays stable (README: 0.0125 s diverges there)."""
+    assert ROUGH.settings().step == replace(ROUGH, parapodia=()).settings().step == pytest.approx(0.025)
+    big = replace(ROUGH, parapodium_lambda_n=30.0, parapodium_length=0.05)
+    assert big.settings().step == pytest.approx(0.025 * 10 * 0.1 / (2 * 30 * 0.05))
