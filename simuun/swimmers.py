@@ -142,12 +142,19 @@ class Body:
     def wire_drag(self, s: System) -> None:
         """Link motion into the drag model, drag forces back onto the links (Fig. 4); the
         same for the appendages and their drag model."""
-        pairs = [("link", "drag")] + ([("parapodium", "pdrag")] if self.parapodia else [])
-        for element, drag in pairs:
-            for q in ("theta", "vx", "vy", "omega"):
-                s.connect(f"body.{element}[*].{q}", f"{drag}.link[*].{q}")
-            for q in ("fx", "fy", "torque"):
-                s.connect(f"{drag}.link[*].{q}", f"body.{element}[*].{q}")
+        wire_environment(s, "drag")
+        if self.parapodia:
+            wire_environment(s, "pdrag", "parapodium")
+
+
+def wire_environment(s: System, environment: str, elements: str = "link") -> None:
+    """The motion of the body's ``elements`` (``link`` or ``parapodium``) into the
+    ``environment`` component (a drag model, or another with its ports), its forces back
+    onto them (Fig. 4)."""
+    for q in ("theta", "vx", "vy", "omega"):
+        s.connect(f"body.{elements}[*].{q}", f"{environment}.link[*].{q}")
+    for q in ("fx", "fy", "torque"):
+        s.connect(f"{environment}.link[*].{q}", f"body.{elements}[*].{q}")
 
 
 @dataclass(frozen=True)
@@ -229,13 +236,16 @@ class Swimmer(Body):
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("swimmer")
-        add_fmu(s, "gait", FmuSpec("gait", self.n_links, parapodia=self.parapodia), fmu_dir)
+        self.add_gait(s, fmu_dir)
         self.add_body_and_drag(s, "prescribed", fmu_dir)
-        for q in ("angle", "rate", "acceleration"):
-            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
-            if self.parapodia:   # the stroke drives the appendage joints
-                s.connect(f"gait.parapodium[*].{q}", f"body.parapodium[*].{q}_ref")
+        self.wire_gait(s)
         self.wire_drag(s)
+        return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia).record(s)
+
+    def add_gait(self, s: System, fmu_dir: str | Path) -> None:
+        """Add the explicit gait (eq. 3) component ``gait`` with this swimmer's values, and
+        the parapodial stroke's if the body has parapodia."""
+        add_fmu(s, "gait", FmuSpec("gait", self.n_links, parapodia=self.parapodia), fmu_dir)
         if self.parapodia:
             s.set("gait.stroke_amplitude", self.stroke_amplitude)
             s.set("gait.stroke_phase", self.stroke_phase)
@@ -247,7 +257,13 @@ class Swimmer(Body):
         s.set("gait.frequency", self.frequency)
         s.set("gait.phase_lag", self.phase_lag)
         s.set("gait.offset", self.offset)
-        return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia).record(s)
+
+    def wire_gait(self, s: System) -> None:
+        """The gait drives the body's joint motion (Fig. 4), and its stroke the appendages'."""
+        for q in ("angle", "rate", "acceleration"):
+            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
+            if self.parapodia:
+                s.connect(f"gait.parapodium[*].{q}", f"body.parapodium[*].{q}_ref")
 
 
 @dataclass(frozen=True)

@@ -15,10 +15,12 @@ from scipy.integrate import solve_ivp
 from fmus.body_chain.dynamics import link_inertia
 from fmus.body_chain.parapodia import ParapodialChain
 from fmus.cpg.gait import joint_motion, stroke_motion
+from fmus.drag_model.friction import GroundFriction
 from fmus.drag_model.forces import point_drag
 from orchestrator import read_system, simulate, write_ssp
 from orchestrator.errors import SimuunError
 from simuun.cli import main
+from simuun.crawlers import Crawler
 from simuun.figures import plot_trajectories
 from simuun.metrics import appendage_segments, swimming_metrics
 from simuun.roles import ROLES, Roles
@@ -51,9 +53,10 @@ def rough_runs(fmu_dir):
     return out
 
 
-def reference(swimmer: Swimmer, stop_time: float) -> np.ndarray:
+def reference(swimmer: Swimmer, stop_time: float, friction: GroundFriction | None = None) -> np.ndarray:
     """Centre of mass at ``stop_time`` from one tight-tolerance integration of the body, the
-    body wave and stroke (eq. 3 and the stroke law) and eq. 1 on links and appendages."""
+    body wave and stroke (eq. 3 and the stroke law) and eq. 1 on links and appendages, or
+    the ground ``friction`` on them."""
     n, k = swimmer.n_links, 2 * len(swimmer.parapodia)
     mass, length = np.full(n, swimmer.link_mass), np.full(n, swimmer.link_length)
     chain = ParapodialChain(mass, length, link_inertia(mass, length, np.zeros(n)), np.zeros(n), swimmer.parapodia,
@@ -62,6 +65,11 @@ def reference(swimmer: Swimmer, stop_time: float) -> np.ndarray:
     lambda_t = np.concatenate((np.full(n, swimmer.lambda_t), np.full(k, swimmer.parapodium_lambda_t)))
     lambda_n = np.concatenate((np.full(n, swimmer.lambda_n), np.full(k, swimmer.parapodium_lambda_n)))
 
+    def environment(heading, velocity):
+        if friction is None:
+            return point_drag(heading, velocity, lambda_t, lambda_n)
+        return friction.forces(heading, velocity, chain.mass)
+
     def rhs(t, y):
         phase = 2 * np.pi * swimmer.frequency * t
         body = joint_motion(phase, np.full(n - 1, swimmer.amplitude), swimmer.frequency, swimmer.phase_lag, 0.0)
@@ -69,9 +77,11 @@ def reference(swimmer: Swimmer, stop_time: float) -> np.ndarray:
                                swimmer.phase_lag, swimmer.stroke_phase)
         sigma, rate = np.concatenate((body[0], stroke[0])), np.concatenate((body[1], stroke[1]))
         theta, omega, _ = chain.prescribed_rates(y[2], y[5], sigma, rate)
-        force = point_drag(chain.axis_headings(theta), chain.velocities(y[3:5], theta, omega), lambda_t, lambda_n)
+        force = environment(chain.axis_headings(theta), chain.velocities(y[3:5], theta, omega))
         return chain.prescribed_rhs(y, sigma, rate, force, np.zeros(n + k))
-    return solve_ivp(rhs, (0, stop_time), np.zeros(6), rtol=1e-9, atol=1e-12).y[:2, -1]
+    if friction is None:
+        return solve_ivp(rhs, (0, stop_time), np.zeros(6), rtol=1e-9, atol=1e-12).y[:2, -1]
+    return solve_ivp(rhs, (0, stop_time), np.zeros(6), method="LSODA", rtol=1e-7, atol=1e-10).y[:2, -1]   # stiff
 
 
 def test_cosimulation_matches_an_independent_integration(fmu_dir):
@@ -126,12 +136,28 @@ def test_a_stroke_half_a_period_later_is_the_mirror_image(rough_runs):
     assert b.heading_rate == pytest.approx(-a.heading_rate, rel=0.01)
 
 
+def test_embedded_ground_friction_on_the_appendages_matches_an_independent_integration(fmu_dir):
+    """simuun crawl --parapodia: the body's embedded friction acts on every element, the
+    appendages under their own weight and along their own axes; the centre of mass after
+    2.5 s agrees with the monolithic integration to 0.3 % of the distance crawled (0.05 %
+    measured). Four links and a smoother law (v_eps 1 cm/s) keep the stiff reference short."""
+    law = GroundFriction(regularisation_velocity=0.01, stribeck_velocity=0.03)
+    crawler = Crawler(n_links=4, parapodia=(2,), stroke_phase=math.radians(30), parapodium_mass=0.02, friction=law)
+    system = crawler.system(fmu_dir)
+    result = simulate(system, replace(crawler.settings(), stop_time=2.5))
+    expected = reference(crawler.gait(), 2.5, law)
+    got = np.array([result["body.com.x"][-1], result["body.com.y"][-1]])
+    assert np.hypot(*expected) > 0.015   # it crawls
+    assert np.hypot(*(got - expected)) < 0.003 * np.hypot(*expected), (got, expected)
+
+
 @pytest.mark.parametrize("args, fragment", [
     (["swim", "--parapodia", "--control", "cpg"], "--parapodia needs the explicit gait"),
     (["swim", "--stroke-phase", "90"], "--stroke-phase needs --parapodia"),
     (["swim", "--parapodia", "8"], "parapodia go on links 1..7"),
     (["swim", "--parapodia", "--parapodium-length", "0"], "parapodium length must be positive"),
     (["build", "--parapodia", "--actuation", "torque"], "--parapodia needs --actuation prescribed"),
+    (["crawl", "--stroke-amplitude", "20"], "--stroke-amplitude needs --parapodia"),
 ])
 def test_bad_parapodia_options_are_refused_in_one_line(args, fragment, capsys, tmp_path):
     assert main([*args, "--out", str(tmp_path / "x")]) != 0
