@@ -194,8 +194,8 @@ def add_parapodia_options(p: argparse.ArgumentParser, fluid: bool = True) -> Non
     g.add_argument("--stroke-amplitude", type=_number, metavar="DEG",
                    help="stroke amplitude A_p in degrees (default 30)")
     g.add_argument("--stroke-phase", type=_number, metavar="DEG",
-                   help="stroke phase phi_p in degrees: link i's stroke leads eq. 3's joint i by phi_p; phi_p "
-                        "and phi_p + 180 are mirror images of one gait (default 0)")
+                   help="stroke phase phi_p in degrees: link i's stroke leads eq. 3's joint i by phi_p; with no "
+                        "--offset, phi_p and phi_p + 180 are mirror images of one gait (default 0)")
     g.add_argument("--parapodium-length", type=_number, metavar="M", help="appendage length in m (default 0.03)")
     g.add_argument("--parapodium-mass", type=_number, metavar="KG", help="appendage mass in kg (default 0.005)")
     g.add_argument("--parapodium-width", type=_number, metavar="M",
