@@ -653,7 +653,8 @@ def cmd_build(args) -> int:
     parapodia: tuple[int, ...] = ()
     if args.parapodia is not None:
         if args.actuation == "torque":
-            raise SimuunError("--parapodia needs --actuation prescribed: appendages move by prescribed joint motion only")
+            raise SimuunError("--parapodia needs --actuation prescribed: appendages move by prescribed joint "
+                              "motion only")
         actuations, parapodia = ("prescribed",), tuple(args.parapodia) or tuple(range(1, args.links + 1))
     try:
         built = build_fmus(args.links, args.out, args.kinds, actuations, tuple(args.sensors), parapodia)

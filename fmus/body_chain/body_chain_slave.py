@@ -76,8 +76,8 @@ class BodyChainSlave(ArraySlave):
             d(f"link[{i}].shape", "parameter", "cylinder", "cylinder or rectangle (sets the inertia)")
         for a, (link, side) in zip(appendages, sides):
             for q, unit in (("mass", "kg"), ("length", "m"), ("width", "m")):
-                d(f"{a}.{q}", "parameter", PARAPODIUM_DEFAULTS[q], f"{q} of the {side} appendage of link {link} ({unit})",
-                  unit=unit)
+                d(f"{a}.{q}", "parameter", PARAPODIUM_DEFAULTS[q],
+                  f"{q} of the {side} appendage of link {link} ({unit})", unit=unit)
         d("x0", "parameter", 0.0, "initial centre of mass x (m)", unit="m")
         d("y0", "parameter", 0.0, "initial centre of mass y (m)", unit="m")
         d("heading0", "parameter", 0.0, "initial heading of link 1 (rad)", unit="rad")
