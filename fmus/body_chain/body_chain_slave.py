@@ -194,7 +194,7 @@ class BodyChainSlave(ArraySlave):
             appendage = {q: np.array([self.value(f"{a}.{q}") for a in self.appendages()]) for q in PARAPODIUM_DEFAULTS}
             for q, values in appendage.items():
                 if np.any(~(values >= 0)):
-                    raise ValueError(f"appendage {q}es must be non-negative, got {values}")
+                    raise ValueError(f"every parapodium {q} must be non-negative, got {values}")
             self.chain: Chain = ParapodialChain(mass, length, inertia, width, self.parapodia, appendage["mass"],
                                                 appendage["length"], appendage["width"])
         else:
