@@ -53,6 +53,7 @@ _COMMON = ("__init__.py", "slave.py", "integrate.py", "units.py", "workarounds.p
 _FOLDERS = {
     "body_chain": "body_chain",
     "drag_model": "drag_model",
+    "environment": "drag_model",
     "friction": "drag_model",
     "gait": "cpg",
     "cpg": "cpg",
@@ -61,8 +62,9 @@ _FOLDERS = {
 }
 KINDS = tuple(_FOLDERS)
 # other folders whose physics (not adapters) a kind's FMU also carries: the body can
-# evaluate the environment forces from its own motion (fmus/body_chain/environment.py)
-_ALSO_CARRIES = {"body_chain": ("drag_model",)}
+# evaluate the environment forces from its own motion (fmus/body_chain/environment.py);
+# the environment of drag and wall contact reads wall layouts as the sensors do
+_ALSO_CARRIES = {"body_chain": ("drag_model",), "environment": ("sensors",)}
 _ADAPTER = "_slave"           # module <kind>_slave holds the kind's adapter, class <Kind>Slave
 # kinds whose variables also depend on a sensor array (FmuSpec.sensors)
 _SENSOR_KINDS = ("sensors", "centering")

@@ -68,14 +68,16 @@ def add_fmu(system: System, name: str, spec: FmuSpec, fmu_dir: str | Path) -> No
 
 @dataclass(frozen=True)
 class Body:
-    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1.
+    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1;
+    ``solid_walls``: a wall layout (inline JSON) whose walls push back, the ``drag``
+    component then being the environment FMU (drag and wall contact, :mod:`fmus.drag_model.contact`).
 
     ``parapodia``: the links whose segments carry twin appendages (section 2.1, Fig. 3-f),
     each ``parapodium_length`` long and wide and heavy as given, dragged by the fluid as
     eq. 1 with their own coefficients (along and across the appendage) from their own
     velocities. Their drag is a second instance, ``pdrag``, of the same drag FMU: the law
     is the links', only the elements and the coefficients differ, and a system swaps the
-    environment of links and appendages alike.
+    environment of links and appendages alike (the appendages feel no walls).
     """
 
     n_links: int = 7
@@ -84,6 +86,7 @@ class Body:
     lambda_t: float = 1.0
     lambda_n: float = 10.0
     distributed_drag: bool = False
+    solid_walls: str | None = None
     parapodia: tuple[int, ...] = ()
     parapodium_length: float = PARAPODIUM_DEFAULTS["length"]
     parapodium_mass: float = PARAPODIUM_DEFAULTS["mass"]
@@ -124,7 +127,11 @@ class Body:
             raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
                               f"not by {actuation} actuation")
         add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation, parapodia=self.parapodia), fmu_dir)
-        add_fmu(s, "drag", FmuSpec("drag_model", self.n_links), fmu_dir)
+        add_fmu(s, "drag", FmuSpec("drag_model" if self.solid_walls is None else "environment", self.n_links),
+                fmu_dir)
+        if self.solid_walls is not None:
+            s.set("drag.walls", self.solid_walls)
+            s.set("drag.link[*].mass", self.link_mass)
         s.set("body.link[*].mass", self.link_mass)
         s.set("body.link[*].length", self.link_length)
         drags = [("drag", self.link_length, self.lambda_t, self.lambda_n)]
@@ -151,7 +158,9 @@ def wire_environment(s: System, environment: str, elements: str = "link") -> Non
     """The motion of the body's ``elements`` (``link`` or ``parapodium``) into the
     ``environment`` component (a drag model, or another with its ports), its forces back
     onto them (Fig. 4)."""
-    for q in ("theta", "vx", "vy", "omega"):
+    # the environment of drag and wall contact (solid walls) also takes the positions
+    poses = ("x", "y") if "link[1].x" in s.component(environment).model.variables else ()
+    for q in (*poses, "theta", "vx", "vy", "omega"):
         s.connect(f"body.{elements}[*].{q}", f"{environment}.link[*].{q}")
     for q in ("fx", "fy", "torque"):
         s.connect(f"{environment}.link[*].{q}", f"body.{elements}[*].{q}")

@@ -142,7 +142,7 @@ class ParapodialChain(Chain):
     def axis_headings(self, theta: NDArray) -> NDArray:
         """Headings of every element's axis: a link's heading; an appendage's from hinge to tip."""
         out = np.array(theta, dtype=float)
-        out[self.n_links:] += self.side * (np.pi / 2)
+        out[..., self.n_links:] += self.side * (np.pi / 2)   # (..., E): a batch of states too
         return out
 
     def joint_angles(self, theta: NDArray) -> NDArray:
