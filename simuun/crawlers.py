@@ -49,7 +49,8 @@ APPENDAGE_FRICTION_FORCES = "body.parapodium[*].fx body.parapodium[*].fy"
 @dataclass(frozen=True)
 class Crawler:
     """The explicit-gait crawler; angles in radians, SI units. The body and gait fields
-    mean what they mean for :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's
+    (``law`` among them: travelling, rotation or parking) mean what they mean for
+    :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's
     coefficients, ``coupling`` one of :data:`COUPLINGS`. ``parapodia`` and the
     ``parapodium_*`` and ``stroke_*`` fields are the swimmer's (section 2.1, Fig. 3-f): each
     appendage rubs on the ground by the same law from its own motion (tangential along its
@@ -61,7 +62,8 @@ class Crawler:
     amplitude: float | tuple[float, ...] = math.radians(30)
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
-    offset: float = 0.0
+    offset: float | None = None     # None: the swimmer's default for the law
+    law: str = "travelling"
     friction: GroundFriction = field(default_factory=GroundFriction)
     coupling: str = "embedded"
     parapodia: tuple[int, ...] = ()
@@ -77,6 +79,7 @@ class Crawler:
         gait = self.gait()   # checks the body and the gait as the swimmer does
         object.__setattr__(self, "phase_lag", gait.phase_lag)
         object.__setattr__(self, "amplitude", gait.amplitude)
+        object.__setattr__(self, "offset", gait.offset)
         object.__setattr__(self, "parapodia", gait.parapodia)
 
     @classmethod
@@ -93,9 +96,10 @@ class Crawler:
         """The swimmer with this body and gait: the gait and its wiring are the same."""
         return Swimmer(n_links=self.n_links, link_length=self.link_length, link_mass=self.link_mass,
                        amplitude=self.amplitude, frequency=self.frequency, phase_lag=self.phase_lag,
-                       offset=self.offset, parapodia=self.parapodia, parapodium_length=self.parapodium_length,
-                       parapodium_mass=self.parapodium_mass, parapodium_width=self.parapodium_width,
-                       stroke_amplitude=self.stroke_amplitude, stroke_phase=self.stroke_phase)
+                       offset=self.offset, law=self.law, parapodia=self.parapodia,
+                       parapodium_length=self.parapodium_length, parapodium_mass=self.parapodium_mass,
+                       parapodium_width=self.parapodium_width, stroke_amplitude=self.stroke_amplitude,
+                       stroke_phase=self.stroke_phase)
 
     def stable_step(self) -> float:
         """Half the step below which a friction force held over a step is stable on a
