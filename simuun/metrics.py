@@ -188,7 +188,9 @@ def _wave_window(t: NDArray, angles: NDArray, frequency: float | None, what: str
         f = float(frequency)
     if not f > 0:
         raise MetricsUnavailable("the body does not undulate: no wave frequency")
-    periods = int(np.floor(0.5 * (t[-1] - t[0]) * f + 1e-9))
+    # an estimated frequency is known to a relative 1e-8 (_golden_section's resolution):
+    # a run of exactly two periods must still hold one whole period in its last half
+    periods = int(np.floor(0.5 * (t[-1] - t[0]) * f + 1e-6))
     if periods < 1:
         if frequency is None:  # the whole record tells the frequency better than its half
             f = dominant_frequency(t, angles)
