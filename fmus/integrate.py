@@ -152,16 +152,47 @@ def jacobian(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None 
     return jac
 
 
+@dataclass
+class Linearisation:
+    """The Jacobian ``df/dy`` and ``df/dt`` a Rosenbrock step uses."""
+
+    jac: NDArray
+    f_t: NDArray
+
+
+Batch = Callable[[NDArray, NDArray], NDArray]     # f at times (B,) and states (B, n), rows (B, n)
+
+
+def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None,
+              batch: Batch | None = None) -> tuple[Linearisation, NDArray]:
+    """Finite differences of ``f`` at ``(t, y)`` (``columns``: see :func:`jacobian`), and
+    ``f(t, y)``; ``batch`` evaluates them all in one call."""
+    dt = _FD * max(abs(t), 1.0)
+    if batch is None:
+        f0 = f(t, y)
+        return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt), f0
+    cols = np.arange(y.size) if columns is None else np.asarray(columns)
+    delta = _FD * np.maximum(np.abs(y[cols]), 1e-3)
+    ys = np.repeat(y[None, :], cols.size + 2, axis=0)   # y, y + delta_j e_j, y (at t + dt)
+    ys[1 + np.arange(cols.size), cols] += delta
+    times = np.full(cols.size + 2, t)
+    times[-1] += dt
+    rows = batch(times, ys)
+    jac = np.zeros((y.size, y.size))
+    jac[:, cols] = (rows[1:-1] - rows[0]).T / delta
+    return Linearisation(jac, (rows[-1] - rows[0]) / dt), rows[0]
+
+
 def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
-             h: float | None = None, max_steps: int = 100_000,
-             columns: NDArray | None = None, fresh_jacobian: bool = True) -> tuple[NDArray, float, int]:
+             h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
+             batch: Batch | None = None) -> tuple[NDArray, float, int]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
-    Returns as :func:`dopri5`. The Jacobian (``columns``: see :func:`jacobian`) and
-    ``df/dt`` are finite differences at the start of each step (``fresh_jacobian``), or
-    of the first step only, kept when a step is rejected and retried shorter. A step
-    costs 4 evaluations of ``f`` and one small matrix inverse, and ``len(columns) + 1``
-    more with a fresh Jacobian.
+    Returns as :func:`dopri5`. Each step linearises ``f`` at its start by finite
+    differences (:func:`linearise`; kept when the step is rejected and retried shorter),
+    costs 3 more evaluations of ``f`` and one small matrix inverse. Reusing a
+    linearisation over several steps, as a W-method may, saved evaluations on the crawler
+    but lost more accuracy than a tighter tolerance costs.
     """
     span = t1 - t0
     if span <= 0:
@@ -171,15 +202,11 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     identity = np.eye(y.size)
     k = np.empty((4, y.size))
     steps = 0
-    fresh = True
+    lin = None
     for _ in range(max_steps):
-        if fresh:
-            f0 = f(t, y)
-            if fresh_jacobian or steps == 0:
-                jac = jacobian(f, t, y, f0, columns)
-                dt = _FD * max(abs(t), 1.0)
-                f_t = (f(t + dt, y) - f0) / dt
-            fresh = False
+        if lin is None:
+            lin, f0 = linearise(f, t, y, columns, batch)
+        jac, f_t = lin.jac, lin.f_t
         planned = h
         last = t + h >= t1 - 1e-12 * abs(span)
         if last:
@@ -197,7 +224,7 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
             if last:
                 return y_new, max(planned, h * factor), steps
             t, y = t + h, y_new
-            fresh = True
+            lin = None
         else:
             factor = max(0.2, 0.9 * norm ** (-1 / 3)) if np.isfinite(norm) else 0.1
         h *= factor
@@ -227,17 +254,15 @@ class StepIntegrator:
         if not (self.rtol > 0 and self.atol > 0 and self.fixed_step > 0):
             raise ValueError("rtol, atol and fixed_step must be positive")
 
-    def step(self, f: Rhs, t0: float, y0: NDArray, t1: float,
-             coefficients: Coefficients | None = None, columns: NDArray | None = None) -> NDArray:
+    def step(self, f: Rhs, t0: float, y0: NDArray, t1: float, coefficients: Coefficients | None = None,
+             columns: NDArray | None = None, batch: Batch | None = None) -> NDArray:
         """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5` (not for ``ros34pw2``,
-        whose ``f`` takes the time), ``columns`` as for :func:`ros34pw2`."""
+        whose ``f`` takes the time), ``columns`` and ``batch`` as for :func:`ros34pw2`."""
         if self.method == "ros34pw2":
             if coefficients is not None:
                 raise ValueError("ros34pw2 takes f(t, y), not coefficients")
-            # one Jacobian per communication step, for all its substeps: ROS34PW2 is a
-            # W-method, built to keep its order with an approximate Jacobian
             y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
-                                          fresh_jacobian=False)
+                                          batch=batch)
             return y1
         if self.method == "dopri5":
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,

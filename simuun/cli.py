@@ -34,6 +34,7 @@ from fmpy.util import read_csv
 
 from fmus.cpg.gait import GAITS
 from fmus.drag_model.friction import PARAMETERS, GroundFriction
+from fmus.sensors.walls import bundled_layouts
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
 from orchestrator.errors import SimulationError, SimuunError
@@ -46,7 +47,7 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import Centering, layout_of
+from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, Centering, layout_of
 from .crawlers import COUPLINGS, Crawler
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .info import describe, info
@@ -59,6 +60,7 @@ _METAVARS = {"1": "MU", "m/s": "M/S", "N.s/m": "NS/M", "m/s2": "M/S2"}   # crawl
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
+CENTERING_PRESETS = {"report": REPORT_SETUP}                 # simuun centering --preset, per control
 
 
 def _cache_dir() -> Path:
@@ -189,6 +191,23 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
 
 
+def _add_drag_options(g) -> None:
+    """The fluid drag's options, for swim and centering (None: not given, so that a preset's
+    values or Body's defaults stand)."""
+    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
+                   help="tangential drag coefficient lambda_T (default 1: smooth body; 10 with --lambda-n 1: rough)")
+    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
+                   help="normal drag coefficient lambda_N (default 10: smooth body)")
+    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
+                   help="integrate the drag along each link instead of at its centre")
+
+
+def _drag(args) -> dict[str, object]:
+    """The drag options given (:func:`_add_drag_options`), as Body's fields."""
+    return {k: v for k, v in dict(lambda_t=args.lambda_t, lambda_n=args.lambda_n,
+                                  distributed_drag=args.distributed_drag).items() if v is not None}
+
+
 def parser() -> argparse.ArgumentParser:
     top = _Parser(
         prog="simuun",
@@ -223,12 +242,7 @@ def parser() -> argparse.ArgumentParser:
                         "tail) or backward (tail first, a uniform amplitude): 20 links, L = 0.22 m, M = 13 g, "
                         "lambda_N = 0.5, lambda_T = 0.01, f = 2 Hz; the options below given as well override it")
     _add_link_options(g)
-    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
-                   help="tangential drag coefficient lambda_T (default 1: smooth body)")
-    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
-                   help="normal drag coefficient lambda_N (default 10: smooth body)")
-    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
-                   help="integrate the drag along each link instead of at its centre")
+    _add_drag_options(g)
     _add_gait_options(g)
     c = s.add_argument_group("neural control (report section 3.2.2)")
     c.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
@@ -278,15 +292,29 @@ def parser() -> argparse.ArgumentParser:
                                    "control (Fig. 17) as PNG; with --ssp the system as an SSP file.")
     g = w.add_argument_group("set-up (report section 5)")
     g.add_argument("--walls", default="maze", metavar="NAME|FILE",
-                   help="wall layout: a bundled one (corridor, bend, maze; default maze) or a .json or "
-                        "two-column text file")
+                   help=f"wall layout: a bundled one ({', '.join(bundled_layouts())}; default maze, 1 m wide with "
+                        "four right-angle corners and a dead end) or a .json or two-column text file")
+    solid = g.add_mutually_exclusive_group()
+    solid.add_argument("--walls-solid", dest="solid", action="store_const", const=True, default=None,
+                       help="the walls push back: penalty contact with friction on every link (default)")
+    solid.add_argument("--walls-ghost", dest="solid", action="store_const", const=False,
+                       help="the walls are only seen: the body passes through them")
     g.add_argument("--control", choices=("cpg", "explicit"), default="cpg",
                    help="CPG steered by tonic inputs (default, the report's), or explicit gait steered by psi")
-    g.add_argument("--k", type=_number, default=None, metavar="K", help="eq. 4 gain k (default 0.029)")
+    g.add_argument("--preset", choices=tuple(CENTERING_PRESETS),
+                   help="report: the report's set-up (k = 0.029 on the latest readings; explicit gait: k_psi = "
+                        "0.01 rad m, tau_psi = 5 s, a uniform A = 30 deg), which follows gentle bends (--walls bends) "
+                        "but not corners; options given as well override it")
+    g.add_argument("--k", type=_number, default=None, metavar="K",
+                   help=f"eq. 4 gain k in m (default {Centering.k:g}; the report's 0.029 is --preset report)")
     g.add_argument("--k-psi", type=_number, default=None, metavar="K",
-                   help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default 0.01)")
+                   help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default "
+                        + " for the smooth body, ".join(f"{K_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--tau-psi", type=_number, default=None, metavar="S",
-                   help="explicit gait: derivative time tau_psi in s (default 5)")
+                   help=f"explicit gait: derivative time tau_psi in s (default {Centering.tau_psi:g})")
+    g.add_argument("--window", type=_number, default=None, metavar="S",
+                   help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
+                        "under the explicit gait; 0: the latest reading)")
     g.add_argument("--angles", type=_number, nargs="+", default=None, metavar="DEG",
                    help="aiming angle of each sensor pair on the head, degrees (default 45 90)")
     g.add_argument("--range", type=_number, default=None, metavar="M", help="sensor range in m (default 1)")
@@ -295,6 +323,24 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=_integer, default=None, help="seed of the sensor noise (default 0)")
     g.add_argument("--start-offset", type=_number, default=None, metavar="M",
                    help="start this far left of the layout's start point (m, negative: right; default 0)")
+    g.add_argument("--wall-stiffness", type=_number, default=None, metavar="N/M",
+                   help="solid walls: contact stiffness k_c in N/m (default 1e4)")
+    g.add_argument("--wall-damping", type=_number, default=None, metavar="NS/M",
+                   help="solid walls: contact damping c_c in N s/m (default 10)")
+    g.add_argument("--wall-friction", type=_number, default=None, metavar="MU",
+                   help="solid walls: wall friction coefficient (default 0.3)")
+    g.add_argument("--link-width", type=_number, default=None, metavar="M",
+                   help=f"links' width for contact and clearance in m (default {LINK_WIDTH:g})")
+    b = w.add_argument_group("body and drag (as for simuun swim; lambda_T > lambda_N: the rough body, which "
+                             "swims tail first under the CPG, so the sensors go on its tail)")
+    _add_link_options(b)
+    _add_drag_options(b)
+    b.add_argument("--amplitude", type=_number, nargs="+", default=None, metavar="DEG",
+                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint (default: "
+                        "growing along the body, from 10 to 35 deg on the smooth body, 20 to 70 on the rough, so "
+                        "that the head, which carries the sensors, yaws little)")
+    b.add_argument("--frequency", type=_number, default=None, metavar="HZ",
+                   help="explicit gait: wave frequency f (default 1)")
     _add_run_options(w, SWIM_SETTINGS)
     for action in w._actions:
         if action.dest == "stop_time":
@@ -659,8 +705,7 @@ def _gait(args) -> dict[str, object]:
 def _swimmer(args) -> Swimmer | CpgSwimmer:
     """The swimmer the ``swim`` options describe (over a ``--preset``); options of the other
     control are refused."""
-    body = {**_links(args), **{k: v for k, v in dict(lambda_t=args.lambda_t, lambda_n=args.lambda_n,
-                                                      distributed_drag=args.distributed_drag).items() if v is not None}}
+    body = {**_links(args), **_drag(args)}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
     gait_options = {k: getattr(args, k) for k in ("gait", "amplitude", "frequency", "phase_lag", "offset")}
     if args.control == "cpg":
@@ -779,9 +824,17 @@ def cmd_run(args) -> int:
 def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system (its set-up measured, see :meth:`Centering.calibrated`) and master
     settings ``simuun centering`` runs with these options."""
-    options = {"walls": args.walls, "control": args.control, "k": args.k, "k_psi": args.k_psi,
-               "tau_psi": args.tau_psi, "range": args.range,
-               "noise": args.noise, "seed": args.seed, "start_offset": args.start_offset}
+    options = {**(CENTERING_PRESETS[args.preset][args.control] if args.preset else {}), **_links(args), **_drag(args)}
+    if args.amplitude is not None:  # one for every joint, or one per joint
+        amplitudes = tuple(math.radians(a) for a in args.amplitude)
+        options["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
+    options.update({k: v for k, v in {
+        "walls": args.walls, "control": args.control, "solid": args.solid, "k": args.k, "window": args.window,
+        "k_psi": args.k_psi,
+        "tau_psi": args.tau_psi, "range": args.range, "noise": args.noise, "seed": args.seed,
+        "start_offset": args.start_offset, "stiffness": args.wall_stiffness, "damping": args.wall_damping,
+        "friction": args.wall_friction, "link_width": args.link_width, "frequency": args.frequency}.items()
+        if v is not None})
     if args.angles is not None:
         options["angles"] = tuple(math.radians(a) for a in args.angles)
         options["sensor_links"] = (1,) * len(args.angles)
@@ -835,7 +888,7 @@ class Sweepable:
 SWEEPABLE: dict[str, Sweepable] = {
     "swim": Sweepable(swim_setup, ("links", "control"), ("gait",)),
     "crawl": Sweepable(crawl_setup, ("links", "coupling"), ("gait",)),
-    "centering": Sweepable(centering_setup, ("control", "angles")),
+    "centering": Sweepable(centering_setup, ("control", "angles", "links")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }
 # options that write the files of one run, which a sweep does not take

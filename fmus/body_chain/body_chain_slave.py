@@ -202,7 +202,8 @@ class BodyChainSlave(ArraySlave):
                 self.y = step.state(self.y, h, z)
             else:
                 grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque)
-                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, columns=grounded.COLUMNS)
+                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, columns=grounded.COLUMNS,
+                                           batch=grounded.batch)
             # until new inputs arrive, the shape is the one reached along the expansion
             self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
         else:

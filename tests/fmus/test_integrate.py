@@ -168,4 +168,19 @@ def test_ros34pw2_only_differences_the_columns_it_is_told():
     y, _, steps = ros34pw2(f, 0.0, np.array([0.0, 1.0, 2.0]), 0.1, 1e-6, 1e-9, columns=np.array([1]))
     assert y[1] == pytest.approx(np.exp(-1e3), abs=1e-9) and y[2] == 2.0
     assert y[0] == pytest.approx(-1e-4 * (1 - np.exp(-1e3)), rel=1e-5)
-    assert len(calls) <= steps * (1 + 5) + 4 * 6   # 1 + 5 per step, and rejected tries
+    # per step: f, the one column, df/dt and 3 stages; a rejected try 3 more stages
+    assert steps * 6 <= len(calls) <= steps * 6 + 3 * 10
+
+
+def test_ros34pw2_linearises_in_one_batch_call_when_given_one():
+    """The same steps with the finite differences of f evaluated as one batch."""
+    def f(t, y):
+        return np.array([-1e3 * (y[0] - np.cos(t)), y[0] - y[1]])
+    singles = []
+    def batch(times, ys):
+        singles.append(len(times))
+        return np.array([f(t, y) for t, y in zip(times, ys)])
+    plain = ros34pw2(f, 0.0, np.array([1.0, 0.0]), 0.5, 1e-6, 1e-9)
+    batched = ros34pw2(f, 0.0, np.array([1.0, 0.0]), 0.5, 1e-6, 1e-9, batch=batch)
+    np.testing.assert_array_equal(batched[0], plain[0])
+    assert batched[2] == plain[2] == len(singles) and set(singles) == {4}   # y, 2 columns, t + dt
