@@ -99,11 +99,26 @@ class Group:
         return group
 
     def settings(self) -> MasterSettings:
-        """The first body's master settings at the smallest of the bodies' steps, with every
-        body's predicted inputs (each body runs as it would alone when their steps agree)."""
+        """One master settings for every body: the smallest of their steps, the longest stop
+        time, and the predicted inputs of every body that predicts any, with the coupling
+        options (extrapolation, iteration, step control) those bodies share; each body then
+        runs as it would alone when their steps agree. A body that holds every input over a
+        step (constant extrapolation, no iteration, fixed step: a crawler's settings) predicts
+        nothing, which is how the others' inputs are held too.
+
+        Raises :class:`SimuunError` when two predicting bodies need different coupling options.
+        """
         each = {member: placed.setup.settings() for member, placed in self.members.items()}
-        first = next(iter(each.values()))
+        predicting = {member: settings for member, settings in each.items()
+                      if settings.extrapolation != "constant" or settings.iterations or settings.adaptive}
+        base = next(iter((predicting or each).values()))
+        coupling = replace(base, step=1.0, stop_time=1.0, predict="")
         predicted: list[str] = []
-        for member, settings in each.items():
+        for member, settings in predicting.items():
+            if replace(settings, step=1.0, stop_time=1.0, predict="") != coupling:
+                first = next(iter(predicting))
+                raise SimuunError(f"bodies '{first}' and '{member}' need different master settings beyond the "
+                                  "step and the predicted inputs; one system runs under one")
             predicted += [p for p in _renamed_patterns(member, settings.predict) if p not in predicted]
-        return replace(first, step=min(s.step for s in each.values()), predict=" ".join(predicted))
+        return replace(base, step=min(s.step for s in each.values()), stop_time=max(s.stop_time for s in each.values()),
+                       predict=" ".join(predicted) if predicting else base.predict)

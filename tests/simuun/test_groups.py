@@ -8,19 +8,22 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from fmpy.util import read_csv
 
 from orchestrator import simulate
 from orchestrator.errors import SimuunError
 from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 from simuun import CpgSwimmer, Group, Placed, Roles, Swimmer, member_summaries
+from simuun.crawlers import Crawler
 from simuun.cli import main
 from simuun.sweeps import flatten
 
 STOP = 2.5   # s: the last half holds one whole wave period of each body
 GROUP = Group({"eel1": Placed(Swimmer()),
                "eel2": Placed(Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0), x=0.3, y=-0.2, heading=1.0),
-               "lamprey": Placed(CpgSwimmer(tonic_left=1.1), x=-0.5, y=0.4, heading=-2.0)}, name="three")
+               "lamprey": Placed(CpgSwimmer(tonic_left=1.1), x=-0.5, y=0.4, heading=-2.0),
+               "worm": Placed(Crawler(), x=2.0)}, name="four")   # on the ground, its friction in its body
 
 
 @pytest.fixture(scope="module")
@@ -31,12 +34,13 @@ def group_run(fmu_dir):
 
 
 def alone(member: str, fmu_dir, settings):
-    """``member`` in a system of its own, at its pose, with the group's master settings."""
+    """``member`` in a system of its own, at its pose, with its own master settings at the
+    group's step and stop time."""
     placed = GROUP.members[member]
     system = placed.setup.system(fmu_dir)
     for parameter, value in placed.pose().items():
         system.set(f"body.{parameter}", value)
-    return simulate(system, replace(settings, predict=placed.setup.settings().predict))
+    return simulate(system, replace(placed.setup.settings(), step=settings.step, stop_time=settings.stop_time))
 
 
 @pytest.mark.parametrize("member", GROUP.members)
@@ -44,7 +48,7 @@ def test_each_body_runs_bit_for_bit_as_it_does_alone(group_run, member, fmu_dir)
     system, settings, result = group_run
     single = alone(member, fmu_dir, settings)
     names = [n for n in single.dtype.names if n != "time" and not n.startswith("master.")]
-    assert len(names) > 100
+    assert len(names) > 80
     np.testing.assert_array_equal(result["time"], single["time"])
     for name in names:
         np.testing.assert_array_equal(result[f"{member}_{name}"], single[name], err_msg=name)
@@ -63,9 +67,12 @@ def test_the_group_names_components_and_roles_per_body(group_run):
     assert Roles.members(system) == {
         "eel1": Roles(body="eel1_body", links=7, gait="eel1_gait"),
         "eel2": Roles(body="eel2_body", links=7, gait="eel2_gait"),
-        "lamprey": Roles(body="lamprey_body", links=7, cpg="lamprey_cpg", segments=20)}
+        "lamprey": Roles(body="lamprey_body", links=7, cpg="lamprey_cpg", segments=20),
+        "worm": Roles(body="worm_body", links=7, gait="worm_gait")}
     assert settings.step == min(placed.setup.settings().step for placed in GROUP.members.values())
-    assert "eel2_body.link[*].fx" in settings.predict.split() and "lamprey_body.link[*].fx" in settings.predict.split()
+    predicted = settings.predict.split()
+    assert "eel2_body.link[*].fx" in predicted and "lamprey_body.link[*].fx" in predicted
+    assert not any(p.startswith("worm") for p in predicted) and "*" not in predicted   # the crawler holds its inputs
 
 
 def test_the_group_s_ssp_reads_back_runs_alike_and_is_judged_per_body(group_run, tmp_path, capsys):
@@ -73,13 +80,14 @@ def test_the_group_s_ssp_reads_back_runs_alike_and_is_judged_per_body(group_run,
     ssp = write_ssp(system, tmp_path / "three.ssp", settings)
     read, stored = read_system(ssp, tmp_path / "unpacked")
     assert Roles.members(read) == Roles.members(system)
-    again = simulate(read, settings)
+    csv = tmp_path / "again.csv"
+    assert main(["run", str(ssp), "--json", "--no-progress", "--out", str(csv)]) == 0
+    again = read_csv(csv)
     for name in result.dtype.names:
         np.testing.assert_allclose(again[name], result[name], rtol=0, atol=1e-12, err_msg=name)
-    assert main(["run", str(ssp), "--json", "--no-progress"]) == 0
     bodies = json.loads(capsys.readouterr().out)["bodies"]
     expected = member_summaries(result, system)
-    assert set(bodies) == set(expected) == {"eel1", "eel2", "lamprey"}
+    assert set(bodies) == set(expected) == {"eel1", "eel2", "lamprey", "worm"}
     for member, figures in expected.items():
         assert flatten(bodies[member]) == pytest.approx(flatten(figures), rel=1e-9, abs=1e-12), member
     assert bodies["eel1"]["U"] > 0.1 and bodies["eel2"]["heading_rate"] > 0.05
@@ -100,3 +108,10 @@ def test_bad_bodies_are_refused_in_one_line(fmu_dir):
 
     with pytest.raises(SimuunError, match="body 'bare': its system records no roles"):
         Group({"bare": Placed(Unjudged())}).system(fmu_dir)
+
+    class Quadratic(Unjudged):
+        def settings(self):
+            return replace(Swimmer().settings(), extrapolation="quadratic")
+
+    with pytest.raises(SimuunError, match="bodies 'eel1' and 'odd' need different master settings"):
+        Group({"eel1": Placed(Swimmer()), "odd": Placed(Quadratic())}).settings()
