@@ -15,6 +15,7 @@ from orchestrator import MasterSettings, simulate
 from orchestrator.errors import SimuunError
 from orchestrator.system import System
 from simuun.cli import main
+from simuun.crawlers import Crawler
 from simuun.metrics import drift_metrics, summary
 from simuun.monolithic import SwimmerParams, simulate_swimmer
 from simuun.sweeps import read_table
@@ -174,3 +175,19 @@ def test_the_gait_fmu_runs_each_law_with_its_closed_loop_inputs(swimmer7):
     system.set("gait.law", "crab")
     with pytest.raises(SimuunError, match="gait must be one of travelling, rotation, parking, got 'crab'"):
         simulate(system, MasterSettings(stop_time=0.1, step=0.01))
+
+
+def test_on_even_ground_rotation_keeps_its_centre_and_parking_its_heading(fmu_dir):
+    """The crawler's friction treats partner links (one moving head first, the other tail
+    first) alike when its tangential coefficients agree: then the gaits' symmetries hold."""
+    friction = {"mu_t_forward": 0.2, "mu_t_backward": 0.2}
+    for law in ("rotation", "parking"):
+        crawler = Crawler.with_friction(friction, law=law)
+        system = crawler.system(fmu_dir)
+        result = simulate(system, replace(crawler.settings(), stop_time=2.5))
+        x, y, theta = (result[f"body.link[4].{q}"] for q in ("x", "y", "theta"))
+        if law == "rotation":
+            assert np.ptp(theta) > 0.05 and max(np.ptp(result["body.com.x"]), np.ptp(result["body.com.y"])) < 1e-9
+        else:
+            # the heading wanders by the body's integration of the stiff friction (rtol 1e-3)
+            assert np.hypot(x[-1] - x[0], y[-1] - y[0]) > 0.1 and np.ptp(theta) < 5e-3
