@@ -235,7 +235,7 @@ def parser() -> argparse.ArgumentParser:
     s = sub.add_parser("swim", help="run the report's swimmer (explicit gait or neural CPG)",
                        description="Co-simulate the N-link swimmer (report sections 3-4): gait, body "
                                    "and drag FMUs, or with --control cpg the neural CPG, a torque-driven "
-                                   "body and drag FMUs. Prints U, V and |U/V|.")
+                                   "body and drag FMUs. Prints U, V and |U/V| (under --gait rotation the heading rate, under --gait parking the sideways velocity).")
     g = s.add_argument_group("swimmer (report sections 3.1, 3.2.1)")
     g.add_argument("--preset", choices=tuple(PRESETS),
                    help="the eel of section 6 swimming forward (head first, the amplitude growing towards the "
