@@ -330,8 +330,8 @@ def _cell(value: object) -> str:
         return ""
     if isinstance(value, bool):  # numbers, so the column stays numeric
         return str(int(value))
-    if isinstance(value, float):
-        return repr(value)       # round-trips: the table holds the very number computed
+    if isinstance(value, float):   # numpy's too, whose repr would be np.float64(...)
+        return repr(float(value))  # round-trips: the table holds the very number computed
     return str(value)
 
 

@@ -28,9 +28,15 @@ class FrictionSlave(ArraySlave):
               tunable=True, unit="kg")
         self._vr_pose, self._vr_out = self.declare_link_environment("friction")
         self._vr_mass = self.vrs([f"link[{i}].mass" for i in range(1, self.n_links + 1)])
+        self._vr_law = self.vrs([name for name, *_ in PARAMETERS])
+        self._law_of: tuple[tuple[float, ...], GroundFriction] | None = None
 
     def _law(self) -> GroundFriction:
-        return GroundFriction.of({name: self.value(name) for name, *_ in PARAMETERS})
+        """The law of the coefficients now (tunable: rebuilt when one changed)."""
+        values = tuple(self.real[self._vr_law].tolist())
+        if self._law_of is None or self._law_of[0] != values:
+            self._law_of = values, GroundFriction(**dict(zip((name for name, *_ in PARAMETERS), values)))
+        return self._law_of[1]
 
     def start(self) -> None:
         self._law()   # refuses bad coefficients by name

@@ -206,7 +206,7 @@ def test_a_crawl_sweep_runs_each_case_as_simuun_crawl_does(tmp_path, fmu_dir, ca
     """Two friction coefficients in one process; a case's U is simuun crawl's to the last digit,
     and a bad coefficient is recorded as the command's own error."""
     table = tmp_path / "crawl.csv"
-    common = ["--stop-time", "2", "--fmu-dir", str(fmu_dir)]
+    common = ["--stop-time", "3", "--fmu-dir", str(fmu_dir)]
     assert main(["sweep", "crawl", *common, "--vary", "mu-n=0.3,-1", "--workers", "1", "--out", str(table)]) == 1
     capsys.readouterr()
     t = read_table(table)
