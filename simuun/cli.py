@@ -32,7 +32,9 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import read_csv
 
+from fmus.cpg.gait import GAITS
 from fmus.drag_model.friction import PARAMETERS, GroundFriction
+from fmus.sensors.walls import bundled_layouts
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
 from orchestrator.errors import SimulationError, SimuunError
@@ -45,19 +47,20 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import Centering, layout_of
+from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, Centering, layout_of
 from .crawlers import COUPLINGS, Crawler
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .swimmers import GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
 
 _METAVARS = {"1": "MU", "m/s": "M/S", "N.s/m": "NS/M", "m/s2": "M/S2"}   # crawl's friction options, by unit
 
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # --preset: the direction of Swimmer.eel
+CENTERING_PRESETS = {"report": REPORT_SETUP}                 # simuun centering --preset, per control
 
 
 def _cache_dir() -> Path:
@@ -91,7 +94,12 @@ def _add_link_options(g: argparse._ArgumentGroup) -> None:
 
 
 def _add_gait_options(g: argparse._ArgumentGroup) -> None:
-    """The explicit gait of eq. 3, for swim and crawl."""
+    """The explicit gait of eq. 3 and its variations (:mod:`fmus.cpg.gait`), for swim and crawl."""
+    g.add_argument("--gait", choices=GAITS, default=None,
+                   help="explicit gait: the joint law phi_i = sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi]: "
+                        "travelling (eq. 3, k_i = i, sigma_i = 1; default), rotation in place (the rear half the "
+                        "front half turned 180 deg: k_i = min(i, N-i), sigma_i = sign(N-2i)) or parking sideways "
+                        "(the rear half the front half's mirror image: k_i = min(i, N-i), sigma_i = 1)")
     g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
                    help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
                         "(N-1 values, head first; default 30)")
@@ -99,7 +107,9 @@ def _add_gait_options(g: argparse._ArgumentGroup) -> None:
     g.add_argument("--phase-lag", type=_number, metavar="DEG",
                    help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
     g.add_argument("--offset", type=_number, metavar="DEG",
-                   help="explicit gait: joint offset psi in degrees; non-zero turns (default 0)")
+                   help="explicit gait: joint offset psi in degrees; travelling: non-zero turns (default 0); "
+                        f"rotation and parking: bends the half-bodies, its sign sets the direction (default "
+                        f"{math.degrees(GAIT_BEND):g})")
 
 
 def _add_figure_options(p: argparse.ArgumentParser) -> None:
@@ -181,6 +191,23 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
 
 
+def _add_drag_options(g) -> None:
+    """The fluid drag's options, for swim and centering (None: not given, so that a preset's
+    values or Body's defaults stand)."""
+    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
+                   help="tangential drag coefficient lambda_T (default 1: smooth body; 10 with --lambda-n 1: rough)")
+    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
+                   help="normal drag coefficient lambda_N (default 10: smooth body)")
+    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
+                   help="integrate the drag along each link instead of at its centre")
+
+
+def _drag(args) -> dict[str, object]:
+    """The drag options given (:func:`_add_drag_options`), as Body's fields."""
+    return {k: v for k, v in dict(lambda_t=args.lambda_t, lambda_n=args.lambda_n,
+                                  distributed_drag=args.distributed_drag).items() if v is not None}
+
+
 def parser() -> argparse.ArgumentParser:
     top = _Parser(
         prog="simuun",
@@ -215,12 +242,7 @@ def parser() -> argparse.ArgumentParser:
                         "tail) or backward (tail first, a uniform amplitude): 20 links, L = 0.22 m, M = 13 g, "
                         "lambda_N = 0.5, lambda_T = 0.01, f = 2 Hz; the options below given as well override it")
     _add_link_options(g)
-    g.add_argument("--lambda-t", type=_number, default=None, metavar="KG/M",
-                   help="tangential drag coefficient lambda_T (default 1: smooth body)")
-    g.add_argument("--lambda-n", type=_number, default=None, metavar="KG/M",
-                   help="normal drag coefficient lambda_N (default 10: smooth body)")
-    g.add_argument("--distributed-drag", action="store_const", const=True, default=None,
-                   help="integrate the drag along each link instead of at its centre")
+    _add_drag_options(g)
     _add_gait_options(g)
     c = s.add_argument_group("neural control (report section 3.2.2)")
     c.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
@@ -270,15 +292,29 @@ def parser() -> argparse.ArgumentParser:
                                    "control (Fig. 17) as PNG; with --ssp the system as an SSP file.")
     g = w.add_argument_group("set-up (report section 5)")
     g.add_argument("--walls", default="maze", metavar="NAME|FILE",
-                   help="wall layout: a bundled one (corridor, bend, maze; default maze) or a .json or "
-                        "two-column text file")
+                   help=f"wall layout: a bundled one ({', '.join(bundled_layouts())}; default maze, 1 m wide with "
+                        "four right-angle corners and a dead end) or a .json or two-column text file")
+    solid = g.add_mutually_exclusive_group()
+    solid.add_argument("--walls-solid", dest="solid", action="store_const", const=True, default=None,
+                       help="the walls push back: penalty contact with friction on every link (default)")
+    solid.add_argument("--walls-ghost", dest="solid", action="store_const", const=False,
+                       help="the walls are only seen: the body passes through them")
     g.add_argument("--control", choices=("cpg", "explicit"), default="cpg",
                    help="CPG steered by tonic inputs (default, the report's), or explicit gait steered by psi")
-    g.add_argument("--k", type=_number, default=None, metavar="K", help="eq. 4 gain k (default 0.029)")
+    g.add_argument("--preset", choices=tuple(CENTERING_PRESETS),
+                   help="report: the report's set-up (k = 0.029 on the latest readings; explicit gait: k_psi = "
+                        "0.01 rad m, tau_psi = 5 s, a uniform A = 30 deg), which follows gentle bends (--walls bends) "
+                        "but not corners; options given as well override it")
+    g.add_argument("--k", type=_number, default=None, metavar="K",
+                   help=f"eq. 4 gain k in m (default {Centering.k:g}; the report's 0.029 is --preset report)")
     g.add_argument("--k-psi", type=_number, default=None, metavar="K",
-                   help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default 0.01)")
+                   help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default "
+                        + " for the smooth body, ".join(f"{K_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--tau-psi", type=_number, default=None, metavar="S",
-                   help="explicit gait: derivative time tau_psi in s (default 5)")
+                   help=f"explicit gait: derivative time tau_psi in s (default {Centering.tau_psi:g})")
+    g.add_argument("--window", type=_number, default=None, metavar="S",
+                   help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
+                        "under the explicit gait; 0: the latest reading)")
     g.add_argument("--angles", type=_number, nargs="+", default=None, metavar="DEG",
                    help="aiming angle of each sensor pair on the head, degrees (default 45 90)")
     g.add_argument("--range", type=_number, default=None, metavar="M", help="sensor range in m (default 1)")
@@ -287,6 +323,24 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=_integer, default=None, help="seed of the sensor noise (default 0)")
     g.add_argument("--start-offset", type=_number, default=None, metavar="M",
                    help="start this far left of the layout's start point (m, negative: right; default 0)")
+    g.add_argument("--wall-stiffness", type=_number, default=None, metavar="N/M",
+                   help="solid walls: contact stiffness k_c in N/m (default 1e4)")
+    g.add_argument("--wall-damping", type=_number, default=None, metavar="NS/M",
+                   help="solid walls: contact damping c_c in N s/m (default 10)")
+    g.add_argument("--wall-friction", type=_number, default=None, metavar="MU",
+                   help="solid walls: wall friction coefficient (default 0.3)")
+    g.add_argument("--link-width", type=_number, default=None, metavar="M",
+                   help=f"links' width for contact and clearance in m (default {LINK_WIDTH:g})")
+    b = w.add_argument_group("body and drag (as for simuun swim; lambda_T > lambda_N: the rough body, which "
+                             "swims tail first under the CPG, so the sensors go on its tail)")
+    _add_link_options(b)
+    _add_drag_options(b)
+    b.add_argument("--amplitude", type=_number, nargs="+", default=None, metavar="DEG",
+                   help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint (default: "
+                        "growing along the body, from 10 to 35 deg on the smooth body, 20 to 70 on the rough, so "
+                        "that the head, which carries the sensors, yaws little)")
+    b.add_argument("--frequency", type=_number, default=None, metavar="HZ",
+                   help="explicit gait: wave frequency f (default 1)")
     _add_run_options(w, SWIM_SETTINGS)
     for action in w._actions:
         if action.dest == "stop_time":
@@ -430,8 +484,8 @@ def _simulate(system: System, settings: MasterSettings, args,
     """
     start = time.perf_counter()
     chosen = None if args.outputs is None else args.outputs.split()
-    roles = Roles.of(system)
-    record = None if chosen is None else chosen + ([] if roles is None else columns_read(roles))
+    judged = [r for r in (Roles.of(system), *Roles.members(system).values()) if r is not None]
+    record = None if chosen is None else chosen + [c for r in judged for c in columns_read(r)]
 
     def abandon(result: np.ndarray, signum: int) -> None:
         """An FMU stuck in native code after a signal: keep what there is, then exit."""
@@ -553,14 +607,36 @@ def _judged(result: np.ndarray, system: System) -> tuple[dict[str, object], str 
         return {}, str(exc)
 
 
+def _judged_members(result: np.ndarray, system: System) -> tuple[dict[str, object], str | None]:
+    """The figures of each of several bodies (:mod:`simuun.groups`) as ``{"bodies": {name:
+    figures}}``, and why those of any are missing."""
+    bodies: dict[str, object] = {}
+    notes = []
+    for member, roles in Roles.members(system).items():
+        try:
+            bodies[member] = summary(result, system, roles)
+        except MetricsUnavailable as exc:
+            bodies[member] = {}
+            notes.append(f"{member}: {exc}")
+    return {"bodies": bodies}, "; ".join(notes) or None
+
+
 def _lines(figures: dict[str, object]) -> list[str]:
-    """The figures as text, one line per kind."""
+    """The figures as text, one line per kind; those of several bodies under each one's name."""
     lines = []
+    for member, own in figures.get("bodies", {}).items():
+        lines += [f"{member}:"] + ["  " + line for line in _lines(own)]
     if "U" in figures:
         lines += [f"U     = {figures['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
                   f"V     = {figures['V']:.5f} m/s    (wave speed f w, w = {figures['wavelength']:.4g} m)",
-                  f"|U/V| = {figures['efficiency']:.5f}",
-                  f"heading rate = {figures['heading_rate']:+.3e} rad/s"]
+                  f"|U/V| = {figures['efficiency']:.5f}"]
+    if "lateral_velocity" in figures:
+        lines += [f"lateral velocity = {figures['lateral_velocity']:+.5f} m/s   (sideways; > 0: to the body's left)",
+                  f"axial velocity   = {figures['axial_velocity']:+.5f} m/s   (along the body; > 0: towards the head)"]
+    if "heading_rate" in figures:
+        lines.append(f"heading rate = {figures['heading_rate']:+.3e} rad/s")
+    if "drift_speed" in figures:
+        lines.append(f"drift speed  = {figures['drift_speed']:.3e} m/s   (of the middle of the body)")
     if "cpg_frequency" in figures:
         lines.append(f"CPG frequency = {figures['cpg_frequency']:.4f} Hz, joint amplitudes = "
                      + ", ".join(f"{a:.1f}" for a in figures["joint_amplitudes"]) + " deg")
@@ -622,17 +698,16 @@ def _gait(args) -> dict[str, object]:
     if args.amplitude is not None:  # one for every joint, or one per joint
         amplitudes = tuple(math.radians(a) for a in args.amplitude)
         angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
-    return {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
+    return {**angles, **{field: v for field, option in (("frequency", "frequency"), ("law", "gait"))
+                         if (v := getattr(args, option)) is not None}}
 
 
 def _swimmer(args) -> Swimmer | CpgSwimmer:
     """The swimmer the ``swim`` options describe (over a ``--preset``); options of the other
     control are refused."""
-    body = {**_links(args), **{k: v for k, v in dict(lambda_t=args.lambda_t, lambda_n=args.lambda_n,
-                                                      distributed_drag=args.distributed_drag).items() if v is not None}}
+    body = {**_links(args), **_drag(args)}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
-    gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
-                    "offset": args.offset}
+    gait_options = {k: getattr(args, k) for k in ("gait", "amplitude", "frequency", "phase_lag", "offset")}
     if args.control == "cpg":
         if args.preset is not None:
             raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
@@ -715,6 +790,7 @@ def run_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
         system.set(ref.strip(), value.strip())
     try:
         Roles.of(system)
+        Roles.members(system)
     except SimuunError as exc:
         raise SimuunError(f"{args.system.name}: {exc}") from None
     return system, _stored_settings(args, stored)
@@ -731,6 +807,8 @@ def cmd_run(args) -> int:
                                         "--parameter-set": parameter_file if parameter_file.is_file() else None}))
         result, wall = _simulate(system, settings, args, scratch=Path(workdir))
         figures, note = ({}, None) if roles is None else _judged(result, system)
+        if roles is None and Roles.members(system):
+            figures, note = _judged_members(result, system)
         if plots is not None:
             figures.update(_draw_passage(result, system, roles, plots))
     report = {"wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,
@@ -746,9 +824,17 @@ def cmd_run(args) -> int:
 def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system (its set-up measured, see :meth:`Centering.calibrated`) and master
     settings ``simuun centering`` runs with these options."""
-    options = {"walls": args.walls, "control": args.control, "k": args.k, "k_psi": args.k_psi,
-               "tau_psi": args.tau_psi, "range": args.range,
-               "noise": args.noise, "seed": args.seed, "start_offset": args.start_offset}
+    options = {**(CENTERING_PRESETS[args.preset][args.control] if args.preset else {}), **_links(args), **_drag(args)}
+    if args.amplitude is not None:  # one for every joint, or one per joint
+        amplitudes = tuple(math.radians(a) for a in args.amplitude)
+        options["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
+    options.update({k: v for k, v in {
+        "walls": args.walls, "control": args.control, "solid": args.solid, "k": args.k, "window": args.window,
+        "k_psi": args.k_psi,
+        "tau_psi": args.tau_psi, "range": args.range, "noise": args.noise, "seed": args.seed,
+        "start_offset": args.start_offset, "stiffness": args.wall_stiffness, "damping": args.wall_damping,
+        "friction": args.wall_friction, "link_width": args.link_width, "frequency": args.frequency}.items()
+        if v is not None})
     if args.angles is not None:
         options["angles"] = tuple(math.radians(a) for a in args.angles)
         options["sensor_links"] = (1,) * len(args.angles)
@@ -789,18 +875,20 @@ class Sweepable:
     master settings the command runs (``workdir``: a scratch folder kept while the system
     runs); ``build_options`` are the options (argparse ``dest`` names) that choose the
     FMUs the system is built from, by which a sweep groups its cases to build each FMU set
-    once.
+    once; ``figure_options`` those that change which figures a case gives (the table's
+    columns), by which a sweep groups them too.
     """
 
     setup: Callable[[argparse.Namespace, Path], tuple[System, MasterSettings]]
     build_options: tuple[str, ...]
+    figure_options: tuple[str, ...] = ()
 
 
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
-    "swim": Sweepable(swim_setup, ("links", "control")),
-    "crawl": Sweepable(crawl_setup, ("links", "coupling")),
-    "centering": Sweepable(centering_setup, ("control", "angles")),
+    "swim": Sweepable(swim_setup, ("links", "control"), ("gait",)),
+    "crawl": Sweepable(crawl_setup, ("links", "coupling"), ("gait",)),
+    "centering": Sweepable(centering_setup, ("control", "angles", "links")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }
 # options that write the files of one run, which a sweep does not take
