@@ -11,7 +11,10 @@ the SPEC's friction law with its defaults) is run, in one process, as:
 4. ``separate``: a friction FMU beside the body, its forces held over each step, at the
    step ``Crawler.stable_step()`` chooses (half the stability limit of a lone link), at
    1 ms (above the limit) and at 0.01 s with the master's strong coupling (iterated,
-   backward-Euler weighting, IQN-ILS), which makes the held force implicit.
+   backward-Euler weighting, IQN-ILS), which makes the held force implicit;
+
+and, for the scale of the machine's speed at the time, ``simuun swim``'s default swimmer
+(15 s; 0.67 s on a quiet machine, README "Accuracy and speed").
 
     ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6]
 """
@@ -29,6 +32,7 @@ from orchestrator.master import simulate
 from simuun.crawlers import Crawler
 from simuun.metrics import MetricsUnavailable, swimming_metrics
 from simuun.monolithic import crawler_reference_metrics
+from simuun.swimmers import Swimmer
 
 
 def cosim(crawler: Crawler, fmu_dir: Path, stop_time: float, **changes) -> tuple[float, float]:
@@ -68,6 +72,12 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory() as tmp:
+        swimmer = Swimmer()
+        system = swimmer.system(Path(tmp))
+        simulate(system, replace(swimmer.settings(), stop_time=0.5))
+        start = time.perf_counter()
+        simulate(system, swimmer.settings())
+        print(f"for scale: simuun swim's default swimmer, 15 s simulated, {time.perf_counter() - start:.3f} s")
         for name, crawler, changes in runs:
             step = changes.get("step", crawler.settings().step)
             try:
