@@ -106,7 +106,6 @@ class ParapodialChain(Chain):
         self.n_appendages = k
         self.parent = np.repeat(np.array(self.carriers) - 1, 2)   # 0-based link of each appendage
         self.side = np.tile(SIDES, len(self.carriers)).astype(float)
-        self.appendage_length = al
         # rows of B: p_e = p_1 + sum_k B_ek u_k; an appendage is its link's centre, the hinge
         # offset along the link normal (i u_j) and half its length along its own axis (s i u_a)
         b = np.zeros((n + k, n + k), complex)

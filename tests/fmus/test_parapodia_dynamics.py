@@ -238,3 +238,17 @@ def test_parapodial_fmus_are_valid_and_declare_their_feedthrough(parapodial_fmus
 def test_bad_parapodial_specs_are_refused(spec, message):
     with pytest.raises(BuildError, match=message):
         FmuSpec(**spec)
+
+
+def test_mass_matrix_and_energy_agree_with_the_elements(free_run):
+    """H (as a matrix and as a product) gives the kinetic energy summed element by element."""
+    chain, run = free_run
+    y = run.sol(1.7)
+    sigma, rate, _ = shape(1.7)
+    theta, omega, e = chain.prescribed_rates(y[2], y[5], sigma, rate)
+    h = chain.mass_matrix(theta)
+    np.testing.assert_allclose(h, h.T, atol=1e-18)
+    np.testing.assert_allclose(h @ omega, chain.mass_matrix_product(e, omega), atol=1e-15)
+    v = chain.velocities(y[3:5], theta, omega)
+    by_element = 0.5 * np.sum(chain.mass * np.sum(v * v, axis=1)) + 0.5 * chain.inertia @ omega**2
+    np.testing.assert_allclose(chain.energy(y[3:5], theta, omega), by_element, rtol=1e-12)
