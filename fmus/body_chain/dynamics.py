@@ -109,7 +109,7 @@ class Chain:
             b[i] = b[i - 1]
             b[i, i - 1] -= half[i - 1]
             b[i, i] -= half[i]
-        self.B = b
+        self.B = b   # kept: a chain with parapodia (fmus.body_chain.parapodia) extends it
         self.A = b - (self.mass @ b) / self.total_mass
         self.G = self.A.T @ (self.mass[:, None] * self.A)
         # S maps (theta_1, phi) to the headings: theta = theta_1 + S phi.
@@ -147,7 +147,8 @@ class Chain:
         return theta
 
     def joint_angles(self, theta: NDArray) -> NDArray:
-        """``phi = D theta``, the joint angles of the headings ``theta`` (or rates of rates)."""
+        """``phi = D theta``, the joint angles of the headings ``theta`` (or the joint rates of
+        the angular rates)."""
         return theta[1:] - theta[:-1]
 
     # -- mass matrix and generalised forces --------------------------------------
