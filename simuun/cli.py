@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import read_csv
 
+from fmus.cpg.gait import GAITS
 from fmus.drag_model.friction import PARAMETERS, GroundFriction
 from fmus.sensors.walls import bundled_layouts
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
@@ -53,7 +54,7 @@ from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .swimmers import GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, Body, CpgSwimmer, Swimmer
 
 _METAVARS = {"1": "MU", "m/s": "M/S", "N.s/m": "NS/M", "m/s2": "M/S2"}   # crawl's friction options, by unit
 
@@ -93,7 +94,12 @@ def _add_link_options(g: argparse._ArgumentGroup) -> None:
 
 
 def _add_gait_options(g: argparse._ArgumentGroup) -> None:
-    """The explicit gait of eq. 3, for swim and crawl."""
+    """The explicit gait of eq. 3 and its variations (:mod:`fmus.cpg.gait`), for swim and crawl."""
+    g.add_argument("--gait", choices=GAITS, default=None,
+                   help="explicit gait: the joint law phi_i = sigma_i [A_i sin(2 pi f t + k_i phi_lag) - psi]: "
+                        "travelling (eq. 3, k_i = i, sigma_i = 1; default), rotation in place (the rear half the "
+                        "front half turned 180 deg: k_i = min(i, N-i), sigma_i = sign(N-2i)) or parking sideways "
+                        "(the rear half the front half's mirror image: k_i = min(i, N-i), sigma_i = 1)")
     g.add_argument("--amplitude", type=_number, nargs="+", metavar="DEG",
                    help="explicit gait: joint amplitude A in degrees, one for every joint or one per joint "
                         "(N-1 values, head first; default 30)")
@@ -101,7 +107,9 @@ def _add_gait_options(g: argparse._ArgumentGroup) -> None:
     g.add_argument("--phase-lag", type=_number, metavar="DEG",
                    help="explicit gait: phase lag between joints in degrees (default 360/N: one wave on the body)")
     g.add_argument("--offset", type=_number, metavar="DEG",
-                   help="explicit gait: joint offset psi in degrees; non-zero turns (default 0)")
+                   help="explicit gait: joint offset psi in degrees; travelling: non-zero turns (default 0); "
+                        f"rotation and parking: bends the half-bodies, its sign sets the direction (default "
+                        f"{math.degrees(GAIT_BEND):g})")
 
 
 def _add_figure_options(p: argparse.ArgumentParser) -> None:
@@ -183,6 +191,51 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
 
 
+def add_parapodia_options(p: argparse.ArgumentParser, fluid: bool = True) -> None:
+    """The options of a body with parapodia and their stroke (read by :func:`parapodia_options`);
+    ``fluid``: with the appendages' drag coefficients (a swimmer's)."""
+    g = p.add_argument_group("parapodia (report section 2.1, Fig. 3-f; explicit gait only)")
+    g.add_argument("--parapodia", type=_integer, nargs="*", default=None, metavar="LINK",
+                   help="give these links (head = 1; no LINK: every link) twin appendages on active joints at "
+                        "their sides, driven by the stroke alpha_i = A_p sin(2 pi f t + i phi_lag + phi_p) on "
+                        "the left and -alpha_i on the right, and " + ("dragged by the fluid" if fluid else
+                                                                      "rubbing on the ground (its friction law)")
+                        + " from their own velocities")
+    g.add_argument("--stroke-amplitude", type=_number, metavar="DEG",
+                   help="stroke amplitude A_p in degrees (default 30)")
+    g.add_argument("--stroke-phase", type=_number, metavar="DEG",
+                   help="stroke phase phi_p in degrees: link i's stroke leads eq. 3's joint i by phi_p; with no "
+                        "--offset, phi_p and phi_p + 180 are mirror images of one gait (default 0)")
+    g.add_argument("--parapodium-length", type=_number, metavar="M", help="appendage length in m (default 0.03)")
+    g.add_argument("--parapodium-mass", type=_number, metavar="KG", help="appendage mass in kg (default 0.005)")
+    g.add_argument("--parapodium-width", type=_number, metavar="M",
+                   help="appendage width in m (a flat plate; sets its inertia; default 0.01)")
+    if fluid:
+        g.add_argument("--parapodium-lambda-t", type=_number, metavar="KG/M",
+                       help="drag coefficient along each appendage (eq. 1 at its centre; default 0.1)")
+        g.add_argument("--parapodium-lambda-n", type=_number, metavar="KG/M",
+                       help="drag coefficient across each appendage, the paddle's (default 1)")
+
+
+_STROKE = ("stroke_amplitude", "stroke_phase")
+_APPENDAGE = ("parapodium_length", "parapodium_mass", "parapodium_width", "parapodium_lambda_t",
+              "parapodium_lambda_n")
+
+
+def parapodia_options(args, n_links: int) -> dict[str, object]:
+    """The body's and gait's parapodia fields from :func:`add_parapodia_options`'s options
+    (empty without ``--parapodia``; its other options then refused)."""
+    if args.parapodia is None:
+        given = [k for k in _STROKE + _APPENDAGE if getattr(args, k, None) is not None]
+        if given:
+            raise SimuunError(f"--{given[0].replace('_', '-')} needs --parapodia")
+        return {}
+    fields: dict[str, object] = {"parapodia": tuple(args.parapodia) or tuple(range(1, n_links + 1))}
+    fields.update({k: math.radians(getattr(args, k)) for k in _STROKE if getattr(args, k) is not None})
+    fields.update({k: getattr(args, k) for k in _APPENDAGE if getattr(args, k, None) is not None})
+    return fields
+
+
 def _add_drag_options(g) -> None:
     """The fluid drag's options, for swim and centering (None: not given, so that a preset's
     values or Body's defaults stand)."""
@@ -221,13 +274,17 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--sensors", nargs="+", type=_integer, default=[1, 1], metavar="LINK",
                    help="sensors and centering FMUs: the link carrying each distance-sensor pair, head = 1 "
                         "(default 1 1: the report's two pairs on the head)")
+    b.add_argument("--parapodia", type=_integer, nargs="*", default=None, metavar="LINK",
+                   help="give the body chain and the gait twin parapodia (report section 2.1, Fig. 3-f) on "
+                        "these links, head = 1 (no LINK: on every link); the body chain is then built for "
+                        "prescribed joint motion only (appendages cannot be torque-driven)")
     b.add_argument("--out", type=Path, default=Path("fmus_built"), metavar="DIR",
                    help="folder for the FMUs (default ./fmus_built)")
 
     s = sub.add_parser("swim", help="run the report's swimmer (explicit gait or neural CPG)",
                        description="Co-simulate the N-link swimmer (report sections 3-4): gait, body "
                                    "and drag FMUs, or with --control cpg the neural CPG, a torque-driven "
-                                   "body and drag FMUs. Prints U, V and |U/V|.")
+                                   "body and drag FMUs. Prints U, V and |U/V| (under --gait rotation the heading rate, under --gait parking the sideways velocity).")
     g = s.add_argument_group("swimmer (report sections 3.1, 3.2.1)")
     g.add_argument("--preset", choices=tuple(PRESETS),
                    help="the eel of section 6 swimming forward (head first, the amplitude growing towards the "
@@ -236,6 +293,7 @@ def parser() -> argparse.ArgumentParser:
     _add_link_options(g)
     _add_drag_options(g)
     _add_gait_options(g)
+    add_parapodia_options(s)
     c = s.add_argument_group("neural control (report section 3.2.2)")
     c.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
                    help="body shape control: the explicit gait of eq. 3 driving the joint motion (default), "
@@ -272,6 +330,7 @@ def parser() -> argparse.ArgumentParser:
                    help="embedded: the body evaluates the friction from its own motion inside its L-stable "
                         "(ROS34PW2) integration, at the gait's step (default); separate: a friction FMU beside "
                         "the body, its forces held over steps short enough for stability (slow)")
+    add_parapodia_options(k, fluid=False)
     _add_run_options(k, Crawler().settings(), "default: 1/(100 f), the gait's; under --coupling separate "
                                              "v_eps / (g r_S muC), 0.196 ms by default")
     _add_figure_options(k)
@@ -478,8 +537,8 @@ def _simulate(system: System, settings: MasterSettings, args,
     """
     start = time.perf_counter()
     chosen = None if args.outputs is None else args.outputs.split()
-    roles = Roles.of(system)
-    record = None if chosen is None else chosen + ([] if roles is None else columns_read(roles))
+    judged = [r for r in (Roles.of(system), *Roles.members(system).values()) if r is not None]
+    record = None if chosen is None else chosen + [c for r in judged for c in columns_read(r)]
 
     def abandon(result: np.ndarray, signum: int) -> None:
         """An FMU stuck in native code after a signal: keep what there is, then exit."""
@@ -601,14 +660,36 @@ def _judged(result: np.ndarray, system: System) -> tuple[dict[str, object], str 
         return {}, str(exc)
 
 
+def _judged_members(result: np.ndarray, system: System) -> tuple[dict[str, object], str | None]:
+    """The figures of each of several bodies (:mod:`simuun.groups`) as ``{"bodies": {name:
+    figures}}``, and why those of any are missing."""
+    bodies: dict[str, object] = {}
+    notes = []
+    for member, roles in Roles.members(system).items():
+        try:
+            bodies[member] = summary(result, system, roles)
+        except MetricsUnavailable as exc:
+            bodies[member] = {}
+            notes.append(f"{member}: {exc}")
+    return {"bodies": bodies}, "; ".join(notes) or None
+
+
 def _lines(figures: dict[str, object]) -> list[str]:
-    """The figures as text, one line per kind."""
+    """The figures as text, one line per kind; those of several bodies under each one's name."""
     lines = []
+    for member, own in figures.get("bodies", {}).items():
+        lines += [f"{member}:"] + ["  " + line for line in _lines(own)]
     if "U" in figures:
         lines += [f"U     = {figures['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
                   f"V     = {figures['V']:.5f} m/s    (wave speed f w, w = {figures['wavelength']:.4g} m)",
-                  f"|U/V| = {figures['efficiency']:.5f}",
-                  f"heading rate = {figures['heading_rate']:+.3e} rad/s"]
+                  f"|U/V| = {figures['efficiency']:.5f}"]
+    if "lateral_velocity" in figures:
+        lines += [f"lateral velocity = {figures['lateral_velocity']:+.5f} m/s   (sideways; > 0: to the body's left)",
+                  f"axial velocity   = {figures['axial_velocity']:+.5f} m/s   (along the body; > 0: towards the head)"]
+    if "heading_rate" in figures:
+        lines.append(f"heading rate = {figures['heading_rate']:+.3e} rad/s")
+    if "drift_speed" in figures:
+        lines.append(f"drift speed  = {figures['drift_speed']:.3e} m/s   (of the middle of the body)")
     if "cpg_frequency" in figures:
         lines.append(f"CPG frequency = {figures['cpg_frequency']:.4f} Hz, joint amplitudes = "
                      + ", ".join(f"{a:.1f}" for a in figures["joint_amplitudes"]) + " deg")
@@ -647,8 +728,14 @@ def cmd_build(args) -> int:
     if args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
     actuations = ACTUATIONS if args.actuation == "both" else (args.actuation,)
+    parapodia: tuple[int, ...] = ()
+    if args.parapodia is not None:
+        if args.actuation == "torque":
+            raise SimuunError("--parapodia needs --actuation prescribed: appendages move by prescribed joint "
+                              "motion only")
+        actuations, parapodia = ("prescribed",), tuple(args.parapodia) or tuple(range(1, args.links + 1))
     try:
-        built = build_fmus(args.links, args.out, args.kinds, actuations, tuple(args.sensors))
+        built = build_fmus(args.links, args.out, args.kinds, actuations, tuple(args.sensors), parapodia)
     except BuildError as exc:
         raise SimuunError(str(exc)) from None
     for spec, path in built.items():
@@ -670,7 +757,8 @@ def _gait(args) -> dict[str, object]:
     if args.amplitude is not None:  # one for every joint, or one per joint
         amplitudes = tuple(math.radians(a) for a in args.amplitude)
         angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
-    return {**angles, **({"frequency": args.frequency} if args.frequency is not None else {})}
+    return {**angles, **{field: v for field, option in (("frequency", "frequency"), ("law", "gait"))
+                         if (v := getattr(args, option)) is not None}}
 
 
 def _swimmer(args) -> Swimmer | CpgSwimmer:
@@ -678,9 +766,12 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     control are refused."""
     body = {**_links(args), **_drag(args)}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
-    gait_options = {"amplitude": args.amplitude, "frequency": args.frequency, "phase_lag": args.phase_lag,
-                    "offset": args.offset}
+    gait_options = {k: getattr(args, k) for k in ("gait", "amplitude", "frequency", "phase_lag", "offset")}
+    parapodia = parapodia_options(args, args.links or (Swimmer.eel().n_links if args.preset else Body.n_links))
     if args.control == "cpg":
+        if parapodia:
+            raise SimuunError("--parapodia needs the explicit gait: appendages move by prescribed joint motion, "
+                              "and --control cpg drives joint torques")
         if args.preset is not None:
             raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
         given = [k for k, v in gait_options.items() if v is not None]
@@ -694,8 +785,8 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
                           "needs --control cpg")
     gait = _gait(args)
     if args.preset is not None:
-        return Swimmer.eel(PRESETS[args.preset], **body, **gait)
-    return Swimmer(**body, **gait)
+        return Swimmer.eel(PRESETS[args.preset], **body, **gait, **parapodia)
+    return Swimmer(**body, **gait, **parapodia)
 
 
 def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
@@ -716,7 +807,9 @@ def crawl_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
             GroundFriction(**{name: value})
         except ValueError as exc:
             raise SimuunError(str(exc).replace(name, "--" + name.replace("_", "-"), 1)) from None
-    crawler = Crawler.with_friction(friction, coupling=args.coupling, **_links(args), **_gait(args))
+    links = _links(args)
+    parapodia = parapodia_options(args, links.get("n_links", Crawler.n_links))
+    crawler = Crawler.with_friction(friction, coupling=args.coupling, **links, **_gait(args), **parapodia)
     return crawler.system(args.fmu_dir or _cache_dir()), _settings(args, crawler.settings().as_dict())
 
 
@@ -762,6 +855,7 @@ def run_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
         system.set(ref.strip(), value.strip())
     try:
         Roles.of(system)
+        Roles.members(system)
     except SimuunError as exc:
         raise SimuunError(f"{args.system.name}: {exc}") from None
     return system, _stored_settings(args, stored)
@@ -778,6 +872,8 @@ def cmd_run(args) -> int:
                                         "--parameter-set": parameter_file if parameter_file.is_file() else None}))
         result, wall = _simulate(system, settings, args, scratch=Path(workdir))
         figures, note = ({}, None) if roles is None else _judged(result, system)
+        if roles is None and Roles.members(system):
+            figures, note = _judged_members(result, system)
         if plots is not None:
             figures.update(_draw_passage(result, system, roles, plots))
     report = {"wall_time_s": wall, "stop_time": settings.stop_time, "step": settings.step,
@@ -844,17 +940,19 @@ class Sweepable:
     master settings the command runs (``workdir``: a scratch folder kept while the system
     runs); ``build_options`` are the options (argparse ``dest`` names) that choose the
     FMUs the system is built from, by which a sweep groups its cases to build each FMU set
-    once.
+    once; ``figure_options`` those that change which figures a case gives (the table's
+    columns), by which a sweep groups them too.
     """
 
     setup: Callable[[argparse.Namespace, Path], tuple[System, MasterSettings]]
     build_options: tuple[str, ...]
+    figure_options: tuple[str, ...] = ()
 
 
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
-    "swim": Sweepable(swim_setup, ("links", "control")),
-    "crawl": Sweepable(crawl_setup, ("links", "coupling")),
+    "swim": Sweepable(swim_setup, ("links", "control", "parapodia"), ("gait",)),
+    "crawl": Sweepable(crawl_setup, ("links", "coupling", "parapodia"), ("gait",)),
     "centering": Sweepable(centering_setup, ("control", "angles", "links")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }

@@ -31,24 +31,30 @@ from orchestrator.system import System
 
 from .build import FmuSpec
 from .roles import Roles
-from .swimmers import Body, Swimmer, add_fmu
+from .swimmers import Swimmer, add_fmu, wire_environment
 
 COUPLINGS = ("embedded", "separate")
 # The body expands the gait's joint motion to second order over a step, and the friction
 # near stiction is steep in the link velocities that this motion sets: at 40 steps per
 # period (the swimmer's) U is 1.4 % off, at 100 steps 0.02 % (README, "Crawling").
 STEPS_PER_PERIOD = 100
-# the body's integration of the embedded friction: 0.1 % of U, about (README, "Crawling")
+# the body's integration of the embedded friction: 0.02-0.05 % off in U over 4 s (README,
+# "Crawling on the ground"); rtol 3e-3 or 1e-2 are 0.6-0.9 % off
 EMBEDDED_RTOL = 1e-3
-EMBEDDED_ATOL = 1e-6
+EMBEDDED_ATOL = 1e-5
 FRICTION_FORCES = "body.link[*].fx body.link[*].fy"
+APPENDAGE_FRICTION_FORCES = "body.parapodium[*].fx body.parapodium[*].fy"
 
 
 @dataclass(frozen=True)
 class Crawler:
     """The explicit-gait crawler; angles in radians, SI units. The body and gait fields
-    mean what they mean for :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's
-    coefficients, ``coupling`` one of :data:`COUPLINGS`."""
+    (``law`` among them: travelling, rotation or parking) mean what they mean for
+    :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's
+    coefficients, ``coupling`` one of :data:`COUPLINGS`. ``parapodia`` and the
+    ``parapodium_*`` and ``stroke_*`` fields are the swimmer's (section 2.1, Fig. 3-f): each
+    appendage rubs on the ground by the same law from its own motion (tangential along its
+    axis, hinge to tip), under its own weight."""
 
     n_links: int = 7
     link_length: float = 0.1
@@ -56,9 +62,16 @@ class Crawler:
     amplitude: float | tuple[float, ...] = math.radians(30)
     frequency: float = 1.0
     phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
-    offset: float = 0.0
+    offset: float | None = None     # None: the swimmer's default for the law
+    law: str = "travelling"
     friction: GroundFriction = field(default_factory=GroundFriction)
     coupling: str = "embedded"
+    parapodia: tuple[int, ...] = ()
+    parapodium_length: float = Swimmer.parapodium_length
+    parapodium_mass: float = Swimmer.parapodium_mass
+    parapodium_width: float = Swimmer.parapodium_width
+    stroke_amplitude: float = Swimmer.stroke_amplitude
+    stroke_phase: float = Swimmer.stroke_phase
 
     def __post_init__(self) -> None:
         if self.coupling not in COUPLINGS:
@@ -66,6 +79,8 @@ class Crawler:
         gait = self.gait()   # checks the body and the gait as the swimmer does
         object.__setattr__(self, "phase_lag", gait.phase_lag)
         object.__setattr__(self, "amplitude", gait.amplitude)
+        object.__setattr__(self, "offset", gait.offset)
+        object.__setattr__(self, "parapodia", gait.parapodia)
 
     @classmethod
     def with_friction(cls, coefficients: dict[str, float], **fields_: object) -> Crawler:
@@ -81,7 +96,10 @@ class Crawler:
         """The swimmer with this body and gait: the gait and its wiring are the same."""
         return Swimmer(n_links=self.n_links, link_length=self.link_length, link_mass=self.link_mass,
                        amplitude=self.amplitude, frequency=self.frequency, phase_lag=self.phase_lag,
-                       offset=self.offset)
+                       offset=self.offset, law=self.law, parapodia=self.parapodia,
+                       parapodium_length=self.parapodium_length, parapodium_mass=self.parapodium_mass,
+                       parapodium_width=self.parapodium_width, stroke_amplitude=self.stroke_amplitude,
+                       stroke_phase=self.stroke_phase)
 
     def stable_step(self) -> float:
         """Half the step below which a friction force held over a step is stable on a
@@ -101,15 +119,18 @@ class Crawler:
         if self.coupling == "embedded":
             return MasterSettings(stop_time=15.0, step=self.settings_step())
         return MasterSettings(stop_time=15.0, step=min(self.stable_step(), self.settings_step()),
-                              predict=FRICTION_FORCES)
+                              predict=FRICTION_FORCES + (f" {APPENDAGE_FRICTION_FORCES}" if self.parapodia else ""))
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("crawler")
         gait = self.gait()
         gait.add_gait(s, fmu_dir)
-        add_fmu(s, "body", FmuSpec("body_chain", self.n_links, "prescribed"), fmu_dir)
+        add_fmu(s, "body", FmuSpec("body_chain", self.n_links, "prescribed", parapodia=self.parapodia), fmu_dir)
         s.set("body.link[*].mass", self.link_mass)
         s.set("body.link[*].length", self.link_length)
+        if self.parapodia:
+            for q in ("length", "mass", "width"):
+                s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
         gait.wire_gait(s)
         values = {name: getattr(self.friction, name) for name, *_ in PARAMETERS}
         if self.coupling == "embedded":
@@ -120,12 +141,16 @@ class Crawler:
             for name, value in values.items():
                 s.set(f"body.friction.{name}", value)
         else:
-            add_fmu(s, "ground", FmuSpec("friction", self.n_links), fmu_dir)
-            s.set("ground.link[*].mass", self.link_mass)
-            for name, value in values.items():
-                s.set(f"ground.{name}", value)
-            Body.wire_drag(s, "ground")
-        return Roles(body="body", links=self.n_links, gait="gait").record(s)
+            grounds = [("ground", "link", self.n_links, self.link_mass)]
+            if self.parapodia:
+                grounds.append(("pground", "parapodium", 2 * len(self.parapodia), self.parapodium_mass))
+            for name, elements, count, mass in grounds:
+                add_fmu(s, name, FmuSpec("friction", count), fmu_dir)
+                s.set(f"{name}.link[*].mass", mass)
+                for coefficient, value in values.items():
+                    s.set(f"{name}.{coefficient}", value)
+                wire_environment(s, name, elements)
+        return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia).record(s)
 
 
 
