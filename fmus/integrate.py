@@ -137,6 +137,10 @@ _ROS_B = np.array([2.4212380706095346e-01, -1.2232505839045147e+00, 1.5452602553
 _ROS_E = _ROS_B - np.array([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01])
 _ROS_C = _ROS_ALPHA.sum(axis=1)
 _ROS_D = _ROS_GAMMA + _ROS_GAMMAS.sum(axis=1)
+# the step-size controller's integral and proportional gains (Gustafsson's PI: 0.7, 0.4
+# over the order) and largest growth per step: on the crawler (README "Crawling") they
+# reject two in ten tries where the plain controller growing up to 5 times rejected four
+_PI_I, _PI_P, _ROS_GROWTH = 0.7, 0.4, 2.0
 _FD = 1.5e-8   # relative increment of the finite-difference Jacobian, about sqrt(machine epsilon)
 
 
@@ -164,9 +168,10 @@ Batch = Callable[[NDArray, NDArray], NDArray]     # f at times (B,) and states (
 
 
 def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None,
-              batch: Batch | None = None) -> tuple[Linearisation, NDArray]:
+              batch: Batch | None = None, coefficients: Coefficients | None = None) -> tuple[Linearisation, NDArray]:
     """Finite differences of ``f`` at ``(t, y)`` (``columns``: see :func:`jacobian`), and
-    ``f(t, y)``; ``batch`` evaluates them all in one call."""
+    ``f(t, y)``; ``batch`` evaluates them all in one call (given ``coefficients``, it takes
+    their rows at the times instead of the times: module docstring)."""
     dt = _FD * max(abs(t), 1.0)
     if batch is None:
         f0 = f(t, y)
@@ -177,7 +182,7 @@ def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None,
     ys[1 + np.arange(cols.size), cols] += delta
     times = np.full(cols.size + 2, t)
     times[-1] += dt
-    rows = batch(times, ys)
+    rows = batch(times if coefficients is None else coefficients(times), ys)
     jac = np.zeros((y.size, y.size))
     jac[:, cols] = (rows[1:-1] - rows[0]).T / delta
     return Linearisation(jac, (rows[-1] - rows[0]) / dt), rows[0]
@@ -185,12 +190,14 @@ def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None,
 
 def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
              h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
-             batch: Batch | None = None) -> tuple[NDArray, float, int]:
+             batch: Batch | None = None, coefficients: Coefficients | None = None) -> tuple[NDArray, float, int]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
     Returns as :func:`dopri5`. Each step linearises ``f`` at its start by finite
     differences (:func:`linearise`; kept when the step is rejected and retried shorter),
-    costs 3 more evaluations of ``f`` and one small matrix inverse. Reusing a
+    costs 3 more evaluations of ``f`` and one small matrix inverse. With ``coefficients``
+    (module docstring; then ``batch`` is required) the derivative is ``f(row, y)``, the rows
+    of each try's three later stages evaluated in one call. Reusing a
     linearisation over several steps, as a W-method may, saved evaluations on the crawler
     but lost more accuracy than a tighter tolerance costs.
     """
@@ -203,30 +210,41 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     k = np.empty((4, y.size))
     steps = 0
     lin = None
+    previous, rejected = 1.0, False
+    if coefficients is not None and batch is None:
+        raise ValueError("ros34pw2 with coefficients needs batch")
     for _ in range(max_steps):
         if lin is None:
-            lin, f0 = linearise(f, t, y, columns, batch)
+            lin, f0 = linearise(f, t, y, columns, batch, coefficients)
         jac, f_t = lin.jac, lin.f_t
         planned = h
-        last = t + h >= t1 - 1e-12 * abs(span)
+        # stretched by up to a fifth to land on t1 rather than leave a sliver to it (not
+        # right after a rejection, which the stretch would undo)
+        last = t + (1.0 if rejected else 1.2) * h >= t1 - 1e-12 * abs(span)
         if last:
             h = t1 - t
         inverse = np.linalg.inv(identity - (h * _ROS_GAMMA) * jac)
+        at = t + _ROS_C * h if coefficients is None else (None, *coefficients(t + _ROS_C[1:] * h))
         for s in range(4):
-            f_s = f0 if s == 0 else f(t + _ROS_C[s] * h, y + _ROS_ALPHA[s, :s] @ k[:s])
+            f_s = f0 if s == 0 else f(at[s], y + _ROS_ALPHA[s, :s] @ k[:s])
             k[s] = inverse @ (h * (f_s + jac @ (_ROS_GAMMAS[s, :s] @ k[:s])) + (_ROS_D[s] * h * h) * f_t)
         y_new = y + _ROS_B @ k
         scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
         norm = float(np.sqrt(np.mean((_ROS_E @ k / scale) ** 2)))
         if norm <= 1.0:
             steps += 1
-            factor = min(5.0, 0.9 * norm ** (-1 / 3)) if norm > 0 else 5.0
+            # PI control (Gustafsson): the last accepted error damps the swings of the
+            # estimate where links stick and slip; no growth right after a rejection
+            factor = 0.9 * max(norm, 1e-4) ** (-_PI_I / 3) * previous ** (_PI_P / 3)
+            factor = min(1.0 if rejected else _ROS_GROWTH, factor)
+            previous, rejected = max(norm, 1e-4), False
             if last:
-                return y_new, max(planned, h * factor), steps
+                return y_new, max(planned, h) * factor, steps
             t, y = t + h, y_new
             lin = None
         else:
             factor = max(0.2, 0.9 * norm ** (-1 / 3)) if np.isfinite(norm) else 0.1
+            rejected = True
         h *= factor
         if h < 1e-14 * max(1.0, abs(t)):
             raise StepFailure(f"step size underflow at t={t:.6g}")
@@ -256,13 +274,11 @@ class StepIntegrator:
 
     def step(self, f: Rhs, t0: float, y0: NDArray, t1: float, coefficients: Coefficients | None = None,
              columns: NDArray | None = None, batch: Batch | None = None) -> NDArray:
-        """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5` (not for ``ros34pw2``,
-        whose ``f`` takes the time), ``columns`` and ``batch`` as for :func:`ros34pw2`."""
+        """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5`, ``columns`` and ``batch``
+        as for :func:`ros34pw2`."""
         if self.method == "ros34pw2":
-            if coefficients is not None:
-                raise ValueError("ros34pw2 takes f(t, y), not coefficients")
             y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
-                                          batch=batch)
+                                          batch=batch, coefficients=coefficients)
             return y1
         if self.method == "dopri5":
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,

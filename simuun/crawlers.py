@@ -34,14 +34,16 @@ from .roles import Roles
 from .swimmers import Swimmer, add_fmu, wire_environment
 
 COUPLINGS = ("embedded", "separate")
-# The body expands the gait's joint motion to second order over a step, and the friction
-# near stiction is steep in the link velocities that this motion sets: at 40 steps per
-# period (the swimmer's) U is 1.4 % off, at 100 steps 0.02 % (README, "Crawling").
-STEPS_PER_PERIOD = 100
-# the body's integration of the embedded friction: 0.02-0.05 % off in U over 4 s (README,
-# "Crawling on the ground"); rtol 3e-3 or 1e-2 are 0.6-0.9 % off
-EMBEDDED_RTOL = 1e-3
-EMBEDDED_ATOL = 1e-5
+# The body expands the gait's joint motion over a step, and the friction near stiction is
+# steep in the link velocities that this motion sets: to the second order U was 1.6 % off
+# at 40 steps per period, so the body expands to the third, with the jerk from its last
+# two inputs, and 40 steps (the swimmer's) are 0.1-0.4 % off (README, "Crawling").
+STEPS_PER_PERIOD = 40
+# the body's integration of the embedded friction (README, "Crawling on the ground"): the
+# velocities' error estimate limits the steps, and their errors do not accumulate (the
+# friction damps them in 0.2 ms), so their absolute tolerance is 0.1 mm/s
+EMBEDDED_RTOL = 3e-3
+EMBEDDED_ATOL = 1e-4
 FRICTION_FORCES = "body.link[*].fx body.link[*].fy"
 APPENDAGE_FRICTION_FORCES = "body.parapodium[*].fx body.parapodium[*].fy"
 

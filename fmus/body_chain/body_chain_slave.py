@@ -214,6 +214,8 @@ class BodyChainSlave(ArraySlave):
             theta = heading + self.chain.S @ phi0
             self.y = np.concatenate((com, theta, np.zeros(2 + n)))
         self.shape: np.ndarray | None = None
+        # (time, joint accelerations) of the last step's reference, for the jerk (advance)
+        self._last_acceleration: tuple[float, np.ndarray] | None = None
         self._stale()
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
@@ -260,12 +262,21 @@ class BodyChainSlave(ArraySlave):
                 step = PrescribedStep(chain, t, phi, rate, acc, force, torque)
                 z = self.stepper.step(step.rhs, t, self.y[[2, 5]], t + h, coefficients=step.coefficients)
                 self.y = step.state(self.y, h, z)
+                # until new inputs arrive, the shape is the one reached along the expansion
+                self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
             else:
-                grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque)
-                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, columns=grounded.COLUMNS,
-                                           batch=grounded.batch)
-            # until new inputs arrive, the shape is the one reached along the expansion
-            self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
+                # the joint jerk by a backward difference of the accelerations given at the
+                # last two communication points: a third-order expansion of the shape
+                jerk = np.zeros_like(acc)
+                if self._last_acceleration is not None and t > self._last_acceleration[0]:
+                    jerk = (acc - self._last_acceleration[1]) / (t - self._last_acceleration[0])
+                self._last_acceleration = (t, acc)
+                grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque,
+                                                     jerk)
+                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
+                                           columns=grounded.COLUMNS, batch=grounded.rhs)
+                self.shape = np.array((phi + h * (rate + h * (0.5 * acc + h / 6 * jerk)),
+                                       rate + h * (acc + 0.5 * h * jerk), acc + h * jerk))
         else:
             u = self.real[self._vr_actuation]
             if self.environment is None:
@@ -311,8 +322,10 @@ class BodyChainSlave(ArraySlave):
                                              chain.angular_momentum(theta, omega)]))
 
     def save_state(self) -> Any:
-        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape}
+        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape,
+                "last_acceleration": self._last_acceleration}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]
+        self._last_acceleration = state["last_acceleration"]
         self._stale()

@@ -53,55 +53,74 @@ class PrescribedWithEnvironment:
     """The prescribed-motion chain over one communication step, ``y = (c, theta_1, c', L)``,
     with the ``environment``'s forces from its own motion and the external loads held.
 
-    The shape follows the second-order Taylor expansion of the joint motion given at
-    ``t0``, as in :class:`~fmus.body_chain.dynamics.PrescribedStep`; the derivative is
-    :meth:`Chain.prescribed_rhs` with the loads of :func:`link_loads`, computed with planar
-    vectors as complex numbers to keep the numpy calls few (the integrator calls it a few
-    thousand times per simulated second). Nothing depends on the centre of mass's position
-    (translation invariance), and the heading ``theta_1`` enters the forces only through
-    their direction, not through their steep slope in the velocities: the integrator's
-    Jacobian takes only the :data:`COLUMNS` of ``c'`` and ``L``.
+    The shape follows the Taylor expansion of the joint motion given at ``t0``, as in
+    :class:`~fmus.body_chain.dynamics.PrescribedStep`, to the second order, or to the third
+    with a ``jerk`` (the body estimates it from its previous inputs: the friction near
+    stiction is steep in the link velocities the expansion sets); the derivative is
+    :meth:`Chain.prescribed_rhs` with the loads of :func:`link_loads`. As in
+    ``PrescribedStep``, everything that depends on the shape alone, a function of time, is
+    evaluated for all the stages of an integration step at once (:meth:`coefficients`):
+    with ``z = exp(i theta_1)`` and the relative axes ``u_j = exp(i psi_j)``, the element
+    velocities are ``c' + z (B_rho + k B_1)`` with ``B_rho = i A (rho u)``, ``B_1 = i A u`` and
+    ``k = theta_1' = (L - 1^T H rho) / 1^T H 1``, and ``L' = Im(conj(z) sum_i F_i conj((A u)_i))
+    + sum_i tau_i``; the rest of
+    :meth:`rhs` is a few numpy calls per evaluation (the integrator makes a few hundred per
+    simulated second, and on a 7-link body their overhead is most of the cost). Nothing
+    depends on the centre of mass's position (translation invariance), and the heading
+    ``theta_1`` enters the forces only through their direction, not through their steep
+    slope in the velocities: the integrator's Jacobian takes only the :data:`COLUMNS` of
+    ``c'`` and ``L``.
     """
 
     COLUMNS = np.array([3, 4, 5])
 
     def __init__(self, chain: Chain, environment: Environment, t0: float, phi: NDArray, rate: NDArray,
-                 acc: NDArray, force: NDArray, torque: NDArray):
+                 acc: NDArray, force: NDArray, torque: NDArray, jerk: NDArray | None = None):
         self.chain, self.environment, self.t0 = chain, environment, t0
-        # relative headings psi(d) = theta - theta_1 = psi0 + d psi1 + d^2 psi2, rates rho0 + d rho1
-        self.psi0, self.psi1, self.psi2 = chain.S @ phi, chain.S @ rate, 0.5 * (chain.S @ acc)
-        self.rho0, self.rho1 = self.psi1, chain.S @ acc
+        # relative headings psi(d) = theta - theta_1 = [1, d, d^2, d^3] @ psi, rates [1, d, d^2] @ rho
+        jerk = np.zeros_like(acc) if jerk is None else jerk
+        self.psi = np.stack((chain.S @ phi, chain.S @ rate, 0.5 * (chain.S @ acc), (chain.S @ jerk) / 6))
+        self.rho = np.stack((chain.S @ rate, chain.S @ acc, 0.5 * (chain.S @ jerk)))
         self.force = np.ascontiguousarray(force, dtype=float).view(complex).ravel()
         self.torque = float(np.sum(torque))
-        # row-vector forms: velocities (omega e) @ A^T, moments F @ conj(A) (A^H F as a row)
-        self._velocity_map = np.ascontiguousarray(chain._A.T)
-        self._moment_map = np.ascontiguousarray(chain._At.T)
+        self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)   # i (x @ A^T) = i A x as a row
+        n = self.psi.shape[1]
+        # columns of a row of coefficients: psi, rho, B_rho = i A (rho u), B_1 = i A u, conj(A u), 1^T H 1, 1^T H rho
+        self._psi, self._rho, self._b_rho, self._b_1, self._q = (slice(j * n, (j + 1) * n) for j in range(5))
+        self._hs, self._p = slice(5 * n, 5 * n + 1), slice(5 * n + 1, 5 * n + 2)
 
-    def rhs(self, t: float, y: NDArray) -> NDArray:
-        """``y'`` at time ``t``."""
-        return self.batch(np.array([t]), y[None, :])[0]
+    def coefficients(self, times: NDArray) -> NDArray:
+        """One row (complex, see the class docstring) for each of ``times``, shape (K, 5 E + 2)."""
+        d = (times - self.t0)[:, None]
+        psi = self.psi[0] + d * (self.psi[1] + d * (self.psi[2] + d * self.psi[3]))
+        rho = self.rho[0] + d * (self.rho[1] + d * self.rho[2])
+        u = np.exp(1j * psi)
+        hs = self.chain.mass_matrix_product(u, np.ones_like(psi))     # 1^T H (H symmetric)
+        q = u @ self._velocity_map                                      # i A u
+        total = np.sum(hs, axis=1, keepdims=True)
+        return np.concatenate((psi, rho, (rho * u) @ self._velocity_map, q, (-1j * q).conj(), total,
+                               np.sum(hs * rho, axis=1, keepdims=True)), axis=1)
 
-    def batch(self, times: NDArray, ys: NDArray) -> NDArray:
-        """``y'`` for a batch of times (B,) and states (B, 6), in one pass of numpy calls
-        (few of them: on a 7-link body their overhead is most of the cost)."""
-        chain, d = self.chain, (times - self.t0)[:, None]
-        total = np.add.reduce
-        theta = ys[:, 2:3] + self.psi0 + d * (self.psi1 + d * self.psi2)
-        rho = self.rho0 + d * self.rho1
-        e = np.exp(1j * theta)
-        hs = (e.conj() * (e @ chain._G)).real + chain.inertia                  # 1^T H (H symmetric)
-        omega = rho + ((ys[:, 5] - total(hs * rho, axis=1)) / total(hs, axis=1))[:, None]   # L = 1^T H theta'
-        v = (ys[:, 3] + 1j * ys[:, 4])[:, None] + 1j * ((omega * e) @ self._velocity_map)  # element centres
-        f_env, tau_env = self.environment(chain.axis_headings(theta), v.view(float).reshape(v.shape + (2,)), omega)
+    def rhs(self, row: NDArray, ys: NDArray) -> NDArray:
+        """``y'`` for one row of :meth:`coefficients` and a state (6,), or for rows (B, ...)
+        and states (B, 6) alike (the integrator's batched finite differences)."""
+        z = np.exp(1j * ys[..., 2:3])
+        k = (ys[..., 5:6] - row[..., self._p].real) / row[..., self._hs].real     # theta_1'
+        omega = row[..., self._rho].real + k
+        v = (ys[..., 3:4] + 1j * ys[..., 4:5]) + z * (row[..., self._b_rho] + k * row[..., self._b_1])
+        theta = ys[..., 2:3] + row[..., self._psi].real
+        f_env, tau_env = self.environment(self.chain.axis_headings(theta), v.view(float).reshape(v.shape + (2,)),
+                                          omega)
         force = f_env.view(complex)[..., 0] + self.force
-        a = total(force, axis=1) / chain.total_mass
+        a = np.sum(force, axis=-1) / self.chain.total_mass
         out = np.empty_like(ys)
-        out[:, 0:2] = ys[:, 3:5]
-        out[:, 2] = omega[:, 0]
-        out[:, 3] = a.real
-        out[:, 4] = a.imag
-        # 1^T Q = sum_j n_j . (A^H F)_j + sum_i tau_i = Im(sum_j conj(e_j) (A^H F)_j) + ...
-        out[:, 5] = total(e.conj() * (force @ self._moment_map), axis=1).imag + total(tau_env, axis=1) + self.torque
+        out[..., 0:2] = ys[..., 3:5]
+        out[..., 2] = k[..., 0]
+        out[..., 3] = a.real
+        out[..., 4] = a.imag
+        # 1^T Q = sum_j n_j . (A^H F)_j + sum_i tau_i = Im(conj(z) sum_i F_i conj((A u)_i)) + ...
+        out[..., 5] = (z[..., 0].conj() * np.sum(force * row[..., self._q], axis=-1)).imag \
+            + np.sum(tau_env, axis=-1) + self.torque
         return out
 
 
