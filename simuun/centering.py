@@ -26,9 +26,10 @@ from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu
 CONTROLS = ("cpg", "explicit")
 # m/s: a little below what the 7-link body swims at under each control, so that a run of
 # length/speed reaches the end of a layout: smooth body, CPG about 0.3, explicit gait 0.2
-# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.12 (A growing to 70 deg)
+# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.12 in open water (A growing
+# to 70 deg), 0.07 through the maze
 NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
-                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.08}
+                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.06}
 # The explicit gait's amplitudes when none are given: growing linearly along the body to
 # TAIL_AMPLITUDE at the last joint (from 2/7 of it at the first), so that the head, which
 # carries the sensors, yaws little, as an eel's does (D'Aout & Aerts 1999): under a uniform
@@ -38,6 +39,10 @@ NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
 # smooth one (0.011 against 0.2 rad/s at psi = 5 deg); at 50 deg it swims at 0.15 m/s and
 # turns at 0.18 rad/s at psi = 10 deg, a radius of 0.85 m
 TAIL_AMPLITUDE = {"smooth": math.radians(35), "rough": math.radians(70)}
+# The sensor pairs' angles (rad) when none are given: the report's 45 and 90 degrees for the
+# smooth body; 30 and 60 for the rough, which turns more widely for a given psi and needs
+# to see a wall ahead sooner (at 45 and 90 it turned back at the top of the U-turn)
+ANGLES = {"smooth": (math.radians(45), math.radians(90)), "rough": (math.radians(30), math.radians(60))}
 # The explicit gait's gain k_psi (rad m) when none is given: the rough body turns less per
 # radian of psi, and needs the larger gain to take a corner
 K_PSI = {"smooth": 0.1, "rough": 0.3}
@@ -47,13 +52,10 @@ def growing_amplitudes(tail: float, n_joints: int) -> tuple[float, ...]:
     """Joint amplitudes (rad, head first) growing linearly to ``tail`` at the last joint,
     from 2 / (n_joints + 1) of it at the first."""
     return tuple(tail * (i + 1) / (n_joints + 1) for i in range(1, n_joints + 1))
+
+
 # the contact capsule's diameter (m): a 0.1 m link of 0.1 kg as a neutrally buoyant cylinder
 LINK_WIDTH = 0.035
-# The contact mass m_c as a fraction of a link's mass: a lower bound of the effective mass a
-# contact meets (fmus.drag_model.contact). In the torque-driven body under the CPG, a free
-# end of an end link: a quarter. In the body whose shape the explicit gait prescribes, a
-# point of the whole rigid shape: 1/m_eff = 1/M + r^2/I at r = L/2 from the centre of a
-# rod of mass M = 7 m, I = M L^2/12, gives m_eff = M/4 = 1.75 m
 # The report's set-up (section 5: k = 0.029 on the latest readings; the explicit gait's law
 # is ours, with the gains and the uniform 30 deg that centre it in a straight corridor),
 # per control: `simuun centering --preset report`
@@ -61,7 +63,18 @@ REPORT_SETUP = {"cpg": {"k": 0.029, "window": 0.0},
                 "explicit": {"k_psi": 0.01, "tau_psi": 5.0, "amplitude": math.radians(30)}}
 # s: one cycle of the CPG's rhythm (3.3 Hz), over which its controller averages S by default
 CPG_CYCLE = 0.3
-CONTACT_MASS_FRACTION = {"cpg": 0.25, "explicit": 0.5}
+# The contact mass m_c as a fraction of the mass the link alone offers a contact's force
+# (fmus.drag_model.contact.WallContact.effective_masses: a quarter of its mass across a link
+# end, all of it along the link), a lower bound of the mass the contact meets, since the
+# rest of the chain only adds to it. Under the CPG a half, to spare: a push and a friction
+# force at one point, and contacts on neighbouring links, share that mass (with a flat
+# quarter of a link's mass, a CPG swimmer pressed into a corner spun its tail link up, step
+# by step, until the body's integrator failed). Under the explicit gait twice the link's:
+# the prescribed joint motion makes the body answer a force as one rigid body, whose mass
+# across an end of the straight 0.7 kg body is 7 times a link's; at 1 the tail's axis ends
+# crossed the walls' lines by a few mm at corners, at 3.5 (half the rigid body's mass,
+# tried as such) the body's integrator failed in the U-turn
+CONTACT_MASS_FRACTION = {"cpg": 0.5, "explicit": 2.0}
 
 
 def layout_of(walls: str | Path) -> Layout:
@@ -95,7 +108,7 @@ class Centering(Body):
     damping: float | None = None
     friction: float | None = None
     sensor_links: tuple[int, ...] = (1, 1)
-    angles: tuple[float, ...] = (math.radians(45), math.radians(90))
+    angles: tuple[float, ...] | None = None   # rad, from the direction of travel; None: ANGLES
     range: float = 1.0
     noise: float = 0.0
     seed: int = 0
@@ -122,6 +135,8 @@ class Centering(Body):
                     "damping", "friction"))
         if self.k_psi is None:
             object.__setattr__(self, "k_psi", K_PSI[self.texture])
+        if self.angles is None:
+            object.__setattr__(self, "angles", ANGLES[self.texture])
         if self.amplitude is None:
             object.__setattr__(self, "amplitude", growing_amplitudes(TAIL_AMPLITUDE[self.texture], self.n_links - 1))
         if self.control not in CONTROLS:

@@ -54,7 +54,7 @@ from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, CpgSwimmer, Swimmer
+from .swimmers import GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, Body, CpgSwimmer, Swimmer
 
 _METAVARS = {"1": "MU", "m/s": "M/S", "N.s/m": "NS/M", "m/s2": "M/S2"}   # crawl's friction options, by unit
 
@@ -191,6 +191,51 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
 
 
+def add_parapodia_options(p: argparse.ArgumentParser, fluid: bool = True) -> None:
+    """The options of a body with parapodia and their stroke (read by :func:`parapodia_options`);
+    ``fluid``: with the appendages' drag coefficients (a swimmer's)."""
+    g = p.add_argument_group("parapodia (report section 2.1, Fig. 3-f; explicit gait only)")
+    g.add_argument("--parapodia", type=_integer, nargs="*", default=None, metavar="LINK",
+                   help="give these links (head = 1; no LINK: every link) twin appendages on active joints at "
+                        "their sides, driven by the stroke alpha_i = A_p sin(2 pi f t + i phi_lag + phi_p) on "
+                        "the left and -alpha_i on the right, and " + ("dragged by the fluid" if fluid else
+                                                                      "rubbing on the ground (its friction law)")
+                        + " from their own velocities")
+    g.add_argument("--stroke-amplitude", type=_number, metavar="DEG",
+                   help="stroke amplitude A_p in degrees (default 30)")
+    g.add_argument("--stroke-phase", type=_number, metavar="DEG",
+                   help="stroke phase phi_p in degrees: link i's stroke leads eq. 3's joint i by phi_p; with no "
+                        "--offset, phi_p and phi_p + 180 are mirror images of one gait (default 0)")
+    g.add_argument("--parapodium-length", type=_number, metavar="M", help="appendage length in m (default 0.03)")
+    g.add_argument("--parapodium-mass", type=_number, metavar="KG", help="appendage mass in kg (default 0.005)")
+    g.add_argument("--parapodium-width", type=_number, metavar="M",
+                   help="appendage width in m (a flat plate; sets its inertia; default 0.01)")
+    if fluid:
+        g.add_argument("--parapodium-lambda-t", type=_number, metavar="KG/M",
+                       help="drag coefficient along each appendage (eq. 1 at its centre; default 0.1)")
+        g.add_argument("--parapodium-lambda-n", type=_number, metavar="KG/M",
+                       help="drag coefficient across each appendage, the paddle's (default 1)")
+
+
+_STROKE = ("stroke_amplitude", "stroke_phase")
+_APPENDAGE = ("parapodium_length", "parapodium_mass", "parapodium_width", "parapodium_lambda_t",
+              "parapodium_lambda_n")
+
+
+def parapodia_options(args, n_links: int) -> dict[str, object]:
+    """The body's and gait's parapodia fields from :func:`add_parapodia_options`'s options
+    (empty without ``--parapodia``; its other options then refused)."""
+    if args.parapodia is None:
+        given = [k for k in _STROKE + _APPENDAGE if getattr(args, k, None) is not None]
+        if given:
+            raise SimuunError(f"--{given[0].replace('_', '-')} needs --parapodia")
+        return {}
+    fields: dict[str, object] = {"parapodia": tuple(args.parapodia) or tuple(range(1, n_links + 1))}
+    fields.update({k: math.radians(getattr(args, k)) for k in _STROKE if getattr(args, k) is not None})
+    fields.update({k: getattr(args, k) for k in _APPENDAGE if getattr(args, k, None) is not None})
+    return fields
+
+
 def _add_drag_options(g) -> None:
     """The fluid drag's options, for swim and centering (None: not given, so that a preset's
     values or Body's defaults stand)."""
@@ -229,13 +274,17 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--sensors", nargs="+", type=_integer, default=[1, 1], metavar="LINK",
                    help="sensors and centering FMUs: the link carrying each distance-sensor pair, head = 1 "
                         "(default 1 1: the report's two pairs on the head)")
+    b.add_argument("--parapodia", type=_integer, nargs="*", default=None, metavar="LINK",
+                   help="give the body chain and the gait twin parapodia (report section 2.1, Fig. 3-f) on "
+                        "these links, head = 1 (no LINK: on every link); the body chain is then built for "
+                        "prescribed joint motion only (appendages cannot be torque-driven)")
     b.add_argument("--out", type=Path, default=Path("fmus_built"), metavar="DIR",
                    help="folder for the FMUs (default ./fmus_built)")
 
     s = sub.add_parser("swim", help="run the report's swimmer (explicit gait or neural CPG)",
                        description="Co-simulate the N-link swimmer (report sections 3-4): gait, body "
                                    "and drag FMUs, or with --control cpg the neural CPG, a torque-driven "
-                                   "body and drag FMUs. Prints U, V and |U/V|.")
+                                   "body and drag FMUs. Prints U, V and |U/V| (under --gait rotation the heading rate, under --gait parking the sideways velocity).")
     g = s.add_argument_group("swimmer (report sections 3.1, 3.2.1)")
     g.add_argument("--preset", choices=tuple(PRESETS),
                    help="the eel of section 6 swimming forward (head first, the amplitude growing towards the "
@@ -244,6 +293,7 @@ def parser() -> argparse.ArgumentParser:
     _add_link_options(g)
     _add_drag_options(g)
     _add_gait_options(g)
+    add_parapodia_options(s)
     c = s.add_argument_group("neural control (report section 3.2.2)")
     c.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
                    help="body shape control: the explicit gait of eq. 3 driving the joint motion (default), "
@@ -280,6 +330,7 @@ def parser() -> argparse.ArgumentParser:
                    help="embedded: the body evaluates the friction from its own motion inside its L-stable "
                         "(ROS34PW2) integration, at the gait's step (default); separate: a friction FMU beside "
                         "the body, its forces held over steps short enough for stability (slow)")
+    add_parapodia_options(k, fluid=False)
     _add_run_options(k, Crawler().settings(), "default: 1/(100 f), the gait's; under --coupling separate "
                                              "v_eps / (g r_S muC), 0.196 ms by default")
     _add_figure_options(k)
@@ -316,7 +367,9 @@ def parser() -> argparse.ArgumentParser:
                    help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
                         "under the explicit gait; 0: the latest reading)")
     g.add_argument("--angles", type=_number, nargs="+", default=None, metavar="DEG",
-                   help="aiming angle of each sensor pair on the head, degrees (default 45 90)")
+                   help="aiming angle of each sensor pair on the leading link (the head; the tail of a rough body "
+                        "under the CPG), degrees from the direction of travel (default 45 90 for the smooth body, "
+                        "30 60 for the rough)")
     g.add_argument("--range", type=_number, default=None, metavar="M", help="sensor range in m (default 1)")
     g.add_argument("--noise", type=_number, default=None, metavar="M",
                    help="standard deviation of the sensors' Gaussian noise in m (default 0)")
@@ -675,8 +728,14 @@ def cmd_build(args) -> int:
     if args.links < 2:
         raise SimuunError(f"--links must be at least 2, got {args.links}")
     actuations = ACTUATIONS if args.actuation == "both" else (args.actuation,)
+    parapodia: tuple[int, ...] = ()
+    if args.parapodia is not None:
+        if args.actuation == "torque":
+            raise SimuunError("--parapodia needs --actuation prescribed: appendages move by prescribed joint "
+                              "motion only")
+        actuations, parapodia = ("prescribed",), tuple(args.parapodia) or tuple(range(1, args.links + 1))
     try:
-        built = build_fmus(args.links, args.out, args.kinds, actuations, tuple(args.sensors))
+        built = build_fmus(args.links, args.out, args.kinds, actuations, tuple(args.sensors), parapodia)
     except BuildError as exc:
         raise SimuunError(str(exc)) from None
     for spec, path in built.items():
@@ -708,7 +767,11 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
     body = {**_links(args), **_drag(args)}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
     gait_options = {k: getattr(args, k) for k in ("gait", "amplitude", "frequency", "phase_lag", "offset")}
+    parapodia = parapodia_options(args, args.links or (Swimmer.eel().n_links if args.preset else Body.n_links))
     if args.control == "cpg":
+        if parapodia:
+            raise SimuunError("--parapodia needs the explicit gait: appendages move by prescribed joint motion, "
+                              "and --control cpg drives joint torques")
         if args.preset is not None:
             raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
         given = [k for k, v in gait_options.items() if v is not None]
@@ -722,8 +785,8 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
                           "needs --control cpg")
     gait = _gait(args)
     if args.preset is not None:
-        return Swimmer.eel(PRESETS[args.preset], **body, **gait)
-    return Swimmer(**body, **gait)
+        return Swimmer.eel(PRESETS[args.preset], **body, **gait, **parapodia)
+    return Swimmer(**body, **gait, **parapodia)
 
 
 def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
@@ -744,7 +807,9 @@ def crawl_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
             GroundFriction(**{name: value})
         except ValueError as exc:
             raise SimuunError(str(exc).replace(name, "--" + name.replace("_", "-"), 1)) from None
-    crawler = Crawler.with_friction(friction, coupling=args.coupling, **_links(args), **_gait(args))
+    links = _links(args)
+    parapodia = parapodia_options(args, links.get("n_links", Crawler.n_links))
+    crawler = Crawler.with_friction(friction, coupling=args.coupling, **links, **_gait(args), **parapodia)
     return crawler.system(args.fmu_dir or _cache_dir()), _settings(args, crawler.settings().as_dict())
 
 
@@ -886,8 +951,8 @@ class Sweepable:
 
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
-    "swim": Sweepable(swim_setup, ("links", "control"), ("gait",)),
-    "crawl": Sweepable(crawl_setup, ("links", "coupling"), ("gait",)),
+    "swim": Sweepable(swim_setup, ("links", "control", "parapodia"), ("gait",)),
+    "crawl": Sweepable(crawl_setup, ("links", "coupling", "parapodia"), ("gait",)),
     "centering": Sweepable(centering_setup, ("control", "angles", "links")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`
 }

@@ -188,7 +188,9 @@ def _wave_window(t: NDArray, angles: NDArray, frequency: float | None, what: str
         f = float(frequency)
     if not f > 0:
         raise MetricsUnavailable("the body does not undulate: no wave frequency")
-    periods = int(np.floor(0.5 * (t[-1] - t[0]) * f + 1e-9))
+    # an estimated frequency is known to a relative 1e-8 (_golden_section's resolution):
+    # a run of exactly two periods must still hold one whole period in its last half
+    periods = int(np.floor(0.5 * (t[-1] - t[0]) * f + 1e-6))
     if periods < 1:
         if frequency is None:  # the whole record tells the frequency better than its half
             f = dominant_frequency(t, angles)
@@ -308,6 +310,19 @@ def link_positions(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray]:
     links = range(1, roles.links + 1)
     return (np.column_stack([_column(result, f"{roles.body}.link[{i}].x") for i in links]),
             np.column_stack([_column(result, f"{roles.body}.link[{i}].y") for i in links]))
+
+
+def appendage_segments(result: np.ndarray, roles: Roles) -> NDArray:
+    """Each parapodium as a segment from its link's centre through its own centre to as far
+    again (its tip when the links are thin), shape (T, 2K, 2, 2): time, appendage, end, x-y."""
+    links = np.array([link for link, _ in roles.appendages()], dtype=int)
+    if not links.size:
+        return np.zeros((len(result), 0, 2, 2))
+    x, y = link_positions(result, roles)
+    base = np.stack((x[:, links - 1], y[:, links - 1]), axis=-1)
+    centre = np.stack([np.column_stack([_column(result, f"{roles.body}.parapodium[{k}].{q}")
+                                        for k in range(1, links.size + 1)]) for q in ("x", "y")], axis=-1)
+    return np.stack((base, 2 * centre - base), axis=2)
 
 
 def body_points(result: np.ndarray, system: System) -> NDArray:
@@ -478,6 +493,8 @@ def columns_read(roles: Roles) -> list[str]:
     """The outputs (``[*]`` patterns) that :func:`summary` and the figures of
     :mod:`simuun.figures` read from a run of a system with these roles."""
     body = [f"{roles.body}.link[*].{q}" for q in ("x", "y", "theta")] + [f"{roles.body}.joint[*].angle"]
+    if roles.parapodia:
+        body += [f"{roles.body}.parapodium[*].{q}" for q in ("x", "y")]
     cpg = [] if roles.cpg is None else [f"{roles.cpg}.segment[*].{side}" for side in ("left", "right")]
     sensors = [] if roles.sensors is None else (
         [f"{roles.sensors}.sensor[*].{side}" for side in ("left", "right")]

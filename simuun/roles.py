@@ -27,6 +27,7 @@ MEMBER_NAME = re.compile(r"[A-Za-z][A-Za-z0-9-]{0,63}")
 # bounds on what an annotation from someone else's file may claim
 _MAX_LINKS = 10_000
 _MAX_COUNT = 10_000
+_LINKS = "tuple[int, ...]"   # the type (as annotated) of a role that lists links
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,10 @@ class Roles:
         The distance-sensors component (section 2.4) and its number of sensor pairs.
     controller:
         The centering controller component (eq. 4-5).
+    parapodia:
+        The links whose body segments carry twin parapodia (section 2.1, Fig. 3-f),
+        increasing: the body's ``parapodium[2m-1]`` and ``[2m]`` are the left and right
+        appendages of the m-th of them.
     """
 
     body: str
@@ -55,6 +60,7 @@ class Roles:
     sensors: str | None = None
     pairs: int = 0
     controller: str | None = None
+    parapodia: tuple[int, ...] = ()
 
     def link_lengths(self, system: System) -> list[float]:
         """The link lengths the body will run with: the system's values, else the FMU's starts."""
@@ -64,14 +70,18 @@ class Roles:
         """Store these roles in ``system``'s annotations (kept by SSP files); ``member``: as
         those of one of its several bodies, by that body's name."""
         kind = ROLES if member is None else f"{ROLES}.{check_member_name(member)}"
-        system.annotations[kind] = {f.name: str(getattr(self, f.name)) for f in fields(self)
-                                    if getattr(self, f.name) is not None}
+        system.annotations[kind] = {f.name: _text(getattr(self, f.name)) for f in fields(self)
+                                    if getattr(self, f.name) not in (None, ())}
         return system
 
     def renamed(self, rename) -> Roles:
         """These roles with every component name passed through ``rename``."""
         return replace(self, **{f.name: rename(getattr(self, f.name)) for f in fields(self)
-                                if f.type != "int" and getattr(self, f.name) is not None})
+                                if f.type not in ("int", _LINKS) and getattr(self, f.name) is not None})
+
+    def appendages(self) -> list[tuple[int, str]]:
+        """``(link, "left" or "right")`` of each of the body's ``parapodium[k]``, k = 1, 2, ..."""
+        return [(link, side) for link in self.parapodia for side in ("left", "right")]
 
     @classmethod
     def of(cls, system: System) -> Roles | None:
@@ -104,6 +114,8 @@ class Roles:
             if known[name].type == "int":
                 values[name] = _count(name, text, 2 if name == "links" else 0,
                                       _MAX_LINKS if name == "links" else _MAX_COUNT, where)
+            elif known[name].type == _LINKS:
+                values[name] = tuple(_count(name, word, 1, _MAX_LINKS, where) for word in text.split()[:_MAX_LINKS])
             else:
                 if text not in system.components:
                     raise SimuunError(f"{where}: {name} '{text}' is not a component of the system")
@@ -117,6 +129,11 @@ def check_member_name(name: object) -> str:
         raise SimuunError(f"body name {name!r} is not valid: it must start with a letter and hold only letters, "
                           "digits and '-', at most 64 characters")
     return name
+
+
+def _text(value: object) -> str:
+    """A role's value as the annotation holds it: links as ``"1 2 3"``."""
+    return " ".join(map(str, value)) if isinstance(value, tuple) else str(value)
 
 
 def _count(name: str, text: str, low: int, high: int, where: str) -> int:

@@ -1,5 +1,6 @@
 """Explicit joint-angle control: the travelling wave of eq. 3 (report section 3.2.1) and
-the two variations of it that section 4 names, in-place rotation and parallel parking.
+the two variations of it that section 4 names, in-place rotation and parallel parking;
+and the parapodial stroke phase-locked to the wave (sections 2.1, 2.3, Fig. 3-f).
 
 Every gait is eq. 3 with each joint's phase index ``k_i`` and sign ``sigma_i`` chosen:
 
@@ -27,6 +28,10 @@ the drag coefficients' ratio lambda_N/lambda_T across 1 reverses it (section 4).
 When ``A``, ``f`` or ``psi`` change in closed loop, the phase ``2 pi f t`` is replaced by
 the integral of ``2 pi f``, so a change of frequency bends the phase instead of making
 the angle jump.
+
+The stroke of the appendages of link i, on the left (+) and mirrored on the right (-):
+
+    alpha_i(t) = +-A_p sin(2 pi f t + i phi_lag + phi_p)
 """
 
 from __future__ import annotations
@@ -64,6 +69,19 @@ def joint_motion(phase: float | NDArray, amplitude: ArrayLike, frequency: float,
     s, c = np.sin(arg), np.cos(arg)
     a = sign * amplitude
     return a * s - sign * offset, a * w * c, -a * w**2 * s
+
+
+def stroke_motion(phase: float, links: ArrayLike, amplitude: float, frequency: float, phase_lag: float,
+                  stroke_phase: float) -> tuple[NDArray, NDArray, NDArray]:
+    """Angle, rate and acceleration of each appendage joint at oscillator ``phase``: the
+    stroke ``alpha_i = A_p sin(phase + i phi_lag + phi_p)`` of link ``i`` in ``links`` on the
+    left, mirrored (``-alpha_i``) on the right, so the pair sweeps towards the tail and
+    back together. Interleaved per link, left first; exact derivatives for constant inputs."""
+    arg = phase + phase_lag * np.asarray(links, dtype=float) + stroke_phase
+    w = 2 * np.pi * frequency
+    sides = np.array([1.0, -1.0])
+    s, c = (np.outer(f(arg), sides).ravel() for f in (np.sin, np.cos))
+    return amplitude * s, amplitude * w * c, -amplitude * w**2 * s
 
 
 def wavelength(link_length: float, phase_lag: float) -> float:
