@@ -229,9 +229,12 @@ class Centering(Body):
         s.set("sensors.walls", self.layout.to_json())   # inline, so that a system file carries its walls
         s.set("sensors.link[*].length", self.link_length)
         s.set("sensors.link[*].width", self.link_width)
-        if self.solid:
+        if self.solid:   # the links' contact, and the appendages' (their own width) if any
             s.set("drag.link[*].width", self.link_width)
-            s.set("drag.contact_mass_fraction", CONTACT_MASS_FRACTION[self.control])
+            for name in ("drag", "pdrag") if self.parapodia else ("drag",):
+                s.set(f"{name}.contact_mass_fraction", CONTACT_MASS_FRACTION[self.control])
+            if self.parapodia:
+                s.set("pdrag.link[*].width", self.parapodium_width)
             for name in ("stiffness", "damping", "friction"):
                 if getattr(self, name) is not None:
                     s.set(f"drag.{name}", getattr(self, name))

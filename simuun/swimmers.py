@@ -139,20 +139,24 @@ class Body:
             raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
                               f"not by {actuation} actuation")
         add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation, parapodia=self.parapodia), fmu_dir)
-        add_fmu(s, "drag", FmuSpec("drag_model" if self.solid_walls is None else "environment", self.n_links),
-                fmu_dir)
-        if self.solid_walls is not None:
-            s.set("drag.walls", self.solid_walls)
-            s.set("drag.link[*].mass", self.link_mass)
+        # with solid walls the environment FMU (drag and wall contact) on the links, and on
+        # the appendages, element by element
+        kind = "drag_model" if self.solid_walls is None else "environment"
+        add_fmu(s, "drag", FmuSpec(kind, self.n_links), fmu_dir)
         s.set("body.link[*].mass", self.link_mass)
         s.set("body.link[*].length", self.link_length)
         drags = [("drag", self.link_length, self.lambda_t, self.lambda_n)]
+        masses = {"drag": self.link_mass}
         if self.parapodia:
-            add_fmu(s, "pdrag", FmuSpec("drag_model", 2 * len(self.parapodia)), fmu_dir)
+            add_fmu(s, "pdrag", FmuSpec(kind, 2 * len(self.parapodia)), fmu_dir)
+            masses["pdrag"] = self.parapodium_mass
             for q in ("length", "mass", "width"):
                 s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
             drags.append(("pdrag", self.parapodium_length, self.parapodium_lambda_t, self.parapodium_lambda_n))
         for name, length, lambda_t, lambda_n in drags:
+            if self.solid_walls is not None:
+                s.set(f"{name}.walls", self.solid_walls)
+                s.set(f"{name}.link[*].mass", masses[name])
             s.set(f"{name}.link[*].length", length)
             s.set(f"{name}.lambda_t", lambda_t)
             s.set(f"{name}.lambda_n", lambda_n)

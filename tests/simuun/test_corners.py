@@ -2,7 +2,8 @@
 
 Each bundled layout with corners (``corners``: a left and a right corner; ``uturn``; ``maze``:
 four corners and a dead end; all 1 m wide) is run once per control and body, module-scoped,
-with the defaults ``simuun centering`` runs with; the tests read that one run. The least
+with the defaults ``simuun centering`` runs with; the tests read that one run (the rough
+body's runs, at 0.07 m/s, are the longest: about 75 s of simulated time each). The least
 clearance and the contact time of each run are recorded as the test's properties (and in
 the failure message). A swimmer driven straight at a wall is held by it.
 """
@@ -22,10 +23,13 @@ from simuun.passages import passage
 
 ROUGH = {"lambda_t": 10.0, "lambda_n": 1.0}
 # layout x control x body: the smooth body under both controls; the rough body under the
-# explicit gait, which turns it far more sharply than the CPG can (README)
+# explicit gait, which turns it far more sharply than the CPG can (README), through the
+# corners and the U-turn (in the maze its sensors, aimed ahead at 30 and 60 degrees, lead
+# it into the dead end: README)
 CASES = {f"{walls}-{control}-{body}": (walls, control, body)
          for walls in ("corners", "uturn", "maze")
-         for control, body in (("cpg", "smooth"), ("explicit", "smooth"), ("explicit", "rough"))}
+         for control, body in (("cpg", "smooth"), ("explicit", "smooth"), ("explicit", "rough"))
+         if not (walls == "maze" and body == "rough")}
 
 
 def _axis_paths(result: np.ndarray, n_links: int, length: float) -> np.ndarray:

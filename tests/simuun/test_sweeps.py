@@ -183,8 +183,9 @@ def test_a_bad_cases_file_and_an_unknown_study_get_one_line_errors(tmp_path, cap
 
 
 def test_a_centering_sweep_tables_the_passage(fmu_dir):
-    t = sweep("centering", vary={"start-offset": "0,0.1"}, fixed={"walls": "corridor", "stop-time": 4,
-                                                                 "fmu-dir": fmu_dir}, workers=1)
+    # the report's gain, under which the swimmer keeps most of its start offset over 4 s
+    t = sweep("centering", vary={"start-offset": "0,0.1"}, fixed={"walls": "corridor", "preset": "report",
+                                                                 "stop-time": 4, "fmu-dir": fmu_dir}, workers=1)
     assert set(t["status"]) == {"ok"} and (t["min_clearance"] > 0).all() and (t["touched"] == 0).all()
     assert np.isnan(t["exit_time"]).all() and (t["reached_exit"] == 0).all()   # 31 m of corridor
     assert t["mean_offset"][1] > t["mean_offset"][0] + 0.05   # started 0.1 m off the midline
