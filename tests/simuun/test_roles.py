@@ -3,6 +3,8 @@ when read, and the only thing the metrics go by (not the components' names)."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from orchestrator import MasterSettings, System, read_system, simulate, write_ssp
@@ -68,7 +70,7 @@ def test_a_malformed_roles_annotation_is_refused_in_one_line(fmu_dir, annotation
 
 def test_building_only_wires_and_the_drift_is_a_step_of_its_own(fmu_dir, monkeypatch):
     """The explicit gait's drift is measured by calibrated() (once, cached), never by system()."""
-    setup = Centering(walls="corridor", control="explicit", stop_time=10.0)
+    setup = Centering(walls="corridor", control="explicit", stop_time=10.0, amplitude=math.radians(30))
     with pytest.raises(SimuunError, match="drift is not measured"):
         setup.system(fmu_dir)
     calibrated = setup.calibrated(fmu_dir)
