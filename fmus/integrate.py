@@ -167,25 +167,32 @@ class Linearisation:
 Batch = Callable[[NDArray, NDArray], NDArray]     # f at times (B,) and states (B, n), rows (B, n)
 
 
-def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None,
-              batch: Batch | None = None, coefficients: Coefficients | None = None) -> tuple[Linearisation, NDArray]:
+def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None, batch: Batch | None = None,
+              coefficients: Coefficients | None = None,
+              stage_times: NDArray | None = None) -> tuple[Linearisation, NDArray, NDArray | None]:
     """Finite differences of ``f`` at ``(t, y)`` (``columns``: see :func:`jacobian`), and
-    ``f(t, y)``; ``batch`` evaluates them all in one call (given ``coefficients``, it takes
-    their rows at the times instead of the times: module docstring)."""
+    ``f(t, y)``; ``batch`` evaluates them all in one call. Given ``coefficients``, the batch
+    takes their rows at the times instead of the times (module docstring), and the rows at
+    ``stage_times`` come from the same call, returned third (None without them)."""
     dt = _FD * max(abs(t), 1.0)
     if batch is None:
         f0 = f(t, y)
-        return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt), f0
+        return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt), f0, None
     cols = np.arange(y.size) if columns is None else np.asarray(columns)
     delta = _FD * np.maximum(np.abs(y[cols]), 1e-3)
     ys = np.repeat(y[None, :], cols.size + 2, axis=0)   # y, y + delta_j e_j, y (at t + dt)
     ys[1 + np.arange(cols.size), cols] += delta
     times = np.full(cols.size + 2, t)
     times[-1] += dt
-    rows = batch(times if coefficients is None else coefficients(times), ys)
+    stages = None
+    if coefficients is None:
+        rows = batch(times, ys)
+    else:
+        at = coefficients(times if stage_times is None else np.concatenate((times, stage_times)))
+        rows, stages = batch(at[:times.size], ys), at[times.size:]
     jac = np.zeros((y.size, y.size))
     jac[:, cols] = (rows[1:-1] - rows[0]).T / delta
-    return Linearisation(jac, (rows[-1] - rows[0]) / dt), rows[0]
+    return Linearisation(jac, (rows[-1] - rows[0]) / dt), rows[0], stages
 
 
 def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
@@ -214,17 +221,21 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     if coefficients is not None and batch is None:
         raise ValueError("ros34pw2 with coefficients needs batch")
     for _ in range(max_steps):
-        if lin is None:
-            lin, f0 = linearise(f, t, y, columns, batch, coefficients)
-        jac, f_t = lin.jac, lin.f_t
         planned = h
         # stretched by up to a fifth to land on t1 rather than leave a sliver to it (not
         # right after a rejection, which the stretch would undo)
         last = t + (1.0 if rejected else 1.2) * h >= t1 - 1e-12 * abs(span)
         if last:
             h = t1 - t
+        at = t + _ROS_C * h   # the stages' times; given coefficients, their rows (row 0 unused)
+        if lin is None:
+            lin, f0, rows = linearise(f, t, y, columns, batch, coefficients, at[1:])
+            if coefficients is not None:
+                at = (None, *rows)
+        elif coefficients is not None:
+            at = (None, *coefficients(at[1:]))
+        jac, f_t = lin.jac, lin.f_t
         inverse = np.linalg.inv(identity - (h * _ROS_GAMMA) * jac)
-        at = t + _ROS_C * h if coefficients is None else (None, *coefficients(t + _ROS_C[1:] * h))
         for s in range(4):
             f_s = f0 if s == 0 else f(at[s], y + _ROS_ALPHA[s, :s] @ k[:s])
             k[s] = inverse @ (h * (f_s + jac @ (_ROS_GAMMAS[s, :s] @ k[:s])) + (_ROS_D[s] * h * h) * f_t)

@@ -34,10 +34,10 @@ Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray]]
 
 def ground(law: GroundFriction, mass: ArrayLike) -> Environment:
     """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque."""
-    mass = np.asarray(mass, dtype=float).copy()
+    weight = law.normal_load(mass)
 
     def forces(heading: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray]:
-        return law.forces(heading, velocity, mass), np.zeros(np.shape(heading))
+        return law.forces_under(heading, velocity, weight), np.zeros_like(heading)
     return forces
 
 
@@ -112,15 +112,16 @@ class PrescribedWithEnvironment:
         f_env, tau_env = self.environment(self.chain.axis_headings(theta), v.view(float).reshape(v.shape + (2,)),
                                           omega)
         force = f_env.view(complex)[..., 0] + self.force
-        a = np.sum(force, axis=-1) / self.chain.total_mass
+        total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
+        a = total(force, axis=-1) / self.chain.total_mass
         out = np.empty_like(ys)
         out[..., 0:2] = ys[..., 3:5]
         out[..., 2] = k[..., 0]
         out[..., 3] = a.real
         out[..., 4] = a.imag
         # 1^T Q = sum_j n_j . (A^H F)_j + sum_i tau_i = Im(conj(z) sum_i F_i conj((A u)_i)) + ...
-        out[..., 5] = (z[..., 0].conj() * np.sum(force * row[..., self._q], axis=-1)).imag \
-            + np.sum(tau_env, axis=-1) + self.torque
+        out[..., 5] = (z[..., 0].conj() * total(force * row[..., self._q], axis=-1)).imag \
+            + total(tau_env, axis=-1) + self.torque
         return out
 
 

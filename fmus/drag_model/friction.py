@@ -66,10 +66,18 @@ class GroundFriction:
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
         """World-frame friction forces (..., K, 2) on K elements of ``mass`` (kg) with these
         headings (..., K) and centre velocities (..., K, 2); leading axes are a batch."""
+        return self.forces_under(heading, velocity, self.normal_load(mass))
+
+    def normal_load(self, mass: ArrayLike) -> NDArray:
+        """The normal loads ``W = m g`` (K, 1) of elements of ``mass`` (kg)."""
+        return np.asarray(mass, dtype=float)[:, None] * self.gravity
+
+    def forces_under(self, heading: NDArray, velocity: NDArray, weight: NDArray) -> NDArray:
+        """:meth:`forces` under the normal loads ``weight`` (:meth:`normal_load`), for a
+        caller that evaluates it often on the same elements."""
         e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
         # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
         v = np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0] * e.conj()
-        weight = np.asarray(mass, dtype=float)[:, None] * self.gravity
         f = self.link_frame(v.view(float).reshape(v.shape + (2,)), weight)
         world = f.view(complex)[..., 0] * e
         return world.view(float).reshape(world.shape + (2,))

@@ -107,10 +107,11 @@ def test_rk4_time_dependent_rhs():
     assert y[0] == pytest.approx(np.sin(2.0), abs=1e-9)
 
 
-@pytest.mark.parametrize("method", ["dopri5", "rk4"])
+@pytest.mark.parametrize("method", ["dopri5", "rk4", "ros34pw2"])
 def test_batched_coefficients_give_the_same_solution(method):
     """y' = -y + sin(3t) written as f(t, y) and split as f(row, y) with rows of sin(3t)
-    evaluated for a whole step at once: the same numbers, to rounding."""
+    evaluated for a whole step at once: the same numbers, to rounding (for ros34pw2 its
+    linearisation's rows and a try's stages' rows, each in one call of the coefficients)."""
     def plain(t, y):
         return -y + np.sin(3 * t)
 
@@ -122,6 +123,16 @@ def test_batched_coefficients_give_the_same_solution(method):
         a, _, n_a = dopri5(plain, 0.0, y0, 2.0, 1e-8, 1e-10)
         b, _, n_b = dopri5(split, 0.0, y0, 2.0, 1e-8, 1e-10, coefficients=lambda t: np.sin(3 * t))
         assert n_a == n_b > 5
+    elif method == "ros34pw2":
+        calls = []
+        def coefficients(times):
+            calls.append(times.size)
+            return np.sin(3 * times)
+        a, _, n_a = ros34pw2(plain, 0.0, y0, 2.0, 1e-8, 1e-10,
+                             batch=lambda times, ys: plain(times[:, None], ys))
+        b, _, n_b = ros34pw2(split, 0.0, y0, 2.0, 1e-8, 1e-10, batch=lambda rows, ys: split(rows[:, None], ys),
+                             coefficients=coefficients)
+        assert n_a == n_b > 5 and calls.count(2 + 2 + 3) == n_b   # y, 2 columns, t + dt; 3 stages
     else:
         a = rk4(plain, 0.0, y0, 2.0, 40)
         b = rk4(split, 0.0, y0, 2.0, 40, coefficients=lambda t: np.sin(3 * t))
