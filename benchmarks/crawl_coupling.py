@@ -1,12 +1,13 @@
-"""How to couple the stiff ground friction: error in U and wall time of each choice.
+"""How to couple the stiff ground friction: error in U and the cost of each choice.
 
 The crawler (``simuun crawl``'s default 7-link body, explicit gait A = 30 deg, f = 1 Hz,
 the SPEC's friction law with its defaults) is run, in one process, as:
 
 1. the monolithic reference: the whole ODE by LSODA at rtol 1e-8 (``simuun.monolithic``);
 2. ``embedded`` (``simuun crawl``'s default): the body evaluates the friction inside its
-   right-hand side and integrates it with ROS34PW2, at 0.01 s communication steps, and at
-   the swimmer's 0.025 s;
+   right-hand side and integrates it with ROS34PW2 (rtol 3e-3, atol 1e-4), at the
+   swimmer's 0.025 s communication steps (the body expands the joint motion to third
+   order), at 0.01 s and 0.05 s, and at the earlier tolerances rtol 1e-3, atol 1e-5;
 3. the same embedded force integrated by the body's explicit Dormand-Prince pair;
 4. ``separate``: a friction FMU beside the body, its forces held over each step, at the
    step ``Crawler.stable_step()`` chooses (half the stability limit of a lone link), at
@@ -14,7 +15,9 @@ the SPEC's friction law with its defaults) is run, in one process, as:
    backward-Euler weighting, IQN-ILS), which makes the held force implicit;
 
 and, for the scale of the machine's speed at the time, ``simuun swim``'s default swimmer
-(15 s; 0.67 s on a quiet machine, README "Accuracy and speed").
+(15 s; 0.67 s on a quiet machine, README "Accuracy and speed"). Each run prints its wall
+time and its CPU time (``time.process_time``: on a machine shared with other work it
+varies less than the wall time), and the multiple of real time by each.
 
     ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6]
 """
@@ -35,18 +38,23 @@ from simuun.monolithic import crawler_reference_metrics
 from simuun.swimmers import Swimmer
 
 
-def cosim(crawler: Crawler, fmu_dir: Path, stop_time: float, **changes) -> tuple[float, float]:
-    """U and wall time of one co-simulated run (``changes``: master settings, or
-    ``body_integrator``); the FMUs are unpacked and warm first, as in a long run."""
+BODY = ("integrator", "rtol", "atol")   # changes that go to the body FMU, as body_<name>
+
+
+def cosim(crawler: Crawler, fmu_dir: Path, stop_time: float, **changes) -> tuple[float, float, float]:
+    """U, wall and CPU time of one co-simulated run (``changes``: master settings, or
+    ``body_integrator``, ``body_rtol``, ``body_atol``); the FMUs are unpacked and warm
+    first, as in a long run."""
     system = crawler.system(fmu_dir)
-    integrator = changes.pop("body_integrator", None)
-    if integrator is not None:
-        system.set("body.integrator", integrator)
+    for name in BODY:
+        if f"body_{name}" in changes:
+            system.set(f"body.{name}", changes.pop(f"body_{name}"))
     settings = replace(crawler.settings(), stop_time=stop_time, **changes)
     simulate(system, replace(settings, stop_time=min(stop_time, 20 * settings.step)))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result = simulate(system, settings)
-    return swimming_metrics(result, system).U, time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    return swimming_metrics(result, system).U, wall, cpu
 
 
 def main() -> None:
@@ -55,37 +63,44 @@ def main() -> None:
     args = ap.parse_args()
     stop = args.stop_time
     embedded, separate = Crawler(), Crawler(coupling="separate")
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     u_ref = crawler_reference_metrics(embedded, stop, rtol=1e-8).U
     print(f"{stop:g} s simulated; monolithic LSODA rtol 1e-8: U = {u_ref:+.6f} m/s "
-          f"in {time.perf_counter() - start:.2f} s")
+          f"in {time.perf_counter() - start:.2f} s wall, {time.process_time() - cpu:.2f} s CPU")
+    earlier = {"body_rtol": 1e-3, "body_atol": 1e-5}
     runs = [
         ("embedded, ROS34PW2 (simuun crawl)", embedded, {}),
-        ("embedded, ROS34PW2", embedded, {"step": 0.025}),
+        ("embedded, ROS34PW2", embedded, {"step": 0.01}),
+        ("embedded, ROS34PW2", embedded, {"step": 0.05}),
+        ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, earlier),
+        ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, {"step": 0.01, **earlier}),
         ("embedded, body's dopri5", embedded, {"body_integrator": "dopri5"}),
         ("separate FMU, held force", separate, {}),
         ("separate FMU, held force", separate, {"step": 0.001}),
         ("separate FMU, iterated implicit", separate,
          {"step": 0.01, "iterations": 30, "implicitness": 1.0, "coupling_tolerance": 1e-4}),
     ]
-    header = f"{'coupling':36s} {'step (s)':>9s} {'U (m/s)':>10s} {'error in U':>11s} {'wall (s)':>9s} {'x real time':>12s}"
+    header = (f"{'coupling':40s} {'step (s)':>9s} {'U (m/s)':>10s} {'error in U':>11s} {'wall (s)':>9s} "
+              f"{'CPU (s)':>8s} {'x real time (wall, CPU)':>24s}")
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory() as tmp:
         swimmer = Swimmer()
         system = swimmer.system(Path(tmp))
         simulate(system, replace(swimmer.settings(), stop_time=0.5))
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         simulate(system, swimmer.settings())
-        print(f"for scale: simuun swim's default swimmer, 15 s simulated, {time.perf_counter() - start:.3f} s")
+        print(f"for scale: simuun swim's default swimmer, 15 s simulated, {time.perf_counter() - start:.3f} s wall, "
+              f"{time.process_time() - cpu:.3f} s CPU")
         for name, crawler, changes in runs:
             step = changes.get("step", crawler.settings().step)
             try:
-                u, wall = cosim(crawler, Path(tmp), stop, **changes)
+                u, wall, cpu = cosim(crawler, Path(tmp), stop, **changes)
             except (SimuunError, MetricsUnavailable) as exc:
-                print(f"{name:36s} {step:9.3g}   failed: {str(exc).splitlines()[0][:90]}")
+                print(f"{name:40s} {step:9.3g}   failed: {str(exc).splitlines()[0][:90]}")
                 continue
-            print(f"{name:36s} {step:9.3g} {u:+10.6f} {100 * abs(u / u_ref - 1):10.3f}% {wall:9.2f} {stop / wall:11.1f}x")
+            print(f"{name:40s} {step:9.3g} {u:+10.6f} {100 * abs(u / u_ref - 1):10.3f}% {wall:9.2f} {cpu:8.2f} "
+                  f"{stop / wall:14.1f}x {stop / cpu:7.1f}x", flush=True)
 
 
 if __name__ == "__main__":

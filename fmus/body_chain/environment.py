@@ -37,7 +37,7 @@ def ground(law: GroundFriction, mass: ArrayLike) -> Environment:
     weight = law.normal_load(mass)
 
     def forces(heading: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray]:
-        return law.forces_under(heading, velocity, weight), np.zeros_like(heading)
+        return law.forces_under(heading, velocity, weight), np.zeros(heading.shape)
     return forces
 
 
@@ -105,10 +105,11 @@ class PrescribedWithEnvironment:
         """``y'`` for one row of :meth:`coefficients` and a state (6,), or for rows (B, ...)
         and states (B, 6) alike (the integrator's batched finite differences)."""
         z = np.exp(1j * ys[..., 2:3])
-        k = (ys[..., 5:6] - row[..., self._p].real) / row[..., self._hs].real     # theta_1'
-        omega = row[..., self._rho].real + k
-        v = (ys[..., 3:4] + 1j * ys[..., 4:5]) + z * (row[..., self._b_rho] + k * row[..., self._b_1])
-        theta = ys[..., 2:3] + row[..., self._psi].real
+        real = row.real
+        k = (ys[..., 5:6] - real[..., self._p]) / real[..., self._hs]     # theta_1'
+        omega = real[..., self._rho] + k
+        v = ys[..., 3:5].view(complex) + z * (row[..., self._b_rho] + k * row[..., self._b_1])
+        theta = ys[..., 2:3] + real[..., self._psi]
         f_env, tau_env = self.environment(self.chain.axis_headings(theta), v.view(float).reshape(v.shape + (2,)),
                                           omega)
         force = f_env.view(complex)[..., 0] + self.force
