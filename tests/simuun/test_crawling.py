@@ -82,3 +82,46 @@ def test_simuun_crawl_refuses_bad_coefficients_in_one_line(fmu_dir, tmp_path, ca
         code = main(["crawl", option, value, "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "d.csv")])
         err = capsys.readouterr().err.strip()
         assert code != 0 and message in err and len(err.splitlines()) == 1, err
+
+
+def test_the_grounded_body_expands_the_joint_motion_to_third_order(fmu_dir, tmp_path):
+    """Given at each communication point the angle, rate and acceleration of a cubic joint
+    motion, the body with its embedded friction reaches the cubic's angle at the step's
+    end to rounding once it has two points for the jerk (a second-order expansion misses
+    by h^3 phi'''/6, 8e-6 rad here), and a restored state carries that history."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    path = build_fmu(FmuSpec("body_chain", 3, "prescribed"), fmu_dir)
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), str(tmp_path / "b")),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="b")
+    fmu.instantiate()
+    fmu.setBoolean([vr["ground_friction"]], [True])
+    fmu.setString([vr["integrator"]], ["ros34pw2"])
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    jerk = np.array([3.0, -2.0])
+    refs = [vr[f"joint[{i}].{q}_ref"] for q in ("angle", "rate", "acceleration") for i in (1, 2)]
+    angles = [vr[f"joint[{i}].angle"] for i in (1, 2)]
+    h = 0.025
+
+    def cubic(t: float) -> np.ndarray:
+        return np.concatenate((0.1 + 0.5 * t + jerk * t**3 / 6, 0.5 + jerk * t**2 / 2, jerk * t))
+
+    def step(k: int) -> np.ndarray:
+        fmu.setReal(refs, list(cubic(k * h)))
+        fmu.doStep(k * h, h)
+        return np.array(fmu.getReal(angles)) - cubic((k + 1) * h)[:2]
+
+    assert np.abs(step(0)).max() == pytest.approx(h**3 * 3.0 / 6, rel=1e-6)   # no history yet
+    state = fmu.getFMUstate()
+    later = [step(k) for k in range(1, 6)]
+    assert np.abs(later).max() < 1e-12
+    fmu.setFMUstate(state)
+    assert np.abs(step(1)).max() < 1e-12
+    fmu.freeFMUstate(state)
+    fmu.terminate()
+    fmu.freeInstance()
