@@ -19,7 +19,7 @@ and, for the scale of the machine's speed at the time, ``simuun swim``'s default
 time and its CPU time (``time.process_time``: on a machine shared with other work it
 varies less than the wall time), and the multiple of real time by each.
 
-    ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6]
+    ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6] [--isotropic] [--default-only]
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from fmus.drag_model.friction import GroundFriction
 from orchestrator.errors import SimuunError
 from orchestrator.master import simulate
 from simuun.crawlers import Crawler
@@ -60,9 +61,14 @@ def cosim(crawler: Crawler, fmu_dir: Path, stop_time: float, **changes) -> tuple
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stop-time", type=float, default=6.0, help="simulated seconds per run (default 6)")
+    ap.add_argument("--isotropic", action="store_true",
+                    help="isotropic friction, 0.4 in every direction (default: the SPEC's anisotropic defaults)")
+    ap.add_argument("--default-only", action="store_true",
+                    help="only simuun crawl's default coupling against the reference (and the swimmer for scale)")
     args = ap.parse_args()
     stop = args.stop_time
-    embedded, separate = Crawler(), Crawler(coupling="separate")
+    law = GroundFriction(mu_t_forward=0.4, mu_t_backward=0.4, mu_n=0.4) if args.isotropic else GroundFriction()
+    embedded, separate = Crawler(friction=law), Crawler(friction=law, coupling="separate")
     start, cpu = time.perf_counter(), time.process_time()
     u_ref = crawler_reference_metrics(embedded, stop, rtol=1e-8).U
     print(f"{stop:g} s simulated; monolithic LSODA rtol 1e-8: U = {u_ref:+.6f} m/s "
@@ -79,7 +85,7 @@ def main() -> None:
         ("separate FMU, held force", separate, {"step": 0.001}),
         ("separate FMU, iterated implicit", separate,
          {"step": 0.01, "iterations": 30, "implicitness": 1.0, "coupling_tolerance": 1e-4}),
-    ]
+    ][:1 if args.default_only else None]
     header = (f"{'coupling':40s} {'step (s)':>9s} {'U (m/s)':>10s} {'error in U':>11s} {'wall (s)':>9s} "
               f"{'CPU (s)':>8s} {'x real time (wall, CPU)':>24s}")
     print(header)
