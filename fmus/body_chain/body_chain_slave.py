@@ -5,7 +5,9 @@ Built per number of links and actuation mode (``prescribed`` joint motion or joi
 
 Prescribed mode: ``joint[i].angle_ref``, ``rate_ref`` and ``acceleration_ref`` are the
 joint motion at the start of a step; within the step the body follows their
-second-order Taylor expansion, and the next step starts from the fresh inputs.
+second-order Taylor expansion (third-order with ``ground_friction`` on, the jerk from the
+accelerations given at the last two communication points), and the next step starts from
+the fresh inputs.
 The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` are the
 actuation torques that realise the motion and depend on every input.
 
