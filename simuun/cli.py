@@ -49,6 +49,7 @@ from orchestrator.system import System
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
 from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, Centering, layout_of
 from .crawlers import COUPLINGS, Crawler
+from .crawlers import STEPS_PER_PERIOD as CRAWL_STEPS_PER_PERIOD   # swimmers' has the same name
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
 from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
@@ -331,7 +332,8 @@ def parser() -> argparse.ArgumentParser:
                         "(ROS34PW2) integration, at the gait's step (default); separate: a friction FMU beside "
                         "the body, its forces held over steps short enough for stability (slow)")
     add_parapodia_options(k, fluid=False)
-    _add_run_options(k, Crawler().settings(), "default: 1/(100 f), the gait's; under --coupling separate "
+    _add_run_options(k, Crawler().settings(), f"default: 1/({CRAWL_STEPS_PER_PERIOD} f), the gait's; under "
+                                             "--coupling separate "
                                              "v_eps / (g r_S muC), 0.196 ms by default")
     _add_figure_options(k)
 
