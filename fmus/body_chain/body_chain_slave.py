@@ -10,6 +10,11 @@ The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` 
 actuation torques that realise the motion and depend on every input.
 
 Torque mode: ``joint[i].torque`` are inputs and every output is a function of state.
+A joint may also be given a stiffness and a damping (``joint[i].stiffness``,
+``joint[i].damping``): its torque is then ``torque - stiffness phi - damping phi'`` at
+every instant within the step, on the body's own angle and rate. A spring-damper such as
+the CPG's muscles (:mod:`fmus.cpg.muscle`) whose coefficients change slowly is then
+integrated with the body instead of being held over the step at the angles it started from.
 
 Parapodia (built with ``parapodia``, the links carrying a pair; prescribed mode only):
 appendage ``parapodium[k]``, ``k = 2m-1`` on the left and ``2m`` on the right of the
@@ -106,6 +111,10 @@ class BodyChainSlave(ArraySlave):
             else:
                 d(f"joint[{i}].torque", "input", 0.0, "joint torque on link i+1, reaction on link i (N m)",
                   unit="N.m")
+                d(f"joint[{i}].stiffness", "input", 0.0, "joint stiffness k_i: adds -k_i phi_i to the torque "
+                  "(N m/rad)", unit="N.m/rad")
+                d(f"joint[{i}].damping", "input", 0.0, "joint damping c_i: adds -c_i phi_i' to the torque "
+                  "(N m s/rad)", unit="N.m.s/rad")
         for a, (link, side) in zip(appendages, sides):
             what = f"of the {side} appendage's joint on link {link}, 0 along the link's {side} normal"
             d(f"{a}.angle_ref", "input", 0.0, f"prescribed angle {what} (rad)", unit="rad")
@@ -174,6 +183,8 @@ class BodyChainSlave(ArraySlave):
             self._actuation_mask[self._vr_actuation] = True
         else:
             self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in range(1, n)])
+            self._vr_stiffness = self.vrs([f"joint[{i}].stiffness" for i in range(1, n)])
+            self._vr_damping = self.vrs([f"joint[{i}].damping" for i in range(1, n)])
         self._motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._torque_stale = True
 
@@ -214,6 +225,8 @@ class BodyChainSlave(ArraySlave):
             theta = heading + self.chain.S @ phi0
             self.y = np.concatenate((com, theta, np.zeros(2 + n)))
         self.shape: np.ndarray | None = None
+        # (time, joint accelerations) of the last step's reference, for the jerk (advance)
+        self._last_acceleration: tuple[float, np.ndarray] | None = None
         self._stale()
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
@@ -260,20 +273,29 @@ class BodyChainSlave(ArraySlave):
                 step = PrescribedStep(chain, t, phi, rate, acc, force, torque)
                 z = self.stepper.step(step.rhs, t, self.y[[2, 5]], t + h, coefficients=step.coefficients)
                 self.y = step.state(self.y, h, z)
+                # until new inputs arrive, the shape is the one reached along the expansion
+                self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
             else:
-                grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque)
-                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, columns=grounded.COLUMNS,
-                                           batch=grounded.batch)
-            # until new inputs arrive, the shape is the one reached along the expansion
-            self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
+                # the joint jerk by a backward difference of the accelerations given at the
+                # last two communication points: a third-order expansion of the shape
+                jerk = np.zeros_like(acc)
+                if self._last_acceleration is not None and t > self._last_acceleration[0]:
+                    jerk = (acc - self._last_acceleration[1]) / (t - self._last_acceleration[0])
+                self._last_acceleration = (t, acc)
+                grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque,
+                                                     jerk)
+                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
+                                           columns=grounded.COLUMNS, batch=grounded.rhs)
+                self.shape = np.array((phi + h * (rate + h * (0.5 * acc + h / 6 * jerk)),
+                                       rate + h * (acc + 0.5 * h * jerk), acc + h * jerk))
         else:
-            u = self.real[self._vr_actuation]
+            u, k, c = (self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness, self._vr_damping))
             if self.environment is None:
                 def rhs(s: float, y: np.ndarray) -> np.ndarray:
-                    return chain.torque_rhs(y, u, force, torque)
+                    return chain.torque_rhs(y, u, force, torque, k, c)
                 self.y = self.stepper.step(rhs, t, self.y, t + h)
             else:
-                rhs = torque_rhs_with_environment(chain, self.environment, u, force, torque)
+                rhs = torque_rhs_with_environment(chain, self.environment, u, force, torque, k, c)
                 self.y = self.stepper.step(rhs, t, self.y, t + h, columns=np.arange(2, self.y.size))
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the chain state is no longer finite")
@@ -311,8 +333,10 @@ class BodyChainSlave(ArraySlave):
                                              chain.angular_momentum(theta, omega)]))
 
     def save_state(self) -> Any:
-        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape}
+        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape,
+                "last_acceleration": self._last_acceleration}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]
+        self._last_acceleration = state["last_acceleration"]
         self._stale()
