@@ -5,7 +5,8 @@ An element is a link, or a parapodium, taken as a capsule: its axis segment, ``l
 long through its centre ``(x, y)`` along its heading ``theta``, thickened by half its
 ``width``. Where it overlaps a wall segment by a depth ``delta`` (m), the wall pushes it
 back along the contact normal ``n`` at the element's deepest point ``p`` and resists its
-sliding along the wall::
+sliding along the wall (a link lying along a wall touches it at both its axis ends, a
+wall's free end poking into a link's side touches it there)::
 
     F_N = max(0, (k (delta + h delta_dot) + c delta_dot) / (1 + (h c + h^2 k) / m_c))
     F_T = -min(mu F_N, m_c |v_T| / (2 h)) v_T / |v_T|
@@ -26,7 +27,10 @@ element moved as a free mass ``m_c``: a linearly implicit penalty. For any effec
 ``m >= m_c`` the coupled map is then stable whatever ``k`` and ``c`` (the stiffer, the
 closer the force comes to removing a penetration of a mass ``m_c`` in one step, an
 effective stiffness of at most ``m_c / h^2``); ``m_c`` is therefore a lower bound of the
-effective masses, a quarter of the element's mass by default. The friction is bounded
+effective mass: for each contact and direction, a fraction of the mass the element alone
+offers the force there (:meth:`WallContact.effective_masses`: a quarter of a rod's mass
+across an end, all of it along the rod), shared among the element's contacts; joined to a
+chain, the element only drags more mass along. The friction is bounded
 the same way: it never exceeds the Coulomb bound ``mu F_N``, nor the force that would
 stop half the sliding of a mass ``m_c`` within the step (stopping all of it, a damper of
 ``h c / m = 1``, is at the edge of stability under linear extrapolation, and beyond it
