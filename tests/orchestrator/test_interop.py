@@ -372,6 +372,8 @@ def bindings_for_fmpy(ssp: Path) -> ParameterSet:
     fmpy's ``simulate_ssp`` reads an SSD's bindings but applies only the parameter set it
     is given, with names prefixed by the component; and it sets a Boolean to
     ``value != 0.0``, which is true for the text "false", so Booleans become bools here.
+    It cannot set a String at all: those are left to the start values the written FMU
+    copies carry (the gait's ``law``).
     """
     ssd = read_ssd(str(ssp))  # also validates the SSD against the SSP 1.0 schema
     parameters = []
@@ -379,6 +381,8 @@ def bindings_for_fmpy(ssp: Path) -> ParameterSet:
         for binding in component.parameterBindings:
             for parameter_set in binding.parameterValues:
                 for p in parameter_set.parameters:
+                    if p.type == "String":
+                        continue
                     value = p.value == "true" if p.type == "Boolean" else p.value
                     parameters.append(Parameter(name=f"{component.name}.{p.name}", type=p.type, value=value))
     return ParameterSet(name="bindings", parameters=parameters)

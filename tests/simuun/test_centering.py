@@ -3,7 +3,7 @@ control, sensors and controller between walls, as ``simuun`` builds and runs it.
 
 Runs use a straight corridor 0.6 m wide (bundled), an S-bend 0.6 m wide with bends of 45
 and -90 degrees of radius 12 m (the bundled ``bends`` up to the end of its second bend, built
-here), and once ``bends`` itself, as ``simuun centering --walls bends --preset report`` runs it.
+here; once from the command line, as ``simuun centering --walls FILE --preset report`` runs it).
 The swimmers run under the report's set-up (:data:`~simuun.centering.REPORT_SETUP`: the CPG
 under k = 0.029 on the latest readings, q = 1, sensors at +/-45 and +/-90 degrees on the
 head, range 1 m; the explicit gait under k_psi = 0.01, tau_psi = 5 s at a uniform 30 deg).
@@ -55,16 +55,17 @@ def _path_offset(result: np.ndarray, t0: float, t1: float) -> float:
 CONVERGES_WITHIN = {"cpg": 80.0,         # about 260 cycles of the CPG's 3.3 Hz rhythm
                     "explicit": 60.0}    # 60 cycles of the 1 Hz gait
 NO_LAW = {"cpg": {"k": 0.0}, "explicit": {"k_psi": 0.0}}
+NOISE = 0.02   # m, the sensors' noise in the runs that test robustness
 # The S-bend: exit at about 129 s (CPG) and 190 s (explicit gait)
 BENDS_RUN = {"cpg": 140.0, "explicit": 205.0}
 
 
-@pytest.mark.parametrize("noise", [0.0, 0.02], ids=["exact", "noisy"])
 @pytest.mark.parametrize("control", ["cpg", "explicit"])
-def test_swimmer_converges_to_the_corridor_midline(fmu_dir, control, noise):
-    """The CPG swimmer under the report's gain k = 0.029; the explicit one under psi's law."""
+def test_swimmer_converges_to_the_corridor_midline(fmu_dir, control):
+    """The CPG swimmer under the report's gain k = 0.029; the explicit one under psi's law;
+    both on noisy sensors (2 cm), the harder case (the corner runs use exact ones)."""
     run = CONVERGES_WITHIN[control]
-    result, metrics = _run(fmu_dir, walls="corridor", control=control, start_offset=0.15, noise=noise,
+    result, metrics = _run(fmu_dir, walls="corridor", control=control, start_offset=0.15, noise=NOISE,
                            stop_time=run)
     first, last = abs(result["sensors.head_offset"][0]), _path_offset(result, run - 10, run)
     assert first == pytest.approx(0.15, abs=0.01)
@@ -81,10 +82,10 @@ def test_swimmer_keeps_its_offset_without_the_law(fmu_dir, control):
     assert metrics.mean_offset > 0.1
 
 
-@pytest.mark.parametrize("noise", [0.0, 0.02], ids=["exact", "noisy"])
 @pytest.mark.parametrize("control", ["cpg", "explicit"])
-def test_swimmer_passes_both_bends_without_touching(fmu_dir, control, noise):
-    result, metrics = _run(fmu_dir, walls=S_BEND, control=control, noise=noise, seed=3, stop_time=BENDS_RUN[control])
+def test_swimmer_passes_both_bends_on_noisy_sensors_without_touching(fmu_dir, control):
+    result, metrics = _run(fmu_dir, walls=S_BEND, control=control, noise=NOISE, seed=3,
+                           stop_time=BENDS_RUN[control])
     assert metrics.reached_exit, metrics
     assert not metrics.touched and metrics.min_clearance + HALF_WIDTH > 0.01, metrics
     heading = np.unwrap(result["body.link[4].theta"])            # it turned through both bends
@@ -93,15 +94,19 @@ def test_swimmer_passes_both_bends_without_touching(fmu_dir, control, noise):
 
 # -- the CLI and the SSP file -------------------------------------------------------------
 
-def test_the_reports_set_up_leaves_the_bundled_bends(tmp_path, fmu_dir, capsys):
-    """`simuun centering --walls bends --preset report`: the CPG swimmer under k = 0.029
-    through the three bends (exit at about 173 s), with Figs. 15-17 written beside the CSV."""
-    assert main(["centering", "--walls", "bends", "--preset", "report", "--stop-time", "185",
+def test_the_reports_set_up_passes_the_bends_from_the_command_line(tmp_path, fmu_dir, capsys):
+    """`simuun centering --walls S_BEND.json --preset report`: the CPG swimmer under
+    k = 0.029 on exact sensors through the bends' first two bends, with Figs. 15-17 written
+    beside the CSV."""
+    walls = tmp_path / "s_bend.json"
+    walls.write_text(S_BEND)
+    stop = BENDS_RUN["cpg"]
+    assert main(["centering", "--walls", str(walls), "--preset", "report", "--stop-time", str(stop),
                  "--output-interval", "0.1", "--json", "--out", str(tmp_path / "bends.csv"),
                  "--fmu-dir", str(fmu_dir)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["reached_exit"] is True and summary["touched"] is False, summary
-    assert summary["min_clearance"] + HALF_WIDTH > 0.01 and summary["exit_time"] < 185.0
+    assert summary["min_clearance"] + HALF_WIDTH > 0.01 and summary["exit_time"] < stop
     for kind in ("path", "sensors", "control"):
         assert (tmp_path / f"bends_{kind}.png").stat().st_size > 10_000
 

@@ -144,7 +144,8 @@ def test_a_cpg_swimmer_ssp_with_inputs_bound_but_not_connected_runs_in_fmpy(tmp_
               - np.unwrap(r["body.link[4].theta"])[r["time"] < 0.5].mean() for r in (theirs, ours)]
     assert turned[0] > 0.1 and turned[1] > 0.1   # counter-clockwise: to the left
     assert turned[0] == pytest.approx(turned[1], rel=0.2)
-    assert read_system(ssp, tmp_path / "read")[0].components["cpg"].values == {"tonic_left": 1.2, "tonic_right": 0.8}
+    values = read_system(ssp, tmp_path / "read")[0].components["cpg"].values
+    assert (values["tonic_left"], values["tonic_right"]) == (1.2, 0.8)
 
 
 # =====================================================================================
