@@ -34,10 +34,10 @@ Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray]]
 
 def ground(law: GroundFriction, mass: ArrayLike) -> Environment:
     """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque."""
-    weight = law.normal_load(mass)
+    load = law.normal_load(mass)
 
     def forces(heading: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray]:
-        return law.forces_under(heading, velocity, weight), np.zeros(heading.shape)
+        return law.forces_under(heading, velocity, load), np.zeros(heading.shape)
     return forces
 
 

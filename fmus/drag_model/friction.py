@@ -25,6 +25,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+@dataclass(frozen=True)
+class NormalLoad:
+    """The Coulomb forces of the law on K elements, signed as they act, (K, 2) each in the
+    (T, N) columns: ``backward = -W (muC_T-, muC_N)``, and ``forward_step = -W (muC_T+ - muC_T-, 0)``
+    added where ``v_d > 0``."""
+
+    backward: NDArray
+    forward_step: NDArray
+
+
 # coefficients that must be positive rather than only non-negative (they divide)
 _POSITIVE = ("stribeck_velocity", "regularisation_velocity")
 
@@ -56,41 +66,41 @@ class GroundFriction:
                 raise ValueError(f"{f.name} must be positive, got {value}")
             if not (value >= 0 and np.isfinite(value)):
                 raise ValueError(f"{f.name} must be a non-negative number, got {value}")
-        # the law's constants as (T, N) pairs, for link_frame: it runs thousands of times
-        # per simulated second inside a body's integration, and tuples would be converted each time
-        constants = {"_mu_positive": (self.mu_t_forward, self.mu_n), "_mu_negative": (self.mu_t_backward, self.mu_n),
-                     "_viscous": (self.viscous_t, self.viscous_n)}
-        for name, pair in constants.items():
-            object.__setattr__(self, name, np.array(pair))
+        object.__setattr__(self, "_viscous", np.array((self.viscous_t, self.viscous_n)))
 
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
         """World-frame friction forces (..., K, 2) on K elements of ``mass`` (kg) with these
         headings (..., K) and centre velocities (..., K, 2); leading axes are a batch."""
         return self.forces_under(heading, velocity, self.normal_load(mass))
 
-    def normal_load(self, mass: ArrayLike) -> NDArray:
-        """The normal loads ``W = m g`` (K, 1) of elements of ``mass`` (kg)."""
-        return np.asarray(mass, dtype=float)[:, None] * self.gravity
+    def normal_load(self, mass: ArrayLike) -> NormalLoad:
+        """The Coulomb forces ``W muC_d`` (:class:`NormalLoad`) of elements of ``mass`` (kg),
+        normal load ``W = m g``."""
+        weight = np.asarray(mass, dtype=float)[:, None] * self.gravity
+        backward = weight * np.array((self.mu_t_backward, self.mu_n))
+        return NormalLoad(-backward, backward - weight * np.array((self.mu_t_forward, self.mu_n)))
 
-    def forces_under(self, heading: NDArray, velocity: NDArray, weight: NDArray) -> NDArray:
-        """:meth:`forces` under the normal loads ``weight`` (:meth:`normal_load`), for a
-        caller that evaluates it often on the same elements."""
+    def forces_under(self, heading: NDArray, velocity: NDArray, load: NormalLoad) -> NDArray:
+        """:meth:`forces` under the normal ``load`` (:meth:`normal_load`), for a caller that
+        evaluates it often on the same elements."""
         e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
         # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
         v = np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0] * e.conj()
-        f = self.link_frame(v.view(float).reshape(v.shape + (2,)), weight)
+        f = self.link_frame(v.view(float).reshape(v.shape + (2,)), load)
         world = f.view(complex)[..., 0] * e
         return world.view(float).reshape(world.shape + (2,))
 
-    def link_frame(self, v: NDArray, weight: NDArray) -> NDArray:
-        """``(F_T, F_N)`` (..., K, 2) from ``(v_T, v_N)`` (..., K, 2) and the normal loads ``W`` (K, 1)."""
-        mu = np.where(v > 0, self._mu_positive, self._mu_negative)
-        s = v * (1.0 / self.stribeck_velocity)
-        stribeck = 1.0 + (self.stiction_ratio - 1.0) * np.exp(-(s * s))
-        force = (weight * mu) * stribeck * np.tanh(v * (1.0 / self.regularisation_velocity))
+    def link_frame(self, v: NDArray, load: NormalLoad) -> NDArray:
+        """``(F_T, F_N)`` (..., K, 2) from ``(v_T, v_N)`` (..., K, 2) under the normal ``load``."""
+        # -W muC_d, the direction-dependent coefficient by adding the step where v_d > 0:
+        # fewer and cheaper numpy calls than np.where (this runs thousands of times per
+        # simulated second inside a body's integration)
+        coulomb = load.backward + (v > 0) * load.forward_step
+        stribeck = 1.0 + (self.stiction_ratio - 1.0) * np.exp((v * v) * (-1.0 / self.stribeck_velocity ** 2))
+        force = coulomb * stribeck * np.tanh(v * (1.0 / self.regularisation_velocity))
         if self.viscous_t or self.viscous_n:
-            force += self._viscous * v
-        return -force
+            force -= self._viscous * v
+        return force
 
     @classmethod
     def of(cls, values: dict[str, float]) -> GroundFriction:
