@@ -5,8 +5,8 @@ Built per number of links and actuation mode (``prescribed`` joint motion or joi
 
 Prescribed mode: ``joint[i].angle_ref``, ``rate_ref`` and ``acceleration_ref`` are the
 joint motion at the start of a step; within the step the body follows their
-second-order Taylor expansion (third-order with ``ground_friction`` on, the jerk from the
-accelerations given at the last two communication points), and the next step starts from
+second-order Taylor expansion (fourth-order with ``ground_friction`` on, the jerk and snap from
+the rates and accelerations given at the last two communication points), and the next step starts from
 the fresh inputs.
 The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` are the
 actuation torques that realise the motion and depend on every input.
@@ -45,7 +45,8 @@ from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
 from .dynamics import Chain, LinkShape, PrescribedStep, link_inertia
-from .environment import Environment, PrescribedWithEnvironment, ground, link_loads, torque_rhs_with_environment
+from .environment import (Environment, PrescribedWithEnvironment, ground, higher_derivatives, link_loads,
+                          torque_rhs_with_environment)
 from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
@@ -227,8 +228,9 @@ class BodyChainSlave(ArraySlave):
             theta = heading + self.chain.S @ phi0
             self.y = np.concatenate((com, theta, np.zeros(2 + n)))
         self.shape: np.ndarray | None = None
-        # (time, joint accelerations) of the last step's reference, for the jerk (advance)
-        self._last_acceleration: tuple[float, np.ndarray] | None = None
+        # (time, joint rates, joint accelerations) of the last step's reference, for the
+        # jerk and snap (advance)
+        self._last_reference: tuple[float, np.ndarray, np.ndarray] | None = None
         self._stale()
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
@@ -278,18 +280,20 @@ class BodyChainSlave(ArraySlave):
                 # until new inputs arrive, the shape is the one reached along the expansion
                 self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
             else:
-                # the joint jerk by a backward difference of the accelerations given at the
-                # last two communication points: a third-order expansion of the shape
-                jerk = np.zeros_like(acc)
-                if self._last_acceleration is not None and t > self._last_acceleration[0]:
-                    jerk = (acc - self._last_acceleration[1]) / (t - self._last_acceleration[0])
-                self._last_acceleration = (t, acc)
+                # the joint jerk and snap from the rates and accelerations given at the last
+                # two communication points: a fourth-order expansion of the shape
+                jerk = snap = np.zeros_like(acc)
+                if self._last_reference is not None and t > self._last_reference[0]:
+                    before, rate_before, acc_before = self._last_reference
+                    jerk, snap = higher_derivatives(t - before, rate, acc, rate_before, acc_before)
+                self._last_reference = (t, rate, acc)
                 grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque,
-                                                     jerk)
+                                                     jerk, snap)
                 self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
                                            columns=grounded.COLUMNS, batch=grounded.rhs)
-                self.shape = np.array((phi + h * (rate + h * (0.5 * acc + h / 6 * jerk)),
-                                       rate + h * (acc + 0.5 * h * jerk), acc + h * jerk))
+                self.shape = np.array((phi + h * (rate + h * (0.5 * acc + h * (jerk / 6 + h / 24 * snap))),
+                                       rate + h * (acc + h * (0.5 * jerk + h / 6 * snap)),
+                                       acc + h * (jerk + 0.5 * h * snap)))
         else:
             u, k, c = (self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness, self._vr_damping))
             if self.environment is None:
@@ -336,9 +340,9 @@ class BodyChainSlave(ArraySlave):
 
     def save_state(self) -> Any:
         return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape,
-                "last_acceleration": self._last_acceleration}
+                "last_reference": self._last_reference}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]
-        self._last_acceleration = state["last_acceleration"]
+        self._last_reference = state["last_reference"]
         self._stale()

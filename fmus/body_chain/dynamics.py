@@ -161,10 +161,11 @@ class Chain:
         h.flat[self._diagonal] += self.inertia
         return h
 
-    def mass_matrix_product(self, e: NDArray, x: NDArray) -> NDArray:
+    def mass_matrix_product(self, e: NDArray, x: NDArray | float) -> NDArray:
         """``H x`` for the axes ``e``: ``Re(conj(e_j) sum_k G_jk e_k x_k) + I_j x_j``.
 
-        ``x`` may hold one vector per row (shape (K, N), axes of the same shape).
+        ``x`` may hold one vector per row (shape (K, N), axes of the same shape), or be a
+        number, the same in every element (1: ``1^T H``, H being symmetric).
         """
         return (e.conj() * ((e * x) @ self._G)).real + self.inertia * x   # G is symmetric
 

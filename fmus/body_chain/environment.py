@@ -49,14 +49,29 @@ def link_loads(chain: Chain, environment: Environment, com_velocity: NDArray, th
     return force + f_env, torque + tau_env
 
 
+def higher_derivatives(interval: float, rate: NDArray, acc: NDArray, rate_before: NDArray,
+                       acc_before: NDArray) -> tuple[NDArray, NDArray]:
+    """The jerk and snap at ``t`` of the quartic joint motion with the ``rate`` and ``acc``
+    given at ``t`` that had ``rate_before`` and ``acc_before`` an ``interval`` earlier: the
+    fourth-order expansion's terms (exact for a quartic; a backward difference of the
+    accelerations alone is only first-order accurate in the jerk). With ``tau = interval``,
+    ``acc_before = acc - tau j + tau^2 s / 2`` and ``rate_before = rate - tau acc + tau^2 j / 2
+    - tau^3 s / 6``."""
+    da = acc_before - acc
+    dr = rate_before - rate + interval * acc
+    jerk = (6.0 * dr + 2.0 * interval * da) / interval**2
+    return jerk, 2.0 * (da + interval * jerk) / interval**2
+
+
 class PrescribedWithEnvironment:
     """The prescribed-motion chain over one communication step, ``y = (c, theta_1, c', L)``,
     with the ``environment``'s forces from its own motion and the external loads held.
 
     The shape follows the Taylor expansion of the joint motion given at ``t0``, as in
-    :class:`~fmus.body_chain.dynamics.PrescribedStep`, to the second order, or to the third
-    with a ``jerk`` (the body estimates it from its previous inputs: the friction near
-    stiction is steep in the link velocities the expansion sets); the derivative is
+    :class:`~fmus.body_chain.dynamics.PrescribedStep`, to the second order, or to the fourth
+    with a ``jerk`` and a ``snap`` (the body estimates them from its previous inputs,
+    :func:`higher_derivatives`: the friction near stiction is steep in the link velocities
+    the expansion sets); the derivative is
     :meth:`Chain.prescribed_rhs` with the loads of :func:`link_loads`. As in
     ``PrescribedStep``, everything that depends on the shape alone, a function of time, is
     evaluated for all the stages of an integration step at once (:meth:`coefficients`):
@@ -75,12 +90,15 @@ class PrescribedWithEnvironment:
     COLUMNS = np.array([3, 4, 5])
 
     def __init__(self, chain: Chain, environment: Environment, t0: float, phi: NDArray, rate: NDArray,
-                 acc: NDArray, force: NDArray, torque: NDArray, jerk: NDArray | None = None):
+                 acc: NDArray, force: NDArray, torque: NDArray, jerk: NDArray | None = None,
+                 snap: NDArray | None = None):
         self.chain, self.environment, self.t0 = chain, environment, t0
-        # relative headings psi(d) = theta - theta_1 = [1, d, d^2, d^3] @ psi, rates [1, d, d^2] @ rho
+        # relative headings psi(d) = theta - theta_1 = [1, d, .., d^4] @ psi, rates [1, d, .., d^3] @ rho
         jerk = np.zeros_like(acc) if jerk is None else jerk
-        self.psi = np.stack((chain.S @ phi, chain.S @ rate, 0.5 * (chain.S @ acc), (chain.S @ jerk) / 6))
-        self.rho = np.stack((chain.S @ rate, chain.S @ acc, 0.5 * (chain.S @ jerk)))
+        snap = np.zeros_like(acc) if snap is None else snap
+        s_rate, s_acc, s_jerk, s_snap = (chain.S @ x for x in (rate, acc, jerk, snap))
+        self.psi = np.stack((chain.S @ phi, s_rate, 0.5 * s_acc, s_jerk / 6, s_snap / 24))
+        self.rho = np.stack((s_rate, s_acc, 0.5 * s_jerk, s_snap / 6))
         self.force = np.ascontiguousarray(force, dtype=float).view(complex).ravel()
         self.torque = float(np.sum(torque))
         self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)   # i (x @ A^T) = i A x as a row
@@ -92,14 +110,14 @@ class PrescribedWithEnvironment:
     def coefficients(self, times: NDArray) -> NDArray:
         """One row (complex, see the class docstring) for each of ``times``, shape (K, 5 E + 2)."""
         d = (times - self.t0)[:, None]
-        psi = self.psi[0] + d * (self.psi[1] + d * (self.psi[2] + d * self.psi[3]))
-        rho = self.rho[0] + d * (self.rho[1] + d * self.rho[2])
+        psi = self.psi[0] + d * (self.psi[1] + d * (self.psi[2] + d * (self.psi[3] + d * self.psi[4])))
+        rho = self.rho[0] + d * (self.rho[1] + d * (self.rho[2] + d * self.rho[3]))
         u = np.exp(1j * psi)
-        hs = self.chain.mass_matrix_product(u, np.ones_like(psi))     # 1^T H (H symmetric)
-        q = u @ self._velocity_map                                      # i A u
-        total = np.sum(hs, axis=1, keepdims=True)
-        return np.concatenate((psi, rho, (rho * u) @ self._velocity_map, q, (-1j * q).conj(), total,
-                               np.sum(hs * rho, axis=1, keepdims=True)), axis=1)
+        hs = self.chain.mass_matrix_product(u, 1.0)     # 1^T H (H symmetric)
+        q = u @ self._velocity_map                        # i A u
+        total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
+        return np.concatenate((psi, rho, (rho * u) @ self._velocity_map, q, (-1j * q).conj(),
+                               total(hs, axis=1, keepdims=True), total(hs * rho, axis=1, keepdims=True)), axis=1)
 
     def rhs(self, row: NDArray, ys: NDArray) -> NDArray:
         """``y'`` for one row of :meth:`coefficients` and a state (6,), or for rows (B, ...)

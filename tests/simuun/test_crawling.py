@@ -84,11 +84,13 @@ def test_simuun_crawl_refuses_bad_coefficients_in_one_line(fmu_dir, tmp_path, ca
         assert code != 0 and message in err and len(err.splitlines()) == 1, err
 
 
-def test_the_grounded_body_expands_the_joint_motion_to_third_order(fmu_dir, tmp_path):
-    """Given at each communication point the angle, rate and acceleration of a cubic joint
-    motion, the body with its embedded friction reaches the cubic's angle at the step's
-    end to rounding once it has two points for the jerk (a second-order expansion misses
-    by h^3 phi'''/6, 8e-6 rad here), and a restored state carries that history."""
+def test_the_grounded_body_expands_the_joint_motion_to_fourth_order(fmu_dir, tmp_path):
+    """Given at each communication point the angle, rate and acceleration of a quartic joint
+    motion, the body with its embedded friction reaches the quartic's angle at the step's
+    end to rounding once it has two points for the jerk and the snap (a second-order
+    expansion misses by h^3 phi'''(0)/6 + h^4 phi''''/24, 8e-6 rad here; a jerk from the
+    accelerations alone would miss by h^4 phi''''/8), and a restored state carries that
+    history."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -103,20 +105,21 @@ def test_the_grounded_body_expands_the_joint_motion_to_third_order(fmu_dir, tmp_
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
-    jerk = np.array([3.0, -2.0])
+    jerk, snap = np.array([3.0, -2.0]), np.array([4.0, 5.0])   # at t = 0, and constant
     refs = [vr[f"joint[{i}].{q}_ref"] for q in ("angle", "rate", "acceleration") for i in (1, 2)]
     angles = [vr[f"joint[{i}].angle"] for i in (1, 2)]
     h = 0.025
 
-    def cubic(t: float) -> np.ndarray:
-        return np.concatenate((0.1 + 0.5 * t + jerk * t**3 / 6, 0.5 + jerk * t**2 / 2, jerk * t))
+    def quartic(t: float) -> np.ndarray:
+        return np.concatenate((0.1 + 0.5 * t + jerk * t**3 / 6 + snap * t**4 / 24,
+                               0.5 + jerk * t**2 / 2 + snap * t**3 / 6, jerk * t + snap * t**2 / 2))
 
     def step(k: int) -> np.ndarray:
-        fmu.setReal(refs, list(cubic(k * h)))
+        fmu.setReal(refs, list(quartic(k * h)))
         fmu.doStep(k * h, h)
-        return np.array(fmu.getReal(angles)) - cubic((k + 1) * h)[:2]
+        return np.array(fmu.getReal(angles)) - quartic((k + 1) * h)[:2]
 
-    assert np.abs(step(0)).max() == pytest.approx(h**3 * 3.0 / 6, rel=1e-6)   # no history yet
+    assert np.abs(step(0)).max() == pytest.approx(h**3 * 3.0 / 6 + h**4 * 4.0 / 24, rel=1e-6)   # no history
     state = fmu.getFMUstate()
     later = [step(k) for k in range(1, 6)]
     assert np.abs(later).max() < 1e-12
