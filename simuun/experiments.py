@@ -68,11 +68,11 @@ def _figure(cols: int, size: tuple[float, float]):
 
 
 def fig10_cases() -> list[dict[str, str]]:
-    """The bodies and frequencies of Fig. 10, each frequency with the step 0.01 s / f: 100
-    steps per wave period, which keeps the drag coupling as stable at 2.5 Hz as at 1 Hz (at
-    0.01 s the rough body at A = 80 deg diverges from 2 Hz up) and makes U/f invariant."""
-    return [{**body, "frequency": repr(f), "step": repr(0.01 / f)} for body in BODIES.values()
-            for f in FIG10_FREQUENCIES]
+    """The bodies and frequencies of Fig. 10, each case at ``simuun swim``'s own step
+    (:meth:`~simuun.swimmers.Swimmer.settings`): the drag coupling's gain held at the
+    default swimmer's, so the step scales as 1 / (f A) and U/f stays invariant, and the rough
+    body at 80 deg and 2.5 Hz is as stable as the default swimmer."""
+    return [{**body, "frequency": repr(f)} for body in BODIES.values() for f in FIG10_FREQUENCIES]
 
 
 def fig10(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
