@@ -753,13 +753,18 @@ def _links(args) -> dict[str, object]:
                                   link_mass=args.link_mass).items() if v is not None}
 
 
+def _amplitude(args) -> dict[str, object]:
+    """``--amplitude`` if given, in radians: one for every joint, or one per joint."""
+    if args.amplitude is None:
+        return {}
+    amplitudes = tuple(math.radians(a) for a in args.amplitude)
+    return {"amplitude": amplitudes[0] if len(amplitudes) == 1 else amplitudes}
+
+
 def _gait(args) -> dict[str, object]:
     """The explicit gait's options given, in radians, as fields of a swimmer or crawler."""
     angles = {k: math.radians(getattr(args, k)) for k in ("phase_lag", "offset") if getattr(args, k) is not None}
-    if args.amplitude is not None:  # one for every joint, or one per joint
-        amplitudes = tuple(math.radians(a) for a in args.amplitude)
-        angles["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
-    return {**angles, **{field: v for field, option in (("frequency", "frequency"), ("law", "gait"))
+    return {**angles, **_amplitude(args), **{field: v for field, option in (("frequency", "frequency"), ("law", "gait"))
                          if (v := getattr(args, option)) is not None}}
 
 
@@ -891,10 +896,8 @@ def cmd_run(args) -> int:
 def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system (its set-up measured, see :meth:`Centering.calibrated`) and master
     settings ``simuun centering`` runs with these options."""
-    options = {**(CENTERING_PRESETS[args.preset][args.control] if args.preset else {}), **_links(args), **_drag(args)}
-    if args.amplitude is not None:  # one for every joint, or one per joint
-        amplitudes = tuple(math.radians(a) for a in args.amplitude)
-        options["amplitude"] = amplitudes[0] if len(amplitudes) == 1 else amplitudes
+    options = {**(CENTERING_PRESETS[args.preset][args.control] if args.preset else {}), **_links(args), **_drag(args),
+               **_amplitude(args)}
     options.update({k: v for k, v in {
         "walls": args.walls, "control": args.control, "solid": args.solid, "k": args.k, "window": args.window,
         "k_psi": args.k_psi,
