@@ -262,8 +262,7 @@ class Chain:
         The head's angular acceleration follows from ``1^T (H theta'' + C) = 1^T Q``.
         """
         _, omega, e = motion
-        # Q - C, with Q_j = Im(conj(e_j) (A^T F)_j) + tau_j and C as in :meth:`coriolis`
-        q = (e.conj() * (self._At @ (force @ (1, 1j))) - e * (self._G @ (e.conj() * omega**2))).imag + torque
+        q = self.net_generalised_force(e, omega, force, torque)
         s_acc = self.S @ phi_acc
         hs = self.mass_matrix_product(e, np.ones_like(self.inertia))
         alpha1 = (q.sum() - hs @ s_acc) / hs.sum()
