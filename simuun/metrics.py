@@ -386,7 +386,7 @@ def _middle_samples(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray,
 def swimming_metrics(result: np.ndarray, system: System, frequency: float | None = None,
                      roles: Roles | None = None) -> SwimmingMetrics:
     """U, V, |U/V| and heading rate of the body of ``system`` in its ``result``; ``roles``:
-    those of one of several bodies (:func:`simuun.school.member_roles`), else the system's."""
+    those of one of several bodies (:meth:`Roles.members`), else the system's."""
     roles = roles or roles_of(system)
     t, centre, heading, angles = _middle_samples(result, roles)
     return undulation_metrics(t, centre, heading, angles, roles.link_lengths(system), frequency)
