@@ -144,22 +144,24 @@ class ArraySlave(Fmi2Slave):
         return StepIntegrator(str(self.value("integrator")), float(self.value("rtol")),
                               float(self.value("atol")), float(self.value("fixed_step")))
 
-    def declare_link_environment(self, what: str) -> tuple[np.ndarray, np.ndarray]:
-        """The ports every environment FMU (fluid drag, ground friction) has, so a system
-        swaps one for another: each link's ``theta``, ``vx``, ``vy``, ``omega`` in and its
-        ``fx``, ``fy``, ``torque`` out, each link's forces from its own motion. Returns the
-        value references of the inputs and of the outputs, link by link."""
+    def declare_link_environment(self, what: str, inputs: tuple[str, ...] = ENVIRONMENT_INPUTS
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+        """The ports every environment FMU (fluid drag, ground friction, drag and wall
+        contact) has, so a system swaps one for another: each link's ``inputs`` (by default
+        ``theta``, ``vx``, ``vy``, ``omega``; walls also need ``x``, ``y``) in and its ``fx``,
+        ``fy``, ``torque`` out, each link's forces from its own motion. Returns the value
+        references of the inputs and of the outputs, link by link."""
         d, links = self.declare, range(1, self.n_links + 1)
         for i in links:
-            for q in ENVIRONMENT_INPUTS:
+            for q in inputs:
                 d(f"link[{i}].{q}", "input", 0.0, f"link {q} (world frame)", unit=LINK_UNITS[q])
         for i in links:
-            pose = [f"link[{i}].{q}" for q in ENVIRONMENT_INPUTS]
+            pose = [f"link[{i}].{q}" for q in inputs]
             d(f"link[{i}].fx", "output", 0.0, f"{what} force x at the link centre (N)", unit="N", depends_on=pose)
             d(f"link[{i}].fy", "output", 0.0, f"{what} force y at the link centre (N)", unit="N", depends_on=pose)
             d(f"link[{i}].torque", "output", 0.0, f"{what} torque about the link centre (N m)", unit="N.m",
               depends_on=pose)
-        return (self.vrs([f"link[{i}].{q}" for i in links for q in ENVIRONMENT_INPUTS]),
+        return (self.vrs([f"link[{i}].{q}" for i in links for q in inputs]),
                 self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")]))
 
     def vrs(self, names: list[str]) -> np.ndarray:

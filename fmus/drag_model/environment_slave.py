@@ -29,12 +29,11 @@ from typing import Any
 import numpy as np
 
 from ..sensors.walls import load_layout
-from ..slave import ArraySlave
-from ..units import LINK_UNITS
+from ..slave import ENVIRONMENT_INPUTS, ArraySlave
 from .contact import WallContact, continued_ends
 from .fluid import FluidDrag
 
-INPUTS = ("x", "y", "theta", "vx", "vy", "omega")
+INPUTS = ("x", "y", *ENVIRONMENT_INPUTS)   # walls need the links' positions too
 
 
 class EnvironmentSlave(FluidDrag, ArraySlave):
@@ -56,14 +55,9 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
         for i in range(1, n + 1):
             d(f"link[{i}].width", "parameter", 0.03, "link width (m): the contact capsule's diameter", unit="m")
             d(f"link[{i}].mass", "parameter", 0.1, "link mass (kg), for the contact mass", unit="kg")
-        for i in range(1, n + 1):
-            for q in INPUTS:
-                d(f"link[{i}].{q}", "input", 0.0, f"link {q} (world frame)", unit=LINK_UNITS[q])
+        self._vr_pose, self._vr_out = self.declare_link_environment("drag plus contact", INPUTS)
         for i in range(1, n + 1):
             own = [f"link[{i}].{q}" for q in INPUTS]
-            for q, what in (("fx", "force x"), ("fy", "force y"), ("torque", "torque about the centre")):
-                d(f"link[{i}].{q}", "output", 0.0, f"drag plus contact {what} on the link", unit=LINK_UNITS[q],
-                  depends_on=own)
             for q in ("fx", "fy"):
                 d(f"link[{i}].contact_{q}", "output", 0.0, f"contact force {q[1]} on the link (N)", unit="N",
                   depends_on=own)
@@ -75,8 +69,6 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
           depends_on=body)
         d("overlap", "output", 0.0, "deepest overlap of a link with a wall (m)", unit="m", depends_on=body)
         links = range(1, n + 1)
-        self._vr_in = [self.vrs([f"link[{i}].{q}" for i in links]) for q in INPUTS]
-        self._vr_out = self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")])
         self._vr_contact = self.vrs([f"link[{i}].{q}" for i in links for q in ("contact_fx", "contact_fy", "contacts")])
         self._vr_total = self.vrs(["contacts", "contact_force", "overlap"])
         self._vr_width = self.vrs([f"link[{i}].width" for i in links])
@@ -104,8 +96,9 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
                                        widths, values["stiffness"], values["damping"], values["friction"],
                                        masses, values["contact_mass_fraction"])
 
-    def _inputs(self) -> list[np.ndarray]:
-        return [self.real[vr] for vr in self._vr_in]
+    def _inputs(self) -> np.ndarray:
+        """The inputs as rows x, y, theta, vx, vy, omega, each over the links."""
+        return self.real[self._vr_pose].reshape(-1, len(INPUTS)).T
 
     def advance(self, t: float, h: float) -> None:
         if self.contact is not None:   # the sides of the walls the links are on, at the step's start
