@@ -91,6 +91,17 @@ def _recorded(system: System, output: list[str] | None) -> list[tuple[str, str]]
     return chosen
 
 
+def _stop_signal(system: System, settings: MasterSettings) -> tuple[str, str]:
+    """The (component, variable) that ``settings.stop_when`` names: one numeric output."""
+    try:
+        found = _recorded(system, [settings.stop_when])
+    except SystemDescriptionError as exc:
+        raise SystemDescriptionError(f"stop_when: {exc}") from None
+    if len(found) != 1:
+        raise SystemDescriptionError(f"stop_when must name one output, '{settings.stop_when}' names {len(found)}")
+    return found[0]
+
+
 def _check_capabilities(system: System, settings: MasterSettings) -> None:
     needs_rollback = settings.iterations > 0 or settings.adaptive
     for name, comp in system.components.items():
@@ -117,6 +128,12 @@ class _Master:
         self.last_step = np.nan
         self.last_iterations = 0
         self.interrupt = interrupt
+        # the signal that ends the run when non-zero (settings.stop_when), or None
+        self.stop_slot = None if settings.stop_when is None else exchange.slots[_stop_signal(system, settings)]
+
+    def done(self) -> bool:
+        """Whether the run's stop signal (``settings.stop_when``) says to end it here."""
+        return self.stop_slot is not None and self.exchange.signals[self.stop_slot] != 0
 
     # -- recording ---------------------------------------------------------------
     def record(self, t: float) -> None:
@@ -258,10 +275,13 @@ class _Master:
             t = s.start_time + k * s.step
             h = min(s.step, s.stop_time - t)
             self._step_or_halve(t, h)
-            if (k + 1) % every == 0 or k == n - 1:
+            done = self.done()
+            if (k + 1) % every == 0 or k == n - 1 or done:
                 self.record(t + h)
             if progress:
-                progress.update(k + 1)
+                progress.update(n if done else k + 1)
+            if done:
+                return
             self.interrupt.check()
 
     def _step_or_halve(self, t: float, h: float) -> None:
@@ -306,11 +326,13 @@ class _Master:
                     raise
                 error = np.inf  # the FMU asked for a shorter step
             factor = 2.0 if error == 0 else min(2.0, max(0.2, 0.9 * error ** (-1.0 / (order + 1))))
+            done = False
             if error <= 1.0 or unsplittable:
                 t += h
                 self.last_step = h
                 self.accept(t)
-                if not s.output_interval or t >= next_output - 1e-12 * max(1.0, abs(t)) or t >= end:
+                done = self.done()
+                if not s.output_interval or t >= next_output - 1e-12 * max(1.0, abs(t)) or t >= end or done:
                     self.record(t)
                     next_output += s.output_interval or 0.0
                 h *= factor
@@ -320,7 +342,9 @@ class _Master:
             for name, inst in self.instances.items():
                 inst.free_state(states[name])
             if progress:
-                progress.update(int(1000 * (t - s.start_time) / (s.stop_time - s.start_time)))
+                progress.update(1000 if done else int(1000 * (t - s.start_time) / (s.stop_time - s.start_time)))
+            if done:
+                return
             self.interrupt.check()
 
 
@@ -378,6 +402,8 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
     system.validate()
     _check_capabilities(system, settings)
     recorded = _recorded(system, output)
+    if settings.stop_when is not None and _stop_signal(system, settings) not in recorded:
+        recorded.append(_stop_signal(system, settings))   # read at every step, so recorded
     names = [f"{c}.{v}" for c, v in recorded]
     names += ["master.step_size"] if settings.adaptive else []
     names += ["master.iterations"] if settings.iterations else []

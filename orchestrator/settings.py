@@ -53,6 +53,10 @@ class MasterSettings:
         values of the predicted inputs, with rollback of rejected steps.
     loop_iterations:
         Iteration limit for algebraic loops at a communication point.
+    stop_when:
+        ``component.variable`` of a numeric output: the run ends at the first
+        communication point where it is non-zero (a goal reached, such as a sensor's
+        ``exited``), recorded there, instead of running on to ``stop_time``; None: never.
     """
 
     stop_time: float = 10.0
@@ -73,6 +77,7 @@ class MasterSettings:
     min_step: float = 1e-6
     max_step: float | None = None
     loop_iterations: int = 100
+    stop_when: str | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -81,7 +86,7 @@ class MasterSettings:
                 if value not in _CHOICES[f.name]:
                     raise SystemDescriptionError(
                         f"{f.name} must be one of {', '.join(_CHOICES[f.name])}, got '{value}'")
-            elif value is None or f.name == "predict":
+            elif value is None or f.name in ("predict", "stop_when"):
                 continue
             else:
                 setattr(self, f.name, _convert(f.name, value, f.type))

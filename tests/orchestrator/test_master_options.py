@@ -251,3 +251,52 @@ def test_settings_are_checked():
     stored = MasterSettings(step=0.02, extrapolation="quadratic", iterations=4, adaptive=True).as_dict()
     assert MasterSettings.from_dict(stored) == MasterSettings(step=0.02, extrapolation="quadratic",
                                                               iterations=4, adaptive=True)
+
+
+ALARM = """
+from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Real
+
+class Alarm(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.at, self.rang = 0.35, 0.0
+        self.register_variable(Real("at", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed))
+        self.register_variable(Real("rang", causality=Fmi2Causality.output))
+
+    def do_step(self, t, h):
+        self.rang = float(t + h >= self.at)
+        return True
+"""
+
+
+@pytest.fixture(scope="module")
+def alarmed_oscillator(oscillator_fmus, tmp_path_factory):
+    alarm = build_script_fmu(ALARM, tmp_path_factory.mktemp("alarm"), canGetAndSetFMUstate=True)
+    set_output_dependencies(alarm, {"rang": []})
+    s = oscillator(oscillator_fmus)
+    s.add_component("alarm", alarm)
+    return s
+
+
+def test_stop_when_ends_the_run_at_the_first_point_its_signal_is_set(alarmed_oscillator):
+    """The alarm rings at t >= 0.35: fixed steps of 0.1 end at 0.4, recorded there though it
+    is no output time (every 0.3 s), with the oscillator where a full run has it; adaptive
+    steps end at their first point past 0.35. The stop signal is read even when not asked for."""
+    full = simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.1), output=["mass.x"])
+    r = simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.1, output_interval=0.3,
+                                                    stop_when="alarm.rang"), output=["mass.x"])
+    np.testing.assert_allclose(r["time"], [0.0, 0.3, 0.4], atol=1e-12)
+    np.testing.assert_allclose(r["mass.x"], full["mass.x"][[0, 3, 4]], rtol=1e-12)
+    assert r["alarm.rang"].tolist() == [0.0, 0.0, 1.0]
+    a = simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.01, adaptive=True, tolerance=1e-3,
+                                                    stop_when="alarm.rang"), output=["mass.x"])
+    assert a["time"][-1] >= 0.35 > a["time"][-2] and a["alarm.rang"][-1] == 1.0
+    stored = MasterSettings(stop_when="alarm.rang").as_dict()
+    assert MasterSettings.from_dict(stored).stop_when == "alarm.rang"
+
+
+def test_stop_when_must_name_an_output(alarmed_oscillator):
+    for name, message in (("alarm.at", "stop_when: 'alarm.at' is not a numeric output"),
+                          ("mass.*", "stop_when must name one output, 'mass.\\*' names 2")):
+        with pytest.raises(SimuunError, match=message):
+            simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.1, stop_when=name))
