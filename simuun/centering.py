@@ -123,6 +123,7 @@ class Centering(Body):
     start_offset: float = 0.0
     start: tuple[float, float, float] | None = None
     stop_time: float | None = None            # None: long enough to swim the whole midline
+    stop_at_exit: bool = True                 # the run ends when the head crosses the exit line
     config: str | Path | None = None          # CPG configuration (control="cpg")
     amplitude: float | tuple[float, ...] | None = None   # explicit gait: every joint's, or one per joint;
     #                                                      None: growing_amplitudes(TAIL_AMPLITUDE)
@@ -212,7 +213,10 @@ class Centering(Body):
         return (x - self.start_offset * math.sin(heading), y + self.start_offset * math.cos(heading), heading)
 
     def settings(self, **changes) -> MasterSettings:
-        return replace(SWIM_SETTINGS, stop_time=self.stop_time, **changes)
+        """The master settings: the swimmers' step, up to ``stop_time`` or, with
+        ``stop_at_exit`` and a layout with an exit, until the head crosses it."""
+        stop_when = "sensors.exited" if self.stop_at_exit and self.layout.exit is not None else None
+        return replace(SWIM_SETTINGS, stop_time=self.stop_time, stop_when=stop_when, **changes)
 
     def system(self, fmu_dir: str | Path) -> System:
         drift = self.drift

@@ -400,7 +400,11 @@ def parser() -> argparse.ArgumentParser:
     for action in w._actions:
         if action.dest == "stop_time":
             action.help = ("simulated time in seconds (default: long enough to swim the layout's midline at "
-                           "0.25 m/s under the CPG, 0.15 m/s under the explicit gait)")
+                           "0.25 m/s under the CPG, 0.15 m/s under the explicit gait; the run ends sooner when "
+                           "the head crosses the exit)")
+    w.add_argument("--run-past-exit", dest="stop_at_exit", action="store_false", default=None,
+                   help="run on to the stop time after the head crossed the layout's exit line (default: the "
+                        "run ends there)")
     w.add_argument("--ssp", type=Path, default=None, metavar="FILE", help="also write the system as an SSP file")
     w.add_argument("--no-run", action="store_true", help="only write the --ssp file")
     w.add_argument("--plots", type=Path, default=None, metavar="PREFIX",
@@ -903,7 +907,8 @@ def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
         "k_psi": args.k_psi,
         "tau_psi": args.tau_psi, "range": args.range, "noise": args.noise, "seed": args.seed,
         "start_offset": args.start_offset, "stiffness": args.wall_stiffness, "damping": args.wall_damping,
-        "friction": args.wall_friction, "link_width": args.link_width, "frequency": args.frequency}.items()
+        "friction": args.wall_friction, "link_width": args.link_width, "frequency": args.frequency,
+        "stop_at_exit": args.stop_at_exit}.items()
         if v is not None})
     if args.angles is not None:
         options["angles"] = tuple(math.radians(a) for a in args.angles)
@@ -930,8 +935,10 @@ def cmd_centering(args) -> int:
     result, wall = _simulate(system, settings, args)
     figures = centering_metrics(result, system).as_dict()
     figures.update(_draw_passage(result, system, Roles.of(system), _plots_prefix(args)))
-    report = {**figures, "wall_time_s": wall, "stop_time": settings.stop_time, "csv": str(args.out)}
-    lines = [f"simulated {settings.stop_time:g} s of '{system.name}' in {wall:.2f} s", *_lines(figures),
+    simulated = float(result["time"][-1])   # up to the exit, when the run stopped there
+    report = {**figures, "wall_time_s": wall, "stop_time": settings.stop_time, "simulated": simulated,
+              "csv": str(args.out)}
+    lines = [f"simulated {simulated:g} s of '{system.name}' in {wall:.2f} s", *_lines(figures),
              _files(args, "out", "ssp")]
     _report(report, args, lines)
     return 0
