@@ -3,7 +3,8 @@
 The default CPG swimmer (or the rough one, ``--rough``) co-simulated through its FMUs for
 ``--stop-time`` s at several communication steps, with the drag forces predicted by
 linear extrapolation and the muscles' active torque and stiffness either held over the
-step or predicted the same way, against ``simuun.monolithic.cpg_reference_metrics`` (the
+step or predicted the same way (and, first, the whole muscle torque held over the step,
+``CpgSwimmer(muscles="torque")``), against ``simuun.monolithic.cpg_reference_metrics`` (the
 same equations as one ODE, RK45 at ``--rtol``). CPU times beside each run.
 
     ./venv-run python benchmarks/cpg_accuracy.py [--stop-time 6] [--rough] [--rtol 1e-7]
@@ -35,10 +36,14 @@ def main() -> None:
     reference = cpg_reference_metrics(system, args.stop_time, rtol=args.rtol, atol=args.rtol * 1e-2, method="RK45")
     print(f"monolithic U {reference.U:+.6f} m/s (RK45 rtol {args.rtol:g}, {time.process_time() - start:.1f} s CPU)")
     settings = swimmer.settings()
+    held_torque = replace(swimmer, muscles="torque")
     print(f"{'muscles':>10s} {'step (s)':>9s} {'U (m/s)':>10s} {'error':>9s} {'CPU (s)':>8s}")
-    for predict, label in ((DRAG_FORCES, "held"), (settings.predict, "predicted")):
-        for step in sorted({0.01, 0.0075, 0.005, settings.step}, reverse=True):
-            run = replace(settings, stop_time=args.stop_time, step=step, predict=predict)
+    cases = [(held_torque.system(_cache_dir()), held_torque.settings(), "torque", [0.01])]
+    cases += [(system, replace(settings, predict=predict), label, sorted({0.01, 0.0075, 0.005, settings.step}, reverse=True))
+              for predict, label in ((DRAG_FORCES, "held"), (settings.predict, "predicted"))]
+    for system, base, label, steps in cases:
+        for step in steps:
+            run = replace(base, stop_time=args.stop_time, step=step)
             start = time.process_time()
             try:
                 u = swimming_metrics(simulate(system, run), system).U

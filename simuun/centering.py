@@ -190,10 +190,7 @@ class Centering(Body):
         solid = self.solid if solid is None else solid
         body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None}
         if self.control == "cpg":
-            # the closed loops were tuned with the muscles' torque held over a step; with
-            # the muscles applied in the body (closer to the monolithic U by 3 %) the CPG
-            # swimmer's least clearance through the S-bend falls from over 1 cm to 6 mm
-            return CpgSwimmer(config=self.config, driven=True, muscles="torque", **body)
+            return CpgSwimmer(config=self.config, driven=True, **body)
         # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body
         lag = 2 * math.pi / self.n_links * (-1 if self.texture == "smooth" else 1)
         return Swimmer(amplitude=self.amplitude, frequency=self.frequency, phase_lag=lag, **body)

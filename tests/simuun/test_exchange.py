@@ -27,6 +27,7 @@ from fmpy.validation import validate_fmu
 from orchestrator import MasterSettings, simulate
 from orchestrator.ssp import read_system
 from simuun.cli import main
+from simuun.swimmers import CPG_NEURAL_RTOL
 
 from conftest import host_env
 from fmi_sim import executable as fmi_sim_executable
@@ -144,7 +145,8 @@ def test_a_cpg_swimmer_ssp_with_inputs_bound_but_not_connected_runs_in_fmpy(tmp_
               - np.unwrap(r["body.link[4].theta"])[r["time"] < 0.5].mean() for r in (theirs, ours)]
     assert turned[0] > 0.1 and turned[1] > 0.1   # counter-clockwise: to the left
     assert turned[0] == pytest.approx(turned[1], rel=0.2)
-    assert read_system(ssp, tmp_path / "read")[0].components["cpg"].values == {"tonic_left": 1.2, "tonic_right": 0.8}
+    assert read_system(ssp, tmp_path / "read")[0].components["cpg"].values == {"tonic_left": 1.2, "tonic_right": 0.8,
+                                                                            "rtol": CPG_NEURAL_RTOL}
 
 
 # =====================================================================================
