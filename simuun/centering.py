@@ -43,9 +43,15 @@ TAIL_AMPLITUDE = {"smooth": math.radians(35), "rough": math.radians(70)}
 # smooth body; 30 and 60 for the rough, which turns more widely for a given psi and needs
 # to see a wall ahead sooner (at 45 and 90 it turned back at the top of the U-turn)
 ANGLES = {"smooth": (math.radians(45), math.radians(90)), "rough": (math.radians(30), math.radians(60))}
-# The explicit gait's gain k_psi (rad m) when none is given: the rough body turns less per
-# radian of psi, and needs the larger gain to take a corner
+# The explicit gait's gain k_psi (rad m) and derivative time tau_psi (s) when none are given.
+# The rough body turns less per radian of psi (in open water at its default amplitudes, 0.51
+# against the smooth body's 1.10 rad per metre swum at psi = 5 deg) and swims more slowly
+# (0.07 against 0.15 m/s through the maze), so it takes the larger gain and, its loop being
+# slower, the longer derivative time: at 0.3 and 1 s it took corners and the U-turn but in
+# the maze it overturned at corners and turned into the dead end, at 3 s it takes all three
+# with the least contact of the gains tried (README, "Through the corner layouts")
 K_PSI = {"smooth": 0.1, "rough": 0.3}
+TAU_PSI = {"smooth": 1.0, "rough": 3.0}
 
 
 def growing_amplitudes(tail: float, n_joints: int) -> tuple[float, ...]:
@@ -115,7 +121,7 @@ class Centering(Body):
     k: float = 4.0
     q: tuple[float, ...] | None = None
     k_psi: float | None = None                 # explicit gait: psi = -k_psi (S + tau_psi dS/dt); None: K_PSI
-    tau_psi: float = 1.0
+    tau_psi: float | None = None               # None: TAU_PSI
     psi_max: float = 0.3
     psi_rate: float = 0.2                      # rad/s: psi follows its law at most this fast
     fade_in: float = 5.0                       # s: psi fades in once dS/dt is known
@@ -136,6 +142,8 @@ class Centering(Body):
                     "damping", "friction"))
         if self.k_psi is None:
             object.__setattr__(self, "k_psi", K_PSI[self.texture])
+        if self.tau_psi is None:
+            object.__setattr__(self, "tau_psi", TAU_PSI[self.texture])
         if self.angles is None:
             object.__setattr__(self, "angles", ANGLES[self.texture])
         if self.amplitude is None:

@@ -47,7 +47,7 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, Centering, layout_of
+from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, TAU_PSI, Centering, layout_of
 from .crawlers import COUPLINGS, Crawler
 from .crawlers import STEPS_PER_PERIOD as CRAWL_STEPS_PER_PERIOD   # swimmers' has the same name
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
@@ -364,7 +364,8 @@ def parser() -> argparse.ArgumentParser:
                    help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default "
                         + " for the smooth body, ".join(f"{K_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--tau-psi", type=_number, default=None, metavar="S",
-                   help=f"explicit gait: derivative time tau_psi in s (default {Centering.tau_psi:g})")
+                   help="explicit gait: derivative time tau_psi in s (default "
+                        + " for the smooth body, ".join(f"{TAU_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--window", type=_number, default=None, metavar="S",
                    help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
                         "under the explicit gait; 0: the latest reading)")

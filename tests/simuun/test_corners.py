@@ -2,10 +2,11 @@
 
 Each bundled layout with corners (``corners``: a left and a right corner; ``uturn``; ``maze``:
 four corners and a dead end; all 1 m wide) is run once per control and body, module-scoped,
-with the defaults ``simuun centering`` runs with; the tests read that one run (the rough
-body's runs, at 0.07 m/s, are the longest: about 75 s of simulated time each). The least
-clearance and the contact time of each run are recorded as the test's properties (and in
-the failure message). A swimmer driven straight at a wall is held by it.
+with the defaults ``simuun centering`` runs with, up to the exit (where the run stops); the
+tests read that one run (the rough body's runs, at 0.05 to 0.1 m/s, are the longest: 70 to
+130 s of simulated time). The least clearance and the contact time of each run are recorded
+as the test's properties (and in the failure message). A swimmer driven straight at a wall
+is held by it.
 """
 
 from __future__ import annotations
@@ -23,13 +24,10 @@ from simuun.passages import passage
 
 ROUGH = {"lambda_t": 10.0, "lambda_n": 1.0}
 # layout x control x body: the smooth body under both controls; the rough body under the
-# explicit gait, which turns it far more sharply than the CPG can (README), through the
-# corners and the U-turn (in the maze its sensors, aimed ahead at 30 and 60 degrees, lead
-# it into the dead end: README)
+# explicit gait, which turns it far more sharply than the CPG can (README)
 CASES = {f"{walls}-{control}-{body}": (walls, control, body)
          for walls in ("corners", "uturn", "maze")
-         for control, body in (("cpg", "smooth"), ("explicit", "smooth"), ("explicit", "rough"))
-         if not (walls == "maze" and body == "rough")}
+         for control, body in (("cpg", "smooth"), ("explicit", "smooth"), ("explicit", "rough"))}
 
 
 def _axis_paths(result: np.ndarray, n_links: int, length: float) -> np.ndarray:
@@ -64,6 +62,7 @@ def test_each_corner_layout_is_exited_and_no_link_crosses_a_wall(run, record_pro
     record_property("contact_time", metrics.contact_time)
     record_property("exit_time", metrics.exit_time)
     assert metrics.reached_exit, (name, metrics)
+    assert result["time"][-1] == pytest.approx(metrics.exit_time), "the run stops at the exit"
     assert _crossings(result, centering) == 0, (name, metrics)
 
 
