@@ -136,6 +136,7 @@ _ROS_GAMMAS = np.array([[0.0, 0.0, 0.0],
 _ROS_B = np.array([2.4212380706095346e-01, -1.2232505839045147e+00, 1.5452602553351020e+00, _ROS_GAMMA])
 _ROS_E = _ROS_B - np.array([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01])
 _ROS_C = _ROS_ALPHA.sum(axis=1)
+_ROS_WEIGHTS = np.stack((_ROS_B, _ROS_E))
 # stage s's weights of k_1 .. k_s-1 in its state (row 0) and in its Jacobian term (row 1)
 _ROS_STAGE_ROWS = [np.stack((_ROS_ALPHA[s, :s], _ROS_GAMMAS[s, :s])) for s in range(4)]
 _ROS_D = _ROS_GAMMA + _ROS_GAMMAS.sum(axis=1)
@@ -238,13 +239,15 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
             at = (None, *coefficients(at[1:]))
         jac, f_t = lin.jac, lin.f_t
         inverse = np.linalg.inv(identity - (h * _ROS_GAMMA) * jac)
-        k[0] = inverse @ (h * f0 + (_ROS_D[0] * h * h) * f_t)
+        time_terms = np.multiply.outer((h * h) * _ROS_D, f_t)   # d_i h^2 df/dt, all stages in one call
+        k[0] = inverse @ (h * f0 + time_terms[0])
         for s in range(1, 4):
             # the stage's state and its Jacobian term's argument in one product
             shift, coupling = _ROS_STAGE_ROWS[s] @ k[:s]
-            k[s] = inverse @ (h * (f(at[s], y + shift) + jac @ coupling) + (_ROS_D[s] * h * h) * f_t)
-        y_new = y + _ROS_B @ k
-        error = (_ROS_E @ k) / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
+            k[s] = inverse @ (h * (f(at[s], y + shift) + jac @ coupling) + time_terms[s])
+        increment, estimate = _ROS_WEIGHTS @ k   # the step and its error estimate in one product
+        y_new = y + increment
+        error = estimate / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
         norm = math.sqrt(error @ error / y.size)   # the RMS norm; np.mean's wrapper costs more than the sum
         if norm <= 1.0:
             steps += 1

@@ -99,48 +99,58 @@ class PrescribedWithEnvironment:
         s_rate, s_acc, s_jerk, s_snap = (chain.S @ x for x in (rate, acc, jerk, snap))
         self.psi = np.stack((chain.S @ phi, s_rate, 0.5 * s_acc, s_jerk / 6, s_snap / 24))
         self.rho = np.stack((s_rate, s_acc, 0.5 * s_jerk, s_snap / 6))
+        # [psi | rho](d) = [1, d, .., d^4] @ expansion in one product (rho has no d^4 term)
+        self._expansion = np.concatenate((self.psi, np.vstack((self.rho, np.zeros_like(self.rho[:1])))), axis=1)
+        self._orders = np.arange(len(self.psi), dtype=float)
         self.force = np.ascontiguousarray(force, dtype=float).view(complex).ravel()
+        self._pushed = bool(np.any(self.force))   # external forces to add to the environment's
         self.torque = float(np.sum(torque))
         self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)   # i (x @ A^T) = i A x as a row
-        n = self.psi.shape[1]
-        # columns of a row of coefficients: psi, rho, B_rho = i A (rho u), B_1 = i A u, conj(A u), 1^T H 1, 1^T H rho
-        self._psi, self._rho, self._b_rho, self._b_1, self._q = (slice(j * n, (j + 1) * n) for j in range(5))
-        self._hs, self._p = slice(5 * n, 5 * n + 1), slice(5 * n + 1, 5 * n + 2)
+        # u @ this: u G (for 1^T H), i A u and A u in one product
+        self._products = np.concatenate((chain._G, self._velocity_map, chain._A.T), axis=1)
+        n = self.n = self.psi.shape[1]
+        # columns of a row of coefficients: psi, rho, B_rho = i A (rho u), B_1 = i A u, then 1 and
+        # conj(A u), the rows of the two sums rhs takes of the forces, then 1^T H 1, 1^T H rho
+        self._psi, self._rho, self._b_rho, self._b_1 = (slice(j * n, (j + 1) * n) for j in range(4))
+        self._sums = slice(4 * n, 6 * n)
+        self._hs, self._p = slice(6 * n, 6 * n + 1), slice(6 * n + 1, 6 * n + 2)
 
     def coefficients(self, times: NDArray) -> NDArray:
-        """One row (complex, see the class docstring) for each of ``times``, shape (K, 5 E + 2)."""
-        d = (times - self.t0)[:, None]
-        psi = self.psi[0] + d * (self.psi[1] + d * (self.psi[2] + d * (self.psi[3] + d * self.psi[4])))
-        rho = self.rho[0] + d * (self.rho[1] + d * (self.rho[2] + d * self.rho[3]))
+        """One row (complex, see the class docstring) for each of ``times``, shape (K, 6 E + 2)."""
+        n = self.n
+        shape = ((times - self.t0)[:, None] ** self._orders) @ self._expansion
+        psi, rho = shape[:, :n], shape[:, n:]
         u = np.exp(1j * psi)
-        hs = self.chain.mass_matrix_product(u, 1.0)     # 1^T H (H symmetric)
-        q = u @ self._velocity_map                        # i A u
+        products = u @ self._products
+        # 1^T H = Re(conj(u) (u G)) + I (Chain.mass_matrix_product of 1, H being symmetric)
+        hs = (u.conj() * products[:, :n]).real + self.chain.inertia
         total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
-        return np.concatenate((psi, rho, (rho * u) @ self._velocity_map, q, (-1j * q).conj(),
-                               total(hs, axis=1, keepdims=True), total(hs * rho, axis=1, keepdims=True)), axis=1)
+        return np.concatenate((psi, rho, (rho * u) @ self._velocity_map, products[:, n:2 * n], np.ones_like(psi),
+                               products[:, 2 * n:].conj(), total(hs, axis=1, keepdims=True),
+                               total(hs * rho, axis=1, keepdims=True)), axis=1)
 
     def rhs(self, row: NDArray, ys: NDArray) -> NDArray:
         """``y'`` for one row of :meth:`coefficients` and a state (6,), or for rows (B, ...)
         and states (B, 6) alike (the integrator's batched finite differences)."""
-        z = np.exp(1j * ys[..., 2:3])
         real = row.real
+        theta_1 = ys[..., 2:3]
+        z = np.exp(1j * theta_1)
         k = (ys[..., 5:6] - real[..., self._p]) / real[..., self._hs]     # theta_1'
-        omega = real[..., self._rho] + k
         v = ys[..., 3:5].view(complex) + z * (row[..., self._b_rho] + k * row[..., self._b_1])
-        theta = ys[..., 2:3] + real[..., self._psi]
-        f_env, tau_env = self.environment(self.chain.axis_headings(theta), v.view(float).reshape(v.shape + (2,)),
-                                          omega)
-        force = f_env.view(complex)[..., 0] + self.force
-        total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
-        a = total(force, axis=-1) / self.chain.total_mass
+        f_env, tau_env = self.environment(self.chain.axis_headings(theta_1 + real[..., self._psi]),
+                                          v.view(float).reshape(v.shape + (2,)), real[..., self._rho] + k)
+        force = f_env.view(complex)[..., 0]
+        if self._pushed:
+            force = force + self.force
+        # sum_i F_i and sum_i F_i conj((A u)_i) in one product, (..., 2, 1)
+        sums = row[..., self._sums].reshape(row.shape[:-1] + (2, self.n)) @ force[..., None]
         out = np.empty_like(ys)
         out[..., 0:2] = ys[..., 3:5]
-        out[..., 2] = k[..., 0]
-        out[..., 3] = a.real
-        out[..., 4] = a.imag
+        out[..., 2:3] = k
+        np.multiply(sums[..., 0, :].view(float), 1.0 / self.chain.total_mass, out=out[..., 3:5])
         # 1^T Q = sum_j n_j . (A^H F)_j + sum_i tau_i = Im(conj(z) sum_i F_i conj((A u)_i)) + ...
-        out[..., 5] = (z[..., 0].conj() * total(force * row[..., self._q], axis=-1)).imag \
-            + total(tau_env, axis=-1) + self.torque
+        out[..., 5:6] = (z.conj() * sums[..., 1, :]).imag + np.add.reduce(tau_env, axis=-1, keepdims=True) \
+            + self.torque
         return out
 
 

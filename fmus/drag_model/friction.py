@@ -71,7 +71,8 @@ class GroundFriction:
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
         """World-frame friction forces (..., K, 2) on K elements of ``mass`` (kg) with these
         headings (..., K) and centre velocities (..., K, 2); leading axes are a batch."""
-        return self.forces_under(heading, velocity, self.normal_load(mass))
+        return self.forces_under(np.asarray(heading, dtype=float), np.ascontiguousarray(velocity, dtype=float),
+                                 self.normal_load(mass))
 
     def normal_load(self, mass: ArrayLike) -> NormalLoad:
         """The Coulomb forces ``W muC_d`` (:class:`NormalLoad`) of elements of ``mass`` (kg),
@@ -82,10 +83,11 @@ class GroundFriction:
 
     def forces_under(self, heading: NDArray, velocity: NDArray, load: NormalLoad) -> NDArray:
         """:meth:`forces` under the normal ``load`` (:meth:`normal_load`), for a caller that
-        evaluates it often on the same elements."""
-        e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
+        evaluates it often on the same elements: float ``heading`` and C-contiguous float
+        ``velocity`` arrays."""
+        e = np.exp(1j * heading)   # e_i; n_i = i e_i
         # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
-        v = np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0] * e.conj()
+        v = velocity.view(complex)[..., 0] * e.conj()
         f = self.link_frame(v.view(float).reshape(v.shape + (2,)), load)
         world = f.view(complex)[..., 0] * e
         return world.view(float).reshape(world.shape + (2,))
