@@ -33,7 +33,7 @@ import numpy as np
 from fmpy.util import read_csv
 
 from fmus.cpg.gait import GAITS
-from fmus.drag_model.friction import PARAMETERS, GroundFriction
+from fmus.drag_model.friction import PARAMETERS, CoefficientError, GroundFriction
 from fmus.sensors.walls import bundled_layouts
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
@@ -809,14 +809,13 @@ def cmd_swim(args) -> int:
 def crawl_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system and master settings ``simuun crawl`` runs with these options."""
     friction = {name: getattr(args, name) for name, *_ in PARAMETERS if getattr(args, name) is not None}
-    for name, value in friction.items():   # a bad coefficient named by its option
-        try:
-            GroundFriction(**{name: value})
-        except ValueError as exc:
-            raise SimuunError(str(exc).replace(name, "--" + name.replace("_", "-"), 1)) from None
+    try:
+        law = GroundFriction(**friction)
+    except CoefficientError as exc:   # a bad coefficient named by its option
+        raise SimuunError(str(exc).replace(exc.name, "--" + exc.name.replace("_", "-"), 1)) from None
     links = _links(args)
     parapodia = parapodia_options(args, links.get("n_links", Crawler.n_links))
-    crawler = Crawler.with_friction(friction, coupling=args.coupling, **links, **_gait(args), **parapodia)
+    crawler = Crawler(friction=law, coupling=args.coupling, **links, **_gait(args), **parapodia)
     return crawler.system(args.fmu_dir or _cache_dir()), _settings(args, crawler.settings().as_dict())
 
 

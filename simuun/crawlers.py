@@ -125,14 +125,9 @@ class Crawler:
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("crawler")
-        gait = self.gait()
+        gait = self.gait()   # the swimmer on this body: its gait, and its body without the fluid
         gait.add_gait(s, fmu_dir)
-        add_fmu(s, "body", FmuSpec("body_chain", self.n_links, "prescribed", parapodia=self.parapodia), fmu_dir)
-        s.set("body.link[*].mass", self.link_mass)
-        s.set("body.link[*].length", self.link_length)
-        if self.parapodia:
-            for q in ("length", "mass", "width"):
-                s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
+        gait.add_body(s, "prescribed", fmu_dir)
         gait.wire_gait(s)
         values = {name: getattr(self.friction, name) for name, *_ in PARAMETERS}
         if self.coupling == "embedded":

@@ -141,26 +141,31 @@ class Body:
         """This body's fields, to build another set-up on the same body."""
         return {name: getattr(self, name) for name in Body.__dataclass_fields__}
 
-    def add_body_and_drag(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
-        """Add the body (``actuation``: prescribed or torque) and the drag model with their
-        values, and the appendages' drag model if the body has parapodia."""
+    def add_body(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
+        """Add the body component ``body`` (``actuation``: prescribed or torque) with its
+        links' and appendages' values (the swimmers' and the crawler's)."""
         if self.parapodia and actuation != "prescribed":
             raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
                               f"not by {actuation} actuation")
         add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation, parapodia=self.parapodia), fmu_dir)
+        s.set("body.link[*].mass", self.link_mass)
+        s.set("body.link[*].length", self.link_length)
+        for q in ("length", "mass", "width") if self.parapodia else ():
+            s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
+
+    def add_body_and_drag(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
+        """Add the body (:meth:`add_body`) and the drag model with their values, and the
+        appendages' drag model if the body has parapodia."""
+        self.add_body(s, actuation, fmu_dir)
         # with solid walls the environment FMU (drag and wall contact) on the links, and on
         # the appendages, element by element
         kind = "drag_model" if self.solid_walls is None else "environment"
         add_fmu(s, "drag", FmuSpec(kind, self.n_links), fmu_dir)
-        s.set("body.link[*].mass", self.link_mass)
-        s.set("body.link[*].length", self.link_length)
         drags = [("drag", self.link_length, self.lambda_t, self.lambda_n)]
         masses = {"drag": self.link_mass}
         if self.parapodia:
             add_fmu(s, "pdrag", FmuSpec(kind, 2 * len(self.parapodia)), fmu_dir)
             masses["pdrag"] = self.parapodium_mass
-            for q in ("length", "mass", "width"):
-                s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
             drags.append(("pdrag", self.parapodium_length, self.parapodium_lambda_t, self.parapodium_lambda_n))
         for name, length, lambda_t, lambda_n in drags:
             if self.solid_walls is not None:

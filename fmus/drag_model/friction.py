@@ -35,6 +35,14 @@ class NormalLoad:
     forward_step: NDArray
 
 
+class CoefficientError(ValueError):
+    """A coefficient of the law out of its range; ``name`` is the coefficient's."""
+
+    def __init__(self, name: str, fault: str):
+        super().__init__(f"{name} {fault}")
+        self.name = name
+
+
 # coefficients that must be positive rather than only non-negative (they divide)
 _POSITIVE = ("stribeck_velocity", "regularisation_velocity")
 
@@ -63,9 +71,9 @@ class GroundFriction:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name in _POSITIVE and not (value > 0 and np.isfinite(value)):
-                raise ValueError(f"{f.name} must be positive, got {value}")
+                raise CoefficientError(f.name, f"must be positive, got {value}")
             if not (value >= 0 and np.isfinite(value)):
-                raise ValueError(f"{f.name} must be a non-negative number, got {value}")
+                raise CoefficientError(f.name, f"must be a non-negative number, got {value}")
         object.__setattr__(self, "_viscous", np.array((self.viscous_t, self.viscous_n)))
 
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
