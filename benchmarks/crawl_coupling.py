@@ -19,7 +19,12 @@ and, for the scale of the machine's speed at the time, ``simuun swim``'s default
 time and its CPU time (``time.process_time``: on a machine shared with other work it
 varies less than the wall time), and the multiple of real time by each.
 
-    ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6] [--isotropic] [--default-only]
+``--spread N`` runs ``simuun crawl``'s default N more times with both body tolerances
+scaled alike by factors evenly spaced from 0.9 to 1.1 (as rounding or a small change of the
+code would shift the steps), and prints each error in U and their RMS and largest: how far
+one run's agreement with the reference can be trusted.
+
+    ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6] [--isotropic] [--default-only] [--spread 5]
 """
 
 from __future__ import annotations
@@ -30,10 +35,12 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from fmus.drag_model.friction import GroundFriction
 from orchestrator.errors import SimuunError
 from orchestrator.master import simulate
-from simuun.crawlers import Crawler
+from simuun.crawlers import EMBEDDED_ATOL, EMBEDDED_RTOL, Crawler
 from simuun.metrics import MetricsUnavailable, swimming_metrics
 from simuun.monolithic import crawler_reference_metrics
 from simuun.swimmers import Swimmer
@@ -65,7 +72,12 @@ def main() -> None:
                     help="isotropic friction, 0.4 in every direction (default: the SPEC's anisotropic defaults)")
     ap.add_argument("--default-only", action="store_true",
                     help="only simuun crawl's default coupling against the reference (and the swimmer for scale)")
+    ap.add_argument("--spread", type=int, default=0, metavar="N",
+                    help="also run the default coupling N times with its body tolerances scaled by 0.9 to 1.1 "
+                         "(default 0: not)")
     args = ap.parse_args()
+    if args.spread < 0:
+        ap.error(f"--spread must be a non-negative count, got {args.spread}")
     stop = args.stop_time
     law = GroundFriction(mu_t_forward=0.4, mu_t_backward=0.4, mu_n=0.4) if args.isotropic else GroundFriction()
     embedded, separate = Crawler(friction=law), Crawler(friction=law, coupling="separate")
@@ -107,6 +119,21 @@ def main() -> None:
                 continue
             print(f"{name:40s} {step:9.3g} {u:+10.6f} {100 * abs(u / u_ref - 1):10.3f}% {wall:9.2f} {cpu:8.2f} "
                   f"{stop / wall:14.1f}x {stop / cpu:7.1f}x", flush=True)
+        if args.spread:
+            spread(embedded, Path(tmp), stop, u_ref, args.spread)
+
+
+def spread(crawler: Crawler, fmu_dir: Path, stop: float, u_ref: float, runs: int) -> None:
+    """The error in U of ``runs`` runs of ``crawler`` with its body's rtol and atol scaled by
+    factors from 0.9 to 1.1, printed one per line, then their RMS and largest."""
+    errors = []
+    for factor in np.linspace(0.9, 1.1, runs) if runs > 1 else [1.0]:
+        u, *_ = cosim(crawler, fmu_dir, stop, body_rtol=EMBEDDED_RTOL * factor, body_atol=EMBEDDED_ATOL * factor)
+        errors.append(100 * (u / u_ref - 1))
+        print(f"tolerances x {factor:.3f}: U = {u:+.6f} m/s, error {errors[-1]:+.3f} %", flush=True)
+    errors = np.array(errors)
+    print(f"spread over {runs} runs: RMS error {np.sqrt(np.mean(errors ** 2)):.3f} %, "
+          f"largest {np.abs(errors).max():.3f} %")
 
 
 if __name__ == "__main__":
