@@ -3,14 +3,18 @@
 Two pass-through FMUs with N Real inputs and N outputs each (``y_i`` holds ``u_i``, no
 feedthrough) are wired in a ring of 2N connections. The floor is a hand-written loop
 making the same FMI calls through ctypes with nothing else (doStep, then one
-getReal and one setReal per FMU per step); the master's overhead is the rest of
-``orchestrator.simulate``'s time, fitted as ``a + b * connections`` per step.
+getReal and one setReal per FMU per step); the master's overhead is the rest of the
+time ``orchestrator.simulate`` spends in its stepping loop, fitted as
+``a + b * connections`` per step.
 
-Times are the process's CPU time (the FMUs run in this process), which another
-program's load on a shared machine disturbs far less than wall time; floor and master
-runs alternate, and the best of ``--repeat`` of each is kept.
+Only the stepping loop is timed (``_Master.run_fixed``, wrapped here): unpacking,
+loading and initialising the FMUs vary by tens of milliseconds from run to run, which
+spread over the steps used to swamp the per-connection figure. Times are the process's
+CPU time (the FMUs run in this process), which another program's load on a shared
+machine disturbs far less than wall time; floor and master runs alternate, and the best
+of ``--repeat`` of each is kept.
 
-    ./venv-run python benchmarks/master_overhead.py [--steps 2000] [--repeat 5]
+    ./venv-run python benchmarks/master_overhead.py [--steps 2000] [--repeat 7]
 """
 
 from __future__ import annotations
@@ -26,9 +30,12 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from simuun.build import build_script_fmu, set_output_dependencies
-from orchestrator.master import simulate
+from orchestrator import master
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System
+
+# issue 14's target: half the master's cost per step measured before it (12.8 us + 7.4 ns)
+TARGET_PER_STEP, TARGET_PER_CONNECTION = 6.4e-6, 3.7e-9
 
 PASS_THROUGH = """
 import numpy as np
@@ -97,43 +104,60 @@ def floor_loop(path: Path, n: int, steps: int, folder: Path) -> float:
     return wall
 
 
-def master_run(path: Path, n: int, steps: int) -> float:
+def ring(path: Path) -> System:
     s = System("ring")
     s.add_component("a", path)
     s.add_component("b", path)
     s.connect("a.y[*]", "b.u[*]")
     s.connect("b.y[*]", "a.u[*]")
+    return s
+
+
+def master_run(system: System, steps: int) -> float:
+    """CPU time ``simulate`` spends in its loop over the steps (the results' last row included)."""
+    timed: list[float] = []
+    run_fixed = master._Master.run_fixed
+
+    def timed_run(self, progress) -> None:
+        start = time.process_time()
+        run_fixed(self, progress)
+        timed.append(time.process_time() - start)
+
     settings = MasterSettings(stop_time=steps * 0.01, step=0.01, output_interval=steps * 0.01)
-    start = time.process_time()
-    simulate(s, settings, output=["a.y[1]"])
-    return time.process_time() - start
+    master._Master.run_fixed = timed_run
+    try:
+        master.simulate(system, settings, output=["a.y[1]"])
+    finally:
+        master._Master.run_fixed = run_fixed
+    return timed[0]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=2000)
-    ap.add_argument("--repeat", type=int, default=5, help="runs of each; the best is kept")
+    ap.add_argument("--steps", type=int, default=2000, help="communication steps per run")
+    ap.add_argument("--repeat", type=int, default=7, help="runs of each; the best is kept")
     args = ap.parse_args()
     sizes = (1, 10, 100, 1000)
-    print(f"{args.steps} steps; two pass-through FMUs in a ring of 2N connections; CPU time, best of {args.repeat}")
+    print(f"{args.steps} steps; two pass-through FMUs in a ring of 2N connections; CPU time of the "
+          f"stepping loop, best of {args.repeat}")
     print(f"{'N':>6s} {'connections':>12s} {'floor us/step':>14s} {'master us/step':>15s} {'overhead us/step':>17s}")
     overheads = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         for n in sizes:
             path = fmu_for(n, tmp)
-            master_run(path, n, 50)  # warm-up: imports and first loads
-            floor = full = setup = float("inf")
+            system = ring(path)
+            master_run(system, 50)  # warm-up: imports and first loads
+            floor = full = float("inf")
             for k in range(args.repeat):
                 floor = min(floor, floor_loop(path, n, args.steps, tmp / f"w{n}{k}") / args.steps)
-                full = min(full, master_run(path, n, args.steps))
-                # the master's run also instantiates and initialises; measure that with a short run
-                setup = min(setup, master_run(path, n, 1))
-            per_step = (full - setup) / args.steps
-            overheads.append(per_step - floor)
-            print(f"{n:6d} {2 * n:12d} {1e6 * floor:14.1f} {1e6 * per_step:15.1f} {1e6 * (per_step - floor):17.1f}")
+                full = min(full, master_run(system, args.steps) / args.steps)
+            overheads.append(full - floor)
+            print(f"{n:6d} {2 * n:12d} {1e6 * floor:14.1f} {1e6 * full:15.1f} {1e6 * (full - floor):17.1f}")
     slope, intercept = np.polyfit([2 * n for n in sizes], overheads, 1)
-    print(f"\nmaster overhead: {1e6 * intercept:.1f} us per step + {1e9 * slope:.1f} ns per connection")
+    print(f"\nmaster overhead: {1e6 * intercept:.1f} us per step + {1e9 * slope:.1f} ns per connection "
+          f"(target: at most {1e6 * TARGET_PER_STEP:.1f} us + {1e9 * TARGET_PER_CONNECTION:.1f} ns; "
+          f"{'met' if intercept <= TARGET_PER_STEP and slope <= TARGET_PER_CONNECTION else 'not met'})")
 
 
 if __name__ == "__main__":
