@@ -10,6 +10,7 @@ fixed-point iteration with IQN-ILS acceleration.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 
 import numpy as np
 
@@ -43,45 +44,93 @@ def _check_patterns(system: System, predict: str) -> None:
 class _Op:
     """One compiled batch, bound to the exchange's ``signals``.
 
-    A get batch whose outputs have consecutive slots reads them straight into
-    ``signals`` (no copy); a set batch gathers its sources into its own buffer."""
+    A batch whose values have consecutive slots reads them straight into ``signals`` (a
+    get) or sends them straight from there (a set): no copy. A set batch lists its
+    inputs in the order of their sources' slots, so that one fed by a bus of another
+    component's outputs is such a batch; any other set gathers its sources into a
+    buffer of its own."""
 
     def __init__(self, batch: Batch, instance: Instance, slots: dict, source_of: dict, signals: np.ndarray):
         self.batch, self.instance, self.signals = batch, instance, signals
         self.component, self.kind = batch.component, batch.kind
         variables = instance.component.model.variables
+        key = (lambda v: (batch.component, v)) if batch.kind == "get" else (lambda v: source_of[(batch.component, v)])
         real = [v for v in batch.variables if variables[v].type == "Real"]
+        if batch.kind == "set":
+            real.sort(key=lambda v: slots[key(v)])  # the FMI call takes its references in any order
         self.real_names = real
         self.other = [(v, variables[v]) for v in batch.variables if variables[v].type != "Real"]
-        key = (lambda v: (batch.component, v)) if batch.kind == "get" else (lambda v: source_of[(batch.component, v)])
         self.index = np.array([slots[key(v)] for v in real], dtype=np.intp)
         self.other_index = [slots[key(v)] for v, _ in self.other]
         start = int(self.index[0]) if len(real) else 0
-        self.direct = batch.kind == "get" and np.array_equal(self.index, np.arange(start, start + len(real)))
+        self.direct = np.array_equal(self.index, np.arange(start, start + len(real)))
         vrs = [variables[v].value_reference for v in real]
-        self.real = RealBatch(instance, vrs, signals[start:start + len(real)] if self.direct else None)
+        in_signals = signals[start:start + len(real)] if self.direct else None
+        # a set's own buffer takes the values from another source than the signals
+        self.real = RealBatch(instance, vrs, in_signals if batch.kind == "get" else None)
         self._zeros = np.zeros(len(real))  # values . 0 is NaN exactly when a value is not finite
+        # the calls Exchange.propagate makes: bound straight to the FMI call when that is all
+        if batch.kind == "get":
+            self.read = self.real.get if self.direct and not self.other else self._read
+        else:
+            self._from_signals = RealBatch(instance, vrs, in_signals) if self.direct else None
+            self.send = self._from_signals.send if self.direct and not self.other else self.run
 
     def run(self, source: np.ndarray | None = None) -> None:
-        """A get reads into the signals; a set sends ``source`` (the signals by default)."""
-        inst, signals = self.instance, self.signals
+        """A get reads into the signals and checks the values; a set sends ``source`` (the
+        signals by default)."""
         if self.kind == "get":
-            values = self.real.get()
-            if np.dot(values, self._zeros) != 0.0:
-                k = int(np.flatnonzero(~np.isfinite(values))[0])
-                raise SimulationError(f"component '{self.component}' output '{self.real_names[k]}' is "
-                                      f"{values[k]} at t={inst.time:g}")
-            if not self.direct:
-                signals[self.index] = values
-            for (name, var), slot in zip(self.other, self.other_index):
-                signals[slot] = float(inst.get_values(var.type, [var.value_reference])[0])
+            self._read()
+            self.check()
+            return
+        inst, signals = self.instance, self.signals
+        if source is None and self.direct:
+            self._from_signals.send()
         else:
             source = signals if source is None else source
-            source.take(self.index, out=self.real.values)
+            # the slots are valid: a mode other than "raise" spares numpy buffering ``out``
+            source.take(self.index, out=self.real.values, mode="clip")
             self.real.send()
-            if self.other:
-                inst.set_values({name: _typed(var.type, source[slot])
-                                 for (name, var), slot in zip(self.other, self.other_index)})
+        if self.other:
+            source = signals if source is None else source
+            inst.set_values({name: _typed(var.type, source[slot])
+                             for (name, var), slot in zip(self.other, self.other_index)})
+
+    def _read(self) -> None:
+        inst, signals = self.instance, self.signals
+        values = self.real.get()
+        if not self.direct:
+            signals[self.index] = values
+        for (name, var), slot in zip(self.other, self.other_index):
+            signals[slot] = float(inst.get_values(var.type, [var.value_reference])[0])
+
+    def check(self) -> None:
+        """Stop on a Real output that is not finite (the others are numbers by type)."""
+        values = self.signals[self.index] if not self.direct else self.real.values
+        if np.dot(values, self._zeros) != 0.0:
+            k = int(np.flatnonzero(~np.isfinite(values))[0])
+            raise SimulationError(f"component '{self.component}' output '{self.real_names[k]}' is "
+                                  f"{values[k]} at t={self.instance.time:g}")
+
+
+class _Checks:
+    """The finiteness check of a run of get batches that follow one another in the
+    schedule, made once after all of them, before any of their values is sent: one
+    product over their slots when these are consecutive, which they are when the gets
+    are direct (slots are handed out in schedule order)."""
+
+    def __init__(self, gets: list[_Op], signals: np.ndarray):
+        self.gets = gets
+        index = np.concatenate([op.index for op in gets])
+        start = int(index[0]) if len(index) else 0
+        consecutive = all(op.direct for op in gets) and np.array_equal(index, np.arange(start, start + len(index)))
+        self.values = signals[start:start + len(index)] if consecutive else None
+        self._zeros = np.zeros(len(index))
+
+    def run(self) -> None:
+        if self.values is None or np.dot(self.values, self._zeros) != 0.0:
+            for op in self.gets:  # the first one that is not finite names the output
+                op.check()
 
 
 def _typed(kind: str, value: float):
@@ -165,6 +214,7 @@ class Exchange:
         plain = [op for op in self.ops if isinstance(op, _Op)]
         loop_parts = [o for op in self.ops if isinstance(op, _LoopOp) for o in op.sets + op.gets]
         every = plain + loop_parts
+        self._calls = self._compile()
         self.sets_of = {n: [op for op in every if op.component == n and op.kind == "set"] for n in system.components}
         self.gets_of = {n: [op for op in every if op.component == n and op.kind == "get"] for n in system.components}
         # inputs the master may predict: their source slots, and the set batches holding them
@@ -186,11 +236,29 @@ class Exchange:
                 self._predicted_sets.append((batch, np.searchsorted(self.predicted_slots, op.index[chosen])))
 
     def propagate(self) -> None:
-        for op in self.ops:
-            op.run()
+        for call in self._calls:
+            call()
 
     def set_predicted(self, values: np.ndarray) -> None:
         """Set the predicted inputs (only those) to ``values``, one per ``predicted_slots``."""
         for batch, rows in self._predicted_sets:
             values.take(rows, out=batch.values)
             batch.send()
+
+    def _compile(self) -> list[Callable[[], None]]:
+        """The calls of one propagation pass: each run of gets checked once after it."""
+        calls: list[Callable[[], None]] = []
+        gets: list[_Op] = []
+        for op in self.ops + [None]:
+            if isinstance(op, _Op) and op.kind == "get":
+                gets.append(op)
+                calls.append(op.read)
+                continue
+            if gets:
+                calls.append(_Checks(gets, self.signals).run)
+                gets = []
+            if isinstance(op, _LoopOp):
+                calls.append(op.run)
+            elif op is not None:
+                calls.append(op.send)
+        return calls

@@ -10,7 +10,7 @@ from orchestrator.errors import SimulationError
 from orchestrator.master import MasterSettings, simulate
 from orchestrator.results import write_results
 from orchestrator.system import System
-from simuun.build import build_script_fmu
+from simuun.build import build_script_fmu, set_output_dependencies
 from simuun.swimmers import Swimmer
 
 
@@ -61,3 +61,95 @@ def test_failing_component_stops_the_run_and_keeps_results(mode, tmp_path):
     kept = info.value.result
     np.testing.assert_allclose(kept["time"], np.arange(6) * 0.1, atol=1e-12)
     np.testing.assert_allclose(kept["fragile.y"], kept["time"], atol=1e-12)
+
+
+RAMPS = """
+from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Real
+
+class Ramps(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.y = [0.0] * 12
+        self.nan_after = 100.0
+        self.register_variable(Real("nan_after", causality=Fmi2Causality.parameter,
+                                    variability=Fmi2Variability.fixed))
+        for i in range(12):
+            self.register_variable(Real(f"y[{i + 1}]", causality=Fmi2Causality.output,
+                                        getter=lambda i=i: self.y[i]))
+
+    def do_step(self, t, h):
+        self.y = [(i + 1) * (t + h) for i in range(12)]
+        if t + h > self.nan_after:
+            self.y[1] = float("nan")
+        return True
+"""
+
+HOLD = """
+from pythonfmu import Fmi2Slave, Fmi2Causality, Real
+
+class Hold(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.u, self.z = [0.0] * 12, [0.0] * 12
+        for i in range(12):
+            self.register_variable(Real(f"u[{i + 1}]", causality=Fmi2Causality.input,
+                                        getter=lambda i=i: self.u[i],
+                                        setter=lambda value, i=i: self.u.__setitem__(i, value)))
+            self.register_variable(Real(f"z[{i + 1}]", causality=Fmi2Causality.output,
+                                        getter=lambda i=i: self.z[i]))
+
+    def do_step(self, t, h):
+        self.z = list(self.u)
+        return True
+"""
+
+
+@pytest.fixture(scope="module")
+def ramps_and_hold(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("wiring")
+    ramps, hold = build_script_fmu(RAMPS, folder), build_script_fmu(HOLD, folder)
+    set_output_dependencies(ramps, {f"y[{i}]": [] for i in range(1, 13)})
+    set_output_dependencies(hold, {f"z[{i}]": [] for i in range(1, 13)})
+    return ramps, hold
+
+
+# which ramp feeds each input of the three holds: a bus (sent straight from the signals),
+# a reversed one (gathered), and one output feeding two inputs next to a gap of ramp 5
+FEEDS = {"bus": {i: i for i in range(1, 13)}, "reversed": {i: 13 - i for i in range(1, 13)},
+         "mixed": {i: 1 if i <= 2 else i + (i >= 5) for i in range(1, 12)} | {12: 5}}
+
+
+def wired(ramps, hold) -> System:
+    s = System("wiring")
+    s.add_component("first", ramps)
+    s.add_component("second", ramps)
+    for name, feeds in FEEDS.items():
+        s.add_component(name, hold)
+        for target, source in feeds.items():
+            s.connect(f"second.y[{source}]", f"{name}.u[{target}]")
+    return s
+
+
+@pytest.mark.parametrize("options", [dict(), dict(algorithm="gauss-seidel"), dict(extrapolation="linear")])
+def test_each_input_gets_the_value_of_its_own_source(ramps_and_hold, options):
+    """Ramp k is k t; a hold's z[i] at t + h is what its u[i] held over the step: ramp k at
+    t (Jacobi), at t + h (Gauss-Seidel: the holds step after the ramps), or its mean over
+    the step (linear extrapolation, constant over the first step)."""
+    h = 0.1
+    r = simulate(wired(*ramps_and_hold), MasterSettings(stop_time=1.0, step=h, **options))
+    t = r["time"][1:] - h
+    held = {"jacobi": t, "gauss-seidel": t + h}.get(options.get("algorithm"), t)
+    if options.get("extrapolation") == "linear":
+        held = np.where(t > 0, t + h / 2, 0.0)
+    for name, feeds in FEEDS.items():
+        for target, source in feeds.items():
+            np.testing.assert_allclose(r[f"{name}.z[{target}]"][1:], source * held, atol=1e-12,
+                                       err_msg=f"{name}.u[{target}]")
+
+
+def test_a_non_finite_output_is_named_among_the_outputs_read_together(ramps_and_hold):
+    ramps, hold = ramps_and_hold
+    system = wired(ramps, hold)
+    system.set("second.nan_after", 0.55)
+    with pytest.raises(SimulationError, match=r"component 'second' output 'y\[2\]' is nan at t=0\.6"):
+        simulate(system, MasterSettings(stop_time=1.0, step=0.1))
