@@ -14,13 +14,22 @@ CPU time (the FMUs run in this process), which another program's load on a share
 machine disturbs far less than wall time; floor and master runs alternate, and the best
 of ``--repeat`` of each is kept.
 
-    ./venv-run python benchmarks/master_overhead.py [--steps 2000] [--repeat 7]
+The FMUs are pythonfmu ones by default, as simuun's own are. Their Python side costs
+about 0.2 ms per call at N = 1000, and its scatter under load hides a per-connection
+cost of a few nanoseconds; ``--fmu c`` runs the same ring with a C pass-through (the
+tests' C stand-in slave, ``tests/orchestrator/foreign/c/fmi2_slave.h``, compiled with
+gcc), whose calls cost next to nothing, so that what is left is the master's.
+
+    ./venv-run python benchmarks/master_overhead.py [--steps 2000] [--repeat 7] [--fmu python|c]
 """
 
 from __future__ import annotations
 
 import argparse
 import ctypes
+import os
+import shutil
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -67,9 +76,64 @@ class PassThrough{n}(Fmi2Slave):
 """
 
 
-def fmu_for(n: int, folder: Path) -> Path:
-    path = build_script_fmu(PASS_THROUGH.format(n=n), folder / str(n))
-    return set_output_dependencies(path, {f"y[{i}]": [] for i in range(1, n + 1)})
+TESTS = Path(__file__).resolve().parent.parent / "tests"
+
+C_PASS_THROUGH = """#define MODEL_GUID "{{5a1d7e0c-3b9f-4c2a-8e61-0f4d2b7c9a{n:02x}}}"
+#define N {n}
+#define N_REAL (2 * N)
+#define N_INTEGER 1
+#define N_BOOLEAN 1
+#define N_STRING 1
+
+#include "fmi2_slave.h"
+
+static void model_reset(State *s) {{ memset(s->r, 0, sizeof s->r); }}
+static const char *model_initialize(State *s) {{ (void)s; return NULL; }}
+static void model_calculate(State *s) {{ (void)s; }}
+static const char *model_do_step(State *s, double t, double h) {{
+    (void)t; (void)h;
+    for (int k = 0; k < N; k++) s->r[N + k] = s->r[k] + 1.0;
+    return NULL;
+}}
+"""
+
+
+def c_model_description(n: int) -> str:
+    variables = [f'<ScalarVariable name="u[{i + 1}]" valueReference="{i}" causality="input"><Real start="0"/>'
+                 "</ScalarVariable>" for i in range(n)]
+    variables += [f'<ScalarVariable name="y[{i + 1}]" valueReference="{n + i}" causality="output" '
+                  'initial="calculated"><Real/></ScalarVariable>' for i in range(n)]
+    outputs = "".join(f'<Unknown index="{n + i + 1}" dependencies=""/>' for i in range(n))
+    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="2.0" '
+            f'modelName="PassThrough{n}" guid="{{5a1d7e0c-3b9f-4c2a-8e61-0f4d2b7c9a{n:02x}}}">'
+            f'<CoSimulation modelIdentifier="PassThrough{n}" canHandleVariableCommunicationStepSize="true">'
+            f'<SourceFiles><File name="pass_through.c"/></SourceFiles></CoSimulation>'
+            f'<ModelVariables>{"".join(variables)}</ModelVariables>'
+            f'<ModelStructure><Outputs>{outputs}</Outputs></ModelStructure></fmiModelDescription>\n')
+
+
+def fmu_for(n: int, folder: Path, kind: str = "python") -> Path:
+    """The pass-through FMU of ``n`` values; a C one is compiled with its build's chatter
+    (cmake's) kept off the table."""
+    if kind == "python":
+        path = build_script_fmu(PASS_THROUGH.format(n=n), folder / str(n))
+        return set_output_dependencies(path, {f"y[{i}]": [] for i in range(1, n + 1)})
+    sys.path.insert(0, str(TESTS))
+    from conftest import FOREIGN, build_c_fmu  # the tests' build of their C stand-ins
+    source = folder / "c" / f"pass{n}"
+    source.mkdir(parents=True)
+    shutil.copy(FOREIGN / "c" / "fmi2_slave.h", source.parent)
+    (source / "pass_through.c").write_text(C_PASS_THROUGH.format(n=n))
+    (source / "modelDescription.xml").write_text(c_model_description(n))
+    sys.stdout.flush()
+    stdout = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            return build_c_fmu(source, f"PassThrough{n}", folder)
+    finally:
+        os.dup2(stdout, 1)
+        os.close(stdout)
 
 
 def floor_loop(path: Path, n: int, steps: int, folder: Path) -> float:
@@ -136,16 +200,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000, help="communication steps per run")
     ap.add_argument("--repeat", type=int, default=7, help="runs of each; the best is kept")
+    ap.add_argument("--fmu", choices=("python", "c"), default="python",
+                    help="pass-through FMUs made with pythonfmu (simuun's kind) or in C (calls that cost "
+                         "next to nothing, needs gcc)")
     args = ap.parse_args()
     sizes = (1, 10, 100, 1000)
-    print(f"{args.steps} steps; two pass-through FMUs in a ring of 2N connections; CPU time of the "
+    print(f"{args.steps} steps; two {args.fmu} pass-through FMUs in a ring of 2N connections; CPU time of the "
           f"stepping loop, best of {args.repeat}")
     print(f"{'N':>6s} {'connections':>12s} {'floor us/step':>14s} {'master us/step':>15s} {'overhead us/step':>17s}")
     overheads = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         for n in sizes:
-            path = fmu_for(n, tmp)
+            path = fmu_for(n, tmp, args.fmu)
             system = ring(path)
             master_run(system, 50)  # warm-up: imports and first loads
             floor = full = float("inf")
