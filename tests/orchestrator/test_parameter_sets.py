@@ -295,7 +295,7 @@ FULL = MasterSettings(stop_time=3, step=0.02, start_time=0.5, algorithm="gauss-s
                       predict="body.link[*].fx body.link[*].fy", iterations=5,
                       coupling_tolerance=1e-7, acceleration="relaxation", relaxation=0.7,
                       implicitness=1.0, on_divergence="reduce", adaptive=True, tolerance=1e-5,
-                      min_step=1e-5, max_step=0.1, loop_iterations=50)
+                      min_step=1e-5, max_step=0.1, loop_iterations=50, stop_when="body.x")
 
 
 def test_every_master_setting_round_trips(system, tmp_path):
