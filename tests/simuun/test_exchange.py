@@ -27,6 +27,7 @@ from fmpy.validation import validate_fmu
 from orchestrator import MasterSettings, simulate
 from orchestrator.ssp import read_system
 from simuun.cli import main
+from simuun.swimmers import CPG_NEURAL_RTOL
 
 from conftest import host_env
 from fmi_sim import executable as fmi_sim_executable
@@ -145,7 +146,7 @@ def test_a_cpg_swimmer_ssp_with_inputs_bound_but_not_connected_runs_in_fmpy(tmp_
     assert turned[0] > 0.1 and turned[1] > 0.1   # counter-clockwise: to the left
     assert turned[0] == pytest.approx(turned[1], rel=0.2)
     values = read_system(ssp, tmp_path / "read")[0].components["cpg"].values
-    assert (values["tonic_left"], values["tonic_right"]) == (1.2, 0.8)
+    assert (values["tonic_left"], values["tonic_right"], values["rtol"]) == (1.2, 0.8, CPG_NEURAL_RTOL)
 
 
 # =====================================================================================
