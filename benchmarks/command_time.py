@@ -5,8 +5,15 @@ First the whole command, ``python -m simuun swim --out DIR/swim.csv`` in a new p
 interpreter that only imports the command. Then the same work in this process, phase by
 phase, as ``simuun swim`` does it: build the system (the FMUs come from the cache),
 co-simulate, judge the run (U, V, frequency), write the CSV and its metadata, import
-matplotlib and draw the trajectories. CPU times are printed beside wall times because
-the machine may be shared: another program's load stretches wall time, far less CPU time.
+matplotlib and draw the trajectories, and last a run of one step, whose time is what
+every run pays to unpack, load, free and remove its FMUs. CPU times are printed beside
+wall times because the machine may be shared: another program's load stretches wall
+time, far less CPU time.
+
+An environment with ``PYTHONDONTWRITEBYTECODE`` set (this machine's agents have it)
+compiles simuun's and the orchestrator's sources on every command, which an installed
+simuun does not: the whole command is timed a second time with the bytecode cached as
+after an install (``PYTHONPYCACHEPREFIX``, a temporary folder, filled by a first run).
 
     ./venv-run python benchmarks/command_time.py [--repeat 3]
 """
@@ -20,16 +27,17 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 
-def child(command: list[str], repeat: int) -> tuple[float, float]:
+def child(command: list[str], repeat: int, env: dict[str, str] | None = None) -> tuple[float, float]:
     """Best wall and CPU time (user + system) of ``repeat`` runs of ``command``."""
     wall = cpu = float("inf")
     for _ in range(repeat):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
         wall = min(wall, time.perf_counter() - start)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu = min(cpu, after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
@@ -71,6 +79,8 @@ def phases(folder: Path) -> Phases:
     p.run("write the CSV and its metadata", lambda: (write_results(result, csv), write_metadata(result, system, csv)))
     p.run("import matplotlib", lambda: (__import__("matplotlib.figure"), __import__("matplotlib.backends.backend_agg")))
     p.run("draw and save the trajectories", plot_trajectories, result, Roles.of(system), folder / "swim.png")
+    one_step = replace(swimmer.settings(), stop_time=swimmer.settings().step)
+    p.run("beside: a one-step run (FMUs' fixed cost)", simulate, system, one_step)
     return p
 
 
@@ -83,18 +93,25 @@ def main() -> None:
         folder = Path(tmp)
         swim = [python, "-m", "simuun", "swim", "--out", str(folder / "cli.csv")]
         subprocess.run(swim, check=True, stdout=subprocess.DEVNULL)  # the FMU cache warm
-        print(f"load average {os.getloadavg()[0]:.2f}; best of {args.repeat}")
+        print(f"load average {os.getloadavg()[0]:.2f}; best of {args.repeat}; PYTHONDONTWRITEBYTECODE "
+              + ("set" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "not set"))
         print(f"{'':44s} {'wall (s)':>9s} {'CPU (s)':>8s}")
-        for label, command in (("python -c pass", [python, "-c", "pass"]),
-                               ("python -c 'import simuun.cli'", [python, "-c", "import simuun.cli"]),
-                               ("simuun swim (the whole command)", swim)):
-            wall, cpu = child(command, args.repeat)
+        cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        cached["PYTHONPYCACHEPREFIX"] = str(folder / "bytecode")
+        subprocess.run(swim, check=True, stdout=subprocess.DEVNULL, env=cached)  # the bytecode cache warm
+        for label, command, env in (("python -c pass", [python, "-c", "pass"], None),
+                                    ("python -c 'import simuun.cli'", [python, "-c", "import simuun.cli"], None),
+                                    ("simuun swim (the whole command)", swim, None),
+                                    ("the same, bytecode cached as when installed", swim, cached)):
+            wall, cpu = child(command, args.repeat, env)
             print(f"{label:44s} {wall:9.3f} {cpu:8.3f}")
         print("\nin this process, as the command does it:")
         p = phases(folder)
-        for name, wall, cpu in p.rows:
+        *steps, fixed = p.rows
+        for name, wall, cpu in steps:
             print(f"  {name:42s} {wall:9.3f} {cpu:8.3f}")
-        print(f"  {'sum':42s} {sum(r[1] for r in p.rows):9.3f} {sum(r[2] for r in p.rows):8.3f}")
+        print(f"  {'sum':42s} {sum(r[1] for r in steps):9.3f} {sum(r[2] for r in steps):8.3f}")
+        print(f"  {fixed[0]:42s} {fixed[1]:9.3f} {fixed[2]:8.3f}")
 
 
 if __name__ == "__main__":
