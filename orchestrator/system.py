@@ -142,6 +142,7 @@ class System:
         self.components: dict[str, Component] = {}
         self.connections: list[Connection] = []
         self.annotations: dict[str, dict[str, str]] = {}
+        self._feeds: dict[tuple[str, str], Connection] = {}  # each connected input's connection
 
     # -- building ----------------------------------------------------------------
     def add_component(self, name: str, fmu: str | Path | Model) -> Component:
@@ -203,12 +204,15 @@ class System:
         if src.type == "String":  # the master carries signals as numbers
             raise SystemDescriptionError(f"connection {c}: String signals cannot be connected; "
                                          "the master exchanges Real, Integer, Boolean and Enumeration values")
-        for other in self.connections:
-            if (other.target, other.target_var) == (c.target, c.target_var):
-                raise SystemDescriptionError(
-                    f"input '{c.target}.{c.target_var}' is fed twice: by {other.source}.{other.source_var} "
-                    f"and by {c.source}.{c.source_var}")
+        if len(self._feeds) != len(self.connections):  # the list was changed by hand
+            self._feeds = {(o.target, o.target_var): o for o in self.connections}
+        other = self._feeds.get((c.target, c.target_var))
+        if other is not None:
+            raise SystemDescriptionError(
+                f"input '{c.target}.{c.target_var}' is fed twice: by {other.source}.{other.source_var} "
+                f"and by {c.source}.{c.source_var}")
         self.connections.append(c)
+        self._feeds[(c.target, c.target_var)] = c
         return c
 
     def set(self, ref: str, value: Any) -> None:

@@ -71,6 +71,15 @@ def test_an_input_fed_twice_is_refused(swimmer7):
         s.connect("body.link[1].vy", "drag.link[1].vx")
 
 
+def test_an_input_fed_twice_is_refused_after_the_connections_were_changed_by_hand(swimmer7):
+    s = swimmer_system(swimmer7)
+    s.connect("body.link[*].vx", "drag.link[*].vx")
+    s.connections[:] = [c for c in s.connections if c.target_var != "link[2].vx"]
+    s.connect("body.link[2].vy", "drag.link[2].vx")  # free again
+    with pytest.raises(SimuunError, match=r"input 'drag.link\[3\].vx' is fed twice.*body.link\[3\].vx"):
+        s.connect("body.link[3].vy", "drag.link[3].vx")
+
+
 def test_a_reference_resolves_to_its_matches_or_to_one_error(swimmer7):
     s = swimmer_system(swimmer7)
     component, matches = s.resolve("body.link[*].vx")
