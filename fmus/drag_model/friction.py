@@ -35,6 +35,14 @@ class NormalLoad:
     forward_step: NDArray
 
 
+class CoefficientError(ValueError):
+    """A coefficient of the law out of its range; ``name`` is the coefficient's."""
+
+    def __init__(self, name: str, fault: str):
+        super().__init__(f"{name} {fault}")
+        self.name = name
+
+
 # coefficients that must be positive rather than only non-negative (they divide)
 _POSITIVE = ("stribeck_velocity", "regularisation_velocity")
 
@@ -63,15 +71,16 @@ class GroundFriction:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name in _POSITIVE and not (value > 0 and np.isfinite(value)):
-                raise ValueError(f"{f.name} must be positive, got {value}")
+                raise CoefficientError(f.name, f"must be positive, got {value}")
             if not (value >= 0 and np.isfinite(value)):
-                raise ValueError(f"{f.name} must be a non-negative number, got {value}")
+                raise CoefficientError(f.name, f"must be a non-negative number, got {value}")
         object.__setattr__(self, "_viscous", np.array((self.viscous_t, self.viscous_n)))
 
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
         """World-frame friction forces (..., K, 2) on K elements of ``mass`` (kg) with these
         headings (..., K) and centre velocities (..., K, 2); leading axes are a batch."""
-        return self.forces_under(heading, velocity, self.normal_load(mass))
+        return self.forces_under(np.asarray(heading, dtype=float), np.ascontiguousarray(velocity, dtype=float),
+                                 self.normal_load(mass))
 
     def normal_load(self, mass: ArrayLike) -> NormalLoad:
         """The Coulomb forces ``W muC_d`` (:class:`NormalLoad`) of elements of ``mass`` (kg),
@@ -82,10 +91,11 @@ class GroundFriction:
 
     def forces_under(self, heading: NDArray, velocity: NDArray, load: NormalLoad) -> NDArray:
         """:meth:`forces` under the normal ``load`` (:meth:`normal_load`), for a caller that
-        evaluates it often on the same elements."""
-        e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
+        evaluates it often on the same elements: float ``heading`` and C-contiguous float
+        ``velocity`` arrays."""
+        e = np.exp(1j * heading)   # e_i; n_i = i e_i
         # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
-        v = np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0] * e.conj()
+        v = velocity.view(complex)[..., 0] * e.conj()
         f = self.link_frame(v.view(float).reshape(v.shape + (2,)), load)
         world = f.view(complex)[..., 0] * e
         return world.view(float).reshape(world.shape + (2,))
