@@ -266,8 +266,12 @@ class Centering(Body):
         for side in ("left", "right"):
             s.connect(f"sensors.sensor[*].{side}", f"centering.sensor[*].{side}")
         if self.control == "cpg":
-            for side in ("tonic_left", "tonic_right"):   # the controller drives the CPG's sides
-                s.connect(f"centering.{side}", f"cpg.{side}")
+            # the controller drives the CPG's sides; its left and right are those of the
+            # direction of travel, which on a body swimming tail first are the body's right
+            # and left: there each drive goes to the other side
+            sides = ("tonic_left", "tonic_right")
+            for side, cpg_side in zip(sides, sides if self.leading == "head" else sides[::-1]):
+                s.connect(f"centering.{side}", f"cpg.{cpg_side}")
         else:
             s.connect("centering.offset", "gait.offset_in")
         roles = Roles.of(s)
