@@ -26,10 +26,10 @@ from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu
 CONTROLS = ("cpg", "explicit")
 # m/s: a little below what the 7-link body swims at under each control, so that a run of
 # length/speed reaches the end of a layout: smooth body, CPG about 0.3, explicit gait 0.2
-# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.12 in open water (A growing
-# to 70 deg), 0.07 through the maze
+# (A = 30 deg); rough body, CPG 0.059 (tail first; 0.046 through `corners`), explicit gait 0.12
+# in open water (A growing to 70 deg), 0.07 through the maze
 NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
-                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.06}
+                 ("cpg", "rough"): 0.04, ("explicit", "rough"): 0.06}
 # The explicit gait's amplitudes when none are given: growing linearly along the body to
 # TAIL_AMPLITUDE at the last joint (from 2/7 of it at the first), so that the head, which
 # carries the sensors, yaws little, as an eel's does (D'Aout & Aerts 1999): under a uniform
@@ -52,6 +52,11 @@ ANGLES = {"smooth": (math.radians(45), math.radians(90)), "rough": (math.radians
 # with the least contact of the gains tried (README, "Through the corner layouts")
 K_PSI = {"smooth": 0.1, "rough": 0.3}
 TAU_PSI = {"smooth": 1.0, "rough": 3.0}
+# The CPG's eq. 4 gain k (m) when none is given. The rough body (tail first) turns only at
+# the drives' bound, and then at a radius of 1.6 m, wider than a 1 m corner: at k = 2 and 4
+# it turned back at a corner of `corners`, at 6 and 8 it took both (exit at 152 and 160 s),
+# at 16 the drives switched within cycles and it had not reached the second in 156 s
+K = {"smooth": 4.0, "rough": 6.0}
 
 
 def growing_amplitudes(tail: float, n_joints: int) -> tuple[float, ...]:
@@ -118,7 +123,7 @@ class Centering(Body):
     range: float = 1.0
     noise: float = 0.0
     seed: int = 0
-    k: float = 4.0
+    k: float | None = None                     # eq. 4 gain (m); None: K
     q: tuple[float, ...] | None = None
     k_psi: float | None = None                 # explicit gait: psi = -k_psi (S + tau_psi dS/dt); None: K_PSI
     tau_psi: float | None = None               # None: TAU_PSI
@@ -140,6 +145,8 @@ class Centering(Body):
     def __post_init__(self) -> None:
         self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in", "link_width", "stiffness",
                     "damping", "friction"))
+        if self.k is None:
+            object.__setattr__(self, "k", K[self.texture])
         if self.k_psi is None:
             object.__setattr__(self, "k_psi", K_PSI[self.texture])
         if self.tau_psi is None:
