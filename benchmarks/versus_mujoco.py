@@ -6,8 +6,9 @@ heading, hinges between links), position servos following eq. 3 (A = 30 deg, f =
 phi_lag = 2 pi / 7), MuJoCo's built-in fluid model with density 1000 and viscosity 0.001
 (water), RK4 at 1 ms, and a Python loop setting the servo targets at every step, as a user
 scripting a gait would. Its drag is MuJoCo's own, so its speed differs from ours: only the
-pace is compared. Ours: ``simuun swim``'s defaults (``Swimmer().settings()``), whose U is
-checked against the monolithic tight-tolerance integration in the same run.
+pace is compared. Ours: ``simuun swim``'s defaults (``Swimmer().settings()``: the body
+carrying its drag, 12 steps per wave period), whose U is checked against the monolithic
+tight-tolerance integration in the same run.
 
 Each time is the best of ``--repeat`` and covers everything a run needs after the
 model exists: for MuJoCo compiling the model and stepping it, for us ``simulate`` (unpacking
@@ -110,7 +111,7 @@ def main() -> None:
     wall_m, cpu_m = min(r[0] for r in theirs), min(r[1] for r in theirs)
     _, _, speed_m, servo = theirs[0]
     print(f"{stop:g} s simulated; best of {args.repeat}, interleaved; mujoco {mujoco.__version__}")
-    print(f"simuun (3 FMUs, step {settings.step:g} s, {settings.extrapolation} drag coupling): wall {wall:.3f} s "
+    print(f"simuun ({len(system.components)} FMUs, {swimmer.coupling} drag, step {settings.step:.4g} s): wall {wall:.3f} s "
           f"({stop / wall:.1f}x real time), CPU {cpu:.3f} s ({stop / cpu:.1f}x), U = {u:+.5f} m/s, "
           f"{100 * abs(u / u_ref - 1):.4f} % from the monolithic integration ({u_ref:+.5f} m/s)")
     print(f"MuJoCo (RK4 at 1 ms, fluid model, Python loop): wall {wall_m:.3f} s ({stop / wall_m:.1f}x real time), "

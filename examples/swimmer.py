@@ -1,4 +1,5 @@
-"""The default swimmer built by hand with the Python API: three FMUs, wired like Fig. 4.
+"""The default swimmer built by hand with the Python API: three FMUs, wired like Fig. 4
+(``simuun swim --coupling separate``; by default the body carries its drag itself).
 
     ./venv-run python examples/swimmer.py
 """
@@ -27,7 +28,7 @@ system.set("drag.lambda_t", 1.0)                             # smooth body
 system.set("drag.lambda_n", 10.0)
 Roles(body="body", links=7, gait="gait").record(system)      # what the metrics look at
 
-result = simulate(system, Swimmer().settings())   # simuun swim's master settings; a numpy structured array
+result = simulate(system, Swimmer(coupling="separate").settings())   # simuun swim --coupling separate's; a numpy structured array
 write_results(result, "results/swimmer_api.csv")
 m = swimming_metrics(result, system)
 print(f"U = {m.U:.4f} m/s, V = {m.V:.4f} m/s, |U/V| = {m.efficiency:.4f}")

@@ -131,8 +131,11 @@ class Centering(Body):
     layout: Layout = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        # the closed loops were tuned with the drag model beside the body (SWIM_SETTINGS)
         self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in", "link_width", "stiffness",
-                    "damping", "friction"))
+                    "damping", "friction"), embedded=False)
+        if self.coupling == "embedded":
+            raise SimuunError("centering keeps the drag model beside the body (coupling separate)")
         if self.k_psi is None:
             object.__setattr__(self, "k_psi", K_PSI[self.texture])
         if self.angles is None:

@@ -55,7 +55,7 @@ from .info import describe, info
 from .metrics import MetricsUnavailable, centering_metrics, columns_read, summary
 from .roles import Roles
 from .sweeps import combine, parse_vary, read_cases, run_sweep, study_of
-from .swimmers import GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, Body, CpgSwimmer, Swimmer
+from .swimmers import EMBEDDED_STEPS_PER_PERIOD, GAIT_BEND, STEPS_PER_PERIOD, SWIM_SETTINGS, Body, CpgSwimmer, Swimmer
 
 _METAVARS = {"1": "MU", "m/s": "M/S", "N.s/m": "NS/M", "m/s2": "M/S2"}   # crawl's friction options, by unit
 
@@ -293,6 +293,11 @@ def parser() -> argparse.ArgumentParser:
                         "lambda_N = 0.5, lambda_T = 0.01, f = 2 Hz; the options below given as well override it")
     _add_link_options(g)
     _add_drag_options(g)
+    g.add_argument("--coupling", choices=COUPLINGS, default=None,
+                   help="embedded: the body evaluates the drag from its own motion inside its integration, "
+                        f"at {EMBEDDED_STEPS_PER_PERIOD} steps per wave period (the explicit gait's default); "
+                        "separate: a drag model FMU beside the body, its forces extrapolated over shorter steps "
+                        "(the default with --parapodia and under --control cpg)")
     _add_gait_options(g)
     add_parapodia_options(s)
     c = s.add_argument_group("neural control (report section 3.2.2)")
@@ -307,9 +312,11 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--cpg-config", type=Path, default=None, metavar="JSON",
                    help="CPG configuration file (default: the bundled 20-oscillator lamprey set-up; "
                         "'python -m fmus.cpg.lamprey' prints it to start from)")
-    _add_run_options(s, SWIM_SETTINGS, f"default: from the drag coupling's gain, at most 1/({STEPS_PER_PERIOD} f); "
-                                        f"{Swimmer().settings().step:g} for the default swimmer, "
-                                        f"{SWIM_SETTINGS.step:g} under --control cpg")
+    _add_run_options(s, SWIM_SETTINGS, f"default: 1/({EMBEDDED_STEPS_PER_PERIOD} f) embedded, "
+                                        f"{Swimmer().settings().step:.4g} for the default swimmer; separate: from "
+                                        f"the drag coupling's gain, at most 1/({STEPS_PER_PERIOD} f), "
+                                        f"{Swimmer(coupling='separate').settings().step:g} for the default swimmer; "
+                                        f"{CpgSwimmer().settings().step:g} under --control cpg")
     _add_figure_options(s)
 
     k = sub.add_parser("crawl", help="run the report's crawler: the explicit gait on the ground",
@@ -771,7 +778,7 @@ def _gait(args) -> dict[str, object]:
 def _swimmer(args) -> Swimmer | CpgSwimmer:
     """The swimmer the ``swim`` options describe (over a ``--preset``); options of the other
     control are refused."""
-    body = {**_links(args), **_drag(args)}
+    body = {**_links(args), **_drag(args), **({} if args.coupling is None else {"coupling": args.coupling})}
     cpg_options = {"tonic_left": args.tonic_left, "tonic_right": args.tonic_right, "config": args.cpg_config}
     gait_options = {k: getattr(args, k) for k in ("gait", "amplitude", "frequency", "phase_lag", "offset")}
     parapodia = parapodia_options(args, args.links or (Swimmer.eel().n_links if args.preset else Body.n_links))
@@ -956,7 +963,7 @@ class Sweepable:
 
 # What `simuun sweep` can run: a new command becomes sweepable by one entry here.
 SWEEPABLE: dict[str, Sweepable] = {
-    "swim": Sweepable(swim_setup, ("links", "control", "parapodia"), ("gait",)),
+    "swim": Sweepable(swim_setup, ("links", "control", "parapodia", "coupling"), ("gait",)),
     "crawl": Sweepable(crawl_setup, ("links", "coupling", "parapodia"), ("gait",)),
     "centering": Sweepable(centering_setup, ("control", "angles", "links")),
     "run": Sweepable(run_setup, ()),                  # a system file: `simuun sweep SYSTEM.ssp`

@@ -8,7 +8,7 @@ h < 2 m v_eps / (W muS), 0.4 ms. Two couplings:
 
 - ``embedded`` (the default, as the report embeds the force model in each body segment
   module): the body evaluates the friction from its own motion inside its right-hand
-  side (its ``ground_friction``) and integrates it with the L-stable Rosenbrock method
+  side (its ``environment`` ``friction``) and integrates it with the L-stable Rosenbrock method
   ``ros34pw2`` (:mod:`fmus.body_chain.environment`); the communication step is the
   swimmer's, set by the gait alone;
 - ``separate``: a friction FMU beside the body, wired like the drag model, at a step of
@@ -31,9 +31,8 @@ from orchestrator.system import System
 
 from .build import FmuSpec
 from .roles import Roles
-from .swimmers import Swimmer, add_fmu, wire_environment
+from .swimmers import COUPLINGS, Swimmer, add_fmu, wire_environment
 
-COUPLINGS = ("embedded", "separate")
 # The body expands the gait's joint motion over a step, and the friction near stiction is
 # steep in the link velocities that this motion sets: to the second order U was 1.6 % off
 # at 40 steps per period, so the body expands to the fourth, with the jerk and snap from
@@ -136,7 +135,7 @@ class Crawler:
         gait.wire_gait(s)
         values = {name: getattr(self.friction, name) for name, *_ in PARAMETERS}
         if self.coupling == "embedded":
-            s.set("body.ground_friction", True)
+            s.set("body.environment", "friction")
             s.set("body.integrator", "ros34pw2")
             s.set("body.rtol", EMBEDDED_RTOL)
             s.set("body.atol", EMBEDDED_ATOL)

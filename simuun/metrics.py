@@ -183,7 +183,8 @@ def _wave_window(t: NDArray, angles: NDArray, frequency: float | None, what: str
         if np.ptp(angles[half], axis=0).max(initial=0.0) < STILL:
             raise MetricsUnavailable("the body does not undulate: its joint angles stay constant over the "
                                      f"last half of the run, so it has no wave, no frequency and no {what}")
-        f = dominant_frequency(t[half], angles[half])
+        # the last half, unless it holds too few samples (a run of a few long steps)
+        f = dominant_frequency(t[half], angles[half]) if half.sum() >= 8 else dominant_frequency(t, angles)
     else:
         f = float(frequency)
     if not f > 0:

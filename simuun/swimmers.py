@@ -1,12 +1,24 @@
 """The report's swimmers: the explicit-gait swimmer (sections 3.1, 3.2.1, 4, 6) and the
 neural-control swimmer (section 3.2.2).
 
-Three FMUs wired like the Simulink diagram of Fig. 4: the gait drives the body's joint
-motion, the body's link poses and velocities feed the drag model, and the drag forces
-act back on the links. In the neural swimmer (Fig. 6) the CPG's muscle torques drive a
-torque-actuated body instead, and the body's joint angles and rates go back to the
-muscles. A builder only wires: it builds (or reuses) the FMUs, connects them, sets their
-values and records the parts' roles; it never simulates.
+Two couplings of the fluid (:data:`COUPLINGS`):
+
+- ``embedded`` (the explicit-gait swimmer's default; the report embeds the force model in
+  each body segment module): the body evaluates the drag of eq. 1 from its own motion
+  inside its right-hand side (its ``environment`` ``fluid``, the drag model's law,
+  :mod:`fmus.body_chain.environment`) and integrates it with its adaptive Dormand-Prince
+  steps; the communication step is then limited only by the body's fourth-order expansion
+  of the gait's joint motion (:data:`EMBEDDED_STEPS_PER_PERIOD`);
+- ``separate``: three FMUs wired like the Simulink diagram of Fig. 4: the gait drives the
+  body's joint motion, the body's link poses and velocities feed the drag model, and the
+  drag forces act back on the links, held over a step at the mean of their linear
+  extrapolation; the step is limited by that coupling's gain (:data:`COUPLING_GAIN`).
+
+In the neural swimmer (Fig. 6) the CPG's muscle torques drive a torque-actuated body
+instead, and the body's joint angles and rates go back to the muscles. A body with
+parapodia or solid walls keeps the separate drag (the appendages' and the walls' forces
+come from their FMUs). A builder only wires: it builds (or reuses) the FMUs, connects
+them, sets their values and records the parts' roles; it never simulates.
 """
 
 from __future__ import annotations
@@ -25,6 +37,14 @@ from orchestrator.system import System
 from .build import BuildError, FmuSpec, build_fmu
 from .roles import Roles
 
+COUPLINGS = ("embedded", "separate")
+# The embedded coupling's step: the body follows the quartic expansion of the gait's joint
+# motion from its last two inputs over a step (fmus.body_chain.environment.higher_derivatives);
+# its error in U against the step: README, "Accuracy and speed".
+EMBEDDED_STEPS_PER_PERIOD = 12
+# the body's Dormand-Prince tolerance with the drag in it: 1e-6 (the FMU's default) takes
+# five internal steps per communication step, this two, and moves U by 1.1e-5 of it
+EMBEDDED_RTOL = 1e-4
 # The drag is the stiff coupling: holding the forces at the mean of their linear
 # extrapolation over a step makes the coupling second order (0.01 % in U at this step);
 # the joint references are not predicted, the body expands them itself.
@@ -114,9 +134,20 @@ class Body:
     parapodium_width: float = PARAPODIUM_DEFAULTS["width"]
     parapodium_lambda_t: float = 0.1
     parapodium_lambda_n: float = 1.0
+    coupling: str | None = None   # one of COUPLINGS; None: embedded where the body can carry its fluid
 
-    def check(self, non_negative: tuple[str, ...] = ()) -> None:
-        """Refuse a body that cannot be built, and negative values of ``non_negative`` fields."""
+    def check(self, non_negative: tuple[str, ...] = (), embedded: bool = True) -> None:
+        """Refuse a body that cannot be built, and negative values of ``non_negative`` fields;
+        resolve the ``coupling`` (None: embedded if ``embedded`` and the body has neither
+        parapodia nor solid walls, else separate)."""
+        if self.coupling is None:
+            embedded = embedded and not self.parapodia and self.solid_walls is None
+            object.__setattr__(self, "coupling", COUPLINGS[0] if embedded else COUPLINGS[1])
+        if self.coupling not in COUPLINGS:
+            raise SimuunError(f"coupling must be one of {', '.join(COUPLINGS)}, got {self.coupling!r}")
+        if self.coupling == "embedded" and (self.parapodia or self.solid_walls is not None):
+            raise SimuunError("the embedded coupling drags the links only: a body with "
+                              + ("parapodia" if self.parapodia else "solid walls") + " needs --coupling separate")
         if not isinstance(self.n_links, int) or self.n_links < 2:
             raise SimuunError(f"a swimmer needs at least 2 links, got {self.n_links}")
         for name in ("link_length", "link_mass"):
@@ -148,12 +179,19 @@ class Body:
             raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
                               f"not by {actuation} actuation")
         add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation, parapodia=self.parapodia), fmu_dir)
+        s.set("body.link[*].mass", self.link_mass)
+        s.set("body.link[*].length", self.link_length)
+        if self.coupling == "embedded":   # the body carries the drag on its own links
+            s.set("body.environment", "fluid")
+            s.set("body.rtol", EMBEDDED_RTOL)
+            s.set("body.drag.lambda_t", self.lambda_t)
+            s.set("body.drag.lambda_n", self.lambda_n)
+            s.set("body.drag.distributed", self.distributed_drag)
+            return
         # with solid walls the environment FMU (drag and wall contact) on the links, and on
         # the appendages, element by element
         kind = "drag_model" if self.solid_walls is None else "environment"
         add_fmu(s, "drag", FmuSpec(kind, self.n_links), fmu_dir)
-        s.set("body.link[*].mass", self.link_mass)
-        s.set("body.link[*].length", self.link_length)
         drags = [("drag", self.link_length, self.lambda_t, self.lambda_n)]
         masses = {"drag": self.link_mass}
         if self.parapodia:
@@ -173,7 +211,9 @@ class Body:
 
     def wire_drag(self, s: System) -> None:
         """Link motion into the drag model, drag forces back onto the links (Fig. 4); the
-        same for the appendages and their drag model."""
+        same for the appendages and their drag model. Embedded: nothing to wire."""
+        if self.coupling == "embedded":
+            return
         wire_environment(s, "drag")
         if self.parapodia:
             wire_environment(s, "pdrag", "parapodium")
@@ -263,11 +303,16 @@ class Swimmer(Body):
         :data:`STEPS_PER_PERIOD` steps per wave period: 0.025 s for the default swimmer, 0.0125 s
         for the rough body at 60 deg and for the eel (2 Hz); divided by
         :data:`GAIT_STEP_DIVISOR` of the gait (0.0125 s for the default swimmer parking).
+        That is the separate coupling's; the embedded one has no drag to predict and takes
+        :data:`EMBEDDED_STEPS_PER_PERIOD` steps per wave period, divided the same way.
 
         A pair of parapodia adds the gain ``2 f A_p lambda_p l_p / m`` of its stroke's drag
         on the link's mass (lambda_p the larger of its coefficients): negligible for the
         default appendages, it sets the step of large ones (``--parapodium-lambda-n 30
         --parapodium-length 0.05`` on the rough body: 0.0083 s; 0.0125 s diverges there)."""
+        if self.coupling == "embedded":
+            step = 1.0 / (EMBEDDED_STEPS_PER_PERIOD * self.frequency) if self.frequency > 0 else SWIM_SETTINGS.step
+            return MasterSettings(stop_time=SWIM_SETTINGS.stop_time, step=step / GAIT_STEP_DIVISOR[self.law])
         amplitude = max(map(abs, self.amplitude)) if isinstance(self.amplitude, tuple) else abs(self.amplitude)
         gain = self.frequency * amplitude * max(self.lambda_t, self.lambda_n) * self.link_length / self.link_mass
         settings = SWIM_SETTINGS
@@ -339,7 +384,12 @@ class CpgSwimmer(Body):
     muscles: str = "spring-damper"
 
     def __post_init__(self) -> None:
-        self.check(("alpha", "beta", "gamma", "delta"))
+        self.check(("alpha", "beta", "gamma", "delta"), embedded=False)
+        if self.coupling == "embedded":
+            # measured (6 s, default CPG swimmer): 0.27 % off the monolithic U at 6.25 ms, where
+            # the drag model beside the body is 0.041 % off, and no cheaper (the CPG's cost)
+            raise SimuunError("the CPG swimmer keeps the drag model beside the body: --coupling embedded needs "
+                              "the explicit gait")
         if self.muscles not in MUSCLE_COUPLINGS:
             raise SimuunError(f"muscles reach the body as one of {', '.join(MUSCLE_COUPLINGS)}, not {self.muscles!r}")
         for name in ("tonic_left", "tonic_right"):

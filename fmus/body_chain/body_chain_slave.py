@@ -5,9 +5,9 @@ Built per number of links and actuation mode (``prescribed`` joint motion or joi
 
 Prescribed mode: ``joint[i].angle_ref``, ``rate_ref`` and ``acceleration_ref`` are the
 joint motion at the start of a step; within the step the body follows their
-second-order Taylor expansion (fourth-order with ``ground_friction`` on, the jerk and snap from
-the rates and accelerations given at the last two communication points), and the next step starts from
-the fresh inputs.
+second-order Taylor expansion (fifth-order with an embedded ``environment``: the quintic through the
+angles, rates and accelerations given at the last two communication points), and the next step starts
+from the fresh inputs.
 The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` are the
 actuation torques that realise the motion and depend on every input.
 
@@ -27,12 +27,15 @@ its stroke), so an environment model treats it as one
 more element (:mod:`fmus.body_chain.parapodia`). Every link's motion then also depends on
 the appendages' references: they move the centre of mass.
 
-With ``ground_friction`` on, the body evaluates the ground friction of
-:mod:`fmus.drag_model.friction` (coefficients ``friction.*``) from its own link motion
-inside its right-hand side (:mod:`fmus.body_chain.environment`), and the ``link[i].fx``,
-``fy``, ``torque`` inputs add to it; the friction is stiff, so ``integrator`` should then
-be ``ros34pw2``. The appendages then get the same friction from their own motion, under
-their own weight.
+The ``environment`` parameter chooses the force model the body carries in its own
+right-hand side (:mod:`fmus.body_chain.environment`), as the report embeds the force model
+in each body segment module: ``none`` (every load comes in through the ``link[i].fx``,
+``fy``, ``torque`` inputs), ``friction`` (the ground friction of
+:mod:`fmus.drag_model.friction`, coefficients ``friction.*``; stiff, so ``integrator``
+should then be ``ros34pw2``; the appendages get it too, from their own motion under their
+own weight) or ``fluid`` (the fluid drag of eq. 1, :class:`fmus.drag_model.forces.FluidDragLaw`,
+the drag model FMU's law, coefficients ``drag.*`` on the body's own link lengths; not
+stiff: ``dopri5``; links only, not on a body with parapodia). The load inputs add to it.
 """
 
 from __future__ import annotations
@@ -41,12 +44,13 @@ from typing import Any
 
 import numpy as np
 
+from ..drag_model.fluid import FluidDrag
 from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
 from .dynamics import Chain, LinkShape, PrescribedStep, link_inertia
-from .environment import (Environment, PrescribedWithEnvironment, ground, higher_derivatives, link_loads,
-                          torque_rhs_with_environment)
+from .environment import (Environment, PrescribedWithEnvironment, expansion_at, fluid, ground,
+                          joint_expansion, link_loads, torque_rhs_with_environment)
 from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
@@ -56,9 +60,10 @@ _LINK_OUTPUT_MEANING = {"x": "link centre x", "y": "link centre y", "theta": "li
 LINK_RATES = ("vx", "vy", "omega")
 LINK_INPUTS = ("fx", "fy", "torque")
 REFERENCES = ("angle", "rate", "acceleration")
+ENVIRONMENTS = ("none", "friction", "fluid")   # the force model the body carries (module docstring)
 
 
-class BodyChainSlave(ArraySlave):
+class BodyChainSlave(FluidDrag, ArraySlave):
     n_links: int = 7
     actuation: str = "prescribed"
     parapodia: tuple[int, ...] = ()   # the links carrying a pair of appendages
@@ -93,10 +98,15 @@ class BodyChainSlave(ArraySlave):
             for i in range(1, n):
                 d(f"joint[{i}].angle0", "parameter", 0.0, "initial joint angle (rad)", unit="rad")
         self.declare_integrator(rtol=1e-6, atol=1e-9, fixed_step=0.01)
-        d("ground_friction", "parameter", False, "evaluate the ground friction (report 2.2) from the body's own "
-          "motion within its integration, added to the link force inputs")
+        d("environment", "parameter", "none", "the force model evaluated from the body's own motion within its "
+          "integration, added to the link load inputs: none, friction (ground friction, report 2.2, friction.*) "
+          "or fluid (fluid drag, eq. 1, drag.*)")
         for name, start, unit, meaning in PARAMETERS:
             d(f"friction.{name}", "parameter", start, f"ground friction: {meaning}", unit=unit)
+        self.declare_drag("drag.", lengths=False, tunable=False)
+        d("expansion_points", "parameter", 2, "with an embedded environment, the communication points whose "
+          "joint references the shape's expansion over a step goes through: 1 (second order), 2 (fifth), "
+          "3 (eighth) or 4 (eleventh)")
         for i in range(1, n + 1):
             for q in LINK_INPUTS:
                 d(f"link[{i}].{q}", "input", 0.0, f"external {q} on the link centre (N, N m, world frame)",
@@ -214,10 +224,10 @@ class BodyChainSlave(ArraySlave):
         else:
             self.chain = Chain(mass, length, inertia)
         self.stepper = self.integrator()
-        self.environment: Environment | None = None
-        if self.value("ground_friction"):
-            law = GroundFriction.of({name: self.value(f"friction.{name}") for name, *_ in PARAMETERS})
-            self.environment = ground(law, self.chain.mass)   # every element under its own weight
+        self.environment = self._embedded_environment()
+        self._points = int(self.value("expansion_points"))
+        if not 1 <= self._points <= 4:
+            raise ValueError(f"expansion_points must be 1 to 4, got {self._points}")
         com = np.array([self.value("x0"), self.value("y0")])
         heading = float(self.value("heading0"))
         if self.actuation == "prescribed":
@@ -228,10 +238,25 @@ class BodyChainSlave(ArraySlave):
             theta = heading + self.chain.S @ phi0
             self.y = np.concatenate((com, theta, np.zeros(2 + n)))
         self.shape: np.ndarray | None = None
-        # (time, joint rates, joint accelerations) of the last step's reference, for the
-        # jerk and snap (advance)
-        self._last_reference: tuple[float, np.ndarray, np.ndarray] | None = None
+        # (time, joint angles, rates and accelerations (3, J)) of the last steps' references,
+        # oldest first, for the expansion through them (advance)
+        self._history: list[tuple[float, np.ndarray]] = []
         self._stale()
+
+    def _embedded_environment(self) -> Environment | None:
+        """The force model the ``environment`` parameter chooses, on the chain's elements."""
+        kind = str(self.value("environment"))
+        if kind not in ENVIRONMENTS:
+            raise ValueError(f"environment must be one of {', '.join(ENVIRONMENTS)}, got {kind!r}")
+        if kind == "friction":
+            law = GroundFriction.of({name: self.value(f"friction.{name}") for name, *_ in PARAMETERS})
+            return ground(law, self.chain.mass)   # every element under its own weight
+        if kind == "fluid":
+            if self.parapodia:
+                raise ValueError("environment fluid drags the links only: give a body with parapodia a drag "
+                                 "model FMU for its appendages (environment none)")
+            return fluid(self.drag_law(self.chain.length))
+        return None
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
         """The external loads on the links (inputs)."""
@@ -280,20 +305,15 @@ class BodyChainSlave(ArraySlave):
                 # until new inputs arrive, the shape is the one reached along the expansion
                 self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
             else:
-                # the joint jerk and snap from the rates and accelerations given at the last
-                # two communication points: a fourth-order expansion of the shape
-                jerk = snap = np.zeros_like(acc)
-                if self._last_reference is not None and t > self._last_reference[0]:
-                    before, rate_before, acc_before = self._last_reference
-                    jerk, snap = higher_derivatives(t - before, rate, acc, rate_before, acc_before)
-                self._last_reference = (t, rate, acc)
-                grounded = PrescribedWithEnvironment(chain, self.environment, t, phi, rate, acc, force, torque,
-                                                     jerk, snap)
-                self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
-                                           columns=grounded.COLUMNS, batch=grounded.rhs)
-                self.shape = np.array((phi + h * (rate + h * (0.5 * acc + h * (jerk / 6 + h / 24 * snap))),
-                                       rate + h * (acc + h * (0.5 * jerk + h / 6 * snap)),
-                                       acc + h * (jerk + 0.5 * h * snap)))
+                # the joint motion's quintic through the references given now and at the last
+                # communication point: a fifth-order expansion of the shape
+                earlier = [entry for entry in self._history if entry[0] < t]   # not a step repeated
+                self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(t, np.array((phi, rate, acc)))]
+                taylor = joint_expansion(self._history)
+                embedded = PrescribedWithEnvironment(chain, self.environment, t, taylor, force, torque)
+                self.y = self.stepper.step(embedded.rhs, t, self.y, t + h, coefficients=embedded.coefficients,
+                                           columns=embedded.COLUMNS, batch=embedded.rhs)
+                self.shape = expansion_at(taylor, h)
         else:
             u, k, c = (self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness, self._vr_damping))
             if self.environment is None:
@@ -340,9 +360,9 @@ class BodyChainSlave(ArraySlave):
 
     def save_state(self) -> Any:
         return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape,
-                "last_reference": self._last_reference}
+                "history": list(self._history)}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]
-        self._last_reference = state["last_reference"]
+        self._history = list(state["history"])
         self._stale()

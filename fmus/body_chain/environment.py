@@ -9,69 +9,110 @@ near rest is ``W muS / v_eps`` (:mod:`fmus.drag_model.friction`): on a 0.1 kg li
 h < 0.4 ms. Evaluated inside the right-hand side and integrated by an L-stable method
 (:func:`fmus.integrate.ros34pw2`), it takes steps set by accuracy alone.
 
-An :data:`Environment` maps the headings (..., K), centre velocities (..., K, 2) and
-angular rates (..., K) of K elements (links, or appendages) to the world-frame forces
-(..., K, 2) and torques (..., K) on them, so one law serves any set of elements; leading
-axes are a batch of states, evaluated in one call (the integrator's finite differences).
+The fluid drag (:class:`fmus.drag_model.forces.FluidDragLaw`, eq. 1) is not stiff, but held
+over a step it limits the step by the coupling's gain; carried by the body, the step is
+limited only by the body's expansion of the joint motion it is given (:func:`joint_expansion`).
+
+An :data:`Environment` maps the axes ``e_i`` (..., K), centre velocities (..., K) and
+angular rates (..., K) of K elements (links, or appendages), planar vectors as complex
+numbers, to the world-frame forces (..., K, complex) and torques (..., K; None: none) on
+them, so one law serves any set of elements; leading axes are a batch of states,
+evaluated in one call (the integrator's finite differences).
 A body with parapodia (:class:`~fmus.body_chain.parapodia.ParapodialChain`) passes its
-links and appendages alike, each heading the direction of the element's axis (an
-appendage's from hinge to tip); its ``A`` is complex, so the products below keep ``A``
-and its conjugate apart (for the plain chain they are the same).
+links and appendages alike, each axis the direction of the element's (an appendage's from
+hinge to tip); its ``A`` is complex, so the products below keep ``A`` and its conjugate
+apart (for the plain chain they are the same).
 """
 
 from __future__ import annotations
 
+import cmath
 from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..drag_model.forces import FluidDragLaw
 from ..drag_model.friction import GroundFriction
 from .dynamics import Chain
 
-Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray]]
+Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray | None]]
 
 
 def ground(law: GroundFriction, mass: ArrayLike) -> Environment:
     """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque."""
     load = law.normal_load(mass)
 
-    def forces(heading: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray]:
-        return law.forces_under(heading, velocity, load), np.zeros(heading.shape)
+    def forces(axis: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, None]:
+        return law.on_axes(axis, velocity, load), None
     return forces
+
+
+def fluid(law: FluidDragLaw) -> Environment:
+    """The fluid drag of eq. 1 on the elements of ``law``."""
+    return law.on_axes
 
 
 def link_loads(chain: Chain, environment: Environment, com_velocity: NDArray, theta: NDArray, omega: NDArray,
                force: NDArray, torque: NDArray) -> tuple[NDArray, NDArray]:
     """Force (N, 2) and torque (N,) on each link: the ``environment``'s from the links'
     motion plus the external ``force`` and ``torque``."""
-    f_env, tau_env = environment(chain.axis_headings(theta), chain.velocities(com_velocity, theta, omega), omega)
-    return force + f_env, torque + tau_env
+    velocity = chain.velocities(com_velocity, theta, omega).view(complex)[:, 0]
+    f_env, tau_env = environment(np.exp(1j * chain.axis_headings(theta)), velocity, omega)
+    return force + f_env[:, None].view(float), torque if tau_env is None else torque + tau_env
 
 
-def higher_derivatives(interval: float, rate: NDArray, acc: NDArray, rate_before: NDArray,
-                       acc_before: NDArray) -> tuple[NDArray, NDArray]:
-    """The jerk and snap at ``t`` of the quartic joint motion with the ``rate`` and ``acc``
-    given at ``t`` that had ``rate_before`` and ``acc_before`` an ``interval`` earlier: the
-    fourth-order expansion's terms (exact for a quartic; a backward difference of the
-    accelerations alone is only first-order accurate in the jerk). With ``tau = interval``,
-    ``acc_before = acc - tau j + tau^2 s / 2`` and ``rate_before = rate - tau acc + tau^2 j / 2
-    - tau^3 s / 6``."""
-    da = acc_before - acc
-    dr = rate_before - rate + interval * acc
-    jerk = (6.0 * dr + 2.0 * interval * da) / interval**2
-    return jerk, 2.0 * (da + interval * jerk) / interval**2
+def joint_expansion(history: list[tuple[float, NDArray]]) -> NDArray:
+    """The Taylor coefficients (3 M, J) about the latest time ``t`` of the joint motion the body
+    follows over a step, ``phi(t + d) = sum_k c_k d^k``: the polynomial of degree 3 M - 1 with
+    the angles, rates and accelerations (each entry's (3, J)) given at the M times of the
+    ``history`` ``[(time, reference), ...]``, oldest first, the latest at ``t`` (Hermite
+    extrapolation, exact for such a polynomial; M = 1: the second-order Taylor expansion).
+
+    On the default swimmer carrying its drag, at 10 steps per wave period: the quartic
+    through the rates and accelerations of two points alone was 0.45 % off in U, the quintic
+    through two points 0.073 % (README, "Accuracy and speed"); a backward difference of the
+    accelerations alone is only first-order accurate in the jerk."""
+    t, reference = history[-1]
+    if len(history) == 1:
+        return np.concatenate((reference * np.array([1.0, 1.0, 0.5])[:, None], np.zeros_like(reference)))
+    scale = t - history[-2][0]    # the unknowns c_k scale^k, the conditions in units of scale
+    offsets = tuple(round((time - t) / scale, 12) for time, _ in history)
+    conditions = np.concatenate([ref * np.array([1.0, scale, scale * scale])[:, None] for _, ref in history])
+    taylor = _hermite_inverse(offsets) @ conditions
+    return taylor / scale ** np.arange(len(taylor), dtype=float)[:, None]
+
+
+@lru_cache(maxsize=16)
+def _hermite_inverse(offsets: tuple[float, ...]) -> NDArray:
+    """The inverse of the confluent Vandermonde matrix whose rows give, at each of the
+    ``offsets`` d, the value, first and second derivative of ``sum_k u_k d^k``, k < 3 M
+    (equal steps repeat the same offsets: cached)."""
+    k = np.arange(3 * len(offsets), dtype=float)
+    rows = []
+    for d in offsets:
+        powers = np.array([d ** max(j, 0) for j in range(-2, len(k))])   # d^(k-2), d^(k-1), d^k, k >= 0
+        rows += [powers[2:], k * powers[1:-1], k * (k - 1) * powers[:-2]]
+    return np.linalg.inv(np.array(rows))
+
+
+def expansion_at(taylor: NDArray, d: float) -> NDArray:
+    """The angle, rate and acceleration (3, J) of the expansion :func:`joint_expansion` at ``t + d``."""
+    k = np.arange(taylor.shape[0], dtype=float)[:, None]
+    polyval = np.polynomial.polynomial.polyval
+    return np.stack((polyval(d, taylor), polyval(d, k[1:] * taylor[1:]), polyval(d, k[2:] * (k[2:] - 1) * taylor[2:])))
 
 
 class PrescribedWithEnvironment:
     """The prescribed-motion chain over one communication step, ``y = (c, theta_1, c', L)``,
     with the ``environment``'s forces from its own motion and the external loads held.
 
-    The shape follows the Taylor expansion of the joint motion given at ``t0``, as in
-    :class:`~fmus.body_chain.dynamics.PrescribedStep`, to the second order, or to the fourth
-    with a ``jerk`` and a ``snap`` (the body estimates them from its previous inputs,
-    :func:`higher_derivatives`: the friction near stiction is steep in the link velocities
-    the expansion sets); the derivative is
+    The shape follows the expansion ``taylor`` of the joint motion about ``t0``
+    (:func:`joint_expansion`: to the second order from the inputs at ``t0``, as in
+    :class:`~fmus.body_chain.dynamics.PrescribedStep`, or to the fifth with the inputs of the
+    step before: the friction near stiction is steep in the link velocities the expansion
+    sets, and the fluid's coupling no longer limits the step); the derivative is
     :meth:`Chain.prescribed_rhs` with the loads of :func:`link_loads`. As in
     ``PrescribedStep``, everything that depends on the shape alone, a function of time, is
     evaluated for all the stages of an integration step at once (:meth:`coefficients`):
@@ -89,59 +130,75 @@ class PrescribedWithEnvironment:
 
     COLUMNS = np.array([3, 4, 5])
 
-    def __init__(self, chain: Chain, environment: Environment, t0: float, phi: NDArray, rate: NDArray,
-                 acc: NDArray, force: NDArray, torque: NDArray, jerk: NDArray | None = None,
-                 snap: NDArray | None = None):
+    def __init__(self, chain: Chain, environment: Environment, t0: float, taylor: NDArray, force: NDArray,
+                 torque: NDArray):
         self.chain, self.environment, self.t0 = chain, environment, t0
-        # relative headings psi(d) = theta - theta_1 = [1, d, .., d^4] @ psi, rates [1, d, .., d^3] @ rho
-        jerk = np.zeros_like(acc) if jerk is None else jerk
-        snap = np.zeros_like(acc) if snap is None else snap
-        s_rate, s_acc, s_jerk, s_snap = (chain.S @ x for x in (rate, acc, jerk, snap))
-        self.psi = np.stack((chain.S @ phi, s_rate, 0.5 * s_acc, s_jerk / 6, s_snap / 24))
-        self.rho = np.stack((s_rate, s_acc, 0.5 * s_jerk, s_snap / 6))
+        # relative headings psi(d) = theta - theta_1 = [1, d, .., d^5] @ psi, rates [1, d, .., d^5] @ rho
+        self.psi = taylor @ chain.S.T
+        self.rho = np.zeros_like(self.psi)
+        self.rho[:-1] = np.arange(1.0, len(taylor))[:, None] * self.psi[1:]
+        self._powers = np.arange(len(taylor), dtype=float)
         self.force = np.ascontiguousarray(force, dtype=float).view(complex).ravel()
         self.torque = float(np.sum(torque))
         self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)   # i (x @ A^T) = i A x as a row
         n = self.psi.shape[1]
-        # columns of a row of coefficients: psi, rho, B_rho = i A (rho u), B_1 = i A u, conj(A u), 1^T H 1, 1^T H rho
-        self._psi, self._rho, self._b_rho, self._b_1, self._q = (slice(j * n, (j + 1) * n) for j in range(5))
-        self._hs, self._p = slice(5 * n, 5 * n + 1), slice(5 * n + 1, 5 * n + 2)
+        # each element's axis relative to theta_1's, exp(i (axis heading - theta_1)), is u times this
+        offset = np.exp(1j * chain.axis_headings(np.zeros(n)))
+        self._axis_offset = None if np.all(offset == 1.0) else offset
+        # columns of a row of coefficients: the relative axes, rho, B_rho = i A (rho u), B_1 = i A u,
+        # conj(A u), then 1^T H rho and 1^T H 1
+        self._axis, self._rho, self._b_rho, self._b_1, self._q = (slice(j * n, (j + 1) * n) for j in range(5))
+        self._p, self._hs = 5 * n, 5 * n + 1
 
     def coefficients(self, times: NDArray) -> NDArray:
         """One row (complex, see the class docstring) for each of ``times``, shape (K, 5 E + 2)."""
-        d = (times - self.t0)[:, None]
-        psi = self.psi[0] + d * (self.psi[1] + d * (self.psi[2] + d * (self.psi[3] + d * self.psi[4])))
-        rho = self.rho[0] + d * (self.rho[1] + d * (self.rho[2] + d * self.rho[3]))
+        powers = (times - self.t0)[:, None] ** self._powers      # (K, 6): 1, d, .., d^5
+        psi, rho = powers @ self.psi, powers @ self.rho
         u = np.exp(1j * psi)
         hs = self.chain.mass_matrix_product(u, 1.0)     # 1^T H (H symmetric)
         q = u @ self._velocity_map                        # i A u
+        axis = u if self._axis_offset is None else u * self._axis_offset
         total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
-        return np.concatenate((psi, rho, (rho * u) @ self._velocity_map, q, (-1j * q).conj(),
-                               total(hs, axis=1, keepdims=True), total(hs * rho, axis=1, keepdims=True)), axis=1)
+        return np.concatenate((axis, rho, (rho * u) @ self._velocity_map, q, (-1j * q).conj(),
+                               total(hs * rho, axis=1, keepdims=True), total(hs, axis=1, keepdims=True)), axis=1)
 
     def rhs(self, row: NDArray, ys: NDArray) -> NDArray:
         """``y'`` for one row of :meth:`coefficients` and a state (6,), or for rows (B, ...)
         and states (B, 6) alike (the integrator's batched finite differences)."""
-        z = np.exp(1j * ys[..., 2:3])
+        if ys.ndim == 1:
+            return self._rhs(row, ys)
+        z = np.exp(1j * ys[:, 2:3])
         real = row.real
-        k = (ys[..., 5:6] - real[..., self._p]) / real[..., self._hs]     # theta_1'
-        omega = real[..., self._rho] + k
-        v = ys[..., 3:5].view(complex) + z * (row[..., self._b_rho] + k * row[..., self._b_1])
-        theta = ys[..., 2:3] + real[..., self._psi]
-        f_env, tau_env = self.environment(self.chain.axis_headings(theta), v.view(float).reshape(v.shape + (2,)),
-                                          omega)
-        force = f_env.view(complex)[..., 0] + self.force
+        k = (ys[:, 5:6] - real[:, self._p, None]) / real[:, self._hs, None]     # theta_1'
+        v = ys[:, 3:5].copy().view(complex) + z * (row[:, self._b_rho] + k * row[:, self._b_1])
+        f_env, tau_env = self.environment(z * row[:, self._axis], v, real[:, self._rho] + k)
+        force = f_env + self.force
         total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
         a = total(force, axis=-1) / self.chain.total_mass
         out = np.empty_like(ys)
-        out[..., 0:2] = ys[..., 3:5]
-        out[..., 2] = k[..., 0]
-        out[..., 3] = a.real
-        out[..., 4] = a.imag
+        out[:, 0:2] = ys[:, 3:5]
+        out[:, 2] = k[:, 0]
+        out[:, 3] = a.real
+        out[:, 4] = a.imag
         # 1^T Q = sum_j n_j . (A^H F)_j + sum_i tau_i = Im(conj(z) sum_i F_i conj((A u)_i)) + ...
-        out[..., 5] = (z[..., 0].conj() * total(force * row[..., self._q], axis=-1)).imag \
-            + total(tau_env, axis=-1) + self.torque
+        out[:, 5] = (z[:, 0].conj() * total(force * row[:, self._q], axis=-1)).imag + self.torque
+        if tau_env is not None:
+            out[:, 5] += total(tau_env, axis=-1)
         return out
+
+    def _rhs(self, row: NDArray, y: NDArray) -> NDArray:
+        """:meth:`rhs` for one state: its scalars as Python numbers, the fewest numpy calls
+        (the explicit integrator makes six of these per step)."""
+        z = cmath.exp(1j * y[2])
+        k = (y[5] - row[self._p].real) / row[self._hs].real     # theta_1'
+        v = complex(y[3], y[4]) + z * (row[self._b_rho] + k * row[self._b_1])
+        f_env, tau_env = self.environment(z * row[self._axis], v, row[self._rho].real + k)
+        force = f_env + self.force
+        a = force.sum() / self.chain.total_mass
+        spin = (z.conjugate() * (force @ row[self._q])).imag + self.torque
+        if tau_env is not None:
+            spin += tau_env.sum()
+        return np.array((y[3], y[4], k, a.real, a.imag, spin))
 
 
 def torque_rhs_with_environment(chain: Chain, environment: Environment, joint_torque: NDArray, force: NDArray,

@@ -16,6 +16,8 @@ also yields a torque about the centre. For a link that does not rotate the two a
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -31,14 +33,15 @@ def drag_coefficient(density: float, shape_coefficient: float, area: float) -> f
 
 
 def to_link_frame(heading: NDArray, velocity: NDArray) -> tuple[NDArray, NDArray]:
-    """Tangential (along ``e_i``) and normal (along ``n_i``) velocity components."""
+    """Tangential (along ``e_i``) and normal (along ``n_i``) velocity components of the
+    velocities (..., K, 2) of K elements with these headings (..., K)."""
     c, s = np.cos(heading), np.sin(heading)
-    return c * velocity[:, 0] + s * velocity[:, 1], -s * velocity[:, 0] + c * velocity[:, 1]
+    return c * velocity[..., 0] + s * velocity[..., 1], -s * velocity[..., 0] + c * velocity[..., 1]
 
 
 def to_world_frame(heading: NDArray, f_t: NDArray, f_n: NDArray) -> NDArray:
     c, s = np.cos(heading), np.sin(heading)
-    return np.column_stack((c * f_t - s * f_n, s * f_t + c * f_n))
+    return np.stack((c * f_t - s * f_n, s * f_t + c * f_n), axis=-1)
 
 
 def quadratic_drag(v: NDArray, coefficient: ArrayLike) -> NDArray:
@@ -48,9 +51,30 @@ def quadratic_drag(v: NDArray, coefficient: ArrayLike) -> NDArray:
 
 def point_drag(heading: NDArray, velocity: NDArray, lambda_t: ArrayLike,
                lambda_n: ArrayLike) -> NDArray:
-    """Eq. 1 at each link centre: world-frame forces, shape (N, 2)."""
-    v_t, v_n = to_link_frame(heading, velocity)
-    return to_world_frame(heading, quadratic_drag(v_t, lambda_t), quadratic_drag(v_n, lambda_n))
+    """Eq. 1 at each link centre: world-frame forces (..., N, 2) from the headings (..., N)
+    and centre velocities (..., N, 2); leading axes are a batch of states."""
+    e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
+    v = np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0]
+    world = point_drag_on_axes(e, v, interleaved(lambda_t, lambda_n, e.shape[-1]))
+    return world.view(float).reshape(world.shape + (2,))
+
+
+def interleaved(lambda_t: ArrayLike, lambda_n: ArrayLike, n: int) -> NDArray:
+    """``-(lambda_T1, lambda_N1, lambda_T2, ...)`` for ``n`` elements: the coefficients
+    :func:`point_drag_on_axes` takes, in the order of a complex array's float view."""
+    out = np.empty((n, 2))
+    out[:, 0], out[:, 1] = lambda_t, lambda_n
+    return -out.ravel()
+
+
+def point_drag_on_axes(axis: NDArray, velocity: NDArray, coefficients: NDArray) -> NDArray:
+    """Eq. 1 with planar vectors as complex numbers: the world-frame forces (..., N) on
+    elements with the axes ``e_i`` (..., N) and centre velocities (..., N), the
+    ``coefficients`` those of :func:`interleaved`. ``(v_T + i v_N) = v conj(e_i)``, its
+    float view interleaving ``v_T, v_N`` per element: a few numpy calls (a body carrying its
+    drag evaluates this at every stage of its integration, :mod:`fmus.body_chain.environment`)."""
+    w = (velocity * axis.conj()).view(float)
+    return (coefficients * w * np.abs(w)).view(complex) * axis
 
 
 def _normal_line_integrals(v_n: NDArray, omega: NDArray, length: NDArray) -> tuple[NDArray, NDArray]:
@@ -85,3 +109,35 @@ def distributed_drag(heading: NDArray, velocity: NDArray, omega: NDArray, length
     per_length = np.asarray(lambda_n) / length
     force = to_world_frame(heading, quadratic_drag(v_t, lambda_t), -per_length * force_int)
     return force, -per_length * torque_int
+
+
+@dataclass(frozen=True)
+class FluidDragLaw:
+    """Eq. 1 on K elements: their coefficients ``lambda_t`` and ``lambda_n`` (kg/m, (K,)),
+    their ``length`` (m, (K,)) and the centre-point or the ``distributed`` form. What the
+    drag model FMU applies to the links it is given, and what a body carrying its fluid
+    (:mod:`fmus.body_chain.environment`) applies to its own: one law, one function."""
+
+    lambda_t: NDArray
+    lambda_n: NDArray
+    length: NDArray
+    distributed: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_coefficients", interleaved(self.lambda_t, self.lambda_n, len(self.length)))
+
+    def forces(self, heading: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray]:
+        """World-frame forces (..., K, 2) and torques about the centres (..., K) from the
+        headings (..., K), centre velocities (..., K, 2) and angular rates (..., K)."""
+        if self.distributed:
+            return distributed_drag(heading, velocity, omega, self.length, self.lambda_t, self.lambda_n)
+        return point_drag(heading, velocity, self.lambda_t, self.lambda_n), np.zeros(np.shape(heading))
+
+    def on_axes(self, axis: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray | None]:
+        """:meth:`forces` with planar vectors as complex numbers: the forces (..., K) from the
+        axes ``e_i`` (..., K), the centre velocities (..., K) and the angular rates; the
+        torques, None for the centre-point form (it has none)."""
+        if not self.distributed:
+            return point_drag_on_axes(axis, velocity, self._coefficients), None
+        force, torque = self.forces(np.angle(axis), velocity[..., None].view(float), omega)
+        return force.view(complex)[..., 0], torque

@@ -84,11 +84,15 @@ class GroundFriction:
         """:meth:`forces` under the normal ``load`` (:meth:`normal_load`), for a caller that
         evaluates it often on the same elements."""
         e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
-        # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
-        v = np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0] * e.conj()
-        f = self.link_frame(v.view(float).reshape(v.shape + (2,)), load)
-        world = f.view(complex)[..., 0] * e
+        world = self.on_axes(e, np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0], load)
         return world.view(float).reshape(world.shape + (2,))
+
+    def on_axes(self, axis: NDArray, velocity: NDArray, load: NormalLoad) -> NDArray:
+        """:meth:`forces_under` with planar vectors as complex numbers: the forces (..., K)
+        on elements with the axes ``e_i`` (..., K) and centre velocities (..., K)."""
+        # (v_T + i v_N) = v conj(e_i); the float view interleaves v_T, v_N per element
+        v = velocity * axis.conj()
+        return self.link_frame(v.view(float).reshape(v.shape + (2,)), load).view(complex)[..., 0] * axis
 
     def link_frame(self, v: NDArray, load: NormalLoad) -> NDArray:
         """``(F_T, F_N)`` (..., K, 2) from ``(v_T, v_N)`` (..., K, 2) under the normal ``load``."""

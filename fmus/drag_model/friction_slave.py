@@ -4,7 +4,7 @@ The same link inputs and force outputs as the fluid drag's adapter, so a system 
 environment for the other. Stateless: every output is direct feedthrough of the link's
 motion. The friction is stiff (slope ``W muS / v_eps`` near rest): held over a
 communication step it needs steps below ``2 m / (W muS / v_eps)`` (0.4 ms for a 0.1 kg
-link under the defaults); a body evaluating it itself (its ``ground_friction``) does not.
+link under the defaults); a body evaluating it itself (its ``environment`` ``friction``) does not.
 """
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ SWIMMER_BUSES = [
 
 @pytest.fixture(scope="module")
 def swimmer(fmu_dir) -> System:
-    return Swimmer().system(fmu_dir)
+    return Swimmer(coupling="separate").system(fmu_dir)   # three components
 
 
 def model(ident: str, inputs=(), outputs=()) -> Model:

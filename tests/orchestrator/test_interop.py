@@ -389,7 +389,7 @@ def bindings_for_fmpy(ssp: Path) -> ParameterSet:
 
 
 def test_swimmer_ssp_runs_in_fmpys_ssp_runner(fmu_dir, tmp_path):
-    swimmer = Swimmer(amplitude=math.radians(40), lambda_n=8.0)  # not the FMUs' defaults
+    swimmer = Swimmer(amplitude=math.radians(40), lambda_n=8.0, coupling="separate")  # not the FMUs' defaults
     system = swimmer.system(fmu_dir)
     path = write_ssp(system, tmp_path / "swimmer.ssp", {"stop_time": 2, "step": 0.01})
     parameters = bindings_for_fmpy(path)

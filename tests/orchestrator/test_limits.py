@@ -188,7 +188,7 @@ def test_an_adaptive_run_that_outgrows_the_limit_stops_with_its_rows(clock, monk
 
 
 def test_a_predict_pattern_that_matches_no_input_is_refused(fmu_dir):
-    system = Swimmer().system(fmu_dir)
+    system = Swimmer(coupling="separate").system(fmu_dir)   # the drag forces are connected inputs
     with pytest.raises(SystemDescriptionError, match=r"^predict pattern 'nosuch\.\*' matches no connected input "
                                                      r"\(connected inputs are named like 'body\.joint\[1\]\.angle_ref'\)$"):
         simulate(system, MasterSettings(stop_time=0.1, step=0.01, predict="body.link[*].fx nosuch.*"))

@@ -15,7 +15,7 @@ from simuun.swimmers import Swimmer
 
 
 def test_results_round_trip_through_fmpy_csv(fmu_dir, tmp_path):
-    system = Swimmer().system(fmu_dir)
+    system = Swimmer(coupling="separate").system(fmu_dir)   # the drag model's outputs too
     result = simulate(system, MasterSettings(stop_time=1.0, step=0.01, output_interval=0.05),
                       output=["body.link[*].x", "drag.link[4].fx", "gait.phase"])
     assert result.dtype.names[:2] == ("time", "body.link[1].x")

@@ -27,7 +27,7 @@ SETS = {"smooth": {"drag.lambda_t": 1, "drag.lambda_n": 10},
 
 @pytest.fixture
 def system(fmu_dir) -> System:
-    return Swimmer(lambda_t=3.0, lambda_n=3.0, distributed_drag=False).system(fmu_dir)
+    return Swimmer(lambda_t=3.0, lambda_n=3.0, distributed_drag=False, coupling="separate").system(fmu_dir)
 
 
 @pytest.fixture

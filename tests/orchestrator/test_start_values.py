@@ -48,7 +48,7 @@ def _member_md(ssp, member: str, folder):
 @pytest.fixture(scope="module")
 def written(tmp_path_factory, fmu_dir):
     folder = tmp_path_factory.mktemp("starts")
-    system = Swimmer(amplitude=0.7, lambda_n=8.0, distributed_drag=True).system(fmu_dir)
+    system = Swimmer(amplitude=0.7, lambda_n=8.0, distributed_drag=True, coupling="separate").system(fmu_dir)
     system.set("body.link[3].fx", 0.02)        # an input's start value
     system.set("drag.link[2].scale_n", 1.5)
     return system, write_ssp(system, folder / "s.ssp", {"stop_time": 1.0}), folder

@@ -52,7 +52,7 @@ def test_run_set_changes_a_parameter(tmp_path, fmu_dir, capsys):
     assert main(["swim", "--stop-time", "3", "--ssp", str(ssp), "--out", str(tmp_path / "a.csv"),
                  "--fmu-dir", str(fmu_dir), "--json"]) == 0
     smooth = json.loads(capsys.readouterr().out)["U"]
-    assert main(["run", str(ssp), "--json", "--set", "drag.lambda_t=10", "--set", "drag.lambda_n=1"]) == 0
+    assert main(["run", str(ssp), "--json", "--set", "body.drag.lambda_t=10", "--set", "body.drag.lambda_n=1"]) == 0
     rough = json.loads(capsys.readouterr().out)["U"]
     assert smooth > 0 > rough
 
@@ -60,7 +60,7 @@ def test_run_set_changes_a_parameter(tmp_path, fmu_dir, capsys):
 def test_run_with_a_parameter_set_and_master_options(tmp_path, fmu_dir, capsys):
     from simuun.swimmers import Swimmer
     from orchestrator.ssp import write_ssp
-    system = Swimmer().system(fmu_dir)
+    system = Swimmer(coupling="separate").system(fmu_dir)   # the drag forces to predict
     ssp = write_ssp(system, tmp_path / "sets.ssp", {"stop_time": 3.0, "step": 0.01},
                     parameter_sets={"rough": {"drag.lambda_t": 10.0, "drag.lambda_n": 1.0}})
     assert main(["run", str(ssp), "--json"]) == 0
@@ -101,7 +101,8 @@ def test_bad_input_gives_one_line_error(args, fragments, tmp_path, fmu_dir):
 def test_run_rejects_unknown_variable_and_malformed_file(tmp_path, fmu_dir):
     ssp = tmp_path / "s.ssp"
     assert simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
-    one_line_error(simuun("run", str(ssp), "--set", "drag.lambda_x=3", cwd=tmp_path), "drag", "lambda_x")
+    one_line_error(simuun("run", str(ssp), "--set", "body.drag.lambda_x=3", cwd=tmp_path), "body",
+                   "drag.lambda_x")
     bad = tmp_path / "bad.ssd"
     bad.write_text("<ssd:SystemStructureDescription")
     one_line_error(simuun("run", str(bad), cwd=tmp_path), "bad.ssd", "malformed")

@@ -46,7 +46,7 @@ def test_outputs_records_only_the_chosen_columns_and_the_figures_stay(tmp_path, 
 
 
 def test_outputs_of_a_system_without_roles_and_a_pattern_that_matches_nothing(tmp_path, fmu_dir):
-    system = Swimmer().system(fmu_dir)
+    system = Swimmer(coupling="separate").system(fmu_dir)   # the drag model's forces to record
     system.annotations.clear()   # as a system from another tool: no roles, no figures
     ssp = write_ssp(system, tmp_path / "plain.ssp", {"stop_time": 0.5, "step": 0.01})
     csv = tmp_path / "drag.csv"
@@ -75,7 +75,7 @@ def test_info_lists_an_fmu_s_variables_as_its_model_description_declares(fmu_dir
 
 
 def test_info_of_a_system_gives_components_connections_and_parameter_sets(tmp_path, fmu_dir, capsys):
-    system = Swimmer().system(fmu_dir)
+    system = Swimmer(coupling="separate").system(fmu_dir)   # three components
     ssp = write_ssp(system, tmp_path / "s.ssp", {"stop_time": 2.0},
                     parameter_sets={"rough": {"drag.lambda_t": 10.0, "drag.lambda_n": 1.0}})
     assert main(["info", str(ssp), "--json"]) == 0
@@ -153,7 +153,8 @@ def test_preset_options_override_it_and_the_cpg_is_refused(tmp_path, fmu_dir, ca
 
 
 def test_the_readme_s_api_script_gives_simuun_swim_s_number(tmp_path, fmu_dir, capsys, monkeypatch):
-    assert main(["swim", "--json", "--out", str(tmp_path / "cli.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+    assert main(["swim", "--coupling", "separate", "--json", "--out", str(tmp_path / "cli.csv"),
+                 "--fmu-dir", str(fmu_dir)]) == 0
     cli = _json(capsys)["U"]
     monkeypatch.chdir(tmp_path)
     api = runpy.run_path(str(EXAMPLE))["m"].U

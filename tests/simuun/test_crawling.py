@@ -61,7 +61,7 @@ def test_the_body_adds_its_external_force_inputs_to_the_embedded_friction(fmu_di
     with the time constant m / c_T = 0.05 s; pushed tail-first, muC_T- = 0.2 holds it."""
     s = System("pushed")
     s.add_component("body", build_fmu(FmuSpec("body_chain", 3, actuation), fmu_dir))
-    for name, value in (("ground_friction", True), ("integrator", "ros34pw2"), ("friction.viscous_t", 2.0),
+    for name, value in (("environment", "friction"), ("integrator", "ros34pw2"), ("friction.viscous_t", 2.0),
                         ("link[*].fx", 0.4)):
         s.set(f"body.{name}", value)
     settings = MasterSettings(stop_time=1.0, step=0.01)
@@ -84,13 +84,13 @@ def test_simuun_crawl_refuses_bad_coefficients_in_one_line(fmu_dir, tmp_path, ca
         assert code != 0 and message in err and len(err.splitlines()) == 1, err
 
 
-def test_the_grounded_body_expands_the_joint_motion_to_fourth_order(fmu_dir, tmp_path):
-    """Given at each communication point the angle, rate and acceleration of a quartic joint
-    motion, the body with its embedded friction reaches the quartic's angle at the step's
-    end to rounding once it has two points for the jerk and the snap (a second-order
-    expansion misses by h^3 phi'''(0)/6 + h^4 phi''''/24, 8e-6 rad here; a jerk from the
-    accelerations alone would miss by h^4 phi''''/8), and a restored state carries that
-    history."""
+def test_the_grounded_body_expands_the_joint_motion_to_fifth_order(fmu_dir, tmp_path):
+    """Given at each communication point the angle, rate and acceleration of a quintic joint
+    motion, the body with its embedded friction reaches the quintic's angle at the step's
+    end to rounding once it has two points for the quintic through them (a second-order
+    expansion misses by h^3 phi'''(0)/6 + h^4 phi''''/24 + h^5 phi'''''/120, 8e-6 rad here;
+    a quartic from the rates and accelerations before alone would miss by a multiple of
+    h^5 phi'''''), and a restored state carries that history."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -100,26 +100,28 @@ def test_the_grounded_body_expands_the_joint_motion_to_fourth_order(fmu_dir, tmp
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), str(tmp_path / "b")),
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="b")
     fmu.instantiate()
-    fmu.setBoolean([vr["ground_friction"]], [True])
+    fmu.setString([vr["environment"]], ["friction"])
     fmu.setString([vr["integrator"]], ["ros34pw2"])
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
-    jerk, snap = np.array([3.0, -2.0]), np.array([4.0, 5.0])   # at t = 0, and constant
+    jerk, snap, crackle = np.array([3.0, -2.0]), np.array([4.0, 5.0]), np.array([6.0, -3.0])   # at t = 0; constant
     refs = [vr[f"joint[{i}].{q}_ref"] for q in ("angle", "rate", "acceleration") for i in (1, 2)]
     angles = [vr[f"joint[{i}].angle"] for i in (1, 2)]
     h = 0.025
 
-    def quartic(t: float) -> np.ndarray:
-        return np.concatenate((0.1 + 0.5 * t + jerk * t**3 / 6 + snap * t**4 / 24,
-                               0.5 + jerk * t**2 / 2 + snap * t**3 / 6, jerk * t + snap * t**2 / 2))
+    def quintic(t: float) -> np.ndarray:
+        return np.concatenate((0.1 + 0.5 * t + jerk * t**3 / 6 + snap * t**4 / 24 + crackle * t**5 / 120,
+                               0.5 + jerk * t**2 / 2 + snap * t**3 / 6 + crackle * t**4 / 24,
+                               jerk * t + snap * t**2 / 2 + crackle * t**3 / 6))
 
     def step(k: int) -> np.ndarray:
-        fmu.setReal(refs, list(quartic(k * h)))
+        fmu.setReal(refs, list(quintic(k * h)))
         fmu.doStep(k * h, h)
-        return np.array(fmu.getReal(angles)) - quartic((k + 1) * h)[:2]
+        return np.array(fmu.getReal(angles)) - quintic((k + 1) * h)[:2]
 
-    assert np.abs(step(0)).max() == pytest.approx(h**3 * 3.0 / 6 + h**4 * 4.0 / 24, rel=1e-6)   # no history
+    # no history: the second-order expansion
+    assert np.abs(step(0)).max() == pytest.approx(h**3 * 3.0 / 6 + h**4 * 4.0 / 24 + h**5 * 6.0 / 120, rel=1e-6)
     state = fmu.getFMUstate()
     later = [step(k) for k in range(1, 6)]
     assert np.abs(later).max() < 1e-12

@@ -96,7 +96,7 @@ def test_the_bindings_say_what_the_fmu_copies_start_from(rough_swimmer, tmp_path
     """Read back by our reader: each bound value is the copy's start value too."""
     ssp, _ = rough_swimmer
     system, _ = read_system(ssp, tmp_path / "read")
-    assert system.get("drag.lambda_t") == 10.0
+    assert system.get("body.drag.lambda_t") == 10.0
     for name, component in system.components.items():
         assert component.values
         for variable, value in component.values.items():

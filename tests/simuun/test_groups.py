@@ -20,8 +20,9 @@ from simuun.cli import main
 from simuun.sweeps import flatten
 
 STOP = 2.5   # s: the last half holds one whole wave period of each body
-GROUP = Group({"eel1": Placed(Swimmer()),
-               "eel2": Placed(Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0), x=0.3, y=-0.2, heading=1.0),
+GROUP = Group({"eel1": Placed(Swimmer()),   # its drag in its body; eel2's beside it
+               "eel2": Placed(Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0, coupling="separate"), x=0.3, y=-0.2,
+                              heading=1.0),
                "lamprey": Placed(CpgSwimmer(tonic_left=1.1), x=-0.5, y=0.4, heading=-2.0),
                "worm": Placed(Crawler(), x=2.0)}, name="four")   # on the ground, its friction in its body
 
@@ -72,7 +73,8 @@ def test_the_group_names_components_and_roles_per_body(group_run):
     assert settings.step == min(placed.setup.settings().step for placed in GROUP.members.values())
     predicted = settings.predict.split()
     assert "eel2_body.link[*].fx" in predicted and "lamprey_body.link[*].fx" in predicted
-    assert not any(p.startswith("worm") for p in predicted) and "*" not in predicted   # the crawler holds its inputs
+    # the crawler and the swimmer carrying its drag hold their inputs
+    assert not any(p.startswith(("worm", "eel1")) for p in predicted) and "*" not in predicted
 
 
 def test_the_group_s_ssp_reads_back_runs_alike_and_is_judged_per_body(group_run, tmp_path, capsys):
@@ -109,9 +111,9 @@ def test_bad_bodies_are_refused_in_one_line(fmu_dir):
     with pytest.raises(SimuunError, match="body 'bare': its system records no roles"):
         Group({"bare": Placed(Unjudged())}).system(fmu_dir)
 
-    class Quadratic(Unjudged):
+    class Quadratic(Unjudged):   # the drag model beside the body, predicted otherwise
         def settings(self):
-            return replace(Swimmer().settings(), extrapolation="quadratic")
+            return replace(Swimmer(coupling="separate").settings(), extrapolation="quadratic")
 
     with pytest.raises(SimuunError, match="bodies 'eel1' and 'odd' need different master settings"):
-        Group({"eel1": Placed(Swimmer()), "odd": Placed(Quadratic())}).settings()
+        Group({"eel1": Placed(Swimmer(coupling="separate")), "odd": Placed(Quadratic())}).settings()

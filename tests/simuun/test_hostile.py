@@ -128,8 +128,8 @@ def refused(proc: subprocess.CompletedProcess, *fragments: str) -> str:
 
 @pytest.fixture(scope="module")
 def swim_ssp(fmu_dir, tmp_path_factory) -> Path:
-    """The default swimmer as an .ssp, 2 s at 0.01 s."""
-    return write_ssp(Swimmer().system(fmu_dir), tmp_path_factory.mktemp("ssp") / "swim.ssp",
+    """The default swimmer, its drag model beside the body, as an .ssp, 2 s at 0.01 s."""
+    return write_ssp(Swimmer(coupling="separate").system(fmu_dir), tmp_path_factory.mktemp("ssp") / "swim.ssp",
                      {"stop_time": 2.0, "step": 0.01, "extrapolation": "linear"})
 
 
@@ -176,7 +176,7 @@ def test_1_a_component_named_by_an_absolute_path_is_refused_and_nothing_lands_th
     refused(sandbox.cli("run", "evil.ssp"), "evil.ssp", f"component name '{target}' is not valid",
             "path separator")
     # a loose .ssd beside its FMUs, with a name that climbs out of the unpack folder
-    system = Swimmer().system(fmu_dir)
+    system = Swimmer(coupling="separate").system(fmu_dir)   # three components
     write_ssd(system, sandbox.work / "evil.ssd")
     ssd = sandbox.work / "evil.ssd"
     ssd.write_text(ssd.read_text().replace('"drag"', '"../../drag"'))
@@ -495,7 +495,7 @@ def test_8_a_body_that_does_not_undulate_gets_no_figures_but_a_note(sandbox, fmu
 
 
 @pytest.mark.parametrize("stop_time, needs", [("1", "at least 2 s (this one is 1 s)"),
-                                              ("0.5", "at least 2 s (this one is 0.5 s)")])
+                                              ("0.75", "at least 2 s (this one is 0.75 s)")])
 def test_8_a_run_too_short_for_U_keeps_its_results_with_a_note_and_exits_0(sandbox, fmu_dir, swim_ssp,
                                                                            stop_time, needs):
     proc = sandbox.main("swim", "--stop-time", stop_time, "--fmu-dir", str(fmu_dir))

@@ -49,7 +49,7 @@ def test_metrics_follow_the_roles_not_the_names(fmu_dir):
     with pytest.raises(SimuunError, match="records no roles"):
         swimming_metrics(simulate(system, RUN), system)
     Roles(body="snake", links=7, gait="wave").record(system)
-    reference = Swimmer().system(fmu_dir)
+    reference = Swimmer(coupling="separate").system(fmu_dir)
     assert swimming_metrics(simulate(system, RUN), system).U == pytest.approx(
         swimming_metrics(simulate(reference, RUN), reference).U, rel=1e-12)
 

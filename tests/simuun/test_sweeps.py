@@ -16,7 +16,7 @@ import pytest
 from orchestrator.ssp import write_ssp
 from simuun.cli import main
 from simuun.sweeps import Table, parse_values, read_table, sweep
-from simuun.swimmers import SWIM_SETTINGS, Swimmer
+from simuun.swimmers import Swimmer
 
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
 
@@ -128,10 +128,10 @@ def test_a_table_another_sweep_writes_is_refused(tmp_path, fmu_dir, capsys):
 
 def test_a_system_sweep_sets_variables_and_keeps_the_scaling_law(tmp_path, fmu_dir):
     ssp = tmp_path / "swimmer.ssp"
-    write_ssp(Swimmer().system(fmu_dir), ssp, SWIM_SETTINGS)
+    write_ssp(Swimmer().system(fmu_dir), ssp, Swimmer().settings())
     # U depends on the drag coefficients and the masses only through their ratio
-    t = sweep(ssp, cases=[{"drag.lambda_t": 1, "drag.lambda_n": 10, "body.link[*].mass": 0.1},
-                          {"drag.lambda_t": 3, "drag.lambda_n": 30, "body.link[*].mass": 0.3}],
+    t = sweep(ssp, cases=[{"body.drag.lambda_t": 1, "body.drag.lambda_n": 10, "body.link[*].mass": 0.1},
+                          {"body.drag.lambda_t": 3, "body.drag.lambda_n": 30, "body.link[*].mass": 0.3}],
               vary={"stop-time": "3,4"}, workers=1)
     assert set(t["status"]) == {"ok"}
     assert t["U"][0] == pytest.approx(t["U"][2], rel=1e-6) and t["U"][1] == pytest.approx(t["U"][3], rel=1e-6)
@@ -197,7 +197,7 @@ def test_the_fmus_are_built_once_before_the_workers_start(tmp_path):
                   out=tmp_path / "t.csv")
     assert set(table["status"]) == {"ok"}
     built = sorted(fmus.glob("*.fmu"))
-    assert [p.name for p in built] == ["BodyChain7Prescribed.fmu", "DragModel7.fmu", "Gait7.fmu"]
+    assert [p.name for p in built] == ["BodyChain7Prescribed.fmu", "Gait7.fmu"]   # the body carries its drag
     # the lock is taken after the parent set up the first case; no worker wrote an FMU since
     started = (tmp_path / ".t.csv.lock").stat().st_mtime
     assert max(p.stat().st_mtime for p in built) <= started
