@@ -123,6 +123,7 @@ class Centering(Body):
     start_offset: float = 0.0
     start: tuple[float, float, float] | None = None
     stop_time: float | None = None            # None: long enough to swim the whole midline
+    stop_at_exit: bool = True                 # the run ends when the head crosses the exit line
     config: str | Path | None = None          # CPG configuration (control="cpg")
     amplitude: float | tuple[float, ...] | None = None   # explicit gait: every joint's, or one per joint;
     #                                                      None: growing_amplitudes(TAIL_AMPLITUDE)
@@ -193,10 +194,7 @@ class Centering(Body):
         solid = self.solid if solid is None else solid
         body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None}
         if self.control == "cpg":
-            # the closed loops were tuned with the muscles' torque held over a step; with
-            # the muscles applied in the body (closer to the monolithic U by 3 %) the CPG
-            # swimmer's least clearance through the S-bend falls from over 1 cm to 6 mm
-            return CpgSwimmer(config=self.config, driven=True, muscles="torque", **body)
+            return CpgSwimmer(config=self.config, driven=True, **body)
         # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body
         lag = 2 * math.pi / self.n_links * (-1 if self.texture == "smooth" else 1)
         return Swimmer(amplitude=self.amplitude, frequency=self.frequency, phase_lag=lag, **body)
@@ -215,7 +213,10 @@ class Centering(Body):
         return (x - self.start_offset * math.sin(heading), y + self.start_offset * math.cos(heading), heading)
 
     def settings(self, **changes) -> MasterSettings:
-        return replace(SWIM_SETTINGS, stop_time=self.stop_time, **changes)
+        """The master settings: the swimmers' step, up to ``stop_time`` or, with
+        ``stop_at_exit`` and a layout with an exit, until the head crosses it."""
+        stop_when = "sensors.exited" if self.stop_at_exit and self.layout.exit is not None else None
+        return replace(SWIM_SETTINGS, stop_time=self.stop_time, stop_when=stop_when, **changes)
 
     def system(self, fmu_dir: str | Path) -> System:
         drift = self.drift
