@@ -28,7 +28,8 @@ system.set("drag.lambda_t", 1.0)                             # smooth body
 system.set("drag.lambda_n", 10.0)
 Roles(body="body", links=7, gait="gait").record(system)      # what the metrics look at
 
-result = simulate(system, Swimmer(coupling="separate").settings())   # simuun swim --coupling separate's; a numpy structured array
+# simuun swim --coupling separate's master settings; the result is a numpy structured array
+result = simulate(system, Swimmer(coupling="separate").settings())
 write_results(result, "results/swimmer_api.csv")
 m = swimming_metrics(result, system)
 print(f"U = {m.U:.4f} m/s, V = {m.V:.4f} m/s, |U/V| = {m.efficiency:.4f}")

@@ -72,9 +72,12 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
         def stage(s: int, ys: NDArray) -> NDArray:
             return f(rows[s], ys)
     steps = 0
+    rejected = False
     for attempt in range(max_steps):
         planned = h
-        last = t + h >= t1 - 1e-12 * abs(span)
+        # stretched by up to a fifth to land on t1 rather than leave a sliver to it (not
+        # right after a rejection, which the stretch would undo), as ros34pw2 does
+        last = t + (1.0 if rejected else 1.2) * h >= t1 - 1e-12 * abs(span)
         if last:
             h = t1 - t
         if coefficients is not None:
@@ -95,8 +98,10 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
                 return y_new, max(planned, h * factor), steps
             t, y = t + h, y_new
             k[0] = k[6]
+            rejected = False
         else:
             factor = max(0.2, 0.9 * norm ** -0.2) if np.isfinite(norm) else 0.1
+            rejected = True
         h *= factor
         if h < 1e-14 * max(1.0, abs(t)):
             raise StepFailure(f"step size underflow at t={t:.6g}")

@@ -810,7 +810,12 @@ def _swimmer(args) -> Swimmer | CpgSwimmer:
 def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system and master settings ``simuun swim`` runs with these options."""
     swimmer = _swimmer(args)
-    return swimmer.system(args.fmu_dir or _cache_dir()), _settings(args, swimmer.settings().as_dict())
+    settings = _settings(args, swimmer.settings().as_dict())
+    if settings.adaptive and swimmer.coupling == "embedded" and args.predict is None:
+        # every input would be predicted, the joint references held constant: the smallest steps
+        raise SimuunError("--adaptive sets the step from the error of the predicted inputs, and with the drag in "
+                          "the body (--coupling embedded) there are none to predict: add --coupling separate")
+    return swimmer.system(args.fmu_dir or _cache_dir()), settings
 
 
 def cmd_swim(args) -> int:

@@ -45,6 +45,10 @@ FIG11_LEVELS = (1.0, math.sqrt(10), 4.0)
 EEL_PRESETS = {"forward": "eel", "backward": "eel-backward"}
 EEL = Swimmer.eel()
 EEL_LENGTH, EEL_LINKS = EEL.n_links * EEL.link_length, EEL.n_links
+# The figures that draw paths and body contours over a wave period sample it this often:
+# the results have a row per communication step, and simuun swim's own step (the body
+# carrying its drag) gives 6 per period, too few for a period's mean path
+ROWS_PER_PERIOD = 40
 
 
 def _study(name: str, out: Path, study: str, vary=None, cases=None, fixed=None, *, stop_time=None, workers=None,
@@ -183,7 +187,7 @@ def _results(out: Path, name: str, study: str, cases, fixed, **options):
 
 def fig12(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
     """Fig. 12: turning paths, A = 30 deg, phi_lag = 51.4 deg, psi = 12 deg, f = 1 Hz."""
-    fixed = {"amplitude": 30, "phase-lag": 51.4, "offset": 12, "frequency": 1}
+    fixed = {"amplitude": 30, "phase-lag": 51.4, "offset": 12, "frequency": 1, "step": 1 / ROWS_PER_PERIOD}
     outcome, table, runs = _results(out, "fig12", "swim", list(BODIES.values()), fixed, **options)
     plt, fig, axes = _figure(2, (13, 6))
     lines = []
@@ -224,7 +228,8 @@ def fig18(out: Path, **options) -> tuple[SweepOutcome, list[str]]:
     tail) and backward (wave tail to head, uniform amplitude): body contours over a cycle,
     lateral amplitude along the body, speed, against D'Aout & Aerts (1999)."""
     cases = [{"preset": preset} for preset in EEL_PRESETS.values()]
-    outcome, table, runs = _results(out, "fig18", "swim", cases, {}, **options)
+    outcome, table, runs = _results(out, "fig18", "swim", cases, {"step": 1 / (ROWS_PER_PERIOD * EEL.frequency)},
+                                    **options)
     plt, fig, _ = _figure(1, (15, 6.5))
     fig.clf()
     grid = fig.add_gridspec(2, 2, width_ratios=(1, 1.6))

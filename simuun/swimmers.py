@@ -38,12 +38,16 @@ from .build import BuildError, FmuSpec, build_fmu
 from .roles import Roles
 
 COUPLINGS = ("embedded", "separate")
-# The embedded coupling's step: the body follows the quartic expansion of the gait's joint
-# motion from its last two inputs over a step (fmus.body_chain.environment.higher_derivatives);
-# its error in U against the step: README, "Accuracy and speed".
-EMBEDDED_STEPS_PER_PERIOD = 12
-# the body's Dormand-Prince tolerance with the drag in it: 1e-6 (the FMU's default) takes
-# five internal steps per communication step, this two, and moves U by 1.1e-5 of it
+# The embedded coupling's step: the body follows over a step the polynomial through the
+# joint references of its last EMBEDDED_EXPANSION_POINTS inputs (degree 11,
+# fmus.body_chain.environment.joint_expansion); the default swimmer, the rough body at 30,
+# 60 and 80 deg and the eels are within 0.005 % of the monolithic U at this step, where the
+# quintic through two inputs is 1.2 % off and 0.026 % off at twice as many steps (README,
+# "Accuracy and speed").
+EMBEDDED_STEPS_PER_PERIOD = 6
+EMBEDDED_EXPANSION_POINTS = 4
+# the body's Dormand-Prince tolerance with the drag in it (the FMU's default is 1e-6): at
+# 1e-3 the rough body is 0.12 % off
 EMBEDDED_RTOL = 1e-4
 # The drag is the stiff coupling: holding the forces at the mean of their linear
 # extrapolation over a step makes the coupling second order (0.01 % in U at this step);
@@ -184,6 +188,7 @@ class Body:
         if self.coupling == "embedded":   # the body carries the drag on its own links
             s.set("body.environment", "fluid")
             s.set("body.rtol", EMBEDDED_RTOL)
+            s.set("body.expansion_points", EMBEDDED_EXPANSION_POINTS)
             s.set("body.drag.lambda_t", self.lambda_t)
             s.set("body.drag.lambda_n", self.lambda_n)
             s.set("body.drag.distributed", self.distributed_drag)

@@ -99,9 +99,16 @@ def _hermite_inverse(offsets: tuple[float, ...]) -> NDArray:
 
 def expansion_at(taylor: NDArray, d: float) -> NDArray:
     """The angle, rate and acceleration (3, J) of the expansion :func:`joint_expansion` at ``t + d``."""
-    k = np.arange(taylor.shape[0], dtype=float)[:, None]
-    polyval = np.polynomial.polynomial.polyval
-    return np.stack((polyval(d, taylor), polyval(d, k[1:] * taylor[1:]), polyval(d, k[2:] * (k[2:] - 1) * taylor[2:])))
+    k = np.arange(len(taylor), dtype=float)
+    powers = d ** np.maximum(k - np.array([[0.0], [1.0], [2.0]]), 0.0)   # d^k, d^(k-1), d^(k-2)
+    return (powers * np.stack((np.ones_like(k), k, k * (k - 1)))) @ taylor
+
+
+@lru_cache(maxsize=16)
+def _axis_offset(chain: Chain) -> NDArray | None:
+    """``exp(i (axis heading - heading))`` of each element, None where they are all 1 (links)."""
+    offset = np.exp(1j * chain.axis_headings(np.zeros(chain.mass.size)))
+    return None if np.all(offset == 1.0) else offset
 
 
 class PrescribedWithEnvironment:
@@ -143,8 +150,7 @@ class PrescribedWithEnvironment:
         self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)   # i (x @ A^T) = i A x as a row
         n = self.psi.shape[1]
         # each element's axis relative to theta_1's, exp(i (axis heading - theta_1)), is u times this
-        offset = np.exp(1j * chain.axis_headings(np.zeros(n)))
-        self._axis_offset = None if np.all(offset == 1.0) else offset
+        self._axis_offset = _axis_offset(chain)
         # columns of a row of coefficients: the relative axes, rho, B_rho = i A (rho u), B_1 = i A u,
         # conj(A u), then 1^T H rho and 1^T H 1
         self._axis, self._rho, self._b_rho, self._b_1, self._q = (slice(j * n, (j + 1) * n) for j in range(5))

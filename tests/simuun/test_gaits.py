@@ -94,7 +94,9 @@ def test_parking_moves_sideways_with_a_fixed_heading(runs, body):
     axis = np.array([np.cos(heading[0]), np.sin(heading[0])])
     assert np.hypot(*moved) > 0.2                                    # m in 4 s
     assert abs(moved @ axis) < 0.02 * np.hypot(*moved)               # across the axis
-    assert np.ptp(heading) < 0.005                                   # rad: the co-simulation's error
+    # rad: the co-simulation's error, after the first period (the body carrying its drag
+    # starts with a second-order expansion of the gait over its first long step, README)
+    assert np.ptp(heading[result["time"] >= 1.0]) < 0.005
     f = figures(runs, "parking", body)
     assert abs(f["axial_velocity"]) < 0.01 * abs(f["lateral_velocity"])
     assert abs(f["heading_rate"]) < 0.01 * abs(figures(runs, "travelling", body)["heading_rate"])

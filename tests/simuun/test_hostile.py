@@ -279,7 +279,9 @@ def test_4_four_runs_and_four_builds_at_once_on_one_empty_cache_and_one_out(sand
         U = {a: json.loads(out)["U"] for a, (out, _) in zip(amplitudes, answers)}
         assert len(set(U.values())) == 4
         result = read_csv(csv)
-        amplitude = float(np.degrees(np.abs(result["body.joint[1].angle"]).max()))
+        # eq. 3 at f = 1 Hz: A = |phi + i phi' / (2 pi)| at every row (the rows are too few for the peak)
+        joint = result["body.joint[1].angle"], result["body.joint[1].rate"] / (2 * np.pi)
+        amplitude = float(np.degrees(np.hypot(*joint)).mean())
         mine = min(amplitudes, key=lambda a: abs(a - amplitude))
         assert abs(mine - amplitude) < 0.5
         steps = replace(Swimmer(amplitude=np.radians(mine)).settings(), stop_time=2.0).steps  # its own step
@@ -494,8 +496,8 @@ def test_8_a_body_that_does_not_undulate_gets_no_figures_but_a_note(sandbox, fmu
     assert len(read_csv(sandbox.work / "swim.csv")) == 201
 
 
-@pytest.mark.parametrize("stop_time, needs", [("1", "at least 2 s (this one is 1 s)"),
-                                              ("0.75", "at least 2 s (this one is 0.75 s)")])
+@pytest.mark.parametrize("stop_time, needs", [("1.5", "at least 2 s (this one is 1.5 s)"),    # 9 steps of 1/6 s
+                                              ("1.8", "at least 2 s (this one is 1.8 s)")])
 def test_8_a_run_too_short_for_U_keeps_its_results_with_a_note_and_exits_0(sandbox, fmu_dir, swim_ssp,
                                                                            stop_time, needs):
     proc = sandbox.main("swim", "--stop-time", stop_time, "--fmu-dir", str(fmu_dir))
@@ -516,9 +518,12 @@ def test_8_a_predict_pattern_that_matches_nothing_is_refused(sandbox, swim_ssp):
 
 
 def test_8_adaptive_steps_give_the_wavelength_and_keep_to_min_step(sandbox, fmu_dir):
-    """On this grid (steps of 1 to 8 ms) the samples' plain mean gave a wavelength of 0.682 m."""
-    proc = sandbox.main("swim", "--adaptive", "--tolerance", "3e-3", "--min-step", "0.001", "--stop-time", "3",
-                        "--json", "--out", "a.csv", "--fmu-dir", str(fmu_dir))
+    """On this grid (steps of 1 to 8 ms) the samples' plain mean gave a wavelength of 0.682 m.
+    The step control acts on the predicted drag forces: the body carrying its drag has none."""
+    adaptive = ("swim", "--adaptive", "--tolerance", "3e-3", "--min-step", "0.001", "--stop-time", "3", "--json",
+                "--out", "a.csv", "--fmu-dir", str(fmu_dir))
+    refused(sandbox.main(*adaptive), "--adaptive", "there are none to predict: add --coupling separate")
+    proc = sandbox.main(*adaptive, "--coupling", "separate")
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
     assert report["wavelength"] == pytest.approx(0.7, rel=1e-6)  # N = 7 links of 0.1 m, one wave on the body

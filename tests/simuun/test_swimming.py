@@ -64,8 +64,8 @@ def test_the_step_shrinks_with_the_drag_coupling_s_gain():
     assert Swimmer(amplitude=math.radians(40), frequency=2.0, coupling="separate").settings().step == \
         pytest.approx(base / 2)
     assert Swimmer(coupling="separate").settings().step == pytest.approx(0.025)
-    assert Swimmer(amplitude=math.radians(80), lambda_n=20.0).settings().step == pytest.approx(1 / 12)
-    assert Swimmer(frequency=2.0).settings().step == pytest.approx(1 / 24)
+    assert Swimmer(amplitude=math.radians(80), lambda_n=20.0).settings().step == pytest.approx(1 / 6)
+    assert Swimmer(frequency=2.0).settings().step == pytest.approx(1 / 12)
 
 
 def test_smooth_body_swims_against_the_wave_and_rough_body_with_it(fmu_dir):
