@@ -88,8 +88,8 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
             k[s] = stage(s, y + h * (_A[s] @ k[:s]))
         y_new = y + h * (_B @ k[:6])
         err = h * (_E @ k)
-        scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
-        norm = float(np.sqrt(np.mean((err / scale) ** 2)))
+        scaled = err / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
+        norm = math.sqrt(scaled @ scaled / y.size)   # the RMS norm; np.mean's wrapper costs more than the sum
         if norm <= 1.0:
             steps += 1
             factor = min(5.0, 0.9 * norm ** -0.2) if norm > 0 else 5.0

@@ -140,15 +140,17 @@ class PrescribedWithEnvironment:
     def __init__(self, chain: Chain, environment: Environment, t0: float, taylor: NDArray, force: NDArray,
                  torque: NDArray):
         self.chain, self.environment, self.t0 = chain, environment, t0
-        # relative headings psi(d) = theta - theta_1 = [1, d, .., d^5] @ psi, rates [1, d, .., d^5] @ rho
-        self.psi = taylor @ chain.S.T
-        self.rho = np.zeros_like(self.psi)
-        self.rho[:-1] = np.arange(1.0, len(taylor))[:, None] * self.psi[1:]
+        # relative headings psi(d) = theta - theta_1 = [1, d, .., d^D] @ psi, rates [1, d, .., d^D] @ rho,
+        # side by side: one product gives both
+        psi = taylor @ chain.S.T
+        rho = np.zeros_like(psi)
+        rho[:-1] = np.arange(1.0, len(taylor))[:, None] * psi[1:]
+        self._shape = np.concatenate((psi, rho), axis=1)
         self._powers = np.arange(len(taylor), dtype=float)
         self.force = np.ascontiguousarray(force, dtype=float).view(complex).ravel()
         self.torque = float(np.sum(torque))
         self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)   # i (x @ A^T) = i A x as a row
-        n = self.psi.shape[1]
+        n = psi.shape[1]
         # each element's axis relative to theta_1's, exp(i (axis heading - theta_1)), is u times this
         self._axis_offset = _axis_offset(chain)
         # columns of a row of coefficients: the relative axes, rho, B_rho = i A (rho u), B_1 = i A u,
@@ -158,8 +160,9 @@ class PrescribedWithEnvironment:
 
     def coefficients(self, times: NDArray) -> NDArray:
         """One row (complex, see the class docstring) for each of ``times``, shape (K, 5 E + 2)."""
-        powers = (times - self.t0)[:, None] ** self._powers      # (K, 6): 1, d, .., d^5
-        psi, rho = powers @ self.psi, powers @ self.rho
+        powers = (times - self.t0)[:, None] ** self._powers      # (K, D + 1): 1, d, .., d^D
+        shape = powers @ self._shape
+        psi, rho = shape[:, :self._shape.shape[1] // 2], shape[:, self._shape.shape[1] // 2:]
         u = np.exp(1j * psi)
         hs = self.chain.mass_matrix_product(u, 1.0)     # 1^T H (H symmetric)
         q = u @ self._velocity_map                        # i A u
