@@ -55,7 +55,7 @@ def main() -> None:
     args = ap.parse_args()
     stop = SWIM_SETTINGS.stop_time
     print(f"{stop:g} s simulated, Jacobi, simuun swim's step for each coupling; best of {args.repeat}")
-    header = (f"{'case':22s} {'step':>7s} {'U ref (m/s)':>12s} {'cosim err':>10s} {'wall':>8s} {'x real':>7s} "
+    header = (f"{'case':30s} {'step':>7s} {'U ref (m/s)':>12s} {'cosim err':>10s} {'wall':>8s} {'x real':>7s} "
               f"{'CPU':>7s} {'x real':>7s} {'mono wall, same err':>24s} {'ratio':>6s}")
     print(header)
     print("-" * len(header))
@@ -75,11 +75,11 @@ def main() -> None:
                 err = abs(u / u_ref - 1)
                 as_good = [(w, r) for e, w, r in ladder if e <= err]
                 wall_m, rtol = min(as_good) if as_good else (float("nan"), float("nan"))
-                print(f"{name + ', ' + coupling:22s} {coupled.settings().step:7.4f} {u_ref:12.6f} {100 * err:9.4f}% "
+                print(f"{name + ', ' + coupling:30s} {coupled.settings().step:7.4f} {u_ref:12.6f} {100 * err:9.4f}% "
                       f"{wall:7.3f}s {stop / wall:6.1f}x {cpu:6.3f}s {stop / cpu:6.1f}x "
                       f"{wall_m:11.3f}s (rtol {rtol:.0e}) {wall / wall_m:6.1f}")
             for e, w, r in ladder:
-                print(f"{'':22s}   monolithic RK45 rtol {r:.0e}: error {100 * e:.4f}%, {w:.3f} s")
+                print(f"{'':30s}   monolithic RK45 rtol {r:.0e}: error {100 * e:.4f}%, {w:.3f} s")
 
 
 if __name__ == "__main__":

@@ -76,7 +76,9 @@ def main() -> None:
     fmpy_steps = FMPY_STEPS[:2] if args.quick else FMPY_STEPS
     rows: dict[str, list[tuple[str, str, float, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for case, swimmer in (("7-link swimmer", Swimmer()), ("20-link eel", Swimmer.eel("backward"))):
+        # the drag model beside the body: the system of three FMUs both runners take
+        for case, swimmer in (("7-link swimmer", Swimmer(coupling="separate")),
+                              ("20-link eel", Swimmer.eel("backward", coupling="separate"))):
             system = swimmer.system(Path(tmp) / "fmus")
             ssp = write_ssp(system, Path(tmp) / f"{swimmer.n_links}.ssp", SWIM_SETTINGS.as_dict())
             u_ref = reference_metrics(swimmer, STOP, rtol=1e-10, atol=1e-12).U
