@@ -33,6 +33,11 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
+# imported with this module, before any FMU runs in the process: a pythonfmu FMU puts its
+# resources, which hold a copy of pythonfmu without the binaries, on sys.path, and a
+# builder first imported after that builds FMUs that cannot load
+from pythonfmu import FmuBuilder
+
 import fmus
 
 from fmus.body_chain.parapodia import check_parapodia_links
@@ -290,7 +295,6 @@ def _build(spec: FmuSpec, package: str, module: str, target: Path) -> None:
         script = tmp / f"{module}.py"
         script.write_text(_script(spec, package))
         with _building(spec.model_identifier, module, package):
-            from pythonfmu import FmuBuilder  # only a build needs it, not a run from the cache
             built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=[tmp / package],
                                          canGetAndSetFMUstate=True)
             model = getattr(sys.modules[module], spec.model_identifier)(instance_name="interface")
@@ -319,7 +323,6 @@ def build_script_fmu(source: str, folder: str | Path, **options: Any) -> Path:
         script = Path(tmp) / f"{module}.py"
         script.write_text(text)
         with _building(f"the FMU of script {module}", module):
-            from pythonfmu import FmuBuilder
             return FmuBuilder.build_FMU(script, dest=folder, **options)
 
 

@@ -32,6 +32,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import fmpy
 import numpy as np
 import pytest
 from fmpy.util import read_csv
@@ -358,6 +359,46 @@ def test_6_a_damaged_fmu_in_the_cache_is_rebuilt_and_one_in_an_ssp_is_refused(sa
     rewritten(swim_ssp, sandbox.work / "escape.ssp", fmus={"gait": with_members({"resources/../../../escape.txt": b"x"})})
     refused(sandbox.main("run", "escape.ssp"),
             "escape.ssp: component 'gait': gait.fmu: member 'resources/../../../escape.txt' escapes the extraction folder")
+
+
+RAMP = """
+from pythonfmu import Fmi2Slave, Fmi2Causality, Real
+
+class Ramp{k}(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.y = 0.0
+        self.register_variable(Real("y", causality=Fmi2Causality.output))
+
+    def do_step(self, t, h):
+        self.y = t + h
+        return True
+"""
+
+# a fresh process that runs an FMU from the cache, then builds one
+RUN_THEN_BUILD = f"""
+import sys, zipfile
+from orchestrator import MasterSettings, simulate
+from orchestrator.system import System
+from simuun.build import build_script_fmu
+
+system = System("ramp")
+system.add_component("ramp", sys.argv[1])
+simulate(system, MasterSettings(stop_time=0.1, step=0.05))
+later = build_script_fmu({RAMP!r}.format(k=2), sys.argv[2])
+print("\\n".join(n for n in zipfile.ZipFile(later).namelist() if n.startswith("binaries/")))
+"""
+
+
+def test_6_an_fmu_built_after_a_run_in_the_same_process_has_its_binaries(sandbox):
+    """A run leaves each pythonfmu FMU's resources on ``sys.path``, and they hold a copy of
+    pythonfmu without its binaries: a builder first imported from there would build FMUs
+    that cannot load (and put them in the shared cache)."""
+    cached = build_script_fmu(RAMP.format(k=1), sandbox.work / "cache")
+    proc = subprocess.run([sys.executable, "-c", RUN_THEN_BUILD, str(cached), str(sandbox.work / "built")],
+                          env=sandbox.env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert any(name.startswith(f"binaries/{fmpy.platform}/") for name in proc.stdout.split()), proc.stdout
 
 
 # =====================================================================================
