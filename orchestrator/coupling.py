@@ -27,16 +27,23 @@ class Extrapolator:
 
     The extrapolating polynomial through the last ``order + 1`` points is linear in
     their values, so a prediction is one product of the stored values with weights
-    that depend on the times alone (its Lagrange form, computed on Python floats)."""
+    that depend on the times alone (its Lagrange form, computed on Python floats). The
+    weights are kept for the spacings met: fixed steps meet a dozen or two, the same to
+    the bit, over a whole run."""
+
+    _KEPT_WEIGHTS = 256  # spacings remembered; adaptive steps meet new ones all the time
 
     def __init__(self, order: int):
         self.order = order
         self.times: list[float] = []            # newest first
         self.values = np.empty((order + 1, 0))  # row k: the values at times[k]
+        self._weights_for: dict[tuple, np.ndarray] = {}
 
     def push(self, t: float, values: np.ndarray) -> None:
         # a rolled-back step or a re-initialisation at the same time replaces the point
-        stale = next((k for k, s in enumerate(self.times) if s < t), len(self.times))
+        stale = 0
+        while stale < len(self.times) and self.times[stale] >= t:
+            stale += 1
         if stale:
             del self.times[:stale]
             self.values[:len(self.times)] = self.values[stale:stale + len(self.times)]
@@ -55,10 +62,20 @@ class Extrapolator:
         """The values at the newest point."""
         return self.values[0]
 
-    def _weights(self, h: float, mean: bool) -> list[float]:
+    def _weights(self, h: float, mean: bool) -> np.ndarray:
         """Weight of each stored point in the polynomial's value at ``t_k + h`` or, with
         ``mean``, in its mean over ``[t_k, t_k + h]``."""
-        s = [t - self.times[0] for t in self.times]  # times after the newest point
+        s = tuple(t - self.times[0] for t in self.times)  # times after the newest point
+        key = (s, h, mean)
+        weights = self._weights_for.get(key)
+        if weights is None:
+            if len(self._weights_for) >= self._KEPT_WEIGHTS:
+                self._weights_for.clear()
+            weights = self._weights_for[key] = np.array(self._lagrange_weights(s, h, mean))
+        return weights
+
+    @staticmethod
+    def _lagrange_weights(s: tuple[float, ...], h: float, mean: bool) -> list[float]:
         weights = []
         for j, sj in enumerate(s):
             coefficients = [1.0]  # of the Lagrange basis polynomial in powers of (t - t_k)

@@ -242,7 +242,7 @@ class Exchange:
     def set_predicted(self, values: np.ndarray) -> None:
         """Set the predicted inputs (only those) to ``values``, one per ``predicted_slots``."""
         for batch, rows in self._predicted_sets:
-            values.take(rows, out=batch.values)
+            values.take(rows, out=batch.values, mode="clip")  # valid rows: no buffered copy
             batch.send()
 
     def _compile(self) -> list[Callable[[], None]]:

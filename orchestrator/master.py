@@ -124,6 +124,11 @@ class _Master:
         self.extrapolator = Extrapolator(settings.order)
         self.accelerator = ACCELERATIONS[settings.acceleration](settings.relaxation)
         self.predicted = exchange.predicted_slots
+        self.predicting = bool(len(self.predicted) and settings.order)  # held at an extrapolation's mean
+        first = int(self.predicted[0]) if len(self.predicted) else 0
+        consecutive = np.array_equal(self.predicted, np.arange(first, first + len(self.predicted)))
+        # the predicted signals as a view when their slots are consecutive (no gather per step)
+        self._predicted_view = exchange.signals[first:first + len(self.predicted)] if consecutive else None
         self.size = np.zeros(len(self.predicted))  # running magnitude of each predicted signal
         self.last_step = np.nan
         self.last_iterations = 0
@@ -153,7 +158,7 @@ class _Master:
         checked = s.iterations or s.adaptive
         if not checked and not (s.order and len(self.predicted)):
             return  # nothing reads them
-        values = self.exchange.signals[self.predicted]
+        values = self.exchange.signals[self.predicted] if self._predicted_view is None else self._predicted_view
         if checked:
             np.maximum(self.size, np.abs(values), out=self.size)
         self.extrapolator.push(t, values)
@@ -221,8 +226,7 @@ class _Master:
         if self.settings.iterations:
             self._iterate(t, h)
         else:
-            predicting = len(self.predicted) and self.settings.order
-            self._advance(t, h, self._prediction(h) if predicting else None)
+            self._advance(t, h, self._prediction(h) if self.predicting else None)
 
     def _iterate(self, t: float, h: float) -> None:
         """Strong coupling: repeat the step from the saved states until the predicted

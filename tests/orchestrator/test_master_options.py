@@ -300,3 +300,32 @@ def test_stop_when_must_name_an_output(alarmed_oscillator):
                           ("mass.*", "stop_when must name one output, 'mass.\\*' names 2")):
         with pytest.raises(SimuunError, match=message):
             simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.1, stop_when=name))
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_extrapolation_is_exact_on_polynomials_of_its_order_at_every_spacing(order):
+    """The held value is the mean over the step of the polynomial through the last points,
+    so a polynomial of the extrapolation's order is predicted exactly: over fixed steps
+    (whose spacings repeat, their weights remembered), over a pattern of steps (one spacing
+    followed by steps of two lengths) and over steps that all differ (more spacings than
+    are remembered)."""
+    from orchestrator.coupling import Extrapolator
+
+    def p(t):  # a polynomial of degree `order`, two signals
+        return np.array([1.0 - 2.0 * t + (0.5 * t * t if order == 2 else 0.0), 3.0 * t ** order])
+
+    def mean_over(t, h):  # its exact mean over [t, t + h]
+        if order == 1:
+            return p(t + h / 2)
+        return np.array([1.0 - 2.0 * (t + h / 2) + 0.5 * (t * t + t * h + h * h / 3),
+                         3.0 * (t * t + t * h + h * h / 3)])
+
+    rng = np.random.default_rng(3)
+    for steps in (np.full(400, 0.01), np.tile([0.01, 0.01, 0.02], 133), rng.uniform(0.001, 0.02, 400)):
+        e, t = Extrapolator(order), 0.0
+        for h in steps:
+            e.push(t, p(t))
+            if e.reached_order == order:
+                np.testing.assert_allclose(e.mean(h), mean_over(t, h), rtol=1e-9, atol=1e-12)
+                np.testing.assert_allclose(e.at(h), p(t + h), rtol=1e-9, atol=1e-12)
+            t += h
