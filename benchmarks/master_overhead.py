@@ -20,7 +20,12 @@ cost of a few nanoseconds; ``--fmu c`` runs the same ring with a C pass-through 
 tests' C stand-in slave, ``tests/orchestrator/foreign/c/fmi2_slave.h``, compiled with
 gcc), whose calls cost next to nothing, so that what is left is the master's.
 
+``--extrapolation linear`` (``simuun swim``'s coupling) has the master predict every input,
+sending them again at each step's start: the floor is then the same calls plus one more
+setReal per FMU per step.
+
     ./venv-run python benchmarks/master_overhead.py [--steps 2000] [--repeat 7] [--fmu python|c]
+        [--extrapolation constant|linear|quadratic]
 """
 
 from __future__ import annotations
@@ -136,7 +141,7 @@ def fmu_for(n: int, folder: Path, kind: str = "python") -> Path:
         os.close(stdout)
 
 
-def floor_loop(path: Path, n: int, steps: int, folder: Path) -> float:
+def floor_loop(path: Path, n: int, steps: int, folder: Path, predicting: bool = False) -> float:
     """The same FMI calls, made directly: the cost no master can avoid."""
     md = read_model_description(str(path))
     fmus = []
@@ -161,6 +166,8 @@ def floor_loop(path: Path, n: int, steps: int, folder: Path) -> float:
             c["fmi2GetReal"](f.component, vr_y, n, ptr[i])
         for i, (f, c) in enumerate(zip(fmus, calls)):
             c["fmi2SetReal"](f.component, vr_u, n, ptr[1 - i])
+            if predicting:  # the predicted inputs, sent again before the next doStep
+                c["fmi2SetReal"](f.component, vr_u, n, ptr[1 - i])
     wall = time.process_time() - start
     for f in fmus:
         f.terminate()
@@ -177,7 +184,7 @@ def ring(path: Path) -> System:
     return s
 
 
-def master_run(system: System, steps: int) -> float:
+def master_run(system: System, steps: int, extrapolation: str = "constant") -> float:
     """CPU time ``simulate`` spends in its loop over the steps (the results' last row included)."""
     timed: list[float] = []
     run_fixed = master._Master.run_fixed
@@ -187,7 +194,8 @@ def master_run(system: System, steps: int) -> float:
         run_fixed(self, progress)
         timed.append(time.process_time() - start)
 
-    settings = MasterSettings(stop_time=steps * 0.01, step=0.01, output_interval=steps * 0.01)
+    settings = MasterSettings(stop_time=steps * 0.01, step=0.01, output_interval=steps * 0.01,
+                              extrapolation=extrapolation)
     master._Master.run_fixed = timed_run
     try:
         master.simulate(system, settings, output=["a.y[1]"])
@@ -203,10 +211,13 @@ def main() -> None:
     ap.add_argument("--fmu", choices=("python", "c"), default="python",
                     help="pass-through FMUs made with pythonfmu (simuun's kind) or in C (calls that cost "
                          "next to nothing, needs gcc)")
+    ap.add_argument("--extrapolation", choices=("constant", "linear", "quadratic"), default="constant",
+                    help="how the master holds the inputs over a step; other than constant, it predicts "
+                         "them all")
     args = ap.parse_args()
     sizes = (1, 10, 100, 1000)
-    print(f"{args.steps} steps; two {args.fmu} pass-through FMUs in a ring of 2N connections; CPU time of the "
-          f"stepping loop, best of {args.repeat}")
+    print(f"{args.steps} steps; two {args.fmu} pass-through FMUs in a ring of 2N connections, {args.extrapolation} "
+          f"extrapolation; CPU time of the stepping loop, best of {args.repeat}")
     print(f"{'N':>6s} {'connections':>12s} {'floor us/step':>14s} {'master us/step':>15s} {'overhead us/step':>17s}")
     overheads = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -217,8 +228,9 @@ def main() -> None:
             master_run(system, 50)  # warm-up: imports and first loads
             floor = full = float("inf")
             for k in range(args.repeat):
-                floor = min(floor, floor_loop(path, n, args.steps, tmp / f"w{n}{k}") / args.steps)
-                full = min(full, master_run(system, args.steps) / args.steps)
+                floor = min(floor, floor_loop(path, n, args.steps, tmp / f"w{n}{k}",
+                                              args.extrapolation != "constant") / args.steps)
+                full = min(full, master_run(system, args.steps, args.extrapolation) / args.steps)
             overheads.append(full - floor)
             print(f"{n:6d} {2 * n:12d} {1e6 * floor:14.1f} {1e6 * full:15.1f} {1e6 * (full - floor):17.1f}")
     slope, intercept = np.polyfit([2 * n for n in sizes], overheads, 1)
