@@ -33,6 +33,9 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
+# imported with this module, before any FMU runs in the process: a pythonfmu FMU puts its
+# resources, which hold a copy of pythonfmu without the binaries, on sys.path, and a
+# builder first imported after that builds FMUs that cannot load
 from pythonfmu import FmuBuilder
 
 import fmus

@@ -33,7 +33,7 @@ import numpy as np
 from fmpy.util import read_csv
 
 from fmus.cpg.gait import GAITS
-from fmus.drag_model.friction import PARAMETERS, GroundFriction
+from fmus.drag_model.friction import PARAMETERS, CoefficientError, GroundFriction
 from fmus.sensors.walls import bundled_layouts
 from orchestrator.coupling import ACCELERATIONS, EXTRAPOLATIONS
 from orchestrator.diagram import collapse_buses, draw_system
@@ -47,7 +47,7 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, Centering, layout_of
+from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, TAU_PSI, Centering, layout_of
 from .crawlers import COUPLINGS, Crawler
 from .crawlers import STEPS_PER_PERIOD as CRAWL_STEPS_PER_PERIOD   # swimmers' has the same name
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
@@ -371,7 +371,8 @@ def parser() -> argparse.ArgumentParser:
                    help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default "
                         + " for the smooth body, ".join(f"{K_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--tau-psi", type=_number, default=None, metavar="S",
-                   help=f"explicit gait: derivative time tau_psi in s (default {Centering.tau_psi:g})")
+                   help="explicit gait: derivative time tau_psi in s (default "
+                        + " for the smooth body, ".join(f"{TAU_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--window", type=_number, default=None, metavar="S",
                    help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
                         "under the explicit gait; 0: the latest reading)")
@@ -825,14 +826,13 @@ def cmd_swim(args) -> int:
 def crawl_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system and master settings ``simuun crawl`` runs with these options."""
     friction = {name: getattr(args, name) for name, *_ in PARAMETERS if getattr(args, name) is not None}
-    for name, value in friction.items():   # a bad coefficient named by its option
-        try:
-            GroundFriction(**{name: value})
-        except ValueError as exc:
-            raise SimuunError(str(exc).replace(name, "--" + name.replace("_", "-"), 1)) from None
+    try:
+        law = GroundFriction(**friction)
+    except CoefficientError as exc:   # a bad coefficient named by its option
+        raise SimuunError(str(exc).replace(exc.name, "--" + exc.name.replace("_", "-"), 1)) from None
     links = _links(args)
     parapodia = parapodia_options(args, links.get("n_links", Crawler.n_links))
-    crawler = Crawler.with_friction(friction, coupling=args.coupling, **links, **_gait(args), **parapodia)
+    crawler = Crawler(friction=law, coupling=args.coupling, **links, **_gait(args), **parapodia)
     return crawler.system(args.fmu_dir or _cache_dir()), _settings(args, crawler.settings().as_dict())
 
 

@@ -176,15 +176,23 @@ class Body:
         """This body's fields, to build another set-up on the same body."""
         return {name: getattr(self, name) for name in Body.__dataclass_fields__}
 
-    def add_body_and_drag(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
-        """Add the body (``actuation``: prescribed or torque) and the drag model with their
-        values, and the appendages' drag model if the body has parapodia."""
+    def add_body(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
+        """Add the body component ``body`` (``actuation``: prescribed or torque) with its
+        links' and appendages' values (the swimmers' and the crawler's)."""
         if self.parapodia and actuation != "prescribed":
             raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
                               f"not by {actuation} actuation")
         add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation, parapodia=self.parapodia), fmu_dir)
         s.set("body.link[*].mass", self.link_mass)
         s.set("body.link[*].length", self.link_length)
+        for q in ("length", "mass", "width") if self.parapodia else ():
+            s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
+
+    def add_body_and_drag(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
+        """Add the body (:meth:`add_body`) and the drag model with their values, and the
+        appendages' drag model if the body has parapodia; with the embedded coupling, the
+        body with the drag's values instead."""
+        self.add_body(s, actuation, fmu_dir)
         if self.coupling == "embedded":   # the body carries the drag on its own links
             s.set("body.environment", "fluid")
             s.set("body.rtol", EMBEDDED_RTOL)
@@ -202,8 +210,6 @@ class Body:
         if self.parapodia:
             add_fmu(s, "pdrag", FmuSpec(kind, 2 * len(self.parapodia)), fmu_dir)
             masses["pdrag"] = self.parapodium_mass
-            for q in ("length", "mass", "width"):
-                s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
             drags.append(("pdrag", self.parapodium_length, self.parapodium_lambda_t, self.parapodium_lambda_n))
         for name, length, lambda_t, lambda_n in drags:
             if self.solid_walls is not None:

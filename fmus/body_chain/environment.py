@@ -141,58 +141,63 @@ class PrescribedWithEnvironment:
                  torque: NDArray):
         self.chain, self.environment, self.t0 = chain, environment, t0
         # relative headings psi(d) = theta - theta_1 = [1, d, .., d^D] @ psi, rates [1, d, .., d^D] @ rho,
-        # side by side: one product gives both
+        # side by side: [psi | rho](d) in one product (rho has no d^D term)
         psi = taylor @ chain.S.T
         rho = np.zeros_like(psi)
         rho[:-1] = np.arange(1.0, len(taylor))[:, None] * psi[1:]
-        self._shape = np.concatenate((psi, rho), axis=1)
-        self._powers = np.arange(len(taylor), dtype=float)
+        self._expansion = np.concatenate((psi, rho), axis=1)
+        self._orders = np.arange(len(taylor), dtype=float)
         self.force = np.ascontiguousarray(force, dtype=float).view(complex).ravel()
+        self._pushed = bool(np.any(self.force))   # external forces to add to the environment's
         self.torque = float(np.sum(torque))
         self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)   # i (x @ A^T) = i A x as a row
-        n = psi.shape[1]
+        # u @ this: u G (for 1^T H), i A u and A u in one product
+        self._products = np.concatenate((chain._G, self._velocity_map, chain._A.T), axis=1)
+        n = self.n = psi.shape[1]
         # each element's axis relative to theta_1's, exp(i (axis heading - theta_1)), is u times this
         self._axis_offset = _axis_offset(chain)
         # columns of a row of coefficients: the relative axes, rho, B_rho = i A (rho u), B_1 = i A u,
-        # conj(A u), then 1^T H rho and 1^T H 1
-        self._axis, self._rho, self._b_rho, self._b_1, self._q = (slice(j * n, (j + 1) * n) for j in range(5))
-        self._p, self._hs = 5 * n, 5 * n + 1
+        # then 1 and conj(A u), the rows of the two sums rhs takes of the forces, then 1^T H rho, 1^T H 1
+        self._axis, self._rho, self._b_rho, self._b_1 = (slice(j * n, (j + 1) * n) for j in range(4))
+        self._sums = slice(4 * n, 6 * n)
+        self._p, self._hs = 6 * n, 6 * n + 1
 
     def coefficients(self, times: NDArray) -> NDArray:
-        """One row (complex, see the class docstring) for each of ``times``, shape (K, 5 E + 2)."""
-        powers = (times - self.t0)[:, None] ** self._powers      # (K, D + 1): 1, d, .., d^D
-        shape = powers @ self._shape
-        psi, rho = shape[:, :self._shape.shape[1] // 2], shape[:, self._shape.shape[1] // 2:]
+        """One row (complex, see the class docstring) for each of ``times``, shape (K, 6 E + 2)."""
+        n = self.n
+        shape = ((times - self.t0)[:, None] ** self._orders) @ self._expansion
+        psi, rho = shape[:, :n], shape[:, n:]
         u = np.exp(1j * psi)
-        hs = self.chain.mass_matrix_product(u, 1.0)     # 1^T H (H symmetric)
-        q = u @ self._velocity_map                        # i A u
+        products = u @ self._products
+        # 1^T H = Re(conj(u) (u G)) + I (Chain.mass_matrix_product of 1, H being symmetric)
+        hs = (u.conj() * products[:, :n]).real + self.chain.inertia
         axis = u if self._axis_offset is None else u * self._axis_offset
         total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
-        return np.concatenate((axis, rho, (rho * u) @ self._velocity_map, q, (-1j * q).conj(),
-                               total(hs * rho, axis=1, keepdims=True), total(hs, axis=1, keepdims=True)), axis=1)
+        return np.concatenate((axis, rho, (rho * u) @ self._velocity_map, products[:, n:2 * n], np.ones_like(psi),
+                               products[:, 2 * n:].conj(), total(hs * rho, axis=1, keepdims=True),
+                               total(hs, axis=1, keepdims=True)), axis=1)
 
     def rhs(self, row: NDArray, ys: NDArray) -> NDArray:
         """``y'`` for one row of :meth:`coefficients` and a state (6,), or for rows (B, ...)
         and states (B, 6) alike (the integrator's batched finite differences)."""
         if ys.ndim == 1:
             return self._rhs(row, ys)
-        z = np.exp(1j * ys[:, 2:3])
         real = row.real
+        z = np.exp(1j * ys[:, 2:3])
         k = (ys[:, 5:6] - real[:, self._p, None]) / real[:, self._hs, None]     # theta_1'
-        v = ys[:, 3:5].copy().view(complex) + z * (row[:, self._b_rho] + k * row[:, self._b_1])
+        v = ys[:, 3:5].view(complex) + z * (row[:, self._b_rho] + k * row[:, self._b_1])
         f_env, tau_env = self.environment(z * row[:, self._axis], v, real[:, self._rho] + k)
-        force = f_env + self.force
-        total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
-        a = total(force, axis=-1) / self.chain.total_mass
+        force = f_env + self.force if self._pushed else f_env
+        # sum_i F_i and sum_i F_i conj((A u)_i) in one product, (B, 2, 1)
+        sums = row[:, self._sums].reshape(len(row), 2, self.n) @ force[..., None]
         out = np.empty_like(ys)
         out[:, 0:2] = ys[:, 3:5]
-        out[:, 2] = k[:, 0]
-        out[:, 3] = a.real
-        out[:, 4] = a.imag
+        out[:, 2:3] = k
+        np.multiply(sums[:, 0, :].view(float), 1.0 / self.chain.total_mass, out=out[:, 3:5])
         # 1^T Q = sum_j n_j . (A^H F)_j + sum_i tau_i = Im(conj(z) sum_i F_i conj((A u)_i)) + ...
-        out[:, 5] = (z[:, 0].conj() * total(force * row[:, self._q], axis=-1)).imag + self.torque
+        out[:, 5:6] = (z.conj() * sums[:, 1, :]).imag + self.torque
         if tau_env is not None:
-            out[:, 5] += total(tau_env, axis=-1)
+            out[:, 5:6] += np.add.reduce(tau_env, axis=-1, keepdims=True)
         return out
 
     def _rhs(self, row: NDArray, y: NDArray) -> NDArray:
@@ -202,9 +207,10 @@ class PrescribedWithEnvironment:
         k = (y[5] - row[self._p].real) / row[self._hs].real     # theta_1'
         v = complex(y[3], y[4]) + z * (row[self._b_rho] + k * row[self._b_1])
         f_env, tau_env = self.environment(z * row[self._axis], v, row[self._rho].real + k)
-        force = f_env + self.force
-        a = force.sum() / self.chain.total_mass
-        spin = (z.conjugate() * (force @ row[self._q])).imag + self.torque
+        force = f_env + self.force if self._pushed else f_env
+        total, spin = row[self._sums].reshape(2, self.n) @ force   # sum_i F_i, sum_i F_i conj((A u)_i)
+        a = total / self.chain.total_mass
+        spin = (z.conjugate() * spin).imag + self.torque
         if tau_env is not None:
             spin += tau_env.sum()
         return np.array((y[3], y[4], k, a.real, a.imag, spin))
