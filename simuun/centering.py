@@ -143,8 +143,11 @@ class Centering(Body):
     layout: Layout = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        # the closed loops were tuned with the drag model beside the body (SWIM_SETTINGS)
         self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in", "link_width", "stiffness",
-                    "damping", "friction"))
+                    "damping", "friction"), embedded=False)
+        if self.coupling == "embedded":
+            raise SimuunError("centering keeps the drag model beside the body (coupling separate)")
         if self.k is None:
             object.__setattr__(self, "k", K[self.texture])
         if self.k_psi is None:

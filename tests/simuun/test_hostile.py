@@ -32,6 +32,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import fmpy
 import numpy as np
 import pytest
 from fmpy.util import read_csv
@@ -128,8 +129,8 @@ def refused(proc: subprocess.CompletedProcess, *fragments: str) -> str:
 
 @pytest.fixture(scope="module")
 def swim_ssp(fmu_dir, tmp_path_factory) -> Path:
-    """The default swimmer as an .ssp, 2 s at 0.01 s."""
-    return write_ssp(Swimmer().system(fmu_dir), tmp_path_factory.mktemp("ssp") / "swim.ssp",
+    """The default swimmer, its drag model beside the body, as an .ssp, 2 s at 0.01 s."""
+    return write_ssp(Swimmer(coupling="separate").system(fmu_dir), tmp_path_factory.mktemp("ssp") / "swim.ssp",
                      {"stop_time": 2.0, "step": 0.01, "extrapolation": "linear"})
 
 
@@ -176,7 +177,7 @@ def test_1_a_component_named_by_an_absolute_path_is_refused_and_nothing_lands_th
     refused(sandbox.cli("run", "evil.ssp"), "evil.ssp", f"component name '{target}' is not valid",
             "path separator")
     # a loose .ssd beside its FMUs, with a name that climbs out of the unpack folder
-    system = Swimmer().system(fmu_dir)
+    system = Swimmer(coupling="separate").system(fmu_dir)   # three components
     write_ssd(system, sandbox.work / "evil.ssd")
     ssd = sandbox.work / "evil.ssd"
     ssd.write_text(ssd.read_text().replace('"drag"', '"../../drag"'))
@@ -279,7 +280,9 @@ def test_4_four_runs_and_four_builds_at_once_on_one_empty_cache_and_one_out(sand
         U = {a: json.loads(out)["U"] for a, (out, _) in zip(amplitudes, answers)}
         assert len(set(U.values())) == 4
         result = read_csv(csv)
-        amplitude = float(np.degrees(np.abs(result["body.joint[1].angle"]).max()))
+        # eq. 3 at f = 1 Hz: A = |phi + i phi' / (2 pi)| at every row (the rows are too few for the peak)
+        joint = result["body.joint[1].angle"], result["body.joint[1].rate"] / (2 * np.pi)
+        amplitude = float(np.degrees(np.hypot(*joint)).mean())
         mine = min(amplitudes, key=lambda a: abs(a - amplitude))
         assert abs(mine - amplitude) < 0.5
         steps = replace(Swimmer(amplitude=np.radians(mine)).settings(), stop_time=2.0).steps  # its own step
@@ -358,6 +361,46 @@ def test_6_a_damaged_fmu_in_the_cache_is_rebuilt_and_one_in_an_ssp_is_refused(sa
     rewritten(swim_ssp, sandbox.work / "escape.ssp", fmus={"gait": with_members({"resources/../../../escape.txt": b"x"})})
     refused(sandbox.main("run", "escape.ssp"),
             "escape.ssp: component 'gait': gait.fmu: member 'resources/../../../escape.txt' escapes the extraction folder")
+
+
+RAMP = """
+from pythonfmu import Fmi2Slave, Fmi2Causality, Real
+
+class Ramp{k}(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.y = 0.0
+        self.register_variable(Real("y", causality=Fmi2Causality.output))
+
+    def do_step(self, t, h):
+        self.y = t + h
+        return True
+"""
+
+# a fresh process that runs an FMU from the cache, then builds one
+RUN_THEN_BUILD = f"""
+import sys, zipfile
+from orchestrator import MasterSettings, simulate
+from orchestrator.system import System
+from simuun.build import build_script_fmu
+
+system = System("ramp")
+system.add_component("ramp", sys.argv[1])
+simulate(system, MasterSettings(stop_time=0.1, step=0.05))
+later = build_script_fmu({RAMP!r}.format(k=2), sys.argv[2])
+print("\\n".join(n for n in zipfile.ZipFile(later).namelist() if n.startswith("binaries/")))
+"""
+
+
+def test_6_an_fmu_built_after_a_run_in_the_same_process_has_its_binaries(sandbox):
+    """A run leaves each pythonfmu FMU's resources on ``sys.path``, and they hold a copy of
+    pythonfmu without its binaries: a builder first imported from there would build FMUs
+    that cannot load (and put them in the shared cache)."""
+    cached = build_script_fmu(RAMP.format(k=1), sandbox.work / "cache")
+    proc = subprocess.run([sys.executable, "-c", RUN_THEN_BUILD, str(cached), str(sandbox.work / "built")],
+                          env=sandbox.env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert any(name.startswith(f"binaries/{fmpy.platform}/") for name in proc.stdout.split()), proc.stdout
 
 
 # =====================================================================================
@@ -494,8 +537,8 @@ def test_8_a_body_that_does_not_undulate_gets_no_figures_but_a_note(sandbox, fmu
     assert len(read_csv(sandbox.work / "swim.csv")) == 201
 
 
-@pytest.mark.parametrize("stop_time, needs", [("1", "at least 2 s (this one is 1 s)"),
-                                              ("0.5", "at least 2 s (this one is 0.5 s)")])
+@pytest.mark.parametrize("stop_time, needs", [("1.5", "at least 2 s (this one is 1.5 s)"),    # 9 steps of 1/6 s
+                                              ("1.8", "at least 2 s (this one is 1.8 s)")])
 def test_8_a_run_too_short_for_U_keeps_its_results_with_a_note_and_exits_0(sandbox, fmu_dir, swim_ssp,
                                                                            stop_time, needs):
     proc = sandbox.main("swim", "--stop-time", stop_time, "--fmu-dir", str(fmu_dir))
@@ -516,9 +559,12 @@ def test_8_a_predict_pattern_that_matches_nothing_is_refused(sandbox, swim_ssp):
 
 
 def test_8_adaptive_steps_give_the_wavelength_and_keep_to_min_step(sandbox, fmu_dir):
-    """On this grid (steps of 1 to 8 ms) the samples' plain mean gave a wavelength of 0.682 m."""
-    proc = sandbox.main("swim", "--adaptive", "--tolerance", "3e-3", "--min-step", "0.001", "--stop-time", "3",
-                        "--json", "--out", "a.csv", "--fmu-dir", str(fmu_dir))
+    """On this grid (steps of 1 to 8 ms) the samples' plain mean gave a wavelength of 0.682 m.
+    The step control acts on the predicted drag forces: the body carrying its drag has none."""
+    adaptive = ("swim", "--adaptive", "--tolerance", "3e-3", "--min-step", "0.001", "--stop-time", "3", "--json",
+                "--out", "a.csv", "--fmu-dir", str(fmu_dir))
+    refused(sandbox.main(*adaptive), "--adaptive", "there are none to predict: add --coupling separate")
+    proc = sandbox.main(*adaptive, "--coupling", "separate")
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
     assert report["wavelength"] == pytest.approx(0.7, rel=1e-6)  # N = 7 links of 0.1 m, one wave on the body
