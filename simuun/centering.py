@@ -52,11 +52,6 @@ ANGLES = {"smooth": (math.radians(45), math.radians(90)), "rough": (math.radians
 # with the least contact of the gains tried (README, "Through the corner layouts")
 K_PSI = {"smooth": 0.1, "rough": 0.3}
 TAU_PSI = {"smooth": 1.0, "rough": 3.0}
-# The CPG's eq. 4 gain k (m) when none is given. The rough body (tail first) turns only at
-# the drives' bound, and then at a radius of 1.6 m, wider than a 1 m corner: at k = 2 and 4
-# it turned back at a corner of `corners`, at 6 and 8 it took both (exit at 152 and 160 s),
-# at 16 the drives switched within cycles and it had not reached the second in 156 s
-K = {"smooth": 4.0, "rough": 6.0}
 
 
 def growing_amplitudes(tail: float, n_joints: int) -> tuple[float, ...]:
@@ -123,7 +118,7 @@ class Centering(Body):
     range: float = 1.0
     noise: float = 0.0
     seed: int = 0
-    k: float | None = None                     # eq. 4 gain (m); None: K
+    k: float = 4.0
     q: tuple[float, ...] | None = None
     k_psi: float | None = None                 # explicit gait: psi = -k_psi (S + tau_psi dS/dt); None: K_PSI
     tau_psi: float | None = None               # None: TAU_PSI
@@ -148,8 +143,6 @@ class Centering(Body):
                     "damping", "friction"), embedded=False)
         if self.coupling == "embedded":
             raise SimuunError("centering keeps the drag model beside the body (coupling separate)")
-        if self.k is None:
-            object.__setattr__(self, "k", K[self.texture])
         if self.k_psi is None:
             object.__setattr__(self, "k_psi", K_PSI[self.texture])
         if self.tau_psi is None:

@@ -47,7 +47,7 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import K, K_PSI, LINK_WIDTH, REPORT_SETUP, TAU_PSI, Centering, layout_of
+from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, TAU_PSI, Centering, layout_of
 from .crawlers import COUPLINGS, Crawler
 from .crawlers import STEPS_PER_PERIOD as CRAWL_STEPS_PER_PERIOD   # swimmers' has the same name
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
@@ -366,8 +366,7 @@ def parser() -> argparse.ArgumentParser:
                         "0.01 rad m, tau_psi = 5 s, a uniform A = 30 deg), which follows gentle bends (--walls bends) "
                         "but not corners; options given as well override it")
     g.add_argument("--k", type=_number, default=None, metavar="K",
-                   help=f"eq. 4 gain k in m (default {K['smooth']:g} for the smooth body, {K['rough']:g} for the rough; "
-                        "the report's 0.029 is --preset report)")
+                   help=f"eq. 4 gain k in m (default {Centering.k:g}; the report's 0.029 is --preset report)")
     g.add_argument("--k-psi", type=_number, default=None, metavar="K",
                    help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default "
                         + " for the smooth body, ".join(f"{K_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
