@@ -123,6 +123,10 @@ class Body:
     velocities. Their drag is a second instance, ``pdrag``, of the same drag FMU: the law
     is the links', only the elements and the coefficients differ, and a system swaps the
     environment of links and appendages alike (the appendages feel no walls).
+
+    ``coupling`` (:data:`COUPLINGS`): ``embedded``, the body evaluating the drag itself
+    (module docstring), or ``separate``, the drag model FMU ``drag`` beside it; None
+    chooses embedded where the set-up allows it (not with parapodia or solid walls).
     """
 
     n_links: int = 7

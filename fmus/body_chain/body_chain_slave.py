@@ -5,9 +5,9 @@ Built per number of links and actuation mode (``prescribed`` joint motion or joi
 
 Prescribed mode: ``joint[i].angle_ref``, ``rate_ref`` and ``acceleration_ref`` are the
 joint motion at the start of a step; within the step the body follows their
-second-order Taylor expansion (fifth-order with an embedded ``environment``: the quintic through the
-angles, rates and accelerations given at the last two communication points), and the next step starts
-from the fresh inputs.
+second-order Taylor expansion (with an embedded ``environment``, the polynomial through the angles,
+rates and accelerations given at the last ``expansion_points`` communication points: degree 5 for
+two, 11 for four), and the next step starts from the fresh inputs.
 The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` are the
 actuation torques that realise the motion and depend on every input.
 
@@ -305,8 +305,8 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 # until new inputs arrive, the shape is the one reached along the expansion
                 self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
             else:
-                # the joint motion's quintic through the references given now and at the last
-                # communication point: a fifth-order expansion of the shape
+                # the joint motion's polynomial through the references given now and at the last
+                # communication points (a step repeated from a saved state keeps its own history)
                 earlier = [entry for entry in self._history if entry[0] < t]   # not a step repeated
                 self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(t, np.array((phi, rate, acc)))]
                 taylor = joint_expansion(self._history)
