@@ -15,9 +15,9 @@ Two couplings of the fluid (:data:`COUPLINGS`):
   extrapolation; the step is limited by that coupling's gain (:data:`COUPLING_GAIN`).
 
 In the neural swimmer (Fig. 6) the CPG's muscle torques drive a torque-actuated body
-instead, and the body's joint angles and rates go back to the muscles. A body with
-parapodia or solid walls keeps the separate drag (the appendages' and the walls' forces
-come from their FMUs). A builder only wires: it builds (or reuses) the FMUs, connects
+instead, and the body's joint angles and rates go back to the muscles. A body among solid
+walls keeps the separate drag (the walls' contact comes from the environment FMU), and so
+does a body with parapodia unless told otherwise. A builder only wires: it builds (or reuses) the FMUs, connects
 them, sets their values and records the parts' roles; it never simulates.
 """
 
@@ -124,9 +124,10 @@ class Body:
     is the links', only the elements and the coefficients differ, and a system swaps the
     environment of links and appendages alike (the appendages feel no walls).
 
-    ``coupling`` (:data:`COUPLINGS`): ``embedded``, the body evaluating the drag itself
-    (module docstring), or ``separate``, the drag model FMU ``drag`` beside it; None
-    chooses embedded where the set-up allows it (not with parapodia or solid walls).
+    ``coupling`` (:data:`COUPLINGS`): ``embedded``, the body evaluating the drag on its
+    links and appendages itself (module docstring), or ``separate``, the drag model FMUs
+    ``drag`` (and ``pdrag``) beside it; None chooses embedded unless the body has parapodia
+    or is among solid walls (where embedded is refused).
     """
 
     n_links: int = 7
@@ -148,14 +149,14 @@ class Body:
         """Refuse a body that cannot be built, and negative values of ``non_negative`` fields;
         resolve the ``coupling`` (None: embedded if ``embedded`` and the body has neither
         parapodia nor solid walls, else separate)."""
-        if self.coupling is None:
+        if self.coupling is None:   # with parapodia the start's long steps bend the path (README)
             embedded = embedded and not self.parapodia and self.solid_walls is None
             object.__setattr__(self, "coupling", COUPLINGS[0] if embedded else COUPLINGS[1])
         if self.coupling not in COUPLINGS:
             raise SimuunError(f"coupling must be one of {', '.join(COUPLINGS)}, got {self.coupling!r}")
-        if self.coupling == "embedded" and (self.parapodia or self.solid_walls is not None):
-            raise SimuunError("the embedded coupling drags the links only: a body with "
-                              + ("parapodia" if self.parapodia else "solid walls") + " needs --coupling separate")
+        if self.coupling == "embedded" and self.solid_walls is not None:
+            raise SimuunError("the embedded coupling carries the fluid, not the walls' contact: a body among solid "
+                              "walls needs --coupling separate")
         if not isinstance(self.n_links, int) or self.n_links < 2:
             raise SimuunError(f"a swimmer needs at least 2 links, got {self.n_links}")
         for name in ("link_length", "link_mass"):
@@ -204,6 +205,9 @@ class Body:
             s.set("body.drag.lambda_t", self.lambda_t)
             s.set("body.drag.lambda_n", self.lambda_n)
             s.set("body.drag.distributed", self.distributed_drag)
+            if self.parapodia:
+                s.set("body.drag.parapodium_lambda_t", self.parapodium_lambda_t)
+                s.set("body.drag.parapodium_lambda_n", self.parapodium_lambda_n)
             return
         # with solid walls the environment FMU (drag and wall contact) on the links, and on
         # the appendages, element by element

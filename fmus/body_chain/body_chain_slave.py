@@ -35,7 +35,8 @@ in each body segment module: ``none`` (every load comes in through the ``link[i]
 should then be ``ros34pw2``; the appendages get it too, from their own motion under their
 own weight) or ``fluid`` (the fluid drag of eq. 1, :class:`fmus.drag_model.forces.FluidDragLaw`,
 the drag model FMU's law, coefficients ``drag.*`` on the body's own link lengths; not
-stiff: ``dopri5``; links only, not on a body with parapodia). The load inputs add to it.
+stiff: ``dopri5``; on the appendages too, with ``drag.parapodium_lambda_t`` and ``_n`` on their own
+lengths). The load inputs add to it.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from ..drag_model.fluid import FluidDrag
+from ..drag_model.forces import FluidDragLaw
 from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
@@ -104,6 +106,11 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         for name, start, unit, meaning in PARAMETERS:
             d(f"friction.{name}", "parameter", start, f"ground friction: {meaning}", unit=unit)
         self.declare_drag("drag.", lengths=False, tunable=False)
+        if self.parapodia:   # eq. 1 on the appendages, along and across each, from their own motion
+            d("drag.parapodium_lambda_t", "parameter", 0.1, "with environment fluid, the appendages' tangential "
+              "drag coefficient (kg/m)", unit="kg/m")
+            d("drag.parapodium_lambda_n", "parameter", 1.0, "with environment fluid, the appendages' normal drag "
+              "coefficient (kg/m)", unit="kg/m")
         d("expansion_points", "parameter", 2, "with an embedded environment, the communication points whose "
           "joint references the shape's expansion over a step goes through: 1 (second order), 2 (fifth), "
           "3 (eighth) or 4 (eleventh)")
@@ -252,10 +259,17 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             law = GroundFriction.of({name: self.value(f"friction.{name}") for name, *_ in PARAMETERS})
             return ground(law, self.chain.mass)   # every element under its own weight
         if kind == "fluid":
-            if self.parapodia:
-                raise ValueError("environment fluid drags the links only: give a body with parapodia a drag "
-                                 "model FMU for its appendages (environment none)")
-            return fluid(self.drag_law(self.chain.length))
+            law = self.drag_law(self.chain.length)   # the links'
+            if self.parapodia:   # and the appendages', on their own lengths
+                k = len(self.appendages())
+                coefficients = [np.full(k, float(self.value(f"drag.parapodium_lambda_{q}"))) for q in "tn"]
+                if not all(np.all(c >= 0) for c in coefficients):
+                    raise ValueError("the appendages' drag coefficients must be non-negative")
+                lengths = np.array([self.value(f"{a}.length") for a in self.appendages()])
+                law = FluidDragLaw(np.concatenate((law.lambda_t, coefficients[0])),
+                                   np.concatenate((law.lambda_n, coefficients[1])),
+                                   np.concatenate((law.length, lengths)), law.distributed)
+            return fluid(law)
         return None
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:

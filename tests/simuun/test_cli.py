@@ -92,7 +92,6 @@ def test_swim_prints_U_V_and_efficiency(tmp_path, fmu_dir):
     (["swim", "--control", "cpg", "--amplitude", "40"], ["--amplitude shapes the explicit gait"]),
     (["swim", "--tonic-left", "1.2"], ["--tonic-left needs --control cpg"]),
     (["swim", "--iterations", "2.5"], ["argument --iterations", "'2.5' is not a whole number"]),
-    (["swim", "--coupling", "embedded", "--parapodia"], ["a body with parapodia needs --coupling separate"]),
     (["swim", "--control", "cpg", "--coupling", "embedded"], ["--coupling embedded needs the explicit gait"]),
     (["swim", "--coupling", "loose"], ["argument --coupling", "invalid choice"]),
 ])

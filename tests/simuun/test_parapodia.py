@@ -84,13 +84,18 @@ def reference(swimmer: Swimmer, stop_time: float, friction: GroundFriction | Non
     return solve_ivp(rhs, (0, stop_time), np.zeros(6), method="LSODA", rtol=1e-7, atol=1e-10).y[:2, -1]   # stiff
 
 
-def test_cosimulation_matches_an_independent_integration(fmu_dir):
+@pytest.mark.parametrize("coupling, divisor", [("separate", 2), ("embedded", 4)])
+def test_cosimulation_matches_an_independent_integration(fmu_dir, coupling, divisor):
     """Wiring, numbering and master: the co-simulated centre of mass after 4 s agrees with
-    the monolithic integration to 0.2 % of the distance swum at half simuun swim's step
-    (0.0125 s; the coupling error is second order: 0.4 % at 0.025 s, 0.1 % at 0.0125 s)."""
-    swimmer = replace(ROUGH, parapodia=(1, 4, 6), stroke_phase=math.radians(60), parapodium_lambda_n=3.0)
+    the monolithic integration to 0.2 % of the distance swum, the drag model beside the body
+    at half simuun swim's step (0.0125 s; the coupling error is second order: 0.4 % at
+    0.025 s, 0.1 % at 0.0125 s), the body carrying the drag on links and appendages at a
+    quarter of its own (1/24 s: 0.08 %; 0.7 % at 1/12 s and 6 % at 1/6 s, the path bent by
+    the first steps' lower-order expansion of the gait)."""
+    swimmer = replace(ROUGH, parapodia=(1, 4, 6), stroke_phase=math.radians(60), parapodium_lambda_n=3.0,
+                      coupling=coupling)
     system = swimmer.system(fmu_dir)
-    result = simulate(system, replace(swimmer.settings(), stop_time=4.0, step=swimmer.settings().step / 2))
+    result = simulate(system, replace(swimmer.settings(), stop_time=4.0, step=swimmer.settings().step / divisor))
     expected = reference(swimmer, 4.0)
     got = np.array([result["body.com.x"][-1], result["body.com.y"][-1]])
     assert np.hypot(*expected) > 0.1   # it swims
@@ -191,6 +196,7 @@ def test_the_figures_draw_each_appendage_from_its_link_to_its_tip(rough_runs, tm
 def test_large_appendages_shorten_simuun_swim_s_step():
     """The default appendages leave the rough body's step; a large paddle's drag sets it,
     and the run at that step stays stable (README: 0.0125 s diverges there)."""
+    assert ROUGH.coupling == "separate"   # with parapodia, by default
     assert ROUGH.settings().step == replace(ROUGH, parapodia=()).settings().step == pytest.approx(0.025)
     big = replace(ROUGH, parapodium_lambda_n=30.0, parapodium_length=0.05)
     assert big.settings().step == pytest.approx(0.025 * 10 * 0.1 / (2 * 30 * 0.05))
