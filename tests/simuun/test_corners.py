@@ -4,7 +4,7 @@ Each bundled layout with corners (``corners``: a left and a right corner; ``utur
 four corners and a dead end; all 1 m wide) is run once per control and body, module-scoped,
 with the defaults ``simuun centering`` runs with, up to the exit (where the run stops); the
 tests read that one run (the rough body's runs, at 0.05 to 0.1 m/s, are the longest: 70 to
-130 s of simulated time). The least clearance and the contact time of each run are recorded
+146 s of simulated time). The least clearance and the contact time of each run are recorded
 as the test's properties (and in the failure message). A swimmer driven straight at a wall
 is held by it.
 """
