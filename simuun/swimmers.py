@@ -45,7 +45,7 @@ STEPS_PER_PERIOD = 40
 MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
 MUSCLE_COUPLINGS = ("spring-damper", "torque")
 CPG_STEP = 0.00625
-CPG_BODY_RTOL, CPG_NEURAL_RTOL = 1e-5, 1e-3
+CPG_NEURAL_RTOL = 1e-3
 COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
 
 
@@ -380,10 +380,14 @@ class CpgSwimmer(Body):
             s.connect("cpg.joint[*].active_torque", "body.joint[*].torque")
             for q in ("stiffness", "damping"):
                 s.connect(f"cpg.joint[*].{q}", f"body.joint[*].{q}")
-            # the integrators' tolerances: tighter ones (the FMUs' 1e-6, 1e-4) move U by
-            # 5e-5 of it (0.036 % instead of 0.041 % from the monolithic integration, 6 s)
-            # and cost half as much again
-            s.set("body.rtol", CPG_BODY_RTOL)
+            # the body in one classical RK4 step per communication step: its Dormand-Prince
+            # at rtol 1e-5 took 16 right-hand sides per step, two thirds of the run's time,
+            # and RK4 moves U by less than the coupling's own error (README, "The CPG
+            # swimmer's accuracy and speed"); the neurons' kinks need the error control
+            # (RK4 put the rough body's U 0.10 % off), at a loose tolerance (the FMU's 1e-4
+            # moves U by 5e-5 of it and costs half as much again)
+            s.set("body.integrator", "rk4")
+            s.set("body.fixed_step", self.settings().step)
             s.set("cpg.rtol", CPG_NEURAL_RTOL)
         for q in ("angle", "rate"):   # for the CPG's joint[i].torque outputs
 

@@ -85,6 +85,7 @@ class CpgSlave(ArraySlave):
         self.joint_segments = np.array(config.joint_map(self.n_links - 1)) - 1
         self.gains = MuscleGains(*(float(self.value(k)) for k in ("alpha", "beta", "gamma", "delta")))
         self.stepper = self.integrator()
+        self._driving: np.ndarray | None = None   # the joints' motoneuron activities in the current state
         left_bias = float(self.value("left_bias"))
         if not math.isfinite(left_bias):
             raise ValueError(f"left_bias must be a finite number, got {left_bias}")
@@ -93,20 +94,24 @@ class CpgSlave(ArraySlave):
     def advance(self, t: float, h: float) -> None:
         rhs = self.network.field(self.real[self._vr_tonic])
         self.y = self.stepper.step(rhs, t, self.y, t + h)
+        self._driving = None
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the neural state is no longer finite")
 
     def compute_outputs(self) -> None:
-        motoneurons = self.network.motoneuron_output(self.y)       # (segments, 2)
-        self.publish(self._vr_motoneurons, motoneurons.ravel())
-        driving = motoneurons[self.joint_segments]
-        active, stiffness, damping = spring_damper(driving[:, 0], driving[:, 1], self.gains)
-        self.publish(self._vr_spring_damper, np.concatenate((active, stiffness, np.full(len(active), damping))))
-        self.publish(self._vr_torque, joint_torque(driving[:, 0], driving[:, 1], self.real[self._vr_angle],
-                                                   self.real[self._vr_rate], self.gains))
+        # the outputs of the state once per state; the torque again whenever the joint inputs change
+        if self._driving is None:
+            motoneurons = self.network.motoneuron_output(self.y)       # (segments, 2)
+            self.publish(self._vr_motoneurons, motoneurons.ravel())
+            self._driving = motoneurons[self.joint_segments]
+            active, stiffness, damping = spring_damper(self._driving[:, 0], self._driving[:, 1], self.gains)
+            self.publish(self._vr_spring_damper, np.concatenate((active, stiffness, np.full(len(active), damping))))
+        self.publish(self._vr_torque, joint_torque(self._driving[:, 0], self._driving[:, 1],
+                                                   self.real[self._vr_angle], self.real[self._vr_rate], self.gains))
 
     def save_state(self) -> Any:
         return {"y": self.y, "h_next": self.stepper.h_next}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next = state["y"], state["h_next"]
+        self._driving = None
