@@ -138,8 +138,11 @@ class Centering(Body):
     layout: Layout = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        # the closed loops were tuned with the drag model beside the body (SWIM_SETTINGS)
         self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in", "link_width", "stiffness",
-                    "damping", "friction"))
+                    "damping", "friction"), embedded=False)
+        if self.coupling == "embedded":
+            raise SimuunError("centering keeps the drag model beside the body (coupling separate)")
         if self.k_psi is None:
             object.__setattr__(self, "k_psi", K_PSI[self.texture])
         if self.tau_psi is None:
@@ -266,8 +269,12 @@ class Centering(Body):
         for side in ("left", "right"):
             s.connect(f"sensors.sensor[*].{side}", f"centering.sensor[*].{side}")
         if self.control == "cpg":
-            for side in ("tonic_left", "tonic_right"):   # the controller drives the CPG's sides
-                s.connect(f"centering.{side}", f"cpg.{side}")
+            # the controller drives the CPG's sides; its left and right are those of the
+            # direction of travel, which on a body swimming tail first are the body's right
+            # and left: there each drive goes to the other side
+            sides = ("tonic_left", "tonic_right")
+            for side, cpg_side in zip(sides, sides if self.leading == "head" else sides[::-1]):
+                s.connect(f"centering.{side}", f"cpg.{cpg_side}")
         else:
             s.connect("centering.offset", "gait.offset_in")
         roles = Roles.of(s)
