@@ -69,7 +69,10 @@ STEPS_PER_PERIOD = 40
 MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
 MUSCLE_COUPLINGS = ("spring-damper", "torque")
 CPG_STEP = 0.00625
-CPG_NEURAL_RTOL = 1e-3
+# how the CPG swimmer's body integrates its steps: one classical RK4 step per step of
+# settings(), or Dormand-Prince at rtol 1e-5 (what the centering set-ups were tuned with)
+CPG_BODY_INTEGRATORS = ("rk4", "dopri5")
+CPG_BODY_RTOL, CPG_NEURAL_RTOL = 1e-5, 1e-3
 COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
 
 
@@ -382,6 +385,9 @@ class CpgSwimmer(Body):
     ``muscles``: how the muscles reach the body, ``spring-damper`` (applied by the body at
     its own joint state within a step) or ``torque`` (the CPG's torque, held over a step;
     3.6 % off the monolithic U at 0.01 s, what the centering set-ups were tuned with).
+    ``body_integrator`` (spring-damper muscles): ``rk4``, one classical RK4 step per step
+    of :meth:`settings`, or ``dopri5`` at rtol 1e-5, 1.6 times the cost and no closer to the
+    monolithic U at those steps (README, "The CPG swimmer's accuracy and speed").
     """
 
     tonic_left: float = 1.0
@@ -393,6 +399,7 @@ class CpgSwimmer(Body):
     delta: float | None = None
     driven: bool = False
     muscles: str = "spring-damper"
+    body_integrator: str = "rk4"
 
     def __post_init__(self) -> None:
         self.check(("alpha", "beta", "gamma", "delta"), embedded=False)
@@ -403,6 +410,9 @@ class CpgSwimmer(Body):
                               "the explicit gait")
         if self.muscles not in MUSCLE_COUPLINGS:
             raise SimuunError(f"muscles reach the body as one of {', '.join(MUSCLE_COUPLINGS)}, not {self.muscles!r}")
+        if self.body_integrator not in CPG_BODY_INTEGRATORS:
+            raise SimuunError(f"the CPG swimmer's body integrates with one of {', '.join(CPG_BODY_INTEGRATORS)}, "
+                              f"not {self.body_integrator!r}")
         for name in ("tonic_left", "tonic_right"):
             if not math.isfinite(getattr(self, name)):
                 raise SimuunError(f"{name.replace('_', ' ')} must be a finite number, got {getattr(self, name)}")
@@ -442,8 +452,11 @@ class CpgSwimmer(Body):
             # swimmer's accuracy and speed"); the neurons' kinks need the error control
             # (RK4 put the rough body's U 0.10 % off), at a loose tolerance (the FMU's 1e-4
             # moves U by 5e-5 of it and costs half as much again)
-            s.set("body.integrator", "rk4")
-            s.set("body.fixed_step", self.settings().step)
+            if self.body_integrator == "rk4":
+                s.set("body.integrator", "rk4")
+                s.set("body.fixed_step", self.settings().step)
+            else:
+                s.set("body.rtol", CPG_BODY_RTOL)
             s.set("cpg.rtol", CPG_NEURAL_RTOL)
         for q in ("angle", "rate"):   # for the CPG's joint[i].torque outputs
 

@@ -13,6 +13,7 @@ import pytest
 from dataclasses import replace
 
 from orchestrator import MasterSettings, simulate
+from orchestrator.errors import SimuunError
 from simuun.metrics import swimming_metrics
 from simuun.cli import main
 from simuun.monolithic import cpg_reference_metrics
@@ -79,3 +80,8 @@ def test_simuun_swim_s_settings_stay_within_a_tenth_of_a_percent_of_the_monolith
     u_ref = cpg_reference_metrics(system, stop_time=2.0, rtol=1e-6, atol=1e-8, method="RK45").U
     assert abs(u_ref) > 0.05  # it swims
     assert abs(u / u_ref - 1) < 0.001, (u, u_ref)
+
+
+def test_an_unknown_body_integrator_is_refused_by_name():
+    with pytest.raises(SimuunError, match="integrates with one of rk4, dopri5, not 'euler'"):
+        CpgSwimmer(body_integrator="euler")
