@@ -394,7 +394,7 @@ class CpgSwimmer(Body):
     its own joint state within a step) or ``torque`` (the CPG's torque, held over a step;
     3.6 % off the monolithic U at 0.01 s, what the centering set-ups were tuned with).
     ``body_integrator`` (spring-damper muscles): ``rk4``, one classical RK4 step per step
-    of :meth:`settings`, or ``dopri5`` at rtol 1e-5, 1.6 times the cost and no closer to the
+    of :meth:`settings`, or ``dopri5`` at rtol 1e-5, 1.3 to 1.6 times the cost and no closer to the
     monolithic U at those steps (README, "The CPG swimmer's accuracy and speed").
     """
 
@@ -458,8 +458,8 @@ class CpgSwimmer(Body):
             # at rtol 1e-5 took 16 right-hand sides per step, two thirds of the run's time,
             # and RK4 moves U by less than the coupling's own error (README, "The CPG
             # swimmer's accuracy and speed"); the neurons' kinks need the error control
-            # (RK4 put the rough body's U 0.10 % off), at a loose tolerance (the FMU's 1e-4
-            # moves U by 5e-5 of it and costs half as much again)
+            # (RK4 put the rough body's U 0.10 % off), at a loose tolerance (with the body's
+            # rtol 1e-5, the FMUs' defaults moved U by 5e-5 of it and cost half as much again)
             if self.body_integrator == "rk4":
                 s.set("body.integrator", "rk4")
                 s.set("body.fixed_step", self.settings().step)
