@@ -26,10 +26,10 @@ from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu
 CONTROLS = ("cpg", "explicit")
 # m/s: a little below what the 7-link body swims at under each control, so that a run of
 # length/speed reaches the end of a layout: smooth body, CPG about 0.3, explicit gait 0.2
-# (A = 30 deg); rough body, CPG 0.059 (tail first), explicit gait 0.12 in open water (A growing
-# to 70 deg), 0.07 through the maze
+# (A = 30 deg); rough body, CPG 0.059 (tail first; 0.046 through `corners`), explicit gait 0.12
+# in open water (A growing to 70 deg), 0.07 through the maze
 NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
-                 ("cpg", "rough"): 0.045, ("explicit", "rough"): 0.06}
+                 ("cpg", "rough"): 0.04, ("explicit", "rough"): 0.06}
 # The explicit gait's amplitudes when none are given: growing linearly along the body to
 # TAIL_AMPLITUDE at the last joint (from 2/7 of it at the first), so that the head, which
 # carries the sensors, yaws little, as an eel's does (D'Aout & Aerts 1999): under a uniform
