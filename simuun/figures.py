@@ -72,8 +72,10 @@ def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapsh
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(title or f"Link trajectories ({n} links); grey: body every "
-                 f"{(result['time'][-1] - result['time'][0]) / max(snapshots - 1, 1):.3g} s, red: head"
+    t = result["time"]
+    # the paths are straight between communication points: say how far apart they are
+    ax.set_title(title or f"Link trajectories ({n} links, sampled every {np.median(np.diff(t)):.3g} s); "
+                 f"grey: body every {(t[-1] - t[0]) / max(snapshots - 1, 1):.3g} s, red: head"
                  + (", orange: parapodia" if appendages.shape[1] else ""))
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
