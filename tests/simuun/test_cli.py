@@ -122,7 +122,8 @@ def test_interrupt_keeps_the_results_so_far(tmp_path, fmu_dir):
     ssp = tmp_path / "long.ssp"
     assert simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
     csv = tmp_path / "partial.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "simuun.cli", "run", str(ssp), "--stop-time", "600",
+    # 6000 s: about a minute at swim's pace (90 times real time), so the signal comes mid-run
+    proc = subprocess.Popen([sys.executable, "-m", "simuun.cli", "run", str(ssp), "--stop-time", "6000",
                              "--out", str(csv)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(6)
     proc.send_signal(signal.SIGINT)
