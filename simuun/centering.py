@@ -202,8 +202,7 @@ class Centering(Body):
         solid = self.solid if solid is None else solid
         body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None}
         if self.control == "cpg":
-            # the body's Dormand-Prince, with which the controller's gains were tuned
-            return CpgSwimmer(config=self.config, driven=True, body_integrator="dopri5", **body)
+            return CpgSwimmer(config=self.config, driven=True, **body)
         # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body
         lag = 2 * math.pi / self.n_links * (-1 if self.texture == "smooth" else 1)
         return Swimmer(amplitude=self.amplitude, frequency=self.frequency, phase_lag=lag, **body)

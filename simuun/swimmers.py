@@ -70,7 +70,7 @@ MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
 MUSCLE_COUPLINGS = ("spring-damper", "torque")
 CPG_STEP = 0.00625
 # how the CPG swimmer's body integrates its steps: one classical RK4 step per step of
-# settings(), or Dormand-Prince at rtol 1e-5 (what the centering set-ups were tuned with)
+# settings() (the default, the centering set-ups' too), or Dormand-Prince at rtol 1e-5
 CPG_BODY_INTEGRATORS = ("rk4", "dopri5")
 CPG_BODY_RTOL, CPG_NEURAL_RTOL = 1e-5, 1e-3
 COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
