@@ -35,8 +35,9 @@ from .swimmers import COUPLINGS, Swimmer, add_fmu, wire_environment
 
 # The body expands the gait's joint motion over a step, and the friction near stiction is
 # steep in the link velocities that this motion sets: to the second order U was 1.6 % off
-# at 40 steps per period, so the body expands to the fourth, with the jerk and snap from
-# its last two inputs, and 40 steps (the swimmer's) are 0.07-0.2 % off (README, "Crawling").
+# at 40 steps per period, so the body follows the quintic through its last two inputs'
+# angles, rates and accelerations (the FMU's default expansion_points), and 40 steps (the
+# swimmer's) are 0.07-0.2 % off (README, "Crawling").
 STEPS_PER_PERIOD = 40
 # the body's integration of the embedded friction (README, "Crawling on the ground"): the
 # velocities' error estimate limits the steps, and their errors do not accumulate (the

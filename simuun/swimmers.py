@@ -7,8 +7,9 @@ Two couplings of the fluid (:data:`COUPLINGS`):
   each body segment module): the body evaluates the drag of eq. 1 from its own motion
   inside its right-hand side (its ``environment`` ``fluid``, the drag model's law,
   :mod:`fmus.body_chain.environment`) and integrates it with its adaptive Dormand-Prince
-  steps; the communication step is then limited only by the body's fourth-order expansion
-  of the gait's joint motion (:data:`EMBEDDED_STEPS_PER_PERIOD`);
+  steps; the communication step is then limited only by the body's expansion of the
+  gait's joint motion through its last inputs (:data:`EMBEDDED_EXPANSION_POINTS`,
+  :data:`EMBEDDED_STEPS_PER_PERIOD`);
 - ``separate``: three FMUs wired like the Simulink diagram of Fig. 4: the gait drives the
   body's joint motion, the body's link poses and velocities feed the drag model, and the
   drag forces act back on the links, held over a step at the mean of their linear
@@ -392,7 +393,7 @@ class CpgSwimmer(Body):
     controller to drive (section 5) instead of being set to the constant drives.
     ``muscles``: how the muscles reach the body, ``spring-damper`` (applied by the body at
     its own joint state within a step) or ``torque`` (the CPG's torque, held over a step;
-    3.6 % off the monolithic U at 0.01 s, what the centering set-ups were tuned with).
+    3.6 % off the monolithic U at 0.01 s).
     ``body_integrator`` (spring-damper muscles): ``rk4``, one classical RK4 step per step
     of :meth:`settings`, or ``dopri5`` at rtol 1e-5, 1.3 to 1.6 times the cost and no closer to the
     monolithic U at those steps (README, "The CPG swimmer's accuracy and speed").
@@ -467,7 +468,6 @@ class CpgSwimmer(Body):
                 s.set("body.rtol", CPG_BODY_RTOL)
             s.set("cpg.rtol", CPG_NEURAL_RTOL)
         for q in ("angle", "rate"):   # for the CPG's joint[i].torque outputs
-
             s.connect(f"body.joint[*].{q}", f"cpg.joint[*].{q}")
         self.wire_drag(s)
         if not self.driven:

@@ -117,8 +117,8 @@ class PrescribedWithEnvironment:
 
     The shape follows the expansion ``taylor`` of the joint motion about ``t0``
     (:func:`joint_expansion`: to the second order from the inputs at ``t0``, as in
-    :class:`~fmus.body_chain.dynamics.PrescribedStep`, or to the fifth with the inputs of the
-    step before: the friction near stiction is steep in the link velocities the expansion
+    :class:`~fmus.body_chain.dynamics.PrescribedStep`, or through the inputs of the steps
+    before, to degree 3 M - 1 for M points: the friction near stiction is steep in the link velocities the expansion
     sets, and the fluid's coupling no longer limits the step); the derivative is
     :meth:`Chain.prescribed_rhs` with the loads of :func:`link_loads`. As in
     ``PrescribedStep``, everything that depends on the shape alone, a function of time, is
