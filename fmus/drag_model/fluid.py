@@ -35,6 +35,9 @@ class FluidDrag:
         links = range(1, n + 1)
         self._vr_scale = self.vrs([f"{p}link[{i}].scale_{q}" for q in ("t", "n") for i in links])
         self._vr_length = self.vrs([f"link[{i}].length" for i in links])
+        # the Real values the law is made of: setting one makes drag() build it anew
+        self._drag_vrs = {self._vr[f"{p}lambda_t"], self._vr[f"{p}lambda_n"], *self._vr_scale.tolist()}
+        self._law: FluidDragLaw | None = None
 
     def drag_law(self, length: NDArray | None = None) -> FluidDragLaw:
         """Eq. 1 with the parameters' values now, on links of ``length`` (m; None: the
@@ -51,8 +54,18 @@ class FluidDrag:
         return FluidDragLaw(lambda_t * scale_t, lambda_n * scale_n, length, bool(self.value(f"{p}distributed")))
 
     def check_drag(self) -> None:
-        self.drag_law()
+        """Build the law from the parameters as they start (a bad value is a ValueError)."""
+        self._law = self.drag_law()
+
+    def inputs_set(self, vrs: NDArray) -> None:
+        # the coefficients are tunable: the law is rebuilt, and checked, when next used
+        if self._law is not None and not self._drag_vrs.isdisjoint(vrs.tolist()):
+            self._law = None
+        super().inputs_set(vrs)
 
     def drag(self, heading: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray]:
-        """Eq. 1 on every link: world-frame forces (N, 2) and torques (N,)."""
-        return self.drag_law().forces(heading, velocity, omega)
+        """Eq. 1 on every link: world-frame forces (N, 2) and torques (N,), by the law of the
+        parameters' latest values (building it costs more than applying it on 7 links)."""
+        if self._law is None:
+            self._law = self.drag_law()
+        return self._law.forces(heading, velocity, omega)

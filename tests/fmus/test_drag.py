@@ -206,3 +206,21 @@ def test_small_rotation_limit_is_smooth():
             assert np.sign(torque[0]) == -np.sign(omega)
             np.testing.assert_allclose(force, point_drag(heading, velocity, LT, LN),
                                        rtol=1e-4 if omega == 1e-3 else 1e-12)
+
+
+def test_the_drag_model_follows_its_tunable_coefficients_between_steps():
+    """The drag model FMU keeps its law between steps, and a coefficient set anew (they are
+    tunable) takes effect at the next evaluation; a negative one is refused there."""
+    from fmus.drag_model.drag_model_slave import DragModelSlave
+
+    slave = DragModelSlave(instance_name="drag", resources=".")
+    slave.start()
+    heading, velocity, omega = np.zeros(7), np.tile([0.0, 0.2], (7, 1)), np.zeros(7)   # across the links
+    before, _ = slave.drag(heading, velocity, omega)
+    np.testing.assert_allclose(before[:, 1], -10.0 * 0.2 * 0.2)     # lambda_N v_N |v_N|, the default 10 kg/m
+    slave.set_real([slave._vr["lambda_n"]], [30.0])
+    after, _ = slave.drag(heading, velocity, omega)
+    np.testing.assert_allclose(after, 3.0 * before)
+    slave.set_real([slave._vr["lambda_t"]], [-1.0])
+    with pytest.raises(ValueError, match="must be non-negative"):
+        slave.drag(heading, velocity, omega)
