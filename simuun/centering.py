@@ -26,10 +26,11 @@ from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu
 CONTROLS = ("cpg", "explicit")
 # m/s: a little below what the 7-link body swims at under each control, so that a run of
 # length/speed reaches the end of a layout: smooth body, CPG about 0.3, explicit gait 0.2
-# (A = 30 deg); rough body, CPG 0.059 (tail first; 0.046 through `corners`), explicit gait 0.12
-# in open water (A growing to 70 deg), 0.07 through the maze
+# (A = 30 deg); rough body, CPG 0.054 in open water (tail first, at its drive 0.75; 0.035 to
+# 0.04 through the corner layouts), explicit gait 0.12 in open water (A growing to 70 deg),
+# 0.07 through the maze
 NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
-                 ("cpg", "rough"): 0.04, ("explicit", "rough"): 0.06}
+                 ("cpg", "rough"): 0.03, ("explicit", "rough"): 0.06}
 # The explicit gait's amplitudes when none are given: growing linearly along the body to
 # TAIL_AMPLITUDE at the last joint (from 2/7 of it at the first), so that the head, which
 # carries the sensors, yaws little, as an eel's does (D'Aout & Aerts 1999): under a uniform
@@ -39,10 +40,16 @@ NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
 # smooth one (0.011 against 0.2 rad/s at psi = 5 deg); at 50 deg it swims at 0.15 m/s and
 # turns at 0.18 rad/s at psi = 10 deg, a radius of 0.85 m
 TAIL_AMPLITUDE = {"smooth": math.radians(35), "rough": math.radians(70)}
-# The sensor pairs' angles (rad) when none are given: the report's 45 and 90 degrees for the
-# smooth body; 30 and 60 for the rough, which turns more widely for a given psi and needs
-# to see a wall ahead sooner (at 45 and 90 it turned back at the top of the U-turn)
-ANGLES = {"smooth": (math.radians(45), math.radians(90)), "rough": (math.radians(30), math.radians(60))}
+# The sensor pairs' angles (rad) when none are given, per control and body: the report's 45
+# and 90 degrees; 30 and 60 for the rough body under the explicit gait, which turns more
+# widely for a given psi and needs to see a wall ahead sooner (at 45 and 90 it turned back
+# at the top of the U-turn). Under the CPG the rough body keeps 45 and 90: its leading tail
+# meets a corner's far wall at a slant, and rays at 30 degrees, seeing that wall on the side
+# it is turned to, turned it back into the corner (README, "The rough body under the CPG")
+ANGLES = {("cpg", "smooth"): (math.radians(45), math.radians(90)),
+          ("explicit", "smooth"): (math.radians(45), math.radians(90)),
+          ("cpg", "rough"): (math.radians(45), math.radians(90)),
+          ("explicit", "rough"): (math.radians(30), math.radians(60))}
 # The explicit gait's gain k_psi (rad m) and derivative time tau_psi (s) when none are given.
 # The rough body turns less per radian of psi (in open water at its default amplitudes, 0.51
 # against the smooth body's 1.10 rad per metre swum at psi = 5 deg) and swims more slowly
@@ -51,6 +58,15 @@ ANGLES = {"smooth": (math.radians(45), math.radians(90)), "rough": (math.radians
 # the maze it overturned at corners and turned into the dead end, at 3 s it takes all three
 # with the least contact of the gains tried (README, "Through the corner layouts")
 K_PSI = {"smooth": 0.1, "rough": 0.3}
+# The CPG's nominal tonic drive (eq. 4's 1) when none is given; eq. 4's |k S| is bounded by
+# it, so that the drives stay within [0, 2 drive]. The rough body, swimming tail first,
+# turns in open water at the drives' bound 0 and 2 at 0.017 rad/s (a radius of 1.9 m), and
+# at I_R - I_L = 0.2 to 1 (drives 0.9 and 1.1 to 0.5 and 1.5) the other way, at up to
+# 0.030 rad/s: under the drive 1 eq. 4 steers it towards the nearer wall but at its bound.
+# About the drive 0.75 it turns the right way from I_R - I_L = 0.5 to the bound 0 and 1.5
+# (0.004 to 0.047 rad/s, a radius of 0.84 m there; -0.004 at 0.2), so that is its drive
+# (README, "The rough body under the CPG")
+DRIVE = {"smooth": 1.0, "rough": 0.75}
 TAU_PSI = {"smooth": 1.0, "rough": 3.0}
 
 
@@ -65,10 +81,17 @@ LINK_WIDTH = 0.035
 # The report's set-up (section 5: k = 0.029 on the latest readings; the explicit gait's law
 # is ours, with the gains and the uniform 30 deg that centre it in a straight corridor),
 # per control: `simuun centering --preset report`
-REPORT_SETUP = {"cpg": {"k": 0.029, "window": 0.0},
+REPORT_SETUP = {"cpg": {"k": 0.029, "window": 0.0, "drive": 1.0},
                 "explicit": {"k_psi": 0.01, "tau_psi": 5.0, "amplitude": math.radians(30)}}
-# s: one cycle of the CPG's rhythm (3.3 Hz), over which its controller averages S by default
-CPG_CYCLE = 0.3
+# Under the CPG, eq. 4's gain k (m) and the window (s) its controller averages S over, when
+# none are given. The smooth body: k = 4 over one cycle of the CPG's rhythm (3.3 Hz), which
+# keeps the law, near bang-bang at such a gain, from switching with the head's yaw (README:
+# k from 4 to 16 takes the corners). The rough body: k = 6 over 1 s, three cycles of its
+# rhythm at the drive 0.75 (2.9 Hz), a lag of 4 cm at its 0.04 m/s; averaged over one cycle,
+# at k = 8 and 16, the drives swung between their bounds within cycles and the body swam
+# head first, onto the layout's closed end (README, "The rough body under the CPG")
+CPG_GAIN = {"smooth": 4.0, "rough": 6.0}
+CPG_WINDOW = {"smooth": 0.3, "rough": 1.0}
 # The contact mass m_c as a fraction of the mass the link alone offers a contact's force
 # (fmus.drag_model.contact.WallContact.effective_masses: a quarter of its mass across a link
 # end, all of it along the link), a lower bound of the mass the contact meets, since the
@@ -118,14 +141,15 @@ class Centering(Body):
     range: float = 1.0
     noise: float = 0.0
     seed: int = 0
-    k: float = 4.0
+    k: float | None = None                     # eq. 4's gain (m); None: CPG_GAIN
     q: tuple[float, ...] | None = None
+    drive: float | None = None                 # CPG: nominal tonic drive, the bound of |k S|; None: DRIVE
     k_psi: float | None = None                 # explicit gait: psi = -k_psi (S + tau_psi dS/dt); None: K_PSI
     tau_psi: float | None = None               # None: TAU_PSI
     psi_max: float = 0.3
     psi_rate: float = 0.2                      # rad/s: psi follows its law at most this fast
     fade_in: float = 5.0                       # s: psi fades in once dS/dt is known
-    window: float | None = None       # s, S averaged over it; None: one wave period (CPG_CYCLE, 1/f)
+    window: float | None = None       # s, S averaged over it; None: CPG_WINDOW, or one wave period 1/f
     start_offset: float = 0.0
     start: tuple[float, float, float] | None = None
     stop_time: float | None = None            # None: long enough to swim the whole midline
@@ -139,7 +163,7 @@ class Centering(Body):
 
     def __post_init__(self) -> None:
         # the closed loops were tuned with the drag model beside the body (SWIM_SETTINGS)
-        self.check(("range", "noise", "k", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in", "link_width", "stiffness",
+        self.check(("range", "noise", "k", "drive", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in", "link_width", "stiffness",
                     "damping", "friction"), embedded=False)
         if self.coupling == "embedded":
             raise SimuunError("centering keeps the drag model beside the body (coupling separate)")
@@ -148,7 +172,11 @@ class Centering(Body):
         if self.tau_psi is None:
             object.__setattr__(self, "tau_psi", TAU_PSI[self.texture])
         if self.angles is None:
-            object.__setattr__(self, "angles", ANGLES[self.texture])
+            object.__setattr__(self, "angles", ANGLES[self.control, self.texture])
+        if self.k is None:
+            object.__setattr__(self, "k", CPG_GAIN[self.texture])
+        if self.drive is None:
+            object.__setattr__(self, "drive", DRIVE[self.texture])
         if self.amplitude is None:
             object.__setattr__(self, "amplitude", growing_amplitudes(TAIL_AMPLITUDE[self.texture], self.n_links - 1))
         if self.control not in CONTROLS:
@@ -259,10 +287,11 @@ class Centering(Body):
         s.set("sensors.sensor[*].range", self.range)
         s.set("sensors.noise", self.noise)
         s.set("sensors.seed", self.seed)
-        for name in ("k", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in"):
+        for name in ("k", "drive", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in"):
             s.set(f"centering.{name}", getattr(self, name))
+        s.set("centering.limit", self.drive)   # |k S| <= drive: neither drive negative
         window = self.window if self.window is not None else (1.0 / self.frequency if self.control == "explicit"
-                                                              else CPG_CYCLE)
+                                                              else CPG_WINDOW[self.texture])
         s.set("centering.window", window)
         for q in ("x", "y", "theta"):
             s.connect(f"body.link[*].{q}", f"sensors.link[*].{q}")

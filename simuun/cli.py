@@ -47,7 +47,7 @@ from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
 from .build import ACTUATIONS, KINDS, BuildError, build_fmus
-from .centering import K_PSI, LINK_WIDTH, REPORT_SETUP, TAU_PSI, Centering, layout_of
+from .centering import CPG_GAIN, CPG_WINDOW, DRIVE, K_PSI, LINK_WIDTH, REPORT_SETUP, TAU_PSI, Centering, layout_of
 from .crawlers import COUPLINGS, Crawler
 from .crawlers import STEPS_PER_PERIOD as CRAWL_STEPS_PER_PERIOD   # swimmers' has the same name
 from .figures import animate_body, plot_columns, plot_control, plot_passage, plot_sensor_readings, plot_trajectories
@@ -366,7 +366,13 @@ def parser() -> argparse.ArgumentParser:
                         "0.01 rad m, tau_psi = 5 s, a uniform A = 30 deg), which follows gentle bends (--walls bends) "
                         "but not corners; options given as well override it")
     g.add_argument("--k", type=_number, default=None, metavar="K",
-                   help=f"eq. 4 gain k in m (default {Centering.k:g}; the report's 0.029 is --preset report)")
+                   help=f"eq. 4 gain k in m (default {CPG_GAIN['smooth']:g} for the smooth body, {CPG_GAIN['rough']:g} for "
+                        "the rough; the report's 0.029 is --preset report)")
+    g.add_argument("--drive", type=_number, default=None, metavar="I",
+                   help="CPG: nominal tonic drive of both sides, eq. 4's 1, which also bounds |k S| so that the "
+                        "drives stay within [0, 2 I] (default " + " for the smooth body, ".join(
+                            f"{DRIVE[b]:g}" for b in ("smooth", "rough")) + " for the rough, which turns most "
+                        "sharply between the drives 0 and 1.5)")
     g.add_argument("--k-psi", type=_number, default=None, metavar="K",
                    help="explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) in rad m (default "
                         + " for the smooth body, ".join(f"{K_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
@@ -374,12 +380,13 @@ def parser() -> argparse.ArgumentParser:
                    help="explicit gait: derivative time tau_psi in s (default "
                         + " for the smooth body, ".join(f"{TAU_PSI[b]:g}" for b in ("smooth", "rough")) + " for the rough)")
     g.add_argument("--window", type=_number, default=None, metavar="S",
-                   help="average S over this many seconds (default one wave period: 0.3 s, a CPG cycle, or 1/f "
-                        "under the explicit gait; 0: the latest reading)")
+                   help=f"average S over this many seconds (default under the CPG {CPG_WINDOW['smooth']:g} s, one cycle "
+                        f"of its rhythm, for the smooth body, {CPG_WINDOW['rough']:g} s for the rough; under the "
+                        "explicit gait one wave period, 1/f; 0: the latest reading)")
     g.add_argument("--angles", type=_number, nargs="+", default=None, metavar="DEG",
                    help="aiming angle of each sensor pair on the leading link (the head; the tail of a rough body "
-                        "under the CPG), degrees from the direction of travel (default 45 90 for the smooth body, "
-                        "30 60 for the rough)")
+                        "under the CPG), degrees from the direction of travel (default 45 90; 30 60 for the rough body under the "
+                        "explicit gait)")
     g.add_argument("--range", type=_number, default=None, metavar="M", help="sensor range in m (default 1)")
     g.add_argument("--noise", type=_number, default=None, metavar="M",
                    help="standard deviation of the sensors' Gaussian noise in m (default 0)")
@@ -916,7 +923,7 @@ def centering_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
                **_amplitude(args)}
     options.update({k: v for k, v in {
         "walls": args.walls, "control": args.control, "solid": args.solid, "k": args.k, "window": args.window,
-        "k_psi": args.k_psi,
+        "drive": args.drive, "k_psi": args.k_psi,
         "tau_psi": args.tau_psi, "range": args.range, "noise": args.noise, "seed": args.seed,
         "start_offset": args.start_offset, "stiffness": args.wall_stiffness, "damping": args.wall_damping,
         "friction": args.wall_friction, "link_width": args.link_width, "frequency": args.frequency,

@@ -70,6 +70,19 @@ def test_rough_body_swims_with_the_wave(fmu_dir):
     assert abs(degrees_per_cycle(m.heading_rate, m.frequency)) < 1.0
 
 
+def test_the_rough_body_turns_sharpest_with_its_drives_at_0_and_1_5_and_the_same_way_as_at_0_and_2(fmu_dir):
+    """The rough body, tail first, turns weakly under the CPG, and not monotonically in the
+    drives (README, "The rough body under the CPG"): at the bound of eq. 4's nominal drive 1,
+    0 and 2, it turns counter-clockwise, as at 0 and 1.5 (the bound of the drive 0.75 that
+    centering gives it), which turn it faster, and still tail first."""
+    rough = {"lambda_t": 10.0, "lambda_n": 1.0}
+    wide = metrics(CpgSwimmer(tonic_left=0.0, tonic_right=2.0, **rough), fmu_dir)
+    sharp = metrics(CpgSwimmer(tonic_left=0.0, tonic_right=1.5, **rough), fmu_dir)
+    assert wide.heading_rate > 0
+    assert sharp.heading_rate > 2 * wide.heading_rate
+    assert sharp.U < -0.02 and wide.U < -0.02
+
+
 @pytest.mark.parametrize("swimmer", [CpgSwimmer(), CpgSwimmer(lambda_t=10.0, lambda_n=1.0)], ids=["smooth", "rough"])
 def test_simuun_swim_s_settings_stay_within_a_tenth_of_a_percent_of_the_monolithic_integration(swimmer, fmu_dir):
     """``CpgSwimmer.settings()``: U over 2 s (six CPG cycles) against the same equations
