@@ -13,7 +13,10 @@ no units, so the builder rewrites ``<ModelStructure>`` from the dependencies eac
 declares with its outputs, gives each Real the unit declared with it (FMI 2.0
 ``<UnitDefinitions>`` from :data:`fmus.units.UNITS`), and records that the FMU takes its
 start values from its own model description (:mod:`orchestrator.starts`), which lets a
-written ``.ssp`` carry a system's values inside its FMU copies.
+written ``.ssp`` carry a system's values inside its FMU copies. A folder's C kernels
+(``*.c``, :mod:`fmus.kernels`) are compiled into the copy with the system's C compiler
+(``$CC``, else ``cc`` or ``gcc``); where there is none, the FMU is built without them and
+runs the same equations in numpy, more slowly.
 """
 
 from __future__ import annotations
@@ -21,7 +24,9 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import logging
+import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import textwrap
@@ -51,7 +56,7 @@ from orchestrator.files import write_atomically
 _log = logging.getLogger(__name__)  # "building X.fmu": the command line shows it as progress
 PACKAGE_ROOT = Path(fmus.__file__).resolve().parent
 # modules every FMU carries beside its subsystem's folder
-_COMMON = ("__init__.py", "slave.py", "integrate.py", "units.py", "workarounds.py", "files.py")
+_COMMON = ("__init__.py", "slave.py", "integrate.py", "units.py", "workarounds.py", "files.py", "kernels.py")
 # the subsystem folder of each kind; the kind's adapter there follows from its name
 _FOLDERS = {
     "body_chain": "body_chain",
@@ -157,6 +162,7 @@ def _sources(kind: str) -> list[Path]:
     for name in (_FOLDERS[kind], *_ALSO_CARRIES.get(kind, ())):
         folder = PACKAGE_ROOT / name
         physics += [path for path in sorted(folder.glob("*.py")) if not path.stem.endswith(_ADAPTER)]
+        physics += sorted(folder.glob("*.c"))   # compiled kernels, built into the copy (_build)
         # data the physics reads from its own package (the sensors' bundled wall layouts)
         data += sorted(path for path in folder.glob("*/*") if path.suffix in _DATA)
     adapter = PACKAGE_ROOT / _FOLDERS[kind] / f"{_adapter(kind)[0]}.py"
@@ -292,6 +298,8 @@ def _build(spec: FmuSpec, package: str, module: str, target: Path) -> None:
             copy = tmp / package / path.relative_to(PACKAGE_ROOT)
             copy.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(path, copy)
+            if copy.suffix == ".c":
+                compile_kernel(copy, copy.with_suffix(".so"))
         script = tmp / f"{module}.py"
         script.write_text(_script(spec, package))
         with _building(spec.model_identifier, module, package):
@@ -301,6 +309,30 @@ def _build(spec: FmuSpec, package: str, module: str, target: Path) -> None:
             dependencies, units = model.output_dependencies(), model.units()
         _rewrite(built, target, lambda root: _model_structure(root, dependencies),
                  lambda root: _units(root, units), _reads_own_start_values)
+
+
+def c_compiler() -> str | None:
+    """The C compiler kernels are built with: ``$CC``, else ``cc`` or ``gcc`` on the PATH."""
+    for name in (os.environ.get("CC"), "cc", "gcc"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+def compile_kernel(source: Path, library: Path) -> bool:
+    """Compile the C kernel ``source`` into the shared library ``library``; False (and a
+    warning) when there is no C compiler. Raises :class:`BuildError` when it does not compile."""
+    compiler = c_compiler()
+    if compiler is None:
+        _log.warning("no C compiler (set CC): %s is built without its compiled kernel and runs slower",
+                     source.name)
+        return False
+    proc = subprocess.run([compiler, "-O2", "-shared", "-fPIC", "-o", str(library), str(source), "-lm"],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or ["(no message)"])[-1]
+        raise BuildError(f"compiling the kernel {source.name} with {compiler} failed: {last}")
+    return True
 
 
 def build_script_fmu(source: str, folder: str | Path, **options: Any) -> Path:

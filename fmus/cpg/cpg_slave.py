@@ -27,7 +27,7 @@ import numpy as np
 from ..slave import ArraySlave
 from .lamprey import DEFAULT_CONFIG
 from .muscle import MuscleGains, joint_torque, spring_damper
-from .neural import Network, load_config
+from .neural import Network, bundled_kernel, load_config
 
 
 
@@ -81,7 +81,7 @@ class CpgSlave(ArraySlave):
         if config.segments != self.n_segments:
             raise ValueError(f"cpg config: segments must be {self.n_segments} for this FMU (its outputs "
                              f"are segment[1..{self.n_segments}]), got {config.segments}")
-        self.network = Network(config)
+        self.network = Network(config, bundled_kernel())
         self.joint_segments = np.array(config.joint_map(self.n_links - 1)) - 1
         self.gains = MuscleGains(*(float(self.value(k)) for k in ("alpha", "beta", "gamma", "delta")))
         self.stepper = self.integrator()
@@ -92,8 +92,12 @@ class CpgSlave(ArraySlave):
         self.y = self.network.initial_state(left_bias)
 
     def advance(self, t: float, h: float) -> None:
-        rhs = self.network.field(self.real[self._vr_tonic])
-        self.y = self.stepper.step(rhs, t, self.y, t + h)
+        tonic, stepper = self.real[self._vr_tonic], self.stepper
+        if stepper.method == "dopri5":   # through the compiled kernel, where the FMU carries one
+            self.y, stepper.h_next = self.network.integrate(tonic, t, self.y, t + h, stepper.rtol, stepper.atol,
+                                                            stepper.h_next)
+        else:
+            self.y = stepper.step(self.network.field(tonic), t, self.y, t + h)
         self._driving = None
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the neural state is no longer finite")

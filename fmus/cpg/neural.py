@@ -22,11 +22,14 @@ in the role of Ekeberg's brainstem input.
 Weights, their reach up (towards segment 1, the head) and down the chain, time
 constants, thresholds and gains, and which segment drives which joint come from a
 configuration (:mod:`fmus.cpg.lamprey` holds the default; :func:`load_config` reads a
-JSON file of the same form). Physics only: no FMI here.
+JSON file of the same form). :meth:`Network.integrate` steps the ODE by Dormand-Prince,
+through the compiled kernel ``neural_kernel.c`` where the FMU carries it
+(:mod:`fmus.kernels`). Physics only: no FMI here.
 """
 
 from __future__ import annotations
 
+import ctypes
 import json
 import math
 from collections.abc import Callable
@@ -39,6 +42,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import csr_matrix
 
 from ..files import describe, read_text
+from ..integrate import StepFailure, dopri5
+from ..kernels import load_kernel
 
 NEURON_TYPES = ("E", "C", "L", "M")
 SIDES = ("left", "right")
@@ -234,14 +239,32 @@ def load_config(path: str | Path | None = None) -> CpgConfig:
 
 # -- the network ---------------------------------------------------------------------------
 
+def compiled_kernel(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
+    """``library`` (``neural_kernel.c`` compiled) with its functions' argument types set:
+    arrays by address (numpy's checked pointer types cost more than the kernel's work)."""
+    if library is not None:
+        library.neural_dopri5.argtypes = [ctypes.c_int, *[ctypes.c_void_p] * 9, ctypes.c_double, ctypes.c_double,
+                                          ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double),
+                                          ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(ctypes.c_int)]
+        library.neural_dopri5.restype = ctypes.c_int
+    return library
+
+
+def bundled_kernel() -> ctypes.CDLL | None:
+    """The kernel compiled beside this module (inside an FMU), or None if there is none."""
+    return compiled_kernel(load_kernel(__file__, "neural_kernel"))
+
+
 class Network:
     """The neurons of a configuration as arrays, and the right-hand side of their ODE.
 
     Neuron ``(segment k, side s, type t)`` (all 0-based) has index ``(2 k + s) 4 + t``;
-    the state is ``y = (xi+, xi-, A)``, each of one value per neuron.
+    the state is ``y = (xi+, xi-, A)``, each of one value per neuron. ``kernel``: the
+    compiled ``neural_kernel.c`` (:func:`compiled_kernel`, :func:`bundled_kernel`) that
+    :meth:`integrate` calls; None: numpy only.
     """
 
-    def __init__(self, config: CpgConfig):
+    def __init__(self, config: CpgConfig, kernel: ctypes.CDLL | None = None):
         self.config = config
         n_seg = config.segments
         self.n_neurons = n = n_seg * len(SIDES) * len(NEURON_TYPES)
@@ -262,6 +285,19 @@ class Network:
                         w[row + self.index(j, s_dst, t_dst), self.index(k, s, t_src)] += abs(c.weight)
         self.weights = w
         self._sparse_weights = csr_matrix(w)
+        self.kernel = kernel
+        self._rate = 1.0 / np.concatenate((self.tau_d, self.tau_d, self.tau_a))
+        if kernel is not None:
+            sparse = self._sparse_weights
+            # what the kernel reads and writes, kept alive here and passed by address
+            self._tonic: tuple[float, float] | None = None
+            self._y, self._external_now = np.empty(self.n_states), np.empty(2 * n)
+            self._buffers = (np.ascontiguousarray(self.theta, dtype=float), np.ascontiguousarray(self.gamma, dtype=float),
+                             np.ascontiguousarray(self.mu, dtype=float), self._rate, self._external_now,
+                             sparse.indptr.astype(np.intc), sparse.indices.astype(np.intc),
+                             np.ascontiguousarray(sparse.data, dtype=float), self._y, np.empty(10 * self.n_states + n))
+            self._addresses = [b.ctypes.data for b in self._buffers]
+            self._h, self._steps = ctypes.c_double(), ctypes.c_int()
         self.drive = np.zeros((n, len(SIDES)))  # tonic weight of each side's input on each neuron
         for k in range(n_seg):
             for s in range(len(SIDES)):
@@ -293,11 +329,8 @@ class Network:
     def field(self, tonic: ArrayLike) -> Callable[[float, NDArray], NDArray]:
         """The right-hand side ``f(t, y)`` of the neural ODE for the tonic inputs
         ``tonic = (I_left, I_right)`` held constant."""
-        n = self.n_neurons
-        external = np.zeros(2 * n)
-        external[:n] = self.drive @ np.asarray(tonic, dtype=float)
-        weights, output = self._sparse_weights, self.output
-        rate = 1.0 / np.concatenate((self.tau_d, self.tau_d, self.tau_a))
+        external = self._external(tonic)
+        weights, output, rate = self._sparse_weights, self.output, self._rate
 
         def rhs(t: float, y: NDArray) -> NDArray:
             u = output(y)
@@ -305,6 +338,35 @@ class Network:
             synaptic += external
             return (np.concatenate((synaptic, u)) - y) * rate
         return rhs
+
+    def _external(self, tonic: ArrayLike) -> NDArray:
+        """The tonic inputs' share of every excitatory and inhibitory sum (2 n)."""
+        external = np.zeros(2 * self.n_neurons)
+        external[:self.n_neurons] = self.drive @ np.asarray(tonic, dtype=float)
+        return external
+
+    def integrate(self, tonic: ArrayLike, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
+                  h: float | None = None, max_steps: int = 100_000) -> tuple[NDArray, float]:
+        """The state at ``t1`` from ``y0`` at ``t0`` with the tonic inputs held, and the step
+        to try next: :func:`fmus.integrate.dopri5` on :meth:`field` (``h`` as there), the
+        same method, control and equations in one call to the kernel where there is one."""
+        if self.kernel is None:
+            y1, h_next, _ = dopri5(self.field(tonic), t0, y0, t1, rtol, atol, h, max_steps)
+            return y1, h_next
+        drive = (float(tonic[0]), float(tonic[1]))
+        if drive != self._tonic:
+            self._external_now[:] = self._external(drive)
+            self._tonic = drive
+        self._y[:] = y0
+        self._h.value = h or 0.0
+        a = self._addresses
+        status = self.kernel.neural_dopri5(self.n_neurons, *a[:8], a[8], t0, t1, rtol, atol, self._h, max_steps,
+                                           a[9], self._steps)
+        if status == 1:
+            raise StepFailure(f"more than {max_steps} steps between t={t0:.6g} and t={t1:.6g}")
+        if status == 2:
+            raise StepFailure(f"step size underflow between t={t0:.6g} and t={t1:.6g}")
+        return self._y.copy(), self._h.value
 
     def initial_state(self, left_bias: float = 0.1) -> NDArray:
         """Rest, with the left excitatory states raised by ``left_bias``.

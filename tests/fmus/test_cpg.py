@@ -4,8 +4,11 @@ the FMU. Co-simulated swimming is in test_cpg_swimming.py."""
 from __future__ import annotations
 
 import copy
+import ctypes
 import json
 import math
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,11 +16,12 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from fmus.body_chain.dynamics import Chain, link_inertia
-from simuun.build import FmuSpec, build_fmu
+from simuun.build import BuildError, FmuSpec, build_fmu, compile_kernel
+from fmus.cpg import neural
 from fmus.cpg.lamprey import DEFAULT_CONFIG
 from fmus.cpg.muscle import MuscleGains, joint_torque
-from fmus.cpg.neural import CpgConfigError, Network, load_config, parse_config
-from fmus.integrate import dopri5
+from fmus.cpg.neural import CpgConfigError, Network, compiled_kernel, load_config, parse_config
+from fmus.integrate import StepFailure, dopri5
 from orchestrator import MasterSettings, System, simulate
 from orchestrator.errors import SimulationError
 
@@ -380,3 +384,67 @@ def test_bad_configuration_stops_the_run_with_the_configs_message(cpg7, tmp_path
     system.set("cpg.config", str(path))
     with pytest.raises(SimulationError, match="cpg config: segments must be 20 for this FMU"):
         simulate(system, MasterSettings(stop_time=0.1, step=0.01))
+
+
+# -- the compiled kernel ----------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def kernel(tmp_path_factory):
+    """``neural_kernel.c`` compiled as a CPG FMU's build compiles it."""
+    library = tmp_path_factory.mktemp("kernel") / "neural_kernel.so"
+    assert compile_kernel(Path(neural.__file__).with_name("neural_kernel.c"), library), "no C compiler"
+    return compiled_kernel(ctypes.CDLL(str(library)))
+
+
+def test_compiled_kernel_integrates_the_networks_equations_by_the_same_method(network, kernel):
+    """The kernel's Dormand-Prince on its own right-hand side gives, communication step by
+    step from the same state and step guess, what fmus.integrate.dopri5 gives on
+    Network.field: the same state and next step size to round-off, through a change of the
+    tonic drives and every neuron switching on and off."""
+    compiled = Network(network.config, kernel)
+    y, h = network.initial_state(), None
+    activities = []
+    for k in range(100):
+        tonic = (1.0, 1.0) if k < 50 else (1.3, 0.7)
+        z, g = compiled.integrate(tonic, k * 0.01, y, (k + 1) * 0.01, 1e-4, 1e-6, h)
+        y, h = network.integrate(tonic, k * 0.01, y, (k + 1) * 0.01, 1e-4, 1e-6, h)
+        np.testing.assert_allclose(z, y, rtol=1e-11, atol=1e-13)
+        assert g == pytest.approx(h, rel=1e-7)   # from the error estimate, a difference: less exact
+        activities.append(network.output(y))
+    activities = np.array(activities)
+    switching = (activities == 0).any(axis=0) & (activities > 0.1).any(axis=0)
+    assert switching.sum() == network.n_neurons     # every neuron's cut at zero is crossed
+
+
+def test_compiled_kernel_fails_a_step_as_the_numpy_form_does(network, kernel):
+    for net in (network, Network(network.config, kernel)):
+        with pytest.raises(StepFailure, match="more than 3 steps between t=0 and t=10"):
+            net.integrate((1.0, 1.0), 0.0, net.initial_state(), 10.0, 1e-10, 1e-12, 1e-3, max_steps=3)
+
+
+def test_a_kernel_that_does_not_compile_stops_the_build_naming_it(tmp_path):
+    source = tmp_path / "broken_kernel.c"
+    source.write_text("int f(void) { return }\n")
+    with pytest.raises(BuildError, match=r"compiling the kernel broken_kernel\.c with .* failed: "):
+        compile_kernel(source, tmp_path / "broken_kernel.so")
+
+
+def test_cpg_fmu_built_without_a_compiler_runs_the_same_equations(cpg7, tmp_path, monkeypatch, caplog):
+    """Where no C compiler is found the FMU carries no kernel, says so while building, and
+    integrates the same equations in numpy: the motoneurons' outputs agree to round-off."""
+    monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
+    plain = build_fmu(FmuSpec("cpg", 7), tmp_path)
+    assert "no C compiler" in caplog.text
+    carried = {fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("neural_kernel.so")]
+               for fmu in (cpg7, plain)}
+    assert carried[cpg7] and not carried[plain]
+    runs = []
+    for fmu in (cpg7, plain):
+        system = System("cpg_only")
+        system.add_component("cpg", fmu)
+        system.set("cpg.tonic_left", 1.2)
+        result = simulate(system, MasterSettings(stop_time=0.5, step=0.01))
+        runs.append(np.column_stack([result[f"cpg.segment[{k}].left"] for k in range(1, 21)]))
+    np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-9)
+    assert runs[0].max() > 0.3
