@@ -1,10 +1,11 @@
 """Wall time per simulated second: the CPG swimmer beside the explicit-gait swimmer.
 
-Both are the report's smooth 7-link body co-simulated through their FMUs in this process
-with the master settings `simuun swim` gives each (``settings()``: 15 s, Jacobi, the
-explicit gait at 0.025 s, the CPG swimmer at 0.00625 s): the explicit gait (gait,
-prescribed-motion body, drag) and neural control (CPG with 20 oscillators and muscles,
-torque-driven body, drag). The best of ``--repeat`` runs is kept, in wall and in CPU time
+All are the report's smooth 7-link body co-simulated through their FMUs in this process
+with the master settings `simuun swim` gives each (``settings()``, 15 s): the explicit gait
+(gait and prescribed-motion body carrying its fluid, 6 steps per period), neural control
+(CPG with 20 oscillators and muscles, torque-driven body carrying its fluid, Gauss-Seidel at
+0.0125 s) and neural control with the drag model beside the body (``coupling="separate"``,
+Jacobi at 0.00625 s). The best of ``--repeat`` runs is kept, in wall and in CPU time
 (which other programs' load on a shared machine disturbs less); the CPG swimmer's time
 is also split by FMU: the time each spends integrating its own equations.
 
@@ -55,17 +56,18 @@ def main() -> None:
     args = ap.parse_args()
     stop = SWIM_SETTINGS.stop_time
     print(f"{stop:g} s simulated, {SWIM_SETTINGS.algorithm}; best of {args.repeat}")
-    header = (f"{'swimmer':22s} {'step (s)':>9s} {'wall (s)':>9s} {'x real time':>12s} {'CPU (s)':>8s} "
+    header = (f"{'swimmer':24s} {'step (s)':>9s} {'wall (s)':>9s} {'x real time':>12s} {'CPU (s)':>8s} "
               f"{'x real time':>12s} {'U (m/s)':>9s} {'f (Hz)':>7s}")
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory() as tmp:
         rows = {}
-        for name, swimmer in (("explicit gait", Swimmer()), ("neural control (CPG)", CpgSwimmer())):
+        for name, swimmer in (("explicit gait", Swimmer()), ("neural control (CPG)", CpgSwimmer()),
+                              ("CPG, drag model beside", CpgSwimmer(coupling="separate"))):
             system, settings = swimmer.system(Path(tmp)), swimmer.settings()
             wall, cpu, u, f = best_times(system, settings, args.repeat)
             rows[name] = cpu
-            print(f"{name:22s} {settings.step:9.5f} {wall:9.3f} {stop / wall:11.1f}x {cpu:8.3f} {stop / cpu:11.1f}x "
+            print(f"{name:24s} {settings.step:9.5f} {wall:9.3f} {stop / wall:11.1f}x {cpu:8.3f} {stop / cpu:11.1f}x "
                   f"{u:+9.4f} {f:7.3f}")
         print(f"CPG / explicit (CPU): {rows['neural control (CPG)'] / rows['explicit gait']:.2f}")
         shares = fmu_shares(CpgSwimmer().system(Path(tmp)), CpgSwimmer().settings())

@@ -307,5 +307,8 @@ class StepIntegrator:
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,
                                         coefficients=coefficients)
             return y1
-        return rk4(f, t0, y0, t1, max(1, math.ceil((t1 - t0) / self.fixed_step - 1e-9)),
-                   coefficients=coefficients)
+        return rk4(f, t0, y0, t1, self.substeps(t1 - t0), coefficients=coefficients)
+
+    def substeps(self, span: float) -> int:
+        """How many equal ``rk4`` steps of at most ``fixed_step`` make ``span``."""
+        return max(1, math.ceil(span / self.fixed_step - 1e-9))

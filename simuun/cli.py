@@ -296,8 +296,9 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--coupling", choices=COUPLINGS, default=None,
                    help="embedded: the body evaluates the drag from its own motion inside its integration, "
                         f"at {EMBEDDED_STEPS_PER_PERIOD} steps per wave period (the explicit gait's default); "
-                        "separate: a drag model FMU beside the body, its forces extrapolated over shorter steps "
-                        "(the default with --parapodia and under --control cpg)")
+                        "under --control cpg, the body stepping after the CPG (gauss-seidel) and following its "
+                        "muscles' quadratic; separate: a drag model FMU beside the body, its forces extrapolated "
+                        "over shorter steps (the default with --parapodia)")
     _add_gait_options(g)
     add_parapodia_options(s)
     c = s.add_argument_group("neural control (report section 3.2.2)")
@@ -316,7 +317,8 @@ def parser() -> argparse.ArgumentParser:
                                         f"{Swimmer().settings().step:.4g} for the default swimmer; separate: from "
                                         f"the drag coupling's gain, at most 1/({STEPS_PER_PERIOD} f), "
                                         f"{Swimmer(coupling='separate').settings().step:g} for the default swimmer; "
-                                        f"{CpgSwimmer().settings().step:g} under --control cpg")
+                                        f"{CpgSwimmer().settings().step:g} under --control cpg, "
+                                        f"{CpgSwimmer(coupling='separate').settings().step:g} separate")
     _add_figure_options(s)
 
     k = sub.add_parser("crawl", help="run the report's crawler: the explicit gait on the ground",
@@ -812,6 +814,10 @@ def swim_setup(args, workdir: Path) -> tuple[System, MasterSettings]:
     """The system and master settings ``simuun swim`` runs with these options."""
     swimmer = _swimmer(args)
     settings = _settings(args, swimmer.settings().as_dict())
+    if isinstance(swimmer, CpgSwimmer) and swimmer.coupling == "embedded" and settings.algorithm != "gauss-seidel":
+        # the body takes its inputs as those of the step's end: what the CPG reached first
+        raise SimuunError("the CPG swimmer carrying its fluid steps its body after the CPG: --algorithm "
+                          f"{settings.algorithm} needs --coupling separate")
     if settings.adaptive and swimmer.coupling == "embedded" and args.predict is None:
         # every input would be predicted, the joint references held constant: the smallest steps
         raise SimuunError("--adaptive sets the step from the error of the predicted inputs, and with the drag in "

@@ -106,9 +106,17 @@ class Group:
         step (constant extrapolation, no iteration, fixed step: a crawler's settings) predicts
         nothing, which is how the others' inputs are held too.
 
-        Raises :class:`SimuunError` when two predicting bodies need different coupling options.
+        Raises :class:`SimuunError` when two bodies step under different master algorithms
+        (Jacobi, Gauss-Seidel) or two predicting bodies need different coupling options.
         """
         each = {member: placed.setup.settings() for member, placed in self.members.items()}
+        algorithms = {member: settings.algorithm for member, settings in each.items()}
+        first = next(iter(each))
+        for member, algorithm in algorithms.items():
+            if algorithm != algorithms[first]:
+                raise SimuunError(f"bodies '{first}' ({algorithms[first]}) and '{member}' ({algorithm}) step under "
+                                  "different master algorithms; one system runs under one (a CPG swimmer with "
+                                  "coupling 'separate' steps under jacobi)")
         predicting = {member: settings for member, settings in each.items()
                       if settings.extrapolation != "constant" or settings.iterations or settings.adaptive}
         base = next(iter((predicting or each).values()))

@@ -314,10 +314,13 @@ def cpg_swimmer_rhs(system: System) -> tuple[Callable[[float, NDArray], NDArray]
     driving = network.motoneurons[np.array(network.config.joint_map(n - 1)) - 1]   # (joints, 2)
     gains = MuscleGains(*(float(value(f"cpg.{k}")) for k in ("alpha", "beta", "gamma", "delta")))
     neural = network.field((float(value("cpg.tonic_left")), float(value("cpg.tonic_right"))))
-    lambda_t = float(value("drag.lambda_t")) * np.array([value(f"drag.link[{i}].scale_t") for i in range(1, n + 1)])
-    lambda_n = float(value("drag.lambda_n")) * np.array([value(f"drag.link[{i}].scale_n") for i in range(1, n + 1)])
-    drag_length = np.array([value(f"drag.link[{i}].length") for i in range(1, n + 1)], dtype=float)
-    distributed = bool(value("drag.distributed"))
+    # the drag model's values, or the body's where it carries its fluid (the embedded coupling)
+    drag = "body.drag" if "drag" not in system.components else "drag"
+    lambda_t = float(value(f"{drag}.lambda_t")) * np.array([value(f"{drag}.link[{i}].scale_t") for i in range(1, n + 1)])
+    lambda_n = float(value(f"{drag}.lambda_n")) * np.array([value(f"{drag}.link[{i}].scale_n") for i in range(1, n + 1)])
+    drag_length = length if drag == "body.drag" else np.array([value(f"drag.link[{i}].length")
+                                                               for i in range(1, n + 1)], dtype=float)
+    distributed = bool(value(f"{drag}.distributed"))
     m = network.n_states
 
     def rhs(t: float, y: NDArray) -> NDArray:

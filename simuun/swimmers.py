@@ -70,6 +70,15 @@ STEPS_PER_PERIOD = 40
 MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
 MUSCLE_COUPLINGS = ("spring-damper", "torque")
 CPG_STEP = 0.00625
+# The CPG swimmer carrying its fluid in the body (the embedded coupling): the body steps
+# after the CPG (Gauss-Seidel) and follows over each step the quadratic through the
+# muscles' active torque and stiffness at its end and at the two communication points
+# before (body.torque_points, torque_inputs_lead), in RK4 steps of CPG_STEP. Over 6 s of
+# the default CPG swimmer U is then -0.041 % from the monolithic integration at this step,
+# -0.16 % at twice it; the linear interpolation through two points is -0.31 % here and
+# the cubic through four -0.58 % at twice it (the motoneurons' kinks; README).
+CPG_EMBEDDED_STEP = 0.0125
+CPG_TORQUE_POINTS = 3
 # how the CPG swimmer's body integrates its steps: one classical RK4 step per step of
 # settings() (the default, the centering set-ups' too), or Dormand-Prince at rtol 1e-5
 CPG_BODY_INTEGRATORS = ("rk4", "dopri5")
@@ -205,7 +214,8 @@ class Body:
         if self.coupling == "embedded":   # the body carries the drag on its own links
             s.set("body.environment", "fluid")
             s.set("body.rtol", EMBEDDED_RTOL)
-            s.set("body.expansion_points", EMBEDDED_EXPANSION_POINTS)
+            if actuation == "prescribed":
+                s.set("body.expansion_points", EMBEDDED_EXPANSION_POINTS)
             s.set("body.drag.lambda_t", self.lambda_t)
             s.set("body.drag.lambda_n", self.lambda_n)
             s.set("body.drag.distributed", self.distributed_drag)
@@ -411,12 +421,11 @@ class CpgSwimmer(Body):
     body_integrator: str = "rk4"
 
     def __post_init__(self) -> None:
-        self.check(("alpha", "beta", "gamma", "delta"), embedded=False)
-        if self.coupling == "embedded":
-            # measured (6 s, default CPG swimmer): 0.27 % off the monolithic U at 6.25 ms, where
-            # the drag model beside the body is 0.041 % off, and no cheaper (the CPG's cost)
-            raise SimuunError("the CPG swimmer keeps the drag model beside the body: --coupling embedded needs "
-                              "the explicit gait")
+        # a controller driving the tonic inputs (centering) keeps the drag model beside the body
+        self.check(("alpha", "beta", "gamma", "delta"), embedded=not self.driven and self.muscles == "spring-damper")
+        if self.coupling == "embedded" and self.muscles != "spring-damper":
+            raise SimuunError("the CPG swimmer carries its fluid in the body (--coupling embedded) with the "
+                              "muscles as a spring-damper only")
         if self.muscles not in MUSCLE_COUPLINGS:
             raise SimuunError(f"muscles reach the body as one of {', '.join(MUSCLE_COUPLINGS)}, not {self.muscles!r}")
         if self.body_integrator not in CPG_BODY_INTEGRATORS:
@@ -439,8 +448,11 @@ class CpgSwimmer(Body):
         the muscles' ``torque``: :data:`SWIM_SETTINGS`."""
         if self.muscles == "torque":
             return SWIM_SETTINGS
-        step = CPG_STEP / 2 if self.lambda_t > self.lambda_n else CPG_STEP
-        return replace(SWIM_SETTINGS, step=step, predict=f"{DRAG_FORCES} {MUSCLES}")
+        rough = self.lambda_t > self.lambda_n
+        if self.coupling == "embedded":
+            return MasterSettings(stop_time=SWIM_SETTINGS.stop_time, step=CPG_EMBEDDED_STEP / (2 if rough else 1),
+                                  algorithm="gauss-seidel")
+        return replace(SWIM_SETTINGS, step=CPG_STEP / (2 if rough else 1), predict=f"{DRAG_FORCES} {MUSCLES}")
 
     def system(self, fmu_dir: str | Path) -> System:
         s = System("cpg_swimmer")
@@ -463,9 +475,12 @@ class CpgSwimmer(Body):
             # rtol 1e-5, the FMUs' defaults moved U by 5e-5 of it and cost half as much again)
             if self.body_integrator == "rk4":
                 s.set("body.integrator", "rk4")
-                s.set("body.fixed_step", self.settings().step)
+                s.set("body.fixed_step", min(self.settings().step, CPG_STEP))
             else:
                 s.set("body.rtol", CPG_BODY_RTOL)
+            if self.coupling == "embedded":   # the muscles at the step's end, the CPG stepping first
+                s.set("body.torque_points", CPG_TORQUE_POINTS)
+                s.set("body.torque_inputs_lead", True)
             s.set("cpg.rtol", CPG_NEURAL_RTOL)
         for q in ("angle", "rate"):   # for the CPG's joint[i].torque outputs
             s.connect(f"body.joint[*].{q}", f"cpg.joint[*].{q}")

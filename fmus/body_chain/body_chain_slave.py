@@ -17,6 +17,9 @@ A joint may also be given a stiffness and a damping (``joint[i].stiffness``,
 every instant within the step, on the body's own angle and rate. A spring-damper such as
 the CPG's muscles (:mod:`fmus.cpg.muscle`) whose coefficients change slowly is then
 integrated with the body instead of being held over the step at the angles it started from.
+With ``integrator`` rk4 the steps go through the compiled ``chain_kernel.c``
+(:class:`~fmus.body_chain.dynamics.TorqueKernel`) where the FMU carries it, unless the body
+carries ground friction or the fluid's distributed form.
 
 Parapodia (built with ``parapodia``, the links carrying a pair; prescribed mode only):
 appendage ``parapodium[k]``, ``k = 2m-1`` on the left and ``2m`` on the right of the
@@ -50,8 +53,8 @@ from ..drag_model.forces import FluidDragLaw
 from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
-from .dynamics import Chain, LinkShape, PrescribedStep, link_inertia
-from .environment import (Environment, PrescribedWithEnvironment, expansion_at, fluid, ground,
+from .dynamics import Chain, LinkShape, PrescribedStep, TorqueKernel, bundled_chain_kernel, link_inertia
+from .environment import (Environment, PrescribedWithEnvironment, expansion_at, fluid, ground, input_polynomial,
                           joint_expansion, link_loads, torque_rhs_with_environment)
 from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
 
@@ -99,6 +102,10 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         if self.actuation == "torque":
             for i in range(1, n):
                 d(f"joint[{i}].angle0", "parameter", 0.0, "initial joint angle (rad)", unit="rad")
+            d("torque_points", "parameter", 1, "the communication points whose joint torque and stiffness inputs "
+              "the body's polynomial over a step goes through: 1 (held over the step), 2, 3 or 4")
+            d("torque_inputs_lead", "parameter", False, "the joint inputs given before a step are those of its end "
+              "(the body steps after its controller, Gauss-Seidel): the polynomial then interpolates")
         self.declare_integrator(rtol=1e-6, atol=1e-9, fixed_step=0.01)
         d("environment", "parameter", "none", "the force model evaluated from the body's own motion within its "
           "integration, added to the link load inputs: none, friction (ground friction, report 2.2, friction.*) "
@@ -191,6 +198,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         self._vr_torque = self.vrs([f"{e}.torque" for e in elements])
         self._vr_links = self.vrs([f"{e}.{q}" for e in elements for q in LINK_OUTPUTS])
         self._vr_joints = self.vrs([f"{j}.{q}" for j in joints for q in ("angle", "rate")])
+        self._link_values, self._joint_values = np.empty((len(elements), len(LINK_OUTPUTS))), np.empty((len(joints), 2))
         self._vr_com = self.vrs(["com.x", "com.y", "com.vx", "com.vy", "kinetic_energy",
                                  "angular_momentum"])
         if self.actuation == "prescribed":
@@ -232,9 +240,11 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             self.chain = Chain(mass, length, inertia)
         self.stepper = self.integrator()
         self.environment = self._embedded_environment()
-        self._points = int(self.value("expansion_points"))
+        self.kernel = self._torque_kernel()
+        points = "expansion_points" if self.actuation == "prescribed" else "torque_points"
+        self._points = int(self.value(points))
         if not 1 <= self._points <= 4:
-            raise ValueError(f"expansion_points must be 1 to 4, got {self._points}")
+            raise ValueError(f"{points} must be 1 to 4, got {self._points}")
         com = np.array([self.value("x0"), self.value("y0")])
         heading = float(self.value("heading0"))
         if self.actuation == "prescribed":
@@ -271,6 +281,18 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                                    np.concatenate((law.length, lengths)), law.distributed)
             return fluid(law)
         return None
+
+    def _torque_kernel(self) -> TorqueKernel | None:
+        """The torque-driven chain's RK4 steps compiled, where the FMU carries the kernel and
+        it holds what the body carries: no environment, or the fluid's centre-point form."""
+        library = bundled_chain_kernel()
+        if library is None or self.actuation != "torque":
+            return None
+        kind = str(self.value("environment"))
+        if kind == "none":
+            return TorqueKernel(self.chain, library)
+        law = self.drag_law(self.chain.length) if kind == "fluid" else None
+        return TorqueKernel(self.chain, library, law.point_coefficients) if law and not law.distributed else None
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
         """The external loads on the links (inputs)."""
@@ -329,14 +351,19 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                                            columns=embedded.COLUMNS, batch=embedded.rhs)
                 self.shape = expansion_at(taylor, h)
         else:
-            u, k, c = (self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness, self._vr_damping))
-            if self.environment is None:
-                def rhs(s: float, y: np.ndarray) -> np.ndarray:
-                    return chain.torque_rhs(y, u, force, torque, k, c)
-                self.y = self.stepper.step(rhs, t, self.y, t + h)
+            # the active torques and stiffnesses through the inputs given now and at the last
+            # communication points, those of the step's end with torque_inputs_lead
+            at = t + h if self.value("torque_inputs_lead") else t
+            earlier = [entry for entry in self._history if entry[0] < at - 1e-9 * h]   # not a step repeated
+            muscle = np.concatenate([self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness)])
+            self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(at, muscle)]
+            polynomial, damping = input_polynomial(self._history, t), self.real[self._vr_damping]
+            if self.kernel is not None and self.stepper.method == "rk4":
+                self.y = self.kernel.rk4(self.y, h, self.stepper.substeps(h), polynomial, damping, force, torque)
             else:
-                rhs = torque_rhs_with_environment(chain, self.environment, u, force, torque, k, c)
-                self.y = self.stepper.step(rhs, t, self.y, t + h, columns=np.arange(2, self.y.size))
+                rhs = torque_rhs_with_environment(chain, self.environment, t, polynomial, force, torque, damping)
+                self.y = self.stepper.step(rhs, t, self.y, t + h,
+                                           columns=None if self.environment is None else np.arange(2, self.y.size))
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the chain state is no longer finite")
         self._stale()
@@ -365,12 +392,16 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             theta, omega, _ = self._prescribed_motion()
         else:
             com, theta, v_c, omega = y[0:2], y[2:2 + n], y[2 + n:4 + n], y[4 + n:]
-        state = chain.snapshot(com, v_c, theta, omega)
-        links = np.column_stack((state.position, chain.axis_headings(theta), state.velocity, omega))
+        links = self._link_values   # columns: LINK_OUTPUTS
+        links[:, 0:2] = chain.positions(com, theta)
+        links[:, 2] = chain.axis_headings(theta)
+        links[:, 3:5] = chain.velocities(v_c, theta, omega)
+        links[:, 5] = omega
         self.publish(self._vr_links, links.ravel())
-        self.publish(self._vr_joints, np.column_stack((chain.joint_angles(theta), chain.joint_angles(omega))).ravel())
-        self.publish(self._vr_com, np.array([*com, *v_c, chain.energy(v_c, theta, omega),
-                                             chain.angular_momentum(theta, omega)]))
+        joints = self._joint_values
+        joints[:, 0], joints[:, 1] = chain.joint_angles(theta), chain.joint_angles(omega)
+        self.publish(self._vr_joints, joints.ravel())
+        self.publish(self._vr_com, np.array([*com, *v_c, *chain.energy_and_momentum(v_c, theta, omega)]))
 
     def save_state(self) -> Any:
         return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape,

@@ -32,16 +32,20 @@ Planar vectors are held as complex numbers where that keeps the numpy calls few 
 call's cost is mostly its overhead for the few links of a swimmer): ``e_j = exp(i
 theta_j)``, ``n_j = i e_j``, so ``cos(theta_j - theta_k) = Re(conj(e_j) e_k)`` and
 products with ``H`` need no N x N matrix of cosines (:meth:`Chain.mass_matrix_product`).
+:class:`TorqueKernel` takes the torque-driven chain's RK4 steps through the compiled
+``chain_kernel.c`` (:mod:`fmus.kernels`) where the FMU carries it.
 """
 
 from __future__ import annotations
 
 import cmath
-from dataclasses import dataclass
+import ctypes
 from enum import Enum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from ..kernels import load_kernel
 
 
 _COMPLEX_UNITS = np.array([1.0, 1.0j])  # (x, y) @ this: the planar vector x + i y
@@ -67,18 +71,6 @@ def link_inertia(mass: ArrayLike, length: ArrayLike, width: ArrayLike,
     cylinder = np.array([LinkShape(s) is LinkShape.CYLINDER for s in shapes.ravel()],
                         dtype=bool).reshape(m.shape)
     return np.where(cylinder, m * (l**2 / 12 + w**2 / 16), m * (l**2 + w**2) / 12)
-
-
-@dataclass(frozen=True)
-class ChainState:
-    """Kinematic snapshot of the chain: everything the body outputs."""
-
-    position: NDArray       # (N, 2) link centres
-    heading: NDArray        # (N,) link headings theta_i
-    velocity: NDArray       # (N, 2) link centre velocities
-    angular_rate: NDArray   # (N,) link angular rates
-    com: NDArray            # (2,) centre of mass
-    com_velocity: NDArray   # (2,)
 
 
 class Chain:
@@ -138,12 +130,6 @@ class Chain:
         v = self._A @ (1j * omega * self.axes(theta))
         return com_velocity + np.column_stack((v.real, v.imag))
 
-    def snapshot(self, com: NDArray, com_velocity: NDArray, theta: NDArray,
-                 omega: NDArray) -> ChainState:
-        return ChainState(self.positions(com, theta), theta.copy(),
-                          self.velocities(com_velocity, theta, omega), omega.copy(),
-                          com.copy(), com_velocity.copy())
-
     @staticmethod
     def axis_headings(theta: NDArray) -> NDArray:
         """Heading of each link's axis: its own (a subclass's elements may differ)."""
@@ -179,13 +165,18 @@ class Chain:
         af = self.A.T @ force
         return -np.sin(theta) * af[:, 0] + np.cos(theta) * af[:, 1] + torque
 
-    def energy(self, com_velocity: NDArray, theta: NDArray, omega: NDArray) -> float:
+    def energy_and_momentum(self, com_velocity: NDArray, theta: NDArray, omega: NDArray) -> tuple[float, float]:
+        """The kinetic energy and the angular momentum about the centre of mass, 1^T H omega."""
         h_omega = self.mass_matrix_product(self.axes(theta), omega)
-        return 0.5 * (self.total_mass * float(com_velocity @ com_velocity) + float(omega @ h_omega))
+        return (0.5 * (self.total_mass * float(com_velocity @ com_velocity) + float(omega @ h_omega)),
+                float(np.sum(h_omega)))
+
+    def energy(self, com_velocity: NDArray, theta: NDArray, omega: NDArray) -> float:
+        return self.energy_and_momentum(com_velocity, theta, omega)[0]
 
     def angular_momentum(self, theta: NDArray, omega: NDArray) -> float:
         """Angular momentum about the centre of mass, 1^T H omega."""
-        return float(np.sum(self.mass_matrix_product(self.axes(theta), omega)))
+        return self.energy_and_momentum(np.zeros(2), theta, omega)[1]
 
     # -- torque-driven joints ----------------------------------------------------
     def torque_rhs(self, y: NDArray, joint_torque: NDArray, force: NDArray, torque: NDArray,
@@ -315,3 +306,57 @@ class PrescribedStep:
         """``y = (c, theta_1, c', L)`` at ``t0 + h`` from ``y`` at ``t0`` and ``z`` reached."""
         a = self.com_acceleration
         return np.array((*(y[0:2] + h * (y[3:5] + 0.5 * h * a)), z[0], *(y[3:5] + h * a), z[1]))
+
+
+def compiled_chain(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
+    """``library`` (``chain_kernel.c`` compiled) with its function's argument types set
+    (arrays by address: numpy's checked pointer types cost more than a step's work)."""
+    if library is not None:
+        address = ctypes.c_void_p
+        library.chain_torque_rk4.argtypes = [ctypes.c_int, address, address, address, ctypes.c_double, address,
+                                             address, ctypes.c_int, address, address, address, address,
+                                             ctypes.c_double, ctypes.c_int, address]
+        library.chain_torque_rk4.restype = None
+    return library
+
+
+def bundled_chain_kernel() -> ctypes.CDLL | None:
+    """The kernel compiled beside this module (inside an FMU), or None if there is none."""
+    return compiled_chain(load_kernel(__file__, "chain_kernel"))
+
+
+class TorqueKernel:
+    """The torque-driven chain's classical RK4 steps (:func:`fmus.integrate.rk4` on
+    :meth:`Chain.torque_rhs` with the joints' spring-dampers) in one call to the compiled
+    ``chain_kernel.c``; with ``drag`` (the interleaved ``-(lambda_T, lambda_N)`` of
+    :func:`fmus.drag_model.forces.interleaved`), eq. 1 at the link centres from the links'
+    own motion, as :func:`fmus.body_chain.environment.torque_rhs_with_environment` adds it."""
+
+    def __init__(self, chain: Chain, library: ctypes.CDLL, drag: NDArray | None = None):
+        n = self.n = chain.n_links
+        self.library, self.total_mass = library, chain.total_mass
+        joints = n - 1
+        # what the kernel reads and writes, kept alive here and passed by address
+        self._constants = [np.ascontiguousarray(a, dtype=float) for a in (chain.G, chain.A, chain.inertia)]
+        self._drag = None if drag is None else np.ascontiguousarray(drag, dtype=float)
+        self._y, self._muscle = np.empty(2 * n + 4), np.empty((0, 2 * joints))
+        self._damping, self._force, self._torque = np.empty(joints), np.empty((n, 2)), np.empty(n)
+        self._work = np.empty(5 * (2 * n + 4) + n * n + 7 * n)
+        self._addresses = [a.ctypes.data for a in (*self._constants, self._damping, self._force, self._torque,
+                                                   self._y, self._work)]
+
+    def rk4(self, y: NDArray, span: float, substeps: int, muscle: NDArray, damping: NDArray, force: NDArray,
+            torque: NDArray) -> NDArray:
+        """``y`` after ``span`` s in ``substeps`` equal steps; ``muscle`` (P, 2 (N-1)): the
+        joints' active torques and stiffnesses as polynomials of degree P - 1 in the time
+        since the step's start, ``sum_p muscle[p] d^p`` (one row: held over the step)."""
+        if muscle.shape != self._muscle.shape:
+            self._muscle = np.empty(muscle.shape)
+        self._muscle[:], self._damping[:], self._force[:], self._torque[:], self._y[:] = (
+            muscle, damping, force, torque, y)
+        g, a, inertia, damping_at, force_at, torque_at, y_at, work = self._addresses
+        self.library.chain_torque_rk4(self.n, g, a, inertia, self.total_mass,
+                                      None if self._drag is None else self._drag.ctypes.data,
+                                      self._muscle.ctypes.data, len(self._muscle) - 1, damping_at, force_at,
+                                      torque_at, y_at, span, substeps, work)
+        return self._y.copy()

@@ -216,16 +216,37 @@ class PrescribedWithEnvironment:
         return np.array((y[3], y[4], k, a.real, a.imag, spin))
 
 
-def torque_rhs_with_environment(chain: Chain, environment: Environment, joint_torque: NDArray, force: NDArray,
-                                torque: NDArray, stiffness: NDArray | None = None,
-                                damping: NDArray | None = None) -> Callable[[float, NDArray], NDArray]:
+def torque_rhs_with_environment(chain: Chain, environment: Environment | None, t0: float, muscle: NDArray,
+                                force: NDArray, torque: NDArray, damping: NDArray) -> Callable[[float, NDArray], NDArray]:
     """``f(t, y)`` of the torque-driven chain, ``y = (c, theta, c', omega)``, with the
-    ``environment``'s forces from its own motion (its Jacobian columns: ``y[2:]``) and
-    the joints' ``stiffness`` and ``damping`` (:meth:`Chain.torque_rhs`)."""
-    n = chain.n_links
+    ``environment``'s forces from its own motion (its Jacobian columns: ``y[2:]``; None: the
+    loads alone) and the joints' spring-dampers (:meth:`Chain.torque_rhs`): active torques
+    and stiffnesses ``sum_p muscle[p] (t - t0)^p`` (:func:`input_polynomial`), ``damping``."""
+    n, joints = chain.n_links, chain.n_links - 1
+    held = muscle[0] if len(muscle) == 1 else None
+    powers = np.arange(len(muscle), dtype=float)
 
     def rhs(t: float, y: NDArray) -> NDArray:
-        theta, omega = y[2:2 + n], y[4 + n:]
-        f, tau = link_loads(chain, environment, y[2 + n:4 + n], theta, omega, force, torque)
-        return chain.torque_rhs(y, joint_torque, f, tau, stiffness, damping)
+        now = held if held is not None else ((t - t0) ** powers) @ muscle
+        f, tau = force, torque
+        if environment is not None:
+            f, tau = link_loads(chain, environment, y[2 + n:4 + n], y[2:2 + n], y[4 + n:], force, torque)
+        return chain.torque_rhs(y, now[:joints], f, tau, now[joints:], damping)
     return rhs
+
+
+def input_polynomial(history: list[tuple[float, NDArray]], t0: float) -> NDArray:
+    """The coefficients (P, V) in ``d = t - t0`` of the polynomial of degree P - 1 through the
+    values (V,) given at the P times of ``history`` ``[(time, values), ...]`` (one: held)."""
+    if len(history) == 1:
+        return history[0][1][None]
+    times = [time - t0 for time, _ in history]
+    scale = max(abs(d) for d in times)   # the Vandermonde matrix in units of the span
+    inverse = _vandermonde_inverse(tuple(round(d / scale, 12) for d in times))
+    return (inverse @ np.array([v for _, v in history])) / scale ** np.arange(len(history), dtype=float)[:, None]
+
+
+@lru_cache(maxsize=16)
+def _vandermonde_inverse(offsets: tuple[float, ...]) -> NDArray:
+    """The inverse of the Vandermonde matrix of ``offsets`` (equal steps repeat them: cached)."""
+    return np.linalg.inv(np.vander(np.array(offsets), increasing=True))

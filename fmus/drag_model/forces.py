@@ -126,6 +126,12 @@ class FluidDragLaw:
     def __post_init__(self) -> None:
         object.__setattr__(self, "_coefficients", interleaved(self.lambda_t, self.lambda_n, len(self.length)))
 
+    @property
+    def point_coefficients(self) -> NDArray:
+        """``-(lambda_T1, lambda_N1, lambda_T2, ...)``: the centre-point form's coefficients as
+        :func:`point_drag_on_axes` (and a compiled kernel) takes them."""
+        return self._coefficients
+
     def forces(self, heading: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, NDArray]:
         """World-frame forces (..., K, 2) and torques about the centres (..., K) from the
         headings (..., K), centre velocities (..., K, 2) and angular rates (..., K)."""
@@ -138,6 +144,6 @@ class FluidDragLaw:
         axes ``e_i`` (..., K), the centre velocities (..., K) and the angular rates; the
         torques, None for the centre-point form (it has none)."""
         if not self.distributed:
-            return point_drag_on_axes(axis, velocity, self._coefficients), None
+            return point_drag_on_axes(axis, velocity, self.point_coefficients), None
         force, torque = self.forces(np.angle(axis), velocity[..., None].view(float), omega)
         return force.view(complex)[..., 0], torque

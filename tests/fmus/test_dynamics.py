@@ -8,15 +8,21 @@ from a Newton-Euler formulation in maximal coordinates with joint reaction force
 
 from __future__ import annotations
 
+import ctypes
+from pathlib import Path
+
 import numpy as np
 import pytest
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from fmus.body_chain.dynamics import Chain, PrescribedStep, link_inertia
+from fmus.body_chain import dynamics
+from fmus.body_chain.dynamics import Chain, PrescribedStep, TorqueKernel, compiled_chain, link_inertia
+from fmus.body_chain.environment import fluid, input_polynomial, torque_rhs_with_environment
 from fmus.cpg.gait import joint_motion
-from fmus.drag_model.forces import distributed_drag, point_drag
-from fmus.integrate import dopri5
+from fmus.drag_model.forces import FluidDragLaw, distributed_drag, point_drag
+from fmus.integrate import dopri5, rk4
+from simuun.build import compile_kernel
 from simuun.monolithic import SwimmerParams, simulate_swimmer, swimmer_rhs
 
 
@@ -665,3 +671,57 @@ def test_joint_spring_damper_stores_and_dissipates_energy():
     np.testing.assert_allclose(total, total[0], rtol=1e-9)
     assert sol.y[-1, -1] > 0.1 * energy(sol.y[:, 0])             # the dampers took a good part
     np.testing.assert_allclose(sol.y[2 + n:4 + n].T, [[0.1, 0.0]] * len(sol.t), atol=1e-12)
+
+
+# -- the compiled torque-driven chain ---------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def chain_kernel(tmp_path_factory):
+    """``chain_kernel.c`` compiled as a body FMU's build compiles it."""
+    library = tmp_path_factory.mktemp("kernel") / "chain_kernel.so"
+    assert compile_kernel(Path(dynamics.__file__).with_name("chain_kernel.c"), library), "no C compiler"
+    return compiled_chain(ctypes.CDLL(str(library)))
+
+
+@pytest.mark.parametrize("carries_fluid", [False, True], ids=["loads", "fluid"])
+def test_compiled_rk4_steps_are_the_numpy_chains(chain_kernel, carries_fluid):
+    """TorqueKernel.rk4 against fmus.integrate.rk4 on torque_rhs_with_environment: unequal
+    links, joints whose active torque and stiffness follow a quadratic over the step with a
+    damping, external loads, and with the fluid eq. 1 at the link centres: the same state to
+    round-off, in a motion fast enough that the terms matter (it moves every coordinate)."""
+    rng = np.random.default_rng(3)
+    n = 7
+    mass, length = rng.uniform(0.05, 0.15, n), rng.uniform(0.08, 0.12, n)
+    chain = Chain(mass, length, link_inertia(mass, length, 0.01))
+    # speeds of a swimmer's: RK4 at these steps is then stable under the drag's damping
+    y = np.concatenate((rng.normal(size=2), rng.normal(size=n), 0.3 * rng.normal(size=2 + n)))
+    muscle = rng.normal(size=(3, 2 * (n - 1))) * np.array([[0.1], [2.0], [30.0]])
+    muscle[0, n - 1:] = rng.uniform(0.1, 1.0, n - 1)          # stiffnesses at the start, positive
+    damping, force, torque = rng.uniform(0, 0.01, n - 1), rng.normal(size=(n, 2)) * 0.1, rng.normal(size=n) * 0.01
+    law = FluidDragLaw(np.full(n, 1.0), np.full(n, 10.0), length)
+    environment = fluid(law) if carries_fluid else None
+    reference = rk4(torque_rhs_with_environment(chain, environment, 0.0, muscle, force, torque, damping), 0.0, y,
+                    0.02, 3)
+    kernel = TorqueKernel(chain, chain_kernel, law.point_coefficients if carries_fluid else None)
+    compiled = kernel.rk4(y, 0.02, 3, muscle, damping, force, torque)
+    np.testing.assert_allclose(compiled, reference, rtol=1e-12, atol=1e-13)
+    assert np.all(np.abs(reference - y) > 1e-6)
+    held = kernel.rk4(y, 0.02, 3, muscle[:1], damping, force, torque)   # one row: held over the step
+    reference = rk4(torque_rhs_with_environment(chain, environment, 0.0, muscle[:1], force, torque, damping), 0.0,
+                    y, 0.02, 3)
+    np.testing.assert_allclose(held, reference, rtol=1e-12, atol=1e-13)
+
+
+def test_input_polynomial_goes_through_the_inputs_given():
+    """The polynomial through the last inputs, in the time since the step's start: exact
+    for a quadratic given at three points (after the start, as the step's end, too), held
+    for one."""
+    def quadratic(t: float) -> NDArray:
+        return np.array([1.0 + 2.0 * t - 30.0 * t * t, -0.5 + 4.0 * t * t])
+    t0, h = 1.25, 0.0125
+    for times in ((t0 - 2 * h, t0 - h, t0), (t0 - h, t0, t0 + h)):
+        coefficients = input_polynomial([(t, quadratic(t)) for t in times], t0)
+        for d in (0.0, 0.3 * h, h):
+            np.testing.assert_allclose((d ** np.arange(3)) @ coefficients, quadratic(t0 + d), rtol=1e-11, atol=1e-13)
+    np.testing.assert_array_equal(input_polynomial([(t0 + h, quadratic(t0))], t0), quadratic(t0)[None])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zipfile
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
+from orchestrator import MasterSettings, System, simulate
 from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
 
 from conftest import fmu_instance as _instance, run_without_simuun
@@ -129,3 +131,27 @@ def test_negative_mass_is_refused_by_the_fmu(swimmer7, tmp_path):
     with pytest.raises(Exception, match="fmi2DoStep"):
         fmu.doStep(0.0, 0.01)
     fmu.freeInstance()
+
+
+def test_torque_body_built_without_a_compiler_runs_the_same_equations(fmu_dir, tmp_path, monkeypatch):
+    """The torque-driven body's RK4 steps go through its compiled kernel where the FMU
+    carries one and through numpy where it was built without a C compiler: carrying its
+    fluid, under spring-dampers and a joint torque, every output agrees to round-off."""
+    compiled = build_fmu(FmuSpec("body_chain", 4, "torque"), fmu_dir)
+    monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
+    plain = build_fmu(FmuSpec("body_chain", 4, "torque"), tmp_path)
+    carried = {fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("chain_kernel.so")]
+               for fmu in (compiled, plain)}
+    assert carried[compiled] and not carried[plain]
+    runs = []
+    for fmu in (compiled, plain):
+        system = System("body_only")
+        system.add_component("body", fmu)
+        for name, value in (("environment", "fluid"), ("integrator", "rk4"), ("fixed_step", 0.005),
+                            ("joint[*].torque", 0.02), ("joint[2].torque", -0.03), ("joint[*].stiffness", 0.3),
+                            ("joint[*].damping", 0.005), ("link[1].fx", 0.01)):
+            system.set(f"body.{name}", value)
+        result = simulate(system, MasterSettings(stop_time=1.0, step=0.01))
+        runs.append(np.array(result.tolist()))
+    np.testing.assert_allclose(runs[0], runs[1], rtol=1e-10, atol=1e-12)
+    assert abs(runs[0][-1] - runs[0][0]).max() > 0.01     # it moved

@@ -92,7 +92,7 @@ def test_swim_prints_U_V_and_efficiency(tmp_path, fmu_dir):
     (["swim", "--control", "cpg", "--amplitude", "40"], ["--amplitude shapes the explicit gait"]),
     (["swim", "--tonic-left", "1.2"], ["--tonic-left needs --control cpg"]),
     (["swim", "--iterations", "2.5"], ["argument --iterations", "'2.5' is not a whole number"]),
-    (["swim", "--control", "cpg", "--coupling", "embedded"], ["--coupling embedded needs the explicit gait"]),
+    (["swim", "--control", "cpg", "--algorithm", "jacobi"], ["--algorithm jacobi needs --coupling separate"]),
     (["swim", "--coupling", "loose"], ["argument --coupling", "invalid choice"]),
 ])
 def test_bad_input_gives_one_line_error(args, fragments, tmp_path, fmu_dir):

@@ -70,14 +70,31 @@ def test_rough_body_swims_with_the_wave(fmu_dir):
     assert abs(degrees_per_cycle(m.heading_rate, m.frequency)) < 1.0
 
 
-@pytest.mark.parametrize("swimmer", [CpgSwimmer(), CpgSwimmer(lambda_t=10.0, lambda_n=1.0)], ids=["smooth", "rough"])
-def test_simuun_swim_s_settings_stay_within_a_tenth_of_a_percent_of_the_monolithic_integration(swimmer, fmu_dir):
-    """``CpgSwimmer.settings()``: U over 2 s (six CPG cycles) against the same equations
-    integrated as one ODE (neurons, muscles on the current joint state, body, drag), to a
-    tolerance whose own error in U is 1e-5 of it."""
+@pytest.fixture(scope="module")
+def reference_u(fmu_dir):
+    """U over 2 s of each body's equations integrated as one ODE (neurons, muscles on the
+    current joint state, body, drag), to a tolerance whose own error in U is 1e-5 of it:
+    one run per body, whichever coupling co-simulates it."""
+    cache: dict[tuple[float, float], float] = {}
+
+    def of(swimmer: CpgSwimmer) -> float:
+        key = (swimmer.lambda_t, swimmer.lambda_n)
+        if key not in cache:
+            cache[key] = cpg_reference_metrics(swimmer.system(fmu_dir), stop_time=2.0, rtol=1e-6, atol=1e-8,
+                                               method="RK45").U
+        return cache[key]
+    return of
+
+
+@pytest.mark.parametrize("swimmer", [CpgSwimmer(), CpgSwimmer(lambda_t=10.0, lambda_n=1.0),
+                                     CpgSwimmer(coupling="separate")], ids=["smooth", "rough", "smooth-separate"])
+def test_simuun_swim_s_settings_stay_within_a_tenth_of_a_percent_of_the_monolithic_integration(swimmer, fmu_dir,
+                                                                                              reference_u):
+    """``CpgSwimmer.settings()`` (the fluid in the body, Gauss-Seidel; or the drag model
+    beside it, Jacobi): U over 2 s (six CPG cycles) against the monolithic integration."""
     system = swimmer.system(fmu_dir)
     u = swimming_metrics(simulate(system, replace(swimmer.settings(), stop_time=2.0)), system).U
-    u_ref = cpg_reference_metrics(system, stop_time=2.0, rtol=1e-6, atol=1e-8, method="RK45").U
+    u_ref = reference_u(swimmer)
     assert abs(u_ref) > 0.05  # it swims
     assert abs(u / u_ref - 1) < 0.001, (u, u_ref)
 

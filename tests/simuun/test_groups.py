@@ -23,7 +23,7 @@ STOP = 2.5   # s: the last half holds one whole wave period of each body
 GROUP = Group({"eel1": Placed(Swimmer()),   # its drag in its body; eel2's beside it
                "eel2": Placed(Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0, coupling="separate"), x=0.3, y=-0.2,
                               heading=1.0),
-               "lamprey": Placed(CpgSwimmer(tonic_left=1.1), x=-0.5, y=0.4, heading=-2.0),
+               "lamprey": Placed(CpgSwimmer(tonic_left=1.1, coupling="separate"), x=-0.5, y=0.4, heading=-2.0),
                "worm": Placed(Crawler(), x=2.0)}, name="four")   # on the ground, its friction in its body
 
 
@@ -117,3 +117,7 @@ def test_bad_bodies_are_refused_in_one_line(fmu_dir):
 
     with pytest.raises(SimuunError, match="bodies 'eel1' and 'odd' need different master settings"):
         Group({"eel1": Placed(Swimmer(coupling="separate")), "odd": Placed(Quadratic())}).settings()
+    # a CPG swimmer carrying its fluid steps after its CPG (Gauss-Seidel); the gait's body would not
+    with pytest.raises(SimuunError, match=r"bodies 'eel1' \(jacobi\) and 'lamprey' \(gauss-seidel\) step under "
+                                          "different master algorithms"):
+        Group({"eel1": Placed(Swimmer()), "lamprey": Placed(CpgSwimmer())}).settings()
