@@ -8,6 +8,7 @@ import subprocess
 import sys
 import sysconfig
 import textwrap
+import zipfile
 from pathlib import Path
 
 import fmpy
@@ -48,6 +49,17 @@ try:
 except ImportError:
     pass
 """
+
+
+def built_with_and_without_kernel(spec: FmuSpec, fmu_dir: Path, folder: Path, monkeypatch) -> tuple[Path, Path]:
+    """The FMU of ``spec`` as built here, carrying its compiled kernels, and as built into
+    ``folder`` where no C compiler is found, carrying none."""
+    compiled = build_fmu(spec, fmu_dir)
+    monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
+    plain = build_fmu(spec, folder)
+    kernels = {fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("_kernel.so")] for fmu in (compiled, plain)}
+    assert kernels[compiled] and not kernels[plain]
+    return compiled, plain
 
 
 def run_without_simuun(code: str, cwd: Path) -> subprocess.CompletedProcess:

@@ -7,7 +7,6 @@ import copy
 import ctypes
 import json
 import math
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,7 @@ from fmus.integrate import StepFailure, dopri5
 from orchestrator import MasterSettings, System, simulate
 from orchestrator.errors import SimulationError
 
-from conftest import run_without_simuun
+from conftest import built_with_and_without_kernel, run_without_simuun
 
 # -- helpers -------------------------------------------------------------------------------
 
@@ -430,17 +429,13 @@ def test_a_kernel_that_does_not_compile_stops_the_build_naming_it(tmp_path):
         compile_kernel(source, tmp_path / "broken_kernel.so")
 
 
-def test_cpg_fmu_built_without_a_compiler_runs_the_same_equations(cpg7, tmp_path, monkeypatch, caplog):
+def test_cpg_fmu_built_without_a_compiler_runs_the_same_equations(fmu_dir, tmp_path, monkeypatch, caplog):
     """Where no C compiler is found the FMU carries no kernel, says so while building, and
     integrates the same equations in numpy: the motoneurons' outputs agree to round-off."""
-    monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
-    plain = build_fmu(FmuSpec("cpg", 7), tmp_path)
+    compiled, plain = built_with_and_without_kernel(FmuSpec("cpg", 7), fmu_dir, tmp_path, monkeypatch)
     assert "no C compiler" in caplog.text
-    carried = {fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("neural_kernel.so")]
-               for fmu in (cpg7, plain)}
-    assert carried[cpg7] and not carried[plain]
     runs = []
-    for fmu in (cpg7, plain):
+    for fmu in (compiled, plain):
         system = System("cpg_only")
         system.add_component("cpg", fmu)
         system.set("cpg.tonic_left", 1.2)

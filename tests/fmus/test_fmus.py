@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import zipfile
 
 import numpy as np
 import pytest
@@ -14,7 +13,7 @@ from fmpy.validation import validate_fmu
 from orchestrator import MasterSettings, System, simulate
 from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
 
-from conftest import fmu_instance as _instance, run_without_simuun
+from conftest import built_with_and_without_kernel, fmu_instance as _instance, run_without_simuun
 
 
 def _deps(path) -> dict[str, set[str]]:
@@ -137,12 +136,8 @@ def test_torque_body_built_without_a_compiler_runs_the_same_equations(fmu_dir, t
     """The torque-driven body's RK4 steps go through its compiled kernel where the FMU
     carries one and through numpy where it was built without a C compiler: carrying its
     fluid, under spring-dampers and a joint torque, every output agrees to round-off."""
-    compiled = build_fmu(FmuSpec("body_chain", 4, "torque"), fmu_dir)
-    monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
-    plain = build_fmu(FmuSpec("body_chain", 4, "torque"), tmp_path)
-    carried = {fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("chain_kernel.so")]
-               for fmu in (compiled, plain)}
-    assert carried[compiled] and not carried[plain]
+    compiled, plain = built_with_and_without_kernel(FmuSpec("body_chain", 4, "torque"), fmu_dir, tmp_path,
+                                                    monkeypatch)
     runs = []
     for fmu in (compiled, plain):
         system = System("body_only")
