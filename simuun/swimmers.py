@@ -72,13 +72,15 @@ MUSCLE_COUPLINGS = ("spring-damper", "torque")
 CPG_STEP = 0.00625
 # The CPG swimmer carrying its fluid in the body (the embedded coupling): the body steps
 # after the CPG (Gauss-Seidel) and follows over each step the quadratic through the
-# muscles' active torque and stiffness at its end and at the two communication points
-# before (body.torque_points, torque_inputs_lead), in RK4 steps of CPG_STEP. Over 6 s of
-# the default CPG swimmer U is then -0.041 % from the monolithic integration at this step,
-# -0.16 % at twice it; the linear interpolation through two points is -0.31 % here and
-# the cubic through four -0.58 % at twice it (the motoneurons' kinks; README).
-CPG_EMBEDDED_STEP = 0.0125
-CPG_TORQUE_POINTS = 3
+# muscles' active torque and stiffness at the step's start, middle and end
+# (body.torque_points 2 with torque_midpoints and torque_inputs_lead, cpg.midpoint_outputs),
+# in RK4 steps of at most CPG_STEP. Over 15 s of the default CPG swimmer U is then -0.0043 %
+# from the monolithic integration at this step, +0.018 % at 0.02 s, +0.064 % at 0.045 s and
+# +0.16 % at 0.05 s; the rough body at half of it +0.0049 % (+0.037 % at this step). Without
+# the middle point, the quadratic through the last three step ends is -0.16 % off at this
+# step (the motoneurons' kinks; README).
+CPG_EMBEDDED_STEP = 0.025
+CPG_TORQUE_POINTS = 2
 # how the CPG swimmer's body integrates its steps: one classical RK4 step per step of
 # settings() (the default, the centering set-ups' too), or Dormand-Prince at rtol 1e-5
 CPG_BODY_INTEGRATORS = ("rk4", "dopri5")
@@ -441,11 +443,13 @@ class CpgSwimmer(Body):
             object.__setattr__(self, "config", path.resolve())
 
     def settings(self) -> MasterSettings:
-        """``simuun swim``'s master settings under neural control: :data:`SWIM_SETTINGS` with
-        the muscles' active torque and stiffness predicted like the drag forces, at
-        :data:`CPG_STEP`, half of it for a rough body (lambda_T > lambda_N), whose U is then
-        0.047 % from the monolithic integration over 2 s (0.41 % at the whole step). With
-        the muscles' ``torque``: :data:`SWIM_SETTINGS`."""
+        """``simuun swim``'s master settings under neural control. The fluid in the body:
+        Gauss-Seidel (the CPG first) at :data:`CPG_EMBEDDED_STEP`, half of it for a rough body
+        (lambda_T > lambda_N). The drag model beside it: :data:`SWIM_SETTINGS` with the
+        muscles' active torque and stiffness predicted like the drag forces, at
+        :data:`CPG_STEP`, half of it for a rough body, whose U is then 0.047 % from the
+        monolithic integration over 2 s (0.41 % at the whole step). With the muscles'
+        ``torque``: :data:`SWIM_SETTINGS`."""
         if self.muscles == "torque":
             return SWIM_SETTINGS
         rough = self.lambda_t > self.lambda_n
@@ -478,9 +482,13 @@ class CpgSwimmer(Body):
                 s.set("body.fixed_step", min(self.settings().step, CPG_STEP))
             else:
                 s.set("body.rtol", CPG_BODY_RTOL)
-            if self.coupling == "embedded":   # the muscles at the step's end, the CPG stepping first
+            if self.coupling == "embedded":   # the muscles at the step's end and middle, the CPG stepping first
                 s.set("body.torque_points", CPG_TORQUE_POINTS)
                 s.set("body.torque_inputs_lead", True)
+                s.set("body.torque_midpoints", True)
+                s.set("cpg.midpoint_outputs", True)
+                for q in ("active_torque", "stiffness"):
+                    s.connect(f"cpg.joint[*].{q}_mid", f"body.joint[*].{q.replace('active_', '')}_mid")
             s.set("cpg.rtol", CPG_NEURAL_RTOL)
         for q in ("angle", "rate"):   # for the CPG's joint[i].torque outputs
             s.connect(f"body.joint[*].{q}", f"cpg.joint[*].{q}")

@@ -12,6 +12,11 @@ The link kinematics are direct feedthrough of these inputs; ``joint[i].torque`` 
 actuation torques that realise the motion and depend on every input.
 
 Torque mode: ``joint[i].torque`` are inputs and every output is a function of state.
+Over a step the active torques and stiffnesses follow the polynomial through the inputs
+given at the last ``torque_points`` communication points (1: held); with
+``torque_inputs_lead`` the newest are those of the step's end (the body steps after its
+controller), and with ``torque_midpoints`` also those of its middle
+(``joint[i].torque_mid``, ``.stiffness_mid``).
 A joint may also be given a stiffness and a damping (``joint[i].stiffness``,
 ``joint[i].damping``): its torque is then ``torque - stiffness phi - damping phi'`` at
 every instant within the step, on the body's own angle and rate. A spring-damper such as
@@ -106,6 +111,8 @@ class BodyChainSlave(FluidDrag, ArraySlave):
               "the body's polynomial over a step goes through: 1 (held over the step), 2, 3 or 4")
             d("torque_inputs_lead", "parameter", False, "the joint inputs given before a step are those of its end "
               "(the body steps after its controller, Gauss-Seidel): the polynomial then interpolates")
+            d("torque_midpoints", "parameter", False, "with torque_inputs_lead, the polynomial also goes through "
+              "the joint torque and stiffness at the step's middle (joint[i].torque_mid, .stiffness_mid)")
         self.declare_integrator(rtol=1e-6, atol=1e-9, fixed_step=0.01)
         d("environment", "parameter", "none", "the force model evaluated from the body's own motion within its "
           "integration, added to the link load inputs: none, friction (ground friction, report 2.2, friction.*) "
@@ -142,6 +149,10 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                   "(N m/rad)", unit="N.m/rad")
                 d(f"joint[{i}].damping", "input", 0.0, "joint damping c_i: adds -c_i phi_i' to the torque "
                   "(N m s/rad)", unit="N.m.s/rad")
+                d(f"joint[{i}].torque_mid", "input", 0.0, "with torque_midpoints, the joint torque at the middle "
+                  "of the step (N m)", unit="N.m")
+                d(f"joint[{i}].stiffness_mid", "input", 0.0, "with torque_midpoints, the joint stiffness at the "
+                  "middle of the step (N m/rad)", unit="N.m/rad")
         for a, (link, side) in zip(appendages, sides):
             what = f"of the {side} appendage's joint on link {link}, 0 along the link's {side} normal"
             d(f"{a}.angle_ref", "input", 0.0, f"prescribed angle {what} (rad)", unit="rad")
@@ -213,6 +224,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in range(1, n)])
             self._vr_stiffness = self.vrs([f"joint[{i}].stiffness" for i in range(1, n)])
             self._vr_damping = self.vrs([f"joint[{i}].damping" for i in range(1, n)])
+            self._vr_midpoint = self.vrs([f"joint[{i}].{q}_mid" for q in ("torque", "stiffness") for i in range(1, n)])
         self._motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._torque_stale = True
 
@@ -357,7 +369,10 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             earlier = [entry for entry in self._history if entry[0] < at - 1e-9 * h]   # not a step repeated
             muscle = np.concatenate([self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness)])
             self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(at, muscle)]
-            polynomial, damping = input_polynomial(self._history, t), self.real[self._vr_damping]
+            points = self._history
+            if self.value("torque_midpoints"):
+                points = points[:-1] + [(t + h / 2, self.real[self._vr_midpoint])] + points[-1:]
+            polynomial, damping = input_polynomial(points, t), self.real[self._vr_damping]
             if self.kernel is not None and self.stepper.method == "rk4":
                 self.y = self.kernel.rk4(self.y, h, self.stepper.substeps(h), polynomial, damping, force, torque)
             else:

@@ -15,6 +15,10 @@ depend, directly, on that joint's angle and rate; the same muscles as a spring-d
 whose coefficients are functions of the state alone (``joint[i].active_torque``,
 ``.stiffness``, ``.damping``), for a body that applies them at its own angles and rates
 within a step (the torque-mode body chain's ``joint[i].stiffness`` and ``.damping``).
+With ``midpoint_outputs`` the active torque and stiffness at the middle of the last step
+too (``joint[i].active_torque_mid``, ``.stiffness_mid``): the motoneurons' activity is cut at
+zero, and a body interpolating the muscles through the middle of a step as well as its ends
+keeps the accuracy of half the step (:mod:`fmus.body_chain.body_chain_slave`).
 """
 
 from __future__ import annotations
@@ -48,6 +52,9 @@ class CpgSlave(ArraySlave):
         d("left_bias", "parameter", 0.1, "initial excitatory state of the left neurons (breaks the "
           "left-right symmetry so the oscillation starts)", unit="1")
         self.declare_integrator(rtol=1e-4, atol=1e-6, fixed_step=0.0025)  # activities are of order 1
+        d("midpoint_outputs", "parameter", False, "integrate each step in two halves and publish the muscles' "
+          "active torque and stiffness at its middle too (joint[i].active_torque_mid, .stiffness_mid), for a "
+          "body that interpolates through them")
         d("tonic_left", "input", 1.0, "tonic drive of the left side (I_L)", unit="1")
         d("tonic_right", "input", 1.0, "tonic drive of the right side (I_R)", unit="1")
         joints = range(1, self.n_links)
@@ -67,6 +74,11 @@ class CpgSlave(ArraySlave):
               "(N m/rad)", unit="N.m/rad")
             d(f"joint[{i}].damping", "output", 0.0, "muscle damping on joint i: delta (N m s/rad)",
               unit="N.m.s/rad")
+        for i in joints:   # with midpoint_outputs, half a step back (else the same as at its end)
+            d(f"joint[{i}].active_torque_mid", "output", 0.0, "active_torque at the middle of the last step (N m)",
+              unit="N.m")
+            d(f"joint[{i}].stiffness_mid", "output", 0.0, "stiffness at the middle of the last step (N m/rad)",
+              unit="N.m/rad")
         self._vr_tonic = self.vrs(["tonic_left", "tonic_right"])
         self._vr_angle = self.vrs([f"joint[{i}].angle" for i in joints])
         self._vr_rate = self.vrs([f"joint[{i}].rate" for i in joints])
@@ -75,6 +87,7 @@ class CpgSlave(ArraySlave):
         self._vr_torque = self.vrs([f"joint[{i}].torque" for i in joints])
         self._vr_spring_damper = self.vrs([f"joint[{i}].{q}" for q in ("active_torque", "stiffness", "damping")
                                            for i in joints])
+        self._vr_midpoint = self.vrs([f"joint[{i}].{q}_mid" for q in ("active_torque", "stiffness") for i in joints])
 
     def start(self) -> None:
         config = load_config(str(self.value("config")))
@@ -90,32 +103,47 @@ class CpgSlave(ArraySlave):
         if not math.isfinite(left_bias):
             raise ValueError(f"left_bias must be a finite number, got {left_bias}")
         self.y = self.network.initial_state(left_bias)
+        self._midpoint: np.ndarray | None = None   # the neural state half a step back, if kept
 
     def advance(self, t: float, h: float) -> None:
-        tonic, stepper = self.real[self._vr_tonic], self.stepper
-        if stepper.method == "dopri5":   # through the compiled kernel, where the FMU carries one
-            self.y, stepper.h_next = self.network.integrate(tonic, t, self.y, t + h, stepper.rtol, stepper.atol,
-                                                            stepper.h_next)
+        if self.value("midpoint_outputs"):
+            self._midpoint = self._integrate(t, self.y, t + h / 2)
+            self.y = self._integrate(t + h / 2, self._midpoint, t + h)
         else:
-            self.y = stepper.step(self.network.field(tonic), t, self.y, t + h)
+            self.y = self._integrate(t, self.y, t + h)
         self._driving = None
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the neural state is no longer finite")
+
+    def _integrate(self, t0: float, y0: np.ndarray, t1: float) -> np.ndarray:
+        tonic, stepper = self.real[self._vr_tonic], self.stepper
+        if stepper.method == "dopri5":   # through the compiled kernel, where the FMU carries one
+            y1, stepper.h_next = self.network.integrate(tonic, t0, y0, t1, stepper.rtol, stepper.atol, stepper.h_next)
+            return y1
+        return stepper.step(self.network.field(tonic), t0, y0, t1)
+
+    def _muscles(self, motoneurons: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """The joints' motoneuron activities (joints, 2) among all of them (segments, 2), and
+        their muscles' active torques, stiffnesses and damping."""
+        driving = motoneurons[self.joint_segments]
+        return driving, *spring_damper(driving[:, 0], driving[:, 1], self.gains)
 
     def compute_outputs(self) -> None:
         # the outputs of the state once per state; the torque again whenever the joint inputs change
         if self._driving is None:
             motoneurons = self.network.motoneuron_output(self.y)       # (segments, 2)
             self.publish(self._vr_motoneurons, motoneurons.ravel())
-            self._driving = motoneurons[self.joint_segments]
-            active, stiffness, damping = spring_damper(self._driving[:, 0], self._driving[:, 1], self.gains)
+            self._driving, active, stiffness, damping = self._muscles(motoneurons)
             self.publish(self._vr_spring_damper, np.concatenate((active, stiffness, np.full(len(active), damping))))
+            if self._midpoint is not None:
+                _, active, stiffness, _ = self._muscles(self.network.motoneuron_output(self._midpoint))
+            self.publish(self._vr_midpoint, np.concatenate((active, stiffness)))
         self.publish(self._vr_torque, joint_torque(self._driving[:, 0], self._driving[:, 1],
                                                    self.real[self._vr_angle], self.real[self._vr_rate], self.gains))
 
     def save_state(self) -> Any:
-        return {"y": self.y, "h_next": self.stepper.h_next}
+        return {"y": self.y, "h_next": self.stepper.h_next, "midpoint": self._midpoint}
 
     def restore_state(self, state: Any) -> None:
-        self.y, self.stepper.h_next = state["y"], state["h_next"]
+        self.y, self.stepper.h_next, self._midpoint = state["y"], state["h_next"], state["midpoint"]
         self._driving = None

@@ -320,7 +320,8 @@ def test_cpg_fmu_validates_and_declares_its_true_dependencies(cpg7, fmu_dir):
     assert deps["segment[20].left"] == set() and deps["segment[1].right"] == set()
     # the muscles as a spring-damper are functions of the neural state alone
     assert deps["joint[4].active_torque"] == deps["joint[4].stiffness"] == deps["joint[1].damping"] == set()
-    assert len(deps) == 2 * 20 + 6 + 3 * 6
+    assert deps["joint[2].active_torque_mid"] == deps["joint[6].stiffness_mid"] == set()
+    assert len(deps) == 2 * 20 + 6 + 3 * 6 + 2 * 6   # and the active torque and stiffness mid-step
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     assert {"tonic_left", "tonic_right", "joint[6].angle", "joint[1].rate"} <= inputs
     assert validate_fmu(str(build_fmu(FmuSpec("cpg", 3), fmu_dir))) == []
@@ -373,6 +374,25 @@ def test_cpg_fmu_state_is_saved_and_restored_whole(cpg7, tmp_path):
     fmu.freeFMUstate(state)
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_midpoint_outputs_are_the_muscles_half_a_step_back(cpg7):
+    """With ``midpoint_outputs`` each step is integrated in two halves and the muscles at the
+    middle are published beside those at the end: the values a run at half the step gives at
+    those times (the same integration but for where its steps fall: to the tolerance, 1e-4,
+    where the muscles change by some 0.03 in half a step)."""
+    runs = {}
+    for midpoint, step in ((True, 0.02), (False, 0.01)):
+        system = System("cpg_only")
+        system.add_component("cpg", cpg7)
+        system.set("cpg.midpoint_outputs", midpoint)
+        system.set("cpg.tonic_left", 1.2)
+        runs[midpoint] = simulate(system, MasterSettings(stop_time=0.6, step=step))
+    whole, halves = runs[True], runs[False]
+    for q in ("active_torque", "stiffness"):
+        np.testing.assert_allclose(whole[f"cpg.joint[3].{q}_mid"][1:], halves[f"cpg.joint[3].{q}"][1::2], atol=1e-4)
+        np.testing.assert_allclose(whole[f"cpg.joint[3].{q}"], halves[f"cpg.joint[3].{q}"][::2], atol=1e-4)
+        assert np.abs(whole[f"cpg.joint[3].{q}_mid"][1:] - whole[f"cpg.joint[3].{q}"][1:]).max() > 0.01
 
 
 def test_bad_configuration_stops_the_run_with_the_configs_message(cpg7, tmp_path):
