@@ -242,11 +242,12 @@ def input_polynomial(history: list[tuple[float, NDArray]], t0: float) -> NDArray
         return history[0][1][None]
     times = [time - t0 for time, _ in history]
     scale = max(abs(d) for d in times)   # the Vandermonde matrix in units of the span
-    inverse = _vandermonde_inverse(tuple(round(d / scale, 12) for d in times))
-    return (inverse @ np.array([v for _, v in history])) / scale ** np.arange(len(history), dtype=float)[:, None]
+    inverse, powers = _vandermonde_inverse(tuple(round(d / scale, 12) for d in times))
+    return (inverse @ np.stack([v for _, v in history])) / scale ** powers
 
 
 @lru_cache(maxsize=16)
-def _vandermonde_inverse(offsets: tuple[float, ...]) -> NDArray:
-    """The inverse of the Vandermonde matrix of ``offsets`` (equal steps repeat them: cached)."""
-    return np.linalg.inv(np.vander(np.array(offsets), increasing=True))
+def _vandermonde_inverse(offsets: tuple[float, ...]) -> tuple[NDArray, NDArray]:
+    """The inverse of the Vandermonde matrix of ``offsets`` and the powers of its rows, as a
+    column (equal steps repeat the offsets: cached)."""
+    return np.linalg.inv(np.vander(np.array(offsets), increasing=True)), np.arange(len(offsets), dtype=float)[:, None]

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..slave import ArraySlave
 from .lamprey import DEFAULT_CONFIG
-from .muscle import MuscleGains, joint_torque, spring_damper
+from .muscle import MuscleGains, spring_damper, spring_damper_torque
 from .neural import Network, bundled_kernel, load_config
 
 
@@ -98,7 +98,7 @@ class CpgSlave(ArraySlave):
         self.joint_segments = np.array(config.joint_map(self.n_links - 1)) - 1
         self.gains = MuscleGains(*(float(self.value(k)) for k in ("alpha", "beta", "gamma", "delta")))
         self.stepper = self.integrator()
-        self._driving: np.ndarray | None = None   # the joints' motoneuron activities in the current state
+        self._spring: tuple[np.ndarray, np.ndarray, float] | None = None   # the muscles in the current state
         left_bias = float(self.value("left_bias"))
         if not math.isfinite(left_bias):
             raise ValueError(f"left_bias must be a finite number, got {left_bias}")
@@ -111,7 +111,7 @@ class CpgSlave(ArraySlave):
             self.y = self._integrate(t + h / 2, self._midpoint, t + h)
         else:
             self.y = self._integrate(t, self.y, t + h)
-        self._driving = None
+        self._spring = None
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the neural state is no longer finite")
 
@@ -122,28 +122,28 @@ class CpgSlave(ArraySlave):
             return y1
         return stepper.step(self.network.field(tonic), t0, y0, t1)
 
-    def _muscles(self, motoneurons: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """The joints' motoneuron activities (joints, 2) among all of them (segments, 2), and
-        their muscles' active torques, stiffnesses and damping."""
+    def _muscles(self, motoneurons: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """The joints' muscles' active torques, stiffnesses and damping from every motoneuron's
+        activity (segments, 2)."""
         driving = motoneurons[self.joint_segments]
-        return driving, *spring_damper(driving[:, 0], driving[:, 1], self.gains)
+        return spring_damper(driving[:, 0], driving[:, 1], self.gains)
 
     def compute_outputs(self) -> None:
         # the outputs of the state once per state; the torque again whenever the joint inputs change
-        if self._driving is None:
+        if self._spring is None:
             motoneurons = self.network.motoneuron_output(self.y)       # (segments, 2)
             self.publish(self._vr_motoneurons, motoneurons.ravel())
-            self._driving, active, stiffness, damping = self._muscles(motoneurons)
+            self._spring = active, stiffness, damping = self._muscles(motoneurons)
             self.publish(self._vr_spring_damper, np.concatenate((active, stiffness, np.full(len(active), damping))))
             if self._midpoint is not None:
-                _, active, stiffness, _ = self._muscles(self.network.motoneuron_output(self._midpoint))
+                active, stiffness, _ = self._muscles(self.network.motoneuron_output(self._midpoint))
             self.publish(self._vr_midpoint, np.concatenate((active, stiffness)))
-        self.publish(self._vr_torque, joint_torque(self._driving[:, 0], self._driving[:, 1],
-                                                   self.real[self._vr_angle], self.real[self._vr_rate], self.gains))
+        self.publish(self._vr_torque, spring_damper_torque(self._spring, self.real[self._vr_angle],
+                                                           self.real[self._vr_rate]))
 
     def save_state(self) -> Any:
         return {"y": self.y, "h_next": self.stepper.h_next, "midpoint": self._midpoint}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self._midpoint = state["y"], state["h_next"], state["midpoint"]
-        self._driving = None
+        self._spring = None

@@ -59,5 +59,11 @@ def spring_damper(m_left: ArrayLike, m_right: ArrayLike, gains: MuscleGains) -> 
 def joint_torque(m_left: ArrayLike, m_right: ArrayLike, angle: ArrayLike, rate: ArrayLike,
                  gains: MuscleGains) -> NDArray:
     """Torque on each joint (positive increases ``phi``) from its pair of muscles."""
-    active, stiffness, damping = spring_damper(m_left, m_right, gains)
+    return spring_damper_torque(spring_damper(m_left, m_right, gains), angle, rate)
+
+
+def spring_damper_torque(spring: tuple[NDArray, NDArray, float], angle: ArrayLike, rate: ArrayLike) -> NDArray:
+    """The torque of the muscles' spring-damper ``(active, stiffness, damping)`` at the
+    joint's ``angle`` and ``rate``."""
+    active, stiffness, damping = spring
     return active - stiffness * np.asarray(angle, dtype=float) - damping * np.asarray(rate, dtype=float)
