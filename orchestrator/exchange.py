@@ -69,32 +69,58 @@ class _Op:
         # a set's own buffer takes the values from another source than the signals
         self.real = RealBatch(instance, vrs, in_signals if batch.kind == "get" else None)
         self._zeros = np.zeros(len(real))  # values . 0 is NaN exactly when a value is not finite
-        # the calls Exchange.propagate makes: bound straight to the FMI call when that is all
-        if batch.kind == "get":
-            self.read = self.real.get if self.direct and not self.other else self._read
-        else:
+        # the calls Exchange.propagate makes: none when nothing changed since the last one
+        # (Instance.version): a pass after Gauss-Seidel steps finds most batches current
+        self._seen = -1          # the instance's version when last read
+        self._stamp = -1         # its inputs' version right after this batch last wrote them
+        if batch.kind == "set":
             self._from_signals = RealBatch(instance, vrs, in_signals) if self.direct else None
-            self.send = self._from_signals.send if self.direct and not self.other else self.run
+            self._sources = in_signals if self.direct else self.real.values
+            self._sent = np.full(len(real), np.nan)
+
+    def read(self) -> None:
+        """A get in a propagation pass: the outputs, unless the instance is as when last read."""
+        if self.instance.version != self._seen:
+            self._read()
+            self._seen = self.instance.version
+
+    def send(self) -> None:
+        """A set in a propagation pass: the inputs, unless they hold these values already."""
+        inst = self.instance
+        if not self.direct:
+            self.signals.take(self.index, out=self.real.values, mode="clip")
+        if inst.inputs_version == self._stamp and not self.other and np.array_equal(self._sources, self._sent):
+            return
+        if self.direct:
+            self._from_signals.send()
+        else:
+            self.real.send()
+        if self.other:
+            self._send_other(self.signals)
+        self._sent[:] = self._sources
+        self._stamp = inst.inputs_version
 
     def run(self, source: np.ndarray | None = None) -> None:
         """A get reads into the signals and checks the values; a set sends ``source`` (the
         signals by default)."""
         if self.kind == "get":
             self._read()
+            self._seen = self.instance.version
             self.check()
             return
-        inst, signals = self.instance, self.signals
         if source is None and self.direct:
             self._from_signals.send()
         else:
-            source = signals if source is None else source
+            source = self.signals if source is None else source
             # the slots are valid: a mode other than "raise" spares numpy buffering ``out``
             source.take(self.index, out=self.real.values, mode="clip")
             self.real.send()
         if self.other:
-            source = signals if source is None else source
-            inst.set_values({name: _typed(var.type, source[slot])
-                             for (name, var), slot in zip(self.other, self.other_index)})
+            self._send_other(self.signals if source is None else source)
+
+    def _send_other(self, source: np.ndarray) -> None:
+        self.instance.set_values({name: _typed(var.type, source[slot])
+                                  for (name, var), slot in zip(self.other, self.other_index)})
 
     def _read(self) -> None:
         inst, signals = self.instance, self.signals

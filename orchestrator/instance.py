@@ -94,6 +94,7 @@ class RealBatch:
         """Set the inputs to the values in the buffer."""
         if self.n:
             inst = self.instance
+            inst.inputs_written()
             status = inst._set_real(inst.handle, self.vr, self.n, self._ptr)
             if status > 1:
                 raise inst.failure("fmi2SetReal", status)
@@ -126,6 +127,14 @@ class Instance:
         self.handle = None
         self.time = 0.0
         self.broken = 0  # 1: failed with an error, 2: with a fatal error
+        # FMI 2.0: outputs change only by a step, an input or a state set; inputs only when set.
+        # Counting both lets the exchange skip reading outputs, or writing inputs, unchanged.
+        self.version = 0          # outputs may have changed
+        self.inputs_version = 0   # inputs were written
+
+    def inputs_written(self) -> None:
+        self.version += 1
+        self.inputs_version += 1
 
     # -- error handling -----------------------------------------------------------
     def failure(self, function: str, status: int | str) -> ComponentError:
@@ -158,6 +167,7 @@ class Instance:
 
     def set_values(self, values: dict[str, object]) -> None:
         """Set start values of any type, by variable name."""
+        self.inputs_written()
         by_type: dict[str, tuple[list[int], list]] = {}
         for name, value in values.items():
             var = self.component.model.variables[name]
@@ -181,12 +191,15 @@ class Instance:
         self._guard("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time, stop_time)
 
     def enter_initialization(self) -> None:
+        self.version += 1
         self._guard("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
 
     def exit_initialization(self) -> None:
+        self.version += 1
         self._guard("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
 
     def do_step(self, t: float, h: float) -> None:
+        self.version += 1
         status = self._do_step(self.handle, t, h, 1)  # the prototype converts the floats
         if status > 1:
             raise self.failure("fmi2DoStep", status)
@@ -196,6 +209,7 @@ class Instance:
         return self._guard("fmi2GetFMUstate", self.fmu.getFMUstate)
 
     def set_state(self, state) -> None:
+        self.inputs_written()
         self._guard("fmi2SetFMUstate", self.fmu.setFMUstate, state)
 
     def free_state(self, state) -> None:

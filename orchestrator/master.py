@@ -213,7 +213,10 @@ class _Master:
             held[self.predicted] = prediction
         for name in self.order:
             for op in ex.sets_of[name]:
-                op.run(held)
+                if held is None:
+                    op.send()   # skipped where the inputs hold these values already
+                else:
+                    op.run(held)
             self.instances[name].do_step(t, h)
             for op in ex.gets_of[name]:
                 op.run()
