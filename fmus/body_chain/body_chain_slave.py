@@ -257,6 +257,9 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         self._points = int(self.value(points))
         if not 1 <= self._points <= 4:
             raise ValueError(f"{points} must be 1 to 4, got {self._points}")
+        if self.actuation == "torque" and self.value("torque_midpoints") and not self.value("torque_inputs_lead"):
+            raise ValueError("torque_midpoints needs torque_inputs_lead: the middle of a step lies between its "
+                             "start and the end the inputs give")
         com = np.array([self.value("x0"), self.value("y0")])
         heading = float(self.value("heading0"))
         if self.actuation == "prescribed":

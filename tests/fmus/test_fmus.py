@@ -150,3 +150,11 @@ def test_torque_body_built_without_a_compiler_runs_the_same_equations(fmu_dir, t
         runs.append(np.array(result.tolist()))
     np.testing.assert_allclose(runs[0], runs[1], rtol=1e-10, atol=1e-12)
     assert abs(runs[0][-1] - runs[0][0]).max() > 0.01     # it moved
+
+
+def test_a_middle_point_without_the_step_end_inputs_is_refused(torque_body7):
+    system = System("body_only")
+    system.add_component("body", torque_body7)
+    system.set("body.torque_midpoints", True)
+    with pytest.raises(Exception, match="torque_midpoints needs torque_inputs_lead"):
+        simulate(system, MasterSettings(stop_time=0.1, step=0.01))
