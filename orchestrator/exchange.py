@@ -69,27 +69,32 @@ class _Op:
         # a set's own buffer takes the values from another source than the signals
         self.real = RealBatch(instance, vrs, in_signals if batch.kind == "get" else None)
         self._zeros = np.zeros(len(real))  # values . 0 is NaN exactly when a value is not finite
-        # the calls Exchange.propagate makes: none when nothing changed since the last one
-        # (Instance.version): a pass after Gauss-Seidel steps finds most batches current
-        self._seen = -1          # the instance's version when last read
-        self._stamp = -1         # its inputs' version right after this batch last wrote them
-        if batch.kind == "set":
+        # the calls Exchange.propagate makes: bound straight to the FMI call when that is all
+        if batch.kind == "get":
+            self.read = self.real.get if self.direct and not self.other else self._read
+        else:
             self._from_signals = RealBatch(instance, vrs, in_signals) if self.direct else None
+            self.send = self._from_signals.send if self.direct and not self.other else self.run
             self._sources = in_signals if self.direct else self.real.values
             self._sent = np.full(len(real), np.nan)
+        # after Gauss-Seidel steps most batches are current (Instance.version): the pass then
+        # makes no call for them
+        self._seen = -1          # the instance's version when last read here
+        self._stamp = -1         # its inputs' version right after this batch last wrote them here
 
-    def read(self) -> None:
-        """A get in a propagation pass: the outputs, unless the instance is as when last read."""
+    def read_if_changed(self) -> None:
+        """The outputs, unless the instance is as when they were last read here."""
         if self.instance.version != self._seen:
             self._read()
             self._seen = self.instance.version
 
-    def send(self) -> None:
-        """A set in a propagation pass: the inputs, unless they hold these values already."""
+    def send_if_changed(self) -> None:
+        """The inputs, unless they hold these values since they were last written here."""
         inst = self.instance
         if not self.direct:
             self.signals.take(self.index, out=self.real.values, mode="clip")
-        if inst.inputs_version == self._stamp and not self.other and np.array_equal(self._sources, self._sent):
+        # bitwise equal: the very values the FMU holds (cheaper than numpy's comparison)
+        if inst.inputs_version == self._stamp and not self.other and self._sources.tobytes() == self._sent.tobytes():
             return
         if self.direct:
             self._from_signals.send()
@@ -240,7 +245,7 @@ class Exchange:
         plain = [op for op in self.ops if isinstance(op, _Op)]
         loop_parts = [o for op in self.ops if isinstance(op, _LoopOp) for o in op.sets + op.gets]
         every = plain + loop_parts
-        self._calls = self._compile()
+        self._calls, self._calls_if_changed = self._compile(), self._compile(if_changed=True)
         self.sets_of = {n: [op for op in every if op.component == n and op.kind == "set"] for n in system.components}
         self.gets_of = {n: [op for op in every if op.component == n and op.kind == "get"] for n in system.components}
         # inputs the master may predict: their source slots, and the set batches holding them
@@ -261,8 +266,11 @@ class Exchange:
                 batch = RealBatch(op.instance, [variables[op.real_names[k]].value_reference for k in chosen])
                 self._predicted_sets.append((batch, np.searchsorted(self.predicted_slots, op.index[chosen])))
 
-    def propagate(self) -> None:
-        for call in self._calls:
+    def propagate(self, if_changed: bool = False) -> None:
+        """One pass over the schedule; ``if_changed``: no FMI call for a batch already current
+        (after Gauss-Seidel steps; the checks cost more than they save where every value
+        changes, as after Jacobi steps)."""
+        for call in self._calls_if_changed if if_changed else self._calls:
             call()
 
     def set_predicted(self, values: np.ndarray) -> None:
@@ -271,14 +279,14 @@ class Exchange:
             values.take(rows, out=batch.values, mode="clip")  # valid rows: no buffered copy
             batch.send()
 
-    def _compile(self) -> list[Callable[[], None]]:
+    def _compile(self, if_changed: bool = False) -> list[Callable[[], None]]:
         """The calls of one propagation pass: each run of gets checked once after it."""
         calls: list[Callable[[], None]] = []
         gets: list[_Op] = []
         for op in self.ops + [None]:
             if isinstance(op, _Op) and op.kind == "get":
                 gets.append(op)
-                calls.append(op.read)
+                calls.append(op.read_if_changed if if_changed else op.read)
                 continue
             if gets:
                 calls.append(_Checks(gets, self.signals).run)
@@ -286,5 +294,5 @@ class Exchange:
             if isinstance(op, _LoopOp):
                 calls.append(op.run)
             elif op is not None:
-                calls.append(op.send)
+                calls.append(op.send_if_changed if if_changed else op.send)
         return calls

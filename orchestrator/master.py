@@ -214,7 +214,7 @@ class _Master:
         for name in self.order:
             for op in ex.sets_of[name]:
                 if held is None:
-                    op.send()   # skipped where the inputs hold these values already
+                    op.send_if_changed()
                 else:
                     op.run(held)
             self.instances[name].do_step(t, h)
@@ -222,7 +222,7 @@ class _Master:
                 op.run()
                 if held is not None:
                     held[op.index] = ex.signals[op.index]
-        ex.propagate()
+        ex.propagate(if_changed=True)   # each component's outputs were read after its step
 
     def step(self, t: float, h: float) -> None:
         """Advance every component from t to t + h; signals end consistent at t + h."""

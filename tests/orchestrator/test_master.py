@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 import pytest
 from fmpy.util import read_csv
 
 from orchestrator.errors import SimulationError
+from orchestrator.instance import RealBatch
 from orchestrator.master import MasterSettings, simulate
 from orchestrator.results import write_results
 from orchestrator.system import System
@@ -147,52 +150,33 @@ def test_each_input_gets_the_value_of_its_own_source(ramps_and_hold, options):
                                        err_msg=f"{name}.u[{target}]")
 
 
-COUNTING = """
-from pythonfmu import Fmi2Slave, Fmi2Causality, Real
-
-class Counting(Fmi2Slave):
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.u = self.z = 0.0
-        self.writes = self.reads = 0
-        self.register_variable(Real("u", causality=Fmi2Causality.input, getter=lambda: self.u, setter=self._write))
-        self.register_variable(Real("z", causality=Fmi2Causality.output, getter=self._read))
-        self.register_variable(Real("writes", causality=Fmi2Causality.output, getter=lambda: self.writes))
-        self.register_variable(Real("reads", causality=Fmi2Causality.output, getter=lambda: self.reads))
-
-    def _write(self, value):
-        self.writes += 1
-        self.u = value
-
-    def _read(self):
-        self.reads += 1
-        return self.z
-
-    def do_step(self, t, h):
-        self.z = self.u
-        return True
-"""
-
-
 @pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
-def test_a_propagation_pass_reads_and_writes_only_what_changed(ramps_and_hold, tmp_path, algorithm):
+def test_a_propagation_pass_reads_and_writes_only_what_changed(ramps_and_hold, monkeypatch, algorithm):
     """After Gauss-Seidel steps every component's outputs were read right after its step and
     its inputs written before it: the pass that makes the signals consistent again finds
-    them current and makes no FMI call for them (Instance.version), where it used to read
-    and write everything twice a step. The values are those of each input's own source."""
-    counting = build_script_fmu(COUNTING, tmp_path)
-    set_output_dependencies(counting, {"z": [], "writes": [], "reads": []})
+    them current and makes no FMI call for them (Instance.version), where it read and
+    wrote everything a second time. The values are those of each input's own source."""
+    calls: Counter = Counter()
+    for method in ("get", "send"):
+        original = getattr(RealBatch, method)
+
+        def counted(batch, original=original, method=method):
+            calls[(batch.instance.name, method)] += 1
+            return original(batch)
+        monkeypatch.setattr(RealBatch, method, counted)
     s = System("counted")
     s.add_component("ramps", ramps_and_hold[0])
-    s.add_component("held", counting)
-    s.connect("ramps.y[3]", "held.u")
+    s.add_component("held", ramps_and_hold[1])
+    for i in range(1, 13):
+        s.connect(f"ramps.y[{i}]", f"held.u[{i}]")
     steps, h = 10, 0.1
     r = simulate(s, MasterSettings(stop_time=steps * h, step=h, algorithm=algorithm))
     t = r["time"][1:] - h
-    np.testing.assert_allclose(r["held.z"][1:], 3 * (t + h if algorithm == "gauss-seidel" else t), atol=1e-12)
-    # one write and one read a step, after those of the initialization (at most two each)
-    assert steps <= r["held.writes"][-1] <= steps + 2
-    assert steps <= r["held.reads"][-1] <= steps + 2
+    np.testing.assert_allclose(r["held.z[3]"][1:], 3 * (t + h if algorithm == "gauss-seidel" else t), atol=1e-12)
+    # a write to the holds and a read of each component a step, after the initialization's
+    initialization = 6
+    for what in (("held", "send"), ("held", "get"), ("ramps", "get")):
+        assert steps <= calls[what] <= steps + initialization, (what, calls[what])
 
 
 def test_a_non_finite_output_is_named_among_the_outputs_read_together(ramps_and_hold):
