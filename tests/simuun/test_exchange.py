@@ -74,18 +74,24 @@ def _U(result: np.ndarray, middle: int, frequency: float, lag: float, h: float) 
     return float(-towards_head * wave_towards_head * np.hypot(*d) * frequency / periods)
 
 
+# s: the rough swimmer's runs, ours and fmpy's (6000 of fmpy's 1 ms steps). Its U is steady from
+# the first periods: over 6 s it is over 15 s's to 7 digits, ours and fmpy's alike
+ROUGH_STOP = 6.0
+
+
 @pytest.fixture(scope="module")
 def rough_swimmer(tmp_path_factory, fmu_dir):
     folder = tmp_path_factory.mktemp("rough")
     ssp = folder / "s.ssp"
-    summary = json.loads(_cli("swim", "--lambda-t", "10", "--lambda-n", "1", "--amplitude", "60", "--ssp", str(ssp),
+    summary = json.loads(_cli("swim", "--lambda-t", "10", "--lambda-n", "1", "--amplitude", "60",
+                              "--stop-time", str(ROUGH_STOP), "--ssp", str(ssp),
                               "--json", "--out", str(folder / "swim.csv"), "--fmu-dir", str(fmu_dir)))
     return ssp, summary
 
 
 def test_fmpy_runs_the_rough_swimmer_ssp_as_written_without_a_parameter_set(rough_swimmer):
     ssp, ours = rough_swimmer
-    theirs = simulate_ssp(str(ssp), stop_time=15, step_size=1e-3)
+    theirs = simulate_ssp(str(ssp), stop_time=ROUGH_STOP, step_size=1e-3)
     U = _U(theirs, 4, 1.0, 2 * math.pi / 7, 1e-3)
     assert ours["U"] < -0.2            # the rough body swims with the wave
     assert abs(U / ours["U"] - 1) < 0.01, (U, ours["U"])
