@@ -5,6 +5,7 @@ carrying its drag (``embedded``, the default) at ``simuun swim``'s own step."""
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import replace
 
@@ -22,8 +23,21 @@ def cosim_U(swimmer: Swimmer, fmu_dir, settings: MasterSettings = SWIM_SETTINGS,
     return swimming_metrics(simulate(system, settings, **kw), system).U
 
 
-def reference_U(swimmer: Swimmer, stop_time: float = 15.0) -> float:
+@functools.cache
+def _monolithic_U(swimmer: Swimmer, stop_time: float) -> float:
     return reference_metrics(swimmer, stop_time).U
+
+
+def reference_U(swimmer: Swimmer, stop_time: float = 15.0) -> float:
+    """The monolithic U, which knows no coupling: integrated once per swimmer and span in
+    this module's process (the separate drag and ``simuun swim``'s own step share it)."""
+    return _monolithic_U(replace(swimmer, coupling=Swimmer().coupling), stop_time)
+
+
+# s: the span of the comparisons with the monolithic integration. The U of every case is
+# steady from the first periods (over 8 s, co-simulated and monolithic, it is that over
+# 15 s to 6 digits, and so is their difference), so the bounds are as strict as over 15 s
+COMPARED_OVER = 8.0
 
 
 CASES = {
@@ -39,7 +53,8 @@ CASES = {
 @pytest.mark.parametrize("name", CASES)
 def test_separate_drag_at_swim_settings_matches_monolithic_integration(name, fmu_dir):
     swimmer = replace(CASES[name], coupling="separate")
-    u, u_ref = cosim_U(swimmer, fmu_dir), reference_U(swimmer)
+    u = cosim_U(swimmer, fmu_dir, replace(SWIM_SETTINGS, stop_time=COMPARED_OVER))
+    u_ref = reference_U(swimmer, COMPARED_OVER)
     assert abs(u_ref) > 0.02  # it swims
     assert abs(u / u_ref - 1) < 0.005, (u, u_ref)
 
@@ -50,7 +65,8 @@ def test_simuun_swim_s_own_step_stays_within_a_tenth_of_a_percent(name, fmu_dir)
     several times SWIM_SETTINGS's; U stays within 0.1 %."""
     swimmer = CASES[name]
     assert swimmer.coupling == "embedded" and swimmer.settings().step >= 4 * SWIM_SETTINGS.step
-    u, u_ref = cosim_U(swimmer, fmu_dir, swimmer.settings()), reference_U(swimmer)
+    u = cosim_U(swimmer, fmu_dir, replace(swimmer.settings(), stop_time=COMPARED_OVER))
+    u_ref = reference_U(swimmer, COMPARED_OVER)
     assert abs(u / u_ref - 1) < 0.001, (u, u_ref)
 
 
