@@ -52,8 +52,11 @@ def _path_offset(result: np.ndarray, t0: float, t1: float) -> float:
 
 # Convergence in the corridor, started 0.15 m left of the midline: the run's length (s),
 # and the law switched off (k = 0 for the CPG, k_psi = 0 for the explicit gait).
+# The explicit gait's path offset is under a fifth of its start from 25 s on (0.011, 0.008
+# and 0.003 m over 15-25, 25-35 and 30-40 s, against 0.031 m); the CPG's only late and not
+# steadily (0.024 m over 50-60 s, 0.027 over 60-70, 0.012 over 70-80).
 CONVERGES_WITHIN = {"cpg": 80.0,         # about 260 cycles of the CPG's 3.3 Hz rhythm
-                    "explicit": 60.0}    # 60 cycles of the 1 Hz gait
+                    "explicit": 40.0}    # 40 cycles of the 1 Hz gait
 NO_LAW = {"cpg": {"k": 0.0}, "explicit": {"k_psi": 0.0}}
 NOISE = 0.02   # m, the sensors' noise in the runs that test robustness
 # The S-bend: exit at about 129 s (CPG) and 190 s (explicit gait)
