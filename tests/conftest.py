@@ -8,6 +8,7 @@ import subprocess
 import sys
 import sysconfig
 import textwrap
+import time
 from pathlib import Path
 
 import fmpy
@@ -56,6 +57,16 @@ def run_without_simuun(code: str, cwd: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     return proc
+
+
+def wait_until_it_runs(proc: subprocess.Popen, tmp: Path, then: float = 1.0) -> None:
+    """Wait until the ``simuun`` process ``proc``, its ``TMPDIR`` being ``tmp``, unpacks its
+    FMUs (it runs), then ``then`` seconds more, in which it steps."""
+    started = time.monotonic()
+    while not any(tmp.rglob("simuun_run_*")):
+        assert proc.poll() is None and time.monotonic() - started < 60, proc.communicate()
+        time.sleep(0.05)
+    time.sleep(then)
 
 
 def fmu_instance(path, unzip, name: str, reals: dict[str, float] | None = None):

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 from fmpy.util import read_csv
 
 from simuun.cli import main
+
+from conftest import wait_until_it_runs
 
 
 def simuun(*args: str, cwd=None) -> subprocess.CompletedProcess:
@@ -121,11 +123,14 @@ def test_interrupt_keeps_the_results_so_far(tmp_path, fmu_dir):
     """Ctrl-C during a long run: exit 130, one line, and the CSV holds the rows computed."""
     ssp = tmp_path / "long.ssp"
     assert simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
-    csv = tmp_path / "partial.csv"
-    # 6000 s: about a minute at swim's pace (90 times real time), so the signal comes mid-run
+    csv, tmp = tmp_path / "partial.csv", tmp_path / "tmp"
+    tmp.mkdir()
+    # 6000 s: about a minute at swim's pace (90 times real time), so the signal, a second
+    # after it has unpacked its FMUs, comes mid-run
     proc = subprocess.Popen([sys.executable, "-m", "simuun.cli", "run", str(ssp), "--stop-time", "6000",
-                             "--out", str(csv)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(6)
+                             "--out", str(csv)], cwd=tmp_path, env={**os.environ, "TMPDIR": str(tmp)},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_until_it_runs(proc, tmp)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

@@ -47,7 +47,7 @@ from simuun.cli import main
 from simuun.metrics import undulation_metrics
 from simuun.swimmers import Swimmer
 
-from conftest import FOREIGN, build_c_fmu
+from conftest import FOREIGN, build_c_fmu, wait_until_it_runs
 
 SSD = "SystemStructure.ssd"
 
@@ -447,11 +447,7 @@ def interrupted(sandbox: Sandbox, ssp: Path, signum: int, *args: str) -> tuple[s
     """Run ``ssp`` into ``out.csv``; once it steps, send ``signum``; the process and the
     seconds from the signal to its end."""
     proc = sandbox.start("run", str(ssp), "--out", "out.csv", *args)
-    started = time.monotonic()
-    while not any(sandbox.tmp.rglob("simuun_run_*")):  # the FMUs are being unpacked: it runs
-        assert proc.poll() is None and time.monotonic() - started < 60, proc.communicate()
-        time.sleep(0.05)
-    time.sleep(1.0)
+    wait_until_it_runs(proc, sandbox.tmp)
     proc.send_signal(signum)
     sent = time.monotonic()
     out, err = proc.communicate(timeout=60)
