@@ -8,6 +8,8 @@ import subprocess
 import sys
 import sysconfig
 import textwrap
+import time
+import zipfile
 from pathlib import Path
 
 import fmpy
@@ -50,12 +52,33 @@ except ImportError:
 """
 
 
+def built_with_and_without_kernel(spec: FmuSpec, fmu_dir: Path, folder: Path, monkeypatch) -> tuple[Path, Path]:
+    """The FMU of ``spec`` as built here, carrying its compiled kernels, and as built into
+    ``folder`` where no C compiler is found, carrying none."""
+    compiled = build_fmu(spec, fmu_dir)
+    monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
+    plain = build_fmu(spec, folder)
+    kernels = {fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("_kernel.so")] for fmu in (compiled, plain)}
+    assert kernels[compiled] and not kernels[plain]
+    return compiled, plain
+
+
 def run_without_simuun(code: str, cwd: Path) -> subprocess.CompletedProcess:
     """Run ``code`` in a fresh interpreter that cannot import simuun's packages."""
     proc = subprocess.run([sys.executable, "-c", _WITHOUT_SIMUUN + textwrap.dedent(code)], cwd=cwd,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     return proc
+
+
+def wait_until_it_runs(proc: subprocess.Popen, tmp: Path, then: float = 1.0) -> None:
+    """Wait until the ``simuun`` process ``proc``, its ``TMPDIR`` being ``tmp``, unpacks its
+    FMUs (it runs), then ``then`` seconds more, in which it steps."""
+    started = time.monotonic()
+    while not any(tmp.rglob("simuun_run_*")):
+        assert proc.poll() is None and time.monotonic() - started < 60, proc.communicate()
+        time.sleep(0.05)
+    time.sleep(then)
 
 
 def fmu_instance(path, unzip, name: str, reals: dict[str, float] | None = None):
