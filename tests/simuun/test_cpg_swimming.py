@@ -74,8 +74,9 @@ def test_the_rough_body_turns_sharpest_with_its_drives_at_0_and_1_5_and_the_same
     """The rough body, tail first, turns weakly under the CPG, and not monotonically in the
     drives (README, "The rough body under the CPG"): at the bound of eq. 4's nominal drive 1,
     0 and 2, it turns counter-clockwise, as at 0 and 1.5 (the bound of the drive 0.75 that
-    centering gives it), which turn it faster, and still tail first."""
-    rough = {"lambda_t": 10.0, "lambda_n": 1.0}
+    centering gives it), which turn it faster, and still tail first. The drag model beside
+    the body, as in centering."""
+    rough = {"lambda_t": 10.0, "lambda_n": 1.0, "coupling": "separate"}
     wide = metrics(CpgSwimmer(tonic_left=0.0, tonic_right=2.0, **rough), fmu_dir)
     sharp = metrics(CpgSwimmer(tonic_left=0.0, tonic_right=1.5, **rough), fmu_dir)
     assert wide.heading_rate > 0
