@@ -64,7 +64,7 @@ K_PSI = {"smooth": 0.1, "rough": 0.3}
 # at I_R - I_L = 0.2 to 1 (drives 0.9 and 1.1 to 0.5 and 1.5) the other way, at up to
 # 0.030 rad/s: under the drive 1 eq. 4 steers it towards the nearer wall but at its bound.
 # About the drive 0.75 it turns the right way from I_R - I_L = 0.5 to the bound 0 and 1.5
-# (0.004 to 0.047 rad/s, a radius of 0.84 m there; -0.004 at 0.2), so that is its drive
+# (0.003 to 0.047 rad/s, a radius of 0.84 m there; -0.004 at 0.2), so that is its drive
 # (README, "The rough body under the CPG")
 DRIVE = {"smooth": 1.0, "rough": 0.75}
 TAU_PSI = {"smooth": 1.0, "rough": 3.0}
