@@ -24,7 +24,10 @@ scaled alike by factors evenly spaced from 0.9 to 1.1 (as rounding or a small ch
 code would shift the steps), and prints each error in U and their RMS and largest: how far
 one run's agreement with the reference can be trusted.
 
+``--rtol`` and ``--atol`` replace the default coupling's body tolerances (``simuun crawl``'s).
+
     ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6] [--isotropic] [--default-only] [--spread 5]
+        [--rtol 3e-3 --atol 1e-4]
 """
 
 from __future__ import annotations
@@ -75,7 +78,15 @@ def main() -> None:
     ap.add_argument("--spread", type=int, default=0, metavar="N",
                     help="also run the default coupling N times with its body tolerances scaled by 0.9 to 1.1 "
                          "(default 0: not)")
+    ap.add_argument("--rtol", type=float, default=EMBEDDED_RTOL,
+                    help=f"the default coupling's body rtol, scaled by --spread "
+                         f"(default {EMBEDDED_RTOL:g}, simuun crawl's)")
+    ap.add_argument("--atol", type=float, default=EMBEDDED_ATOL,
+                    help=f"the default coupling's body atol, scaled by --spread "
+                         f"(default {EMBEDDED_ATOL:g}, simuun crawl's)")
     args = ap.parse_args()
+    if not (args.rtol > 0 and args.atol > 0):
+        ap.error(f"--rtol and --atol must be positive, got {args.rtol:g} and {args.atol:g}")
     if args.spread < 0:
         ap.error(f"--spread must be a non-negative count, got {args.spread}")
     stop = args.stop_time
@@ -86,8 +97,9 @@ def main() -> None:
     print(f"{stop:g} s simulated; monolithic LSODA rtol 1e-8: U = {u_ref:+.6f} m/s "
           f"in {time.perf_counter() - start:.2f} s wall, {time.process_time() - cpu:.2f} s CPU")
     earlier = {"body_rtol": 1e-3, "body_atol": 1e-5}
+    tolerances = {"body_rtol": args.rtol, "body_atol": args.atol}
     runs = [
-        ("embedded, ROS34PW2 (simuun crawl)", embedded, {}),
+        ("embedded, ROS34PW2 (simuun crawl)", embedded, dict(tolerances)),
         ("embedded, ROS34PW2", embedded, {"step": 0.01}),
         ("embedded, ROS34PW2", embedded, {"step": 0.05}),
         ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, earlier),
@@ -120,15 +132,15 @@ def main() -> None:
             print(f"{name:40s} {step:9.3g} {u:+10.6f} {100 * abs(u / u_ref - 1):10.3f}% {wall:9.2f} {cpu:8.2f} "
                   f"{stop / wall:14.1f}x {stop / cpu:7.1f}x", flush=True)
         if args.spread:
-            spread(embedded, Path(tmp), stop, u_ref, args.spread)
+            spread(embedded, Path(tmp), stop, u_ref, args.spread, args.rtol, args.atol)
 
 
-def spread(crawler: Crawler, fmu_dir: Path, stop: float, u_ref: float, runs: int) -> None:
-    """The error in U of ``runs`` runs of ``crawler`` with its body's rtol and atol scaled by
+def spread(crawler: Crawler, fmu_dir: Path, stop: float, u_ref: float, runs: int, rtol: float, atol: float) -> None:
+    """The error in U of ``runs`` runs of ``crawler`` with its body's ``rtol`` and ``atol`` scaled by
     factors from 0.9 to 1.1, printed one per line, then their RMS and largest."""
     errors = []
     for factor in np.linspace(0.9, 1.1, runs) if runs > 1 else [1.0]:
-        u, *_ = cosim(crawler, fmu_dir, stop, body_rtol=EMBEDDED_RTOL * factor, body_atol=EMBEDDED_ATOL * factor)
+        u, *_ = cosim(crawler, fmu_dir, stop, body_rtol=rtol * factor, body_atol=atol * factor)
         errors.append(100 * (u / u_ref - 1))
         print(f"tolerances x {factor:.3f}: U = {u:+.6f} m/s, error {errors[-1]:+.3f} %", flush=True)
     errors = np.array(errors)

@@ -173,6 +173,8 @@ class Linearisation:
 
 
 Batch = Callable[[NDArray, NDArray], NDArray]     # f at times (B,) and states (B, n), rows (B, n)
+# f and its Jacobian df/dy at (t, y), or at (row, y) with coefficients: an analytic linearisation
+Linearised = Callable[[Any, NDArray], tuple[NDArray, NDArray]]
 
 
 def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None, batch: Batch | None = None,
@@ -203,16 +205,32 @@ def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None, batch: Batc
     return Linearisation(jac, (rows[-1] - rows[0]) / dt), rows[0], stages
 
 
+def linearise_given(f: Rhs, linearised: Linearised, t: float, y: NDArray, coefficients: Coefficients | None = None,
+                    stage_times: NDArray | None = None) -> tuple[Linearisation, NDArray, Any]:
+    """:func:`linearise` with the Jacobian from ``linearised`` (f and df/dy at once), ``df/dt``
+    by a forward difference; given ``coefficients``, the rows at ``t``, ``t + dt`` and
+    ``stage_times`` in one call, the last returned third."""
+    dt = _FD * max(abs(t), 1.0)
+    if coefficients is None:
+        f0, jac = linearised(t, y)
+        return Linearisation(jac, (f(t + dt, y) - f0) / dt), f0, None
+    rows = coefficients(np.concatenate(((t, t + dt), stage_times)))
+    f0, jac = linearised(rows[0], y)
+    return Linearisation(jac, (f(rows[1], y) - f0) / dt), f0, rows[2:]
+
+
 def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
              h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
-             batch: Batch | None = None, coefficients: Coefficients | None = None) -> tuple[NDArray, float, int]:
+             batch: Batch | None = None, coefficients: Coefficients | None = None,
+             linearised: Linearised | None = None) -> tuple[NDArray, float, int]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
-    Returns as :func:`dopri5`. Each step linearises ``f`` at its start by finite
-    differences (:func:`linearise`; kept when the step is rejected and retried shorter),
+    Returns as :func:`dopri5`. Each step linearises ``f`` at its start, by finite
+    differences (:func:`linearise`) or, given ``linearised``, analytically
+    (:func:`linearise_given`), kept when the step is rejected and retried shorter; it
     costs 3 more evaluations of ``f`` and one small matrix inverse. With ``coefficients``
-    (module docstring; then ``batch`` is required) the derivative is ``f(row, y)``, the rows
-    of each try's three later stages evaluated in one call. Reusing a
+    (module docstring; then ``batch`` or ``linearised`` is required) the derivative is
+    ``f(row, y)``, the rows of each try's three later stages evaluated in one call. Reusing a
     linearisation over several steps, as a W-method may, saved evaluations on the crawler
     but lost more accuracy than a tighter tolerance costs.
     """
@@ -226,8 +244,8 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     steps = 0
     lin = None
     previous, rejected = 1.0, False
-    if coefficients is not None and batch is None:
-        raise ValueError("ros34pw2 with coefficients needs batch")
+    if coefficients is not None and batch is None and linearised is None:
+        raise ValueError("ros34pw2 with coefficients needs batch or linearised")
     for _ in range(max_steps):
         planned = h
         # stretched by up to a fifth to land on t1 rather than leave a sliver to it (not
@@ -237,7 +255,10 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
             h = t1 - t
         at = t + _ROS_C * h   # the stages' times; given coefficients, their rows (row 0 unused)
         if lin is None:
-            lin, f0, rows = linearise(f, t, y, columns, batch, coefficients, at[1:])
+            if linearised is None:
+                lin, f0, rows = linearise(f, t, y, columns, batch, coefficients, at[1:])
+            else:
+                lin, f0, rows = linearise_given(f, linearised, t, y, coefficients, at[1:])
             if coefficients is not None:
                 at = (None, *rows)
         elif coefficients is not None:
@@ -296,12 +317,13 @@ class StepIntegrator:
             raise ValueError("rtol, atol and fixed_step must be positive")
 
     def step(self, f: Rhs, t0: float, y0: NDArray, t1: float, coefficients: Coefficients | None = None,
-             columns: NDArray | None = None, batch: Batch | None = None) -> NDArray:
-        """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5`, ``columns`` and ``batch``
-        as for :func:`ros34pw2`."""
+             columns: NDArray | None = None, batch: Batch | None = None,
+             linearised: Linearised | None = None) -> NDArray:
+        """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5`, ``columns``, ``batch`` and
+        ``linearised`` as for :func:`ros34pw2`."""
         if self.method == "ros34pw2":
             y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
-                                          batch=batch, coefficients=coefficients)
+                                          batch=batch, coefficients=coefficients, linearised=linearised)
             return y1
         if self.method == "dopri5":
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,

@@ -51,7 +51,7 @@ from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
 from .dynamics import Chain, LinkShape, PrescribedStep, link_inertia
-from .environment import (Environment, PrescribedWithEnvironment, expansion_at, fluid, ground,
+from .environment import (Environment, Ground, GroundedStep, PrescribedWithEnvironment, expansion_at, fluid, ground,
                           joint_expansion, link_loads, torque_rhs_with_environment)
 from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
 
@@ -324,9 +324,14 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 earlier = [entry for entry in self._history if entry[0] < t]   # not a step repeated
                 self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(t, np.array((phi, rate, acc)))]
                 taylor = joint_expansion(self._history)
-                embedded = PrescribedWithEnvironment(chain, self.environment, t, taylor, force, torque)
-                self.y = self.stepper.step(embedded.rhs, t, self.y, t + h, coefficients=embedded.coefficients,
-                                           columns=embedded.COLUMNS, batch=embedded.rhs)
+                if isinstance(self.environment, Ground):   # its Jacobian in closed form
+                    grounded = GroundedStep(chain, self.environment, t, taylor, force, torque)
+                    self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
+                                               linearised=grounded.linearisation)
+                else:
+                    embedded = PrescribedWithEnvironment(chain, self.environment, t, taylor, force, torque)
+                    self.y = self.stepper.step(embedded.rhs, t, self.y, t + h, coefficients=embedded.coefficients,
+                                               columns=embedded.COLUMNS, batch=embedded.rhs)
                 self.shape = expansion_at(taylor, h)
         else:
             u, k, c = (self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness, self._vr_damping))

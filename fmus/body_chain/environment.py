@@ -40,13 +40,24 @@ from .dynamics import Chain
 Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray | None]]
 
 
-def ground(law: GroundFriction, mass: ArrayLike) -> Environment:
-    """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque."""
-    load = law.normal_load(mass)
+class Ground:
+    """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque (an
+    :data:`Environment`; the grounded body's integration, :class:`GroundedStep`, also
+    takes the ``law`` element by element under the ``load``)."""
 
-    def forces(axis: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, None]:
-        return law.on_axes(axis, velocity, load), None
-    return forces
+    def __init__(self, law: GroundFriction, mass: ArrayLike):
+        self.law, self.load = law, law.normal_load(mass)
+        # each element's backward_t, backward_n, forward_step (GroundFriction.element)
+        columns = (*self.load.backward.T, self.load.forward_step[:, 0])
+        self.elements = list(zip(*(column.tolist() for column in columns)))
+
+    def __call__(self, axis: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, None]:
+        return self.law.on_axes(axis, velocity, self.load), None
+
+
+def ground(law: GroundFriction, mass: ArrayLike) -> Ground:
+    """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque."""
+    return Ground(law, mass)
 
 
 def fluid(law: FluidDragLaw) -> Environment:
@@ -162,18 +173,23 @@ class PrescribedWithEnvironment:
         self._sums = slice(4 * n, 6 * n)
         self._p, self._hs = 6 * n, 6 * n + 1
 
-    def coefficients(self, times: NDArray) -> NDArray:
-        """One row (complex, see the class docstring) for each of ``times``, shape (K, 6 E + 2)."""
+    def _shape(self, times: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
+        """At each of ``times``: ``rho``, ``u``, ``[u G | i A u | A u]``, ``1^T H`` and the
+        elements' relative axes, each (K, E ...)."""
         n = self.n
         shape = ((times - self.t0)[:, None] ** self._orders) @ self._expansion
-        psi, rho = shape[:, :n], shape[:, n:]
-        u = np.exp(1j * psi)
+        u = np.exp(1j * shape[:, :n])
         products = u @ self._products
         # 1^T H = Re(conj(u) (u G)) + I (Chain.mass_matrix_product of 1, H being symmetric)
         hs = (u.conj() * products[:, :n]).real + self.chain.inertia
-        axis = u if self._axis_offset is None else u * self._axis_offset
+        return shape[:, n:], u, products, hs, u if self._axis_offset is None else u * self._axis_offset
+
+    def coefficients(self, times: NDArray) -> NDArray:
+        """One row (complex, see the class docstring) for each of ``times``, shape (K, 6 E + 2)."""
+        n = self.n
+        rho, u, products, hs, axis = self._shape(times)
         total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
-        return np.concatenate((axis, rho, (rho * u) @ self._velocity_map, products[:, n:2 * n], np.ones_like(psi),
+        return np.concatenate((axis, rho, (rho * u) @ self._velocity_map, products[:, n:2 * n], np.ones_like(rho),
                                products[:, 2 * n:].conj(), total(hs * rho, axis=1, keepdims=True),
                                total(hs, axis=1, keepdims=True)), axis=1)
 
@@ -214,6 +230,98 @@ class PrescribedWithEnvironment:
         if tau_env is not None:
             spin += tau_env.sum()
         return np.array((y[3], y[4], k, a.real, a.imag, spin))
+
+
+class GroundedStep(PrescribedWithEnvironment):
+    """:class:`PrescribedWithEnvironment` on the ground (:class:`Ground`), its right-hand
+    side and its Jacobian in closed form, element by element in Python numbers: on a few
+    elements a numpy call costs more than its arithmetic, and the integrator makes about 250
+    tries per simulated second, each four evaluations (README, "Crawling on the ground").
+
+    In each element's frame (axis ``a_i = z x_i``, ``x_i`` the row's relative axis) the
+    velocity is ``w_i = conj(a_i) v_i = conj(z) c' conj(x_i) + conj(x_i) (B_rho + k B_1)_i``,
+    the law gives ``f_i = F_T + i F_N`` (:meth:`GroundFriction.element`) and the world force
+    is ``a_i f_i``, so ``sum_i F_i = z sum_i x_i f_i`` and ``L' = Im(sum_i x_i conj((A u)_i) f_i)
+    + sum_i tau_i``. With the slopes ``s_T``, ``s_N`` the change of ``f_i`` is ``P_i dw_i +
+    Q_i conj(dw_i)``, ``P = (s_T + s_N) / 2``, ``Q = (s_T - s_N) / 2``, and ``dw_i = conj(z)
+    conj(x_i) dc' + conj(x_i) B_1i dL / 1^T H 1``: the Jacobian's columns of ``c'`` and ``L``
+    (:data:`COLUMNS`) are a few sums over the elements (:meth:`linearisation`)."""
+
+    def __init__(self, chain: Chain, environment: Ground, t0: float, taylor: NDArray, force: NDArray,
+                 torque: NDArray):
+        super().__init__(chain, environment, t0, taylor, force, torque)
+        self.law, self._loads = environment.law, environment.elements
+        self._pushed_total = complex(self.force.sum())
+
+    def coefficients(self, times: NDArray) -> list:
+        """Per time: the elements' ``(conj(x), conj(x) B_rho, conj(x) B_1, x, x conj(A u))``
+        as Python numbers, ``1^T H rho``, ``1^T H 1`` and (external forces) ``sum_i F_i conj((A u)_i)``."""
+        n = self.n
+        rho, u, products, hs, axis = self._shape(times)
+        elements = np.empty((len(times), 5, n), dtype=complex)   # filled in place: the fewest numpy calls
+        back = np.conjugate(axis, out=elements[:, 0])
+        np.multiply((rho * u) @ self._velocity_map, back, out=elements[:, 1])
+        np.multiply(products[:, n:2 * n], back, out=elements[:, 2])
+        elements[:, 3] = axis
+        arm = np.multiply(products[:, 2 * n:], back, out=elements[:, 4])
+        np.conjugate(arm, out=arm)
+        sums = np.empty((len(times), 2, n))
+        np.multiply(hs, rho, out=sums[:, 0])
+        sums[:, 1] = hs
+        pushed = (products[:, 2 * n:].conj() @ self.force).tolist() if self._pushed else [0j] * len(times)
+        return list(zip(elements.transpose(0, 2, 1).tolist(), np.add.reduce(sums, axis=2).tolist(), pushed))
+
+    def _forces(self, row: tuple, y: NDArray, slopes: bool) -> tuple:
+        """The element sums of :meth:`rhs`, and with ``slopes`` those of :meth:`linearisation`."""
+        elements, (p, hs), _ = row
+        _, _, heading, v_x, v_y, momentum = y.tolist()
+        back_z = cmath.exp(-1j * heading)
+        k = (momentum - p) / hs
+        moving = complex(v_x, v_y) * back_z
+        element = self.law.element
+        total = p_sum = q_sum = l_sum = tp = tq = tl = 0j
+        spin = 0.0
+        for (back, b_rho, b_1, axis, arm), (bt, bn, step) in zip(elements, self._loads):
+            f, s_t, s_n = element(moving * back + b_rho + k * b_1, bt, bn, step)
+            total += axis * f
+            spin += (arm * f).imag
+            if slopes:
+                p_i, q_i = 0.5 * (s_t + s_n), 0.5 * (s_t - s_n)
+                x = p_i * b_1 + q_i * b_1.conjugate()
+                p_sum += p_i
+                q_sum += axis * axis * q_i
+                l_sum += axis * x
+                tp += arm * p_i * back
+                tq += arm * q_i * axis
+                tl += arm * x
+        return back_z, k, total, spin, (p_sum.real, q_sum, l_sum, tp, tq, tl)
+
+    def rhs(self, row: tuple, y: NDArray) -> NDArray:
+        """``y'`` for one row of :meth:`coefficients` and a state (6,)."""
+        back_z, k, total, spin, _ = self._forces(row, y, False)
+        return self._derivative(row, y, back_z, k, total, spin)
+
+    def _derivative(self, row: tuple, y: NDArray, back_z: complex, k: float, total: complex, spin: float) -> NDArray:
+        a = (total * back_z.conjugate() + self._pushed_total) / self.chain.total_mass
+        spin += self.torque + (back_z * row[2]).imag
+        return np.array((y[3], y[4], k, a.real, a.imag, spin))
+
+    def linearisation(self, row: tuple, y: NDArray) -> tuple[NDArray, NDArray]:
+        """``y'`` (as :meth:`rhs`) and the Jacobian ``dy'/dy`` (6, 6) in closed form (class
+        docstring), its columns of ``c'`` and ``L``; the others are zero (see
+        :class:`PrescribedWithEnvironment`)."""
+        back_z, k, total, spin, (p_sum, q_sum, l_sum, tp, tq, tl) = self._forces(row, y, True)
+        z = back_z.conjugate()
+        hs, mass = row[1][1], self.chain.total_mass
+        jac = np.zeros((6, 6))
+        along_x = (p_sum + z * z * q_sum) / mass              # d a / d c'_x, as x + i y
+        along_y = 1j * (p_sum - z * z * q_sum) / mass         # d a / d c'_y
+        along_l = z * l_sum / (mass * hs)                     # d a / d L
+        jac[0, 3] = jac[1, 4] = 1.0
+        jac[2, 5] = 1.0 / hs
+        jac[3:5, 3:6] = ((along_x.real, along_y.real, along_l.real), (along_x.imag, along_y.imag, along_l.imag))
+        jac[5, 3:6] = ((back_z * tp + z * tq).imag, (1j * (back_z * tp - z * tq)).imag, tl.imag / hs)
+        return self._derivative(row, y, back_z, k, total, spin), jac
 
 
 def torque_rhs_with_environment(chain: Chain, environment: Environment, joint_torque: NDArray, force: NDArray,

@@ -19,6 +19,7 @@ the default ``v_eps`` = 1 mm/s, a stiff force (see the body's embedded environme
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -75,6 +76,9 @@ class GroundFriction:
             if not (value >= 0 and np.isfinite(value)):
                 raise CoefficientError(f.name, f"must be a non-negative number, got {value}")
         object.__setattr__(self, "_viscous", np.array((self.viscous_t, self.viscous_n)))
+        # the scalar law's constants (element): -1 / v_S^2, 1 / v_eps, r_S - 1
+        object.__setattr__(self, "_scalars", (-1.0 / self.stribeck_velocity ** 2, 1.0 / self.regularisation_velocity,
+                                              self.stiction_ratio - 1.0))
 
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
         """World-frame friction forces (..., K, 2) on K elements of ``mass`` (kg) with these
@@ -115,6 +119,32 @@ class GroundFriction:
         if self.viscous_t or self.viscous_n:
             force -= self._viscous * v
         return force
+
+    def element(self, v: complex, backward_t: float, backward_n: float, forward_step: float
+                ) -> tuple[complex, float, float]:
+        """The law on one element, in Python numbers: the force ``F_T + i F_N`` from the
+        velocity ``v_T + i v_N`` (``backward_t``, ``backward_n``, ``forward_step``: the
+        element's :class:`NormalLoad` entries), and the slopes ``dF_T/dv_T``, ``dF_N/dv_N``
+        (closed form: ``F_d = C g tanh(v_d / v_eps) - c_d v_d`` with ``g = 1 + (r_S - 1)
+        exp(-(v_d / v_S)^2)`` has ``dF_d/dv_d = C (g (1 - tanh^2) / v_eps - 2 (r_S - 1)
+        exp(..) v_d tanh / v_S^2) - c_d``; at ``v_T = 0`` the one for ``v_T < 0``).
+
+        The same law as :meth:`link_frame`, for a caller that evaluates it element by
+        element: the grounded body's integration (:class:`fmus.body_chain.environment.GroundedStep`),
+        where a numpy call on a few elements costs more than the arithmetic."""
+        stribeck_scale, inverse_eps, excess = self._scalars
+        v_t, v_n = v.real, v.imag
+        coulomb_t = backward_t + forward_step if v_t > 0 else backward_t
+        peak_t = excess * math.exp(v_t * v_t * stribeck_scale)
+        peak_n = excess * math.exp(v_n * v_n * stribeck_scale)
+        sign_t, sign_n = math.tanh(v_t * inverse_eps), math.tanh(v_n * inverse_eps)
+        force = complex(coulomb_t * (1.0 + peak_t) * sign_t - self.viscous_t * v_t,
+                        backward_n * (1.0 + peak_n) * sign_n - self.viscous_n * v_n)
+        slope_t = coulomb_t * ((1.0 + peak_t) * (1.0 - sign_t * sign_t) * inverse_eps
+                               + 2.0 * stribeck_scale * peak_t * v_t * sign_t) - self.viscous_t
+        slope_n = backward_n * ((1.0 + peak_n) * (1.0 - sign_n * sign_n) * inverse_eps
+                                + 2.0 * stribeck_scale * peak_n * v_n * sign_n) - self.viscous_n
+        return force, slope_t, slope_n
 
     @classmethod
     def of(cls, values: dict[str, float]) -> GroundFriction:

@@ -87,3 +87,24 @@ def test_the_law_turns_with_the_link_and_adds_the_viscous_part():
 def test_bad_coefficients_are_refused_by_name(field, value):
     with pytest.raises(ValueError, match=field):
         GroundFriction(**{field: value})
+
+
+def test_the_element_law_is_the_array_law_and_its_slopes_are_its_derivatives():
+    """GroundFriction.element (the grounded body's law, element by element) gives the same
+    force as link_frame, and its closed-form slopes match central differences of that force,
+    across stiction, the Stribeck fall and Coulomb sliding, on both sides of v_T = 0."""
+    law = GroundFriction(viscous_t=0.3, viscous_n=0.1)
+    load = law.normal_load([MASS])
+    bt, bn, step = load.backward[0, 0], load.backward[0, 1], load.forward_step[0, 0]
+    speeds = np.array([-0.2, -0.02, -0.004, -0.0008, -1e-4, 2e-4, 0.0007, 0.003, 0.012, 0.05])
+    for v_t in speeds:
+        for v_n in speeds[::-1]:
+            force, slope_t, slope_n = law.element(complex(v_t, v_n), bt, bn, step)
+            array = law.link_frame(np.array([[[v_t, v_n]]]), load)[0, 0]
+            assert (force.real, force.imag) == pytest.approx(tuple(array), rel=1e-12, abs=1e-15)
+            d = 1e-7 * max(abs(v_t), abs(v_n), 1e-3)
+            ahead, behind = (law.link_frame(np.array([[[v_t, v_n]]]) + s * np.array([[[d, 0.0]], [[0.0, d]]]), load)
+                             for s in (1, -1))
+            slopes = (ahead - behind)[:, 0] / (2 * d)
+            assert slope_t == pytest.approx(slopes[0, 0], rel=1e-5)
+            assert slope_n == pytest.approx(slopes[1, 1], rel=1e-5)

@@ -195,3 +195,19 @@ def test_ros34pw2_linearises_in_one_batch_call_when_given_one():
     batched = ros34pw2(f, 0.0, np.array([1.0, 0.0]), 0.5, 1e-6, 1e-9, batch=batch)
     np.testing.assert_array_equal(batched[0], plain[0])
     assert batched[2] == plain[2] == len(singles) and set(singles) == {4}   # y, 2 columns, t + dt
+
+
+@pytest.mark.parametrize("rows", [False, True])
+def test_ros34pw2_takes_an_analytic_jacobian_for_the_same_steps(rows):
+    """Given ``linearised`` (f and its exact Jacobian), the steps are the finite differences'
+    to their accuracy, with or without coefficient rows (here the time itself)."""
+    def f(t, y):
+        return np.array([-1e3 * (y[0] - np.cos(t)) * (1 + y[1] ** 2), y[0] - y[1]])
+
+    def linearised(t, y):
+        return f(t, y), np.array([[-1e3 * (1 + y[1] ** 2), -2e3 * (y[0] - np.cos(t)) * y[1]], [1.0, -1.0]])
+    given = {"coefficients": lambda times: list(times)} if rows else {}
+    differenced = ros34pw2(f, 0.0, np.array([1.0, 0.3]), 0.5, 1e-6, 1e-9)
+    analytic = ros34pw2(f, 0.0, np.array([1.0, 0.3]), 0.5, 1e-6, 1e-9, linearised=linearised, **given)
+    np.testing.assert_allclose(analytic[0], differenced[0], rtol=1e-8)
+    assert analytic[2] == differenced[2]

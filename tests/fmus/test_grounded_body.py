@@ -1,0 +1,64 @@
+"""The grounded body's closed-form right-hand side and Jacobian (GroundedStep) against the
+generic embedded environment (PrescribedWithEnvironment, the friction law on numpy arrays)
+and against finite differences of it, on the plain chain and on one with parapodia."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fmus.body_chain.dynamics import Chain, link_inertia
+from fmus.body_chain.environment import GroundedStep, PrescribedWithEnvironment, ground, joint_expansion
+from fmus.body_chain.parapodia import ParapodialChain
+from fmus.cpg.gait import joint_motion, stroke_motion
+from fmus.drag_model.friction import GroundFriction
+from fmus.integrate import jacobian
+
+T0, STEP = 1.3, 0.025
+LAW = GroundFriction(viscous_t=0.05)
+
+
+def plain() -> tuple[Chain, np.ndarray]:
+    mass, length = np.full(7, 0.1), np.full(7, 0.1)
+    phases = 2 * np.pi * np.array([T0 - STEP, T0])
+    return Chain(mass, length, link_inertia(mass, length, 0.0)), np.array(
+        [joint_motion(p, [math.radians(30)] * 6, 1.0, 2 * np.pi / 7, 0.0) for p in phases])
+
+
+def parapodial() -> tuple[Chain, np.ndarray]:
+    mass, length, width = np.full(3, 0.1), np.full(3, 0.1), np.full(3, 0.02)
+    chain = ParapodialChain(mass, length, link_inertia(mass, length, width), width, (1, 3),
+                            np.array([0.01, 0.012, 0.02, 0.015]), np.array([0.04, 0.05, 0.03, 0.06]), np.full(4, 0.01))
+    references = []
+    for p in 2 * np.pi * np.array([T0 - STEP, T0]):
+        body, stroke = joint_motion(p, [0.6, 0.5], 1.0, 2 * np.pi / 3, 0.1), stroke_motion(p, (1, 3), 0.7, 1.0,
+                                                                                          2 * np.pi / 3, 0.4)
+        references.append([np.concatenate((b, s)) for b, s in zip(body, stroke)])
+    return chain, np.array(references)
+
+
+@pytest.mark.parametrize("make", [plain, parapodial])
+def test_the_closed_form_body_is_the_generic_one_and_its_jacobian_the_differences(make):
+    chain, references = make()
+    taylor = joint_expansion([(T0 - STEP, references[0]), (T0, references[1])])
+    rng = np.random.default_rng(3)
+    k = chain.mass.size
+    force, torque = 0.02 * rng.normal(size=(k, 2)), 0.001 * rng.normal(size=k)
+    environment = ground(LAW, chain.mass)
+    generic = PrescribedWithEnvironment(chain, environment, T0, taylor, force, torque)
+    grounded = GroundedStep(chain, environment, T0, taylor, force, torque)
+    times = T0 + np.array([0.0, 0.004, 0.011])
+    rows, ground_rows = generic.coefficients(times), grounded.coefficients(times)
+    # slow and fast centres of mass, a momentum near and far from the links' stiction
+    for velocity, momentum in ((0.001 + 0.0005j, 0.0), (-0.02 + 0.01j, 0.003), (0.05 - 0.03j, -0.01)):
+        y = np.array([0.1, -0.2, 0.4, velocity.real, velocity.imag, momentum])
+        for row, ground_row in zip(rows, ground_rows):
+            expected = generic.rhs(row, y)
+            np.testing.assert_allclose(grounded.rhs(ground_row, y), expected, rtol=1e-12, atol=1e-14)
+            f0, jac = grounded.linearisation(ground_row, y)
+            np.testing.assert_allclose(f0, expected, rtol=1e-12, atol=1e-14)
+            differences = jacobian(generic.rhs, row, y, expected, columns=GroundedStep.COLUMNS)
+            scale = np.abs(differences).max()
+            np.testing.assert_allclose(jac, differences, rtol=1e-4, atol=1e-5 * scale)
