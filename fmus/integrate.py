@@ -141,10 +141,20 @@ _ROS_GAMMAS = np.array([[0.0, 0.0, 0.0],
 _ROS_B = np.array([2.4212380706095346e-01, -1.2232505839045147e+00, 1.5452602553351020e+00, _ROS_GAMMA])
 _ROS_E = _ROS_B - np.array([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01])
 _ROS_C = _ROS_ALPHA.sum(axis=1)
-_ROS_WEIGHTS = np.stack((_ROS_B, _ROS_E))
-# stage s's weights of k_1 .. k_s-1 in its state (row 0) and in its Jacobian term (row 1)
-_ROS_STAGE_ROWS = [np.stack((_ROS_ALPHA[s, :s], _ROS_GAMMAS[s, :s])) for s in range(4)]
 _ROS_D = _ROS_GAMMA + _ROS_GAMMAS.sum(axis=1)
+# The stages in the variables u_i = sum_j Gamma_ij k_j (Gamma = gammas + gamma I; Hairer and
+# Wanner, IV.7), which need no product with the Jacobian per stage:
+#   (I / (h gamma) - J) u_i = f(t + c_i h, y + sum_j a_ij u_j) + sum_j C_ij u_j / h + d_i h df/dt,
+# a = alpha Gamma^-1, C = -Gamma^-1 below the diagonal, y1 = y + b Gamma^-1 u (and the error
+# estimate (b - b^) Gamma^-1 u). With U = (h df/dt, u_1, .., u_4), stage i's state shift and its
+# right-hand side's extra term are rows (_ROS_SHIFT + _ROS_PER_H / h)[i, :, :i + 1] @ U[:i + 1].
+_ROS_GAMMA_INV = np.linalg.inv(np.pad(_ROS_GAMMAS, ((0, 0), (0, 1))) + _ROS_GAMMA * np.eye(4))
+_ROS_SHIFT = np.zeros((4, 2, 5))
+_ROS_SHIFT[:, 0, 1:] = np.tril(np.pad(_ROS_ALPHA, ((0, 0), (0, 1))) @ _ROS_GAMMA_INV, -1)
+_ROS_SHIFT[:, 1, 0] = _ROS_D
+_ROS_PER_H = np.zeros((4, 2, 5))
+_ROS_PER_H[:, 1, 1:] = -np.tril(_ROS_GAMMA_INV, -1)
+_ROS_WEIGHTS = np.stack((_ROS_B, _ROS_E)) @ _ROS_GAMMA_INV   # the step and its error estimate from u
 # the step-size controller's integral and proportional gains (Gustafsson's PI: 0.7, 0.4
 # over the order) and largest growth per step: on the crawler (README "Crawling") they
 # reject two in ten tries where the plain controller growing up to 5 times rejected four
@@ -240,7 +250,7 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     h = h or span
     t, y = t0, y0.astype(float, copy=True)
     identity = np.eye(y.size)
-    k = np.empty((4, y.size))
+    u = np.empty((5, y.size))   # h df/dt and the four stages' u_i
     steps = 0
     lin = None
     previous, rejected = 1.0, False
@@ -263,18 +273,18 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
                 at = (None, *rows)
         elif coefficients is not None:
             at = (None, *coefficients(at[1:]))
-        jac, f_t = lin.jac, lin.f_t
-        inverse = np.linalg.inv(identity - (h * _ROS_GAMMA) * jac)
-        time_terms = np.multiply.outer((h * h) * _ROS_D, f_t)   # d_i h^2 df/dt, all stages in one call
-        k[0] = inverse @ (h * f0 + time_terms[0])
+        inverse = np.linalg.inv(identity * (1.0 / (h * _ROS_GAMMA)) - lin.jac)
+        rows = _ROS_SHIFT + _ROS_PER_H * (1.0 / h)
+        np.multiply(lin.f_t, h, out=u[0])
+        np.matmul(inverse, f0 + _ROS_D[0] * u[0], out=u[1])
         for s in range(1, 4):
-            # the stage's state and its Jacobian term's argument in one product
-            shift, coupling = _ROS_STAGE_ROWS[s] @ k[:s]
-            k[s] = inverse @ (h * (f(at[s], y + shift) + jac @ coupling) + time_terms[s])
-        increment, estimate = _ROS_WEIGHTS @ k   # the step and its error estimate in one product
+            shift, extra = rows[s, :, :s + 1] @ u[:s + 1]   # the stage's state shift and its extra term
+            np.matmul(inverse, f(at[s], y + shift) + extra, out=u[s + 1])
+        increment, estimate = _ROS_WEIGHTS @ u[1:]   # the step and its error estimate in one product
         y_new = y + increment
-        error = estimate / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
-        norm = math.sqrt(error @ error / y.size)   # the RMS norm; np.mean's wrapper costs more than the sum
+        # the RMS norm, in Python numbers: on a few states cheaper than numpy's calls
+        norm = math.sqrt(sum((e / (atol + rtol * max(abs(a), abs(b)))) ** 2
+                             for e, a, b in zip(estimate.tolist(), y.tolist(), y_new.tolist())) / y.size)
         if norm <= 1.0:
             steps += 1
             # PI control (Gustafsson): the last accepted error damps the swings of the

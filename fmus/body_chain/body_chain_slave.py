@@ -325,7 +325,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(t, np.array((phi, rate, acc)))]
                 taylor = joint_expansion(self._history)
                 if isinstance(self.environment, Ground):   # its Jacobian in closed form
-                    grounded = GroundedStep(chain, self.environment, t, taylor, force, torque)
+                    grounded = GroundedStep(chain, self.environment, t, taylor, force, torque, span=h)
                     self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
                                                linearised=grounded.linearisation)
                 else:

@@ -232,6 +232,17 @@ class PrescribedWithEnvironment:
         return np.array((y[3], y[4], k, a.real, a.imag, spin))
 
 
+# GroundedStep's fit of its coefficients over a communication step, in x = 2 (t - t0) / span - 1:
+# degree, Chebyshev points on [-1, 1] and the inverse of their Vandermonde matrix (monomial
+# coefficients from values), and the largest top Chebyshev coefficient, relative to the
+# coefficient's size, taken (the interpolation's error is below it)
+_FIT_DEGREE = 8
+_FIT_ORDERS = np.arange(_FIT_DEGREE + 1, dtype=float)
+_FIT_NODES = -np.cos(np.pi * (_FIT_ORDERS + 0.5) / (_FIT_DEGREE + 1))
+_FIT = np.linalg.inv(_FIT_NODES[:, None] ** _FIT_ORDERS)
+_FIT_TOLERANCE = 1e-10
+
+
 class GroundedStep(PrescribedWithEnvironment):
     """:class:`PrescribedWithEnvironment` on the ground (:class:`Ground`), its right-hand
     side and its Jacobian in closed form, element by element in Python numbers: on a few
@@ -248,28 +259,55 @@ class GroundedStep(PrescribedWithEnvironment):
     (:data:`COLUMNS`) are a few sums over the elements (:meth:`linearisation`)."""
 
     def __init__(self, chain: Chain, environment: Ground, t0: float, taylor: NDArray, force: NDArray,
-                 torque: NDArray):
+                 torque: NDArray, span: float | None = None):
         super().__init__(chain, environment, t0, taylor, force, torque)
         self.law, self._loads = environment.law, environment.elements
         self._pushed_total = complex(self.force.sum())
+        self._fit = None if span is None else self._fitted(span)
+
+    def _fitted(self, span: float) -> tuple[float, NDArray] | None:
+        """The coefficients over ``[t0, t0 + span]`` as polynomials in ``x = 2 (t - t0) / span - 1``
+        of degree :data:`_FIT_DEGREE` (interpolated at Chebyshev points), or None where the
+        top Chebyshev coefficient exceeds :data:`_FIT_TOLERANCE` of a coefficient's size (a
+        step too long for the motion; on the default crawler the fit is within 1e-11)."""
+        exact = self._packed(self.t0 + 0.5 * span * (1.0 + _FIT_NODES))
+        table = _FIT @ exact
+        # the top monomial coefficient over 2^(D - 1) is the top Chebyshev one
+        if np.all(np.abs(table[-1]) <= _FIT_TOLERANCE * 2.0 ** (_FIT_DEGREE - 1) * np.abs(exact).max(axis=0)):
+            return span, table
+        return None
+
+    def _packed(self, times: NDArray) -> NDArray:
+        """At each of ``times``, one complex row: the elements' ``conj(x), conj(x) B_rho,
+        conj(x) B_1, x, x conj(A u)`` (each E), ``1^T H rho``, ``1^T H 1`` and (external
+        forces) ``sum_i F_i conj((A u)_i)``."""
+        n = self.n
+        rho, u, products, hs, axis = self._shape(times)
+        packed = np.empty((len(times), 5 * n + 3), dtype=complex)   # filled in place: the fewest numpy calls
+        back = np.conjugate(axis, out=packed[:, :n])
+        np.multiply((rho * u) @ self._velocity_map, back, out=packed[:, n:2 * n])
+        np.multiply(products[:, n:2 * n], back, out=packed[:, 2 * n:3 * n])
+        packed[:, 3 * n:4 * n] = axis
+        arm = np.multiply(products[:, 2 * n:], back, out=packed[:, 4 * n:5 * n])
+        np.conjugate(arm, out=arm)
+        packed[:, 5 * n] = np.add.reduce(hs * rho, axis=1)
+        packed[:, 5 * n + 1] = np.add.reduce(hs, axis=1)
+        packed[:, 5 * n + 2] = products[:, 2 * n:].conj() @ self.force if self._pushed else 0.0
+        return packed
 
     def coefficients(self, times: NDArray) -> list:
         """Per time: the elements' ``(conj(x), conj(x) B_rho, conj(x) B_1, x, x conj(A u))``
-        as Python numbers, ``1^T H rho``, ``1^T H 1`` and (external forces) ``sum_i F_i conj((A u)_i)``."""
+        as Python numbers, ``(1^T H rho, 1^T H 1)`` and (external forces) ``sum_i F_i conj((A u)_i)``;
+        from the polynomials of :meth:`_fitted` where there are (one product instead of the
+        shape's twenty numpy calls), else exactly."""
         n = self.n
-        rho, u, products, hs, axis = self._shape(times)
-        elements = np.empty((len(times), 5, n), dtype=complex)   # filled in place: the fewest numpy calls
-        back = np.conjugate(axis, out=elements[:, 0])
-        np.multiply((rho * u) @ self._velocity_map, back, out=elements[:, 1])
-        np.multiply(products[:, n:2 * n], back, out=elements[:, 2])
-        elements[:, 3] = axis
-        arm = np.multiply(products[:, 2 * n:], back, out=elements[:, 4])
-        np.conjugate(arm, out=arm)
-        sums = np.empty((len(times), 2, n))
-        np.multiply(hs, rho, out=sums[:, 0])
-        sums[:, 1] = hs
-        pushed = (products[:, 2 * n:].conj() @ self.force).tolist() if self._pushed else [0j] * len(times)
-        return list(zip(elements.transpose(0, 2, 1).tolist(), np.add.reduce(sums, axis=2).tolist(), pushed))
+        if self._fit is None:
+            packed = self._packed(times)
+        else:
+            span, table = self._fit
+            packed = (((times - self.t0) * (2.0 / span) - 1.0)[:, None] ** _FIT_ORDERS) @ table
+        return list(zip(packed[:, :5 * n].reshape(-1, 5, n).transpose(0, 2, 1).tolist(),
+                        packed[:, 5 * n:5 * n + 2].real.tolist(), packed[:, 5 * n + 2].tolist()))
 
     def _forces(self, row: tuple, y: NDArray, slopes: bool) -> tuple:
         """The element sums of :meth:`rhs`, and with ``slopes`` those of :meth:`linearisation`."""
