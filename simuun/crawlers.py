@@ -36,14 +36,17 @@ from .swimmers import COUPLINGS, Swimmer, add_fmu, wire_environment
 # The body expands the gait's joint motion over a step, and the friction near stiction is
 # steep in the link velocities that this motion sets: to the second order U was 1.6 % off
 # at 40 steps per period, so the body follows the quintic through its last two inputs'
-# angles, rates and accelerations (the FMU's default expansion_points), and 40 steps (the
-# swimmer's) are 0.07-0.2 % off (README, "Crawling").
-STEPS_PER_PERIOD = 40
-# the body's integration of the embedded friction (README, "Crawling on the ground"): the
-# velocities' error estimate limits the steps, and their errors do not accumulate (the
-# friction damps them in 0.2 ms), so their absolute tolerance is 0.1 mm/s
-EMBEDDED_RTOL = 3e-3
-EMBEDDED_ATOL = 1e-4
+# angles, rates and accelerations (the FMU's default expansion_points); at 25 steps per
+# period (0.04 s) that expansion is 0.01 % off in U (tight tolerances), 0.36 % at 20
+# (README, "Crawling on the ground").
+STEPS_PER_PERIOD = 25
+# the body's integration of the embedded friction (README, "Crawling on the ground"): an
+# absolute tolerance (the velocities' error estimate limits the steps; a position's relative
+# tolerance would grow with the distance from the origin, and the velocities pass through
+# zero twice a period), tight enough that the error in U is set by the tolerance rather than
+# by the draw of the steps: 20 um/s (and m, rad, kg m^2/s)
+EMBEDDED_RTOL = 1e-6
+EMBEDDED_ATOL = 2e-5
 FRICTION_FORCES = "body.link[*].fx body.link[*].fy"
 APPENDAGE_FRICTION_FORCES = "body.parapodium[*].fx body.parapodium[*].fy"
 

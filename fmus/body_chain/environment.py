@@ -320,7 +320,7 @@ class GroundedStep(PrescribedWithEnvironment):
         total = p_sum = q_sum = l_sum = tp = tq = tl = 0j
         spin = 0.0
         for (back, b_rho, b_1, axis, arm), (bt, bn, step) in zip(elements, self._loads):
-            f, s_t, s_n = element(moving * back + b_rho + k * b_1, bt, bn, step)
+            f, s_t, s_n = element(moving * back + b_rho + k * b_1, bt, bn, step, slopes)
             total += axis * f
             spin += (arm * f).imag
             if slopes:

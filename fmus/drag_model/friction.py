@@ -19,8 +19,8 @@ the default ``v_eps`` = 1 mm/s, a stiff force (see the body's embedded environme
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields
+from math import exp as _exp, tanh as _tanh   # bound once: element runs thousands of times per simulated second
 from typing import Any
 
 import numpy as np
@@ -120,14 +120,15 @@ class GroundFriction:
             force -= self._viscous * v
         return force
 
-    def element(self, v: complex, backward_t: float, backward_n: float, forward_step: float
-                ) -> tuple[complex, float, float]:
+    def element(self, v: complex, backward_t: float, backward_n: float, forward_step: float,
+                slopes: bool = False) -> tuple[complex, float, float]:
         """The law on one element, in Python numbers: the force ``F_T + i F_N`` from the
         velocity ``v_T + i v_N`` (``backward_t``, ``backward_n``, ``forward_step``: the
-        element's :class:`NormalLoad` entries), and the slopes ``dF_T/dv_T``, ``dF_N/dv_N``
-        (closed form: ``F_d = C g tanh(v_d / v_eps) - c_d v_d`` with ``g = 1 + (r_S - 1)
-        exp(-(v_d / v_S)^2)`` has ``dF_d/dv_d = C (g (1 - tanh^2) / v_eps - 2 (r_S - 1)
-        exp(..) v_d tanh / v_S^2) - c_d``; at ``v_T = 0`` the one for ``v_T < 0``).
+        element's :class:`NormalLoad` entries), and with ``slopes`` the slopes ``dF_T/dv_T``,
+        ``dF_N/dv_N`` (else zeros; closed form: ``F_d = C g tanh(v_d / v_eps) - c_d v_d``
+        with ``g = 1 + (r_S - 1) exp(-(v_d / v_S)^2)`` has ``dF_d/dv_d = C (g (1 - tanh^2) /
+        v_eps - 2 (r_S - 1) exp(..) v_d tanh / v_S^2) - c_d``; at ``v_T = 0`` the one for
+        ``v_T < 0``).
 
         The same law as :meth:`link_frame`, for a caller that evaluates it element by
         element: the grounded body's integration (:class:`fmus.body_chain.environment.GroundedStep`),
@@ -135,11 +136,12 @@ class GroundFriction:
         stribeck_scale, inverse_eps, excess = self._scalars
         v_t, v_n = v.real, v.imag
         coulomb_t = backward_t + forward_step if v_t > 0 else backward_t
-        peak_t = excess * math.exp(v_t * v_t * stribeck_scale)
-        peak_n = excess * math.exp(v_n * v_n * stribeck_scale)
-        sign_t, sign_n = math.tanh(v_t * inverse_eps), math.tanh(v_n * inverse_eps)
+        peak_t, peak_n = excess * _exp(v_t * v_t * stribeck_scale), excess * _exp(v_n * v_n * stribeck_scale)
+        sign_t, sign_n = _tanh(v_t * inverse_eps), _tanh(v_n * inverse_eps)
         force = complex(coulomb_t * (1.0 + peak_t) * sign_t - self.viscous_t * v_t,
                         backward_n * (1.0 + peak_n) * sign_n - self.viscous_n * v_n)
+        if not slopes:
+            return force, 0.0, 0.0
         slope_t = coulomb_t * ((1.0 + peak_t) * (1.0 - sign_t * sign_t) * inverse_eps
                                + 2.0 * stribeck_scale * peak_t * v_t * sign_t) - self.viscous_t
         slope_n = backward_n * ((1.0 + peak_n) * (1.0 - sign_n * sign_n) * inverse_eps

@@ -99,7 +99,8 @@ def test_the_element_law_is_the_array_law_and_its_slopes_are_its_derivatives():
     speeds = np.array([-0.2, -0.02, -0.004, -0.0008, -1e-4, 2e-4, 0.0007, 0.003, 0.012, 0.05])
     for v_t in speeds:
         for v_n in speeds[::-1]:
-            force, slope_t, slope_n = law.element(complex(v_t, v_n), bt, bn, step)
+            force, slope_t, slope_n = law.element(complex(v_t, v_n), bt, bn, step, slopes=True)
+            assert law.element(complex(v_t, v_n), bt, bn, step) == (force, 0.0, 0.0)
             array = law.link_frame(np.array([[[v_t, v_n]]]), load)[0, 0]
             assert (force.real, force.imag) == pytest.approx(tuple(array), rel=1e-12, abs=1e-15)
             d = 1e-7 * max(abs(v_t), abs(v_n), 1e-3)

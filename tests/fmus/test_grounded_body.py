@@ -62,3 +62,22 @@ def test_the_closed_form_body_is_the_generic_one_and_its_jacobian_the_difference
             differences = jacobian(generic.rhs, row, y, expected, columns=GroundedStep.COLUMNS)
             scale = np.abs(differences).max()
             np.testing.assert_allclose(jac, differences, rtol=1e-4, atol=1e-5 * scale)
+
+
+def test_the_fitted_coefficients_are_the_exact_ones_and_a_long_step_is_computed_exactly():
+    """Over a communication step the grounded body takes its coefficients from polynomials
+    fitted at Chebyshev points: within 1e-12 of the exact ones at any time of the step; a
+    step too long for a degree-8 fit (a fast, wide motion over 0.2 s) keeps the exact ones."""
+    chain, references = plain()
+    taylor = joint_expansion([(T0 - STEP, references[0]), (T0, references[1])])
+    environment = ground(LAW, chain.mass)
+    exact = GroundedStep(chain, environment, T0, taylor, np.zeros((7, 2)), np.zeros(7))
+    times = T0 + STEP * np.random.default_rng(5).random(16)
+    fitted = GroundedStep(chain, environment, T0, taylor, np.zeros((7, 2)), np.zeros(7), span=STEP)
+    for got, expected in zip(fitted.coefficients(times), exact.coefficients(times)):
+        np.testing.assert_allclose(np.array(got[0]), np.array(expected[0]), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got[1], expected[1], rtol=1e-12)
+    long = GroundedStep(chain, environment, T0, 20 * taylor, np.zeros((7, 2)), np.zeros(7), span=0.2)
+    times = T0 + 0.2 * np.random.default_rng(6).random(4)
+    reference = GroundedStep(chain, environment, T0, 20 * taylor, np.zeros((7, 2)), np.zeros(7))
+    assert long.coefficients(times) == reference.coefficients(times)
