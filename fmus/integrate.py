@@ -229,13 +229,13 @@ def linearise_given(f: Rhs, linearised: Linearised, t: float, y: NDArray, coeffi
     return Linearisation(jac, (f(rows[1], y) - f0) / dt), f0, rows[2:]
 
 
-def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
+def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float | NDArray,
              h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
              batch: Batch | None = None, coefficients: Coefficients | None = None,
              linearised: Linearised | None = None) -> tuple[NDArray, float, int]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
-    Returns as :func:`dopri5`. Each step linearises ``f`` at its start, by finite
+    Returns as :func:`dopri5`; ``atol`` may be one per state. Each step linearises ``f`` at its start, by finite
     differences (:func:`linearise`) or, given ``linearised``, analytically
     (:func:`linearise_given`), kept when the step is rejected and retried shorter; it
     costs 3 more evaluations of ``f`` and one small matrix inverse. With ``coefficients``
@@ -251,6 +251,7 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     t, y = t0, y0.astype(float, copy=True)
     identity = np.eye(y.size)
     u = np.empty((5, y.size))   # h df/dt and the four stages' u_i
+    atols = np.broadcast_to(atol, y.shape).tolist()
     steps = 0
     lin = None
     previous, rejected = 1.0, False
@@ -283,8 +284,8 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
         increment, estimate = _ROS_WEIGHTS @ u[1:]   # the step and its error estimate in one product
         y_new = y + increment
         # the RMS norm, in Python numbers: on a few states cheaper than numpy's calls
-        norm = math.sqrt(sum((e / (atol + rtol * max(abs(a), abs(b)))) ** 2
-                             for e, a, b in zip(estimate.tolist(), y.tolist(), y_new.tolist())) / y.size)
+        norm = math.sqrt(sum((e / (tol + rtol * max(abs(a), abs(b)))) ** 2
+                             for e, a, b, tol in zip(estimate.tolist(), y.tolist(), y_new.tolist(), atols)) / y.size)
         if norm <= 1.0:
             steps += 1
             # PI control (Gustafsson): the last accepted error damps the swings of the
@@ -328,11 +329,13 @@ class StepIntegrator:
 
     def step(self, f: Rhs, t0: float, y0: NDArray, t1: float, coefficients: Coefficients | None = None,
              columns: NDArray | None = None, batch: Batch | None = None,
-             linearised: Linearised | None = None) -> NDArray:
+             linearised: Linearised | None = None, atol_scale: NDArray | None = None) -> NDArray:
         """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5`, ``columns``, ``batch`` and
-        ``linearised`` as for :func:`ros34pw2`."""
+        ``linearised`` as for :func:`ros34pw2`; ``atol_scale`` (ros34pw2 only) scales
+        ``atol`` state by state (states in other units than the ones ``atol`` is meant in)."""
         if self.method == "ros34pw2":
-            y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
+            atol = self.atol if atol_scale is None else self.atol * atol_scale
+            y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, atol, self.h_next, columns=columns,
                                           batch=batch, coefficients=coefficients, linearised=linearised)
             return y1
         if self.method == "dopri5":

@@ -327,7 +327,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 if isinstance(self.environment, Ground):   # its Jacobian in closed form
                     grounded = GroundedStep(chain, self.environment, t, taylor, force, torque, span=h)
                     self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
-                                               linearised=grounded.linearisation)
+                                               linearised=grounded.linearisation, atol_scale=grounded.atol_scale)
                 else:
                     embedded = PrescribedWithEnvironment(chain, self.environment, t, taylor, force, torque)
                     self.y = self.stepper.step(embedded.rhs, t, self.y, t + h, coefficients=embedded.coefficients,

@@ -27,6 +27,7 @@ apart (for the plain chain they are the same).
 from __future__ import annotations
 
 import cmath
+import math
 from collections.abc import Callable
 from functools import lru_cache
 
@@ -264,6 +265,11 @@ class GroundedStep(PrescribedWithEnvironment):
         self.law, self._loads = environment.law, environment.elements
         self._pushed_total = complex(self.force.sum())
         self._fit = None if span is None else self._fitted(span)
+        # the momentum's error as the velocity error it makes at the radius of gyration sqrt(J / M)
+        # (J = 1^T H 1 of the straight body, Re(sum G) + sum I): L's absolute tolerance is sqrt(J M)
+        # times the velocities' (the other states' are in m, rad and m/s); README "Crawling"
+        moment = float(np.sum(chain.G).real + np.sum(chain.inertia))
+        self.atol_scale = np.array([1.0, 1.0, 1.0, 1.0, 1.0, math.sqrt(moment * chain.total_mass)])
 
     def _fitted(self, span: float) -> tuple[float, NDArray] | None:
         """The coefficients over ``[t0, t0 + span]`` as polynomials in ``x = 2 (t - t0) / span - 1``
