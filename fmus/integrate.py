@@ -162,6 +162,15 @@ _PI_I, _PI_P, _ROS_GROWTH = 0.7, 0.4, 2.0
 _FD = 1.5e-8   # relative increment of the finite-difference Jacobian, about sqrt(machine epsilon)
 
 
+def ros34pw2_tableau() -> NDArray:
+    """ROS34PW2's constants packed for a compiled form of :func:`ros34pw2`
+    (``fmus/body_chain/grounded_kernel.c``): gamma, the PI gains, the growth limit, the
+    finite-difference increment, c (4), d (4), the stage rows' shift and per-h parts
+    (4 x 2 x 5 each) and the weights of the step and its error estimate (2 x 4)."""
+    return np.concatenate(([_ROS_GAMMA, _PI_I, _PI_P, _ROS_GROWTH, _FD], _ROS_C, _ROS_D, _ROS_SHIFT.ravel(),
+                           _ROS_PER_H.ravel(), _ROS_WEIGHTS.ravel()))
+
+
 def jacobian(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None = None) -> NDArray:
     """Forward-difference ``df/dy`` at ``(t, y)`` with ``f0 = f(t, y)``; only ``columns``
     (the states ``f`` depends on; None: all) are differenced, the others are zero."""

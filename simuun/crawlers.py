@@ -43,11 +43,11 @@ STEPS_PER_PERIOD = 25
 # the body's integration of the embedded friction (README, "Crawling on the ground"): an
 # absolute tolerance (the velocities' error estimate limits the steps; a position's relative
 # tolerance would grow with the distance from the origin, and the velocities pass through
-# zero twice a period), tight enough that the error in U is set by the tolerance rather than
-# by the draw of the steps: 30 um/s (and m, rad; the momentum's scaled by the body,
-# fmus.body_chain.environment.GroundedStep)
+# zero twice a period) of 10 um/s (and m, rad; the momentum's scaled by the body,
+# fmus.body_chain.environment.GroundedStep), tight enough that the error in U is set by the
+# tolerance rather than by the draw of the steps; the compiled kernel makes it cheap
 EMBEDDED_RTOL = 1e-6
-EMBEDDED_ATOL = 3e-5
+EMBEDDED_ATOL = 1e-5
 FRICTION_FORCES = "body.link[*].fx body.link[*].fy"
 APPENDAGE_FRICTION_FORCES = "body.parapodium[*].fx body.parapodium[*].fy"
 

@@ -24,7 +24,9 @@ the CPG's muscles (:mod:`fmus.cpg.muscle`) whose coefficients change slowly is t
 integrated with the body instead of being held over the step at the angles it started from.
 With ``integrator`` rk4 the steps go through the compiled ``chain_kernel.c``
 (:class:`~fmus.body_chain.dynamics.TorqueKernel`) where the FMU carries it, unless the body
-carries ground friction or the fluid's distributed form.
+carries ground friction or the fluid's distributed form; the prescribed body carrying ground
+friction takes its ros34pw2 steps through the compiled ``grounded_kernel.c``
+(:meth:`~fmus.body_chain.environment.GroundedStep.compiled_step`) where the FMU carries it.
 
 Parapodia (built with ``parapodia``, the links carrying a pair; prescribed mode only):
 appendage ``parapodium[k]``, ``k = 2m-1`` on the left and ``2m`` on the right of the
@@ -59,8 +61,9 @@ from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
 from .dynamics import Chain, LinkShape, PrescribedStep, TorqueKernel, bundled_chain_kernel, link_inertia
-from .environment import (Environment, Ground, GroundedStep, PrescribedWithEnvironment, expansion_at, fluid, ground,
-                          input_polynomial, joint_expansion, link_loads, torque_rhs_with_environment)
+from .environment import (Environment, Ground, GroundedStep, PrescribedWithEnvironment, bundled_grounded_kernel,
+                          expansion_at, fluid, ground, input_polynomial, joint_expansion, link_loads,
+                          torque_rhs_with_environment)
 from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
@@ -253,6 +256,8 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         self.stepper = self.integrator()
         self.environment = self._embedded_environment()
         self.kernel = self._torque_kernel()
+        # the grounded prescribed body's ROS34PW2 steps compiled, where the FMU carries them
+        self.grounded_kernel = bundled_grounded_kernel() if isinstance(self.environment, Ground) else None
         points = "expansion_points" if self.actuation == "prescribed" else "torque_points"
         self._points = int(self.value(points))
         if not 1 <= self._points <= 4:
@@ -360,8 +365,14 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 taylor = joint_expansion(self._history)
                 if isinstance(self.environment, Ground):   # its Jacobian in closed form
                     grounded = GroundedStep(chain, self.environment, t, taylor, force, torque, span=h)
-                    self.y = self.stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
-                                               linearised=grounded.linearisation, atol_scale=grounded.atol_scale)
+                    stepper = self.stepper
+                    if self.grounded_kernel is not None and grounded.fitted and stepper.method == "ros34pw2":
+                        atol = stepper.atol * grounded.atol_scale
+                        self.y, stepper.h_next = grounded.compiled_step(self.grounded_kernel, self.y, t + h,
+                                                                        stepper.rtol, atol, stepper.h_next)
+                    else:
+                        self.y = stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
+                                              linearised=grounded.linearisation, atol_scale=grounded.atol_scale)
                 else:
                     embedded = PrescribedWithEnvironment(chain, self.environment, t, taylor, force, torque)
                     self.y = self.stepper.step(embedded.rhs, t, self.y, t + h, coefficients=embedded.coefficients,

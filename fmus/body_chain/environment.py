@@ -27,6 +27,7 @@ apart (for the plain chain they are the same).
 from __future__ import annotations
 
 import cmath
+import ctypes
 import math
 from collections.abc import Callable
 from functools import lru_cache
@@ -36,6 +37,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..drag_model.forces import FluidDragLaw
 from ..drag_model.friction import GroundFriction
+from ..integrate import StepFailure, ros34pw2_tableau
+from ..kernels import load_kernel
 from .dynamics import Chain
 
 Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray | None]]
@@ -244,6 +247,26 @@ _FIT = np.linalg.inv(_FIT_NODES[:, None] ** _FIT_ORDERS)
 _FIT_TOLERANCE = 1e-10
 
 
+_TABLEAU = ros34pw2_tableau()
+
+
+def compiled_grounded(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
+    """``library`` (``grounded_kernel.c`` compiled) with its function's argument types set
+    (arrays by address)."""
+    if library is not None:
+        address, real, integer = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
+        library.grounded_ros34pw2.argtypes = [integer, integer, address, real, real, address, address, real, real,
+                                              real, real, address, address, real, real, real, address, address,
+                                              integer, address]
+        library.grounded_ros34pw2.restype = integer
+    return library
+
+
+def bundled_grounded_kernel() -> ctypes.CDLL | None:
+    """The kernel compiled beside this module (inside an FMU), or None if there is none."""
+    return compiled_grounded(load_kernel(__file__, "grounded_kernel"))
+
+
 class GroundedStep(PrescribedWithEnvironment):
     """:class:`PrescribedWithEnvironment` on the ground (:class:`Ground`), its right-hand
     side and its Jacobian in closed form, element by element in Python numbers: on a few
@@ -270,6 +293,34 @@ class GroundedStep(PrescribedWithEnvironment):
         # times the velocities' (the other states' are in m, rad and m/s); README "Crawling"
         moment = float(np.sum(chain.G).real + np.sum(chain.inertia))
         self.atol_scale = np.array([1.0, 1.0, 1.0, 1.0, 1.0, math.sqrt(moment * chain.total_mass)])
+
+    @property
+    def fitted(self) -> bool:
+        """Whether the coefficients come from the fit over the step (:meth:`_fitted`)."""
+        return self._fit is not None
+
+    def compiled_step(self, library: ctypes.CDLL, y: NDArray, t1: float, rtol: float, atol: NDArray,
+                      h: float | None) -> tuple[NDArray, float]:
+        """``y`` at ``t1`` and the next step to try: :func:`fmus.integrate.ros34pw2` with
+        :meth:`linearisation` from ``t0``, in one call to the compiled ``grounded_kernel.c``
+        (``library``, :func:`compiled_grounded`); only for a :attr:`fitted` step. Raises
+        :class:`~fmus.integrate.StepFailure` as ros34pw2 does."""
+        span, table = self._fit
+        law = self.law
+        y1, out = np.array(y, dtype=float), np.array([h or 0.0, 0.0])
+        table = np.ascontiguousarray(table)
+        loads, constants = np.ascontiguousarray(self._loads, dtype=float), np.array((*law._scalars, law.viscous_t,
+                                                                                       law.viscous_n))
+        atol, scratch = np.ascontiguousarray(np.broadcast_to(atol, 6), dtype=float), np.empty(2 * table.shape[1])
+        steps = library.grounded_ros34pw2(
+            self.n, _FIT_DEGREE, table.ctypes.data, self.t0, span, loads.ctypes.data, constants.ctypes.data,
+            self.chain.total_mass, self.torque, self._pushed_total.real, self._pushed_total.imag, _TABLEAU.ctypes.data,
+            y1.ctypes.data, self.t0, t1, rtol, atol.ctypes.data, out.ctypes.data, 100_000, scratch.ctypes.data)
+        if steps == -1:
+            raise StepFailure(f"step size underflow at t={out[1]:.6g}")
+        if steps == -2:
+            raise StepFailure(f"more than 100000 steps between t={self.t0:.6g} and t={t1:.6g}")
+        return y1, float(out[0])
 
     def _fitted(self, span: float) -> tuple[float, NDArray] | None:
         """The coefficients over ``[t0, t0 + span]`` as polynomials in ``x = 2 (t - t0) / span - 1``

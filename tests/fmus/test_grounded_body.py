@@ -1,20 +1,26 @@
 """The grounded body's closed-form right-hand side and Jacobian (GroundedStep) against the
 generic embedded environment (PrescribedWithEnvironment, the friction law on numpy arrays)
-and against finite differences of it, on the plain chain and on one with parapodia."""
+and against finite differences of it, on the plain chain and on one with parapodia; its
+compiled ROS34PW2 steps (grounded_kernel.c) against fmus.integrate.ros34pw2."""
 
 from __future__ import annotations
 
+import ctypes
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fmus.body_chain import environment as environment_module
 from fmus.body_chain.dynamics import Chain, link_inertia
-from fmus.body_chain.environment import GroundedStep, PrescribedWithEnvironment, ground, joint_expansion
+from fmus.body_chain.environment import (GroundedStep, PrescribedWithEnvironment, compiled_grounded, ground,
+                                         joint_expansion)
 from fmus.body_chain.parapodia import ParapodialChain
 from fmus.cpg.gait import joint_motion, stroke_motion
 from fmus.drag_model.friction import GroundFriction
-from fmus.integrate import jacobian
+from fmus.integrate import StepFailure, jacobian, ros34pw2
+from simuun.build import compile_kernel
 
 T0, STEP = 1.3, 0.025
 LAW = GroundFriction(viscous_t=0.05)
@@ -81,3 +87,39 @@ def test_the_fitted_coefficients_are_the_exact_ones_and_a_long_step_is_computed_
     times = T0 + 0.2 * np.random.default_rng(6).random(4)
     reference = GroundedStep(chain, environment, T0, 20 * taylor, np.zeros((7, 2)), np.zeros(7))
     assert long.coefficients(times) == reference.coefficients(times)
+
+
+@pytest.fixture(scope="module")
+def grounded_kernel(tmp_path_factory):
+    """``grounded_kernel.c`` compiled as a body FMU's build compiles it."""
+    library = tmp_path_factory.mktemp("kernel") / "grounded_kernel.so"
+    assert compile_kernel(Path(environment_module.__file__).with_name("grounded_kernel.c"), library), "no C compiler"
+    return compiled_grounded(ctypes.CDLL(str(library)))
+
+
+@pytest.mark.parametrize("make", [plain, parapodial])
+def test_the_compiled_steps_are_ros34pw2_s_on_the_closed_form_body(grounded_kernel, make):
+    """GroundedStep.compiled_step against fmus.integrate.ros34pw2 with the closed-form
+    linearisation, external loads on every element, over one communication step: the same
+    state to rounding and the same next step."""
+    chain, references = make()
+    taylor = joint_expansion([(T0 - STEP, references[0]), (T0, references[1])])
+    rng = np.random.default_rng(3)
+    k = chain.mass.size
+    force, torque = 0.02 * rng.normal(size=(k, 2)), 0.001 * rng.normal(size=k)
+    grounded = GroundedStep(chain, ground(LAW, chain.mass), T0, taylor, force, torque, span=STEP)
+    y = np.array([0.1, -0.2, 0.4, 0.01, -0.005, 0.001])
+    atol = 1e-5 * grounded.atol_scale
+    expected, h_next, steps = ros34pw2(grounded.rhs, T0, y, T0 + STEP, 1e-6, atol, 0.002,
+                                       coefficients=grounded.coefficients, linearised=grounded.linearisation)
+    got, h_got = grounded.compiled_step(grounded_kernel, y, T0 + STEP, 1e-6, atol, 0.002)
+    assert steps > 5
+    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+    assert h_got == pytest.approx(h_next, rel=1e-6)
+    broken = y.copy()
+    broken[3] = np.nan
+    for step in (lambda: ros34pw2(grounded.rhs, T0, broken, T0 + STEP, 1e-6, atol, 0.002,
+                                  coefficients=grounded.coefficients, linearised=grounded.linearisation),
+                 lambda: grounded.compiled_step(grounded_kernel, broken, T0 + STEP, 1e-6, atol, 0.002)):
+        with pytest.raises(StepFailure, match=f"step size underflow at t={T0:.6g}"):   # both fail alike
+            step()
