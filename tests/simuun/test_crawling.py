@@ -130,3 +130,17 @@ def test_the_grounded_body_expands_the_joint_motion_to_fifth_order(fmu_dir, tmp_
     fmu.freeFMUstate(state)
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_the_crawler_built_without_a_compiler_takes_the_same_steps(fmu_dir, tmp_path, monkeypatch):
+    """The grounded body's ROS34PW2 steps go through its compiled kernel (grounded_kernel.c)
+    where the FMU carries one and through Python where it was built without a C compiler:
+    over 0.4 s of simuun crawl's default every output agrees to round-off."""
+    crawler = Crawler()
+    settings = replace(crawler.settings(), stop_time=0.4)
+    compiled = simulate(crawler.system(fmu_dir), settings)
+    monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
+    plain = simulate(crawler.system(tmp_path), settings)
+    runs = [np.array(result.tolist()) for result in (compiled, plain)]
+    np.testing.assert_allclose(runs[0], runs[1], rtol=1e-8, atol=1e-11)
+    assert abs(compiled["body.com.x"][-1] - compiled["body.com.x"][0]) > 1e-3   # it crawled
