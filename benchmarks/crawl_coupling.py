@@ -5,9 +5,10 @@ the SPEC's friction law with its defaults) is run, in one process, as:
 
 1. the monolithic reference: the whole ODE by LSODA at rtol 1e-8 (``simuun.monolithic``);
 2. ``embedded`` (``simuun crawl``'s default): the body evaluates the friction inside its
-   right-hand side and integrates it with ROS34PW2 (rtol 3e-3, atol 1e-4), at the
-   swimmer's 0.025 s communication steps (the body expands the joint motion to third
-   order), at 0.01 s and 0.05 s, and at the earlier tolerances rtol 1e-3, atol 1e-5;
+   right-hand side and integrates it with ROS34PW2 (rtol 1e-6, atol 1e-5, in its compiled
+   kernel), at 0.04 s communication steps (the body expands the joint motion to fifth
+   order), at 0.025 s and 0.05 s, at the earlier tolerances rtol 3e-3, atol 1e-4 and rtol
+   1e-3, atol 1e-5, and in Python (the body FMU built without a C compiler);
 3. the same embedded force integrated by the body's explicit Dormand-Prince pair;
 4. ``separate``: a friction FMU beside the body, its forces held over each step, at the
    step ``Crawler.stable_step()`` chooses (half the stability limit of a lone link), at
@@ -15,7 +16,7 @@ the SPEC's friction law with its defaults) is run, in one process, as:
    backward-Euler weighting, IQN-ILS), which makes the held force implicit;
 
 and, for the scale of the machine's speed at the time, ``simuun swim``'s default swimmer
-(15 s; 0.67 s on a quiet machine, README "Accuracy and speed"). Each run prints its wall
+(15 s, README "Accuracy and speed"). Each run prints its wall
 time and its CPU time (``time.process_time``: on a machine shared with other work it
 varies less than the wall time), and the multiple of real time by each.
 
@@ -27,7 +28,7 @@ one run's agreement with the reference can be trusted.
 ``--rtol`` and ``--atol`` replace the default coupling's body tolerances (``simuun crawl``'s).
 
     ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6] [--isotropic] [--default-only] [--spread 5]
-        [--rtol 3e-3 --atol 1e-4]
+        [--rtol 1e-6 --atol 1e-5]
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 
@@ -96,15 +98,16 @@ def main() -> None:
     u_ref = crawler_reference_metrics(embedded, stop, rtol=1e-8).U
     print(f"{stop:g} s simulated; monolithic LSODA rtol 1e-8: U = {u_ref:+.6f} m/s "
           f"in {time.perf_counter() - start:.2f} s wall, {time.process_time() - cpu:.2f} s CPU")
-    earlier = {"body_rtol": 1e-3, "body_atol": 1e-5}
     tolerances = {"body_rtol": args.rtol, "body_atol": args.atol}
     runs = [
         ("embedded, ROS34PW2 (simuun crawl)", embedded, dict(tolerances)),
-        ("embedded, ROS34PW2", embedded, {"step": 0.01}),
-        ("embedded, ROS34PW2", embedded, {"step": 0.05}),
-        ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, earlier),
-        ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, {"step": 0.01, **earlier}),
-        ("embedded, body's dopri5", embedded, {"body_integrator": "dopri5"}),
+        ("embedded, ROS34PW2", embedded, {"step": 0.025, **tolerances}),
+        ("embedded, ROS34PW2", embedded, {"step": 0.05, **tolerances}),
+        ("embedded, ROS34PW2 rtol 3e-3 atol 1e-4", embedded, {"body_rtol": 3e-3, "body_atol": 1e-4}),
+        ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, {"body_rtol": 1e-3, "body_atol": 1e-5}),
+        ("embedded, ROS34PW2 in Python", embedded, {"python": True, **tolerances}),
+        ("embedded, body's dopri5 rtol 3e-3 atol 1e-4", embedded,
+         {"body_integrator": "dopri5", "body_rtol": 3e-3, "body_atol": 1e-4}),
         ("separate FMU, held force", separate, {}),
         ("separate FMU, held force", separate, {"step": 0.001}),
         ("separate FMU, iterated implicit", separate,
@@ -114,7 +117,7 @@ def main() -> None:
               f"{'CPU (s)':>8s} {'x real time (wall, CPU)':>24s}")
     print(header)
     print("-" * len(header))
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, tempfile.TemporaryDirectory() as python:
         swimmer = Swimmer()
         system = swimmer.system(Path(tmp))
         simulate(system, replace(swimmer.settings(), stop_time=0.5))
@@ -125,7 +128,12 @@ def main() -> None:
         for name, crawler, changes in runs:
             step = changes.get("step", crawler.settings().step)
             try:
-                u, wall, cpu = cosim(crawler, Path(tmp), stop, **changes)
+                fmus = Path(tmp)
+                if changes.pop("python", False):   # the FMUs as built where no C compiler is found
+                    fmus = Path(python)
+                    with mock.patch("simuun.build.c_compiler", lambda: None):
+                        crawler.system(fmus)
+                u, wall, cpu = cosim(crawler, fmus, stop, **changes)
             except (SimuunError, MetricsUnavailable) as exc:
                 print(f"{name:40s} {step:9.3g}   failed: {str(exc).splitlines()[0][:90]}")
                 continue

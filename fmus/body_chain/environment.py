@@ -262,9 +262,14 @@ def compiled_grounded(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     return library
 
 
+# loaded with the module: a later FMU instance in the same process runs this module from the
+# resources the first one unpacked, which its run may have removed by then
+_BUNDLED = load_kernel(__file__, "grounded_kernel")
+
+
 def bundled_grounded_kernel() -> ctypes.CDLL | None:
     """The kernel compiled beside this module (inside an FMU), or None if there is none."""
-    return compiled_grounded(load_kernel(__file__, "grounded_kernel"))
+    return compiled_grounded(_BUNDLED)
 
 
 class GroundedStep(PrescribedWithEnvironment):
