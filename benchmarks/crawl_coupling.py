@@ -8,7 +8,7 @@ the SPEC's friction law with its defaults) is run, in one process, as:
    right-hand side and integrates it with ROS34PW2 (rtol 1e-6, atol 1e-5, in its compiled
    kernel), at 0.04 s communication steps (the body expands the joint motion to fifth
    order), at 0.025 s and 0.05 s, at the earlier tolerances rtol 3e-3, atol 1e-4 and rtol
-   1e-3, atol 1e-5, and in Python (the body FMU built without a C compiler);
+   1e-3, atol 1e-5;
 3. the same embedded force integrated by the body's explicit Dormand-Prince pair;
 4. ``separate``: a friction FMU beside the body, its forces held over each step, at the
    step ``Crawler.stable_step()`` chooses (half the stability limit of a lone link), at
@@ -25,10 +25,13 @@ scaled alike by factors evenly spaced from 0.9 to 1.1 (as rounding or a small ch
 code would shift the steps), and prints each error in U and their RMS and largest: how far
 one run's agreement with the reference can be trusted.
 
-``--rtol`` and ``--atol`` replace the default coupling's body tolerances (``simuun crawl``'s).
+``--rtol`` and ``--atol`` replace the default coupling's body tolerances (``simuun crawl``'s);
+``--python`` builds the FMUs as where no C compiler is found (the body's steps in Python,
+not its compiled kernel; FMUs of one kind share their modules within a process, so this
+takes a process of its own).
 
     ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6] [--isotropic] [--default-only] [--spread 5]
-        [--rtol 1e-6 --atol 1e-5]
+        [--rtol 1e-6 --atol 1e-5] [--python]
 """
 
 from __future__ import annotations
@@ -86,7 +89,11 @@ def main() -> None:
     ap.add_argument("--atol", type=float, default=EMBEDDED_ATOL,
                     help=f"the default coupling's body atol, scaled by --spread "
                          f"(default {EMBEDDED_ATOL:g}, simuun crawl's)")
+    ap.add_argument("--python", action="store_true",
+                    help="build the FMUs without their compiled kernels, as where no C compiler is found")
     args = ap.parse_args()
+    if args.python:
+        mock.patch("simuun.build.c_compiler", lambda: None).start()
     if not (args.rtol > 0 and args.atol > 0):
         ap.error(f"--rtol and --atol must be positive, got {args.rtol:g} and {args.atol:g}")
     if args.spread < 0:
@@ -105,7 +112,6 @@ def main() -> None:
         ("embedded, ROS34PW2", embedded, {"step": 0.05, **tolerances}),
         ("embedded, ROS34PW2 rtol 3e-3 atol 1e-4", embedded, {"body_rtol": 3e-3, "body_atol": 1e-4}),
         ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, {"body_rtol": 1e-3, "body_atol": 1e-5}),
-        ("embedded, ROS34PW2 in Python", embedded, {"python": True, **tolerances}),
         ("embedded, body's dopri5 rtol 3e-3 atol 1e-4", embedded,
          {"body_integrator": "dopri5", "body_rtol": 3e-3, "body_atol": 1e-4}),
         ("separate FMU, held force", separate, {}),
@@ -117,7 +123,7 @@ def main() -> None:
               f"{'CPU (s)':>8s} {'x real time (wall, CPU)':>24s}")
     print(header)
     print("-" * len(header))
-    with tempfile.TemporaryDirectory() as tmp, tempfile.TemporaryDirectory() as python:
+    with tempfile.TemporaryDirectory() as tmp:
         swimmer = Swimmer()
         system = swimmer.system(Path(tmp))
         simulate(system, replace(swimmer.settings(), stop_time=0.5))
@@ -128,12 +134,7 @@ def main() -> None:
         for name, crawler, changes in runs:
             step = changes.get("step", crawler.settings().step)
             try:
-                fmus = Path(tmp)
-                if changes.pop("python", False):   # the FMUs as built where no C compiler is found
-                    fmus = Path(python)
-                    with mock.patch("simuun.build.c_compiler", lambda: None):
-                        crawler.system(fmus)
-                u, wall, cpu = cosim(crawler, fmus, stop, **changes)
+                u, wall, cpu = cosim(crawler, Path(tmp), stop, **changes)
             except (SimuunError, MetricsUnavailable) as exc:
                 print(f"{name:40s} {step:9.3g}   failed: {str(exc).splitlines()[0][:90]}")
                 continue

@@ -3,7 +3,10 @@ of the same equations (:mod:`simuun.monolithic`), and the body's embedded ground
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
+import zipfile
 from dataclasses import replace
 
 import numpy as np
@@ -132,15 +135,33 @@ def test_the_grounded_body_expands_the_joint_motion_to_fifth_order(fmu_dir, tmp_
     fmu.freeInstance()
 
 
-def test_the_crawler_built_without_a_compiler_takes_the_same_steps(fmu_dir, tmp_path, monkeypatch):
+def test_the_crawler_built_without_a_compiler_takes_the_same_steps(fmu_dir, tmp_path):
     """The grounded body's ROS34PW2 steps go through its compiled kernel (grounded_kernel.c)
-    where the FMU carries one and through Python where it was built without a C compiler:
-    over 0.4 s of simuun crawl's default every output agrees to round-off."""
+    where the FMU carries one and through Python where it was built without a C compiler
+    (run in a process of its own: FMUs of one kind share their modules within a process).
+    Over 0.4 s of simuun crawl's default the outputs agree to round-off for the first
+    communication steps, and then, as the steps' rounding differs (C's Horner sums, numpy's
+    products), to the tolerances' order: within 0.2 % of each output's range."""
     crawler = Crawler()
     settings = replace(crawler.settings(), stop_time=0.4)
     compiled = simulate(crawler.system(fmu_dir), settings)
-    monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
-    plain = simulate(crawler.system(tmp_path), settings)
-    runs = [np.array(result.tolist()) for result in (compiled, plain)]
-    np.testing.assert_allclose(runs[0], runs[1], rtol=1e-8, atol=1e-11)
+    code = f"""
+from dataclasses import replace
+from pathlib import Path
+from unittest import mock
+import numpy as np
+from orchestrator import simulate
+from simuun.crawlers import Crawler
+mock.patch("simuun.build.c_compiler", lambda: None).start()
+crawler = Crawler()
+result = simulate(crawler.system(Path({str(tmp_path)!r})), replace(crawler.settings(), stop_time=0.4))
+np.save({str(tmp_path / "plain.npy")!r}, np.array(result.tolist()))
+"""
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, timeout=120)
+    fmus = list(tmp_path.glob("*.fmu"))
+    assert fmus and not any(name.endswith("_kernel.so") for fmu in fmus for name in zipfile.ZipFile(fmu).namelist())
+    got, plain = np.array(compiled.tolist()), np.load(tmp_path / "plain.npy")
+    scale = np.abs(plain).max(axis=0) + 1e-12
+    assert np.all(np.abs(got - plain)[:4] <= 1e-9 * scale)
+    assert np.all(np.abs(got - plain) <= 2e-3 * scale)
     assert abs(compiled["body.com.x"][-1] - compiled["body.com.x"][0]) > 1e-3   # it crawled
