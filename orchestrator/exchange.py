@@ -75,26 +75,57 @@ class _Op:
         else:
             self._from_signals = RealBatch(instance, vrs, in_signals) if self.direct else None
             self.send = self._from_signals.send if self.direct and not self.other else self.run
+            self._sources = in_signals if self.direct else self.real.values
+            self._sent = np.full(len(real), np.nan)
+        # after Gauss-Seidel steps most batches are current (Instance.version): the pass then
+        # makes no call for them
+        self._seen = -1          # the instance's version when last read here
+        self._stamp = -1         # its inputs' version right after this batch last wrote them here
+
+    def read_if_changed(self) -> None:
+        """The outputs, unless the instance is as when they were last read here."""
+        if self.instance.version != self._seen:
+            self._read()
+            self._seen = self.instance.version
+
+    def send_if_changed(self) -> None:
+        """The inputs, unless they hold these values since they were last written here."""
+        inst = self.instance
+        if not self.direct:
+            self.signals.take(self.index, out=self.real.values, mode="clip")
+        # bitwise equal: the very values the FMU holds (cheaper than numpy's comparison)
+        if inst.inputs_version == self._stamp and not self.other and self._sources.tobytes() == self._sent.tobytes():
+            return
+        if self.direct:
+            self._from_signals.send()
+        else:
+            self.real.send()
+        if self.other:
+            self._send_other(self.signals)
+        self._sent[:] = self._sources
+        self._stamp = inst.inputs_version
 
     def run(self, source: np.ndarray | None = None) -> None:
         """A get reads into the signals and checks the values; a set sends ``source`` (the
         signals by default)."""
         if self.kind == "get":
             self._read()
+            self._seen = self.instance.version
             self.check()
             return
-        inst, signals = self.instance, self.signals
         if source is None and self.direct:
             self._from_signals.send()
         else:
-            source = signals if source is None else source
+            source = self.signals if source is None else source
             # the slots are valid: a mode other than "raise" spares numpy buffering ``out``
             source.take(self.index, out=self.real.values, mode="clip")
             self.real.send()
         if self.other:
-            source = signals if source is None else source
-            inst.set_values({name: _typed(var.type, source[slot])
-                             for (name, var), slot in zip(self.other, self.other_index)})
+            self._send_other(self.signals if source is None else source)
+
+    def _send_other(self, source: np.ndarray) -> None:
+        self.instance.set_values({name: _typed(var.type, source[slot])
+                                  for (name, var), slot in zip(self.other, self.other_index)})
 
     def _read(self) -> None:
         inst, signals = self.instance, self.signals
@@ -214,7 +245,7 @@ class Exchange:
         plain = [op for op in self.ops if isinstance(op, _Op)]
         loop_parts = [o for op in self.ops if isinstance(op, _LoopOp) for o in op.sets + op.gets]
         every = plain + loop_parts
-        self._calls = self._compile()
+        self._calls, self._calls_if_changed = self._compile(), self._compile(if_changed=True)
         self.sets_of = {n: [op for op in every if op.component == n and op.kind == "set"] for n in system.components}
         self.gets_of = {n: [op for op in every if op.component == n and op.kind == "get"] for n in system.components}
         # inputs the master may predict: their source slots, and the set batches holding them
@@ -235,8 +266,11 @@ class Exchange:
                 batch = RealBatch(op.instance, [variables[op.real_names[k]].value_reference for k in chosen])
                 self._predicted_sets.append((batch, np.searchsorted(self.predicted_slots, op.index[chosen])))
 
-    def propagate(self) -> None:
-        for call in self._calls:
+    def propagate(self, if_changed: bool = False) -> None:
+        """One pass over the schedule; ``if_changed``: no FMI call for a batch already current
+        (after Gauss-Seidel steps; the checks cost more than they save where every value
+        changes, as after Jacobi steps)."""
+        for call in self._calls_if_changed if if_changed else self._calls:
             call()
 
     def set_predicted(self, values: np.ndarray) -> None:
@@ -245,14 +279,14 @@ class Exchange:
             values.take(rows, out=batch.values, mode="clip")  # valid rows: no buffered copy
             batch.send()
 
-    def _compile(self) -> list[Callable[[], None]]:
+    def _compile(self, if_changed: bool = False) -> list[Callable[[], None]]:
         """The calls of one propagation pass: each run of gets checked once after it."""
         calls: list[Callable[[], None]] = []
         gets: list[_Op] = []
         for op in self.ops + [None]:
             if isinstance(op, _Op) and op.kind == "get":
                 gets.append(op)
-                calls.append(op.read)
+                calls.append(op.read_if_changed if if_changed else op.read)
                 continue
             if gets:
                 calls.append(_Checks(gets, self.signals).run)
@@ -260,5 +294,5 @@ class Exchange:
             if isinstance(op, _LoopOp):
                 calls.append(op.run)
             elif op is not None:
-                calls.append(op.send)
+                calls.append(op.send_if_changed if if_changed else op.send)
         return calls

@@ -213,13 +213,16 @@ class _Master:
             held[self.predicted] = prediction
         for name in self.order:
             for op in ex.sets_of[name]:
-                op.run(held)
+                if held is None:
+                    op.send_if_changed()
+                else:
+                    op.run(held)
             self.instances[name].do_step(t, h)
             for op in ex.gets_of[name]:
                 op.run()
                 if held is not None:
                     held[op.index] = ex.signals[op.index]
-        ex.propagate()
+        ex.propagate(if_changed=True)   # each component's outputs were read after its step
 
     def step(self, t: float, h: float) -> None:
         """Advance every component from t to t + h; signals end consistent at t + h."""

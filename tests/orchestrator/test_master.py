@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 import pytest
 from fmpy.util import read_csv
 
 from orchestrator.errors import SimulationError
+from orchestrator.instance import RealBatch
 from orchestrator.master import MasterSettings, simulate
 from orchestrator.results import write_results
 from orchestrator.system import System
@@ -145,6 +148,35 @@ def test_each_input_gets_the_value_of_its_own_source(ramps_and_hold, options):
         for target, source in feeds.items():
             np.testing.assert_allclose(r[f"{name}.z[{target}]"][1:], source * held, atol=1e-12,
                                        err_msg=f"{name}.u[{target}]")
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_a_propagation_pass_reads_and_writes_only_what_changed(ramps_and_hold, monkeypatch, algorithm):
+    """After Gauss-Seidel steps every component's outputs were read right after its step and
+    its inputs written before it: the pass that makes the signals consistent again finds
+    them current and makes no FMI call for them (Instance.version), where it read and
+    wrote everything a second time. The values are those of each input's own source."""
+    calls: Counter = Counter()
+    for method in ("get", "send"):
+        original = getattr(RealBatch, method)
+
+        def counted(batch, original=original, method=method):
+            calls[(batch.instance.name, method)] += 1
+            return original(batch)
+        monkeypatch.setattr(RealBatch, method, counted)
+    s = System("counted")
+    s.add_component("ramps", ramps_and_hold[0])
+    s.add_component("held", ramps_and_hold[1])
+    for i in range(1, 13):
+        s.connect(f"ramps.y[{i}]", f"held.u[{i}]")
+    steps, h = 10, 0.1
+    r = simulate(s, MasterSettings(stop_time=steps * h, step=h, algorithm=algorithm))
+    t = r["time"][1:] - h
+    np.testing.assert_allclose(r["held.z[3]"][1:], 3 * (t + h if algorithm == "gauss-seidel" else t), atol=1e-12)
+    # a write to the holds and a read of each component a step, after the initialization's
+    initialization = 6
+    for what in (("held", "send"), ("held", "get"), ("ramps", "get")):
+        assert steps <= calls[what] <= steps + initialization, (what, calls[what])
 
 
 def test_a_non_finite_output_is_named_among_the_outputs_read_together(ramps_and_hold):
