@@ -165,3 +165,24 @@ np.save({str(tmp_path / "plain.npy")!r}, np.array(result.tolist()))
     assert np.all(np.abs(got - plain)[:4] <= 1e-9 * scale)
     assert np.all(np.abs(got - plain) <= 2e-3 * scale)
     assert abs(compiled["body.com.x"][-1] - compiled["body.com.x"][0]) > 1e-3   # it crawled
+
+
+def test_a_crawler_after_a_swimmer_in_one_process_keeps_its_compiled_steps(fmu_dir, tmp_path):
+    """FMUs of one kind share their modules within a process, and a run removes the resources
+    it unpacked: a crawler run after a swimmer (twice, as a benchmark warms up) must still
+    find the body's compiled kernel (loaded with the module), so it takes the very steps of a
+    crawler run alone."""
+    def crawl(after_a_swimmer: bool) -> np.ndarray:
+        swim = ("from simuun.swimmers import Swimmer\n"
+                f"sw = Swimmer(); simulate(sw.system(Path({str(fmu_dir)!r})), replace(sw.settings(), stop_time=0.1))\n")
+        out = tmp_path / f"crawl_{after_a_swimmer}.npy"
+        code = ("from dataclasses import replace\nfrom pathlib import Path\nimport numpy as np\n"
+                "from orchestrator import simulate\nfrom simuun.crawlers import Crawler\n"
+                + (swim if after_a_swimmer else "")
+                + f"c = Crawler(); s = c.system(Path({str(fmu_dir)!r}))\n"
+                "simulate(s, replace(c.settings(), stop_time=0.1))\n"   # a first run, its resources removed after it
+                "r = simulate(s, replace(c.settings(), stop_time=0.4))\n"
+                f"np.save({str(out)!r}, np.array(r.tolist()))\n")
+        subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, timeout=120)
+        return np.load(out)
+    np.testing.assert_array_equal(crawl(True), crawl(False))
