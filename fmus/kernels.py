@@ -11,15 +11,13 @@ an FMU built where no C compiler was found runs, more slowly.
 from __future__ import annotations
 
 import ctypes
-from functools import lru_cache
 from pathlib import Path
 
 
-
-@lru_cache(maxsize=None)
 def load_kernel(module_file: str, name: str) -> ctypes.CDLL | None:
     """The compiled kernel ``name`` beside the module ``module_file`` (its ``__file__``),
-    or None when the FMU was built without it."""
+    or None when the FMU was built without it. Called when the module is imported: a later
+    FMU instance in the same process reuses the module, whose folder may be gone by then."""
     library = Path(module_file).with_name(f"{name}.so")
     if not library.is_file():
         return None

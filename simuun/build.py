@@ -169,6 +169,11 @@ def _sources(kind: str) -> list[Path]:
     return [PACKAGE_ROOT / name for name in _COMMON] + physics + [adapter] + data
 
 
+def _kernels(kind: str) -> list[Path]:
+    """The C kernels an FMU of this kind carries (:data:`_sources`)."""
+    return [path for path in _sources(kind) if path.suffix == ".c"]
+
+
 def source_hash(kind: str) -> str:
     """A digest of exactly what an FMU of this kind carries, file names and content."""
     digest = hashlib.sha256()
@@ -266,7 +271,9 @@ def build_fmu(spec: FmuSpec, dest: str | Path) -> Path:
     """
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    digest = source_hash(spec.kind)
+    # an FMU built without its kernels runs other code: in one process it must not share
+    # the modules (and so the kernels) of one built with them
+    digest = source_hash(spec.kind) + ("" if c_compiler() or not _kernels(spec.kind) else "py")
     package = f"simuun_fmus_{digest}"
     module = f"simuun_{spec.model_identifier.lower()}_{digest}"
     target = dest / f"{spec.model_identifier}.fmu"

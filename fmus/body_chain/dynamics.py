@@ -320,9 +320,13 @@ def compiled_chain(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     return library
 
 
+# loaded with the module (see fmus.body_chain.environment's kernel)
+_BUNDLED = load_kernel(__file__, "chain_kernel")
+
+
 def bundled_chain_kernel() -> ctypes.CDLL | None:
     """The kernel compiled beside this module (inside an FMU), or None if there is none."""
-    return compiled_chain(load_kernel(__file__, "chain_kernel"))
+    return compiled_chain(_BUNDLED)
 
 
 class TorqueKernel:

@@ -250,9 +250,14 @@ def compiled_kernel(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     return library
 
 
+# loaded with the module: a later FMU instance in the same process runs this module from the
+# resources the first one unpacked, which its run may have removed by then
+_BUNDLED = load_kernel(__file__, "neural_kernel")
+
+
 def bundled_kernel() -> ctypes.CDLL | None:
     """The kernel compiled beside this module (inside an FMU), or None if there is none."""
-    return compiled_kernel(load_kernel(__file__, "neural_kernel"))
+    return compiled_kernel(_BUNDLED)
 
 
 class Network:

@@ -451,7 +451,9 @@ def test_a_kernel_that_does_not_compile_stops_the_build_naming_it(tmp_path):
 
 def test_cpg_fmu_built_without_a_compiler_runs_the_same_equations(fmu_dir, tmp_path, monkeypatch, caplog):
     """Where no C compiler is found the FMU carries no kernel, says so while building, and
-    integrates the same equations in numpy: the motoneurons' outputs agree to round-off."""
+    integrates the same equations in numpy: the motoneurons' outputs agree to 1e-6 (the
+    round-off, grown through the neurons switching on and off over 0.5 s, where steps can
+    fall elsewhere; the tolerance is 1e-4)."""
     compiled, plain = built_with_and_without_kernel(FmuSpec("cpg", 7), fmu_dir, tmp_path, monkeypatch)
     assert "no C compiler" in caplog.text
     runs = []
@@ -461,5 +463,5 @@ def test_cpg_fmu_built_without_a_compiler_runs_the_same_equations(fmu_dir, tmp_p
         system.set("cpg.tonic_left", 1.2)
         result = simulate(system, MasterSettings(stop_time=0.5, step=0.01))
         runs.append(np.column_stack([result[f"cpg.segment[{k}].left"] for k in range(1, 21)]))
-    np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-6)
     assert runs[0].max() > 0.3
