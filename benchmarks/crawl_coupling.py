@@ -5,9 +5,10 @@ the SPEC's friction law with its defaults) is run, in one process, as:
 
 1. the monolithic reference: the whole ODE by LSODA at rtol 1e-8 (``simuun.monolithic``);
 2. ``embedded`` (``simuun crawl``'s default): the body evaluates the friction inside its
-   right-hand side and integrates it with ROS34PW2 (rtol 3e-3, atol 1e-4), at the
-   swimmer's 0.025 s communication steps (the body expands the joint motion to third
-   order), at 0.01 s and 0.05 s, and at the earlier tolerances rtol 1e-3, atol 1e-5;
+   right-hand side and integrates it with ROS34PW2 (rtol 1e-6, atol 1e-5, in its compiled
+   kernel), at 0.04 s communication steps (the body expands the joint motion to fifth
+   order), at 0.025 s and 0.05 s, at the earlier tolerances rtol 3e-3, atol 1e-4 and rtol
+   1e-3, atol 1e-5;
 3. the same embedded force integrated by the body's explicit Dormand-Prince pair;
 4. ``separate``: a friction FMU beside the body, its forces held over each step, at the
    step ``Crawler.stable_step()`` chooses (half the stability limit of a lone link), at
@@ -15,7 +16,7 @@ the SPEC's friction law with its defaults) is run, in one process, as:
    backward-Euler weighting, IQN-ILS), which makes the held force implicit;
 
 and, for the scale of the machine's speed at the time, ``simuun swim``'s default swimmer
-(15 s; 0.67 s on a quiet machine, README "Accuracy and speed"). Each run prints its wall
+(15 s, README "Accuracy and speed"). Each run prints its wall
 time and its CPU time (``time.process_time``: on a machine shared with other work it
 varies less than the wall time), and the multiple of real time by each.
 
@@ -24,7 +25,13 @@ scaled alike by factors evenly spaced from 0.9 to 1.1 (as rounding or a small ch
 code would shift the steps), and prints each error in U and their RMS and largest: how far
 one run's agreement with the reference can be trusted.
 
+``--rtol`` and ``--atol`` replace the default coupling's body tolerances (``simuun crawl``'s);
+``--python`` builds the FMUs as where no C compiler is found (the body's steps in Python,
+not its compiled kernel; FMUs of one kind share their modules within a process, so this
+takes a process of its own).
+
     ./venv-run python benchmarks/crawl_coupling.py [--stop-time 6] [--isotropic] [--default-only] [--spread 5]
+        [--rtol 1e-6 --atol 1e-5] [--python]
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 
@@ -75,7 +83,19 @@ def main() -> None:
     ap.add_argument("--spread", type=int, default=0, metavar="N",
                     help="also run the default coupling N times with its body tolerances scaled by 0.9 to 1.1 "
                          "(default 0: not)")
+    ap.add_argument("--rtol", type=float, default=EMBEDDED_RTOL,
+                    help=f"the default coupling's body rtol, scaled by --spread "
+                         f"(default {EMBEDDED_RTOL:g}, simuun crawl's)")
+    ap.add_argument("--atol", type=float, default=EMBEDDED_ATOL,
+                    help=f"the default coupling's body atol, scaled by --spread "
+                         f"(default {EMBEDDED_ATOL:g}, simuun crawl's)")
+    ap.add_argument("--python", action="store_true",
+                    help="build the FMUs without their compiled kernels, as where no C compiler is found")
     args = ap.parse_args()
+    if args.python:
+        mock.patch("simuun.build.c_compiler", lambda: None).start()
+    if not (args.rtol > 0 and args.atol > 0):
+        ap.error(f"--rtol and --atol must be positive, got {args.rtol:g} and {args.atol:g}")
     if args.spread < 0:
         ap.error(f"--spread must be a non-negative count, got {args.spread}")
     stop = args.stop_time
@@ -85,14 +105,15 @@ def main() -> None:
     u_ref = crawler_reference_metrics(embedded, stop, rtol=1e-8).U
     print(f"{stop:g} s simulated; monolithic LSODA rtol 1e-8: U = {u_ref:+.6f} m/s "
           f"in {time.perf_counter() - start:.2f} s wall, {time.process_time() - cpu:.2f} s CPU")
-    earlier = {"body_rtol": 1e-3, "body_atol": 1e-5}
+    tolerances = {"body_rtol": args.rtol, "body_atol": args.atol}
     runs = [
-        ("embedded, ROS34PW2 (simuun crawl)", embedded, {}),
-        ("embedded, ROS34PW2", embedded, {"step": 0.01}),
-        ("embedded, ROS34PW2", embedded, {"step": 0.05}),
-        ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, earlier),
-        ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, {"step": 0.01, **earlier}),
-        ("embedded, body's dopri5", embedded, {"body_integrator": "dopri5"}),
+        ("embedded, ROS34PW2 (simuun crawl)", embedded, dict(tolerances)),
+        ("embedded, ROS34PW2", embedded, {"step": 0.025, **tolerances}),
+        ("embedded, ROS34PW2", embedded, {"step": 0.05, **tolerances}),
+        ("embedded, ROS34PW2 rtol 3e-3 atol 1e-4", embedded, {"body_rtol": 3e-3, "body_atol": 1e-4}),
+        ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, {"body_rtol": 1e-3, "body_atol": 1e-5}),
+        ("embedded, body's dopri5 rtol 3e-3 atol 1e-4", embedded,
+         {"body_integrator": "dopri5", "body_rtol": 3e-3, "body_atol": 1e-4}),
         ("separate FMU, held force", separate, {}),
         ("separate FMU, held force", separate, {"step": 0.001}),
         ("separate FMU, iterated implicit", separate,
@@ -120,15 +141,15 @@ def main() -> None:
             print(f"{name:40s} {step:9.3g} {u:+10.6f} {100 * abs(u / u_ref - 1):10.3f}% {wall:9.2f} {cpu:8.2f} "
                   f"{stop / wall:14.1f}x {stop / cpu:7.1f}x", flush=True)
         if args.spread:
-            spread(embedded, Path(tmp), stop, u_ref, args.spread)
+            spread(embedded, Path(tmp), stop, u_ref, args.spread, args.rtol, args.atol)
 
 
-def spread(crawler: Crawler, fmu_dir: Path, stop: float, u_ref: float, runs: int) -> None:
-    """The error in U of ``runs`` runs of ``crawler`` with its body's rtol and atol scaled by
+def spread(crawler: Crawler, fmu_dir: Path, stop: float, u_ref: float, runs: int, rtol: float, atol: float) -> None:
+    """The error in U of ``runs`` runs of ``crawler`` with its body's ``rtol`` and ``atol`` scaled by
     factors from 0.9 to 1.1, printed one per line, then their RMS and largest."""
     errors = []
     for factor in np.linspace(0.9, 1.1, runs) if runs > 1 else [1.0]:
-        u, *_ = cosim(crawler, fmu_dir, stop, body_rtol=EMBEDDED_RTOL * factor, body_atol=EMBEDDED_ATOL * factor)
+        u, *_ = cosim(crawler, fmu_dir, stop, body_rtol=rtol * factor, body_atol=atol * factor)
         errors.append(100 * (u / u_ref - 1))
         print(f"tolerances x {factor:.3f}: U = {u:+.6f} m/s, error {errors[-1]:+.3f} %", flush=True)
     errors = np.array(errors)

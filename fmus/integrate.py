@@ -141,15 +141,34 @@ _ROS_GAMMAS = np.array([[0.0, 0.0, 0.0],
 _ROS_B = np.array([2.4212380706095346e-01, -1.2232505839045147e+00, 1.5452602553351020e+00, _ROS_GAMMA])
 _ROS_E = _ROS_B - np.array([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01])
 _ROS_C = _ROS_ALPHA.sum(axis=1)
-_ROS_WEIGHTS = np.stack((_ROS_B, _ROS_E))
-# stage s's weights of k_1 .. k_s-1 in its state (row 0) and in its Jacobian term (row 1)
-_ROS_STAGE_ROWS = [np.stack((_ROS_ALPHA[s, :s], _ROS_GAMMAS[s, :s])) for s in range(4)]
 _ROS_D = _ROS_GAMMA + _ROS_GAMMAS.sum(axis=1)
+# The stages in the variables u_i = sum_j Gamma_ij k_j (Gamma = gammas + gamma I; Hairer and
+# Wanner, IV.7), which need no product with the Jacobian per stage:
+#   (I / (h gamma) - J) u_i = f(t + c_i h, y + sum_j a_ij u_j) + sum_j C_ij u_j / h + d_i h df/dt,
+# a = alpha Gamma^-1, C = -Gamma^-1 below the diagonal, y1 = y + b Gamma^-1 u (and the error
+# estimate (b - b^) Gamma^-1 u). With U = (h df/dt, u_1, .., u_4), stage i's state shift and its
+# right-hand side's extra term are rows (_ROS_SHIFT + _ROS_PER_H / h)[i, :, :i + 1] @ U[:i + 1].
+_ROS_GAMMA_INV = np.linalg.inv(np.pad(_ROS_GAMMAS, ((0, 0), (0, 1))) + _ROS_GAMMA * np.eye(4))
+_ROS_SHIFT = np.zeros((4, 2, 5))
+_ROS_SHIFT[:, 0, 1:] = np.tril(np.pad(_ROS_ALPHA, ((0, 0), (0, 1))) @ _ROS_GAMMA_INV, -1)
+_ROS_SHIFT[:, 1, 0] = _ROS_D
+_ROS_PER_H = np.zeros((4, 2, 5))
+_ROS_PER_H[:, 1, 1:] = -np.tril(_ROS_GAMMA_INV, -1)
+_ROS_WEIGHTS = np.stack((_ROS_B, _ROS_E)) @ _ROS_GAMMA_INV   # the step and its error estimate from u
 # the step-size controller's integral and proportional gains (Gustafsson's PI: 0.7, 0.4
 # over the order) and largest growth per step: on the crawler (README "Crawling") they
 # reject two in ten tries where the plain controller growing up to 5 times rejected four
 _PI_I, _PI_P, _ROS_GROWTH = 0.7, 0.4, 2.0
 _FD = 1.5e-8   # relative increment of the finite-difference Jacobian, about sqrt(machine epsilon)
+
+
+def ros34pw2_tableau() -> NDArray:
+    """ROS34PW2's constants packed for a compiled form of :func:`ros34pw2`
+    (``fmus/body_chain/grounded_kernel.c``): gamma, the PI gains, the growth limit, the
+    finite-difference increment, c (4), d (4), the stage rows' shift and per-h parts
+    (4 x 2 x 5 each) and the weights of the step and its error estimate (2 x 4)."""
+    return np.concatenate(([_ROS_GAMMA, _PI_I, _PI_P, _ROS_GROWTH, _FD], _ROS_C, _ROS_D, _ROS_SHIFT.ravel(),
+                           _ROS_PER_H.ravel(), _ROS_WEIGHTS.ravel()))
 
 
 def jacobian(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None = None) -> NDArray:
@@ -173,6 +192,8 @@ class Linearisation:
 
 
 Batch = Callable[[NDArray, NDArray], NDArray]     # f at times (B,) and states (B, n), rows (B, n)
+# f and its Jacobian df/dy at (t, y), or at (row, y) with coefficients: an analytic linearisation
+Linearised = Callable[[Any, NDArray], tuple[NDArray, NDArray]]
 
 
 def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None, batch: Batch | None = None,
@@ -203,16 +224,32 @@ def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None, batch: Batc
     return Linearisation(jac, (rows[-1] - rows[0]) / dt), rows[0], stages
 
 
-def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
+def linearise_given(f: Rhs, linearised: Linearised, t: float, y: NDArray, coefficients: Coefficients | None = None,
+                    stage_times: NDArray | None = None) -> tuple[Linearisation, NDArray, Any]:
+    """:func:`linearise` with the Jacobian from ``linearised`` (f and df/dy at once), ``df/dt``
+    by a forward difference; given ``coefficients``, the rows at ``t``, ``t + dt`` and
+    ``stage_times`` in one call, the last returned third."""
+    dt = _FD * max(abs(t), 1.0)
+    if coefficients is None:
+        f0, jac = linearised(t, y)
+        return Linearisation(jac, (f(t + dt, y) - f0) / dt), f0, None
+    rows = coefficients(np.concatenate(((t, t + dt), stage_times)))
+    f0, jac = linearised(rows[0], y)
+    return Linearisation(jac, (f(rows[1], y) - f0) / dt), f0, rows[2:]
+
+
+def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float | NDArray,
              h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
-             batch: Batch | None = None, coefficients: Coefficients | None = None) -> tuple[NDArray, float, int]:
+             batch: Batch | None = None, coefficients: Coefficients | None = None,
+             linearised: Linearised | None = None) -> tuple[NDArray, float, int]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
-    Returns as :func:`dopri5`. Each step linearises ``f`` at its start by finite
-    differences (:func:`linearise`; kept when the step is rejected and retried shorter),
+    Returns as :func:`dopri5`; ``atol`` may be one per state. Each step linearises ``f`` at its start, by finite
+    differences (:func:`linearise`) or, given ``linearised``, analytically
+    (:func:`linearise_given`), kept when the step is rejected and retried shorter; it
     costs 3 more evaluations of ``f`` and one small matrix inverse. With ``coefficients``
-    (module docstring; then ``batch`` is required) the derivative is ``f(row, y)``, the rows
-    of each try's three later stages evaluated in one call. Reusing a
+    (module docstring; then ``batch`` or ``linearised`` is required) the derivative is
+    ``f(row, y)``, the rows of each try's three later stages evaluated in one call. Reusing a
     linearisation over several steps, as a W-method may, saved evaluations on the crawler
     but lost more accuracy than a tighter tolerance costs.
     """
@@ -222,12 +259,13 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     h = h or span
     t, y = t0, y0.astype(float, copy=True)
     identity = np.eye(y.size)
-    k = np.empty((4, y.size))
+    u = np.empty((5, y.size))   # h df/dt and the four stages' u_i
+    atols = np.broadcast_to(atol, y.shape).tolist()
     steps = 0
     lin = None
     previous, rejected = 1.0, False
-    if coefficients is not None and batch is None:
-        raise ValueError("ros34pw2 with coefficients needs batch")
+    if coefficients is not None and batch is None and linearised is None:
+        raise ValueError("ros34pw2 with coefficients needs batch or linearised")
     for _ in range(max_steps):
         planned = h
         # stretched by up to a fifth to land on t1 rather than leave a sliver to it (not
@@ -237,23 +275,26 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
             h = t1 - t
         at = t + _ROS_C * h   # the stages' times; given coefficients, their rows (row 0 unused)
         if lin is None:
-            lin, f0, rows = linearise(f, t, y, columns, batch, coefficients, at[1:])
+            if linearised is None:
+                lin, f0, rows = linearise(f, t, y, columns, batch, coefficients, at[1:])
+            else:
+                lin, f0, rows = linearise_given(f, linearised, t, y, coefficients, at[1:])
             if coefficients is not None:
                 at = (None, *rows)
         elif coefficients is not None:
             at = (None, *coefficients(at[1:]))
-        jac, f_t = lin.jac, lin.f_t
-        inverse = np.linalg.inv(identity - (h * _ROS_GAMMA) * jac)
-        time_terms = np.multiply.outer((h * h) * _ROS_D, f_t)   # d_i h^2 df/dt, all stages in one call
-        k[0] = inverse @ (h * f0 + time_terms[0])
+        inverse = np.linalg.inv(identity * (1.0 / (h * _ROS_GAMMA)) - lin.jac)
+        rows = _ROS_SHIFT + _ROS_PER_H * (1.0 / h)
+        np.multiply(lin.f_t, h, out=u[0])
+        np.matmul(inverse, f0 + _ROS_D[0] * u[0], out=u[1])
         for s in range(1, 4):
-            # the stage's state and its Jacobian term's argument in one product
-            shift, coupling = _ROS_STAGE_ROWS[s] @ k[:s]
-            k[s] = inverse @ (h * (f(at[s], y + shift) + jac @ coupling) + time_terms[s])
-        increment, estimate = _ROS_WEIGHTS @ k   # the step and its error estimate in one product
+            shift, extra = rows[s, :, :s + 1] @ u[:s + 1]   # the stage's state shift and its extra term
+            np.matmul(inverse, f(at[s], y + shift) + extra, out=u[s + 1])
+        increment, estimate = _ROS_WEIGHTS @ u[1:]   # the step and its error estimate in one product
         y_new = y + increment
-        error = estimate / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
-        norm = math.sqrt(error @ error / y.size)   # the RMS norm; np.mean's wrapper costs more than the sum
+        # the RMS norm, in Python numbers: on a few states cheaper than numpy's calls
+        norm = math.sqrt(sum((e / (tol + rtol * max(abs(a), abs(b)))) ** 2
+                             for e, a, b, tol in zip(estimate.tolist(), y.tolist(), y_new.tolist(), atols)) / y.size)
         if norm <= 1.0:
             steps += 1
             # PI control (Gustafsson): the last accepted error damps the swings of the
@@ -296,12 +337,15 @@ class StepIntegrator:
             raise ValueError("rtol, atol and fixed_step must be positive")
 
     def step(self, f: Rhs, t0: float, y0: NDArray, t1: float, coefficients: Coefficients | None = None,
-             columns: NDArray | None = None, batch: Batch | None = None) -> NDArray:
-        """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5`, ``columns`` and ``batch``
-        as for :func:`ros34pw2`."""
+             columns: NDArray | None = None, batch: Batch | None = None,
+             linearised: Linearised | None = None, atol_scale: NDArray | None = None) -> NDArray:
+        """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5`, ``columns``, ``batch`` and
+        ``linearised`` as for :func:`ros34pw2`; ``atol_scale`` (ros34pw2 only) scales
+        ``atol`` state by state (states in other units than the ones ``atol`` is meant in)."""
         if self.method == "ros34pw2":
-            y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, self.atol, self.h_next, columns=columns,
-                                          batch=batch, coefficients=coefficients)
+            atol = self.atol if atol_scale is None else self.atol * atol_scale
+            y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, atol, self.h_next, columns=columns,
+                                          batch=batch, coefficients=coefficients, linearised=linearised)
             return y1
         if self.method == "dopri5":
             y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,

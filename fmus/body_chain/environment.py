@@ -27,6 +27,8 @@ apart (for the plain chain they are the same).
 from __future__ import annotations
 
 import cmath
+import ctypes
+import math
 from collections.abc import Callable
 from functools import lru_cache
 
@@ -35,18 +37,31 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..drag_model.forces import FluidDragLaw
 from ..drag_model.friction import GroundFriction
+from ..integrate import StepFailure, ros34pw2_tableau
+from ..kernels import load_kernel
 from .dynamics import Chain
 
 Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray | None]]
 
 
-def ground(law: GroundFriction, mass: ArrayLike) -> Environment:
-    """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque."""
-    load = law.normal_load(mass)
+class Ground:
+    """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque (an
+    :data:`Environment`; the grounded body's integration, :class:`GroundedStep`, also
+    takes the ``law`` element by element under the ``load``)."""
 
-    def forces(axis: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, None]:
-        return law.on_axes(axis, velocity, load), None
-    return forces
+    def __init__(self, law: GroundFriction, mass: ArrayLike):
+        self.law, self.load = law, law.normal_load(mass)
+        # each element's backward_t, backward_n, forward_step (GroundFriction.element)
+        columns = (*self.load.backward.T, self.load.forward_step[:, 0])
+        self.elements = list(zip(*(column.tolist() for column in columns)))
+
+    def __call__(self, axis: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, None]:
+        return self.law.on_axes(axis, velocity, self.load), None
+
+
+def ground(law: GroundFriction, mass: ArrayLike) -> Ground:
+    """Ground friction on elements of ``mass`` (kg), normal load ``m g``; no torque."""
+    return Ground(law, mass)
 
 
 def fluid(law: FluidDragLaw) -> Environment:
@@ -162,18 +177,23 @@ class PrescribedWithEnvironment:
         self._sums = slice(4 * n, 6 * n)
         self._p, self._hs = 6 * n, 6 * n + 1
 
-    def coefficients(self, times: NDArray) -> NDArray:
-        """One row (complex, see the class docstring) for each of ``times``, shape (K, 6 E + 2)."""
+    def _shape(self, times: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
+        """At each of ``times``: ``rho``, ``u``, ``[u G | i A u | A u]``, ``1^T H`` and the
+        elements' relative axes, each (K, E ...)."""
         n = self.n
         shape = ((times - self.t0)[:, None] ** self._orders) @ self._expansion
-        psi, rho = shape[:, :n], shape[:, n:]
-        u = np.exp(1j * psi)
+        u = np.exp(1j * shape[:, :n])
         products = u @ self._products
         # 1^T H = Re(conj(u) (u G)) + I (Chain.mass_matrix_product of 1, H being symmetric)
         hs = (u.conj() * products[:, :n]).real + self.chain.inertia
-        axis = u if self._axis_offset is None else u * self._axis_offset
+        return shape[:, n:], u, products, hs, u if self._axis_offset is None else u * self._axis_offset
+
+    def coefficients(self, times: NDArray) -> NDArray:
+        """One row (complex, see the class docstring) for each of ``times``, shape (K, 6 E + 2)."""
+        n = self.n
+        rho, u, products, hs, axis = self._shape(times)
         total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
-        return np.concatenate((axis, rho, (rho * u) @ self._velocity_map, products[:, n:2 * n], np.ones_like(psi),
+        return np.concatenate((axis, rho, (rho * u) @ self._velocity_map, products[:, n:2 * n], np.ones_like(rho),
                                products[:, 2 * n:].conj(), total(hs * rho, axis=1, keepdims=True),
                                total(hs, axis=1, keepdims=True)), axis=1)
 
@@ -214,6 +234,194 @@ class PrescribedWithEnvironment:
         if tau_env is not None:
             spin += tau_env.sum()
         return np.array((y[3], y[4], k, a.real, a.imag, spin))
+
+
+# GroundedStep's fit of its coefficients over a communication step, in x = 2 (t - t0) / span - 1:
+# degree, Chebyshev points on [-1, 1] and the inverse of their Vandermonde matrix (monomial
+# coefficients from values), and the largest top Chebyshev coefficient, relative to the
+# coefficient's size, taken (the interpolation's error is below it)
+_FIT_DEGREE = 8
+_FIT_ORDERS = np.arange(_FIT_DEGREE + 1, dtype=float)
+_FIT_NODES = -np.cos(np.pi * (_FIT_ORDERS + 0.5) / (_FIT_DEGREE + 1))
+_FIT = np.linalg.inv(_FIT_NODES[:, None] ** _FIT_ORDERS)
+_FIT_TOLERANCE = 1e-10
+
+
+_TABLEAU = ros34pw2_tableau()
+
+
+def compiled_grounded(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
+    """``library`` (``grounded_kernel.c`` compiled) with its function's argument types set
+    (arrays by address)."""
+    if library is not None:
+        address, real, integer = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
+        library.grounded_ros34pw2.argtypes = [integer, integer, address, real, real, address, address, real, real,
+                                              real, real, address, address, real, real, real, address, address,
+                                              integer, address]
+        library.grounded_ros34pw2.restype = integer
+    return library
+
+
+# loaded with the module: a later FMU instance in the same process runs this module from the
+# resources the first one unpacked, which its run may have removed by then
+_BUNDLED = load_kernel(__file__, "grounded_kernel")
+
+
+def bundled_grounded_kernel() -> ctypes.CDLL | None:
+    """The kernel compiled beside this module (inside an FMU), or None if there is none."""
+    return compiled_grounded(_BUNDLED)
+
+
+class GroundedStep(PrescribedWithEnvironment):
+    """:class:`PrescribedWithEnvironment` on the ground (:class:`Ground`), its right-hand
+    side and its Jacobian in closed form, element by element in Python numbers: on a few
+    elements a numpy call costs more than its arithmetic, and the integrator makes about 250
+    tries per simulated second, each four evaluations (README, "Crawling on the ground").
+
+    In each element's frame (axis ``a_i = z x_i``, ``x_i`` the row's relative axis) the
+    velocity is ``w_i = conj(a_i) v_i = conj(z) c' conj(x_i) + conj(x_i) (B_rho + k B_1)_i``,
+    the law gives ``f_i = F_T + i F_N`` (:meth:`GroundFriction.element`) and the world force
+    is ``a_i f_i``, so ``sum_i F_i = z sum_i x_i f_i`` and ``L' = Im(sum_i x_i conj((A u)_i) f_i)
+    + sum_i tau_i``. With the slopes ``s_T``, ``s_N`` the change of ``f_i`` is ``P_i dw_i +
+    Q_i conj(dw_i)``, ``P = (s_T + s_N) / 2``, ``Q = (s_T - s_N) / 2``, and ``dw_i = conj(z)
+    conj(x_i) dc' + conj(x_i) B_1i dL / 1^T H 1``: the Jacobian's columns of ``c'`` and ``L``
+    (:data:`COLUMNS`) are a few sums over the elements (:meth:`linearisation`)."""
+
+    def __init__(self, chain: Chain, environment: Ground, t0: float, taylor: NDArray, force: NDArray,
+                 torque: NDArray, span: float | None = None):
+        super().__init__(chain, environment, t0, taylor, force, torque)
+        self.law, self._loads = environment.law, environment.elements
+        self._pushed_total = complex(self.force.sum())
+        self._fit = None if span is None else self._fitted(span)
+        # the momentum's error as the velocity error it makes at the radius of gyration sqrt(J / M)
+        # (J = 1^T H 1 of the straight body, Re(sum G) + sum I): L's absolute tolerance is sqrt(J M)
+        # times the velocities' (the other states' are in m, rad and m/s); README "Crawling"
+        moment = float(np.sum(chain.G).real + np.sum(chain.inertia))
+        self.atol_scale = np.array([1.0, 1.0, 1.0, 1.0, 1.0, math.sqrt(moment * chain.total_mass)])
+
+    @property
+    def fitted(self) -> bool:
+        """Whether the coefficients come from the fit over the step (:meth:`_fitted`)."""
+        return self._fit is not None
+
+    def compiled_step(self, library: ctypes.CDLL, y: NDArray, t1: float, rtol: float, atol: NDArray,
+                      h: float | None) -> tuple[NDArray, float]:
+        """``y`` at ``t1`` and the next step to try: :func:`fmus.integrate.ros34pw2` with
+        :meth:`linearisation` from ``t0``, in one call to the compiled ``grounded_kernel.c``
+        (``library``, :func:`compiled_grounded`); only for a :attr:`fitted` step. Raises
+        :class:`~fmus.integrate.StepFailure` as ros34pw2 does."""
+        span, table = self._fit
+        law = self.law
+        y1, out = np.array(y, dtype=float), np.array([h or 0.0, 0.0])
+        table = np.ascontiguousarray(table)
+        loads, constants = np.ascontiguousarray(self._loads, dtype=float), np.array((*law._scalars, law.viscous_t,
+                                                                                       law.viscous_n))
+        atol, scratch = np.ascontiguousarray(np.broadcast_to(atol, 6), dtype=float), np.empty(2 * table.shape[1])
+        steps = library.grounded_ros34pw2(
+            self.n, _FIT_DEGREE, table.ctypes.data, self.t0, span, loads.ctypes.data, constants.ctypes.data,
+            self.chain.total_mass, self.torque, self._pushed_total.real, self._pushed_total.imag, _TABLEAU.ctypes.data,
+            y1.ctypes.data, self.t0, t1, rtol, atol.ctypes.data, out.ctypes.data, 100_000, scratch.ctypes.data)
+        if steps == -1:
+            raise StepFailure(f"step size underflow at t={out[1]:.6g}")
+        if steps == -2:
+            raise StepFailure(f"more than 100000 steps between t={self.t0:.6g} and t={t1:.6g}")
+        return y1, float(out[0])
+
+    def _fitted(self, span: float) -> tuple[float, NDArray] | None:
+        """The coefficients over ``[t0, t0 + span]`` as polynomials in ``x = 2 (t - t0) / span - 1``
+        of degree :data:`_FIT_DEGREE` (interpolated at Chebyshev points), or None where the
+        top Chebyshev coefficient exceeds :data:`_FIT_TOLERANCE` of a coefficient's size (a
+        step too long for the motion; on the default crawler the fit is within 1e-11)."""
+        exact = self._packed(self.t0 + 0.5 * span * (1.0 + _FIT_NODES))
+        table = _FIT @ exact
+        # the top monomial coefficient over 2^(D - 1) is the top Chebyshev one
+        if np.all(np.abs(table[-1]) <= _FIT_TOLERANCE * 2.0 ** (_FIT_DEGREE - 1) * np.abs(exact).max(axis=0)):
+            return span, table
+        return None
+
+    def _packed(self, times: NDArray) -> NDArray:
+        """At each of ``times``, one complex row: the elements' ``conj(x), conj(x) B_rho,
+        conj(x) B_1, x, x conj(A u)`` (each E), ``1^T H rho``, ``1^T H 1`` and (external
+        forces) ``sum_i F_i conj((A u)_i)``."""
+        n = self.n
+        rho, u, products, hs, axis = self._shape(times)
+        packed = np.empty((len(times), 5 * n + 3), dtype=complex)   # filled in place: the fewest numpy calls
+        back = np.conjugate(axis, out=packed[:, :n])
+        np.multiply((rho * u) @ self._velocity_map, back, out=packed[:, n:2 * n])
+        np.multiply(products[:, n:2 * n], back, out=packed[:, 2 * n:3 * n])
+        packed[:, 3 * n:4 * n] = axis
+        arm = np.multiply(products[:, 2 * n:], back, out=packed[:, 4 * n:5 * n])
+        np.conjugate(arm, out=arm)
+        packed[:, 5 * n] = np.add.reduce(hs * rho, axis=1)
+        packed[:, 5 * n + 1] = np.add.reduce(hs, axis=1)
+        packed[:, 5 * n + 2] = products[:, 2 * n:].conj() @ self.force if self._pushed else 0.0
+        return packed
+
+    def coefficients(self, times: NDArray) -> list:
+        """Per time: the elements' ``(conj(x), conj(x) B_rho, conj(x) B_1, x, x conj(A u))``
+        as Python numbers, ``(1^T H rho, 1^T H 1)`` and (external forces) ``sum_i F_i conj((A u)_i)``;
+        from the polynomials of :meth:`_fitted` where there are (one product instead of the
+        shape's twenty numpy calls), else exactly."""
+        n = self.n
+        if self._fit is None:
+            packed = self._packed(times)
+        else:
+            span, table = self._fit
+            packed = (((times - self.t0) * (2.0 / span) - 1.0)[:, None] ** _FIT_ORDERS) @ table
+        return list(zip(packed[:, :5 * n].reshape(-1, 5, n).transpose(0, 2, 1).tolist(),
+                        packed[:, 5 * n:5 * n + 2].real.tolist(), packed[:, 5 * n + 2].tolist()))
+
+    def _forces(self, row: tuple, y: NDArray, slopes: bool) -> tuple:
+        """The element sums of :meth:`rhs`, and with ``slopes`` those of :meth:`linearisation`."""
+        elements, (p, hs), _ = row
+        _, _, heading, v_x, v_y, momentum = y.tolist()
+        back_z = cmath.exp(-1j * heading)
+        k = (momentum - p) / hs
+        moving = complex(v_x, v_y) * back_z
+        element = self.law.element
+        total = p_sum = q_sum = l_sum = tp = tq = tl = 0j
+        spin = 0.0
+        for (back, b_rho, b_1, axis, arm), (bt, bn, step) in zip(elements, self._loads):
+            f, s_t, s_n = element(moving * back + b_rho + k * b_1, bt, bn, step, slopes)
+            total += axis * f
+            spin += (arm * f).imag
+            if slopes:
+                p_i, q_i = 0.5 * (s_t + s_n), 0.5 * (s_t - s_n)
+                x = p_i * b_1 + q_i * b_1.conjugate()
+                p_sum += p_i
+                q_sum += axis * axis * q_i
+                l_sum += axis * x
+                tp += arm * p_i * back
+                tq += arm * q_i * axis
+                tl += arm * x
+        return back_z, k, total, spin, (p_sum.real, q_sum, l_sum, tp, tq, tl)
+
+    def rhs(self, row: tuple, y: NDArray) -> NDArray:
+        """``y'`` for one row of :meth:`coefficients` and a state (6,)."""
+        back_z, k, total, spin, _ = self._forces(row, y, False)
+        return self._derivative(row, y, back_z, k, total, spin)
+
+    def _derivative(self, row: tuple, y: NDArray, back_z: complex, k: float, total: complex, spin: float) -> NDArray:
+        a = (total * back_z.conjugate() + self._pushed_total) / self.chain.total_mass
+        spin += self.torque + (back_z * row[2]).imag
+        return np.array((y[3], y[4], k, a.real, a.imag, spin))
+
+    def linearisation(self, row: tuple, y: NDArray) -> tuple[NDArray, NDArray]:
+        """``y'`` (as :meth:`rhs`) and the Jacobian ``dy'/dy`` (6, 6) in closed form (class
+        docstring), its columns of ``c'`` and ``L``; the others are zero (see
+        :class:`PrescribedWithEnvironment`)."""
+        back_z, k, total, spin, (p_sum, q_sum, l_sum, tp, tq, tl) = self._forces(row, y, True)
+        z = back_z.conjugate()
+        hs, mass = row[1][1], self.chain.total_mass
+        jac = np.zeros((6, 6))
+        along_x = (p_sum + z * z * q_sum) / mass              # d a / d c'_x, as x + i y
+        along_y = 1j * (p_sum - z * z * q_sum) / mass         # d a / d c'_y
+        along_l = z * l_sum / (mass * hs)                     # d a / d L
+        jac[0, 3] = jac[1, 4] = 1.0
+        jac[2, 5] = 1.0 / hs
+        jac[3:5, 3:6] = ((along_x.real, along_y.real, along_l.real), (along_x.imag, along_y.imag, along_l.imag))
+        jac[5, 3:6] = ((back_z * tp + z * tq).imag, (1j * (back_z * tp - z * tq)).imag, tl.imag / hs)
+        return self._derivative(row, y, back_z, k, total, spin), jac
 
 
 def torque_rhs_with_environment(chain: Chain, environment: Environment | None, t0: float, muscle: NDArray,
