@@ -140,6 +140,7 @@ def test_centering_ssp_runs_with_simuun_run_and_gives_figures_and_summary(tmp_pa
 @pytest.mark.parametrize("args, fragment", [
     (["--walls", "no_such_layout.json"], "walls 'no_such_layout.json': no such file"),
     (["--range", "-1"], "range must be non-negative, got -1.0"),
+    (["--drive", "-1"], "drive must be non-negative, got -1.0"),
 ])
 def test_centering_bad_input_is_one_line(args, fragment, tmp_path, fmu_dir, capsys):
     code = main(["centering", *args, "--stop-time", "1", "--out", str(tmp_path / "x.csv"), "--fmu-dir", str(fmu_dir)])
