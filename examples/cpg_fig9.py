@@ -9,6 +9,7 @@ prescribes A = 30 deg, f = 1 Hz, phi_lag = 2 pi / 7 (eq. 3). Writes ``results/cp
     ./venv-run python examples/cpg_fig9.py
 """
 
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -17,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from orchestrator import MasterSettings, simulate  # noqa: E402
+from orchestrator import simulate  # noqa: E402
 from simuun.metrics import swimming_metrics  # noqa: E402
 from simuun.swimmers import CpgSwimmer, Swimmer  # noqa: E402
 
@@ -27,7 +28,8 @@ N, LENGTH = 7, 0.1
 
 def run(swimmer, stop: float):
     system = swimmer.system(OUT / "fmus")
-    result = simulate(system, MasterSettings(stop_time=stop, step=0.01))
+    # each swimmer's own coupling (the CPG swimmer's body steps after the CPG), rows every 0.01 s
+    result = simulate(system, replace(swimmer.settings(), stop_time=stop, step=0.01))
     return result, swimming_metrics(result, system)
 
 

@@ -406,6 +406,9 @@ class CpgSwimmer(Body):
     ``muscles``: how the muscles reach the body, ``spring-damper`` (applied by the body at
     its own joint state within a step) or ``torque`` (the CPG's torque, held over a step;
     3.6 % off the monolithic U at 0.01 s).
+    ``coupling`` embedded (the default unless ``driven``): the body carries its fluid and
+    takes the muscles as those of the step's end and middle, so it must step after the CPG:
+    run it under :meth:`settings` (Gauss-Seidel; a shorter step is fine), not Jacobi.
     ``body_integrator`` (spring-damper muscles): ``rk4``, one classical RK4 step per step
     of :meth:`settings`, or ``dopri5`` at rtol 1e-5, 1.3 to 1.6 times the cost and no closer to the
     monolithic U at those steps (README, "The CPG swimmer's accuracy and speed").
