@@ -12,19 +12,17 @@ import pytest
 
 from dataclasses import replace
 
-from orchestrator import MasterSettings, simulate
+from orchestrator import simulate
 from orchestrator.errors import SimuunError
 from simuun.metrics import swimming_metrics
 from simuun.cli import main
 from simuun.monolithic import cpg_reference_metrics
 from simuun.swimmers import CpgSwimmer
 
-RUN = MasterSettings(stop_time=6.0, step=0.01)
-
-
 def metrics(swimmer: CpgSwimmer, fmu_dir):
+    """Six seconds under the swimmer's own settings (its body steps after the CPG)."""
     system = swimmer.system(fmu_dir)
-    return swimming_metrics(simulate(system, RUN), system)
+    return swimming_metrics(simulate(system, replace(swimmer.settings(), stop_time=6.0)), system)
 
 
 def degrees_per_cycle(heading_rate: float, frequency: float) -> float:
