@@ -52,6 +52,23 @@ except ImportError:
 """
 
 
+# a pythonfmu FMU's script (for build_script_fmu): one output, ``t``, the time each step
+# reaches; ``{name}`` is its class, so that FMUs of one process can differ by name alone
+CLOCK_SCRIPT = """
+from pythonfmu import Fmi2Slave, Fmi2Causality, Real
+
+class {name}(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.t = 0.0
+        self.register_variable(Real("t", causality=Fmi2Causality.output))
+
+    def do_step(self, t, h):
+        self.t = t + h
+        return True
+"""
+
+
 def built_with_and_without_kernel(spec: FmuSpec, fmu_dir: Path, folder: Path, monkeypatch) -> tuple[Path, Path]:
     """The FMU of ``spec`` as built here, carrying its compiled kernels, and as built into
     ``folder`` where no C compiler is found, carrying none."""

@@ -24,19 +24,9 @@ from orchestrator.system import System
 from simuun.build import build_script_fmu
 from simuun.swimmers import Swimmer
 
-CLOCK = """
-from pythonfmu import Fmi2Slave, Fmi2Causality, Real
+from conftest import CLOCK_SCRIPT
 
-class Clock(Fmi2Slave):
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.t = 0.0
-        self.register_variable(Real("t", causality=Fmi2Causality.output))
-
-    def do_step(self, t, h):
-        self.t = t + h
-        return True
-"""
+CLOCK = CLOCK_SCRIPT.format(name="Clock")
 
 
 @pytest.fixture(scope="module")

@@ -47,7 +47,7 @@ from simuun.cli import main
 from simuun.metrics import undulation_metrics
 from simuun.swimmers import Swimmer
 
-from conftest import FOREIGN, build_c_fmu, wait_until_it_runs
+from conftest import CLOCK_SCRIPT, FOREIGN, build_c_fmu, wait_until_it_runs
 
 SSD = "SystemStructure.ssd"
 
@@ -363,19 +363,7 @@ def test_6_a_damaged_fmu_in_the_cache_is_rebuilt_and_one_in_an_ssp_is_refused(sa
             "escape.ssp: component 'gait': gait.fmu: member 'resources/../../../escape.txt' escapes the extraction folder")
 
 
-RAMP = """
-from pythonfmu import Fmi2Slave, Fmi2Causality, Real
-
-class Ramp{k}(Fmi2Slave):
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.y = 0.0
-        self.register_variable(Real("y", causality=Fmi2Causality.output))
-
-    def do_step(self, t, h):
-        self.y = t + h
-        return True
-"""
+RAMP = CLOCK_SCRIPT   # one output, the time each step reaches
 
 # a fresh process that runs an FMU from the cache, then builds one
 RUN_THEN_BUILD = f"""
@@ -387,7 +375,7 @@ from simuun.build import build_script_fmu
 system = System("ramp")
 system.add_component("ramp", sys.argv[1])
 simulate(system, MasterSettings(stop_time=0.1, step=0.05))
-later = build_script_fmu({RAMP!r}.format(k=2), sys.argv[2])
+later = build_script_fmu({RAMP!r}.format(name="Ramp2"), sys.argv[2])
 print("\\n".join(n for n in zipfile.ZipFile(later).namelist() if n.startswith("binaries/")))
 """
 
@@ -396,7 +384,7 @@ def test_6_an_fmu_built_after_a_run_in_the_same_process_has_its_binaries(sandbox
     """A run leaves each pythonfmu FMU's resources on ``sys.path``, and they hold a copy of
     pythonfmu without its binaries: a builder first imported from there would build FMUs
     that cannot load (and put them in the shared cache)."""
-    cached = build_script_fmu(RAMP.format(k=1), sandbox.work / "cache")
+    cached = build_script_fmu(RAMP.format(name="Ramp1"), sandbox.work / "cache")
     proc = subprocess.run([sys.executable, "-c", RUN_THEN_BUILD, str(cached), str(sandbox.work / "built")],
                           env=sandbox.env, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
