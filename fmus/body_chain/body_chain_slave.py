@@ -60,8 +60,8 @@ from ..drag_model.forces import FluidDragLaw
 from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
-from .dynamics import Chain, LinkShape, PrescribedStep, TorqueKernel, bundled_chain_kernel, link_inertia
-from .environment import (Environment, Ground, GroundedStep, PrescribedWithEnvironment, bundled_grounded_kernel,
+from .dynamics import CHAIN_KERNEL, Chain, LinkShape, PrescribedStep, TorqueKernel, link_inertia
+from .environment import (GROUNDED_KERNEL, Environment, Ground, GroundedStep, PrescribedWithEnvironment,
                           expansion_at, fluid, ground, input_polynomial, joint_expansion, link_loads,
                           torque_rhs_with_environment)
 from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
@@ -257,7 +257,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         self.environment = self._embedded_environment()
         self.kernel = self._torque_kernel()
         # the grounded prescribed body's ROS34PW2 steps compiled, where the FMU carries them
-        self.grounded_kernel = bundled_grounded_kernel() if isinstance(self.environment, Ground) else None
+        self.grounded_kernel = GROUNDED_KERNEL if isinstance(self.environment, Ground) else None
         points = "expansion_points" if self.actuation == "prescribed" else "torque_points"
         self._points = int(self.value(points))
         if not 1 <= self._points <= 4:
@@ -305,14 +305,12 @@ class BodyChainSlave(FluidDrag, ArraySlave):
     def _torque_kernel(self) -> TorqueKernel | None:
         """The torque-driven chain's RK4 steps compiled, where the FMU carries the kernel and
         it holds what the body carries: no environment, or the fluid's centre-point form."""
-        library = bundled_chain_kernel()
-        if library is None or self.actuation != "torque":
+        if CHAIN_KERNEL is None or self.actuation != "torque" or isinstance(self.environment, Ground):
             return None
-        kind = str(self.value("environment"))
-        if kind == "none":
-            return TorqueKernel(self.chain, library)
-        law = self.drag_law(self.chain.length) if kind == "fluid" else None
-        return TorqueKernel(self.chain, library, law.point_coefficients) if law and not law.distributed else None
+        if self.environment is None:
+            return TorqueKernel(self.chain, CHAIN_KERNEL)
+        law = self.drag_law(self.chain.length)   # the fluid's (torque mode: the links alone)
+        return None if law.distributed else TorqueKernel(self.chain, CHAIN_KERNEL, law.point_coefficients)
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
         """The external loads on the links (inputs)."""
@@ -363,9 +361,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             else:
                 # the joint motion's polynomial through the references given now and at the last
                 # communication points (a step repeated from a saved state keeps its own history)
-                earlier = [entry for entry in self._history if entry[0] < t]   # not a step repeated
-                self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(t, np.array((phi, rate, acc)))]
-                taylor = joint_expansion(self._history)
+                taylor = joint_expansion(self._remember(t, np.array((phi, rate, acc)), h))
                 if isinstance(self.environment, Ground):   # its Jacobian in closed form
                     grounded = GroundedStep(chain, self.environment, t, taylor, force, torque, span=h)
                     stepper = self.stepper
@@ -385,10 +381,8 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             # the active torques and stiffnesses through the inputs given now and at the last
             # communication points, those of the step's end with torque_inputs_lead
             at = t + h if self.value("torque_inputs_lead") else t
-            earlier = [entry for entry in self._history if entry[0] < at - 1e-9 * h]   # not a step repeated
-            muscle = np.concatenate([self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness)])
-            self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(at, muscle)]
-            points = self._history
+            points = self._remember(at, np.concatenate([self.real[vr] for vr in (self._vr_actuation,
+                                                                                  self._vr_stiffness)]), h)
             if self.value("torque_midpoints"):
                 points = points[:-1] + [(t + h / 2, self.real[self._vr_midpoint])] + points[-1:]
             polynomial, damping = input_polynomial(points, t), self.real[self._vr_damping]
@@ -401,6 +395,14 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the chain state is no longer finite")
         self._stale()
+
+    def _remember(self, at: float, inputs: np.ndarray, h: float) -> list[tuple[float, np.ndarray]]:
+        """The inputs given at the last ``expansion_points`` (``torque_points``) communication
+        points, oldest first, ending with ``inputs`` at ``at``; a step repeated from a saved
+        state drops what it had given at or after ``at`` (to 1e-9 of the step ``h``)."""
+        earlier = [entry for entry in self._history if entry[0] < at - 1e-9 * h]
+        self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(at, inputs)]
+        return self._history
 
     def get_real(self, vrs: list[int]) -> list[float]:
         # The actuation torques depend on every input: computed when asked for, so not

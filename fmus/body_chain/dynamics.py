@@ -320,13 +320,9 @@ def compiled_chain(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     return library
 
 
-# loaded with the module (see fmus.body_chain.environment's kernel)
-_BUNDLED = load_kernel(__file__, "chain_kernel")
-
-
-def bundled_chain_kernel() -> ctypes.CDLL | None:
-    """The kernel compiled beside this module (inside an FMU), or None if there is none."""
-    return compiled_chain(_BUNDLED)
+# the kernel compiled beside this module (inside an FMU), or None, loaded with the module (as
+# fmus.cpg.neural's)
+CHAIN_KERNEL = compiled_chain(load_kernel(__file__, "chain_kernel"))
 
 
 class TorqueKernel:

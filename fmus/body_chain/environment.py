@@ -54,6 +54,9 @@ class Ground:
         # each element's backward_t, backward_n, forward_step (GroundFriction.element)
         columns = (*self.load.backward.T, self.load.forward_step[:, 0])
         self.elements = list(zip(*(column.tolist() for column in columns)))
+        # the same, and the law's constants, as the compiled kernel reads them (GroundedStep.compiled_step)
+        self.kernel_loads = np.ascontiguousarray(self.elements, dtype=float)
+        self.kernel_constants = np.array((*law._scalars, law.viscous_t, law.viscous_n))
 
     def __call__(self, axis: NDArray, velocity: NDArray, omega: NDArray) -> tuple[NDArray, None]:
         return self.law.on_axes(axis, velocity, self.load), None
@@ -262,14 +265,9 @@ def compiled_grounded(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     return library
 
 
-# loaded with the module: a later FMU instance in the same process runs this module from the
-# resources the first one unpacked, which its run may have removed by then
-_BUNDLED = load_kernel(__file__, "grounded_kernel")
-
-
-def bundled_grounded_kernel() -> ctypes.CDLL | None:
-    """The kernel compiled beside this module (inside an FMU), or None if there is none."""
-    return compiled_grounded(_BUNDLED)
+# the kernel compiled beside this module (inside an FMU), or None, loaded with the module (as
+# fmus.cpg.neural's)
+GROUNDED_KERNEL = compiled_grounded(load_kernel(__file__, "grounded_kernel"))
 
 
 class GroundedStep(PrescribedWithEnvironment):
@@ -311,11 +309,9 @@ class GroundedStep(PrescribedWithEnvironment):
         (``library``, :func:`compiled_grounded`); only for a :attr:`fitted` step. Raises
         :class:`~fmus.integrate.StepFailure` as ros34pw2 does."""
         span, table = self._fit
-        law = self.law
         y1, out = np.array(y, dtype=float), np.array([h or 0.0, 0.0])
         table = np.ascontiguousarray(table)
-        loads, constants = np.ascontiguousarray(self._loads, dtype=float), np.array((*law._scalars, law.viscous_t,
-                                                                                       law.viscous_n))
+        loads, constants = self.environment.kernel_loads, self.environment.kernel_constants
         atol, scratch = np.ascontiguousarray(np.broadcast_to(atol, 6), dtype=float), np.empty(2 * table.shape[1])
         steps = library.grounded_ros34pw2(
             self.n, _FIT_DEGREE, table.ctypes.data, self.t0, span, loads.ctypes.data, constants.ctypes.data,

@@ -31,7 +31,7 @@ import numpy as np
 from ..slave import ArraySlave
 from .lamprey import DEFAULT_CONFIG
 from .muscle import MuscleGains, spring_damper, spring_damper_torque
-from .neural import Network, bundled_kernel, load_config
+from .neural import NEURAL_KERNEL, Network, load_config
 
 
 
@@ -94,7 +94,7 @@ class CpgSlave(ArraySlave):
         if config.segments != self.n_segments:
             raise ValueError(f"cpg config: segments must be {self.n_segments} for this FMU (its outputs "
                              f"are segment[1..{self.n_segments}]), got {config.segments}")
-        self.network = Network(config, bundled_kernel())
+        self.network = Network(config, NEURAL_KERNEL)
         self.joint_segments = np.array(config.joint_map(self.n_links - 1)) - 1
         self.gains = MuscleGains(*(float(self.value(k)) for k in ("alpha", "beta", "gamma", "delta")))
         self.stepper = self.integrator()

@@ -250,14 +250,10 @@ def compiled_kernel(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     return library
 
 
-# loaded with the module: a later FMU instance in the same process runs this module from the
-# resources the first one unpacked, which its run may have removed by then
-_BUNDLED = load_kernel(__file__, "neural_kernel")
-
-
-def bundled_kernel() -> ctypes.CDLL | None:
-    """The kernel compiled beside this module (inside an FMU), or None if there is none."""
-    return compiled_kernel(_BUNDLED)
+# the kernel compiled beside this module (inside an FMU), or None, loaded with the module: a
+# later FMU instance in the same process runs this module from the resources the first one
+# unpacked, which its run may have removed by then
+NEURAL_KERNEL = compiled_kernel(load_kernel(__file__, "neural_kernel"))
 
 
 class Network:
@@ -265,7 +261,7 @@ class Network:
 
     Neuron ``(segment k, side s, type t)`` (all 0-based) has index ``(2 k + s) 4 + t``;
     the state is ``y = (xi+, xi-, A)``, each of one value per neuron. ``kernel``: the
-    compiled ``neural_kernel.c`` (:func:`compiled_kernel`, :func:`bundled_kernel`) that
+    compiled ``neural_kernel.c`` (:func:`compiled_kernel`, :data:`NEURAL_KERNEL`) that
     :meth:`integrate` calls; None: numpy only.
     """
 
