@@ -320,10 +320,8 @@ def _build(spec: FmuSpec, package: str, module: str, target: Path) -> None:
 
 def c_compiler() -> str | None:
     """The C compiler kernels are built with: ``$CC``, else ``cc`` or ``gcc`` on the PATH."""
-    for name in (os.environ.get("CC"), "cc", "gcc"):
-        if name and shutil.which(name):
-            return shutil.which(name)
-    return None
+    found = (shutil.which(name) for name in (os.environ.get("CC"), "cc", "gcc") if name)
+    return next((path for path in found if path), None)
 
 
 def compile_kernel(source: Path, library: Path) -> bool:
