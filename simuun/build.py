@@ -82,6 +82,13 @@ ACTUATIONS = ("prescribed", "torque")
 _DATA = (".json", ".txt")     # package data files copied into the FMUs
 
 
+def default_fmu_dir() -> Path:
+    """Where FMUs are built and reused when no folder is given: this machine's cache,
+    ``$XDG_CACHE_HOME/simuun/fmus`` (``~/.cache/simuun/fmus``)."""
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "simuun" / "fmus"
+
+
 class BuildError(RuntimeError):
     """An FMU could not be built."""
 

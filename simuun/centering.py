@@ -8,8 +8,10 @@ the explicit gait's offset psi, and the swimmer of :mod:`simuun.swimmers` does t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
+from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -18,10 +20,11 @@ from orchestrator.errors import SimuunError
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System
 
-from .build import FmuSpec
+from .build import FmuSpec, default_fmu_dir
 from .calibration import explicit_gait_drift
+from .parameters import parameter
 from .roles import Roles
-from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu
+from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu, set_each
 
 CONTROLS = ("cpg", "explicit")
 # m/s: a little below what the 7-link body swims at under each control, so that a run of
@@ -122,82 +125,116 @@ class Centering(Body):
     Components: ``body``, ``drag``, ``cpg`` or ``gait``, ``sensors`` (``Sensors<N>L1x2`` for
     the report's two pairs on the head) and ``centering`` (``Centering<M>``). The body starts
     straight at the layout's start pose (centre of mass and heading), moved ``start_offset``
-    metres to its left. Angles in radians.
+    metres to its left. Angles in radians. The defaults of None follow the body's texture
+    (:meth:`resolved`).
 
     The explicit gait swims off at an angle to its head's start heading (see
     :func:`~simuun.calibration.explicit_gait_drift`); that ``drift`` is measured by
-    :meth:`calibrated`, a step the caller runs before :meth:`system`, which only wires.
+    :meth:`calibrated` (which :meth:`run` calls), a step before :meth:`system`, which only wires.
     """
 
-    walls: str | Path = "maze"
-    control: str = "cpg"
-    solid: bool = True                         # walls push back (contact) or are only seen
-    link_width: float = LINK_WIDTH             # m, of the links' contact capsules and clearance
-    stiffness: float | None = None             # contact k (N/m), c (N s/m) and mu; None: the FMU's
-    damping: float | None = None
-    friction: float | None = None
-    sensor_links: tuple[int, ...] = (1, 1)
-    angles: tuple[float, ...] | None = None   # rad, from the direction of travel; None: ANGLES
-    range: float = 1.0
-    noise: float = 0.0
-    seed: int = 0
-    k: float | None = None                     # eq. 4's gain (m); None: CPG_GAIN
-    q: tuple[float, ...] | None = None
-    drive: float | None = None                 # CPG: nominal tonic drive, the bound of |k S|; None: DRIVE
-    k_psi: float | None = None                 # explicit gait: psi = -k_psi (S + tau_psi dS/dt); None: K_PSI
-    tau_psi: float | None = None               # None: TAU_PSI
-    psi_max: float = 0.3
-    psi_rate: float = 0.2                      # rad/s: psi follows its law at most this fast
-    fade_in: float = 5.0                       # s: psi fades in once dS/dt is known
-    window: float | None = None       # s, S averaged over it; None: CPG_WINDOW, or one wave period 1/f
-    start_offset: float = 0.0
-    start: tuple[float, float, float] | None = None
-    stop_time: float | None = None            # None: long enough to swim the whole midline
-    stop_at_exit: bool = True                 # the run ends when the head crosses the exit line
-    config: str | Path | None = None          # CPG configuration (control="cpg")
-    amplitude: float | tuple[float, ...] | None = None   # explicit gait: every joint's, or one per joint;
-    #                                                      None: growing_amplitudes(TAIL_AMPLITUDE)
-    frequency: float = 1.0
-    drift: float | None = None                # rad, explicit gait: see calibrated()
-    layout: Layout = field(init=False, repr=False, compare=False)
+    walls: str = parameter("maze", "", "wall layout: a bundled one (corridor, bend, bends, corners, uturn, maze), "
+                           "a .json or two-column text file, or inline JSON")
+    control: str = parameter("cpg", "", "shape control: the CPG steered by its tonic inputs (the report's), or the "
+                             "explicit gait steered by its offset psi", choices=CONTROLS, build=True)
+    solid: bool = parameter(True, "", "the walls push back (penalty contact with friction on every link), else "
+                            "they are only seen", build=True, cli=False)
+    link_width: float = parameter(LINK_WIDTH, "m", "diameter of the links' contact capsules", low=0)
+    stiffness: float | None = parameter(None, "N/m", "solid walls: contact stiffness k_c (None: the FMU's, 1e4)",
+                                        low=0, option="wall-stiffness")
+    damping: float | None = parameter(None, "N.s/m", "solid walls: contact damping c_c (None: the FMU's, 10)",
+                                      low=0, option="wall-damping")
+    friction: float | None = parameter(None, "1", "solid walls: contact friction coefficient (None: the FMU's)",
+                                       low=0, option="wall-friction")
+    sensor_links: tuple[int, ...] = parameter((1, 1), "", "the link carrying each distance-sensor pair, on the "
+                                              "leading end (1: the head)", build=True, cli=False)
+    angles: tuple[float, ...] | None = parameter(None, "rad", "aiming angle of each sensor pair from the direction "
+                                                 "of travel (None: 45 and 90 deg; 30 and 60 for the rough body "
+                                                 "under the explicit gait)", bound=math.pi, build=True)
+    range: float = parameter(1.0, "m", "sensor range", low=0)
+    noise: float = parameter(0.0, "m", "standard deviation of the sensors' Gaussian noise", low=0)
+    seed: int = parameter(0, "1", "seed of the sensor noise")
+    k: float | None = parameter(None, "m", "eq. 4's gain k under the CPG (None: 4 for the smooth body, 6 for the "
+                                "rough; the report's 0.029 is the 'report' preset)", low=0)
+    q: tuple[float, ...] | None = parameter(None, "1", "eq. 5's weight q of each sensor pair (None: 1)", cli=False)
+    drive: float | None = parameter(None, "1", "the CPG's nominal tonic drive, eq. 4's 1, which bounds |k S| so that "
+                                    "the drives stay within [0, 2 drive] (None: 1 smooth, 0.75 rough)", low=0)
+    k_psi: float | None = parameter(None, "rad.m", "explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) (None: "
+                                    "0.1 smooth, 0.3 rough)", low=0)
+    tau_psi: float | None = parameter(None, "s", "explicit gait: derivative time tau_psi (None: 1 smooth, 3 rough)",
+                                      low=0)
+    psi_max: float = parameter(0.3, "rad", "explicit gait: largest |psi|", low=0, bound=math.pi, cli=False)
+    psi_rate: float = parameter(0.2, "rad/s", "explicit gait: psi follows its law at most this fast", low=0,
+                                cli=False)
+    fade_in: float = parameter(5.0, "s", "explicit gait: psi fades in over this time once dS/dt is known", low=0,
+                               cli=False)
+    window: float | None = parameter(None, "s", "S averaged over this many seconds (None: 0.3 smooth and 1 rough "
+                                     "under the CPG, one wave period 1/f under the explicit gait; 0: the latest "
+                                     "reading)", low=0)
+    start_offset: float = parameter(0.0, "m", "start this far left of the layout's start point (negative: right)")
+    start: tuple[float, float, float] | None = parameter(None, "", "start pose (x, y, heading), None: the layout's",
+                                                         cli=False)
+    stop_time: float | None = parameter(None, "s", "simulated time (None: long enough to swim the layout's "
+                                        "midline; the run ends sooner when the head crosses the exit)",
+                                        low=0, strict=True, cli=False)
+    stop_at_exit: bool = parameter(True, "", "the run ends when the head crosses the layout's exit line", cli=False)
+    config: str | None = parameter(None, "", "CPG configuration JSON file (None: the bundled one)", cli=False)
+    amplitude: float | tuple[float, ...] | None = parameter(None, "rad", "explicit gait: joint amplitude, one or one "
+                                                            "per joint (None: growing along the body, from 10 to 35 "
+                                                            "deg on the smooth body, 20 to 70 on the rough)",
+                                                            per="joint", bound=math.pi)
+    frequency: float = parameter(1.0, "Hz", "explicit gait: wave frequency f", low=0, strict=True)
+    drift: float | None = parameter(None, "rad", "explicit gait: the direction it swims off in from rest (None: "
+                                    "measured by calibrated())", cli=False)
 
-    def __post_init__(self) -> None:
-        # the closed loops were tuned with the drag model beside the body (SWIM_SETTINGS)
-        self.check(("range", "noise", "k", "drive", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in", "link_width", "stiffness",
-                    "damping", "friction"), embedded=False)
+    def embeds_by_default(self) -> bool:
+        return False   # the closed loops were tuned with the drag model beside the body (SWIM_SETTINGS)
+
+    def validate(self) -> None:
+        super().validate()
         if self.coupling == "embedded":
             raise SimuunError("centering keeps the drag model beside the body (coupling separate)")
-        if self.k_psi is None:
-            object.__setattr__(self, "k_psi", K_PSI[self.texture])
-        if self.tau_psi is None:
-            object.__setattr__(self, "tau_psi", TAU_PSI[self.texture])
-        if self.angles is None:
-            object.__setattr__(self, "angles", ANGLES[self.control, self.texture])
-        if self.k is None:
-            object.__setattr__(self, "k", CPG_GAIN[self.texture])
-        if self.drive is None:
-            object.__setattr__(self, "drive", DRIVE[self.texture])
-        if self.amplitude is None:
-            object.__setattr__(self, "amplitude", growing_amplitudes(TAIL_AMPLITUDE[self.texture], self.n_links - 1))
-        if self.control not in CONTROLS:
-            raise SimuunError(f"control must be cpg or explicit, got {self.control!r}")
-        if not self.frequency > 0:
-            raise SimuunError(f"frequency must be positive, got {self.frequency}")
-        if len(self.angles) != len(self.sensor_links):
-            raise SimuunError(f"{len(self.sensor_links)} sensor pairs need as many angles, got {len(self.angles)}")
+        angles = self.angles if self.angles is not None else ANGLES[self.control, self.texture]
+        if len(angles) != len(self.sensor_links):
+            raise SimuunError(f"{len(self.sensor_links)} sensor pairs need as many angles, got {len(angles)}")
         if self.q is not None and len(self.q) != len(self.sensor_links):
             raise SimuunError(f"{len(self.sensor_links)} sensor pairs need as many weights q, got {len(self.q)}")
-        layout = layout_of(self.walls)
-        object.__setattr__(self, "layout", layout)
+        layout = self.layout
         if self.start is None and layout.start is None:
             raise SimuunError("the wall layout gives no start pose; pass start=(x, y, heading)")
-        if self.stop_time is None:
-            if layout.midline is None:
-                raise SimuunError("the wall layout has no midline to size the run by; pass stop_time")
-            length = float(np.sum(np.hypot(*np.diff(layout.midline, axis=0).T)))
-            object.__setattr__(self, "stop_time", math.ceil(length / NOMINAL_SPEED[self.control, self.texture]))
-        elif not self.stop_time > 0:
-            raise SimuunError(f"stop_time must be positive, got {self.stop_time}")
+        if self.stop_time is None and layout.midline is None:
+            raise SimuunError("the wall layout has no midline to size the run by; pass stop_time")
+
+    @classmethod
+    def report(cls, control: str = "cpg", **changes: Any) -> Centering:
+        """The report's set-up for ``control`` (:data:`REPORT_SETUP`), ``changes`` over it."""
+        return cls(control=control, **{**REPORT_SETUP[control], **changes})
+
+    @cached_property
+    def layout(self) -> Layout:
+        """The wall layout ``walls`` names."""
+        return layout_of(self.walls)
+
+    def resolved(self) -> Centering:
+        """The defaults of None as they follow from the body's texture and the control."""
+        texture = self.texture
+        stop_time = self.stop_time
+        if stop_time is None:
+            midline = self.layout.midline
+            length = float(np.sum(np.hypot(*np.diff(midline, axis=0).T)))
+            stop_time = math.ceil(length / NOMINAL_SPEED[self.control, texture])
+        defaults: dict[str, Any] = {
+            "k_psi": K_PSI[texture], "tau_psi": TAU_PSI[texture], "angles": ANGLES[self.control, texture],
+            "k": CPG_GAIN[texture], "drive": DRIVE[texture],
+            "amplitude": growing_amplitudes(TAIL_AMPLITUDE[texture], self.n_links - 1),
+            "window": 1.0 / self.frequency if self.control == "explicit" else CPG_WINDOW[texture]}
+        missing = {k: v for k, v in defaults.items() if getattr(self, k) is None}
+        if not missing and self.stop_time is not None:
+            return self
+        return self.replace(**missing, stop_time=stop_time)
+
+    def prepared(self, fmu_dir: str | Path | None = None) -> Centering:
+        return self.resolved().calibrated(default_fmu_dir() if fmu_dir is None else fmu_dir)
 
     @property
     def texture(self) -> str:
@@ -218,9 +255,11 @@ class Centering(Body):
         leading end, aimed at ``angles`` from the direction of travel (the link axis
         points to the head, so on a leading tail the angles turn by 180 degrees: the pair's
         "left" ray then still looks to the left of the direction of travel)."""
+        angles = self.resolved().angles
+        assert angles is not None
         if self.leading == "head":
-            return tuple(self.sensor_links), tuple(self.angles)
-        mirrored = sorted(zip((self.n_links + 1 - k for k in self.sensor_links), (a + math.pi for a in self.angles)),
+            return tuple(self.sensor_links), tuple(angles)
+        mirrored = sorted(zip((self.n_links + 1 - k for k in self.sensor_links), (a + math.pi for a in angles)),
                           key=lambda pair: pair[0])
         return tuple(k for k, _ in mirrored), tuple(a for _, a in mirrored)
 
@@ -233,12 +272,14 @@ class Centering(Body):
             return CpgSwimmer(config=self.config, driven=True, **body)
         # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body
         lag = 2 * math.pi / self.n_links * (-1 if self.texture == "smooth" else 1)
-        return Swimmer(amplitude=self.amplitude, frequency=self.frequency, phase_lag=lag, **body)
+        return Swimmer(amplitude=self.resolved().amplitude, frequency=self.frequency, phase_lag=lag, **body)
 
     def calibrated(self, fmu_dir: str | Path) -> Centering:
         """This set-up with its ``drift`` measured (explicit gait, in open water; cached), or
         that of the CPG swimmer, which starts straight and at rest and so swims off along
-        its heading: 0 head first, pi tail first."""
+        its heading: 0 head first, pi tail first. A ``drift`` given is kept."""
+        if self.drift is not None:
+            return self
         if self.control == "cpg":
             return replace(self, drift=0.0 if self.leading == "head" else math.pi)
         return replace(self, drift=explicit_gait_drift(self.swimmer(solid=False), fmu_dir))
@@ -248,17 +289,22 @@ class Centering(Body):
         x, y, heading = self.start if self.start is not None else self.layout.start
         return (x - self.start_offset * math.sin(heading), y + self.start_offset * math.cos(heading), heading)
 
-    def settings(self, **changes) -> MasterSettings:
+    def settings(self) -> MasterSettings:
         """The master settings: the swimmers' step, up to ``stop_time`` or, with
         ``stop_at_exit`` and a layout with an exit, until the head crosses it."""
         stop_when = "sensors.exited" if self.stop_at_exit and self.layout.exit is not None else None
-        return replace(SWIM_SETTINGS, stop_time=self.stop_time, stop_when=stop_when, **changes)
+        return replace(SWIM_SETTINGS, stop_time=self.resolved().stop_time, stop_when=stop_when)
 
-    def system(self, fmu_dir: str | Path) -> System:
+    def system(self, fmu_dir: str | Path | None = None) -> System:
+        fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
+        resolved = self.resolved()
+        if resolved is not self:
+            return resolved.system(fmu_dir)
         drift = self.drift
         if drift is None:
             if self.control == "explicit":
-                raise SimuunError("the explicit gait's drift is not measured: build Centering(...).calibrated(fmu_dir)")
+                raise SimuunError("the explicit gait's drift is not measured: build Centering(...).calibrated(fmu_dir) "
+                                  "(run() does it)")
             drift = self.calibrated(fmu_dir).drift
         s = self.swimmer().system(fmu_dir)
         s.name = f"centering_{self.control}"
@@ -270,7 +316,7 @@ class Centering(Body):
         s.set("body.y0", y)
         s.set("body.heading0", heading - drift)
         s.set("sensors.walls", self.layout.to_json())   # inline, so that a system file carries its walls
-        s.set("sensors.link[*].length", self.link_length)
+        set_each(s, "sensors.link[*].length", self.link_length)
         s.set("sensors.link[*].width", self.link_width)
         if self.solid:   # the links' contact, and the appendages' (their own width) if any
             s.set("drag.link[*].width", self.link_width)
@@ -290,9 +336,7 @@ class Centering(Body):
         for name in ("k", "drive", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in"):
             s.set(f"centering.{name}", getattr(self, name))
         s.set("centering.limit", self.drive)   # |k S| <= drive: neither drive negative
-        window = self.window if self.window is not None else (1.0 / self.frequency if self.control == "explicit"
-                                                              else CPG_WINDOW[self.texture])
-        s.set("centering.window", window)
+        s.set("centering.window", self.window)
         for q in ("x", "y", "theta"):
             s.connect(f"body.link[*].{q}", f"sensors.link[*].{q}")
         for side in ("left", "right"):

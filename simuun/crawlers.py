@@ -21,17 +21,20 @@ records the parts' roles; it never simulates.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from fmus.drag_model.friction import PARAMETERS, GroundFriction
 from orchestrator.errors import SimuunError
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System
 
-from .build import FmuSpec
+from .build import FmuSpec, default_fmu_dir
+from .parameters import parameter
 from .roles import Roles
-from .swimmers import COUPLINGS, Swimmer, add_fmu, wire_environment
+from .swimmers import (COUPLINGS, Appendages, Chain, ExplicitGait, add_chain, add_fmu, add_gait, set_each,
+                       wire_environment, wire_gait)
 
 # The body expands the gait's joint motion over a step, and the friction near stiction is
 # steep in the link velocities that this motion sets: to the second order U was 1.6 % off
@@ -53,59 +56,37 @@ APPENDAGE_FRICTION_FORCES = "body.parapodium[*].fx body.parapodium[*].fy"
 
 
 @dataclass(frozen=True)
-class Crawler:
+class Crawler(ExplicitGait, Appendages, Chain):
     """The explicit-gait crawler; angles in radians, SI units. The body and gait fields
     (``law`` among them: travelling, rotation or parking) mean what they mean for
-    :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's
-    coefficients, ``coupling`` one of :data:`COUPLINGS`. ``parapodia`` and the
-    ``parapodium_*`` and ``stroke_*`` fields are the swimmer's (section 2.1, Fig. 3-f): each
-    appendage rubs on the ground by the same law from its own motion (tangential along its
-    axis, hinge to tip), under its own weight."""
+    :class:`~simuun.swimmers.Swimmer`; ``friction`` is the law's coefficients (2.2),
+    ``coupling`` one of :data:`COUPLINGS`. With ``parapodia`` each appendage rubs on the
+    ground by the same law from its own motion (tangential along its axis, hinge to tip),
+    under its own weight."""
 
-    n_links: int = 7
-    link_length: float = 0.1
-    link_mass: float = 0.1
-    amplitude: float | tuple[float, ...] = math.radians(30)
-    frequency: float = 1.0
-    phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
-    offset: float | None = None     # None: the swimmer's default for the law
-    law: str = "travelling"
-    friction: GroundFriction = field(default_factory=GroundFriction)
-    coupling: str = "embedded"
-    parapodia: tuple[int, ...] = ()
-    parapodium_length: float = Swimmer.parapodium_length
-    parapodium_mass: float = Swimmer.parapodium_mass
-    parapodium_width: float = Swimmer.parapodium_width
-    stroke_amplitude: float = Swimmer.stroke_amplitude
-    stroke_phase: float = Swimmer.stroke_phase
-
-    def __post_init__(self) -> None:
-        if self.coupling not in COUPLINGS:
-            raise SimuunError(f"coupling must be one of {', '.join(COUPLINGS)}, got {self.coupling!r}")
-        gait = self.gait()   # checks the body and the gait as the swimmer does
-        object.__setattr__(self, "phase_lag", gait.phase_lag)
-        object.__setattr__(self, "amplitude", gait.amplitude)
-        object.__setattr__(self, "offset", gait.offset)
-        object.__setattr__(self, "parapodia", gait.parapodia)
+    friction: GroundFriction = parameter(GroundFriction(), "", "the ground friction law of section 2.2")
+    coupling: str = parameter("embedded", "", "embedded: the body evaluates the friction in its own L-stable "
+                              "(ROS34PW2) integration, at the gait's step; separate: a friction FMU beside the body, "
+                              "its forces held over steps short enough for stability (slow)", choices=COUPLINGS,
+                              build=True)
 
     @classmethod
-    def with_friction(cls, coefficients: dict[str, float], **fields_: object) -> Crawler:
+    def with_friction(cls, coefficients: dict[str, float], **fields_: Any) -> Crawler:
         """A crawler with the friction ``coefficients`` by parameter name (the others the
         defaults); a bad coefficient is a :class:`SimuunError` naming it."""
         try:
             law = GroundFriction(**coefficients)
-        except ValueError as exc:
+        except (TypeError, ValueError) as exc:
             raise SimuunError(f"ground friction: {exc}") from None
         return cls(friction=law, **fields_)
 
-    def gait(self) -> Swimmer:
-        """The swimmer with this body and gait: the gait and its wiring are the same."""
-        return Swimmer(n_links=self.n_links, link_length=self.link_length, link_mass=self.link_mass,
-                       amplitude=self.amplitude, frequency=self.frequency, phase_lag=self.phase_lag,
-                       offset=self.offset, law=self.law, parapodia=self.parapodia,
-                       parapodium_length=self.parapodium_length, parapodium_mass=self.parapodium_mass,
-                       parapodium_width=self.parapodium_width, stroke_amplitude=self.stroke_amplitude,
-                       stroke_phase=self.stroke_phase)
+    def validate(self) -> None:
+        super().validate()
+        if not isinstance(self.friction, GroundFriction):
+            raise SimuunError(f"friction must be a GroundFriction, got {self.friction!r}")
+
+    def resolved(self) -> Crawler:
+        return self.replace(**self.gait_values())
 
     def stable_step(self) -> float:
         """Half the step below which a friction force held over a step is stable on a
@@ -119,7 +100,7 @@ class Crawler:
         return 1.0 / (STEPS_PER_PERIOD * self.frequency) if self.frequency > 0 else 0.025
 
     def settings(self) -> MasterSettings:
-        """``simuun crawl``'s master settings: 15 s, Jacobi; the embedded coupling's step
+        """The crawler's master settings: 15 s, Jacobi; the embedded coupling's step
         follows the gait, the separate one's the friction's stability (:meth:`stable_step`),
         with the friction forces held at their value at the step's start."""
         if self.coupling == "embedded":
@@ -127,12 +108,12 @@ class Crawler:
         return MasterSettings(stop_time=15.0, step=min(self.stable_step(), self.settings_step()),
                               predict=FRICTION_FORCES + (f" {APPENDAGE_FRICTION_FORCES}" if self.parapodia else ""))
 
-    def system(self, fmu_dir: str | Path) -> System:
+    def system(self, fmu_dir: str | Path | None = None) -> System:
+        fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
         s = System("crawler")
-        gait = self.gait()   # the swimmer on this body: its gait, and its body without the fluid
-        gait.add_gait(s, fmu_dir)
-        gait.add_body(s, "prescribed", fmu_dir)
-        gait.wire_gait(s)
+        add_gait(self, s, fmu_dir)
+        add_chain(self, s, "prescribed", fmu_dir)
+        wire_gait(s, self.parapodia)
         values = {name: getattr(self.friction, name) for name, *_ in PARAMETERS}
         if self.coupling == "embedded":
             s.set("body.environment", "friction")
@@ -142,16 +123,14 @@ class Crawler:
             for name, value in values.items():
                 s.set(f"body.friction.{name}", value)
         else:
-            grounds = [("ground", "link", self.n_links, self.link_mass)]
+            grounds: list[tuple[str, str, int, float | tuple[float, ...]]] = [
+                ("ground", "link", self.n_links, self.link_mass)]
             if self.parapodia:
                 grounds.append(("pground", "parapodium", 2 * len(self.parapodia), self.parapodium_mass))
             for name, elements, count, mass in grounds:
                 add_fmu(s, name, FmuSpec("friction", count), fmu_dir)
-                s.set(f"{name}.link[*].mass", mass)
+                set_each(s, f"{name}.link[*].mass", mass)
                 for coefficient, value in values.items():
                     s.set(f"{name}.{coefficient}", value)
                 wire_environment(s, name, elements)
         return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia).record(s)
-
-
-

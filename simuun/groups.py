@@ -25,13 +25,19 @@ from orchestrator.errors import SimuunError
 from orchestrator.settings import MasterSettings
 from orchestrator.system import Connection, System
 
+from .build import default_fmu_dir
+from .model import Model
+from .parameters import parameter
 from .roles import Roles, check_member_name
 
 
 class SetUp(Protocol):
-    """What a group's body is made from: a builder of its system and its master settings."""
+    """What a group's body is made from: a model (:class:`~simuun.model.Model`) that
+    prepares itself, builds its system and knows its master settings."""
 
-    def system(self, fmu_dir: str | Path) -> System: ...
+    def prepared(self, fmu_dir: str | Path | None = None) -> SetUp: ...
+
+    def system(self, fmu_dir: str | Path | None = None) -> System: ...
 
     def settings(self) -> MasterSettings: ...
 
@@ -65,14 +71,17 @@ def _renamed_patterns(member: str, patterns: str) -> list[str]:
 
 
 @dataclass(frozen=True)
-class Group:
+class Group(Model):
     """Bodies by name (letters, digits and ``-``, starting with a letter), in one system
-    called ``name``."""
+    called ``name``; each runs as it would alone (no connection joins them).
+
+    >>> Group({"a": Placed(Swimmer()), "b": Placed(Swimmer(law="rotation"), y=1.0)}).run(stop_time=6)
+    """
 
     members: Mapping[str, Placed]
-    name: str = "group"
+    name: str = parameter("group", "", "the system's name", cli=False)
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
         if len(self.members) < 1:
             raise SimuunError("a group needs at least one body")
         for member, placed in self.members.items():
@@ -80,8 +89,14 @@ class Group:
             if not isinstance(placed, Placed):
                 raise SimuunError(f"body '{member}' must be given as Placed(setup, x, y, heading)")
 
-    def system(self, fmu_dir: str | Path) -> System:
+    def prepared(self, fmu_dir: str | Path | None = None) -> Group:
+        """Every body prepared (resolved, and set-up steps measured)."""
+        return replace(self, members={member: replace(placed, setup=placed.setup.prepared(fmu_dir))
+                                      for member, placed in self.members.items()})
+
+    def system(self, fmu_dir: str | Path | None = None) -> System:
         """Every body's system, its components renamed, poses set and roles recorded by name."""
+        fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
         group = System(self.name)
         for member, placed in self.members.items():
             alone = placed.setup.system(fmu_dir)

@@ -25,8 +25,9 @@ them, sets their values and records the parts' roles; it never simulates.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
+from typing import Any
 
 from fmus.body_chain.parapodia import PARAPODIUM_DEFAULTS, check_parapodia_links
 from fmus.cpg.gait import GAITS
@@ -35,7 +36,9 @@ from orchestrator.errors import SimuunError
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System
 
-from .build import BuildError, FmuSpec, build_fmu
+from .build import BuildError, FmuSpec, build_fmu, default_fmu_dir
+from .model import Model
+from .parameters import parameter
 from .roles import Roles
 
 COUPLINGS = ("embedded", "separate")
@@ -126,17 +129,112 @@ def add_fmu(system: System, name: str, spec: FmuSpec, fmu_dir: str | Path) -> No
     system.add_component(name, fmu)
 
 
+def set_each(s: System, pattern: str, value: float | tuple[float, ...]) -> None:
+    """Set ``pattern`` (``comp.link[*].q``) to one value for every element, or one per element."""
+    if isinstance(value, tuple):
+        for i, v in enumerate(value, start=1):
+            s.set(pattern.replace("[*]", f"[{i}]"), v)
+    else:
+        s.set(pattern, value)
+
+
+def set_coefficient(s: System, prefix: str, name: str, value: float | tuple[float, ...]) -> None:
+    """A drag coefficient ``prefix + name`` (``lambda_t``, ``lambda_n``): one for every link,
+    or one per link as the per-link factors ``link[i].scale_t`` on a coefficient of 1."""
+    if isinstance(value, tuple):
+        s.set(f"{prefix}{name}", 1.0)
+        set_each(s, f"{prefix}link[*].scale_{name[-1]}", value)
+    else:
+        s.set(f"{prefix}{name}", value)
+
+
+def largest(value: float | tuple[float, ...]) -> float:
+    """The largest magnitude of one value or of one per element."""
+    return max(map(abs, value)) if isinstance(value, tuple) else abs(value)
+
+
+def mean(value: float | tuple[float, ...]) -> float:
+    return sum(value) / len(value) if isinstance(value, tuple) else value
+
+
 @dataclass(frozen=True)
-class Body:
-    """The body and the fluid every swimmer has: N equal links (section 2.1), drag eq. 1;
+class Chain(Model):
+    """N rigid links in series (section 2.1), link 1 the head."""
+
+    n_links: int = parameter(7, "1", "number of links N", build=True, low=2, option="links")
+    link_length: float | tuple[float, ...] = parameter(0.1, "m", "length of each link (one, or one per link)",
+                                                       per="link", low=0, strict=True)
+    link_mass: float | tuple[float, ...] = parameter(0.1, "kg", "mass of each link (one, or one per link)",
+                                                     per="link", low=0, strict=True)
+
+    def validate(self) -> None:
+        if isinstance(self.n_links, bool) or not isinstance(self.n_links, int):
+            raise SimuunError(f"n_links must be a whole number, got {self.n_links!r}")
+
+
+@dataclass(frozen=True)
+class Appendages(Model):
+    """Twin parapodia on some links (section 2.1, Fig. 3-f), driven by the explicit gait's stroke."""
+
+    parapodia: tuple[int, ...] = parameter((), "", "the links (head = 1) whose segments carry twin appendages on "
+                                           "active joints at their sides", build=True)
+    parapodium_length: float = parameter(PARAPODIUM_DEFAULTS["length"], "m", "length of each appendage",
+                                         low=0, strict=True)
+    parapodium_mass: float = parameter(PARAPODIUM_DEFAULTS["mass"], "kg", "mass of each appendage", low=0)
+    parapodium_width: float = parameter(PARAPODIUM_DEFAULTS["width"], "m",
+                                        "width of each appendage (a flat plate; sets its inertia)", low=0)
+
+    def validate(self) -> None:
+        super().validate()
+        if self.parapodia:
+            try:
+                check_parapodia_links(tuple(self.parapodia), self.n_links)  # type: ignore[attr-defined]
+            except ValueError as exc:
+                raise SimuunError(str(exc)) from None
+
+
+@dataclass(frozen=True)
+class ExplicitGait(Model):
+    """The explicit gait of eq. 3 and its variations (:mod:`fmus.cpg.gait`); angles in radians.
+
+    ``amplitude`` is every joint's A_i of eq. 3, or one per joint, head first. With eq. 3's
+    ``+ i phi_lag``, a positive ``phase_lag`` makes the wave run from tail to head, and a
+    smooth body then swims tail first (U > 0: opposite to the wave); a negative one runs
+    the wave from head to tail and the body swims head first. ``law`` is eq. 3's
+    ``travelling`` wave, or its variations ``rotation`` (in place) and ``parking``
+    (sideways); ``offset`` psi steers the travelling wave and bends the half-bodies of the
+    others.
+    """
+
+    amplitude: float | tuple[float, ...] = parameter(math.radians(30), "rad", "joint amplitude A_i of eq. 3 (one, "
+                                                     "or one per joint, head first)", per="joint", bound=math.pi)
+    frequency: float = parameter(1.0, "Hz", "wave frequency f of eq. 3", low=0)
+    phase_lag: float | None = parameter(None, "rad", "phase lag phi_lag between joints (None: 2 pi / N, one wave "
+                                        "on the body; > 0 runs the wave from tail to head)", bound=2 * math.pi)
+    offset: float | None = parameter(None, "rad", "joint offset psi (None: 0 for the travelling wave, where it "
+                                     f"turns; {math.degrees(GAIT_BEND):g} deg for rotation and parking, where it bends "
+                                     "the half-bodies and its sign sets the direction)", bound=math.pi)
+    law: str = parameter(GAITS[0], "", "joint law: travelling (eq. 3), rotation in place or parking sideways",
+                         choices=GAITS, build=True, option="gait")
+    stroke_amplitude: float = parameter(math.radians(30), "rad", "amplitude A_p of the parapodial stroke",
+                                        bound=math.pi)
+    stroke_phase: float = parameter(0.0, "rad", "phase phi_p of the parapodial stroke, relative to the body wave",
+                                    bound=2 * math.pi)
+
+    def gait_values(self) -> dict[str, object]:
+        """The phase lag and offset that None stands for, by field name."""
+        return {"phase_lag": 2 * math.pi / self.n_links if self.phase_lag is None else self.phase_lag,  # type: ignore[attr-defined]
+                "offset": (0.0 if self.law == GAITS[0] else GAIT_BEND) if self.offset is None else self.offset}
+
+
+@dataclass(frozen=True)
+class Body(Appendages, Chain):
+    """The body and the fluid every swimmer has: N links (section 2.1), drag eq. 1;
     ``solid_walls``: a wall layout (inline JSON) whose walls push back, the ``drag``
     component then being the environment FMU (drag and wall contact, :mod:`fmus.drag_model.contact`).
 
-    ``parapodia``: the links whose segments carry twin appendages (section 2.1, Fig. 3-f),
-    each ``parapodium_length`` long and wide and heavy as given, dragged by the fluid as
-    eq. 1 with their own coefficients (along and across the appendage) from their own
-    velocities. Their drag is a second instance, ``pdrag``, of the same drag FMU: the law
-    is the links', only the elements and the coefficients differ, and a system swaps the
+    The appendages' drag is a second instance, ``pdrag``, of the same drag FMU: the law is
+    the links', only the elements and the coefficients differ, and a system swaps the
     environment of links and appendages alike (the appendages feel no walls).
 
     ``coupling`` (:data:`COUPLINGS`): ``embedded``, the body evaluating the drag on its
@@ -145,81 +243,63 @@ class Body:
     or is among solid walls (where embedded is refused).
     """
 
-    n_links: int = 7
-    link_length: float = 0.1
-    link_mass: float = 0.1
-    lambda_t: float = 1.0
-    lambda_n: float = 10.0
-    distributed_drag: bool = False
-    solid_walls: str | None = None
-    parapodia: tuple[int, ...] = ()
-    parapodium_length: float = PARAPODIUM_DEFAULTS["length"]
-    parapodium_mass: float = PARAPODIUM_DEFAULTS["mass"]
-    parapodium_width: float = PARAPODIUM_DEFAULTS["width"]
-    parapodium_lambda_t: float = 0.1
-    parapodium_lambda_n: float = 1.0
-    coupling: str | None = None   # one of COUPLINGS; None: embedded where the body can carry its fluid
+    lambda_t: float | tuple[float, ...] = parameter(1.0, "kg/m", "tangential drag coefficient lambda_T of eq. 1 "
+                                                    "(1: smooth body; 10 with lambda_n 1: rough)", per="link", low=0)
+    lambda_n: float | tuple[float, ...] = parameter(10.0, "kg/m", "normal drag coefficient lambda_N of eq. 1 "
+                                                    "(10: smooth body)", per="link", low=0)
+    distributed_drag: bool = parameter(False, "", "integrate the drag along each link instead of at its centre")
+    parapodium_lambda_t: float = parameter(0.1, "kg/m", "drag coefficient along each appendage", low=0)
+    parapodium_lambda_n: float = parameter(1.0, "kg/m", "drag coefficient across each appendage, the paddle's",
+                                           low=0)
+    solid_walls: str | None = parameter(None, "", "a wall layout (inline JSON) whose walls push back",
+                                        build=True, cli=False)
+    coupling: str | None = parameter(None, "", "embedded: the body evaluates the drag in its own integration; "
+                                     "separate: a drag model FMU beside it (None: embedded unless the body has "
+                                     "parapodia or solid walls)", choices=COUPLINGS, build=True)
 
-    def check(self, non_negative: tuple[str, ...] = (), embedded: bool = True) -> None:
-        """Refuse a body that cannot be built, and negative values of ``non_negative`` fields;
-        resolve the ``coupling`` (None: embedded if ``embedded`` and the body has neither
-        parapodia nor solid walls, else separate)."""
-        if self.coupling is None:   # with parapodia the start's long steps bend the path (README)
-            embedded = embedded and not self.parapodia and self.solid_walls is None
-            object.__setattr__(self, "coupling", COUPLINGS[0] if embedded else COUPLINGS[1])
-        if self.coupling not in COUPLINGS:
-            raise SimuunError(f"coupling must be one of {', '.join(COUPLINGS)}, got {self.coupling!r}")
-        if self.coupling == "embedded" and self.solid_walls is not None:
+    # whether the body may carry its fluid when no coupling is chosen (a subclass's choice)
+    def embeds_by_default(self) -> bool:
+        return not self.parapodia and self.solid_walls is None
+
+    @property
+    def fluid_coupling(self) -> str:
+        """The coupling in force: ``coupling``, or the one None stands for."""
+        if self.coupling is not None:
+            return self.coupling
+        return COUPLINGS[0] if self.embeds_by_default() else COUPLINGS[1]
+
+    @property
+    def rough(self) -> bool:
+        """Whether the body is rough (lambda_T > lambda_N: it swims with its wave)."""
+        return mean(self.lambda_t) > mean(self.lambda_n)
+
+    def validate(self) -> None:
+        super().validate()
+        if self.fluid_coupling == "embedded" and self.solid_walls is not None:
             raise SimuunError("the embedded coupling carries the fluid, not the walls' contact: a body among solid "
-                              "walls needs --coupling separate")
-        if not isinstance(self.n_links, int) or self.n_links < 2:
-            raise SimuunError(f"a swimmer needs at least 2 links, got {self.n_links}")
-        for name in ("link_length", "link_mass"):
-            if not getattr(self, name) > 0:
-                raise SimuunError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")
-        for name in ("lambda_t", "lambda_n") + non_negative:
-            value = getattr(self, name)
-            if value is not None and not value >= 0:
-                raise SimuunError(f"{name.replace('_', ' ')} must be non-negative, got {value}")
-        if self.parapodia:
-            try:
-                object.__setattr__(self, "parapodia", check_parapodia_links(tuple(self.parapodia), self.n_links))
-            except ValueError as exc:
-                raise SimuunError(str(exc)) from None
-            if not self.parapodium_length > 0:
-                raise SimuunError(f"parapodium length must be positive, got {self.parapodium_length}")
-            for name in ("parapodium_mass", "parapodium_width", "parapodium_lambda_t", "parapodium_lambda_n"):
-                if not getattr(self, name) >= 0:
-                    raise SimuunError(f"{name.replace('_', ' ')} must be non-negative, got {getattr(self, name)}")
+                              "walls needs coupling 'separate'")
 
     def body(self) -> dict[str, object]:
         """This body's fields, to build another set-up on the same body."""
-        return {name: getattr(self, name) for name in Body.__dataclass_fields__}
+        return {f.name: getattr(self, f.name) for f in fields(Body)}
 
     def add_body(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
         """Add the body component ``body`` (``actuation``: prescribed or torque) with its
         links' and appendages' values (the swimmers' and the crawler's)."""
-        if self.parapodia and actuation != "prescribed":
-            raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
-                              f"not by {actuation} actuation")
-        add_fmu(s, "body", FmuSpec("body_chain", self.n_links, actuation, parapodia=self.parapodia), fmu_dir)
-        s.set("body.link[*].mass", self.link_mass)
-        s.set("body.link[*].length", self.link_length)
-        for q in ("length", "mass", "width") if self.parapodia else ():
-            s.set(f"body.parapodium[*].{q}", getattr(self, f"parapodium_{q}"))
+        add_chain(self, s, actuation, fmu_dir)
 
     def add_body_and_drag(self, s: System, actuation: str, fmu_dir: str | Path) -> None:
         """Add the body (:meth:`add_body`) and the drag model with their values, and the
         appendages' drag model if the body has parapodia; with the embedded coupling, the
         body with the drag's values instead."""
         self.add_body(s, actuation, fmu_dir)
-        if self.coupling == "embedded":   # the body carries the drag on its own links
+        if self.fluid_coupling == "embedded":   # the body carries the drag on its own links
             s.set("body.environment", "fluid")
             s.set("body.rtol", EMBEDDED_RTOL)
             if actuation == "prescribed":
                 s.set("body.expansion_points", EMBEDDED_EXPANSION_POINTS)
-            s.set("body.drag.lambda_t", self.lambda_t)
-            s.set("body.drag.lambda_n", self.lambda_n)
+            set_coefficient(s, "body.drag.", "lambda_t", self.lambda_t)
+            set_coefficient(s, "body.drag.", "lambda_n", self.lambda_n)
             s.set("body.drag.distributed", self.distributed_drag)
             if self.parapodia:
                 s.set("body.drag.parapodium_lambda_t", self.parapodium_lambda_t)
@@ -229,8 +309,9 @@ class Body:
         # the appendages, element by element
         kind = "drag_model" if self.solid_walls is None else "environment"
         add_fmu(s, "drag", FmuSpec(kind, self.n_links), fmu_dir)
-        drags = [("drag", self.link_length, self.lambda_t, self.lambda_n)]
-        masses = {"drag": self.link_mass}
+        drags: list[tuple[str, float | tuple[float, ...], float | tuple[float, ...], float | tuple[float, ...]]] = [
+            ("drag", self.link_length, self.lambda_t, self.lambda_n)]
+        masses: dict[str, float | tuple[float, ...]] = {"drag": self.link_mass}
         if self.parapodia:
             add_fmu(s, "pdrag", FmuSpec(kind, 2 * len(self.parapodia)), fmu_dir)
             masses["pdrag"] = self.parapodium_mass
@@ -238,20 +319,61 @@ class Body:
         for name, length, lambda_t, lambda_n in drags:
             if self.solid_walls is not None:
                 s.set(f"{name}.walls", self.solid_walls)
-                s.set(f"{name}.link[*].mass", masses[name])
-            s.set(f"{name}.link[*].length", length)
-            s.set(f"{name}.lambda_t", lambda_t)
-            s.set(f"{name}.lambda_n", lambda_n)
+                set_each(s, f"{name}.link[*].mass", masses[name])
+            set_each(s, f"{name}.link[*].length", length)
+            set_coefficient(s, f"{name}.", "lambda_t", lambda_t)
+            set_coefficient(s, f"{name}.", "lambda_n", lambda_n)
             s.set(f"{name}.distributed", self.distributed_drag)
 
     def wire_drag(self, s: System) -> None:
         """Link motion into the drag model, drag forces back onto the links (Fig. 4); the
         same for the appendages and their drag model. Embedded: nothing to wire."""
-        if self.coupling == "embedded":
+        if self.fluid_coupling == "embedded":
             return
         wire_environment(s, "drag")
         if self.parapodia:
             wire_environment(s, "pdrag", "parapodium")
+
+
+def add_chain(body: Chain, s: System, actuation: str, fmu_dir: str | Path) -> None:
+    """Add the body chain component ``body`` of ``body``'s links (and appendages)."""
+    parapodia = getattr(body, "parapodia", ())
+    if parapodia and actuation != "prescribed":
+        raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
+                          f"not by {actuation} actuation")
+    add_fmu(s, "body", FmuSpec("body_chain", body.n_links, actuation, parapodia=parapodia), fmu_dir)
+    set_each(s, "body.link[*].mass", body.link_mass)
+    set_each(s, "body.link[*].length", body.link_length)
+    for q in ("length", "mass", "width") if parapodia else ():
+        s.set(f"body.parapodium[*].{q}", getattr(body, f"parapodium_{q}"))
+
+
+def add_gait(gait: ExplicitGait, s: System, fmu_dir: str | Path) -> None:
+    """Add the explicit gait (eq. 3 or a variation) component ``gait`` with ``gait``'s
+    values, and the parapodial stroke's if the body has parapodia."""
+    parapodia = getattr(gait, "parapodia", ())
+    add_fmu(s, "gait", FmuSpec("gait", gait.n_links, parapodia=parapodia), fmu_dir)  # type: ignore[attr-defined]
+    if parapodia:
+        s.set("gait.stroke_amplitude", gait.stroke_amplitude)
+        s.set("gait.stroke_phase", gait.stroke_phase)
+    if isinstance(gait.amplitude, tuple):
+        for i, amplitude in enumerate(gait.amplitude, start=1):
+            s.set(f"gait.joint[{i}].amplitude", amplitude)
+    else:
+        s.set("gait.joint[*].amplitude", gait.amplitude)
+    values = gait.gait_values()
+    s.set("gait.frequency", gait.frequency)
+    s.set("gait.phase_lag", values["phase_lag"])
+    s.set("gait.offset", values["offset"])
+    s.set("gait.law", gait.law)
+
+
+def wire_gait(s: System, parapodia: tuple[int, ...] = ()) -> None:
+    """The gait drives the body's joint motion (Fig. 4), and its stroke the appendages'."""
+    for q in ("angle", "rate", "acceleration"):
+        s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
+        if parapodia:
+            s.connect(f"gait.parapodium[*].{q}", f"body.parapodium[*].{q}_ref")
 
 
 def wire_environment(s: System, environment: str, elements: str = "link") -> None:
@@ -267,45 +389,18 @@ def wire_environment(s: System, environment: str, elements: str = "link") -> Non
 
 
 @dataclass(frozen=True)
-class Swimmer(Body):
-    """The explicit-gait swimmer; angles in radians, SI units.
+class Swimmer(ExplicitGait, Body):
+    """The explicit-gait swimmer (sections 3.1, 3.2.1, 4, 6): the gait drives the body's
+    joint motion, the fluid's drag acts on its links (Fig. 4); SI units, angles in radians.
 
-    ``amplitude`` is every joint's A_i of eq. 3, or one per joint, head first. With eq. 3's
-    ``+ i phi_lag``, a positive ``phase_lag`` makes the wave run from tail to head, and a
-    smooth body then swims tail first (U > 0: opposite to the wave); a negative one runs
-    the wave from head to tail and the body swims head first.
-
-    ``law`` is the joint law of :mod:`fmus.cpg.gait`: eq. 3's ``travelling`` wave, or its
-    variations ``rotation`` (in place) and ``parking`` (sideways); ``offset`` psi steers the
-    travelling wave (default 0) and bends the half-bodies of the others (default
-    :data:`GAIT_BEND`).
+    >>> Swimmer(amplitude=math.radians(45), frequency=1.5).run(stop_time=15).metrics.U
     """
 
-    amplitude: float | tuple[float, ...] = math.radians(30)
-    frequency: float = 1.0
-    phase_lag: float | None = None  # None: 2 pi / N, one wave on the body
-    offset: float | None = None     # None: 0 travelling, GAIT_BEND rotation and parking
-    law: str = GAITS[0]
-    stroke_amplitude: float = math.radians(30)   # A_p of the parapodial stroke
-    stroke_phase: float = 0.0                    # phi_p, relative to the body wave
-
-    def __post_init__(self) -> None:
-        self.check(("frequency",))
-        if self.law not in GAITS:
-            raise SimuunError(f"gait must be one of {', '.join(GAITS)}, got {self.law!r}")
-        if self.offset is None:
-            object.__setattr__(self, "offset", 0.0 if self.law == GAITS[0] else GAIT_BEND)
-        if self.phase_lag is None:
-            object.__setattr__(self, "phase_lag", 2 * math.pi / self.n_links)
-        if not isinstance(self.amplitude, (int, float)):   # one per joint
-            amplitudes = tuple(float(a) for a in self.amplitude)
-            if len(amplitudes) != self.n_links - 1 or not all(math.isfinite(a) for a in amplitudes):
-                raise SimuunError(f"give one amplitude for every joint or one per joint ({self.n_links - 1}), "
-                                  f"finite numbers, got {len(amplitudes)}")
-            object.__setattr__(self, "amplitude", amplitudes)
+    def resolved(self) -> Swimmer:
+        return self.replace(**self.gait_values())
 
     @classmethod
-    def eel(cls, direction: str = "forward", **changes) -> Swimmer:
+    def eel(cls, direction: str = "forward", **changes: Any) -> Swimmer:
         """Section 6's eel: 20 equal links, L = 0.22 m, M = 0.013 kg, lambda_N = 0.5 and
         lambda_T = 0.01 kg/m, the explicit gait at f = 2 Hz with a wave 360/27 = 13.3 links
         (0.67 L) long; ``changes`` override any of these.
@@ -323,8 +418,9 @@ class Swimmer(Body):
         """
         if direction not in ("forward", "backward"):
             raise SimuunError(f"an eel swims forward or backward, not {direction!r}")
-        base = dict(n_links=20, link_length=0.22 / 20, link_mass=0.013 / 20, lambda_t=0.01,
-                    lambda_n=0.5, frequency=2.0, phase_lag=math.radians(27) * (-1 if direction == "forward" else 1))
+        base: dict[str, Any] = dict(n_links=20, link_length=0.22 / 20, link_mass=0.013 / 20, lambda_t=0.01,
+                                    lambda_n=0.5, frequency=2.0,
+                                    phase_lag=math.radians(27) * (-1 if direction == "forward" else 1))
         base.update({k: v for k, v in changes.items() if k != "amplitude"})
         n, lag = base["n_links"], base["phase_lag"]
         along = [i / n for i in range(1, n)]                     # the joints, head 0 to tail 1
@@ -333,8 +429,8 @@ class Swimmer(Body):
         return cls(**base)
 
     def settings(self) -> MasterSettings:
-        """``simuun swim``'s master settings for this swimmer: :data:`SWIM_SETTINGS` with the
-        step that gives the drag coupling the gain :data:`COUPLING_GAIN`, at most
+        """The master settings for this swimmer: :data:`SWIM_SETTINGS` with the step that
+        gives the drag coupling the gain :data:`COUPLING_GAIN`, at most
         :data:`STEPS_PER_PERIOD` steps per wave period: 0.025 s for the default swimmer, 0.0125 s
         for the rough body at 60 deg and for the eel (2 Hz); divided by
         :data:`GAIT_STEP_DIVISOR` of the gait (0.0125 s for the default swimmer parking).
@@ -343,54 +439,38 @@ class Swimmer(Body):
 
         A pair of parapodia adds the gain ``2 f A_p lambda_p l_p / m`` of its stroke's drag
         on the link's mass (lambda_p the larger of its coefficients): negligible for the
-        default appendages, it sets the step of large ones (``--parapodium-lambda-n 30
-        --parapodium-length 0.05`` on the rough body: 0.0083 s; 0.0125 s diverges there)."""
-        if self.coupling == "embedded":
+        default appendages, it sets the step of large ones (parapodium_lambda_n 30 and
+        parapodium_length 0.05 on the rough body: 0.0083 s; 0.0125 s diverges there)."""
+        if self.fluid_coupling == "embedded":
             step = 1.0 / (EMBEDDED_STEPS_PER_PERIOD * self.frequency) if self.frequency > 0 else SWIM_SETTINGS.step
             return MasterSettings(stop_time=SWIM_SETTINGS.stop_time, step=step / GAIT_STEP_DIVISOR[self.law])
-        amplitude = max(map(abs, self.amplitude)) if isinstance(self.amplitude, tuple) else abs(self.amplitude)
-        gain = self.frequency * amplitude * max(self.lambda_t, self.lambda_n) * self.link_length / self.link_mass
+        mass = min(self.link_mass) if isinstance(self.link_mass, tuple) else self.link_mass
+        gain = (self.frequency * largest(self.amplitude) * max(largest(self.lambda_t), largest(self.lambda_n))
+                * largest(self.link_length) / mass)
         settings = SWIM_SETTINGS
         if self.parapodia:
             settings = replace(SWIM_SETTINGS, predict=f"{DRAG_FORCES} {APPENDAGE_DRAG_FORCES}")
             gain = max(gain, 2 * self.frequency * abs(self.stroke_amplitude) * self.parapodium_length
-                       * max(self.parapodium_lambda_t, self.parapodium_lambda_n) / self.link_mass)
+                       * max(self.parapodium_lambda_t, self.parapodium_lambda_n) / mass)
         if not gain > 0:   # a body that does not move: no coupling to resolve
             return settings
         step = min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain)
         return replace(settings, step=step / GAIT_STEP_DIVISOR[self.law])
 
-    def system(self, fmu_dir: str | Path) -> System:
+    def check_settings(self, settings: MasterSettings) -> None:
+        if settings.adaptive and self.fluid_coupling == "embedded" and settings.predict == "*":
+            # every input would be predicted, the joint references held constant: the smallest steps
+            raise SimuunError("adaptive steps are set from the error of the predicted inputs, and with the drag in "
+                              "the body (coupling embedded) there are none to predict: use coupling 'separate'")
+
+    def system(self, fmu_dir: str | Path | None = None) -> System:
+        fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
         s = System("swimmer")
-        self.add_gait(s, fmu_dir)
+        add_gait(self, s, fmu_dir)
         self.add_body_and_drag(s, "prescribed", fmu_dir)
-        self.wire_gait(s)
+        wire_gait(s, self.parapodia)
         self.wire_drag(s)
         return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia).record(s)
-
-    def add_gait(self, s: System, fmu_dir: str | Path) -> None:
-        """Add the explicit gait (eq. 3 or a variation) component ``gait`` with this swimmer's
-        values, and the parapodial stroke's if the body has parapodia."""
-        add_fmu(s, "gait", FmuSpec("gait", self.n_links, parapodia=self.parapodia), fmu_dir)
-        if self.parapodia:
-            s.set("gait.stroke_amplitude", self.stroke_amplitude)
-            s.set("gait.stroke_phase", self.stroke_phase)
-        if isinstance(self.amplitude, tuple):
-            for i, amplitude in enumerate(self.amplitude, start=1):
-                s.set(f"gait.joint[{i}].amplitude", amplitude)
-        else:
-            s.set("gait.joint[*].amplitude", self.amplitude)
-        s.set("gait.frequency", self.frequency)
-        s.set("gait.phase_lag", self.phase_lag)
-        s.set("gait.offset", self.offset)
-        s.set("gait.law", self.law)
-
-    def wire_gait(self, s: System) -> None:
-        """The gait drives the body's joint motion (Fig. 4), and its stroke the appendages'."""
-        for q in ("angle", "rate", "acceleration"):
-            s.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
-            if self.parapodia:
-                s.connect(f"gait.parapodium[*].{q}", f"body.parapodium[*].{q}_ref")
 
 
 @dataclass(frozen=True)
@@ -399,55 +479,48 @@ class CpgSwimmer(Body):
     drive a torque-actuated body, the body's joint angles and rates feed the muscles back,
     and the body and the drag model are wired as in :class:`Swimmer`.
 
-    ``tonic_left``/``tonic_right`` are the tonic drives (the report's I_L, I_R, nominally 1);
-    ``config`` a CPG configuration JSON file (None: the bundled default); the muscle gains
-    left at None keep the FMU's defaults. ``driven``: the tonic inputs are left free for a
-    controller to drive (section 5) instead of being set to the constant drives.
-    ``muscles``: how the muscles reach the body, ``spring-damper`` (applied by the body at
-    its own joint state within a step) or ``torque`` (the CPG's torque, held over a step;
-    3.6 % off the monolithic U at 0.01 s).
     ``coupling`` embedded (the default unless ``driven``): the body carries its fluid and
     takes the muscles as those of the step's end and middle, so it must step after the CPG:
     run it under :meth:`settings` (Gauss-Seidel; a shorter step is fine), not Jacobi.
-    ``body_integrator`` (spring-damper muscles): ``rk4``, one classical RK4 step per step
-    of :meth:`settings`, or ``dopri5`` at rtol 1e-5, 1.3 to 1.6 times the cost and no closer to the
-    monolithic U at those steps (README, "The CPG swimmer's accuracy and speed").
     """
 
-    tonic_left: float = 1.0
-    tonic_right: float = 1.0
-    config: str | Path | None = None
-    alpha: float | None = None
-    beta: float | None = None
-    gamma: float | None = None
-    delta: float | None = None
-    driven: bool = False
-    muscles: str = "spring-damper"
-    body_integrator: str = "rk4"
+    tonic_left: float = parameter(1.0, "1", "tonic drive I_L of the CPG's left side (larger than the right "
+                                  "turns left)")
+    tonic_right: float = parameter(1.0, "1", "tonic drive I_R of the CPG's right side")
+    config: str | None = parameter(None, "", "CPG configuration JSON file (None: the bundled 20-oscillator "
+                                   "lamprey set-up; 'python -m fmus.cpg.lamprey' prints it to start from)",
+                                   option="cpg-config")
+    alpha: float | None = parameter(None, "N.m", "muscle gain alpha (None: the FMU's)", low=0, cli=False)
+    beta: float | None = parameter(None, "N.m/rad", "muscle stiffness gain beta (None: the FMU's)", low=0, cli=False)
+    gamma: float | None = parameter(None, "1", "muscle tonic stiffness gamma (None: the FMU's)", low=0, cli=False)
+    delta: float | None = parameter(None, "N.m.s/rad", "muscle damping delta (None: the FMU's)", low=0, cli=False)
+    driven: bool = parameter(False, "", "leave the tonic inputs free for a controller to drive (section 5)",
+                             build=True, cli=False)
+    muscles: str = parameter("spring-damper", "", "how the muscles reach the body: spring-damper (applied by the "
+                             "body at its own joint state within a step) or torque (held over a step)",
+                             choices=MUSCLE_COUPLINGS, build=True, cli=False)
+    body_integrator: str = parameter("rk4", "", "the body's integration of spring-damper muscles: rk4 (one step "
+                                     "per communication step) or dopri5 (rtol 1e-5)", choices=CPG_BODY_INTEGRATORS,
+                                     cli=False)
 
-    def __post_init__(self) -> None:
+    def embeds_by_default(self) -> bool:
         # a controller driving the tonic inputs (centering) keeps the drag model beside the body
-        self.check(("alpha", "beta", "gamma", "delta"), embedded=not self.driven and self.muscles == "spring-damper")
-        if self.coupling == "embedded" and self.muscles != "spring-damper":
-            raise SimuunError("the CPG swimmer carries its fluid in the body (--coupling embedded) with the "
+        return super().embeds_by_default() and not self.driven and self.muscles == "spring-damper"
+
+    def validate(self) -> None:
+        super().validate()
+        if self.parapodia:
+            raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), not by the CPG's "
+                              "joint torques")
+        if self.fluid_coupling == "embedded" and self.muscles != "spring-damper":
+            raise SimuunError("the CPG swimmer carries its fluid in the body (coupling embedded) with the "
                               "muscles as a spring-damper only")
-        if self.muscles not in MUSCLE_COUPLINGS:
-            raise SimuunError(f"muscles reach the body as one of {', '.join(MUSCLE_COUPLINGS)}, not {self.muscles!r}")
-        if self.body_integrator not in CPG_BODY_INTEGRATORS:
-            raise SimuunError(f"the CPG swimmer's body integrates with one of {', '.join(CPG_BODY_INTEGRATORS)}, "
-                              f"not {self.body_integrator!r}")
-        for name in ("tonic_left", "tonic_right"):
-            if not math.isfinite(getattr(self, name)):
-                raise SimuunError(f"{name.replace('_', ' ')} must be a finite number, got {getattr(self, name)}")
-        if self.config is not None:
-            path = Path(self.config)
-            if not path.is_file():
-                raise SimuunError(f"CPG configuration '{path}' is not a file")
-            object.__setattr__(self, "config", path.resolve())
+        if self.config is not None and not Path(self.config).is_file():
+            raise SimuunError(f"CPG configuration '{self.config}' is not a file")
 
     def settings(self) -> MasterSettings:
-        """``simuun swim``'s master settings under neural control. The fluid in the body:
-        Gauss-Seidel (the CPG first) at :data:`CPG_EMBEDDED_STEP`, half of it for a rough body
+        """The master settings under neural control. The fluid in the body: Gauss-Seidel
+        (the CPG first) at :data:`CPG_EMBEDDED_STEP`, half of it for a rough body
         (lambda_T > lambda_N). The drag model beside it: :data:`SWIM_SETTINGS` with the
         muscles' active torque and stiffness predicted like the drag forces, at
         :data:`CPG_STEP`, half of it for a rough body, whose U is then 0.047 % from the
@@ -455,13 +528,19 @@ class CpgSwimmer(Body):
         ``torque``: :data:`SWIM_SETTINGS`."""
         if self.muscles == "torque":
             return SWIM_SETTINGS
-        rough = self.lambda_t > self.lambda_n
-        if self.coupling == "embedded":
-            return MasterSettings(stop_time=SWIM_SETTINGS.stop_time, step=CPG_EMBEDDED_STEP / (2 if rough else 1),
+        if self.fluid_coupling == "embedded":
+            return MasterSettings(stop_time=SWIM_SETTINGS.stop_time, step=CPG_EMBEDDED_STEP / (2 if self.rough else 1),
                                   algorithm="gauss-seidel")
-        return replace(SWIM_SETTINGS, step=CPG_STEP / (2 if rough else 1), predict=f"{DRAG_FORCES} {MUSCLES}")
+        return replace(SWIM_SETTINGS, step=CPG_STEP / (2 if self.rough else 1), predict=f"{DRAG_FORCES} {MUSCLES}")
 
-    def system(self, fmu_dir: str | Path) -> System:
+    def check_settings(self, settings: MasterSettings) -> None:
+        if self.fluid_coupling == "embedded" and settings.algorithm != "gauss-seidel":
+            # the body takes its inputs as those of the step's end: what the CPG reached first
+            raise SimuunError("the CPG swimmer carrying its fluid steps its body after the CPG: algorithm "
+                              f"{settings.algorithm} needs coupling 'separate'")
+
+    def system(self, fmu_dir: str | Path | None = None) -> System:
+        fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
         s = System("cpg_swimmer")
         add_fmu(s, "cpg", FmuSpec("cpg", self.n_links), fmu_dir)
         self.add_body_and_drag(s, "torque", fmu_dir)
@@ -476,16 +555,16 @@ class CpgSwimmer(Body):
                 s.connect(f"cpg.joint[*].{q}", f"body.joint[*].{q}")
             # the body in one classical RK4 step per communication step: its Dormand-Prince
             # at rtol 1e-5 took 16 right-hand sides per step, two thirds of the run's time,
-            # and RK4 moves U by less than the coupling's own error (README, "The CPG
-            # swimmer's accuracy and speed"); the neurons' kinks need the error control
-            # (RK4 put the rough body's U 0.10 % off), at a loose tolerance (with the body's
-            # rtol 1e-5, the FMUs' defaults moved U by 5e-5 of it and cost half as much again)
+            # and RK4 moves U by less than the coupling's own error (docs/performance.md);
+            # the neurons' kinks need the error control (RK4 put the rough body's U 0.10 %
+            # off), at a loose tolerance (with the body's rtol 1e-5, the FMUs' defaults moved
+            # U by 5e-5 of it and cost half as much again)
             if self.body_integrator == "rk4":
                 s.set("body.integrator", "rk4")
                 s.set("body.fixed_step", min(self.settings().step, CPG_STEP))
             else:
                 s.set("body.rtol", CPG_BODY_RTOL)
-            if self.coupling == "embedded":   # the muscles at the step's end and middle, the CPG stepping first
+            if self.fluid_coupling == "embedded":   # the muscles at the step's end and middle, the CPG first
                 s.set("body.torque_points", CPG_TORQUE_POINTS)
                 s.set("body.torque_inputs_lead", True)
                 s.set("body.torque_midpoints", True)
@@ -500,7 +579,7 @@ class CpgSwimmer(Body):
             s.set("cpg.tonic_left", self.tonic_left)
             s.set("cpg.tonic_right", self.tonic_right)
         if self.config is not None:
-            s.set("cpg.config", str(self.config))
+            s.set("cpg.config", str(Path(self.config).resolve()))
         for name in ("alpha", "beta", "gamma", "delta"):
             if getattr(self, name) is not None:
                 s.set(f"cpg.{name}", getattr(self, name))

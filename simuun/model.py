@@ -1,0 +1,195 @@
+"""What every model of the report is: a frozen dataclass of parameters
+(:func:`~simuun.parameters.parameter`) that builds its system, knows its master settings
+and runs itself.
+
+    >>> simuun.Swimmer(amplitude=math.radians(45), frequency=1.5).run(stop_time=15).metrics.U
+
+A model's fields hold what the user gave; a default of None stands for a value derived
+from the others (one wave on the body, the gains of the body's texture), which
+:meth:`Model.resolved` fills in. Values are checked when the model is made, each against
+what its field declares, then by the model's own :meth:`Model.validate`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+from orchestrator.errors import SimulationError, SimuunError
+from orchestrator.master import simulate
+from orchestrator.settings import MasterSettings
+from orchestrator.system import System
+
+from .build import default_fmu_dir
+from .metrics import columns_read, gait_law, summary_names
+from .parameters import check_value, parameters, per_element
+from .roles import Roles
+from .runs import Run
+
+M = TypeVar("M", bound="Model")
+MASTER_OPTIONS = tuple(f.name for f in dataclasses.fields(MasterSettings))
+
+
+class Model:
+    """The base of the report's models (:class:`~simuun.swimmers.Swimmer`,
+    :class:`~simuun.swimmers.CpgSwimmer`, :class:`~simuun.crawlers.Crawler`,
+    :class:`~simuun.centering.Centering`, :class:`~simuun.groups.Group`)."""
+
+    def __post_init__(self) -> None:
+        declared = parameters(self)
+        for p in declared:
+            if p.per is None:
+                check_value(p, getattr(self, p.name))
+        for p in declared:
+            value = getattr(self, p.name)
+            if p.per is not None and value is not None:
+                count = self.n_links - (p.per == "joint")  # type: ignore[attr-defined]
+                value = per_element(p, value, count)
+                check_value(p, value)
+            elif isinstance(value, list):
+                value = tuple(value)
+            if value is not getattr(self, p.name):
+                # the one place a model's field is rewritten: the form of what was given
+                # (a list as a tuple, one value per link as floats), never its meaning
+                object.__setattr__(self, p.name, value)
+        self.validate()
+
+    def validate(self) -> None:
+        """Refuse combinations of values the model cannot be built from."""
+
+    def resolved(self: M) -> M:
+        """This model with every default of None replaced by the value it stands for."""
+        return self
+
+    def prepared(self: M, fmu_dir: str | Path | None = None) -> M:
+        """The model ready to build: resolved, and any set-up that must be simulated
+        measured (the explicit gait's drift of :class:`~simuun.centering.Centering`)."""
+        return self.resolved()
+
+    def replace(self: M, **changes: Any) -> M:
+        """This model with some fields changed (checked as a new one); ``"friction.mu_n"``
+        changes a field of a field that is itself a dataclass (the crawler's friction law)."""
+        flat: dict[str, Any] = {}
+        nested: dict[str, dict[str, Any]] = {}
+        for name, value in changes.items():
+            outer, dot, inner = name.partition(".")
+            if dot:
+                nested.setdefault(outer, {})[inner] = value
+            else:
+                flat[name] = value
+        known = {p.name for p in parameters(self)}
+        unknown = sorted(set(flat) - known) + sorted(set(nested) - known)
+        if unknown:
+            raise SimuunError(f"{type(self).__name__} has no parameter '{unknown[0]}'; its parameters are "
+                              f"{', '.join(sorted(known))}")
+        for outer, inner in nested.items():
+            part = flat.get(outer, getattr(self, outer))
+            if not dataclasses.is_dataclass(part) or isinstance(part, type):
+                raise SimuunError(f"{type(self).__name__}.{outer} has no parts to set ({', '.join(inner)})")
+            try:
+                flat[outer] = dataclasses.replace(part, **inner)
+            except (TypeError, ValueError) as exc:
+                raise SimuunError(f"{outer}: {exc}") from None
+        return dataclasses.replace(self, **flat)  # type: ignore[type-var]
+
+    def system(self, fmu_dir: str | Path | None = None) -> System:
+        """The system this model co-simulates, its FMUs built into (or reused from)
+        ``fmu_dir`` (default: this machine's cache). It only wires: nothing is simulated."""
+        raise NotImplementedError
+
+    def settings(self) -> MasterSettings:
+        """The master settings the model runs under by default."""
+        raise NotImplementedError
+
+    def check_settings(self, settings: MasterSettings) -> None:
+        """Refuse master settings the model cannot run under."""
+
+    def run_settings(self, stop_time: float | None = None, **options: Any) -> MasterSettings:
+        """:meth:`settings` with ``stop_time`` and master ``options`` (fields of
+        :class:`~orchestrator.settings.MasterSettings`) changed, checked for this model."""
+        unknown = sorted(set(options) - set(MASTER_OPTIONS))
+        if unknown:
+            raise SimuunError(f"'{unknown[0]}' is not a master option; the options are {', '.join(MASTER_OPTIONS)}")
+        settings = MasterSettings.from_dict(self.settings().as_dict(), stop_time=stop_time, **options)
+        self.check_settings(settings)
+        return settings
+
+    def check_options(self, stop_time: float | None = None, **options: Any) -> None:
+        """Refuse a stop time or master options this model cannot run under."""
+        self.run_settings(stop_time, **options)
+
+    def figure_names(self, fmu_dir: str | Path | None = None) -> list[str]:
+        """The figures a run of this model gives (:func:`~simuun.metrics.summary_names`:
+        a sweep's columns, known before any case runs), building its FMUs into ``fmu_dir``."""
+        system = self.prepared(fmu_dir).system(fmu_dir)
+        return figure_names(system)
+
+    def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
+            outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
+            on_hang: Callable[[Run, int], None] | None = None, **options: Any) -> Run:
+        """Build the model's system and co-simulate it.
+
+        Parameters
+        ----------
+        stop_time:
+            Simulated seconds (default: the model's, 15 s for the report's swimmers).
+        fmu_dir:
+            Where the FMUs are built and reused (default :func:`~simuun.build.default_fmu_dir`).
+        outputs:
+            ``component.variable`` patterns to record (``[*]`` any index); the run also
+            records what its figures read. Default: every output.
+        progress:
+            Draw a progress bar on standard error.
+        workdir, on_hang:
+            Where the FMUs are unpacked, and what to do with the run so far when an FMU
+            hangs after a signal, before the process exits (see :func:`orchestrator.simulate`).
+        options:
+            Master options: ``step``, ``algorithm``, ``extrapolation``, ``iterations``,
+            ``adaptive``, ``output_interval``, ... (:class:`~orchestrator.settings.MasterSettings`).
+
+        Raises
+        ------
+        SimulationError
+            The run stopped early; its ``run`` attribute holds the :class:`~simuun.runs.Run`
+            of what was computed up to then.
+        """
+        fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
+        model = self.prepared(fmu_dir)
+        settings = model.run_settings(stop_time, **options)
+        return execute(model, model.system(fmu_dir), settings, outputs=outputs, progress=progress, workdir=workdir,
+                       on_hang=on_hang)
+
+
+def figure_names(system: System) -> list[str]:
+    """The figures :func:`simuun.runs.judge` gives of a run of ``system``, in order."""
+    roles = Roles.of(system)
+    return summary_names(roles, gait_law(system, roles)) if roles is not None else []
+
+
+def execute(model: Model | None, system: System, settings: MasterSettings, *, outputs: Sequence[str] | None = None,
+            progress: bool = False, workdir: str | Path | None = None,
+            on_hang: Callable[[Run, int], None] | None = None) -> Run:
+    """Co-simulate ``system`` (built by ``model``) under ``settings`` into a :class:`~simuun.runs.Run`;
+    the options are :meth:`Model.run`'s."""
+    record = None
+    if outputs is not None:
+        judged = [r for r in (Roles.of(system), *Roles.members(system).values()) if r is not None]
+        record = list(outputs) + [c for r in judged for c in columns_read(r)]
+    start = time.perf_counter()
+
+    def partial(rows: np.ndarray) -> Run:
+        return Run(model, system, settings, rows, time.perf_counter() - start, outputs, complete=False)
+
+    hang = None if on_hang is None else (lambda rows, signum: on_hang(partial(rows), signum))
+    try:
+        result = simulate(system, settings, output=record, progress=progress, workdir=workdir, on_hang=hang)
+    except SimulationError as exc:
+        if isinstance(exc.result, np.ndarray):
+            exc.run = partial(exc.result)  # type: ignore[attr-defined]
+        raise
+    return Run(model, system, settings, result, time.perf_counter() - start, outputs)

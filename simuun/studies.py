@@ -1,0 +1,533 @@
+"""Parameter studies on model objects, the report's "batch-run simulations": every case is
+the model with some fields changed, run in parallel on local worker processes or a Dask
+cluster, into one table.
+
+    >>> table = sweep(Swimmer(), vary={"amplitude": np.radians([10, 30, 50]), "frequency": [0.5, 1.0]},
+    ...               workers=2, out="table.csv")
+
+A case is ``model.replace(**values)``: the varied fields are the model's own
+(:func:`~simuun.parameters.parameters`), in its units (radians for angles), or for a
+:class:`~simuun.systems.SystemFile` the system's ``component.variable`` values. The table
+holds one row per case: the varied fields, the figures the run gives
+(:attr:`simuun.runs.Run.metrics`, a list figure as ``name[1]``, ``name[2]``, ...),
+``wall_time_s``, ``status`` (``ok`` or ``error``) and ``error`` (the one-line message).
+
+Cases that share the values of their models' ``build`` parameters share their FMUs: before
+dispatching, the parent builds each such group's FMUs once (:meth:`Model.figure_names`), so
+the workers only reuse them; on a Dask cluster whose workers are other machines, each
+machine builds a group's FMUs once into its own cache, keyed by the hash of their sources,
+under a lock.
+
+The table is a CSV file written by one sweep at a time (an exclusive lock beside it).
+Rows are appended as cases finish, each one whole line in one write followed by an
+fsync, so a killed sweep keeps every finished row and never leaves half a row; a resumed
+sweep keeps the rows that succeeded and runs the other cases.
+
+Local workers are started with the ``spawn`` method, which imports the calling script
+anew in each worker: a script that sweeps must do so under ``if __name__ == "__main__":``;
+:func:`sweep` refuses to start workers from a script that does not.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import hashlib
+import io
+import itertools
+import multiprocessing
+import os
+import signal
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from orchestrator.errors import SimuunError
+from orchestrator.files import write_atomically
+from orchestrator.master import SimulationInterrupted
+from orchestrator.progress import Progress
+from orchestrator.results import write_results
+
+from .model import Model
+
+if TYPE_CHECKING:
+    import pandas
+
+Case = dict[str, Any]  # field -> value
+TAIL = ("wall_time_s", "status", "error")
+RESULTS = "results"         # the column naming each case's results file (with results=DIR)
+TEXT_COLUMNS = ("status", "error", RESULTS)
+MAX_CASES = 1_000_000
+
+
+# -- cases ---------------------------------------------------------------------------
+def combine(vary: Mapping[str, Sequence[Any]] | None = None,
+            cases: Sequence[Mapping[str, Any]] | None = None) -> list[Case]:
+    """Every case of ``cases`` with every combination of the ``vary`` values (the last
+    varied name changing fastest); refused when a name is varied twice or a case repeats
+    another."""
+    vary = {name: _values(name, values) for name, values in (vary or {}).items()}
+    table = [dict(row) for row in cases] if cases is not None else None
+    if table is not None and not table:
+        raise SimuunError("cases: an empty list of cases")
+    columns = list(table[0]) if table else []
+    for row in table or []:
+        if list(row) != columns:
+            raise SimuunError(f"cases: every case gives the same fields ({', '.join(columns)}), got {', '.join(row)}")
+    for name in vary:
+        if name in columns:
+            raise SimuunError(f"'{name}' is varied twice (in vary and in cases)")
+    total = max(len(table or ()), 1) * int(np.prod([len(values) for values in vary.values()]))
+    if total > MAX_CASES:
+        raise SimuunError(f"{total} cases; a sweep takes at most {MAX_CASES}")
+    combined = [{**base, **dict(zip(vary, combo))} for base in (table or [{}])
+                for combo in itertools.product(*vary.values())]
+    if not combined or not combined[0]:
+        raise SimuunError("nothing to sweep: give vary={field: values} or cases=[{field: value}, ...]")
+    seen: dict[tuple[str, ...], int] = {}
+    for k, case in enumerate(combined, start=1):
+        first = seen.setdefault(case_key(case), k)
+        if first != k:
+            raise SimuunError(f"case {k} repeats case {first} ({describe(case)})")
+    return combined
+
+
+def _values(name: str, values: Any) -> list[Any]:
+    if isinstance(values, (str, bytes)) or not isinstance(values, (Sequence, np.ndarray)):
+        raise SimuunError(f"vary {name}: give a sequence of values, got {values!r}")
+    out = [v.item() if isinstance(v, np.generic) else v for v in values]
+    if not out:
+        raise SimuunError(f"vary {name}: no values")
+    return out
+
+
+def describe(case: Mapping[str, Any]) -> str:
+    return ", ".join(f"{name}={_cell(value)}" for name, value in case.items())
+
+
+def case_key(case: Mapping[str, Any]) -> tuple[str, ...]:
+    """A case's values as the table's cells, by which a resumed sweep knows it."""
+    return tuple(_cell(value) for value in case.values())
+
+
+def results_name(case: Mapping[str, Any]) -> str:
+    """The file of a case's recorded outputs: named by its values, so that a case keeps
+    its file whatever cases are added or removed around it."""
+    digest = hashlib.sha256(repr(sorted((k, _cell(v)) for k, v in case.items())).encode()).hexdigest()
+    return f"case_{digest[:16]}.csv"
+
+
+# -- one case ------------------------------------------------------------------------
+# A worker process runs one case at a time, whatever threads its host gives it (a Dask
+# worker may run several tasks at once): pythonfmu runs each FMU's Python in the worker's
+# own interpreter.
+_ONE_AT_A_TIME = threading.Lock()
+
+
+def flatten(figures: Mapping[str, object]) -> dict[str, object]:
+    """Figures as table cells: a list figure as ``name[1]``, ``name[2]``, ..."""
+    cells: dict[str, object] = {}
+    for name, value in figures.items():
+        if isinstance(value, (list, tuple)):
+            cells.update({f"{name}[{i}]": v for i, v in enumerate(value, start=1)})
+        elif not isinstance(value, dict):
+            cells[name] = value
+    return cells
+
+
+def run_case(model: Model, stop_time: float | None, options: Mapping[str, Any], fmu_dir: str | None,
+             results: str | None = None) -> dict[str, object]:
+    """Run one case in this process; return its figures, ``wall_time_s``, ``status`` and
+    ``error``. A case that fails is returned with status ``error`` and the message; an
+    interrupt is raised. ``results``: a CSV file for the case's recorded outputs."""
+    start = time.perf_counter()
+    with _ONE_AT_A_TIME:
+        try:
+            run = model.run(stop_time, fmu_dir=fmu_dir, **options)
+            metrics = run.metrics
+            if metrics.note is not None:
+                raise SimuunError(metrics.note)
+            row: dict[str, object] = flatten(metrics.as_dict())
+            if results is not None:
+                write_results(run.result, results)
+            row.update(status="ok", error="")
+        except SimulationInterrupted:
+            raise
+        except SimuunError as exc:
+            row = {"status": "error", "error": _one_line(str(exc))}
+        except Exception as exc:  # noqa: BLE001 - whatever one case does wrong is that case's row
+            row = {"status": "error", "error": _one_line(f"{type(exc).__name__}: {exc}")}
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+# -- the table -----------------------------------------------------------------------
+def _cell(value: object) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):  # numbers, so the column stays numeric
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):  # numpy's repr reads np.float64(...) since numpy 2
+        return repr(float(value))  # round-trips: the table holds the very number computed
+    if isinstance(value, (tuple, list)):  # one per link or joint
+        return " ".join(_cell(v) for v in value)
+    return str(value)
+
+
+def _lines(rows: Sequence[Sequence[str]]) -> str:
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerows(rows)
+    return out.getvalue()
+
+
+def _read_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
+    """A table's header and rows; a last line without its end (a write cut short) is dropped."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SimuunError(f"{path}: cannot be read as a sweep table ({exc})") from None
+    text = text[: text.rfind("\n") + 1]
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise SimuunError(f"{path}: not a sweep table (no header line)")
+    header = rows[0]
+    return header, [dict(zip(header, row)) for row in rows[1:] if len(row) == len(header)]
+
+
+class Table:
+    """A sweep's CSV table, written by one sweep at a time.
+
+    :meth:`open` takes an exclusive lock (``.NAME.lock`` beside the table, released
+    when the sweep ends, killed or not) and writes the header; :meth:`append` adds one
+    row as one line in one write, then fsyncs it.
+    """
+
+    def __init__(self, path: str | Path, columns: Sequence[str]):
+        self.path, self.columns = Path(path), list(columns)
+        self._lock: int | None = None
+        self._fd: int | None = None
+
+    def open(self, resume: bool = False, overwrite: bool = False) -> list[dict[str, str]]:
+        """Lock the table and start it; return the rows it keeps. An existing table is
+        refused unless ``resume`` (keep its rows that succeeded; its columns must be this
+        sweep's) or ``overwrite``."""
+        self._take_lock()
+        kept: list[dict[str, str]] = []
+        if self.path.exists() and not overwrite:
+            if not resume:
+                raise SimuunError(f"{self.path}: the table exists; resume runs only the cases it lacks "
+                                  "(remove it to start again)")
+            header, rows = _read_rows(self.path)
+            if header != self.columns:
+                raise SimuunError(f"{self.path}: its columns ({', '.join(header)}) are not this sweep's "
+                                  f"({', '.join(self.columns)}); give another out")
+            kept = [row for row in rows if row["status"] == "ok"]
+        body = _lines([self.columns] + [[row[c] for c in self.columns] for row in kept])
+        write_atomically(self.path, lambda tmp: tmp.write_text(body, encoding="utf-8"))
+        self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        return kept
+
+    def _take_lock(self) -> None:
+        lock = self.path.with_name(f".{self.path.name}.lock")
+        try:
+            lock.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise SimuunError(f"{self.path}: cannot be written ({exc.strerror or exc})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise SimuunError(f"{self.path}: another sweep (process {holder}) is writing this table; "
+                              "wait for it to end or give another out") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self._lock = fd
+
+    def append(self, row: Mapping[str, object]) -> None:
+        unknown = set(row) - set(self.columns)
+        if unknown:  # the figures a system gives must be known before it runs (summary_names)
+            raise ValueError(f"{self.path}: a row has columns the table lacks: {', '.join(sorted(unknown))}")
+        line = _lines([[_cell(row.get(c)) for c in self.columns]]).encode("utf-8")
+        os.write(self._fd, line)
+        os.fsync(self._fd)
+
+    def close(self) -> None:
+        for fd in (self._fd, self._lock):  # closing the lock's descriptor releases it
+            if fd is not None:
+                os.close(fd)
+        self._fd = self._lock = None
+
+
+def read_table(path: str | Path) -> pandas.DataFrame:
+    """A sweep's table as a pandas DataFrame: numbers as floats (an empty cell as NaN),
+    ``status``, ``error``, ``results`` and other columns that are not all numbers as text."""
+    import pandas
+    path = Path(path)
+    header, rows = _read_rows(path)
+    data: dict[str, list[Any]] = {}
+    for name in header:
+        cells = [row[name] for row in rows]
+        numbers = None if name in TEXT_COLUMNS else _numbers(cells)
+        data[name] = cells if numbers is None else numbers
+    return pandas.DataFrame(data, columns=header)
+
+
+def _numbers(cells: Sequence[str]) -> list[float] | None:
+    try:
+        return [float(c) if c else np.nan for c in cells]
+    except ValueError:
+        return None
+
+
+# -- running ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepOutcome:
+    """How a sweep went: cases in all, run now, kept from the table, failed, wall time."""
+
+    table: Path
+    cases: int
+    ran: int
+    kept: int
+    failed: int
+    wall_time_s: float
+
+    def as_dict(self) -> dict[str, object]:
+        return {"table": str(self.table), "cases": self.cases, "ran": self.ran, "kept": self.kept,
+                "failed": self.failed, "wall_time_s": self.wall_time_s}
+
+
+def _check_main_guard(workers: int) -> None:
+    """Refuse to start spawned workers from a script whose sweep is not under a main
+    guard: each worker would import the script anew and run the sweep again."""
+    main = sys.modules.get("__main__")
+    if workers < 2 or main is None or getattr(main, "__spec__", None) is not None:
+        return
+    path = getattr(main, "__file__", None)
+    if path is None or multiprocessing.current_process().name != "MainProcess":
+        return
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return
+    if "__main__" not in text:
+        raise SimuunError(f"{path}: a sweep with workers starts them by importing this script anew; put the sweep "
+                          "under 'if __name__ == \"__main__\":' (or pass workers=1)")
+
+
+def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time: float | None = None,
+              options: Mapping[str, Any] | None = None, fmu_dir: str | Path | None = None,
+              workers: int | None = None, client: Any = None, resume: bool = False, overwrite: bool = False,
+              results: str | Path | None = None, progress: bool = False) -> SweepOutcome:
+    """Run every case of ``model`` not yet in the table ``out`` and append its row; the
+    arguments are :func:`sweep`'s."""
+    from .build import default_fmu_dir
+    start = time.perf_counter()
+    if workers is not None and workers < 1:
+        raise SimuunError(f"workers must be at least 1, got {workers}")
+    options = dict(options or {})
+    model.check_options(stop_time, **options)  # refuse bad options at once, not once per case
+    fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
+    varied = list(cases[0])
+    rows: dict[int, dict[str, object]] = {}        # cases refused before running
+    models: dict[int, Model] = {}
+    for k, case in enumerate(cases):
+        try:
+            models[k] = model.replace(**case)
+        except SimuunError as exc:
+            rows[k] = {"status": "error", "error": _one_line(str(exc)), "wall_time_s": 0.0}
+    figures = _prepare(models, fmu, rows)
+    # a figure named like a varied field (the wave frequency measured, when the gait's
+    # frequency is varied) keeps both: the figure as NAME_measured
+    renamed = {name: f"{name}_measured" for name in figures if name in varied}
+    columns = varied + [renamed.get(n, n) for n in figures] + list(TAIL) + ([RESULTS] if results is not None else [])
+    table = Table(out, columns)
+    try:
+        kept = table.open(resume=resume, overwrite=overwrite)
+        done = {tuple(row[c] for c in varied) for row in kept}
+        todo = [k for k, case in enumerate(cases) if case_key(case) not in done]
+        files = {k: str(Path(results) / results_name(cases[k])) for k in todo} if results is not None else {}
+        if results is not None:
+            Path(results).mkdir(parents=True, exist_ok=True)
+        bar = Progress(len(todo), "sweep") if progress and todo else None
+        failed = 0
+        finished = 0
+
+        def record(k: int, row: dict[str, object]) -> None:
+            nonlocal failed
+            failed += row["status"] != "ok"
+            cell = {RESULTS: Path(files[k]).name} if k in files and row["status"] == "ok" else {}
+            table.append({**{c: _cell(v) for c, v in cases[k].items()}, **{renamed.get(n, n): v for n, v in row.items()},
+                          **cell})
+            if bar:
+                bar.update(finished, f"{finished}/{len(todo)} cases, {failed} failed,")
+
+        for k in [k for k in todo if k in rows]:
+            finished += 1
+            record(k, rows[k])
+        jobs = [(k, models[k], files.get(k)) for k in todo if k not in rows]
+        count = workers or os.cpu_count() or 1
+        if client is None and len(jobs) > 1:
+            _check_main_guard(count)
+        for k, row in _execute(jobs, stop_time, options, fmu, count, client):
+            finished += 1
+            record(k, row)
+        if bar:
+            bar.close(f"{finished}/{len(todo)} cases, {failed} failed,")
+    except KeyboardInterrupt:
+        raise SimulationInterrupted(f"interrupted; the finished cases are in {out} (resume runs the rest)") from None
+    finally:
+        table.close()
+    return SweepOutcome(Path(out), len(cases), len(todo), len(kept), failed, time.perf_counter() - start)
+
+
+def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[str, object]]) -> list[str]:
+    """Build the FMUs of one case of each group of build values in this process, before
+    any worker needs them; return the figures the groups' systems give (the table's
+    columns). Cases whose system cannot be built go into ``refused`` as rows."""
+    from .parameters import build_values
+    groups: dict[tuple, list[int]] = {}
+    for k, model in models.items():
+        groups.setdefault(build_values(model), []).append(k)
+    names: list[str] = []
+    for members in groups.values():
+        for k in members:
+            try:
+                found = models[k].figure_names(fmu_dir)
+            except SimuunError as exc:
+                refused[k] = {"status": "error", "error": _one_line(str(exc)), "wall_time_s": 0.0}
+                continue
+            names += [n for n in found if n not in names]
+            break
+    return names
+
+
+def _ignore_interrupts() -> None:
+    # Ctrl-C reaches the whole process group: the parent stops the sweep, and a worker
+    # waiting for its next case must not die with a traceback of its own
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None, options: Mapping[str, Any],
+             fmu_dir: str, workers: int, client: Any) -> Iterator[tuple[int, dict[str, object]]]:
+    """Run the jobs ``(case number, model, results file)``; yield their rows as they finish."""
+    if not jobs:
+        return
+    if client is not None:
+        yield from _on_dask(jobs, stop_time, options, fmu_dir, client)
+    elif workers == 1:
+        for k, model, results in jobs:
+            yield k, run_case(model, stop_time, options, fmu_dir, results)
+    else:
+        context = multiprocessing.get_context("spawn")  # workers start clean, holding no lock of ours
+        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=context, initializer=_ignore_interrupts) as pool:
+            futures = {pool.submit(run_case, model, stop_time, options, fmu_dir, results): k
+                       for k, model, results in jobs}
+            try:
+                for future in as_completed(futures):
+                    yield futures[future], _row_of(future)
+            finally:
+                for future in futures:
+                    future.cancel()
+
+
+def _on_dask(jobs, stop_time, options, fmu_dir, client) -> Iterator[tuple[int, dict[str, object]]]:
+    from distributed import as_completed as dask_completed
+    futures = [client.submit(run_case, model, stop_time, options, fmu_dir, results, pure=False)
+               for _, model, results in jobs]
+    number = {future.key: k for future, (k, _, _) in zip(futures, jobs)}
+    try:
+        for future in dask_completed(futures):
+            yield number[future.key], _row_of(future)
+    finally:
+        client.cancel(futures)
+
+
+def _row_of(future: Any) -> dict[str, object]:
+    """A finished case's row; a case interrupted on its own (its worker got SIGINT) failed."""
+    try:
+        return future.result()
+    except BrokenProcessPool as exc:
+        raise SimuunError(f"a worker process died ({exc}); the finished cases are kept, "
+                          "resume runs the rest") from None
+    except SimulationInterrupted as exc:
+        return {"status": "error", "error": _one_line(str(exc)), "wall_time_s": 0.0}
+
+
+def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
+          cases: Sequence[Mapping[str, Any]] | pandas.DataFrame | None = None, *, stop_time: float | None = None,
+          out: str | Path | None = None, workers: int | None = None, client: Any = None, resume: bool = False,
+          overwrite: bool = False, results: str | Path | None = None, progress: bool = False,
+          fmu_dir: str | Path | None = None, **options: Any) -> pandas.DataFrame:
+    """Run ``model`` once per case and return the table, one row per case in case order:
+    the varied fields (the values given), then the figures of each run, ``wall_time_s``,
+    ``status`` and ``error``.
+
+    Parameters
+    ----------
+    model:
+        The model every case starts from (:class:`~simuun.swimmers.Swimmer`, ...,
+        :class:`~simuun.systems.SystemFile`).
+    vary:
+        ``{field: values}``: every combination of the values is a case. Fields are the
+        model's, in its units (radians for angles); ``"friction.mu_n"`` a field of its
+        friction law; for a system file ``"component.variable"``.
+    cases:
+        A sequence of ``{field: value}`` (or a DataFrame, a case per row), combined with
+        ``vary`` as a product.
+    stop_time, options:
+        Every run's stop time and master options (see :meth:`Model.run`).
+    out:
+        The table's CSV file (default: a temporary one, removed afterwards).
+    workers:
+        Local worker processes (default :func:`os.cpu_count`; 1 runs the cases here, one
+        after another). From a script, sweep under ``if __name__ == "__main__":``.
+    client:
+        A ``dask.distributed.Client`` to run the cases on instead (one thread per worker).
+    resume:
+        Keep the rows of an existing table ``out`` that succeeded and run the other cases;
+        without it (or ``overwrite``) an existing table is refused.
+    results:
+        A folder for each case's recorded outputs (column ``results``, named by its values).
+    progress:
+        Draw a progress bar on standard error.
+    fmu_dir:
+        Where the FMUs are built and reused (default: this machine's cache).
+    """
+    if cases is not None and hasattr(cases, "to_dict"):
+        cases = cases.to_dict("records")  # type: ignore[union-attr]
+    all_cases = combine(vary, cases)  # type: ignore[arg-type]
+    with tempfile.TemporaryDirectory(prefix="simuun_sweep_") as scratch:
+        path = Path(out) if out is not None else Path(scratch) / "sweep.csv"
+        run_sweep(model, all_cases, path, stop_time=stop_time, options=options, fmu_dir=fmu_dir, workers=workers,
+                  client=client, resume=resume, overwrite=overwrite, results=results, progress=progress)
+        return in_case_order(path, all_cases)
+
+
+def in_case_order(path: str | Path, cases: Sequence[Case]) -> pandas.DataFrame:
+    """The rows of the table at ``path`` for ``cases``, in their order, the varied columns
+    holding the cases' own values."""
+    header, rows = _read_rows(Path(path))
+    varied = list(cases[0])
+    index = {tuple(row[c] for c in varied): k for k, row in enumerate(rows)}
+    table = read_table(path).iloc[[index[case_key(case)] for case in cases]].reset_index(drop=True)
+    for name in varied:
+        values = [case[name] for case in cases]
+        column = np.empty(len(values), dtype=object)
+        column[:] = values
+        table[name] = column if any(isinstance(v, (tuple, list)) for v in values) else values
+    return table

@@ -1,0 +1,95 @@
+"""A system from an SSP or SSD file as a model: ``simuun run``'s, and what a sweep of a
+system file varies (its ``component.variable`` values).
+
+The file is someone else's: :func:`orchestrator.ssp.read_system` reads it within its
+limits, and its roles (:mod:`simuun.roles`) are checked before anything runs.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from orchestrator.errors import SimuunError
+from orchestrator.settings import MasterSettings
+from orchestrator.ssp import read_system
+from orchestrator.system import System
+
+from .model import MASTER_OPTIONS, Model, execute, figure_names
+from .parameters import parameter
+from .roles import Roles
+from .runs import Run
+
+
+@dataclass(frozen=True)
+class SystemFile(Model):
+    """The system of an ``.ssp`` archive or a loose ``.ssd`` file, with ``parameter_set``
+    (a set the file lists, or an ``.ssv`` file) and then ``values``
+    (``{"drag.lambda_n": 5}``, ``[*]`` allowed) applied over its own values; it runs under
+    the master settings the file stores."""
+
+    path: str | Path = parameter("", "", "the .ssp or .ssd file", cli=False)
+    values: Mapping[str, Any] = field(default_factory=dict)
+    parameter_set: str | None = parameter(None, "", "a parameter set the file lists, or an .ssv file",
+                                          cli=False)
+
+    def validate(self) -> None:
+        path = Path(self.path)
+        if path.suffix.lower() not in (".ssp", ".ssd"):
+            raise SimuunError(f"{path}: a system is an .ssp or .ssd file")
+        if not path.is_file():
+            raise SimuunError(f"{path}: no such system file")
+
+    def replace(self, **changes: Any) -> SystemFile:
+        """This system with ``component.variable`` values changed (and ``path``,
+        ``parameter_set``)."""
+        values = {k: v for k, v in changes.items() if "." in k}
+        own = {k: v for k, v in changes.items() if "." not in k}
+        return super().replace(**own, values={**self.values, **own.get("values", {}), **values})
+
+    def read(self, workdir: str | Path) -> tuple[System, MasterSettings]:
+        """The system read into ``workdir`` (keep it while the system runs), its values set,
+        and the master settings it stores; a fault of the file names it."""
+        path = Path(self.path)
+        system, stored = read_system(path, workdir, parameter_set=self.parameter_set)
+        for ref, value in self.values.items():
+            system.set(ref, str(value))
+        try:
+            Roles.of(system)
+            Roles.members(system)
+            settings = MasterSettings.from_dict(stored)
+        except SimuunError as exc:
+            raise SimuunError(f"{path.name}: {exc}") from None
+        return system, settings
+
+    def check_options(self, stop_time: float | None = None, **options: Any) -> None:
+        unknown = sorted(set(options) - set(MASTER_OPTIONS))
+        if unknown:
+            raise SimuunError(f"'{unknown[0]}' is not a master option; the options are {', '.join(MASTER_OPTIONS)}")
+
+    def figure_names(self, fmu_dir: str | Path | None = None) -> list[str]:
+        with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as scratch:
+            return figure_names(self.read(scratch)[0])
+
+    def system(self, fmu_dir: str | Path | None = None) -> System:
+        """The system, its FMUs unpacked into ``fmu_dir`` (required: keep it while the
+        system runs)."""
+        if fmu_dir is None:
+            raise SimuunError("a system file's FMUs are unpacked into a folder: give fmu_dir")
+        return self.read(fmu_dir)[0]
+
+    def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
+            outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
+            on_hang: Any = None, **options: Any) -> Run:
+        """Read the system into a temporary folder (or ``fmu_dir``) and run it under its own
+        master settings, ``stop_time`` and ``options`` over them (see :meth:`Model.run`)."""
+        self.check_options(stop_time, **options)
+        with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as scratch:
+            folder = fmu_dir if fmu_dir is not None else scratch
+            system, stored = self.read(folder)
+            settings = MasterSettings.from_dict(stored.as_dict(), stop_time=stop_time, **options)
+            return execute(self, system, settings, outputs=outputs, progress=progress,
+                           workdir=workdir if workdir is not None else folder, on_hang=on_hang)
