@@ -15,6 +15,7 @@ import numpy as np
 from fmus.sensors.walls import Layout
 from orchestrator.errors import SimuunError
 from orchestrator.files import write_atomically
+from orchestrator.system import System
 
 from .metrics import appendage_segments, link_positions
 from .passages import half_width, stations
@@ -263,3 +264,22 @@ def plot_columns(result: np.ndarray, names: list[str], path: str | Path,
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time (s)")
     return _save(fig, path)
+
+
+def passage_files(prefix: str | Path) -> dict[str, Path]:
+    """The files of Figs. 15-17 for ``prefix``: ``PREFIX_path.png``, ``_sensors``, ``_control``."""
+    prefix = Path(prefix)
+    return {kind: prefix.with_name(f"{prefix.name}_{kind}.png") for kind in ("path", "sensors", "control")}
+
+
+def draw_passage(result: np.ndarray, system: System, roles: Roles, prefix: str | Path) -> dict[str, Path]:
+    """Figs. 15-17 of a run between walls (the layout the sensors saw), as
+    :func:`passage_files` names them; the control figure when a controller steered."""
+    from .centering import layout_of
+    layout = layout_of(system.get(f"{roles.sensors}.walls"))
+    files = passage_files(prefix)
+    drawn = {"path": plot_passage(result, roles, layout, files["path"]),
+             "sensors": plot_sensor_readings(result, roles, files["sensors"])}
+    if roles.controller is not None:
+        drawn["control"] = plot_control(result, roles, files["control"])
+    return drawn
