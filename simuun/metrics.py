@@ -417,7 +417,7 @@ def cpg_metrics(result: np.ndarray, system: System, window: tuple[float, float],
                 roles: Roles | None = None) -> dict[str, float | list[float]]:
     """What the CPG of ``system`` produced over ``window`` (e.g. :attr:`SwimmingMetrics.window`):
     the frequency of its motoneuron rhythm (Hz, from left minus right activity of every
-    segment) and each joint's amplitude (degrees, half the range of its angle)."""
+    segment) and each joint's amplitude (rad, half the range of its angle)."""
     roles = roles or roles_of(system)
     if roles.cpg is None:
         raise SimuunError(f"system '{system.name}' has no CPG")
@@ -428,7 +428,7 @@ def cpg_metrics(result: np.ndarray, system: System, window: tuple[float, float],
                               for k in range(1, roles.segments + 1)])
     angles = _joint_angles(result, roles)[w]
     return {"cpg_frequency": dominant_frequency(t[w], rhythm[w]),
-            "joint_amplitudes": [float(np.degrees(a)) for a in 0.5 * np.ptp(angles, axis=0)]}
+            "joint_amplitudes": [float(a) for a in 0.5 * np.ptp(angles, axis=0)]}
 
 
 @dataclass(frozen=True)

@@ -14,14 +14,14 @@ import numpy as np
 from fmus.sensors.rays import point_segment_distances
 from fmus.sensors.walls import Layout
 
-Piece = tuple[str, float, float]   # ("straight", length, 0) or ("turn", radius, degrees)
+Piece = tuple[str, float, float]   # ("straight", length, 0) or ("turn", radius, angle in radians)
 
 
 def midline(pieces: list[Piece], start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
             arc_step: float = math.radians(3.0)) -> tuple[np.ndarray, float]:
-    """Points of a path of ``("straight", length, 0)`` and ``("turn", radius, degrees)``
-    pieces (degrees > 0: counter-clockwise; radius 0: a sharp corner, of less than 180
-    degrees), and the heading (rad) at its end."""
+    """Points of a path of ``("straight", length, 0)`` and ``("turn", radius, angle)``
+    pieces (the angle in radians, > 0: counter-clockwise; radius 0: a sharp corner, of less
+    than pi), and the heading (rad) at its end."""
     x, y = start
     points = [(x, y)]
     for kind, a, b in pieces:
@@ -31,10 +31,10 @@ def midline(pieces: list[Piece], start: tuple[float, float] = (0.0, 0.0), headin
             continue
         if kind != "turn":
             raise ValueError(f"a passage is made of 'straight' and 'turn' pieces, got {kind!r}")
-        radius, angle = a, math.radians(b)
+        radius, angle = a, b
         if radius == 0:   # a corner: the next run starts here in the new direction
-            if not abs(b) < 180:
-                raise ValueError(f"a sharp corner turns by less than 180 degrees, got {b}")
+            if not abs(angle) < math.pi:
+                raise ValueError(f"a sharp corner turns by less than pi radians, got {angle:g}")
             heading += angle
             continue
         side = 1.0 if angle > 0 else -1.0
