@@ -513,8 +513,16 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
     all_cases = combine(vary, cases)  # type: ignore[arg-type]
     with tempfile.TemporaryDirectory(prefix="simuun_sweep_") as scratch:
         path = Path(out) if out is not None else Path(scratch) / "sweep.csv"
-        run_sweep(model, all_cases, path, stop_time=stop_time, options=options, fmu_dir=fmu_dir, workers=workers,
-                  client=client, resume=resume, overwrite=overwrite, results=results, progress=progress)
+        try:
+            run_sweep(model, all_cases, path, stop_time=stop_time, options=options, fmu_dir=fmu_dir,
+                      workers=workers, client=client, resume=resume, overwrite=overwrite, results=results,
+                      progress=progress)
+        except SimulationInterrupted:
+            if out is not None:
+                raise
+            # the table was a temporary one: there is nothing to resume from
+            raise SimulationInterrupted("interrupted; the finished cases went with the temporary table "
+                                        "(give out= to keep them and resume)") from None
         return in_case_order(path, all_cases)
 
 
