@@ -22,29 +22,26 @@ from .passages import half_width, stations
 from .roles import Roles
 
 
-def _figure(rows: int = 1, size: tuple[float, float] = (8, 4.5), dpi: int = 120):
-    """A figure on the Agg canvas, made without pyplot: importing pyplot alone takes half a
-    second, a third of a ``simuun swim``."""
+def new_figure(rows: int = 1, size: tuple[float, float] = (8, 4.5), dpi: int = 120, *, cols: int = 1):
+    """A figure on the Agg canvas and its axes (``rows`` x ``cols``, row by row, one array),
+    made without pyplot: importing pyplot alone takes half a second, a third of a
+    ``simuun swim``. Panels stacked in one column share their time axis."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     fig = Figure(figsize=size, dpi=dpi)
     FigureCanvasAgg(fig)
-    axes = fig.subplots(rows, 1, sharex=rows > 1, squeeze=False)
-    return fig, axes[:, 0]
+    axes = fig.subplots(rows, cols, sharex=rows > 1 and cols == 1, squeeze=False)
+    return fig, axes.ravel()
 
 
-def _save(fig, path: str | Path, plt=None) -> Path:
-    """Write ``fig``; ``plt``: the pyplot that made it, to close it there."""
+def save_figure(fig, path: str | Path) -> Path:
+    """Lay ``fig`` out and write it atomically, in the format of the file's suffix."""
     fig.tight_layout()
     # tight_layout leaves a placeholder layout engine, for which savefig lays the figure
     # out in a dry-run draw first: a third of the saving, for a layout already done
     fig.set_layout_engine(None)
     path = Path(path)
-    try:
-        return write_atomically(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".").lower() or "png"))
-    finally:
-        if plt is not None:
-            plt.close(fig)
+    return write_atomically(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".").lower() or "png"))
 
 
 def _segments(ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -57,7 +54,7 @@ def _segments(ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapshots: int = 6,
                       title: str | None = None) -> Path:
     """Save a PNG (or SVG, by suffix) of every link centre's path and a few body outlines."""
-    fig, (ax,) = _figure()
+    fig, (ax,) = new_figure()
     x, y = link_positions(result, roles)
     n = x.shape[1]
     from matplotlib import colormaps
@@ -80,7 +77,7 @@ def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapsh
                  + (", orange: parapodia" if appendages.shape[1] else ""))
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 25,
@@ -99,7 +96,7 @@ def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 
         frame_times = np.linspace(t[0], t[-1], max_frames)
     rows = np.clip(np.searchsorted(t, frame_times), 0, len(t) - 1)
     mid = (x.shape[1] - 1) // 2
-    fig, (ax,) = _figure(size=(5, 4), dpi=72)
+    fig, (ax,) = new_figure(size=(5, 4), dpi=72)
     pad = 0.05 * max(np.ptp(x), np.ptp(y), 0.1)
     ax.set_xlim(x.min() - pad, x.max() + pad)
     ax.set_ylim(y.min() - pad, y.max() + pad)
@@ -140,7 +137,7 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
     width, height = np.ptp(points, axis=0) + 1e-9
     map_height = float(np.clip(7 * height / width, 2.5, 7))
     with_offset = layout.midline is not None
-    fig, _ = _figure(size=(9, map_height + (3.0 if with_offset else 0.8)))
+    fig, _ = new_figure(size=(9, map_height + (3.0 if with_offset else 0.8)))
     fig.clear()
     grid = GridSpec(2 if with_offset else 1, 1, figure=fig, height_ratios=[map_height, 2.2] if with_offset else [1])
     ax = fig.add_subplot(grid[0])
@@ -178,7 +175,7 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
         below.set_ylabel("offset (m), > 0: left")
         below.set_title("Head's offset from the midline; black: the walls of the passage")
         below.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_sensor_readings(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
@@ -186,7 +183,7 @@ def plot_sensor_readings(result: np.ndarray, roles: Roles, path: str | Path) -> 
     if roles.sensors is None:
         raise SimuunError(f"the system has no distance sensors to draw (roles: {roles})")
     pairs = range(1, roles.pairs + 1)
-    fig, axes = _figure(rows=len(pairs), size=(8, 1.8 + 1.6 * len(pairs)))
+    fig, axes = new_figure(rows=len(pairs), size=(8, 1.8 + 1.6 * len(pairs)))
     t = result["time"]
     for ax, j in zip(axes, pairs):
         ax.plot(t, result[f"{roles.sensors}.sensor[{j}].left"], lw=0.8, label=f"d_L,{j}")
@@ -196,7 +193,7 @@ def plot_sensor_readings(result: np.ndarray, roles: Roles, path: str | Path) -> 
         ax.grid(alpha=0.3)
     axes[0].set_title("Outputs of the sensing array")
     axes[-1].set_xlabel("time (s)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
@@ -205,7 +202,7 @@ def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     the joint angles and the offset psi."""
     if roles.controller is None:
         raise SimuunError(f"the system has no controller to draw (roles: {roles})")
-    fig, (top, bottom) = _figure(rows=2, size=(8, 6))
+    fig, (top, bottom) = new_figure(rows=2, size=(8, 6))
     t = result["time"]
     if roles.cpg is not None:
         for k, style in ((1, "-"), (roles.segments, ":")):
@@ -229,7 +226,7 @@ def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     bottom.set_xlabel("time (s)")
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 _LEGEND_LINES = 12   # a panel with more lines names them in its title only
@@ -249,7 +246,7 @@ def plot_columns(result: np.ndarray, names: list[str], path: str | Path,
     panels: dict[str, list[str]] = {}
     for name in names:
         panels.setdefault(metadata.get(name, {}).get("unit", ""), []).append(name)
-    fig, axes = _figure(rows=len(panels), size=(8, 1.2 + 2.4 * len(panels)))
+    fig, axes = new_figure(rows=len(panels), size=(8, 1.2 + 2.4 * len(panels)))
     t = result["time"]
     for ax, (unit, columns) in zip(axes, panels.items()):
         for name in columns:
@@ -263,7 +260,7 @@ def plot_columns(result: np.ndarray, names: list[str], path: str | Path,
             ax.set_title(f"{len(columns)} columns: {columns[0]} ... {columns[-1]}", fontsize=8)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time (s)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def passage_files(prefix: str | Path) -> dict[str, Path]:
