@@ -330,9 +330,15 @@ def body_points(result: np.ndarray, system: System) -> NDArray:
     """The ends of the links of the body of ``system``, head tip first, shape (T, N + 1, 2):
     the points between body sections that D'Aout & Aerts (1999) digitise (report Fig. 18)."""
     roles = roles_of(system)
+    return link_ends(result, roles, roles.link_lengths(system))
+
+
+def link_ends(result: np.ndarray, roles: Roles, link_lengths: ArrayLike) -> NDArray:
+    """:func:`body_points` of the body ``roles`` names, its links ``link_lengths`` long
+    (head first): for a model's results read back without its system."""
     x, y = link_positions(result, roles)
     theta = np.column_stack([_column(result, f"{roles.body}.link[{i}].theta") for i in range(1, roles.links + 1)])
-    half = 0.5 * np.asarray(roles.link_lengths(system))
+    half = 0.5 * np.asarray(link_lengths, dtype=float)
     head_tip = np.stack((x[:, 0] + half[0] * np.cos(theta[:, 0]), y[:, 0] + half[0] * np.sin(theta[:, 0])), axis=-1)
     tails = np.stack((x - half * np.cos(theta), y - half * np.sin(theta)), axis=-1)  # e_i points to the head
     return np.concatenate((head_tip[:, None, :], tails), axis=1)
@@ -389,8 +395,15 @@ def swimming_metrics(result: np.ndarray, system: System, frequency: float | None
     """U, V, |U/V| and heading rate of the body of ``system`` in its ``result``; ``roles``:
     those of one of several bodies (:meth:`Roles.members`), else the system's."""
     roles = roles or roles_of(system)
+    return body_metrics(result, roles, roles.link_lengths(system), frequency)
+
+
+def body_metrics(result: np.ndarray, roles: Roles, link_lengths: ArrayLike,
+                 frequency: float | None = None) -> SwimmingMetrics:
+    """:func:`swimming_metrics` of the body ``roles`` names, its links ``link_lengths`` long:
+    for a model's results read back without its system."""
     t, centre, heading, angles = _middle_samples(result, roles)
-    return undulation_metrics(t, centre, heading, angles, roles.link_lengths(system), frequency)
+    return undulation_metrics(t, centre, heading, angles, link_lengths, frequency)
 
 
 def body_drift(result: np.ndarray, system: System, roles: Roles | None = None) -> DriftMetrics:

@@ -470,7 +470,12 @@ class Swimmer(ExplicitGait, Body):
         self.add_body_and_drag(s, "prescribed", fmu_dir)
         wire_gait(s, self.parapodia)
         self.wire_drag(s)
-        return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia).record(s)
+        return self.roles().record(s)
+
+    def roles(self) -> Roles:
+        """The parts of this swimmer's system, which name the columns of its results:
+        known without building the system (to read back results a sweep kept)."""
+        return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia)
 
 
 @dataclass(frozen=True)
