@@ -1,60 +1,138 @@
-"""The report's studies through `simuun experiment`: files written, and the physics the
-figures show (short runs: the grids of Figs. 10 and 11 are left to the benchmark)."""
+"""The report's studies (simuun.experiments): each table a sweep of model objects, each
+figure and summary redrawn from the saved table (and the results the sweep kept) without
+running anything, and the physics the figures show. Short runs and reduced case lists:
+the whole grids of Figs. 10 and 11 are left to the benchmark."""
 
 from __future__ import annotations
 
+import dataclasses
+import math
+
 import numpy as np
+import pandas
 import pytest
-from fmpy.util import read_csv
 
-from simuun.cli import main
-from simuun.experiments import EEL_LENGTH
-from simuun.metrics import body_points, lateral_amplitudes, link_positions, mean_paths, path_offset, swimming_metrics
-from simuun.roles import Roles
-from simuun.sweeps import read_table
-from simuun.swimmers import Swimmer
+from orchestrator.errors import SimuunError
+from simuun.experiments import BODIES, EELS, EXPERIMENTS, FIG12_GAIT
+from simuun.model import Model
 
 
-def test_fig12_rough_body_distal_links_follow_an_offset_mean_path(tmp_path, fmu_dir):
-    assert main(["experiment", "fig12", "--out", str(tmp_path), "--stop-time", "8", "--workers", "2",
-                 "--fmu-dir", str(fmu_dir)]) == 0
-    assert (tmp_path / "fig12.png").stat().st_size > 10_000
-    table = read_table(tmp_path / "fig12.csv")   # in the order the cases finished
-    offsets, turning = {}, {}
-    for row in table:
-        body = "smooth" if row["lambda-t"] == 1 else "rough"
-        turning[body] = abs(row["heading_rate"])
-        result = read_csv(tmp_path / "fig12_results" / row["results"])
-        x, y = link_positions(result, Roles(body="body", links=7))
-        xm, ym = mean_paths(result["time"], x, y, 1.0)
-        offsets[body] = path_offset(xm, ym, 6, 3)
+@pytest.fixture
+def no_runs(monkeypatch):
+    """Whatever follows draws and summarises only: a simulation is a failure."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("drawing from a saved table ran a simulation")
+    monkeypatch.setattr(Model, "run", refuse)
+
+
+def redrawn(study, folder, tmp_path):
+    """The study's table read back from ``folder`` and drawn into a fresh folder; its summary."""
+    table = study.read(folder / f"{study.name}.csv")
+    png = study.draw(table, tmp_path / "again" / f"{study.name}.png")
+    assert png.stat().st_size > 10_000
+    return table, study.summary(table)
+
+
+def test_fig10_sweeps_the_bodies_and_redraws_from_its_table(tmp_path, fmu_dir, request):
+    full = EXPERIMENTS["fig10"]
+    study = dataclasses.replace(full, cases=tuple(c for c in full.cases if c["frequency"] in (1.0, 2.0)),
+                                vary={"amplitude": (math.radians(30), math.radians(45))})
+    outcome, table = study.run(tmp_path, stop_time=4, workers=1, fmu_dir=fmu_dir)
+    assert (outcome.cases, outcome.failed) == (8, 0)
+    assert list(table.columns[:4]) == ["lambda_t", "lambda_n", "frequency", "amplitude"]
+    assert {"U", "V", "efficiency", "frequency_measured", "status"} <= set(table.columns)
+    assert table["amplitude"].tolist() == [math.radians(30), math.radians(45)] * 4   # radians, as the model's
+    # each row is the model's own run: the smooth body at 45 deg, 2 Hz
+    swimmer = BODIES["smooth"].replace(frequency=2.0, amplitude=math.radians(45))
+    row = table[(table["lambda_t"] == 1) & (table["frequency"] == 2) & (table["amplitude"] == math.radians(45))]
+    assert row["U"].item() == swimmer.run(stop_time=4, fmu_dir=fmu_dir).metrics.U
+    smooth = table["lambda_t"] < table["lambda_n"]
+    assert (table["U"][smooth] > 0).all() and (table["U"][~smooth] < 0).all()   # against / with the wave
+    # U grows linearly with f: U/f at 1 and 2 Hz agree at each body and amplitude
+    per_cycle = (table["U"] / table["frequency"]).groupby([table["lambda_t"], table["amplitude"]])
+    assert (per_cycle.agg(np.ptp) / per_cycle.mean().abs()).max() < 0.01
+
+    request.getfixturevalue("no_runs")
+    saved, lines = redrawn(study, tmp_path, tmp_path)
+    pandas.testing.assert_frame_equal(saved, table)
+    assert lines == study.summary(table)
+    assert lines[0].startswith("smooth, f = 1 Hz: largest |U| +") and " at A = 45 deg" in lines[0]   # its optimum
+    assert lines[1].startswith("smooth: U/f varies by at most ") and "across f = 1-2 Hz" in lines[1]
+
+
+def test_fig11_velocity_follows_the_drag_ratio(tmp_path, fmu_dir, request):
+    full = EXPERIMENTS["fig11"]
+    cases = tuple(c for c in full.cases if round(c["lambda_n"] / c["lambda_t"], 3) in (0.2, 5.0)
+                  and round(math.sqrt(c["lambda_n"] * c["lambda_t"]), 3) in (1.0, 4.0))
+    study = dataclasses.replace(full, cases=cases, vary={"amplitude": (math.radians(35),)})
+    outcome, table = study.run(tmp_path, stop_time=4, workers=1, fmu_dir=fmu_dir)
+    assert (outcome.cases, outcome.failed) == (4, 0)
+    assert list(table.columns[:3]) == ["lambda_t", "lambda_n", "amplitude"]
+    # the direction follows the ratio: against the wave when lambda_N > lambda_T
+    assert np.array_equal(table["U"] > 0, table["lambda_n"] > table["lambda_t"])
+
+    request.getfixturevalue("no_runs")
+    _, lines = redrawn(study, tmp_path, tmp_path)
+    assert len(lines) == 1 and lines[0].startswith("A = 35 deg: at one ratio, U differs across "
+                                                   "sqrt(lambda_N lambda_T) = 1, 4 kg/m by up to ")
+
+
+def test_fig12_rough_body_distal_links_follow_an_offset_mean_path(tmp_path, fmu_dir, request):
+    study = EXPERIMENTS["fig12"]
+    outcome, table = study.run(tmp_path / "run", stop_time=8, workers=1, fmu_dir=fmu_dir)
+    assert outcome.failed == 0 and len(table) == 2
+    assert (tmp_path / "run" / "fig12_results" / table["results"][0]).is_file()
+    # a case runs at the study's step, 1/40 of the wave period, for rows dense enough for its paths
+    turner = BODIES["rough"].replace(**FIG12_GAIT)
+    assert table["U"][1] == turner.run(stop_time=8, fmu_dir=fmu_dir, step=0.025).metrics.U
+
+    request.getfixturevalue("no_runs")
+    saved, lines = redrawn(study, tmp_path / "run", tmp_path)
+    turns = study.turns(saved)
+    offsets = {body: turn.tail for body, turn in turns.items()}
+    turning = dict(zip(("smooth", "rough"), saved["heading_rate"].abs()))
     # report section 4: "in rough-body locomotion, the mean path of distal links has a distinct offset"
     assert offsets["rough"] > 5 * offsets["smooth"]
     # and turning is more efficient for the smooth body
     assert turning["smooth"] > 3 * turning["rough"]
+    assert [line.split(":")[0] for line in lines] == ["smooth", "rough"]
+    assert f"tail link {1000 * offsets['rough']:.1f} mm" in lines[1]
+
+    # the results are found where the table says, else beside the figure: missing there, refused
+    bare = saved.copy()
+    bare.attrs = {}
+    with pytest.raises(SimuunError, match=r"elsewhere/fig12_results/case_[0-9a-f]+\.csv: the results of fig12's "
+                                          r"case lambda_t=1\.0, lambda_n=10\.0 are missing"):
+        study.draw(bare, tmp_path / "elsewhere" / "fig12.png")
 
 
-def test_fig18_eel_forward_and_backward_as_daout_and_aerts_describe(tmp_path, fmu_dir):
-    assert main(["experiment", "fig18", "--out", str(tmp_path), "--stop-time", "4", "--workers", "2",
-                 "--fmu-dir", str(fmu_dir)]) == 0
-    assert (tmp_path / "fig18.png").stat().st_size > 10_000
-    table = read_table(tmp_path / "fig18.csv")
-    system = Swimmer.eel().system(fmu_dir)   # the same body: its roles and link lengths
-    profiles, head_first = {}, {}
-    for row in table:
-        name = {"eel": "forward", "eel-backward": "backward"}[row["preset"]]
-        result = read_csv(tmp_path / "fig18_results" / row["results"])
-        m = swimming_metrics(result, system)
-        points = body_points(result, system)
-        profiles[name] = lateral_amplitudes(result["time"], points, m.window) / EEL_LENGTH
-        w = result["time"] >= m.window[0]
-        travel = points[w][-1].mean(axis=0) - points[w][0].mean(axis=0)
-        head_first[name] = float(travel @ (points[w][:, 0] - points[w][:, -1]).mean(axis=0)) > 0
-        assert row["U"] > 0   # both ways the wave runs opposite to the swimming direction
-    assert head_first == {"forward": True, "backward": False}
-    forward, backward = profiles["forward"], profiles["backward"]
+def test_fig18_eel_forward_and_backward_as_daout_and_aerts_describe(tmp_path, fmu_dir, request):
+    study = EXPERIMENTS["fig18"]
+    outcome, table = study.run(tmp_path, stop_time=4, workers=1, fmu_dir=fmu_dir)
+    assert outcome.failed == 0
+    assert list(table.columns[:2]) == ["amplitude", "phase_lag"]
+    assert [row for row in table["amplitude"]] == [EELS["forward"].amplitude, EELS["backward"].amplitude]
+    assert (table["U"] > 0).all()   # both ways the wave runs opposite to the swimming direction
+
+    request.getfixturevalue("no_runs")
+    saved, lines = redrawn(study, tmp_path, tmp_path)
+    strokes = study.strokes(saved)
+    assert {name: s.head_first for name, s in strokes.items()} == {"forward": True, "backward": False}
+    forward, backward = strokes["forward"].amplitude, strokes["backward"].amplitude
+    assert len(forward) == EELS["forward"].n_links + 1
     # forward: little at the head, growing to about 15 % of L at the tail tip
     assert forward[0] < 0.4 * forward[-1] and forward[-1] == pytest.approx(0.15, rel=0.25)
     # backward: about uniform along the body, near the forward tail-tip amplitude
     assert backward.max() < 1.4 * backward.min() and np.mean(backward) == pytest.approx(0.15, rel=0.25)
+    assert lines[0].startswith("forward (head first): U = ") and lines[1].startswith("backward (tail first): U = ")
 
+
+def test_a_table_of_another_study_is_refused(tmp_path):
+    table = tmp_path / "fig11.csv"
+    table.write_text("lambda_t,lambda_n,amplitude,U,V,status,error\n1.0,10.0,0.6108652381980153,0.1,0.5,ok,\n")
+    with pytest.raises(SimuunError, match=r"fig11\.csv: not a table of fig10 .*: it has no column 'frequency'"):
+        EXPERIMENTS["fig10"].read(table)
+    table.write_text("lambda_t,lambda_n,amplitude,U,V,status,error\n1.0,10.0,0.5,0.1,0.5,ok,\n")
+    with pytest.raises(SimuunError, match=r"fig11\.csv: row 1 is not a case of fig11 \(lambda_t=1\.0, "
+                                          r"lambda_n=10\.0, amplitude=0\.5\)"):
+        EXPERIMENTS["fig11"].read(table)
