@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -25,15 +26,17 @@ from pathlib import Path
 
 import numpy as np
 
-from simuun.experiments import FIG10_AMPLITUDES, fig10_cases
-from simuun.sweeps import in_case_order, prepare, run_sweep
+from simuun.experiments import EXPERIMENTS
+from simuun.parameters import parameters
+from simuun.studies import in_case_order, run_sweep
 
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency_measured", "wavelength")
+STUDY = EXPERIMENTS["fig10"]
 
 
-def timed(label: str, study, cases, table: Path, **options) -> tuple[float, np.ndarray]:
+def timed(label: str, cases, table: Path, stop_time: float, **options) -> tuple[float, np.ndarray]:
     start = time.perf_counter()
-    outcome = run_sweep(study, cases, table, **options)
+    outcome = run_sweep(STUDY.model, cases, table, stop_time=stop_time, options=STUDY.options, **options)
     wall = time.perf_counter() - start
     print(f"{label:38s} {wall:8.1f} s  ({outcome.ran} cases, {outcome.failed} failed)", flush=True)
     return wall, in_case_order(table, cases)
@@ -45,11 +48,15 @@ def same(a: np.ndarray, b: np.ndarray) -> bool:
 
 def shell_loop(cases, stop_time: float, count: int, folder: Path) -> float:
     """Seconds per case of ``simuun swim --json`` run as its own process, one after another
-    (it also writes the run's CSV and trajectory plot, as it always does)."""
+    (it also writes the run's CSV and trajectory plot, as it always does); the case's
+    fields as the command's options, angles in degrees."""
+    declared = {p.name: p for p in parameters(STUDY.model)}
     start = time.perf_counter()
     for case in cases[:count]:
+        options = [f"{declared[name].flag}={math.degrees(value) if declared[name].angle else value!r}"
+                   for name, value in case.items()]
         argv = [sys.executable, "-m", "simuun.cli", "swim", "--stop-time", str(stop_time), "--json",
-                "--out", str(folder / "swim.csv"), *(f"--{name}={value}" for name, value in case.items())]
+                "--out", str(folder / "swim.csv"), *options]
         json.loads(subprocess.run(argv, capture_output=True, text=True, check=True).stdout.splitlines()[-1])
     return (time.perf_counter() - start) / count
 
@@ -61,18 +68,18 @@ def main() -> None:
     a = p.parse_args()
     from distributed import Client, LocalCluster
 
-    study, cases = prepare("swim", {"amplitude": FIG10_AMPLITUDES}, fig10_cases(), {"stop-time": a.stop_time})
+    cases = STUDY.all_cases()
     print(f"Fig. 10 grid: {len(cases)} cases of {a.stop_time:g} s simulated; {os.cpu_count()} cores")
     with tempfile.TemporaryDirectory(prefix="sweep_speed_") as tmp:
         tmp = Path(tmp)
-        serial, reference = timed("one after another (workers=1)", study, cases, tmp / "serial.csv", workers=1)
-        pool, table = timed(f"local pool (workers={os.cpu_count()})", study, cases, tmp / "pool.csv")
+        serial, reference = timed("one after another (workers=1)", cases, tmp / "serial.csv", a.stop_time, workers=1)
+        pool, table = timed(f"local pool (workers={os.cpu_count()})", cases, tmp / "pool.csv", a.stop_time)
         print(f"{'':38s} same table as one after another: {same(table, reference)}")
         start = time.perf_counter()
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
             started = time.perf_counter() - start
-            dask, table = timed("dask LocalCluster(2 workers)", study, cases, tmp / "dask.csv", client=client)
+            dask, table = timed("dask LocalCluster(2 workers)", cases, tmp / "dask.csv", a.stop_time, client=client)
         print(f"{'':38s} same table as one after another: {same(table, reference)}; cluster start-up "
               f"{started:.1f} s (not counted)")
         loop = shell_loop(cases, a.stop_time, a.loop_cases, tmp)
