@@ -1,35 +1,23 @@
-"""The default swimmer built by hand with the Python API: three FMUs, wired like Fig. 4
-(``simuun swim --coupling separate``; by default the body carries its drag itself).
+"""One run of the explicit-gait swimmer (sections 3.1, 3.2.1, 4): the smooth 7-link body
+(lambda_T = 1, lambda_N = 10 kg/m) at A = 45 deg and f = 1.5 Hz, its figures, its results
+as CSV and its trajectories.
 
     ./venv-run python examples/swimmer.py
+
+Prints U, V = f w and |U/V| (the numbers of ``simuun swim --amplitude 45 --frequency 1.5
+--json``) and writes ``results/swimmer.csv`` (beside it ``swimmer.csv-metadata.json``, the
+columns' units and descriptions) and ``results/swimmer.png``. The FMUs are built once into
+this machine's cache (``simuun.build.default_fmu_dir()``) and reused.
 """
 
-from pathlib import Path
+import math
+import os
 
-from orchestrator import System, simulate, write_results
-from simuun import Swimmer
-from simuun.build import build_swimmer_fmus
-from simuun.metrics import swimming_metrics
-from simuun.roles import Roles
+import simuun
 
-fmus = build_swimmer_fmus(7, Path("results/fmus"))          # body chain, drag model, gait
+stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 15))   # s; the tests shorten it
 
-system = System("swimmer")
-system.add_component("gait", fmus["gait"])
-system.add_component("body", fmus["body_chain"])
-system.add_component("drag", fmus["drag_model"])
-for q in ("angle", "rate", "acceleration"):                  # eq. 3 drives the joints
-    system.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
-for q in ("theta", "vx", "vy", "omega"):                     # link motion into eq. 1
-    system.connect(f"body.link[*].{q}", f"drag.link[*].{q}")
-for q in ("fx", "fy", "torque"):                             # drag back onto the links
-    system.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
-system.set("drag.lambda_t", 1.0)                             # smooth body
-system.set("drag.lambda_n", 10.0)
-Roles(body="body", links=7, gait="gait").record(system)      # what the metrics look at
-
-# simuun swim --coupling separate's master settings; the result is a numpy structured array
-result = simulate(system, Swimmer(coupling="separate").settings())
-write_results(result, "results/swimmer_api.csv")
-m = swimming_metrics(result, system)
-print(f"U = {m.U:.4f} m/s, V = {m.V:.4f} m/s, |U/V| = {m.efficiency:.4f}")
+run = simuun.Swimmer(amplitude=math.radians(45), frequency=1.5).run(stop_time=stop_time)
+m = run.metrics
+print(f"U = {m.U:+.4f} m/s, V = {m.V:.4f} m/s, |U/V| = {m.efficiency:.4f} ({run.wall_time:.2f} s of wall time)")
+print("wrote", run.to_csv("results/swimmer.csv"), "and", run.plot("results/swimmer.png"))
