@@ -10,20 +10,21 @@ right one. Two pictures:
 * ``results/cpg_drive.png``: the CPG's frequency and burst amplitude against the tonic
   drive (equal on both sides), measured on the same FMU.
 
+The FMU is built once into this machine's cache (``simuun.build.default_fmu_dir()``).
+
     ./venv-run python examples/cpg_fig8.py
 """
 
+import os
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from fmpy import simulate_fmu
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from fmpy import simulate_fmu  # noqa: E402
+from simuun.build import FmuSpec, build_fmu, default_fmu_dir
 
-from simuun.build import FmuSpec, build_fmu  # noqa: E402
-
+stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 6))   # s of each run; the tests shorten it
 OUT = Path("results")
 STEP = 0.01
 JOINT_SEGMENTS = (3, 6, 9, 12, 15, 18)   # the default configuration's, for the 7-link body
@@ -58,7 +59,8 @@ def rhythm(result: np.ndarray, segment: int, since: float) -> tuple[float, float
 
 
 def figure8(fmu: Path) -> Path:
-    changes, stop = [(0.0, 1.0, 1.0), (2.0, 1.3, 1.0), (4.0, 1.0, 1.3)], 6.0
+    stop = stop_time
+    changes = [(0.0, 1.0, 1.0), (stop / 3, 1.3, 1.0), (2 * stop / 3, 1.0, 1.3)]
     r = run(fmu, changes, stop)
     t = r["time"]
     fig, axes = plt.subplots(len(JOINT_SEGMENTS) + 1, 1, figsize=(9, 10), sharex=True, dpi=110)
@@ -84,7 +86,7 @@ def figure8(fmu: Path) -> Path:
 
 def drive_curves(fmu: Path) -> Path:
     drives = np.array([0.4, 0.6, 0.8, 1.0, 1.3, 1.6, 2.0, 2.5, 3.0])
-    measured = np.array([rhythm(run(fmu, [(0.0, d, d)], 5.0), 10, since=2.5) for d in drives])
+    measured = np.array([rhythm(run(fmu, [(0.0, d, d)], stop_time), 10, since=stop_time / 2) for d in drives])
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=110)
     a.plot(drives, measured[:, 0], "o-")
     a.set_xlabel("tonic drive I_L = I_R")
@@ -106,6 +108,6 @@ def drive_curves(fmu: Path) -> Path:
 
 if __name__ == "__main__":
     OUT.mkdir(exist_ok=True)
-    cpg = build_fmu(FmuSpec("cpg", 7), OUT / "fmus")
+    cpg = build_fmu(FmuSpec("cpg", 7), default_fmu_dir())
     print("wrote", figure8(cpg))
     print("wrote", drive_curves(cpg))
