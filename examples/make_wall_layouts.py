@@ -1,13 +1,15 @@
-"""Write the bundled wall layouts, ``fmus/sensors/layouts`` (run from the repository root):
+"""The bundled wall layouts (``fmus/sensors/layouts``), made again into a folder of your
+own (default ``results/layouts``), each compared with the bundled file of its name:
 
-    ./venv-run python examples/make_wall_layouts.py
+    ./venv-run python examples/make_wall_layouts.py [FOLDER]
 
 Each layout is a passage of constant width around a midline made of straight runs,
-circular bends and sharp corners (:func:`simuun.passages.passage`), the maze with a blind
-side branch (:func:`simuun.passages.with_dead_end`). The files written are the ones
-committed here: corridor.json, bend.json (and bend.txt, the same layout in the two-column
-text form), bends.json (the gentle winding passage that was called maze), corners.json,
-uturn.json and maze.json.
+circular bends and sharp corners (:func:`simuun.passages.passage`, turns in radians), the
+maze with a blind side branch (:func:`simuun.passages.with_dead_end`): corridor.json,
+bend.json (and bend.txt, the same layout in the two-column text form), bends.json (the
+gentle winding passage that was called maze), corners.json, uturn.json and maze.json.
+Edit them here into passages of your own; a simulation reads a layout from its file
+(``simuun.Centering(walls="results/layouts/maze.json")``, ``simuun centering --walls FILE``).
 
 The passages with corners are 1 m wide, a width a user would draw for the 0.7 m body: it
 sways by about +/-0.1 m about its path, and the tightest turn it can swim (a radius of
@@ -16,53 +18,61 @@ offset) fits through a right-angle corner of a 1 m passage, whose midline turns 
 around the inner corner.
 """
 
-from __future__ import annotations
-
 import sys
+from math import radians
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from simuun.passages import passage, with_dead_end  # noqa: E402
-from fmus.sensors.walls import LAYOUTS, write_text  # noqa: E402
+from fmus.sensors.walls import LAYOUTS, write_text
+from simuun.passages import passage, with_dead_end
 
 WIDTH = 1.0     # m, of the passages with corners
 DIVIDER = 0.3   # m, the wall between the U-turn's two lanes
+LEFT, RIGHT = radians(90), radians(-90)   # sharp corners: turns of radius 0
 
 
-def main() -> None:
+def layouts() -> dict:
     maze = passage("maze: corners right, left, left and right, 1 m wide, a dead end 1.2 m deep to "
-                   "the right of the third run", [("straight", 2.0, 0.0), ("turn", 0.0, -90.0), ("straight", 2.0, 0.0),
-                                     ("turn", 0.0, 90.0), ("straight", 3.0, 0.0), ("turn", 0.0, 90.0),
-                                     ("straight", 2.0, 0.0), ("turn", 0.0, -90.0), ("straight", 2.0, 0.0)], WIDTH)
-    layouts = {
+                   "the right of the third run", [("straight", 2.0, 0.0), ("turn", 0.0, RIGHT), ("straight", 2.0, 0.0),
+                                                 ("turn", 0.0, LEFT), ("straight", 3.0, 0.0), ("turn", 0.0, LEFT),
+                                                 ("straight", 2.0, 0.0), ("turn", 0.0, RIGHT),
+                                                 ("straight", 2.0, 0.0)], WIDTH)
+    return {
         "corridor": passage("straight corridor, 0.6 m wide", [("straight", 30.0, 0.0)], 0.6),
         "bend": passage("corridor with a 60 degree bend to the left of radius 12 m, 0.6 m wide",
-                        [("straight", 3.0, 0.0), ("turn", 12.0, 60.0), ("straight", 3.0, 0.0)], 0.6),
+                        [("straight", 3.0, 0.0), ("turn", 12.0, radians(60)), ("straight", 3.0, 0.0)], 0.6),
         # Bends are as tight as the report's gain k = 0.029 lets our CPG swimmer follow
         # without touching: it turns at about 27 deg/s per unit of k S (I_R - I_L = 2 k S),
         # so a bend of radius R at 0.3 m/s needs S = 0.3 / (R 0.47 k) (1/m), read only
         # within about 0.1 m of the outer wall when R = 12 m.
         "bends": passage("bends: a winding passage, bends of 45, -90 and 45 degrees of radius 12 m, "
                          "0.6 m wide (like Fig. 15)",
-                         [("straight", 2.5, 0.0), ("turn", 12.0, 45.0), ("straight", 4.0, 0.0),
-                          ("turn", 12.0, -90.0), ("straight", 4.0, 0.0), ("turn", 12.0, 45.0),
+                         [("straight", 2.5, 0.0), ("turn", 12.0, radians(45)), ("straight", 4.0, 0.0),
+                          ("turn", 12.0, radians(-90)), ("straight", 4.0, 0.0), ("turn", 12.0, radians(45)),
                           ("straight", 4.0, 0.0)], 0.6),
         "corners": passage("corners: right-angle corners to the left and to the right, 1 m wide",
-                           [("straight", 2.0, 0.0), ("turn", 0.0, 90.0), ("straight", 2.0, 0.0),
-                            ("turn", 0.0, -90.0), ("straight", 2.0, 0.0)], WIDTH),
+                           [("straight", 2.0, 0.0), ("turn", 0.0, LEFT), ("straight", 2.0, 0.0),
+                            ("turn", 0.0, RIGHT), ("straight", 2.0, 0.0)], WIDTH),
         "uturn": passage(f"uturn: a U-turn to the left around a wall {DIVIDER} m thick, lanes 1 m wide",
-                         [("straight", 2.5, 0.0), ("turn", 0.0, 90.0), ("straight", WIDTH + DIVIDER, 0.0),
-                          ("turn", 0.0, 90.0), ("straight", 2.0, 0.0)], WIDTH),
+                         [("straight", 2.5, 0.0), ("turn", 0.0, LEFT), ("straight", WIDTH + DIVIDER, 0.0),
+                          ("turn", 0.0, LEFT), ("straight", 2.0, 0.0)], WIDTH),
         # the dead end opens off the right wall of the third run (wall 1, segment 2), its
         # outer wall, in the middle of the run
         "maze": with_dead_end(maze, wall=1, segment=2, at=1.5, width=WIDTH, depth=1.2),
     }
-    for name, layout in layouts.items():
-        (LAYOUTS / f"{name}.json").write_text(layout.to_json(pretty=True) + "\n")
-        print(f"{name}.json: {len(layout.segments)} wall segments")
-    write_text(layouts["bend"], LAYOUTS / "bend.txt")
-    print("bend.txt")
+
+
+def main(folder: Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    made = layouts()
+    written = [folder / f"{name}.json" for name in made]
+    for path, layout in zip(written, made.values()):
+        path.write_text(layout.to_json(pretty=True) + "\n")
+    written.append(write_text(made["bend"], folder / "bend.txt"))
+    for path in written:
+        bundled = LAYOUTS / path.name
+        same = bundled.is_file() and bundled.read_bytes() == path.read_bytes()
+        print(f"{path}: {'the same as' if same else 'differs from'} the bundled {path.name}")
 
 
 if __name__ == "__main__":
-    main()
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("results/layouts"))
