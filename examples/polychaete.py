@@ -34,7 +34,7 @@ if __name__ == "__main__":   # the sweeps' workers import this script anew
         for phase, u in zip(PHASES, table["U"]):
             print(f"  stroke at phi_p = {phase:5.1f} deg: U = {u:+.5f} m/s "
                   f"({100 * (u / held - 1):+.1f} % against held)")
-        ax.plot(PHASES, table["U"], "o-", label="stroking, A_p = 30 deg")
+        ax.plot(PHASES, table["U"], "o-", label=f"stroking, A_p = {np.degrees(model.stroke_amplitude):g} deg")
         ax.axhline(held, color="tab:orange", ls="--", label="parapodia held still")
         ax.axhline(plain, color="0.4", ls=":", label="no parapodia")
         ax.set(xlabel="stroke phase phi_p (deg)", ylabel="U (m/s; < 0: with the wave)",
