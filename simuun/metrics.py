@@ -235,7 +235,7 @@ def _window_motion(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_an
 
 def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike,
                        link_lengths: ArrayLike, frequency: float | None = None) -> SwimmingMetrics:
-    """U, V, |U/V| and heading rate from the middle of the body and the joint angles.
+    """U, V, ``|U/V|`` and heading rate from the middle of the body and the joint angles.
 
     ``centre`` (T, 2) and ``heading`` (T,) are the middle link's centre and heading (for
     even N the mean of the two middle links'), ``joint_angles`` (T, N-1); ``frequency``
@@ -386,7 +386,7 @@ def _middle_samples(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray,
 
 def swimming_metrics(result: np.ndarray, system: System, frequency: float | None = None,
                      roles: Roles | None = None) -> SwimmingMetrics:
-    """U, V, |U/V| and heading rate of the body of ``system`` in its ``result``; ``roles``:
+    """U, V, ``|U/V|`` and heading rate of the body of ``system`` in its ``result``; ``roles``:
     those of one of several bodies (:meth:`Roles.members`), else the system's."""
     roles = roles or roles_of(system)
     t, centre, heading, angles = _middle_samples(result, roles)

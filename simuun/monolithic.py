@@ -121,7 +121,7 @@ class SwimmerRun:
         return self.position[:, self._middle].mean(axis=1)
 
     def metrics(self, link_lengths: ArrayLike) -> SwimmingMetrics:
-        """U, V, |U/V| and heading rate of this run, by the co-simulation's own analysis."""
+        """U, V, ``|U/V|`` and heading rate of this run, by the co-simulation's own analysis."""
         return undulation_metrics(self.time, self.middle, self.heading[:, self._middle].mean(axis=1),
                                   self.joint_angle, link_lengths)
 

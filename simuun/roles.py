@@ -1,6 +1,6 @@
 """Which component of a system plays which part of the report's locomotor.
 
-The metrics (U, V, |U/V|, heading rate), the CPG's rhythm, the passage through walls and
+The metrics (U, V, ``|U/V|``, heading rate), the CPG's rhythm, the passage through walls and
 the figures all need to know which component is the body and how many links it has,
 which one is the CPG, the sensors, the controller. The builders that wire a system know
 it and record it with the system, as an annotation of type ``org.simuun.roles`` that an

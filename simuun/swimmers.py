@@ -113,7 +113,7 @@ def wave_amplitudes(envelope: list[float], length: float, n_links: int, phase_la
     ``envelope[i] * length`` at joint i, with ``phase_lag`` between joints (eq. 3).
 
     For a small wave y = a sin(k s - w t) the bend across one link of length l is a k^2 l,
-    with k = 2 pi / wavelength and the wavelength 2 pi / |phase_lag| links.
+    with k = 2 pi / wavelength and the wavelength 2 pi / ``|phase_lag|`` links.
     """
     link = length / n_links
     k = abs(phase_lag) / link
