@@ -1,0 +1,49 @@
+"""Sphinx configuration of simuun's documentation: Markdown pages (myst-parser) and an API
+reference from the docstrings (autodoc, autosummary, numpy style through napoleon).
+
+    sphinx-build -W -b html docs docs/_build/html
+"""
+
+import sys
+from pathlib import Path
+
+# the checkout, so that the API reference documents these sources without an install
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+project = "simuun"
+author = "the simuun authors"
+copyright = "the simuun authors, MIT licence"
+
+extensions = [
+    "myst_parser",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.napoleon",
+    "sphinx.ext.viewcode",
+]
+source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
+root_doc = "index"
+exclude_patterns = ["_build", "**/_build", "*_results", "**.csv", "Thumbs.db", ".DS_Store"]
+
+# Markdown: anchors for headings down to ###, so pages can link to sections of others
+myst_heading_anchors = 3
+myst_enable_extensions = ["colon_fence"]
+
+# the API pages list their modules themselves: autosummary writes no stub files
+autosummary_generate = False
+autodoc_default_options = {"members": True, "show-inheritance": True, "ignore-module-all": True}
+autodoc_member_order = "bysource"
+autodoc_typehints = "description"
+napoleon_google_docstring = False
+napoleon_numpy_docstring = True
+
+nitpicky = False
+# Type hints that name `Model` (simuun.model.Model, or orchestrator.model.Model, an FMU's
+# description) without its module: annotations imported only under TYPE_CHECKING stay strings,
+# and autodoc cannot tell the two apart (only a change of the code could); nothing else
+# warns under ref.python with nitpicky off
+suppress_warnings = ["ref.python"]
+
+html_theme = "alabaster"
+html_title = "simuun"
+html_theme_options = {"description": "undulatory locomotion as FMI co-simulation", "fixed_sidebar": False}
