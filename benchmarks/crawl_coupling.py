@@ -16,7 +16,7 @@ the SPEC's friction law with its defaults) is run, in one process, as:
    backward-Euler weighting, IQN-ILS), which makes the held force implicit;
 
 and, for the scale of the machine's speed at the time, ``simuun swim``'s default swimmer
-(15 s, README "Accuracy and speed"). Each run prints its wall
+(15 s, docs/performance.md). Each run prints its wall
 time and its CPU time (``time.process_time``: on a machine shared with other work it
 varies less than the wall time), and the multiple of real time by each.
 

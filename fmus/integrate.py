@@ -156,7 +156,7 @@ _ROS_PER_H = np.zeros((4, 2, 5))
 _ROS_PER_H[:, 1, 1:] = -np.tril(_ROS_GAMMA_INV, -1)
 _ROS_WEIGHTS = np.stack((_ROS_B, _ROS_E)) @ _ROS_GAMMA_INV   # the step and its error estimate from u
 # the step-size controller's integral and proportional gains (Gustafsson's PI: 0.7, 0.4
-# over the order) and largest growth per step: on the crawler (README "Crawling") they
+# over the order) and largest growth per step: on the crawler (docs/crawling.md) they
 # reject two in ten tries where the plain controller growing up to 5 times rejected four
 _PI_I, _PI_P, _ROS_GROWTH = 0.7, 0.4, 2.0
 _FD = 1.5e-8   # relative increment of the finite-difference Jacobian, about sqrt(machine epsilon)

@@ -18,7 +18,7 @@ from fmpy.util import create_zip_archive
 
 from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
 
-# stand-ins for other tools' FMUs (their README tells what each is)
+# stand-ins for other tools' FMUs (tests/orchestrator/foreign/README.md tells what each is)
 FOREIGN = Path(__file__).resolve().parent / "orchestrator" / "foreign"
 
 

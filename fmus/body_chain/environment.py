@@ -90,7 +90,7 @@ def joint_expansion(history: list[tuple[float, NDArray]]) -> NDArray:
 
     On the default swimmer carrying its drag, at 10 steps per wave period: the quartic
     through the rates and accelerations of two points alone was 0.45 % off in U, the quintic
-    through two points 0.073 % (README, "Accuracy and speed"); a backward difference of the
+    through two points 0.073 % (docs/swimming.md); a backward difference of the
     accelerations alone is only first-order accurate in the jerk."""
     t, reference = history[-1]
     if len(history) == 1:
@@ -274,7 +274,7 @@ class GroundedStep(PrescribedWithEnvironment):
     """:class:`PrescribedWithEnvironment` on the ground (:class:`Ground`), its right-hand
     side and its Jacobian in closed form, element by element in Python numbers: on a few
     elements a numpy call costs more than its arithmetic, and the integrator makes about 250
-    tries per simulated second, each four evaluations (README, "Crawling on the ground").
+    tries per simulated second, each four evaluations.
 
     In each element's frame (axis ``a_i = z x_i``, ``x_i`` the row's relative axis) the
     velocity is ``w_i = conj(a_i) v_i = conj(z) c' conj(x_i) + conj(x_i) (B_rho + k B_1)_i``,
@@ -293,7 +293,7 @@ class GroundedStep(PrescribedWithEnvironment):
         self._fit = None if span is None else self._fitted(span)
         # the momentum's error as the velocity error it makes at the radius of gyration sqrt(J / M)
         # (J = 1^T H 1 of the straight body, Re(sum G) + sum I): L's absolute tolerance is sqrt(J M)
-        # times the velocities' (the other states' are in m, rad and m/s); README "Crawling"
+        # times the velocities' (the other states' are in m, rad and m/s); docs/crawling.md
         moment = float(np.sum(chain.G).real + np.sum(chain.inertia))
         self.atol_scale = np.array([1.0, 1.0, 1.0, 1.0, 1.0, math.sqrt(moment * chain.total_mass)])
 

@@ -25,7 +25,7 @@ from simuun.passages import passage
 ROUGH = {"lambda_t": 10.0, "lambda_n": 1.0}
 # layout x control x body: the smooth body under both controls; the rough body under the
 # explicit gait, which turns it more sharply and takes the layouts in about half the CPG's
-# time (the rough body's CPG runs, 160 to 290 s, are in the README: the suite's budget)
+# time (the rough body's CPG runs, 160 to 290 s, are in docs/centering.md: the suite's budget)
 CASES = {f"{walls}-{control}-{body}": (walls, control, body)
          for walls in ("corners", "uturn", "maze")
          for control, body in (("cpg", "smooth"), ("explicit", "smooth"), ("explicit", "rough"))}

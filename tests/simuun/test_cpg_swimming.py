@@ -70,7 +70,7 @@ def test_rough_body_swims_with_the_wave(fmu_dir):
 
 def test_the_rough_body_turns_sharpest_with_its_drives_at_0_and_1_5_and_the_same_way_as_at_0_and_2(fmu_dir):
     """The rough body, tail first, turns weakly under the CPG, and not monotonically in the
-    drives (README, "The rough body under the CPG"): at the bound of eq. 4's nominal drive 1,
+    drives (docs/centering.md, "The rough body under the CPG"): at the bound of eq. 4's nominal drive 1,
     0 and 2, it turns counter-clockwise, as at 0 and 1.5 (the bound of the drive 0.75 that
     centering gives it), which turn it faster, and still tail first. The drag model beside
     the body, as in centering."""

@@ -112,7 +112,7 @@ def test_the_bindings_say_what_the_fmu_copies_start_from(rough_swimmer, tmp_path
 
 
 def test_the_centering_ssp_runs_in_fmpy(tmp_path, fmu_dir):
-    """``simuun centering --ssp ... --no-run`` (the README's examples/centering.ssp): the
+    """``simuun centering --ssp ... --no-run`` (docs/fmus.md): the
     walls are inline JSON in the sensors FMU's copy, the CPG's and the controller's values
     are in theirs. fmpy's runner feeds every input one step late, which the CPG's muscles
     survive only at small steps (at 0.01 s the body diverges at t = 0.23 s): 4 s at 0.0025 s,

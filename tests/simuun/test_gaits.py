@@ -95,7 +95,7 @@ def test_parking_moves_sideways_with_a_fixed_heading(runs, body):
     assert np.hypot(*moved) > 0.2                                    # m in 4 s
     assert abs(moved @ axis) < 0.02 * np.hypot(*moved)               # across the axis
     # rad: the co-simulation's error, after the first period (the body carrying its drag
-    # starts with a second-order expansion of the gait over its first long step, README)
+    # starts with a second-order expansion of the gait over its first long step, docs/swimming.md)
     assert np.ptp(heading[result["time"] >= 1.0]) < 0.005
     f = figures(runs, "parking", body)
     assert abs(f["axial_velocity"]) < 0.01 * abs(f["lateral_velocity"])

@@ -195,7 +195,7 @@ def test_the_figures_draw_each_appendage_from_its_link_to_its_tip(rough_runs, tm
 
 def test_large_appendages_shorten_simuun_swim_s_step():
     """The default appendages leave the rough body's step; a large paddle's drag sets it,
-    and the run at that step stays stable (README: 0.0125 s diverges there)."""
+    and the run at that step stays stable (docs/crawling.md: 0.0125 s diverges there)."""
     assert ROUGH.coupling == "separate"   # with parapodia, by default
     assert ROUGH.settings().step == replace(ROUGH, parapodia=()).settings().step == pytest.approx(0.025)
     big = replace(ROUGH, parapodium_lambda_n=30.0, parapodium_length=0.05)
