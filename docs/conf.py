@@ -34,6 +34,9 @@ autosummary_generate = False
 autodoc_default_options = {"members": True, "show-inheritance": True, "ignore-module-all": True}
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
+# the types of the parameters a docstring documents, and return types (a model's fields are
+# in its own table, below)
+autodoc_typehints_description_target = "documented_params"
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True
 
@@ -47,3 +50,34 @@ suppress_warnings = ["ref.python"]
 html_theme = "alabaster"
 html_title = "simuun"
 html_theme_options = {"description": "undulatory locomotion as FMI co-simulation", "fixed_sidebar": False}
+
+
+# -- the models' parameters -------------------------------------------------------------
+# A model's fields are its parameters, each declared once with its default, unit and
+# description (simuun.parameters.parameter); the reference lists them under the class.
+def _escaped(text: str) -> str:
+    for char in "\\*`|_":
+        text = text.replace(char, "\\" + char)
+    return text
+
+
+def _parameter_table(app, what, name, obj, options, lines):
+    import dataclasses
+
+    from simuun.parameters import parameters
+
+    if what != "class" or not dataclasses.is_dataclass(obj):
+        return
+    declared = parameters(obj)
+    if not declared:
+        return
+    lines += ["", ".. rubric:: Parameters of the model", "", ".. list-table::", "   :header-rows: 1", "",
+              "   * - field", "     - type", "     - default", "     - unit", "     - what"]
+    for p in declared:
+        lines += [f"   * - ``{p.name}``", f"     - ``{p.type}``", f"     - ``{p.default!r}``", f"     - {_escaped(p.unit) or '-'}",
+                  f"     - {_escaped(p.doc) or '-'}"]
+    lines.append("")
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _parameter_table)
