@@ -41,11 +41,6 @@ napoleon_google_docstring = False
 napoleon_numpy_docstring = True
 
 nitpicky = False
-# Type hints that name `Model` (simuun.model.Model, or orchestrator.model.Model, an FMU's
-# description) without its module: annotations imported only under TYPE_CHECKING stay strings,
-# and autodoc cannot tell the two apart (only a change of the code could); nothing else
-# warns under ref.python with nitpicky off
-suppress_warnings = ["ref.python"]
 
 html_theme = "alabaster"
 html_title = "simuun"

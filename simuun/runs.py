@@ -93,7 +93,7 @@ class Run:
 
     Attributes
     ----------
-    model:
+    model : ~simuun.model.Model or None
         The model that ran, its defaults resolved (and set-up steps measured).
     system, settings:
         The system it was built into and the master settings it ran under.

@@ -479,7 +479,7 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
 
     Parameters
     ----------
-    model:
+    model : ~simuun.model.Model
         The model every case starts from (:class:`~simuun.swimmers.Swimmer`, ...,
         :class:`~simuun.systems.SystemFile`).
     vary:
