@@ -48,7 +48,7 @@ TAIL_AMPLITUDE = {"smooth": math.radians(35), "rough": math.radians(70)}
 # widely for a given psi and needs to see a wall ahead sooner (at 45 and 90 it turned back
 # at the top of the U-turn). Under the CPG the rough body keeps 45 and 90: its leading tail
 # meets a corner's far wall at a slant, and rays at 30 degrees, seeing that wall on the side
-# it is turned to, turned it back into the corner (README, "The rough body under the CPG")
+# it is turned to, turned it back into the corner (docs/centering.md, "The rough body under the CPG")
 ANGLES = {("cpg", "smooth"): (math.radians(45), math.radians(90)),
           ("explicit", "smooth"): (math.radians(45), math.radians(90)),
           ("cpg", "rough"): (math.radians(45), math.radians(90)),
@@ -59,7 +59,7 @@ ANGLES = {("cpg", "smooth"): (math.radians(45), math.radians(90)),
 # (0.07 against 0.15 m/s through the maze), so it takes the larger gain and, its loop being
 # slower, the longer derivative time: at 0.3 and 1 s it took corners and the U-turn but in
 # the maze it overturned at corners and turned into the dead end, at 3 s it takes all three
-# with the least contact of the gains tried (README, "Through the corner layouts")
+# with the least contact of the gains tried (docs/centering.md, "The rough body and the maze's dead end")
 K_PSI = {"smooth": 0.1, "rough": 0.3}
 # The CPG's nominal tonic drive (eq. 4's 1) when none is given; eq. 4's |k S| is bounded by
 # it, so that the drives stay within [0, 2 drive]. The rough body, swimming tail first,
@@ -68,7 +68,7 @@ K_PSI = {"smooth": 0.1, "rough": 0.3}
 # 0.030 rad/s: under the drive 1 eq. 4 steers it towards the nearer wall but at its bound.
 # About the drive 0.75 it turns the right way from I_R - I_L = 0.5 to the bound 0 and 1.5
 # (0.003 to 0.047 rad/s, a radius of 0.84 m there; -0.004 at 0.2), so that is its drive
-# (README, "The rough body under the CPG")
+# (docs/centering.md, "The rough body under the CPG")
 DRIVE = {"smooth": 1.0, "rough": 0.75}
 TAU_PSI = {"smooth": 1.0, "rough": 3.0}
 
@@ -88,11 +88,11 @@ REPORT_SETUP = {"cpg": {"k": 0.029, "window": 0.0, "drive": 1.0},
                 "explicit": {"k_psi": 0.01, "tau_psi": 5.0, "amplitude": math.radians(30)}}
 # Under the CPG, eq. 4's gain k (m) and the window (s) its controller averages S over, when
 # none are given. The smooth body: k = 4 over one cycle of the CPG's rhythm (3.3 Hz), which
-# keeps the law, near bang-bang at such a gain, from switching with the head's yaw (README:
+# keeps the law, near bang-bang at such a gain, from switching with the head's yaw (docs/centering.md:
 # k from 4 to 16 takes the corners). The rough body: k = 6 over 1 s, three cycles of its
 # rhythm at the drive 0.75 (2.9 Hz), a lag of 4 cm at its 0.04 m/s; averaged over one cycle,
 # at k = 8 and 16, the drives swung between their bounds within cycles and the body swam
-# head first, onto the layout's closed end (README, "The rough body under the CPG")
+# head first, onto the layout's closed end (docs/centering.md, "The rough body under the CPG")
 CPG_GAIN = {"smooth": 4.0, "rough": 6.0}
 CPG_WINDOW = {"smooth": 0.3, "rough": 1.0}
 # The contact mass m_c as a fraction of the mass the link alone offers a contact's force

@@ -40,10 +40,9 @@ from .swimmers import (COUPLINGS, Appendages, Chain, ExplicitGait, add_chain, ad
 # steep in the link velocities that this motion sets: to the second order U was 1.6 % off
 # at 40 steps per period, so the body follows the quintic through its last two inputs'
 # angles, rates and accelerations (the FMU's default expansion_points); at 25 steps per
-# period (0.04 s) that expansion is 0.01 % off in U (tight tolerances), 0.36 % at 20
-# (README, "Crawling on the ground").
+# period (0.04 s) that expansion is 0.01 % off in U (tight tolerances; docs/crawling.md).
 STEPS_PER_PERIOD = 25
-# the body's integration of the embedded friction (README, "Crawling on the ground"): an
+# the body's integration of the embedded friction (docs/crawling.md): an
 # absolute tolerance (the velocities' error estimate limits the steps; a position's relative
 # tolerance would grow with the distance from the origin, and the velocities pass through
 # zero twice a period) of 10 um/s (and m, rad; the momentum's scaled by the body,

@@ -46,8 +46,8 @@ COUPLINGS = ("embedded", "separate")
 # joint references of its last EMBEDDED_EXPANSION_POINTS inputs (degree 11,
 # fmus.body_chain.environment.joint_expansion); the default swimmer, the rough body at 30,
 # 60 and 80 deg and the eels are within 0.005 % of the monolithic U at this step, where the
-# quintic through two inputs is 1.2 % off and 0.026 % off at twice as many steps (README,
-# "Accuracy and speed").
+# quintic through two inputs is 1.2 % off and 0.026 % off at twice as many steps
+# (docs/swimming.md, "The two couplings of the fluid").
 EMBEDDED_STEPS_PER_PERIOD = 6
 EMBEDDED_EXPANSION_POINTS = 4
 # the body's Dormand-Prince tolerance with the drag in it (the FMU's default is 1e-6): at
@@ -62,14 +62,14 @@ SWIM_SETTINGS = MasterSettings(stop_time=15.0, step=0.01, extrapolation="linear"
 # The explicit-gait swimmer's communication step keeps the drag coupling's gain
 # h f A lambda l / m (the step against the time a link's drag takes to change its motion)
 # at that of the report's 7-link swimmer at 40 steps per wave period: there the error in U
-# is 0.01 to 0.09 % (README, "Accuracy and speed") and it grows as the gain squared;
+# is 0.01 to 0.09 % (docs/swimming.md) and it grows as the gain squared;
 # twice the gain makes the rough body at 80 deg diverge.
 STEPS_PER_PERIOD = 40
 # The CPG swimmer's muscles, as the body takes them; predicted by the same extrapolation,
 # their kinks (a motoneuron's activity is cut at zero) and the drag on a torque-driven
 # body's joints (stiffer than on a prescribed shape: the body diverges at 0.02 s) leave
-# U 0.18 % from the monolithic integration at 0.01 s, 0.068 % at 0.0075 s, 0.036 % at
-# this step and 0.021 % at 0.005 s (6 s runs of the default CPG swimmer; README).
+# U within 0.02 % of the monolithic integration at this step (docs/neural-control.md,
+# "Coupling the CPG and the body").
 MUSCLES = "body.joint[*].torque body.joint[*].stiffness"
 MUSCLE_COUPLINGS = ("spring-damper", "torque")
 CPG_STEP = 0.00625
@@ -81,7 +81,7 @@ CPG_STEP = 0.00625
 # from the monolithic integration at this step, +0.018 % at 0.02 s, +0.064 % at 0.045 s and
 # +0.16 % at 0.05 s; the rough body at half of it +0.0049 % (+0.037 % at this step). Without
 # the middle point, the quadratic through the last three step ends is -0.16 % off at this
-# step (the motoneurons' kinks; README).
+# step (the motoneurons' kinks; docs/neural-control.md).
 CPG_EMBEDDED_STEP = 0.025
 CPG_TORQUE_POINTS = 2
 # how the CPG swimmer's body integrates its steps: one classical RK4 step per step of
@@ -93,7 +93,7 @@ COUPLING_GAIN = math.radians(30) * 10.0 * 0.1 / 0.1 / STEPS_PER_PERIOD
 
 # Rotation and parking bend the half-bodies by psi (fmus.cpg.gait): without it they do not
 # move. At 20 deg (7 links, A = 30 deg, f = 1 Hz) the smooth body rotates at -0.094 rad/s
-# and parks at -0.094 m/s, the rough one at +0.081 rad/s and +0.081 m/s (README, "Gaits").
+# and parks at -0.094 m/s, the rough one at +0.081 rad/s and +0.081 m/s (docs/swimming.md, "Gaits").
 GAIT_BEND = math.radians(20)
 # Parking moves every link along its normal at once, which stiffens the drag coupling: at
 # the travelling wave's step (0.025 s) the smooth body at 30 deg fails; at half of it the
