@@ -267,7 +267,9 @@ class Centering(Body):
         """The swimmer the controller steers, in this set-up's walls when they are solid
         (``solid``: override, False for open water)."""
         solid = self.solid if solid is None else solid
-        body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None}
+        # the loop was tuned with the drag model beside the body, walls solid or not
+        body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None,
+                "coupling": self.fluid_coupling}
         if self.control == "cpg":
             return CpgSwimmer(config=self.config, driven=True, **body)
         # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body
