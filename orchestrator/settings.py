@@ -15,8 +15,9 @@ ALGORITHMS = ("jacobi", "gauss-seidel")
 ON_DIVERGENCE = ("error", "reduce")
 MAX_STEPS = 10**9   # fixed steps in a run: days of wall time at the fastest
 _RESOLUTION = 1e-12  # the shortest step, relative to the times it runs at
-_CHOICES = {"algorithm": ALGORITHMS, "extrapolation": tuple(EXTRAPOLATIONS),
-            "acceleration": tuple(ACCELERATIONS), "on_divergence": ON_DIVERGENCE}
+# the values each text setting may take
+CHOICES = {"algorithm": ALGORITHMS, "extrapolation": tuple(EXTRAPOLATIONS),
+           "acceleration": tuple(ACCELERATIONS), "on_divergence": ON_DIVERGENCE}
 
 
 @dataclass
@@ -82,10 +83,10 @@ class MasterSettings:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in _CHOICES:
-                if value not in _CHOICES[f.name]:
+            if f.name in CHOICES:
+                if value not in CHOICES[f.name]:
                     raise SystemDescriptionError(
-                        f"{f.name} must be one of {', '.join(_CHOICES[f.name])}, got '{value}'")
+                        f"{f.name} must be one of {', '.join(CHOICES[f.name])}, got '{value}'")
             elif value is None or f.name in ("predict", "stop_when"):
                 continue
             else:

@@ -64,7 +64,8 @@ class Crawler(ExplicitGait, Appendages, Chain):
     ground by the same law from its own motion (tangential along its axis, hinge to tip),
     under its own weight."""
 
-    friction: GroundFriction = parameter(GroundFriction(), "", "the ground friction law of section 2.2")
+    friction: GroundFriction = parameter(GroundFriction(), "", "the ground friction law of section 2.2",
+                                         cli=False)
     coupling: str = parameter("embedded", "", "embedded: the body evaluates the friction in its own L-stable "
                               "(ROS34PW2) integration, at the gait's step; separate: a friction FMU beside the body, "
                               "its forces held over steps short enough for stability (slow)", choices=COUPLINGS,

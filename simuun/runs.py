@@ -66,6 +66,48 @@ class Metrics(Mapping[str, Any]):
     def as_dict(self) -> dict[str, Any]:
         return dict(self._figures)
 
+    def lines(self) -> list[str]:
+        """The figures as a person reads them, one line per kind (what ``simuun swim``
+        prints); those of several bodies under each one's name."""
+        f, lines = self._figures, []
+        for member, own in f.get("bodies", {}).items():
+            lines += [f"{member}:"] + ["  " + line for line in Metrics(own).lines()]
+        if "U" in f:
+            lines += [f"U     = {f['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
+                      f"V     = {f['V']:.5f} m/s    (wave speed f w, w = {f['wavelength']:.4g} m)",
+                      f"|U/V| = {f['efficiency']:.5f}"]
+        if "lateral_velocity" in f:
+            lines += [f"lateral velocity = {f['lateral_velocity']:+.5f} m/s   (sideways; > 0: to the body's left)",
+                      f"axial velocity   = {f['axial_velocity']:+.5f} m/s   (along the body; > 0: towards the head)"]
+        if "heading_rate" in f:
+            lines.append(f"heading rate = {f['heading_rate']:+.3e} rad/s")
+        if "drift_speed" in f:
+            lines.append(f"drift speed  = {f['drift_speed']:.3e} m/s   (of the middle of the body)")
+        if "cpg_frequency" in f:
+            lines.append(f"CPG frequency = {f['cpg_frequency']:.4f} Hz, joint amplitudes = "
+                         + ", ".join(f"{a:.1f}" for a in f["joint_amplitudes"]) + " deg")
+        if "reached_exit" in f:
+            reached = f"yes, at t = {f['exit_time']:.2f} s" if f["reached_exit"] else "no"
+            lines.append(f"reached the exit: {reached};  least clearance {f['min_clearance']:.3f} m"
+                         f"{' (touched a wall)' if f['touched'] else ''};  mean offset from the midline "
+                         f"{f['mean_offset']:.3f} m")
+        return lines
+
+
+def matching(names: Sequence[str], patterns: Sequence[str]) -> list[str]:
+    """The ``names`` (of result columns) that ``patterns`` match (``[*]``: any index, ``*``:
+    anything), in the patterns' order; a pattern that matches none is refused naming a few
+    that exist."""
+    chosen: list[str] = []
+    for pattern in patterns:
+        match = pattern_regex(pattern)
+        found = [n for n in names if match.match(n)]
+        if not found:
+            shown = ", ".join(names[:6]) + (f", ... ({len(names)} columns)" if len(names) > 6 else "")
+            raise SimuunError(f"no column matches '{pattern}'; the columns are {shown}")
+        chosen += [n for n in found if n not in chosen]
+    return chosen
+
 
 def judge(result: np.ndarray, system: System) -> Metrics:
     """The figures of a run of ``system``: those of its body, or of each of its bodies
@@ -130,18 +172,8 @@ class Run:
         return float(self.result["time"][-1]) if len(self.result) else 0.0
 
     def columns(self, *patterns: str) -> list[str]:
-        """The result's columns that ``patterns`` match (``[*]``: any index, ``*``: anything);
-        a pattern that matches none is refused naming a few that exist."""
-        names = [n for n in self.result.dtype.names if n != "time"]
-        chosen: list[str] = []
-        for pattern in patterns:
-            match = pattern_regex(pattern)
-            found = [n for n in names if match.match(n)]
-            if not found:
-                shown = ", ".join(names[:6]) + (f", ... ({len(names)} columns)" if len(names) > 6 else "")
-                raise SimuunError(f"no column matches '{pattern}'; the run has {shown}")
-            chosen += [n for n in found if n not in chosen]
-        return chosen
+        """The result's columns that ``patterns`` match (:func:`matching`)."""
+        return matching([n for n in self.result.dtype.names if n != "time"], patterns)
 
     def recorded(self) -> np.ndarray:
         """The result as the CSV holds it: the asked-for outputs and the master's own columns."""

@@ -50,9 +50,23 @@ class SystemFile(Model):
         own = {k: v for k, v in changes.items() if "." not in k}
         return super().replace(**own, values={**self.values, **own.get("values", {}), **values})
 
-    def read(self, workdir: str | Path) -> tuple[System, MasterSettings]:
+    def read(self, workdir: str | Path, stop_time: float | None = None,
+             **options: Any) -> tuple[System, MasterSettings]:
         """The system read into ``workdir`` (keep it while the system runs), its values set,
-        and the master settings it stores; a fault of the file names it."""
+        and the master settings it stores with ``stop_time`` and ``options`` over them; a
+        fault of the file (of its own settings too) names it."""
+        path = Path(self.path)
+        system, stored = self._read(workdir)
+        try:
+            return system, MasterSettings.from_dict(stored, stop_time=stop_time, **options)
+        except SimuunError as exc:
+            try:
+                MasterSettings.from_dict(stored)
+            except SimuunError:
+                raise SimuunError(f"{path.name}: {exc}") from None
+            raise   # the options' fault: the file's own settings stand (a step too small, replaced)
+
+    def _read(self, workdir: str | Path) -> tuple[System, dict[str, str]]:
         path = Path(self.path)
         system, stored = read_system(path, workdir, parameter_set=self.parameter_set)
         for ref, value in self.values.items():
@@ -60,10 +74,9 @@ class SystemFile(Model):
         try:
             Roles.of(system)
             Roles.members(system)
-            settings = MasterSettings.from_dict(stored)
         except SimuunError as exc:
             raise SimuunError(f"{path.name}: {exc}") from None
-        return system, settings
+        return system, stored
 
     def check_options(self, stop_time: float | None = None, **options: Any) -> None:
         unknown = sorted(set(options) - set(MASTER_OPTIONS))
@@ -72,24 +85,24 @@ class SystemFile(Model):
 
     def figure_names(self, fmu_dir: str | Path | None = None) -> list[str]:
         with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as scratch:
-            return figure_names(self.read(scratch)[0])
+            return figure_names(self._read(scratch)[0])
 
     def system(self, fmu_dir: str | Path | None = None) -> System:
         """The system, its FMUs unpacked into ``fmu_dir`` (required: keep it while the
         system runs)."""
         if fmu_dir is None:
             raise SimuunError("a system file's FMUs are unpacked into a folder: give fmu_dir")
-        return self.read(fmu_dir)[0]
+        return self._read(fmu_dir)[0]
 
     def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
             outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
             on_hang: Any = None, **options: Any) -> Run:
-        """Read the system into a temporary folder (or ``fmu_dir``) and run it under its own
-        master settings, ``stop_time`` and ``options`` over them (see :meth:`Model.run`)."""
+        """Read the system into a temporary folder and run it under its own master settings,
+        ``stop_time`` and ``options`` over them (see :meth:`Model.run`). ``fmu_dir`` is not
+        used: the file carries its FMUs, unpacked afresh for each run (a sweep's workers
+        each unpack their own)."""
         self.check_options(stop_time, **options)
         with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as scratch:
-            folder = fmu_dir if fmu_dir is not None else scratch
-            system, stored = self.read(folder)
-            settings = MasterSettings.from_dict(stored.as_dict(), stop_time=stop_time, **options)
+            system, settings = self.read(scratch, stop_time, **options)
             return execute(self, system, settings, outputs=outputs, progress=progress,
-                           workdir=workdir if workdir is not None else folder, on_hang=on_hang)
+                           workdir=workdir if workdir is not None else scratch, on_hang=on_hang)
