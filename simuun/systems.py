@@ -7,6 +7,7 @@ limits, and its roles (:mod:`simuun.roles`) are checked before anything runs.
 
 from __future__ import annotations
 
+import dataclasses
 import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -48,7 +49,8 @@ class SystemFile(Model):
         ``parameter_set``)."""
         values = {k: v for k, v in changes.items() if "." in k}
         own = {k: v for k, v in changes.items() if "." not in k}
-        return super().replace(**own, values={**self.values, **own.get("values", {}), **values})
+        merged = {**self.values, **own.pop("values", {}), **values}
+        return dataclasses.replace(super().replace(**own), values=merged)  # values: no parameter of its own
 
     def read(self, workdir: str | Path, stop_time: float | None = None,
              **options: Any) -> tuple[System, MasterSettings]:
