@@ -84,7 +84,7 @@ def test_swim_prints_U_V_and_efficiency(tmp_path, fmu_dir):
 
 
 @pytest.mark.parametrize("args, fragments", [
-    (["swim", "--link-mass", "-1"], ["link mass must be positive", "-1"]),
+    (["swim", "--link-mass", "-1"], ["--link-mass must be positive", "-1"]),
     (["swim", "--links", "1"], ["--links must be at least 2"]),
     (["swim", "--step", "0"], ["communication step must be positive"]),
     (["swim", "--amplitude", "abc"], ["argument --amplitude", "'abc' is not a number"]),
@@ -94,11 +94,17 @@ def test_swim_prints_U_V_and_efficiency(tmp_path, fmu_dir):
     (["swim", "--control", "cpg", "--amplitude", "40"], ["--amplitude shapes the explicit gait"]),
     (["swim", "--tonic-left", "1.2"], ["--tonic-left needs --control cpg"]),
     (["swim", "--iterations", "2.5"], ["argument --iterations", "'2.5' is not a whole number"]),
-    (["swim", "--control", "cpg", "--algorithm", "jacobi"], ["--algorithm jacobi needs --coupling separate"]),
+    (["swim", "--control", "cpg", "--algorithm", "jacobi"], ["algorithm jacobi needs coupling 'separate'"]),
+    (["swim", "--amplitude", "200"], ["argument --amplitude", "200 degrees is more than 180"]),
+    (["swim", "--stroke-amplitude", "20"], ["--stroke-amplitude needs --parapodia"]),
+    (["swim", "--control", "cpg", "--parapodia"], ["parapodia move by prescribed joint motion only"]),
+    (["swim", "--preset", "eel", "--control", "cpg"], ["--preset eel swims with the explicit gait"]),
+    (["crawl", "--mu-n", "-1"], ["--mu-n must be a non-negative number, got -1"]),
+    (["run", "s.ssp", "--set", "body.link[2].mass"], ["--set 'body.link[2].mass' is not of the form"]),
     (["swim", "--coupling", "loose"], ["argument --coupling", "invalid choice"]),
 ])
 def test_bad_input_gives_one_line_error(args, fragments, tmp_path, fmu_dir):
-    extra = ["--fmu-dir", str(fmu_dir)] if args[0] == "swim" else []
+    extra = ["--fmu-dir", str(fmu_dir)] if args[0] in ("swim", "crawl") else []
     one_line_error(simuun(*args, *extra, cwd=tmp_path), *fragments)
 
 

@@ -547,7 +547,7 @@ def test_8_adaptive_steps_give_the_wavelength_and_keep_to_min_step(sandbox, fmu_
     The step control acts on the predicted drag forces: the body carrying its drag has none."""
     adaptive = ("swim", "--adaptive", "--tolerance", "3e-3", "--min-step", "0.001", "--stop-time", "3", "--json",
                 "--out", "a.csv", "--fmu-dir", str(fmu_dir))
-    refused(sandbox.main(*adaptive), "--adaptive", "there are none to predict: add --coupling separate")
+    refused(sandbox.main(*adaptive), "adaptive steps", "there are none to predict: use coupling 'separate'")
     proc = sandbox.main(*adaptive, "--coupling", "separate")
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)

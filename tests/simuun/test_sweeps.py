@@ -1,9 +1,12 @@
 """Parameter sweeps: cases, the table, failures, resuming after a kill, Dask, and agreement
-with single runs. Runs are short (3-4 s simulated) and few."""
+with single runs, from the command line (``simuun sweep``, values in its units: degrees for
+angles) and from Python (:func:`simuun.sweep` on model objects, radians). Runs are short
+(3-4 s simulated) and few."""
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -12,11 +15,13 @@ import time
 
 import numpy as np
 import pytest
+from fmpy.util import read_csv
 
 from orchestrator.ssp import write_ssp
+from simuun import Centering, CpgSwimmer, Swimmer, sweep
+from simuun.arguments import parse_values
 from simuun.cli import main
-from simuun.sweeps import Table, parse_values, read_table, sweep
-from simuun.swimmers import Swimmer
+from simuun.studies import Table, read_table, results_name
 
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
 
@@ -30,7 +35,7 @@ def one_line(capsys) -> str:
 @pytest.fixture(scope="module")
 def grid(tmp_path_factory, fmu_dir):
     """Smooth and rough body (--cases) x two amplitudes x a good and a bad link mass, on
-    two local worker processes: 8 cases, 4 of which the command refuses."""
+    two local worker processes: 8 cases, 4 of which the model refuses."""
     folder = tmp_path_factory.mktemp("grid")
     bodies = folder / "bodies.csv"
     bodies.write_text("lambda-t,lambda-n\n1,10\n10,1\n")
@@ -47,15 +52,17 @@ def test_a_failing_case_is_recorded_and_the_others_finish(grid):
     assert "4 of 8 cases failed" in proc.stderr and "Traceback" not in proc.stderr
     assert json.loads(proc.stdout.splitlines()[-1])["failed"] == 4
     t = read_table(table)
-    assert list(t.dtype.names[:3]) == ["lambda-t", "lambda-n", "amplitude"]
-    assert len(t) == 8
-    bad = t["link-mass"] == -1
-    assert set(t["status"][bad]) == {"error"} and all("link mass must be positive" in e for e in t["error"][bad])
-    assert np.isnan(t["U"][bad]).all()
+    # the columns are the fields varied, in the model's units: the amplitudes in radians
+    assert list(t.columns[:4]) == ["lambda_t", "lambda_n", "amplitude", "link_mass"]
+    assert len(t) == 8 and sorted(set(t["amplitude"])) == [math.radians(20), math.radians(40)]
+    bad = t["link_mass"] == -1
+    assert set(t["status"][bad]) == {"error"}
+    assert all("link_mass must be positive, got -1 kg" in e for e in t["error"][bad])
+    assert t["U"][bad].isna().all()
     good = ~bad
     assert set(t["status"][good]) == {"ok"} and set(t["error"][good]) == {""}
-    smooth = good & (t["lambda-t"] == 1)
-    rough = good & (t["lambda-t"] == 10)
+    smooth = good & (t["lambda_t"] == 1)
+    rough = good & (t["lambda_t"] == 10)
     # the smooth body swims against the wave, the rough one with it (report section 3.1)
     assert (t["U"][smooth] > 0.05).all() and (t["U"][rough] < 0).all()
     assert np.allclose(t["efficiency"][good], np.abs(t["U"][good] / t["V"][good]))
@@ -63,7 +70,7 @@ def test_a_failing_case_is_recorded_and_the_others_finish(grid):
 
 def test_the_sweep_gives_the_very_U_of_a_single_swim_run(grid, fmu_dir, tmp_path, capsys):
     t = read_table(grid[1])
-    row = t[(t["lambda-t"] == 10) & (t["amplitude"] == 40) & (t["link-mass"] == 0.1)][0]
+    row = t[(t["lambda_t"] == 10) & (t["amplitude"] == math.radians(40)) & (t["link_mass"] == 0.1)].iloc[0]
     assert main(["swim", "--stop-time", "3", "--lambda-t", "10", "--lambda-n", "1", "--amplitude", "40",
                  "--link-mass", "0.1", "--json", "--out", str(tmp_path / "one.csv"), "--fmu-dir", str(fmu_dir)]) == 0
     single = json.loads(capsys.readouterr().out)
@@ -74,18 +81,18 @@ def test_the_sweep_gives_the_very_U_of_a_single_swim_run(grid, fmu_dir, tmp_path
 def test_a_dask_cluster_gives_the_local_pools_table(grid, fmu_dir, tmp_path):
     from distributed import Client, LocalCluster
 
-    local = read_table(grid[1])   # rows in the order the cases finished
-    local = local[np.lexsort((local["link-mass"], local["amplitude"], local["lambda-t"]))]
+    order = ["lambda_t", "amplitude", "link_mass"]
+    local = read_table(grid[1]).sort_values(order).reset_index(drop=True)   # rows in the order they finished
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
-        table = sweep("swim", vary={"amplitude": [20, 40], "link-mass": ["0.1", "-1"]},
-                      cases=[{"lambda-t": 1, "lambda-n": 10}, {"lambda-t": 10, "lambda-n": 1}],
-                      fixed={"stop-time": 3, "fmu-dir": fmu_dir}, out=tmp_path / "dask.csv", client=client)
-    table = table[np.lexsort((table["link-mass"], table["amplitude"], table["lambda-t"]))]
-    assert len(table) == len(local)
-    for name in local.dtype.names:
+        table = sweep(Swimmer(), vary={"amplitude": [math.radians(20), math.radians(40)], "link_mass": [0.1, -1]},
+                      cases=[{"lambda_t": 1, "lambda_n": 10}, {"lambda_t": 10, "lambda_n": 1}], stop_time=3,
+                      fmu_dir=fmu_dir, out=tmp_path / "dask.csv", client=client)
+    table = table.sort_values(order).reset_index(drop=True)
+    assert list(table.columns) == list(local.columns)
+    for name in local.columns:
         if name != "wall_time_s":
-            assert np.array_equal(table[name], local[name], equal_nan=table[name].dtype.kind == "f"), name
+            assert np.array_equal(table[name], local[name], equal_nan=local[name].dtype.kind == "f"), name
 
 
 def test_resume_after_a_kill_runs_only_the_missing_cases(tmp_path, fmu_dir):
@@ -111,7 +118,7 @@ def test_resume_after_a_kill_runs_only_the_missing_cases(tmp_path, fmu_dir):
     after = table.read_text()
     assert after.startswith(before)                        # the finished rows stay as they were
     t = read_table(table)
-    assert sorted(t["amplitude"]) == list(range(10, 81, 5)) and set(t["status"]) == {"ok"}
+    assert np.degrees(sorted(t["amplitude"])) == pytest.approx(range(10, 81, 5)) and set(t["status"]) == {"ok"}
 
 
 def test_a_table_another_sweep_writes_is_refused(tmp_path, fmu_dir, capsys):
@@ -126,22 +133,27 @@ def test_a_table_another_sweep_writes_is_refused(tmp_path, fmu_dir, capsys):
         other.close()
 
 
-def test_a_system_sweep_sets_variables_and_keeps_the_scaling_law(tmp_path, fmu_dir):
+def test_a_system_sweep_sets_variables_and_keeps_the_scaling_law(tmp_path, fmu_dir, capsys):
     ssp = tmp_path / "swimmer.ssp"
     write_ssp(Swimmer().system(fmu_dir), ssp, Swimmer().settings())
     # U depends on the drag coefficients and the masses only through their ratio
-    t = sweep(ssp, cases=[{"body.drag.lambda_t": 1, "body.drag.lambda_n": 10, "body.link[*].mass": 0.1},
-                          {"body.drag.lambda_t": 3, "body.drag.lambda_n": 30, "body.link[*].mass": 0.3}],
-              vary={"stop-time": "3,4"}, workers=1)
-    assert set(t["status"]) == {"ok"}
-    assert t["U"][0] == pytest.approx(t["U"][2], rel=1e-6) and t["U"][1] == pytest.approx(t["U"][3], rel=1e-6)
+    cases = tmp_path / "cases.csv"
+    cases.write_text("body.drag.lambda_t,body.drag.lambda_n,body.link[*].mass\n1,10,0.1\n3,30,0.3\n")
+    table = tmp_path / "t.csv"
+    assert main(["sweep", str(ssp), "--cases", str(cases), "--stop-time", "3", "--workers", "1",
+                 "--out", str(table)]) == 0
+    assert "2 cases: 2 run, 0 failed" in capsys.readouterr().out
+    t = read_table(table)
+    assert list(t.columns[:3]) == ["body.drag.lambda_t", "body.drag.lambda_n", "body.link[*].mass"]
+    assert set(t["status"]) == {"ok"} and t["U"][0] == pytest.approx(t["U"][1], rel=1e-6)
+    assert main(["sweep", str(ssp), "--vary", "lambda-t=1,3", "--out", str(tmp_path / "u.csv")]) == 1
+    assert "a system's sweep varies component.variable values" in one_line(capsys)
 
 
 def test_cpg_sweep_tables_the_joint_amplitudes_and_turns_with_the_drive(fmu_dir):
-    t = sweep("swim", vary={"tonic-left": "1,1.3"}, fixed={"control": "cpg", "stop-time": 3, "fmu-dir": fmu_dir},
-              workers=1)
+    t = sweep(CpgSwimmer(), vary={"tonic_left": [1, 1.3]}, stop_time=3, fmu_dir=fmu_dir, workers=1)
     assert set(t["status"]) == {"ok"}
-    assert all(f"joint_amplitudes[{i}]" in t.dtype.names for i in range(1, 7))
+    assert all(f"joint_amplitudes[{i}]" in t.columns for i in range(1, 7))
     assert (t["cpg_frequency"] > 2).all() and (t["joint_amplitudes[3]"] > 10).all()
     assert t["heading_rate"][1] > t["heading_rate"][0] + 0.03   # a stronger left drive turns left
 
@@ -162,7 +174,10 @@ def test_ranges_are_inclusive_and_decimal():
     (["--vary", "amplitude"], "not of the form OPTION=VALUES"),
     (["--vary", "ampltude=10"], "no option --ampltude; did you mean amplitude?"),
     (["--vary", "amplitude=10", "--vary", "amplitude=20"], "'amplitude' is varied twice"),
+    (["--vary", "lambda-t=1", "--vary", "lambda_t=2"], "'lambda_t' is varied twice"),
     (["--vary", "amplitude=10,10"], "case 2 repeats case 1"),
+    (["--vary", "amplitude=200"], "--amplitude '200': 200 degrees is more than 180 in magnitude"),
+    (["--vary", "gait=walking"], "--gait 'walking': give one of travelling, rotation, parking"),
     (["--vary", "amplitude=10", "--plot", "x.png"], "--plot writes the files of one run"),
     ([], "nothing to sweep"),
 ])
@@ -184,16 +199,16 @@ def test_a_bad_cases_file_and_an_unknown_study_get_one_line_errors(tmp_path, cap
 
 def test_a_centering_sweep_tables_the_passage(fmu_dir):
     # the report's gain, under which the swimmer keeps most of its start offset over 4 s
-    t = sweep("centering", vary={"start-offset": "0,0.1"}, fixed={"walls": "corridor", "preset": "report",
-                                                                 "stop-time": 4, "fmu-dir": fmu_dir}, workers=1)
+    t = sweep(Centering.report(walls="corridor"), vary={"start_offset": [0, 0.1]}, stop_time=4, fmu_dir=fmu_dir,
+              workers=1)
     assert set(t["status"]) == {"ok"} and (t["min_clearance"] > 0).all() and (t["touched"] == 0).all()
-    assert np.isnan(t["exit_time"]).all() and (t["reached_exit"] == 0).all()   # 31 m of corridor
+    assert t["exit_time"].isna().all() and (t["reached_exit"] == 0).all()   # 31 m of corridor
     assert t["mean_offset"][1] > t["mean_offset"][0] + 0.05   # started 0.1 m off the midline
 
 
 def test_the_fmus_are_built_once_before_the_workers_start(tmp_path):
     fmus = tmp_path / "fmus"
-    table = sweep("swim", vary={"amplitude": "20,40,60"}, fixed={"stop-time": 3, "fmu-dir": fmus}, workers=2,
+    table = sweep(Swimmer(), vary={"amplitude": np.radians([20, 40, 60])}, stop_time=3, fmu_dir=fmus, workers=2,
                   out=tmp_path / "t.csv")
     assert set(table["status"]) == {"ok"}
     built = sorted(fmus.glob("*.fmu"))
@@ -205,16 +220,20 @@ def test_the_fmus_are_built_once_before_the_workers_start(tmp_path):
 
 def test_a_crawl_sweep_runs_each_case_as_simuun_crawl_does(tmp_path, fmu_dir, capsys):
     """Two friction coefficients in one process; a case's U is simuun crawl's to the last digit,
-    and a bad coefficient is recorded as the command's own error."""
-    table = tmp_path / "crawl.csv"
+    a bad coefficient is recorded as the friction law's error, and each case's results are
+    in a file named by its values."""
+    table, results = tmp_path / "crawl.csv", tmp_path / "results"
     common = ["--stop-time", "3", "--fmu-dir", str(fmu_dir)]
-    assert main(["sweep", "crawl", *common, "--vary", "mu-n=0.3,-1", "--workers", "1", "--out", str(table)]) == 1
+    assert main(["sweep", "crawl", *common, "--vary", "mu-n=0.3,-1", "--workers", "1", "--out", str(table),
+                 "--results", str(results)]) == 1
     capsys.readouterr()
-    t = read_table(table)
-    assert list(t["status"]) == ["ok", "error"]
-    assert "--mu-n must be a non-negative number, got -1" in t["error"][1]
+    t = read_table(table).set_index("friction.mu_n")   # the refused case's row comes first
+    assert list(t["status"][[0.3, -1]]) == ["ok", "error"]
+    assert "friction: mu_n must be a non-negative number, got -1" in t["error"][-1]
+    assert t["results"][0.3] == results_name({"friction.mu_n": 0.3}) and t["results"][-1] == ""
+    assert read_csv(results / t["results"][0.3])["time"][-1] == pytest.approx(3.0)
     assert main(["crawl", *common, "--mu-n", "0.3", "--json", "--out", str(tmp_path / "one.csv")]) == 0
     figures = json.loads(capsys.readouterr().out)
     assert {"U", "V", "efficiency", "heading_rate", "wall_time_s"} <= set(figures)
     assert figures["efficiency"] == pytest.approx(abs(figures["U"] / figures["V"]), rel=1e-12)
-    assert t["U"][0] == figures["U"] != 0
+    assert t["U"][0.3] == figures["U"] != 0
