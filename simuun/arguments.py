@@ -39,7 +39,7 @@ from orchestrator.settings import CHOICES, MasterSettings
 from orchestrator.system import System, parse_boolean
 
 from .build import ACTUATIONS, KINDS, default_fmu_dir
-from .centering import Centering
+from .centering import REPORT_SETUP, Centering
 from .crawlers import Crawler
 from .figures import passage_files
 from .model import Model
@@ -629,18 +629,23 @@ def _centering(sub) -> None:
     setup = "set-up (report section 5)"
     groups = add_model(w, (Centering,), {Chain: BODY, Body: BODY, Centering: setup})
     g = groups[setup]
+    declared = {p.name: p for p in parameters(Centering)}
+    report = "; ".join(f"under --control {control} " + ", ".join(
+        f"{name} {describe_value(declared[name], value)}" for name, value in values.items())
+        for control, values in REPORT_SETUP.items())
     g.add_argument("--preset", choices=("report",),
-                   help="the report's set-up (Centering.report: k = 0.029 on the latest readings; explicit gait: "
-                        "k_psi = 0.01 rad m, tau_psi = 5 s, a uniform A = 30 deg), which follows gentle bends but "
-                        "not corners; the options given as well override it")
+                   help=f"the report's set-up (Centering.report: {report}), which follows gentle bends but not "
+                        "corners; the options given as well override it")
     solid = g.add_mutually_exclusive_group()
     solid.add_argument("--walls-solid", dest="solid", action="store_const", const=True,
-                       help="the walls push back: penalty contact with friction on every link (default)")
+                       help="the walls push back: penalty contact with friction on every link"
+                            + (" (default)" if Centering.solid else ""))
     solid.add_argument("--walls-ghost", dest="solid", action="store_const", const=False,
-                       help="the walls are only seen: the body passes through them")
+                       help="the walls are only seen: the body passes through them"
+                            + ("" if Centering.solid else " (default)"))
     g.add_argument("--run-past-exit", dest="stop_at_exit", action="store_const", const=False,
-                   help="run on to the stop time after the head crossed the layout's exit line (default: the run "
-                        "ends there)")
+                   help="run on to the stop time after the head crossed the layout's exit line, where by default "
+                        f"{'the run ends' if Centering.stop_at_exit else 'it runs on too'}")
     add_master(w, {"": Centering().settings()}, own=(Centering,))
     r = add_results(w, "centering.csv")
     add_files(r, plot=False)

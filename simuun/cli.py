@@ -175,6 +175,7 @@ def cmd_experiment(args) -> int:
         for study in (EXPERIMENTS[name] for name in names):
             if args.table is not None:   # drawn from the saved table (its results folder beside it), not run
                 table, results = study.read(args.table), args.table.with_name(f"{study.name}_results")
+                (args.out or args.table.parent).mkdir(parents=True, exist_ok=True)
                 figure = study.draw(table, (args.out or args.table.parent) / f"{study.name}.png",
                                     results=results if results.is_dir() else None)
                 print(f"{study.name}: from {args.table}; figure {figure}")
