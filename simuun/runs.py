@@ -4,6 +4,7 @@ figures (:class:`Metrics`) and the files a user wants of it (CSV, plots, animati
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -85,7 +86,7 @@ class Metrics(Mapping[str, Any]):
             lines.append(f"drift speed  = {f['drift_speed']:.3e} m/s   (of the middle of the body)")
         if "cpg_frequency" in f:
             lines.append(f"CPG frequency = {f['cpg_frequency']:.4f} Hz, joint amplitudes = "
-                         + ", ".join(f"{a:.1f}" for a in f["joint_amplitudes"]) + " deg")
+                         + ", ".join(f"{math.degrees(a):.1f}" for a in f["joint_amplitudes"]) + " deg")
         if "reached_exit" in f:
             reached = f"yes, at t = {f['exit_time']:.2f} s" if f["reached_exit"] else "no"
             lines.append(f"reached the exit: {reached};  least clearance {f['min_clearance']:.3f} m"

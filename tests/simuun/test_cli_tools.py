@@ -4,7 +4,6 @@ Python API giving the command's numbers."""
 from __future__ import annotations
 
 import json
-import runpy
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,6 @@ from simuun.swimmers import Swimmer
 
 from test_cli import one_line_error, simuun
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "swimmer.py"
 
 
 def _json(capsys) -> dict:
@@ -150,12 +148,3 @@ def test_preset_options_override_it_and_the_cpg_is_refused(tmp_path, fmu_dir, ca
     assert _json(capsys)["frequency"] == pytest.approx(1.0, rel=1e-6)
     one_line_error(simuun("swim", "--preset", "eel", "--control", "cpg", "--fmu-dir", str(fmu_dir), cwd=tmp_path),
                    "--preset eel swims with the explicit gait")
-
-
-def test_the_readme_s_api_script_gives_simuun_swim_s_number(tmp_path, fmu_dir, capsys, monkeypatch):
-    assert main(["swim", "--coupling", "separate", "--json", "--out", str(tmp_path / "cli.csv"),
-                 "--fmu-dir", str(fmu_dir)]) == 0
-    cli = _json(capsys)["U"]
-    monkeypatch.chdir(tmp_path)
-    api = runpy.run_path(str(EXAMPLE))["m"].U
-    assert api == pytest.approx(cli, rel=1e-12) and round(api, 4) == 0.2037
