@@ -154,7 +154,7 @@ def test_cpg_sweep_tables_the_joint_amplitudes_and_turns_with_the_drive(fmu_dir)
     t = sweep(CpgSwimmer(), vary={"tonic_left": [1, 1.3]}, stop_time=3, fmu_dir=fmu_dir, workers=1)
     assert set(t["status"]) == {"ok"}
     assert all(f"joint_amplitudes[{i}]" in t.columns for i in range(1, 7))
-    assert (t["cpg_frequency"] > 2).all() and (t["joint_amplitudes[3]"] > 10).all()
+    assert (t["cpg_frequency"] > 2).all() and (t["joint_amplitudes[3]"] > math.radians(10)).all()
     assert t["heading_rate"][1] > t["heading_rate"][0] + 0.03   # a stronger left drive turns left
 
 
