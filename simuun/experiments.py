@@ -2,7 +2,7 @@
 (``DIR/NAME.csv``, :func:`simuun.studies.run_sweep`), a figure drawn from that table
 alone (:mod:`simuun.study_figures`) and the lines that say what the study found:
 
-- ``fig10``: U and |U/V| against the joint amplitude A for the smooth and the rough body
+- ``fig10``: U and ``|U/V|`` against the joint amplitude A for the smooth and the rough body
   at five frequencies, and U/f against f (the linear law);
 - ``fig11``: U against lambda_N/lambda_T, both lambdas varied at several absolute values
   per ratio, at A = 35 and 70 degrees, f = 1 Hz;
@@ -274,7 +274,7 @@ class Experiment(ABC):
 
 @dataclass(frozen=True)
 class AmplitudeStudy(Experiment):
-    """Fig. 10: U and |U/V| against A, smooth and rough body, at several frequencies."""
+    """Fig. 10: U and ``|U/V|`` against A, smooth and rough body, at several frequencies."""
 
     reads: ClassVar[tuple[str, ...]] = ("U", "efficiency")
 

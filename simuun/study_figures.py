@@ -55,7 +55,7 @@ def _colours(name: str, count: int, top: float = 1.0) -> np.ndarray:
 
 
 def fig10(table: pandas.DataFrame) -> Figure:
-    """Fig. 10: (a) U and (b) |U/V| against the joint amplitude A, smooth and rough body,
+    """Fig. 10: (a) U and (b) ``|U/V|`` against the joint amplitude A, smooth and rough body,
     one colour per frequency; (c) U/f against f at A = 30, 45 and 70 deg (flat: U is linear in f)."""
     ok = _ok(table).sort_values("amplitude")
     bodies = body_names(ok)
@@ -104,7 +104,7 @@ def drag_levels(table: pandas.DataFrame) -> tuple[np.ndarray, np.ndarray]:
 
 def fig11(table: pandas.DataFrame) -> Figure:
     """Fig. 11: U against lambda_N/lambda_T, one line per level sqrt(lambda_N lambda_T)
-    and amplitude; dashed, |V|. The legend stands beside the axes, off the curves."""
+    and amplitude; dashed, ``|V|``. The legend stands beside the axes, off the curves."""
     ok = _ok(table)
     ratio, level = drag_levels(ok)
     levels = np.unique(level)
