@@ -267,7 +267,8 @@ class Centering(Body):
         """The swimmer the controller steers, in this set-up's walls when they are solid
         (``solid``: override, False for open water)."""
         solid = self.solid if solid is None else solid
-        body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None}
+        # the drag model beside the body in open water too (the drift is measured so)
+        body = {**self.body(), "coupling": self.fluid_coupling, "solid_walls": self.layout.to_json() if solid else None}
         if self.control == "cpg":
             return CpgSwimmer(config=self.config, driven=True, **body)
         # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body

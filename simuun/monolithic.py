@@ -68,12 +68,15 @@ class SwimmerParams:
     distributed: bool = False                  # drag integrated along each link
 
     @classmethod
-    def of(cls, swimmer: Swimmer) -> SwimmerParams:
-        """The same swimmer as the co-simulated :class:`~simuun.swimmers.Swimmer`."""
-        return cls(n_links=swimmer.n_links, link_length=swimmer.link_length, link_mass=swimmer.link_mass,
-                   lambda_t=swimmer.lambda_t, lambda_n=swimmer.lambda_n, amplitude=swimmer.amplitude,
-                   frequency=swimmer.frequency, phase_lag=swimmer.phase_lag, offset=swimmer.offset,
-                   distributed=swimmer.distributed_drag, law=swimmer.law)
+    def of(cls, model: Swimmer | Crawler) -> SwimmerParams:
+        """The body and gait of the co-simulated :class:`~simuun.swimmers.Swimmer` (or of
+        :class:`~simuun.crawlers.Crawler`, in the default fluid), its defaults of None resolved."""
+        model = model.resolved()
+        drag = {} if isinstance(model, Crawler) else dict(lambda_t=model.lambda_t, lambda_n=model.lambda_n,
+                                                          distributed=model.distributed_drag)
+        return cls(n_links=model.n_links, link_length=model.link_length, link_mass=model.link_mass,
+                   amplitude=model.amplitude, frequency=model.frequency, phase_lag=model.phase_lag,
+                   offset=model.offset, law=model.law, **drag)
 
     def per_link(self, value: float | ArrayLike) -> NDArray:
         return np.broadcast_to(np.asarray(value, dtype=float), (self.n_links,)).copy()
@@ -266,8 +269,9 @@ def reference_metrics(swimmer: Swimmer, stop_time: float = 15.0, rtol: float = 1
                       atol: float = 1e-11) -> SwimmingMetrics:
     """The metrics of ``swimmer`` integrated monolithically, tightly by default: what the
     co-simulation's are measured against (tests, benchmarks)."""
-    run = simulate_swimmer(SwimmerParams.of(swimmer), stop_time=stop_time, rtol=rtol, atol=atol)
-    return run.metrics([swimmer.link_length] * swimmer.n_links)
+    params = SwimmerParams.of(swimmer)
+    run = simulate_swimmer(params, stop_time=stop_time, rtol=rtol, atol=atol)
+    return run.metrics(params.per_link(params.link_length))
 
 
 def simulate_crawler(params: SwimmerParams, law: GroundFriction, stop_time: float = 15.0,
@@ -283,11 +287,9 @@ def simulate_crawler(params: SwimmerParams, law: GroundFriction, stop_time: floa
 def crawler_reference_metrics(crawler: Crawler, stop_time: float = 15.0, rtol: float = 1e-8,
                               atol: float = 1e-12) -> SwimmingMetrics:
     """The metrics of ``crawler`` integrated monolithically, what ``simuun crawl`` is measured against."""
-    params = SwimmerParams(n_links=crawler.n_links, link_length=crawler.link_length, link_mass=crawler.link_mass,
-                           amplitude=crawler.amplitude, frequency=crawler.frequency, phase_lag=crawler.phase_lag,
-                           offset=crawler.offset, law=crawler.law)
+    params = SwimmerParams.of(crawler)
     run = simulate_crawler(params, crawler.friction, stop_time=stop_time, rtol=rtol, atol=atol)
-    return run.metrics([crawler.link_length] * crawler.n_links)
+    return run.metrics(params.per_link(params.link_length))
 
 
 # -- the neural-control swimmer (section 3.2.2) -------------------------------------------

@@ -5,45 +5,40 @@ the whole cycles of the last 3 s, once the start-up transient has gone."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import pytest
 
-from dataclasses import replace
-
-from orchestrator import simulate
 from orchestrator.errors import SimuunError
 from simuun.metrics import swimming_metrics
-from simuun.cli import main
 from simuun.monolithic import cpg_reference_metrics
 from simuun.swimmers import CpgSwimmer
 
+
 def metrics(swimmer: CpgSwimmer, fmu_dir):
     """Six seconds under the swimmer's own settings (its body steps after the CPG)."""
-    system = swimmer.system(fmu_dir)
-    return swimming_metrics(simulate(system, replace(swimmer.settings(), stop_time=6.0)), system)
+    run = swimmer.run(6.0, fmu_dir=fmu_dir)
+    return swimming_metrics(run.result, run.system)
 
 
 def degrees_per_cycle(heading_rate: float, frequency: float) -> float:
     return math.degrees(heading_rate / frequency)
 
 
-def test_equal_tonic_inputs_swim_straight_against_the_wave(fmu_dir, tmp_path, capsys):
-    """`simuun swim --control cpg`: the smooth body (lambda_N/lambda_T = 10) moves opposite to
-    its head-to-tail wave (U > 0), keeps its heading to well under 1 degree per cycle, and
-    the summary reports the CPG's rhythm and the joint amplitudes it produced."""
-    csv = tmp_path / "cpg.csv"
-    assert main(["swim", "--control", "cpg", "--stop-time", "6", "--json", "--out", str(csv),
-                 "--fmu-dir", str(fmu_dir)]) == 0
-    summary = json.loads(capsys.readouterr().out)
-    assert summary["U"] > 0.1
-    assert abs(degrees_per_cycle(summary["heading_rate"], summary["frequency"])) < 1.0
-    assert summary["cpg_frequency"] == pytest.approx(summary["frequency"], rel=0.01)  # the body follows
-    assert 2.0 < summary["cpg_frequency"] < 5.0
-    amplitudes = summary["joint_amplitudes"]
-    assert len(amplitudes) == 6 and all(10.0 < a < 60.0 for a in amplitudes), amplitudes
-    assert (tmp_path / "cpg.png").stat().st_size > 10_000
+def test_equal_tonic_inputs_swim_straight_against_the_wave(fmu_dir, tmp_path):
+    """``CpgSwimmer().run()`` (``simuun swim --control cpg``): the smooth body
+    (lambda_N/lambda_T = 10) moves opposite to its head-to-tail wave (U > 0), keeps its
+    heading to well under 1 degree per cycle, and the metrics report the CPG's rhythm and
+    the joint amplitudes (rad) it produced."""
+    run = CpgSwimmer().run(6.0, fmu_dir=fmu_dir)
+    summary = run.metrics
+    assert summary.U > 0.1
+    assert abs(degrees_per_cycle(summary.heading_rate, summary.frequency)) < 1.0
+    assert summary.cpg_frequency == pytest.approx(summary.frequency, rel=0.01)  # the body follows
+    assert 2.0 < summary.cpg_frequency < 5.0
+    amplitudes = summary.joint_amplitudes
+    assert len(amplitudes) == 6 and all(math.radians(10) < a < math.radians(60) for a in amplitudes), amplitudes
+    assert run.plot(tmp_path / "cpg.png").stat().st_size > 10_000
 
 
 def test_unequal_tonic_inputs_turn_left_and_harder_with_a_larger_difference(fmu_dir):
@@ -104,13 +99,12 @@ def test_simuun_swim_s_settings_stay_within_a_tenth_of_a_percent_of_the_monolith
                                                                                               reference_u):
     """``CpgSwimmer.settings()`` (the fluid in the body, Gauss-Seidel; or the drag model
     beside it, Jacobi): U over 2 s (six CPG cycles) against the monolithic integration."""
-    system = swimmer.system(fmu_dir)
-    u = swimming_metrics(simulate(system, replace(swimmer.settings(), stop_time=2.0)), system).U
+    u = swimmer.run(2.0, fmu_dir=fmu_dir).metrics.U
     u_ref = reference_u(swimmer)
     assert abs(u_ref) > 0.05  # it swims
     assert abs(u / u_ref - 1) < 0.001, (u, u_ref)
 
 
 def test_an_unknown_body_integrator_is_refused_by_name():
-    with pytest.raises(SimuunError, match="integrates with one of rk4, dopri5, not 'euler'"):
+    with pytest.raises(SimuunError, match="body_integrator must be one of rk4, dopri5, got 'euler'"):
         CpgSwimmer(body_integrator="euler")

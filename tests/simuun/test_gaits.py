@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,11 +13,11 @@ import pytest
 from orchestrator import MasterSettings, simulate
 from orchestrator.errors import SimuunError
 from orchestrator.system import System
+from simuun import sweep
 from simuun.cli import main
 from simuun.crawlers import Crawler
 from simuun.metrics import drift_metrics, summary
 from simuun.monolithic import SwimmerParams, simulate_swimmer
-from simuun.sweeps import read_table
 from simuun.swimmers import Swimmer
 
 STOP = 4.0   # s: four wave periods, the last two judged
@@ -29,19 +28,13 @@ GAITS = {"travelling": dict(offset=math.radians(12)), "rotation": {}, "parking":
 
 @pytest.fixture(scope="module")
 def runs(fmu_dir):
-    """One run of each gait on each body: (swimmer, system, result)."""
-    out = {}
-    for gait, options in GAITS.items():
-        for body, drag in BODIES.items():
-            swimmer = Swimmer(law=gait, **options, **drag)
-            system = swimmer.system(fmu_dir)
-            out[gait, body] = swimmer, system, simulate(system, replace(swimmer.settings(), stop_time=STOP))
-    return out
+    """One run of each gait on each body (simuun.runs.Run)."""
+    return {(gait, body): Swimmer(law=gait, **options, **drag).run(STOP, fmu_dir=fmu_dir)
+            for gait, options in GAITS.items() for body, drag in BODIES.items()}
 
 
 def figures(runs, gait, body):
-    _, system, result = runs[gait, body]
-    return summary(result, system)
+    return runs[gait, body].metrics
 
 
 # the motion each gait produces, translational and rotational, and how large it is at least
@@ -71,7 +64,7 @@ def test_rotation_turns_about_a_fixed_centre_of_mass(runs, body):
     """The rear half is the front half turned by 180 degrees about the middle: the drag
     forces cancel in pairs, so the centre of mass (at the middle link's centre) stays put
     while the body turns."""
-    _, system, result = runs["rotation", body]
+    result = runs["rotation", body].result
     com = np.column_stack((result["body.com.x"], result["body.com.y"]))
     middle = np.column_stack((result["body.link[4].x"], result["body.link[4].y"]))
     turned = np.ptp(np.unwrap(result["body.link[4].theta"]))
@@ -79,7 +72,7 @@ def test_rotation_turns_about_a_fixed_centre_of_mass(runs, body):
     assert np.abs(com - com[0]).max() < 1e-12              # m
     assert np.abs(middle - com).max() < 1e-12
     # the travelling wave with the same drag moves its centre by decimetres
-    _, _, travelling = runs["travelling", body]
+    travelling = runs["travelling", body].result
     assert np.hypot(np.ptp(travelling["body.com.x"]), np.ptp(travelling["body.com.y"])) > 0.1
 
 
@@ -87,7 +80,7 @@ def test_rotation_turns_about_a_fixed_centre_of_mass(runs, body):
 def test_parking_moves_sideways_with_a_fixed_heading(runs, body):
     """The rear half is the front half's mirror image in the line across the middle link:
     the body moves along that line, perpendicular to its axis, and does not turn."""
-    _, system, result = runs["parking", body]
+    result = runs["parking", body].result
     heading = result["body.link[4].theta"]
     x, y = result["body.link[4].x"], result["body.link[4].y"]
     moved = np.array([x[-1] - x[0], y[-1] - y[0]])
@@ -105,8 +98,8 @@ def test_parking_moves_sideways_with_a_fixed_heading(runs, body):
 @pytest.mark.parametrize("gait, name", [("rotation", "heading_rate"), ("parking", "lateral_velocity")])
 def test_the_gaits_agree_with_a_monolithic_integration(runs, gait, name):
     """The co-simulated smooth body against the same equations integrated as one ODE."""
-    swimmer, system, result = runs[gait, "smooth"]
-    run = simulate_swimmer(SwimmerParams.of(swimmer), stop_time=STOP, rtol=1e-8, atol=1e-10)
+    cosimulated = runs[gait, "smooth"]
+    run = simulate_swimmer(SwimmerParams.of(cosimulated.model), stop_time=STOP, rtol=1e-8, atol=1e-10)
     middle = run.middle
     t0 = STOP / 2
     k = np.searchsorted(run.time, t0)
@@ -115,7 +108,7 @@ def test_the_gaits_agree_with_a_monolithic_integration(runs, gait, name):
     else:
         e = np.array([np.cos(run.heading[k, 3]), np.sin(run.heading[k, 3])])
         reference = (middle[-1] - middle[k]) @ np.array([-e[1], e[0]]) / (STOP - t0)
-    assert summary(result, system)[name] == pytest.approx(reference, rel=0.01)
+    assert summary(cosimulated.result, cosimulated.system)[name] == pytest.approx(reference, rel=0.01)
 
 
 def test_drift_metrics_split_the_middle_s_velocity_along_and_across_its_mean_axis():
@@ -138,21 +131,23 @@ def test_drift_metrics_split_the_middle_s_velocity_along_and_across_its_mean_axi
     assert m.heading_rate == pytest.approx(0.0, abs=1e-9)
 
 
-def test_simuun_swim_gait_reports_each_gait_s_figures_and_a_sweep_tables_them_all(tmp_path, fmu_dir, capsys):
-    """``--gait`` picks the law; ``--json`` gives the figures that gait has, and a sweep over
-    gaits gets the columns of every one (its cases grouped by gait), each case its own."""
+def test_each_gait_reports_its_own_figures_and_a_sweep_tables_them_all(tmp_path, fmu_dir, capsys):
+    """``law`` picks the gait (``simuun swim --gait``); a run's metrics are the figures that
+    gait has, and a sweep over gaits gets the columns of every one (its cases grouped by
+    gait), each case its own."""
+    parked = Swimmer(law="parking").run(2.5, fmu_dir=fmu_dir)
+    single = parked.metrics
+    assert single.lateral_velocity < -0.05 and "U" not in single
+    assert parked.settings.step == Swimmer(law="parking").settings().step == Swimmer().settings().step / 2
     assert main(["swim", "--gait", "parking", "--stop-time", "2.5", "--json", "--no-progress",
                  "--out", str(tmp_path / "p.csv"), "--fmu-dir", str(fmu_dir)]) == 0
-    single = json.loads(capsys.readouterr().out)
-    assert single["lateral_velocity"] < -0.05 and "U" not in single
-    assert single["step"] == Swimmer(law="parking").settings().step == Swimmer().settings().step / 2
-    table = tmp_path / "gaits.csv"
-    assert main(["sweep", "swim", "--vary", "gait=travelling,parking", "--stop-time", "2.5", "--workers", "1",
-                 "--no-progress", "--out", str(table), "--fmu-dir", str(fmu_dir)]) == 0
-    rows = read_table(table)
-    travelling, parking = rows[rows["gait"] == "travelling"][0], rows[rows["gait"] == "parking"][0]
+    printed = json.loads(capsys.readouterr().out)
+    assert {name: printed[name] for name in single} == single.as_dict()
+    table = sweep(Swimmer(), vary={"law": ["travelling", "parking"]}, stop_time=2.5, workers=1, fmu_dir=fmu_dir)
+    assert list(table["law"]) == ["travelling", "parking"] and list(table["status"]) == ["ok", "ok"]
+    travelling, parking = table.iloc[0], table.iloc[1]
     assert travelling["U"] > 0.05 and np.isnan(travelling["lateral_velocity"])
-    assert parking["lateral_velocity"] == single["lateral_velocity"] and np.isnan(parking["U"])
+    assert parking["lateral_velocity"] == single.lateral_velocity and np.isnan(parking["U"])
 
 
 def test_the_gait_fmu_runs_each_law_with_its_closed_loop_inputs(swimmer7):
@@ -184,9 +179,7 @@ def test_on_even_ground_rotation_keeps_its_centre_and_parking_its_heading(fmu_di
     first) alike when its tangential coefficients agree: then the gaits' symmetries hold."""
     friction = {"mu_t_forward": 0.2, "mu_t_backward": 0.2}
     for law in ("rotation", "parking"):
-        crawler = Crawler.with_friction(friction, law=law)
-        system = crawler.system(fmu_dir)
-        result = simulate(system, replace(crawler.settings(), stop_time=2.5))
+        result = Crawler.with_friction(friction, law=law).run(2.5, fmu_dir=fmu_dir).result
         x, y, theta = (result[f"body.link[4].{q}"] for q in ("x", "y", "theta"))
         if law == "rotation":
             assert np.ptp(theta) > 0.05 and max(np.ptp(result["body.com.x"]), np.ptp(result["body.com.y"])) < 1e-9

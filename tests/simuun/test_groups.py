@@ -3,7 +3,6 @@ exactly as it does alone, and the group's .ssp reads back, runs and is judged pe
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 
 import numpy as np
@@ -12,12 +11,11 @@ from fmpy.util import read_csv
 
 from orchestrator import simulate
 from orchestrator.errors import SimuunError
-from orchestrator.ssp import read_system, write_ssp
+from orchestrator.ssp import read_system
 from orchestrator.system import System
-from simuun import CpgSwimmer, Group, Placed, Roles, Swimmer, member_summaries
+from simuun import CpgSwimmer, Group, Placed, Roles, Swimmer, SystemFile, member_summaries
 from simuun.crawlers import Crawler
-from simuun.cli import main
-from simuun.sweeps import flatten
+from simuun.studies import flatten
 
 STOP = 2.5   # s: the last half holds one whole wave period of each body
 GROUP = Group({"eel1": Placed(Swimmer()),   # its drag in its body; eel2's beside it
@@ -29,9 +27,9 @@ GROUP = Group({"eel1": Placed(Swimmer()),   # its drag in its body; eel2's besid
 
 @pytest.fixture(scope="module")
 def group_run(fmu_dir):
-    system = GROUP.system(fmu_dir)
-    settings = replace(GROUP.settings(), stop_time=STOP)
-    return system, settings, simulate(system, settings)
+    run = GROUP.run(STOP, fmu_dir=fmu_dir)
+    assert run.settings == replace(GROUP.settings(), stop_time=STOP)
+    return run
 
 
 def alone(member: str, fmu_dir, settings):
@@ -46,7 +44,7 @@ def alone(member: str, fmu_dir, settings):
 
 @pytest.mark.parametrize("member", GROUP.members)
 def test_each_body_runs_bit_for_bit_as_it_does_alone(group_run, member, fmu_dir):
-    system, settings, result = group_run
+    system, settings, result = group_run.system, group_run.settings, group_run.result
     single = alone(member, fmu_dir, settings)
     names = [n for n in single.dtype.names if n != "time" and not n.startswith("master.")]
     assert len(names) > 80
@@ -63,7 +61,7 @@ def test_each_body_runs_bit_for_bit_as_it_does_alone(group_run, member, fmu_dir)
 
 
 def test_the_group_names_components_and_roles_per_body(group_run):
-    system, settings, _ = group_run
+    system, settings = group_run.system, group_run.settings
     assert Roles.of(system) is None
     assert Roles.members(system) == {
         "eel1": Roles(body="eel1_body", links=7, gait="eel1_gait"),
@@ -77,17 +75,19 @@ def test_the_group_names_components_and_roles_per_body(group_run):
     assert not any(p.startswith(("worm", "eel1")) for p in predicted) and "*" not in predicted
 
 
-def test_the_group_s_ssp_reads_back_runs_alike_and_is_judged_per_body(group_run, tmp_path, capsys):
-    system, settings, result = group_run
-    ssp = write_ssp(system, tmp_path / "three.ssp", settings)
+def test_the_group_s_ssp_reads_back_runs_alike_and_is_judged_per_body(group_run, tmp_path):
+    """The group's .ssp (``Run.to_ssp``) run as a :class:`SystemFile` (``simuun run``)."""
+    system, result = group_run.system, group_run.result
+    ssp = group_run.to_ssp(tmp_path / "four.ssp")
     read, stored = read_system(ssp, tmp_path / "unpacked")
     assert Roles.members(read) == Roles.members(system)
     csv = tmp_path / "again.csv"
-    assert main(["run", str(ssp), "--json", "--no-progress", "--out", str(csv)]) == 0
+    again_run = SystemFile(ssp).run()
+    assert again_run.to_csv(csv) == csv
     again = read_csv(csv)
     for name in result.dtype.names:
         np.testing.assert_allclose(again[name], result[name], rtol=0, atol=1e-12, err_msg=name)
-    bodies = json.loads(capsys.readouterr().out)["bodies"]
+    bodies = again_run.metrics.bodies
     expected = member_summaries(result, system)
     assert set(bodies) == set(expected) == {"eel1", "eel2", "lamprey", "worm"}
     for member, figures in expected.items():

@@ -17,14 +17,14 @@ from fmus.body_chain.parapodia import ParapodialChain
 from fmus.cpg.gait import joint_motion, stroke_motion
 from fmus.drag_model.friction import GroundFriction
 from fmus.drag_model.forces import point_drag
-from orchestrator import read_system, simulate, write_ssp
+from orchestrator import read_system, write_ssp
 from orchestrator.errors import SimuunError
 from simuun.cli import main
 from simuun.crawlers import Crawler
 from simuun.figures import plot_trajectories
 from simuun.metrics import appendage_segments, swimming_metrics
 from simuun.roles import ROLES, Roles
-from simuun.swimmers import Swimmer
+from simuun.swimmers import CpgSwimmer, Swimmer
 
 # the rough, polychaete-like body (lambda_T 10, lambda_N 1) with a pair on every link
 ROUGH = Swimmer(lambda_t=10.0, lambda_n=1.0, parapodia=tuple(range(1, 8)))
@@ -32,8 +32,8 @@ STOP = 6.0
 
 
 def run(swimmer: Swimmer, fmu_dir, stop_time: float = STOP):
-    system = swimmer.system(fmu_dir)
-    return system, simulate(system, replace(swimmer.settings(), stop_time=stop_time))
+    done = swimmer.run(stop_time, fmu_dir=fmu_dir)
+    return done.system, done.result
 
 
 @pytest.fixture(scope="module")
@@ -53,20 +53,22 @@ def rough_runs(fmu_dir):
     return out
 
 
-def reference(swimmer: Swimmer, stop_time: float, friction: GroundFriction | None = None) -> np.ndarray:
+def reference(model: Swimmer | Crawler, stop_time: float) -> np.ndarray:
     """Centre of mass at ``stop_time`` from one tight-tolerance integration of the body, the
     body wave and stroke (eq. 3 and the stroke law) and eq. 1 on links and appendages, or
-    the ground ``friction`` on them."""
+    the crawler's ground friction on them."""
+    swimmer = model.resolved()
     n, k = swimmer.n_links, 2 * len(swimmer.parapodia)
     mass, length = np.full(n, swimmer.link_mass), np.full(n, swimmer.link_length)
     chain = ParapodialChain(mass, length, link_inertia(mass, length, np.zeros(n)), np.zeros(n), swimmer.parapodia,
                             np.full(k, swimmer.parapodium_mass), np.full(k, swimmer.parapodium_length),
                             np.full(k, swimmer.parapodium_width))
-    lambda_t = np.concatenate((np.full(n, swimmer.lambda_t), np.full(k, swimmer.parapodium_lambda_t)))
-    lambda_n = np.concatenate((np.full(n, swimmer.lambda_n), np.full(k, swimmer.parapodium_lambda_n)))
+    friction = swimmer.friction if isinstance(swimmer, Crawler) else None
 
     def environment(heading, velocity):
         if friction is None:
+            lambda_t = np.concatenate((np.full(n, swimmer.lambda_t), np.full(k, swimmer.parapodium_lambda_t)))
+            lambda_n = np.concatenate((np.full(n, swimmer.lambda_n), np.full(k, swimmer.parapodium_lambda_n)))
             return point_drag(heading, velocity, lambda_t, lambda_n)
         return friction.forces(heading, velocity, chain.mass)
 
@@ -94,8 +96,7 @@ def test_cosimulation_matches_an_independent_integration(fmu_dir, coupling, divi
     the first steps' lower-order expansion of the gait)."""
     swimmer = replace(ROUGH, parapodia=(1, 4, 6), stroke_phase=math.radians(60), parapodium_lambda_n=3.0,
                       coupling=coupling)
-    system = swimmer.system(fmu_dir)
-    result = simulate(system, replace(swimmer.settings(), stop_time=4.0, step=swimmer.settings().step / divisor))
+    result = swimmer.run(4.0, fmu_dir=fmu_dir, step=swimmer.settings().step / divisor).result
     expected = reference(swimmer, 4.0)
     got = np.array([result["body.com.x"][-1], result["body.com.y"][-1]])
     assert np.hypot(*expected) > 0.1   # it swims
@@ -148,9 +149,8 @@ def test_embedded_ground_friction_on_the_appendages_matches_an_independent_integ
     measured). Four links and a smoother law (v_eps 1 cm/s) keep the stiff reference short."""
     law = GroundFriction(regularisation_velocity=0.01, stribeck_velocity=0.03)
     crawler = Crawler(n_links=4, parapodia=(2,), stroke_phase=math.radians(30), parapodium_mass=0.02, friction=law)
-    system = crawler.system(fmu_dir)
-    result = simulate(system, replace(crawler.settings(), stop_time=2.5))
-    expected = reference(crawler.gait(), 2.5, law)
+    result = crawler.run(2.5, fmu_dir=fmu_dir).result
+    expected = reference(crawler, 2.5)
     got = np.array([result["body.com.x"][-1], result["body.com.y"][-1]])
     assert np.hypot(*expected) > 0.015   # it crawls
     assert np.hypot(*(got - expected)) < 0.003 * np.hypot(*expected), (got, expected)
@@ -160,7 +160,7 @@ def test_embedded_ground_friction_on_the_appendages_matches_an_independent_integ
     (["swim", "--parapodia", "--control", "cpg"], "--parapodia needs the explicit gait"),
     (["swim", "--stroke-phase", "90"], "--stroke-phase needs --parapodia"),
     (["swim", "--parapodia", "8"], "parapodia go on links 1..7"),
-    (["swim", "--parapodia", "--parapodium-length", "0"], "parapodium length must be positive"),
+    (["swim", "--parapodia", "--parapodium-length", "0"], "parapodium_length must be positive, got 0 m"),
     (["build", "--parapodia", "--actuation", "torque"], "--parapodia needs --actuation prescribed"),
     (["crawl", "--stroke-amplitude", "20"], "--stroke-amplitude needs --parapodia"),
 ])
@@ -168,6 +168,17 @@ def test_bad_parapodia_options_are_refused_in_one_line(args, fragment, capsys, t
     assert main([*args, "--out", str(tmp_path / "x")]) != 0
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err, err
+
+
+@pytest.mark.parametrize("model, fragment", [
+    (lambda: Swimmer(parapodia=(8,)), r"parapodia go on links 1..7, got \(8,\)"),
+    (lambda: Swimmer(parapodia=(3, 2)), "list each link carrying parapodia once, in increasing order"),
+    (lambda: Swimmer(parapodia=(1,), parapodium_length=0.0), "parapodium_length must be positive, got 0 m"),
+    (lambda: CpgSwimmer(parapodia=(1,)), "parapodia move by prescribed joint motion only"),
+])
+def test_bad_parapodia_are_refused_by_the_model(model, fragment):
+    with pytest.raises(SimuunError, match=fragment):
+        model()
 
 
 def test_the_carrying_links_survive_an_ssp_file_and_bad_ones_are_refused(fmu_dir, tmp_path):
@@ -196,7 +207,8 @@ def test_the_figures_draw_each_appendage_from_its_link_to_its_tip(rough_runs, tm
 def test_large_appendages_shorten_simuun_swim_s_step():
     """The default appendages leave the rough body's step; a large paddle's drag sets it,
     and the run at that step stays stable (README: 0.0125 s diverges there)."""
-    assert ROUGH.coupling == "separate"   # with parapodia, by default
-    assert ROUGH.settings().step == replace(ROUGH, parapodia=()).settings().step == pytest.approx(0.025)
+    assert ROUGH.coupling is None and ROUGH.fluid_coupling == "separate"   # with parapodia, by default
+    bare = replace(ROUGH, parapodia=(), coupling="separate")
+    assert ROUGH.settings().step == bare.settings().step == pytest.approx(0.025)
     big = replace(ROUGH, parapodium_lambda_n=30.0, parapodium_length=0.05)
     assert big.settings().step == pytest.approx(0.025 * 10 * 0.1 / (2 * 30 * 0.05))

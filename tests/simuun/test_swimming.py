@@ -18,9 +18,15 @@ from simuun.monolithic import reference_metrics
 from simuun.swimmers import SWIM_SETTINGS, Swimmer
 
 
-def cosim_U(swimmer: Swimmer, fmu_dir, settings: MasterSettings = SWIM_SETTINGS, **kw) -> float:
+def cosim_U(swimmer: Swimmer, fmu_dir, settings: MasterSettings = SWIM_SETTINGS) -> float:
+    """U of ``swimmer`` co-simulated under master ``settings`` other than its own."""
     system = swimmer.system(fmu_dir)
-    return swimming_metrics(simulate(system, settings, **kw), system).U
+    return swimming_metrics(simulate(system, settings), system).U
+
+
+def own_U(swimmer: Swimmer, fmu_dir, stop_time: float) -> float:
+    """U of ``swimmer`` run under its own settings (``simuun swim``'s) for ``stop_time``."""
+    return swimmer.run(stop_time, fmu_dir=fmu_dir).metrics.U
 
 
 @functools.cache
@@ -64,8 +70,8 @@ def test_simuun_swim_s_own_step_stays_within_a_tenth_of_a_percent(name, fmu_dir)
     """``Swimmer.settings()`` (what ``simuun swim`` runs: the embedded drag) takes steps
     several times SWIM_SETTINGS's; U stays within 0.1 %."""
     swimmer = CASES[name]
-    assert swimmer.coupling == "embedded" and swimmer.settings().step >= 4 * SWIM_SETTINGS.step
-    u = cosim_U(swimmer, fmu_dir, replace(swimmer.settings(), stop_time=COMPARED_OVER))
+    assert swimmer.fluid_coupling == "embedded" and swimmer.settings().step >= 4 * SWIM_SETTINGS.step
+    u = own_U(swimmer, fmu_dir, COMPARED_OVER)
     u_ref = reference_U(swimmer, COMPARED_OVER)
     assert abs(u / u_ref - 1) < 0.001, (u, u_ref)
 
@@ -86,17 +92,15 @@ def test_the_step_shrinks_with_the_drag_coupling_s_gain():
 
 def test_smooth_body_swims_against_the_wave_and_rough_body_with_it(fmu_dir):
     """Report section 3.1: lambda_N/lambda_T > 1 eel-like (U > 0), < 1 polychaete-like."""
-    settings = replace(Swimmer().settings(), stop_time=6.0)
-    assert cosim_U(Swimmer(), fmu_dir, settings) > 0.1
-    assert cosim_U(Swimmer(lambda_t=10.0, lambda_n=1.0, amplitude=math.radians(60)), fmu_dir, settings) < -0.1
+    assert own_U(Swimmer(), fmu_dir, 6.0) > 0.1
+    assert own_U(Swimmer(lambda_t=10.0, lambda_n=1.0, amplitude=math.radians(60)), fmu_dir, 6.0) < -0.1
 
 
 def test_U_over_f_is_independent_of_frequency(fmu_dir):
     """With quadratic drag the equations are invariant under t -> t/f, so U/f is exact
     once the communication step and the stop time scale with the period too (the body's
     embedded drag at its own step, 1 / (12 f), and the drag model beside it at 0.01 / f)."""
-    ratios = [cosim_U(Swimmer(frequency=f), fmu_dir, replace(Swimmer(frequency=f).settings(), stop_time=8.0 / f)) / f
-              for f in (0.5, 1.0, 2.0)]
+    ratios = [own_U(Swimmer(frequency=f), fmu_dir, 8.0 / f) / f for f in (0.5, 1.0, 2.0)]
     assert ratios[0] > 0.1
     np.testing.assert_allclose(ratios, ratios[1], rtol=1e-5)
     ratios = [cosim_U(Swimmer(frequency=f, coupling="separate"), fmu_dir,
