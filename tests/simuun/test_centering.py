@@ -19,8 +19,7 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator import simulate
-from simuun.centering import LINK_WIDTH, REPORT_SETUP, Centering
+from simuun.centering import LINK_WIDTH, Centering
 from simuun.cli import main
 from simuun.metrics import centering_metrics
 from simuun.passages import passage
@@ -30,15 +29,15 @@ from simuun.passages import passage
 HALF_WIDTH = LINK_WIDTH / 2
 # the bundled bends up to the end of its second bend (a quarter shorter, the same bends)
 S_BEND = passage("S-bend: the bends' bends of 45 and -90 degrees of radius 12 m, 0.6 m wide",
-                 [("straight", 2.5, 0.0), ("turn", 12.0, 45.0), ("straight", 4.0, 0.0),
-                  ("turn", 12.0, -90.0), ("straight", 4.0, 0.0)], 0.6).to_json()
+                 [("straight", 2.5, 0.0), ("turn", 12.0, math.radians(45)), ("straight", 4.0, 0.0),
+                  ("turn", 12.0, math.radians(-90)), ("straight", 4.0, 0.0)], 0.6).to_json()
 
 
-def _run(fmu_dir, **setup):
-    centering = Centering(**{**REPORT_SETUP[setup.get("control", "cpg")], **setup}).calibrated(fmu_dir)
-    system = centering.system(fmu_dir)
-    result = simulate(system, centering.settings())
-    return result, centering_metrics(result, system)
+def _run(fmu_dir, control="cpg", **setup):
+    """The report's set-up for ``control`` with ``setup`` over it, run (its drift measured
+    first): the results and their centering metrics."""
+    run = Centering.report(control, **setup).run(fmu_dir=fmu_dir)
+    return run.result, centering_metrics(run.result, run.system)
 
 
 def _path_offset(result: np.ndarray, t0: float, t1: float) -> float:
@@ -139,8 +138,8 @@ def test_centering_ssp_runs_with_simuun_run_and_gives_figures_and_summary(tmp_pa
 
 @pytest.mark.parametrize("args, fragment", [
     (["--walls", "no_such_layout.json"], "walls 'no_such_layout.json': no such file"),
-    (["--range", "-1"], "range must be non-negative, got -1.0"),
-    (["--drive", "-1"], "drive must be non-negative, got -1.0"),
+    (["--range", "-1"], "range must be non-negative, got -1 m"),
+    (["--drive", "-1"], "drive must be non-negative, got -1"),
 ])
 def test_centering_bad_input_is_one_line(args, fragment, tmp_path, fmu_dir, capsys):
     code = main(["centering", *args, "--stop-time", "1", "--out", str(tmp_path / "x.csv"), "--fmu-dir", str(fmu_dir)])

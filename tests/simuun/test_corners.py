@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 
 from fmus.sensors.rays import segment_distances
-from orchestrator import simulate
 from simuun.centering import LINK_WIDTH, Centering
 from simuun.metrics import centering_metrics
 from simuun.passages import passage
@@ -51,10 +50,8 @@ def _crossings(result: np.ndarray, centering: Centering) -> int:
 @pytest.fixture(scope="module", params=list(CASES))
 def run(request, fmu_dir):
     walls, control, body = CASES[request.param]
-    centering = Centering(walls=walls, control=control, **(ROUGH if body == "rough" else {})).calibrated(fmu_dir)
-    system = centering.system(fmu_dir)
-    result = simulate(system, centering.settings())
-    return request.param, centering, result, centering_metrics(result, system)
+    swum = Centering(walls=walls, control=control, **(ROUGH if body == "rough" else {})).run(fmu_dir=fmu_dir)
+    return request.param, swum.model, swum.result, centering_metrics(swum.result, swum.system)
 
 
 def test_each_corner_layout_is_exited_and_no_link_crosses_a_wall(run, record_property):
@@ -81,11 +78,10 @@ def test_a_swimmer_driven_straight_at_a_wall_never_crosses_it(fmu_dir, control, 
     """No steering (k = 0, k_psi = 0): the CPG swimmer reaches the end wall after about
     3 s and presses on it for 3 s more, the explicit one (0.2 m/s) after 5 s; with ghost
     walls the same CPG swimmer goes through (which shows the check can fail)."""
-    centering = Centering(walls=BOX.to_json(), control=control, solid=solid, k=0.0, k_psi=0.0,
-                          stop_time=6.0 if control == "cpg" else 9.0).calibrated(fmu_dir)
-    system = centering.system(fmu_dir)
-    result = simulate(system, centering.settings())
-    metrics = centering_metrics(result, system)
+    run = Centering(walls=BOX.to_json(), control=control, solid=solid, k=0.0, k_psi=0.0,
+                    stop_time=6.0 if control == "cpg" else 9.0).run(fmu_dir=fmu_dir)
+    centering, result = run.model, run.result
+    metrics = centering_metrics(result, run.system)
     head = result["body.link[1].x"]
     if not solid:
         assert _crossings(result, centering) > 0 and head.max() > END

@@ -1,18 +1,16 @@
 """Exchange with other tools: our .ssp files and FMUs run the same elsewhere.
 
 - fmpy's SSP runner applies no parameter bindings, only the FMUs' own start values: a
-  ``.ssp`` written by ``simuun swim`` or ``simuun centering`` carries its values in its
-  FMU copies, so fmpy runs the same system with no parameter set.
-- Every kind ``simuun build`` makes passes fmpy's validation and runs alone, under its
+  ``.ssp`` written by :meth:`simuun.runs.Run.to_ssp` (``simuun swim --ssp``) or of a
+  centering set-up carries its values in its FMU copies, so fmpy runs the same system
+  with no parameter set.
+- Every kind :func:`simuun.build.build_fmus` (``simuun build``) makes passes fmpy's validation and runs alone, under its
   defaults, in ``fmpy.simulate_fmu`` and in the Rust FMI simulator ``fmi-sim`` (built
   once with cargo into ``~/.cache/simuun``), with the same outputs.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
-import json
 import math
 import subprocess
 from pathlib import Path
@@ -25,8 +23,9 @@ from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
 from orchestrator import MasterSettings, simulate
-from orchestrator.ssp import read_system
-from simuun.cli import main
+from orchestrator.ssp import read_system, write_ssp
+from simuun import Centering, CpgSwimmer, Swimmer
+from simuun.build import build_fmus
 from simuun.swimmers import CPG_NEURAL_RTOL
 
 from conftest import host_env
@@ -47,13 +46,6 @@ STARTS = {
     "Centering2": {"sensor[1].left": 0.5, "sensor[2].right": 0.4},
 }
 STOP, STEP = 0.3, 0.01
-
-
-def _cli(*args: str) -> str:
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        assert main(list(args)) == 0
-    return out.getvalue()
 
 
 # =====================================================================================
@@ -82,11 +74,8 @@ ROUGH_STOP = 6.0
 @pytest.fixture(scope="module")
 def rough_swimmer(tmp_path_factory, fmu_dir):
     folder = tmp_path_factory.mktemp("rough")
-    ssp = folder / "s.ssp"
-    summary = json.loads(_cli("swim", "--lambda-t", "10", "--lambda-n", "1", "--amplitude", "60",
-                              "--stop-time", str(ROUGH_STOP), "--ssp", str(ssp),
-                              "--json", "--out", str(folder / "swim.csv"), "--fmu-dir", str(fmu_dir)))
-    return ssp, summary
+    run = Swimmer(lambda_t=10.0, lambda_n=1.0, amplitude=math.radians(60)).run(ROUGH_STOP, fmu_dir=fmu_dir)
+    return run.to_ssp(folder / "s.ssp"), run.metrics
 
 
 def test_fmpy_runs_the_rough_swimmer_ssp_as_written_without_a_parameter_set(rough_swimmer):
@@ -112,14 +101,13 @@ def test_the_bindings_say_what_the_fmu_copies_start_from(rough_swimmer, tmp_path
 
 
 def test_the_centering_ssp_runs_in_fmpy(tmp_path, fmu_dir):
-    """``simuun centering --ssp ... --no-run`` (the README's examples/centering.ssp): the
-    walls are inline JSON in the sensors FMU's copy, the CPG's and the controller's values
-    are in theirs. fmpy's runner feeds every input one step late, which the CPG's muscles
+    """The report's CPG set-up in the bundled bends, written without running (``simuun
+    centering --walls bends --preset report --ssp FILE --no-run``): the walls are inline
+    JSON in the sensors FMU's copy, the CPG's and the controller's values are in theirs. fmpy's runner feeds every input one step late, which the CPG's muscles
     survive only at small steps (at 0.01 s the body diverges at t = 0.23 s): 4 s at 0.0025 s,
     against our run of the same file."""
-    ssp = tmp_path / "centering.ssp"
-    assert "system written to" in _cli("centering", "--walls", "bends", "--preset", "report", "--ssp", str(ssp),
-                                       "--no-run", "--fmu-dir", str(fmu_dir))
+    setup = Centering.report("cpg", walls="bends").prepared(fmu_dir)
+    ssp = write_ssp(setup.system(fmu_dir), tmp_path / "centering.ssp", setup.settings())
     theirs = simulate_ssp(str(ssp), stop_time=4.0, step_size=0.0025)
     assert theirs["time"][-1] + 0.0025 >= 4.0 - 1e-9
     system, settings = read_system(ssp, tmp_path / "ours")
@@ -139,9 +127,8 @@ def test_a_cpg_swimmer_ssp_with_inputs_bound_but_not_connected_runs_in_fmpy(tmp_
     """The CPG's tonic inputs are set, not wired: the SSD declares them as no connectors
     (fmpy's runner fails on an unconnected input connector), and the FMU copy starts from
     them. Unequal drives turn the swimmer left in fmpy as in ours."""
-    ssp, csv = tmp_path / "cpg.ssp", tmp_path / "cpg.csv"
-    _cli("swim", "--control", "cpg", "--tonic-left", "1.2", "--tonic-right", "0.8", "--stop-time", "3",
-         "--ssp", str(ssp), "--out", str(csv), "--json", "--fmu-dir", str(fmu_dir))
+    run = CpgSwimmer(tonic_left=1.2, tonic_right=0.8).run(3.0, fmu_dir=fmu_dir)
+    ssp, csv = run.to_ssp(tmp_path / "cpg.ssp"), run.to_csv(tmp_path / "cpg.csv")
     theirs = simulate_ssp(str(ssp), stop_time=3.0, step_size=0.0025)
     ours = read_csv(csv)
     for q in ("x", "y"):
@@ -169,9 +156,7 @@ def fmi_sim() -> Path:
 
 @pytest.fixture(scope="module")
 def kit(tmp_path_factory) -> dict[str, Path]:
-    folder = tmp_path_factory.mktemp("kit")
-    printed = _cli("build", "--links", "4", "--out", str(folder))
-    built = {Path(line.split()[-1]).stem: Path(line.split()[-1]) for line in printed.splitlines()}
+    built = {path.stem: path for path in build_fmus(4, tmp_path_factory.mktemp("kit")).values()}
     assert sorted(built) == sorted(KINDS)
     return built
 
