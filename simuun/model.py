@@ -91,6 +91,11 @@ class Model:
             part = flat.get(outer, getattr(self, outer))
             if not dataclasses.is_dataclass(part) or isinstance(part, type):
                 raise SimuunError(f"{type(self).__name__}.{outer} has no parts to set ({', '.join(inner)})")
+            parts = sorted(f.name for f in dataclasses.fields(part) if f.init)
+            unknown = sorted(set(inner) - set(parts))
+            if unknown:
+                raise SimuunError(f"{type(self).__name__}.{outer} has no parameter '{unknown[0]}'; its parameters "
+                                  f"are {', '.join(parts)}")
             try:
                 flat[outer] = dataclasses.replace(part, **inner)
             except (TypeError, ValueError) as exc:

@@ -4,6 +4,7 @@ figures (:class:`Metrics`) and the files a user wants of it (CSV, plots, animati
 
 from __future__ import annotations
 
+import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -105,6 +106,9 @@ class Run:
     outputs:
         The patterns the run was asked to record (None: every output); the CSV holds
         those (the run also recorded what its figures read).
+    unpacked:
+        The temporary folder the system's FMUs were read into, when the run owns one (a
+        :class:`~simuun.systems.SystemFile`'s): removed with the run.
     """
 
     model: Model | None
@@ -114,6 +118,7 @@ class Run:
     wall_time: float = 0.0
     outputs: Sequence[str] | None = None
     complete: bool = field(default=True)
+    unpacked: tempfile.TemporaryDirectory[str] | None = field(default=None, repr=False, compare=False)
 
     @cached_property
     def metrics(self) -> Metrics:

@@ -7,13 +7,14 @@ limits, and its roles (:mod:`simuun.roles`) are checked before anything runs.
 
 from __future__ import annotations
 
+import dataclasses
 import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from orchestrator.errors import SimuunError
+from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.settings import MasterSettings
 from orchestrator.ssp import read_system
 from orchestrator.system import System
@@ -47,8 +48,10 @@ class SystemFile(Model):
         """This system with ``component.variable`` values changed (and ``path``,
         ``parameter_set``)."""
         values = {k: v for k, v in changes.items() if "." in k}
-        own = {k: v for k, v in changes.items() if "." not in k}
-        return super().replace(**own, values={**self.values, **own.get("values", {}), **values})
+        own = {k: v for k, v in changes.items() if "." not in k and k != "values"}
+        # values is no parameter of its own (a mapping has no default to declare)
+        return dataclasses.replace(super().replace(**own),
+                                   values={**self.values, **changes.get("values", {}), **values})
 
     def read(self, workdir: str | Path) -> tuple[System, MasterSettings]:
         """The system read into ``workdir`` (keep it while the system runs), its values set,
@@ -84,12 +87,23 @@ class SystemFile(Model):
     def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
             outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
             on_hang: Any = None, **options: Any) -> Run:
-        """Read the system into a temporary folder (or ``fmu_dir``) and run it under its own
-        master settings, ``stop_time`` and ``options`` over them (see :meth:`Model.run`)."""
+        """Read the system into a temporary folder of the run's own (inside ``fmu_dir``
+        when given), which lives as long as the :class:`~simuun.runs.Run` does (its system's
+        FMUs are there: :meth:`~simuun.runs.Run.to_ssp` copies them), and run it under its
+        own master settings, ``stop_time`` and ``options`` over them (see :meth:`Model.run`)."""
         self.check_options(stop_time, **options)
-        with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as scratch:
-            folder = fmu_dir if fmu_dir is not None else scratch
-            system, stored = self.read(folder)
-            settings = MasterSettings.from_dict(stored.as_dict(), stop_time=stop_time, **options)
-            return execute(self, system, settings, outputs=outputs, progress=progress,
-                           workdir=workdir if workdir is not None else folder, on_hang=on_hang)
+        if fmu_dir is not None:
+            Path(fmu_dir).mkdir(parents=True, exist_ok=True)
+        # a folder of its own, not fmu_dir itself: a sweep's fmu_dir is its FMU cache
+        unpacked = tempfile.TemporaryDirectory(prefix="simuun_ssp_", dir=fmu_dir)
+        system, stored = self.read(unpacked.name)
+        settings = MasterSettings.from_dict(stored.as_dict(), stop_time=stop_time, **options)
+        try:
+            run = execute(self, system, settings, outputs=outputs, progress=progress,
+                          workdir=workdir if workdir is not None else unpacked.name, on_hang=on_hang)
+        except SimulationError as exc:
+            if isinstance(getattr(exc, "run", None), Run):
+                exc.run.unpacked = unpacked  # type: ignore[attr-defined]
+            raise
+        run.unpacked = unpacked
+        return run

@@ -37,7 +37,7 @@ def _monolithic_U(swimmer: Swimmer, stop_time: float) -> float:
 def reference_U(swimmer: Swimmer, stop_time: float = 15.0) -> float:
     """The monolithic U, which knows no coupling: integrated once per swimmer and span in
     this module's process (the separate drag and ``simuun swim``'s own step share it)."""
-    return _monolithic_U(replace(swimmer, coupling=Swimmer().coupling), stop_time)
+    return _monolithic_U(replace(swimmer, coupling=None), stop_time)
 
 
 # s: the span of the comparisons with the monolithic integration. The U of every case is
