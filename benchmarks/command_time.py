@@ -65,14 +65,14 @@ def phases(folder: Path) -> Phases:
     del modules
     from orchestrator import simulate
     from orchestrator.results import write_metadata, write_results
-    from simuun.cli import _cache_dir
+    from simuun.build import default_fmu_dir
     from simuun.figures import plot_trajectories
     from simuun.metrics import summary
     from simuun.roles import Roles
     from simuun.swimmers import Swimmer
 
     swimmer = Swimmer()
-    system = p.run("build the system (FMUs from the cache)", swimmer.system, _cache_dir())
+    system = p.run("build the system (FMUs from the cache)", swimmer.system, default_fmu_dir())
     result = p.run("co-simulate 15 s", simulate, system, swimmer.settings())
     p.run("U, V, frequency", summary, result, system)
     csv = folder / "swim.csv"

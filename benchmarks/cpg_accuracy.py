@@ -18,10 +18,9 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import replace
-from pathlib import Path
 
 from orchestrator import simulate
-from simuun.cli import _cache_dir
+from simuun.build import default_fmu_dir
 from simuun.metrics import swimming_metrics
 from simuun.monolithic import cpg_reference_metrics
 from simuun.swimmers import DRAG_FORCES, CpgSwimmer
@@ -35,7 +34,7 @@ def main() -> None:
     args = ap.parse_args()
     body = {"lambda_t": 10.0, "lambda_n": 1.0} if args.rough else {}
     embedded, swimmer = CpgSwimmer(**body), CpgSwimmer(coupling="separate", **body)
-    system = swimmer.system(_cache_dir())
+    system = swimmer.system(default_fmu_dir())
     start = time.process_time()
     reference = cpg_reference_metrics(system, args.stop_time, rtol=args.rtol, atol=args.rtol * 1e-2, method="RK45")
     print(f"monolithic U {reference.U:+.6f} m/s (RK45 rtol {args.rtol:g}, {time.process_time() - start:.1f} s CPU)")
@@ -43,8 +42,8 @@ def main() -> None:
     held_torque = replace(swimmer, muscles="torque")
     print(f"{'muscles':>10s} {'step (s)':>9s} {'U (m/s)':>10s} {'error':>9s} {'CPU (s)':>8s}")
     step = embedded.settings().step
-    cases = [(embedded.system(_cache_dir()), embedded.settings(), "in body", [2 * step, step, step / 2])]
-    cases += [(held_torque.system(_cache_dir()), held_torque.settings(), "torque", [0.01])]
+    cases = [(embedded.system(default_fmu_dir()), embedded.settings(), "in body", [2 * step, step, step / 2])]
+    cases += [(held_torque.system(default_fmu_dir()), held_torque.settings(), "torque", [0.01])]
     cases += [(system, replace(settings, predict=predict), label, sorted({0.01, 0.0075, 0.005, settings.step}, reverse=True))
               for predict, label in ((DRAG_FORCES, "held"), (settings.predict, "predicted"))]
     for system, base, label, steps in cases:

@@ -1,5 +1,6 @@
 """Wall time of the Fig. 10 grid (2 bodies x 9 amplitudes x 5 frequencies, 90 cases of
-15 s simulated each, `simuun experiment fig10`'s cases) run by `simuun sweep`:
+15 s simulated each, `simuun experiment fig10`'s cases) run by :func:`simuun.sweep`'s
+:func:`~simuun.studies.run_sweep` on the default :class:`~simuun.Swimmer`:
 
 - one case after another in this process (``workers=1``): the baseline;
 - on the local process pool (``workers=os.cpu_count()``, the default);
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -24,32 +26,42 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas
 
-from simuun.experiments import FIG10_AMPLITUDES, fig10_cases
-from simuun.sweeps import in_case_order, prepare, run_sweep
+from simuun import Swimmer
+from simuun.parameters import parameters
+from simuun.studies import Case, combine, in_case_order, run_sweep
 
+# Fig. 10: the smooth and the rough body, A_i and f of eq. 3
+BODIES = ({"lambda_t": 1.0, "lambda_n": 10.0}, {"lambda_t": 10.0, "lambda_n": 1.0})
+AMPLITUDES = [math.radians(a) for a in (10, 20, 30, 40, 45, 50, 60, 70, 80)]
+FREQUENCIES = (0.5, 1.0, 1.5, 2.0, 2.5)
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency_measured", "wavelength")
 
 
-def timed(label: str, study, cases, table: Path, **options) -> tuple[float, np.ndarray]:
+def timed(label: str, cases: list[Case], table: Path, stop_time: float, **options) -> tuple[float, pandas.DataFrame]:
     start = time.perf_counter()
-    outcome = run_sweep(study, cases, table, **options)
+    outcome = run_sweep(Swimmer(), cases, table, stop_time=stop_time, **options)
     wall = time.perf_counter() - start
     print(f"{label:38s} {wall:8.1f} s  ({outcome.ran} cases, {outcome.failed} failed)", flush=True)
     return wall, in_case_order(table, cases)
 
 
-def same(a: np.ndarray, b: np.ndarray) -> bool:
-    return all(np.array_equal(a[name], b[name], equal_nan=True) for name in FIGURES)
+def same(a: pandas.DataFrame, b: pandas.DataFrame) -> bool:
+    return all(np.array_equal(a[name].to_numpy(), b[name].to_numpy(), equal_nan=True) for name in FIGURES)
 
 
-def shell_loop(cases, stop_time: float, count: int, folder: Path) -> float:
+def shell_loop(cases: list[Case], stop_time: float, count: int, folder: Path) -> float:
     """Seconds per case of ``simuun swim --json`` run as its own process, one after another
-    (it also writes the run's CSV and trajectory plot, as it always does)."""
+    (it also writes the run's CSV and trajectory plot, as it always does); the command line
+    takes angles in degrees."""
+    declared = {p.name: p for p in parameters(Swimmer)}
     start = time.perf_counter()
     for case in cases[:count]:
+        options = [f"{declared[name].flag}={math.degrees(value) if declared[name].angle else value!r}"
+                   for name, value in case.items()]
         argv = [sys.executable, "-m", "simuun.cli", "swim", "--stop-time", str(stop_time), "--json",
-                "--out", str(folder / "swim.csv"), *(f"--{name}={value}" for name, value in case.items())]
+                "--out", str(folder / "swim.csv"), *options]
         json.loads(subprocess.run(argv, capture_output=True, text=True, check=True).stdout.splitlines()[-1])
     return (time.perf_counter() - start) / count
 
@@ -61,18 +73,18 @@ def main() -> None:
     a = p.parse_args()
     from distributed import Client, LocalCluster
 
-    study, cases = prepare("swim", {"amplitude": FIG10_AMPLITUDES}, fig10_cases(), {"stop-time": a.stop_time})
+    cases = combine({"amplitude": AMPLITUDES}, [{**body, "frequency": f} for body in BODIES for f in FREQUENCIES])
     print(f"Fig. 10 grid: {len(cases)} cases of {a.stop_time:g} s simulated; {os.cpu_count()} cores")
     with tempfile.TemporaryDirectory(prefix="sweep_speed_") as tmp:
         tmp = Path(tmp)
-        serial, reference = timed("one after another (workers=1)", study, cases, tmp / "serial.csv", workers=1)
-        pool, table = timed(f"local pool (workers={os.cpu_count()})", study, cases, tmp / "pool.csv")
+        serial, reference = timed("one after another (workers=1)", cases, tmp / "serial.csv", a.stop_time, workers=1)
+        pool, table = timed(f"local pool (workers={os.cpu_count()})", cases, tmp / "pool.csv", a.stop_time)
         print(f"{'':38s} same table as one after another: {same(table, reference)}")
         start = time.perf_counter()
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
             started = time.perf_counter() - start
-            dask, table = timed("dask LocalCluster(2 workers)", study, cases, tmp / "dask.csv", client=client)
+            dask, table = timed("dask LocalCluster(2 workers)", cases, tmp / "dask.csv", a.stop_time, client=client)
         print(f"{'':38s} same table as one after another: {same(table, reference)}; cluster start-up "
               f"{started:.1f} s (not counted)")
         loop = shell_loop(cases, a.stop_time, a.loop_cases, tmp)

@@ -111,7 +111,7 @@ def main() -> None:
     wall_m, cpu_m = min(r[0] for r in theirs), min(r[1] for r in theirs)
     _, _, speed_m, servo = theirs[0]
     print(f"{stop:g} s simulated; best of {args.repeat}, interleaved; mujoco {mujoco.__version__}")
-    print(f"simuun ({len(system.components)} FMUs, {swimmer.coupling} drag, step {settings.step:.4g} s): "
+    print(f"simuun ({len(system.components)} FMUs, {swimmer.fluid_coupling} drag, step {settings.step:.4g} s): "
           f"wall {wall:.3f} s "
           f"({stop / wall:.1f}x real time), CPU {cpu:.3f} s ({stop / cpu:.1f}x), U = {u:+.5f} m/s, "
           f"{100 * abs(u / u_ref - 1):.4f} % from the monolithic integration ({u_ref:+.5f} m/s)")
