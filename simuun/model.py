@@ -42,20 +42,20 @@ class Model:
 
     def __post_init__(self) -> None:
         declared = parameters(self)
+        given = {p.name: plain(getattr(self, p.name)) for p in declared}
         for p in declared:
             if p.per is None:
-                check_value(p, getattr(self, p.name))
+                check_value(p, given[p.name])
         for p in declared:
-            value = getattr(self, p.name)
-            if p.per is not None and value is not None:
-                count = self.n_links - (p.per == "joint")  # type: ignore[attr-defined]
-                value = per_element(p, value, count)
+            value = given[p.name]
+            if p.per is not None:
+                if value is not None:
+                    value = per_element(p, value, given["n_links"] - (p.per == "joint"))
                 check_value(p, value)
-            elif isinstance(value, list):
-                value = tuple(value)
             if value is not getattr(self, p.name):
                 # the one place a model's field is rewritten: the form of what was given
-                # (a list as a tuple, one value per link as floats), never its meaning
+                # (a list or an array as a tuple, numpy's numbers as Python's, one value
+                # per link as floats), never its meaning
                 object.__setattr__(self, p.name, value)
         self.validate()
 
@@ -168,6 +168,15 @@ class Model:
         settings = model.run_settings(stop_time, **options)
         return execute(model, model.system(fmu_dir), settings, outputs=outputs, progress=progress, workdir=workdir,
                        on_hang=on_hang)
+
+
+def plain(value: Any) -> Any:
+    """``value`` with numpy's numbers as Python's, and lists and arrays as tuples."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return tuple(plain(v) for v in value)
+    return value
 
 
 def figure_names(system: System) -> list[str]:

@@ -145,16 +145,28 @@ def per_element(p: Parameter, value: Any, count: int) -> float | tuple[float, ..
 
 
 def check_value(p: Parameter, value: Any) -> None:
-    """Refuse a value of ``p`` that is not finite, below its least value, not one of its
-    choices, or an angle too large to be meant in radians."""
+    """Refuse a value of ``p`` not of its declared type (a number, a whole number, true or
+    false), None where the field needs a value, or one not finite, below its least value,
+    not one of its choices, or an angle too large to be meant in radians."""
+    kinds = {kind.strip() for kind in p.type.split("|")}
     if value is None:
+        if "None" not in kinds:
+            raise SimuunError(f"{p.name} needs a value ({p.doc}), got None")
         return
     if p.choices is not None:
         if value not in p.choices:
             raise SimuunError(f"{p.name} must be one of {', '.join(p.choices)}, got {value!r}")
         return
+    if kinds <= {"bool", "None"} and not isinstance(value, bool):
+        raise SimuunError(f"{p.name} is True or False, got {value!r}")
+    whole = bool(kinds & {"int", "tuple[int, ...]"})
+    numeric = whole or any(kind == "float" or kind.startswith("tuple[float") for kind in kinds)
     for number in value if isinstance(value, tuple) else (value,):
-        if isinstance(number, bool) or not isinstance(number, (int, float)):
+        if numeric and (isinstance(number, bool) or not isinstance(number, (int, float))):
+            raise SimuunError(f"{p.name} takes {'whole ' if whole else ''}numbers, got {value!r}")
+        if whole and not isinstance(number, int):
+            raise SimuunError(f"{p.name} must be a whole number, got {number!r}")
+        if not numeric:
             continue
         if not math.isfinite(number):
             raise SimuunError(f"{p.name} must be a finite number, got {number}")

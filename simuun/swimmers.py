@@ -167,10 +167,6 @@ class Chain(Model):
     link_mass: float | tuple[float, ...] = parameter(0.1, "kg", "mass of each link (one, or one per link)",
                                                      per="link", low=0, strict=True)
 
-    def validate(self) -> None:
-        if isinstance(self.n_links, bool) or not isinstance(self.n_links, int):
-            raise SimuunError(f"n_links must be a whole number, got {self.n_links!r}")
-
 
 @dataclass(frozen=True)
 class Appendages(Model):

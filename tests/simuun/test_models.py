@@ -138,11 +138,25 @@ def test_a_run_s_ssp_runs_as_a_system_file_with_the_same_U(swum, tmp_path, fmu_d
     (lambda: Swimmer(frequency=-1.0), "frequency must be non-negative, got -1 Hz"),
     (lambda: Swimmer(law="crab"), "law must be one of travelling, rotation, parking, got 'crab'"),
     (lambda: CpgSwimmer(tonic_left=math.nan), "tonic_left must be a finite number, got nan"),
+    (lambda: Swimmer(frequency="1.5"), "frequency takes numbers, got '1.5'"),
+    (lambda: Swimmer(n_links="7"), "n_links takes whole numbers, got '7'"),
+    (lambda: Swimmer(n_links=7.5), "n_links must be a whole number, got 7.5"),
+    (lambda: Swimmer(distributed_drag="yes"), "distributed_drag is True or False, got 'yes'"),
+    (lambda: Swimmer(amplitude=None), "amplitude needs a value (joint amplitude A_i of eq. 3"),
+    (lambda: Crawler(friction=None), "friction needs a value (the ground friction law of section 2.2), got None"),
 ])
 def test_a_value_that_cannot_be_meant_is_refused_in_one_line(make, message):
     with pytest.raises(SimuunError) as caught:
         make()
     assert str(caught.value).startswith(message) and "\n" not in str(caught.value), caught.value
+
+
+def test_numpy_s_numbers_and_arrays_are_taken_as_python_s():
+    swimmer = Swimmer(n_links=np.int64(5), lambda_t=np.full(5, 2.0), amplitude=np.radians([30, 30, 40, 40]),
+                      frequency=np.float32(1.5), parapodia=np.array([2, 4]))
+    assert swimmer == Swimmer(n_links=5, lambda_t=(2.0,) * 5, amplitude=tuple(np.radians([30, 30, 40, 40]).tolist()),
+                              frequency=1.5, parapodia=(2, 4))
+    assert type(swimmer.n_links) is int and type(swimmer.frequency) is float and hash(swimmer) == hash(swimmer)
 
 
 PER_LINK = ("link_mass", "link_length", "lambda_t", "lambda_n")
