@@ -208,7 +208,7 @@ class Centering(Body):
     @classmethod
     def report(cls, control: str = "cpg", **changes: Any) -> Centering:
         """The report's set-up for ``control`` (:data:`REPORT_SETUP`), ``changes`` over it."""
-        return cls(control=control, **{**REPORT_SETUP[control], **changes})
+        return cls(control=control, **{**REPORT_SETUP.get(control, {}), **changes})   # an unknown one refused
 
     @cached_property
     def layout(self) -> Layout:

@@ -134,6 +134,7 @@ def test_a_run_s_ssp_runs_as_a_system_file_with_the_same_U(swum, tmp_path, fmu_d
     (lambda: Swimmer(phase_lag=10.0), "phase_lag is in radians: 10 rad is 573 degrees, more than 360"),
     (lambda: Crawler(stroke_amplitude=-30.0), "stroke_amplitude is in radians: -30 rad is -1719 degrees"),
     (lambda: Centering(angles=(45, 90)), "angles is in radians: 45 rad is 2578 degrees"),
+    (lambda: Centering.report("neural"), "control must be one of cpg, explicit, got 'neural'"),
     (lambda: Swimmer(n_links=1), "n_links must be at least 2, got 1"),
     (lambda: Swimmer(frequency=-1.0), "frequency must be non-negative, got -1 Hz"),
     (lambda: Swimmer(law="crab"), "law must be one of travelling, rotation, parking, got 'crab'"),
