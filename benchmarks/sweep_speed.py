@@ -1,6 +1,5 @@
 """Wall time of the Fig. 10 grid (2 bodies x 9 amplitudes x 5 frequencies, 90 cases of
-15 s simulated each, `simuun experiment fig10`'s cases) run by :func:`simuun.sweep`'s
-:func:`~simuun.studies.run_sweep` on the default :class:`~simuun.Swimmer`:
+15 s simulated each, `simuun experiment fig10`'s cases) run by `simuun sweep`:
 
 - one case after another in this process (``workers=1``): the baseline;
 - on the local process pool (``workers=os.cpu_count()``, the default);
@@ -26,36 +25,32 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas
 
-from simuun import Swimmer
+from simuun.experiments import EXPERIMENTS
 from simuun.parameters import parameters
-from simuun.studies import Case, combine, in_case_order, run_sweep
+from simuun.studies import in_case_order, run_sweep
 
-# Fig. 10: the smooth and the rough body, A_i and f of eq. 3
-BODIES = ({"lambda_t": 1.0, "lambda_n": 10.0}, {"lambda_t": 10.0, "lambda_n": 1.0})
-AMPLITUDES = [math.radians(a) for a in (10, 20, 30, 40, 45, 50, 60, 70, 80)]
-FREQUENCIES = (0.5, 1.0, 1.5, 2.0, 2.5)
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency_measured", "wavelength")
+STUDY = EXPERIMENTS["fig10"]
 
 
-def timed(label: str, cases: list[Case], table: Path, stop_time: float, **options) -> tuple[float, pandas.DataFrame]:
+def timed(label: str, cases, table: Path, stop_time: float, **options) -> tuple[float, np.ndarray]:
     start = time.perf_counter()
-    outcome = run_sweep(Swimmer(), cases, table, stop_time=stop_time, **options)
+    outcome = run_sweep(STUDY.model, cases, table, stop_time=stop_time, options=STUDY.options, **options)
     wall = time.perf_counter() - start
     print(f"{label:38s} {wall:8.1f} s  ({outcome.ran} cases, {outcome.failed} failed)", flush=True)
     return wall, in_case_order(table, cases)
 
 
-def same(a: pandas.DataFrame, b: pandas.DataFrame) -> bool:
-    return all(np.array_equal(a[name].to_numpy(), b[name].to_numpy(), equal_nan=True) for name in FIGURES)
+def same(a: np.ndarray, b: np.ndarray) -> bool:
+    return all(np.array_equal(a[name], b[name], equal_nan=True) for name in FIGURES)
 
 
-def shell_loop(cases: list[Case], stop_time: float, count: int, folder: Path) -> float:
+def shell_loop(cases, stop_time: float, count: int, folder: Path) -> float:
     """Seconds per case of ``simuun swim --json`` run as its own process, one after another
-    (it also writes the run's CSV and trajectory plot, as it always does); the command line
-    takes angles in degrees."""
-    declared = {p.name: p for p in parameters(Swimmer)}
+    (it also writes the run's CSV and trajectory plot, as it always does); the case's
+    fields as the command's options, angles in degrees."""
+    declared = {p.name: p for p in parameters(STUDY.model)}
     start = time.perf_counter()
     for case in cases[:count]:
         options = [f"{declared[name].flag}={math.degrees(value) if declared[name].angle else value!r}"
@@ -73,7 +68,7 @@ def main() -> None:
     a = p.parse_args()
     from distributed import Client, LocalCluster
 
-    cases = combine({"amplitude": AMPLITUDES}, [{**body, "frequency": f} for body in BODIES for f in FREQUENCIES])
+    cases = STUDY.all_cases()
     print(f"Fig. 10 grid: {len(cases)} cases of {a.stop_time:g} s simulated; {os.cpu_count()} cores")
     with tempfile.TemporaryDirectory(prefix="sweep_speed_") as tmp:
         tmp = Path(tmp)

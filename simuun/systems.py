@@ -48,14 +48,27 @@ class SystemFile(Model):
         """This system with ``component.variable`` values changed (and ``path``,
         ``parameter_set``)."""
         values = {k: v for k, v in changes.items() if "." in k}
-        own = {k: v for k, v in changes.items() if "." not in k and k != "values"}
-        # values is no parameter of its own (a mapping has no default to declare)
-        return dataclasses.replace(super().replace(**own),
-                                   values={**self.values, **changes.get("values", {}), **values})
+        own = {k: v for k, v in changes.items() if "." not in k}
+        merged = {**self.values, **own.pop("values", {}), **values}
+        return dataclasses.replace(super().replace(**own), values=merged)  # values: no parameter of its own
 
-    def read(self, workdir: str | Path) -> tuple[System, MasterSettings]:
+    def read(self, workdir: str | Path, stop_time: float | None = None,
+             **options: Any) -> tuple[System, MasterSettings]:
         """The system read into ``workdir`` (keep it while the system runs), its values set,
-        and the master settings it stores; a fault of the file names it."""
+        and the master settings it stores with ``stop_time`` and ``options`` over them; a
+        fault of the file (of its own settings too) names it."""
+        path = Path(self.path)
+        system, stored = self._read(workdir)
+        try:
+            return system, MasterSettings.from_dict(stored, stop_time=stop_time, **options)
+        except SimuunError as exc:
+            try:
+                MasterSettings.from_dict(stored)
+            except SimuunError:
+                raise SimuunError(f"{path.name}: {exc}") from None
+            raise   # the options' fault: the file's own settings stand (a step too small, replaced)
+
+    def _read(self, workdir: str | Path) -> tuple[System, dict[str, str]]:
         path = Path(self.path)
         system, stored = read_system(path, workdir, parameter_set=self.parameter_set)
         for ref, value in self.values.items():
@@ -63,10 +76,9 @@ class SystemFile(Model):
         try:
             Roles.of(system)
             Roles.members(system)
-            settings = MasterSettings.from_dict(stored)
         except SimuunError as exc:
             raise SimuunError(f"{path.name}: {exc}") from None
-        return system, settings
+        return system, stored
 
     def check_options(self, stop_time: float | None = None, **options: Any) -> None:
         unknown = sorted(set(options) - set(MASTER_OPTIONS))
@@ -75,29 +87,27 @@ class SystemFile(Model):
 
     def figure_names(self, fmu_dir: str | Path | None = None) -> list[str]:
         with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as scratch:
-            return figure_names(self.read(scratch)[0])
+            return figure_names(self._read(scratch)[0])
 
     def system(self, fmu_dir: str | Path | None = None) -> System:
         """The system, its FMUs unpacked into ``fmu_dir`` (required: keep it while the
         system runs)."""
         if fmu_dir is None:
             raise SimuunError("a system file's FMUs are unpacked into a folder: give fmu_dir")
-        return self.read(fmu_dir)[0]
+        return self._read(fmu_dir)[0]
 
     def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
             outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
             on_hang: Any = None, **options: Any) -> Run:
-        """Read the system into a temporary folder of the run's own (inside ``fmu_dir``
-        when given), which lives as long as the :class:`~simuun.runs.Run` does (its system's
-        FMUs are there: :meth:`~simuun.runs.Run.to_ssp` copies them), and run it under its
-        own master settings, ``stop_time`` and ``options`` over them (see :meth:`Model.run`)."""
+        """Read the system into a temporary folder of the run's own, which lives as long as
+        the :class:`~simuun.runs.Run` does (its system's FMUs are there:
+        :meth:`~simuun.runs.Run.to_ssp` copies them), and run it under its own master
+        settings, ``stop_time`` and ``options`` over them (see :meth:`Model.run`).
+        ``fmu_dir`` is not used: the file carries its FMUs, unpacked afresh for each run (a
+        sweep's workers each unpack their own)."""
         self.check_options(stop_time, **options)
-        if fmu_dir is not None:
-            Path(fmu_dir).mkdir(parents=True, exist_ok=True)
-        # a folder of its own, not fmu_dir itself: a sweep's fmu_dir is its FMU cache
-        unpacked = tempfile.TemporaryDirectory(prefix="simuun_ssp_", dir=fmu_dir)
-        system, stored = self.read(unpacked.name)
-        settings = MasterSettings.from_dict(stored.as_dict(), stop_time=stop_time, **options)
+        unpacked = tempfile.TemporaryDirectory(prefix="simuun_ssp_")
+        system, settings = self.read(unpacked.name, stop_time, **options)
         try:
             run = execute(self, system, settings, outputs=outputs, progress=progress,
                           workdir=workdir if workdir is not None else unpacked.name, on_hang=on_hang)

@@ -4,9 +4,10 @@
   ``.ssp`` written by :meth:`simuun.runs.Run.to_ssp` (``simuun swim --ssp``) or of a
   centering set-up carries its values in its FMU copies, so fmpy runs the same system
   with no parameter set.
-- Every kind :func:`simuun.build.build_fmus` (``simuun build``) makes passes fmpy's validation and runs alone, under its
-  defaults, in ``fmpy.simulate_fmu`` and in the Rust FMI simulator ``fmi-sim`` (built
-  once with cargo into ``~/.cache/simuun``), with the same outputs.
+- Every kind :func:`simuun.build.build_fmus` (``simuun build``) makes passes fmpy's
+  validation and runs alone, under its defaults, in ``fmpy.simulate_fmu`` and in the Rust
+  FMI simulator ``fmi-sim`` (built once with cargo into ``~/.cache/simuun``), with the
+  same outputs.
 """
 
 from __future__ import annotations
@@ -102,8 +103,9 @@ def test_the_bindings_say_what_the_fmu_copies_start_from(rough_swimmer, tmp_path
 
 def test_the_centering_ssp_runs_in_fmpy(tmp_path, fmu_dir):
     """The report's CPG set-up in the bundled bends, written without running (``simuun
-    centering --walls bends --preset report --ssp FILE --no-run``): the walls are inline
-    JSON in the sensors FMU's copy, the CPG's and the controller's values are in theirs. fmpy's runner feeds every input one step late, which the CPG's muscles
+    centering --walls bends --preset report --ssp FILE --no-run``, docs/fmus.md): the walls
+    are inline JSON in the sensors FMU's copy, the CPG's and the controller's values are in
+    theirs. fmpy's runner feeds every input one step late, which the CPG's muscles
     survive only at small steps (at 0.01 s the body diverges at t = 0.23 s): 4 s at 0.0025 s,
     against our run of the same file."""
     setup = Centering.report("cpg", walls="bends").prepared(fmu_dir)
