@@ -103,7 +103,7 @@ def test_plot_and_plot_columns_with_wildcards_write_pngs(swum, tmp_path):
     assert drawn == [tmp_path / "swim.png", tmp_path / "x.png"]
     for path in drawn:
         assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000
-    with pytest.raises(SimuunError, match=r"no column matches 'body.tail\[\*\].x'; the run has gait"):
+    with pytest.raises(SimuunError, match=r"no column matches 'body.tail\[\*\].x'; the columns are gait"):
         swum.plot_columns("body.tail[*].x", path=tmp_path / "none.png")
     assert not (tmp_path / "none.png").exists()
 
@@ -120,7 +120,7 @@ def test_a_run_s_ssp_runs_as_a_system_file_with_the_same_U(swum, tmp_path, fmu_d
     changed = SystemFile(ssp).replace(**{"body.drag.lambda_n": 20.0}).run()
     assert changed.metrics.U == SWIMMER.replace(lambda_n=20.0).run(STOP, fmu_dir=fmu_dir).metrics.U
     assert changed.metrics.U != swum.metrics.U
-    # a sweep gives its runs its FMU cache (not empty), in which each unpacks a folder of its own
+    # a sweep gives each run its FMU cache, which a system file leaves alone (it unpacks its own)
     table = simuun.sweep(SystemFile(ssp), vary={"body.drag.lambda_n": [10.0, 20.0]}, workers=1, fmu_dir=fmu_dir)
     assert list(table["U"]) == [swum.metrics.U, changed.metrics.U]
 

@@ -157,10 +157,11 @@ def test_embedded_ground_friction_on_the_appendages_matches_an_independent_integ
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["swim", "--parapodia", "--control", "cpg"], "--parapodia needs the explicit gait"),
+    (["swim", "--parapodia", "--control", "cpg"], "--parapodia move by prescribed joint motion only (the explicit "
+                                                  "gait), not by the CPG's joint torques"),
     (["swim", "--stroke-phase", "90"], "--stroke-phase needs --parapodia"),
     (["swim", "--parapodia", "8"], "parapodia go on links 1..7"),
-    (["swim", "--parapodia", "--parapodium-length", "0"], "parapodium_length must be positive, got 0 m"),
+    (["swim", "--parapodia", "--parapodium-length", "0"], "--parapodium-length must be positive, got 0 m"),
     (["build", "--parapodia", "--actuation", "torque"], "--parapodia needs --actuation prescribed"),
     (["crawl", "--stroke-amplitude", "20"], "--stroke-amplitude needs --parapodia"),
 ])
