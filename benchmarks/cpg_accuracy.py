@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import replace
-from pathlib import Path
 
 from orchestrator import simulate
 from simuun.build import default_fmu_dir

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from orchestrator.errors import SimuunError
+from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.settings import MasterSettings
 from orchestrator.ssp import read_system
 from orchestrator.system import System
@@ -99,12 +99,21 @@ class SystemFile(Model):
     def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
             outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
             on_hang: Any = None, **options: Any) -> Run:
-        """Read the system into a temporary folder and run it under its own master settings,
-        ``stop_time`` and ``options`` over them (see :meth:`Model.run`). ``fmu_dir`` is not
-        used: the file carries its FMUs, unpacked afresh for each run (a sweep's workers
-        each unpack their own)."""
+        """Read the system into a temporary folder of the run's own, which lives as long as
+        the :class:`~simuun.runs.Run` does (its system's FMUs are there:
+        :meth:`~simuun.runs.Run.to_ssp` copies them), and run it under its own master
+        settings, ``stop_time`` and ``options`` over them (see :meth:`Model.run`).
+        ``fmu_dir`` is not used: the file carries its FMUs, unpacked afresh for each run (a
+        sweep's workers each unpack their own)."""
         self.check_options(stop_time, **options)
-        with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as scratch:
-            system, settings = self.read(scratch, stop_time, **options)
-            return execute(self, system, settings, outputs=outputs, progress=progress,
-                           workdir=workdir if workdir is not None else scratch, on_hang=on_hang)
+        unpacked = tempfile.TemporaryDirectory(prefix="simuun_ssp_")
+        system, settings = self.read(unpacked.name, stop_time, **options)
+        try:
+            run = execute(self, system, settings, outputs=outputs, progress=progress,
+                          workdir=workdir if workdir is not None else unpacked.name, on_hang=on_hang)
+        except SimulationError as exc:
+            if isinstance(getattr(exc, "run", None), Run):
+                exc.run.unpacked = unpacked  # type: ignore[attr-defined]
+            raise
+        run.unpacked = unpacked
+        return run
