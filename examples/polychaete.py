@@ -22,7 +22,7 @@ stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 15))   # s; the tes
 EVERY_LINK = tuple(range(1, 8))
 BODIES = {"swimming": simuun.Swimmer(lambda_t=10.0, lambda_n=1.0, parapodia=EVERY_LINK),
           "crawling": simuun.Crawler(parapodia=EVERY_LINK)}
-PHASES = np.arange(0.0, 180.1, 30.0)   # degrees
+PHASES = np.arange(0.0, 180.1, 45.0)   # degrees
 
 if __name__ == "__main__":   # the sweeps' workers import this script anew
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))

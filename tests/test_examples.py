@@ -66,7 +66,7 @@ def test_polychaete_swims_and_crawls_with_its_wave_at_every_stroke_phase(tmp_pat
     swimming, crawling = out.split("crawling:")
     for text in (swimming, crawling):
         speeds = figures(text, "U")
-        assert len(speeds) == 2 + 7 and all(u < 0 for u in speeds)   # no parapodia, held, 7 phases
+        assert len(speeds) == 2 + 5 and all(u < 0 for u in speeds)   # no parapodia, held, 5 phases
     assert (tmp_path / "results" / "polychaete_phase.png").stat().st_size > 10_000
 
 

@@ -103,9 +103,13 @@ def test_swim_prints_U_V_and_efficiency(tmp_path, fmu_dir):
     (["run", "s.ssp", "--set", "body.link[2].mass"], ["--set 'body.link[2].mass' is not of the form"]),
     (["swim", "--coupling", "loose"], ["argument --coupling", "invalid choice"]),
 ])
-def test_bad_input_gives_one_line_error(args, fragments, tmp_path, fmu_dir):
+def test_bad_input_gives_one_line_error(args, fragments, tmp_path, fmu_dir, capsys, monkeypatch):
+    """In this process (a traceback would fail the test); test_swim_prints_U_V_and_efficiency
+    and the next tests check what a separate process prints."""
+    monkeypatch.chdir(tmp_path)
     extra = ["--fmu-dir", str(fmu_dir)] if args[0] in ("swim", "crawl") else []
-    one_line_error(simuun(*args, *extra, cwd=tmp_path), *fragments)
+    code = main([*args, *extra])
+    one_line_error(subprocess.CompletedProcess(args, code, "", capsys.readouterr().err), *fragments)
 
 
 def test_run_rejects_unknown_variable_and_malformed_file(tmp_path, fmu_dir):
