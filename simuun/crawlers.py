@@ -20,7 +20,6 @@ records the parts' roles; it never simulates.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any

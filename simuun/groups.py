@@ -108,8 +108,8 @@ class Group(Model):
             for c in alone.connections:
                 group.add_connection(Connection(component_name(member, c.source), c.source_var,
                                                 component_name(member, c.target), c.target_var))
-            for parameter, value in placed.pose().items():
-                group.set(f"{component_name(member, roles.body)}.{parameter}", value)
+            for start, value in placed.pose().items():
+                group.set(f"{component_name(member, roles.body)}.{start}", value)
             roles.renamed(lambda name, m=member: component_name(m, name)).record(group, member)
         return group
 

@@ -42,7 +42,7 @@ class Metrics(Mapping[str, Any]):
     """
 
     def __init__(self, figures: Mapping[str, Any], note: str | None = None):
-        self._figures = {k: float(v) if isinstance(v, np.floating) else v for k, v in figures.items()}
+        self._figures = {k: _plain(v) for k, v in figures.items()}
         self.note = note
 
     def __getattr__(self, name: str) -> Any:
@@ -109,6 +109,17 @@ def matching(names: Sequence[str], patterns: Sequence[str]) -> list[str]:
             raise SimuunError(f"no column matches '{pattern}'; the columns are {shown}")
         chosen += [n for n in found if n not in chosen]
     return chosen
+
+
+def _plain(value: Any) -> Any:
+    """A figure as plain Python: numpy's floats as floats, in lists and per body too."""
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
 
 
 def judge(result: np.ndarray, system: System) -> Metrics:
