@@ -31,6 +31,10 @@ HALF_WIDTH = LINK_WIDTH / 2
 S_BEND = passage("S-bend: the bends' bends of 45 and -90 degrees of radius 12 m, 0.6 m wide",
                  [("straight", 2.5, 0.0), ("turn", 12.0, math.radians(45)), ("straight", 4.0, 0.0),
                   ("turn", 12.0, math.radians(-90)), ("straight", 4.0, 0.0)], 0.6).to_json()
+# the same bends of radius 8 m, which the explicit gait takes as well (and in three quarters of the time)
+TIGHT_S_BEND = passage("tight S-bend: bends of 45 and -90 degrees of radius 8 m, 0.6 m wide",
+                       [("straight", 2.5, 0.0), ("turn", 8.0, math.radians(45)), ("straight", 4.0, 0.0),
+                        ("turn", 8.0, math.radians(-90)), ("straight", 4.0, 0.0)], 0.6).to_json()
 
 
 def _run(fmu_dir, control="cpg", **setup):
@@ -58,8 +62,8 @@ CONVERGES_WITHIN = {"cpg": 80.0,         # about 260 cycles of the CPG's 3.3 Hz 
                     "explicit": 40.0}    # 40 cycles of the 1 Hz gait
 NO_LAW = {"cpg": {"k": 0.0}, "explicit": {"k_psi": 0.0}}
 NOISE = 0.02   # m, the sensors' noise in the runs that test robustness
-# The S-bend: exit at about 129 s (CPG) and 190 s (explicit gait)
-BENDS_RUN = {"cpg": 140.0, "explicit": 205.0}
+# The S-bend: exit at about 129 s (CPG); the tight one: at about 144 s (explicit gait)
+BENDS_RUN = {"cpg": 140.0, "explicit": 160.0}
 
 
 @pytest.mark.parametrize("control", ["cpg", "explicit"])
@@ -85,9 +89,11 @@ def test_swimmer_keeps_its_offset_without_the_law(fmu_dir, control):
 
 
 def test_explicit_gait_passes_both_bends_on_noisy_sensors_without_touching(fmu_dir):
-    """The CPG swimmer takes the same bends on exact sensors from the command line (below),
-    and converges on noisy ones in the corridor (above)."""
-    result, metrics = _run(fmu_dir, walls=S_BEND, control="explicit", noise=NOISE, seed=3,
+    """The explicit gait on 2 cm of sensor noise through the S-bend's bends at radius 8 m
+    (the report's k = 0.029 of the CPG touches the wall there: its test, below, takes the 12 m
+    ones on exact sensors from the command line); the CPG converges on noisy sensors in the
+    corridor (above)."""
+    result, metrics = _run(fmu_dir, walls=TIGHT_S_BEND, control="explicit", noise=NOISE, seed=3,
                            stop_time=BENDS_RUN["explicit"])
     assert metrics.reached_exit, metrics
     assert not metrics.touched and metrics.min_clearance + HALF_WIDTH > 0.01, metrics

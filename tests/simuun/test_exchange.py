@@ -67,9 +67,9 @@ def _U(result: np.ndarray, middle: int, frequency: float, lag: float, h: float) 
     return float(-towards_head * wave_towards_head * np.hypot(*d) * frequency / periods)
 
 
-# s: the rough swimmer's runs, ours and fmpy's (6000 of fmpy's 1 ms steps). Its U is steady from
-# the first periods: over 6 s it is over 15 s's to 7 digits, ours and fmpy's alike
-ROUGH_STOP = 6.0
+# s: the rough swimmer's runs, ours and fmpy's (4000 of fmpy's 1 ms steps). Its U is steady from
+# the first periods: over 4 s it is over 15 s's to 7 digits (-0.22474489 against -0.22474491 m/s)
+ROUGH_STOP = 4.0
 
 
 @pytest.fixture(scope="module")
