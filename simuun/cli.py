@@ -154,6 +154,7 @@ def cmd_sweep(args) -> int:
                             fmu_dir=getattr(fixed, "fmu_dir", None), workers=args.workers, client=client,
                             resume=args.resume, results=args.results, progress=arguments.progress(args))
     kept = f", {outcome.kept} kept from before" if outcome.kept else ""
+    kept += f" ({outcome.others} other row{'s' * (outcome.others != 1)} left in the table)" if outcome.others else ""
     print(json.dumps(outcome.as_dict()) if args.json else f"{outcome.cases} cases: {outcome.ran} run{kept}, "
           f"{outcome.failed} failed, in {outcome.wall_time_s:.1f} s; table: {outcome.table}")
     if outcome.failed:

@@ -124,6 +124,10 @@ class Model:
         self.check_settings(settings)
         return settings
 
+    def configuration(self) -> dict[str, str]:
+        """Every field's value as text (``repr``): what a sweep's table records of its model."""
+        return {f.name: repr(getattr(self, f.name)) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
+
     def check_options(self, stop_time: float | None = None, **options: Any) -> None:
         """Refuse a stop time or master options this model cannot run under."""
         self.run_settings(stop_time, **options)

@@ -35,6 +35,7 @@ import fcntl
 import hashlib
 import io
 import itertools
+import json
 import multiprocessing
 import os
 import signal
@@ -115,14 +116,29 @@ def describe(case: Mapping[str, Any]) -> str:
 
 
 def case_key(case: Mapping[str, Any]) -> tuple[str, ...]:
-    """A case's values as the table's cells, by which a resumed sweep knows it."""
-    return tuple(_cell(value) for value in case.values())
+    """A case's values compared by value (10 and 10.0 are one case), by which a resumed
+    sweep knows it: each as the table's cell, its numbers in one spelling."""
+    return tuple(_canonical(_cell(value)) for value in case.values())
+
+
+def row_key(row: Mapping[str, str], varied: Sequence[str]) -> tuple[str, ...]:
+    """The :func:`case_key` of a table's row, from its cells."""
+    return tuple(_canonical(row[name]) for name in varied)
+
+
+def _canonical(cell: str) -> str:
+    """A cell's numbers (one, or one per element) in one spelling."""
+    words = cell.split(" ")
+    try:
+        return " ".join(repr(float(word)) for word in words)
+    except ValueError:
+        return cell
 
 
 def results_name(case: Mapping[str, Any]) -> str:
     """The file of a case's recorded outputs: named by its values, so that a case keeps
     its file whatever cases are added or removed around it."""
-    digest = hashlib.sha256(repr(sorted((k, _cell(v)) for k, v in case.items())).encode()).hexdigest()
+    digest = hashlib.sha256(repr(sorted(zip(case, case_key(case)))).encode()).hexdigest()
     return f"case_{digest[:16]}.csv"
 
 
@@ -220,12 +236,14 @@ class Table:
         self._lock: int | None = None
         self._fd: int | None = None
 
-    def open(self, resume: bool = False, overwrite: bool = False) -> list[dict[str, str]]:
+    def open(self, resume: bool = False, overwrite: bool = False,
+             configuration: Mapping[str, str] | None = None) -> list[dict[str, str]]:
         """Lock the table and start it; return the rows it keeps. An existing table is
-        refused unless ``resume`` (keep its rows that succeeded; its columns must be this
-        sweep's) or ``overwrite``."""
+        refused unless ``resume`` (keep its rows that succeeded; its columns and its
+        ``configuration``, recorded beside it, must be this sweep's) or ``overwrite``."""
         self._take_lock()
         kept: list[dict[str, str]] = []
+        recorded = configuration_path(self.path)
         if self.path.exists() and not overwrite:
             if not resume:
                 raise SimuunError(f"{self.path}: the table exists; resume runs only the cases it lacks "
@@ -234,8 +252,13 @@ class Table:
             if header != self.columns:
                 raise SimuunError(f"{self.path}: its columns ({', '.join(header)}) are not this sweep's "
                                   f"({', '.join(self.columns)}); give another out")
+            if configuration is not None:
+                _same_configuration(self.path, read_configuration(self.path), configuration)
             kept = [row for row in rows if row["status"] == "ok"]
         body = _lines([self.columns] + [[row[c] for c in self.columns] for row in kept])
+        if configuration is not None:
+            text = json.dumps(dict(configuration), indent=1) + "\n"
+            write_atomically(recorded, lambda tmp: tmp.write_text(text, encoding="utf-8"))
         write_atomically(self.path, lambda tmp: tmp.write_text(body, encoding="utf-8"))
         self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
         return kept
@@ -273,6 +296,60 @@ class Table:
         self._fd = self._lock = None
 
 
+def configuration_path(table: str | Path) -> Path:
+    """Where a sweep's table keeps the configuration its rows were computed under."""
+    table = Path(table)
+    return table.with_name(table.name + "-study.json")
+
+
+def configuration_of(model: Model, varied: Sequence[str], stop_time: float | None,
+                     options: Mapping[str, Any]) -> dict[str, str]:
+    """What every row of a sweep's table was computed under besides its varied values:
+    the model's kind and every field it keeps fixed, the stop time and master options,
+    simuun's version and the hash of every FMU kind's sources."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from .build import KINDS, source_hash
+    try:
+        release = version("simuun")
+    except PackageNotFoundError:
+        release = "unknown"
+    varied_fields = {name.partition(".")[0] for name in varied}
+    found = {"model": type(model).__name__, "simuun": release, "stop_time": repr(stop_time)}
+    found.update({f"field {name}": text for name, text in model.configuration().items() if name not in varied_fields})
+    found.update({f"option {name}": repr(value) for name, value in sorted(options.items())})
+    found.update({f"sources of {kind}": source_hash(kind) for kind in KINDS})
+    return found
+
+
+def read_configuration(table: str | Path) -> dict[str, str] | None:
+    """The configuration recorded beside ``table`` (None when there is none)."""
+    path = configuration_path(table)
+    if not path.is_file():
+        return None
+    try:
+        found = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SimuunError(f"{path}: not a sweep's configuration ({exc})") from None
+    if not isinstance(found, dict) or not all(isinstance(v, str) for v in found.values()):
+        raise SimuunError(f"{path}: not a sweep's configuration (an object of texts)")
+    return found
+
+
+def _same_configuration(table: Path, recorded: Mapping[str, str] | None, wanted: Mapping[str, str]) -> None:
+    """Refuse to resume ``table`` under another configuration than the one its rows had,
+    naming the first difference."""
+    if recorded is None:
+        raise SimuunError(f"{table}: the configuration its rows were computed under is not recorded "
+                          f"({configuration_path(table).name} is missing), so they cannot be resumed; give another "
+                          "out, or overwrite it")
+    for key in sorted(set(recorded) | set(wanted)):
+        if recorded.get(key) != wanted.get(key):
+            raise SimuunError(f"{table}: its rows were computed with {key} = {recorded.get(key, 'none')}, this sweep "
+                              f"has {wanted.get(key, 'none')}; resume continues only the same study (give another "
+                              "out, or overwrite it)")
+
+
 def read_table(path: str | Path) -> pandas.DataFrame:
     """A sweep's table as a pandas DataFrame: numbers as floats (an empty cell as NaN),
     ``status``, ``error``, ``results`` and other columns that are not all numbers as text."""
@@ -305,10 +382,11 @@ class SweepOutcome:
     kept: int
     failed: int
     wall_time_s: float
+    others: int = 0   # rows of the table's other cases, kept in it but not in this sweep
 
     def as_dict(self) -> dict[str, object]:
         return {"table": str(self.table), "cases": self.cases, "ran": self.ran, "kept": self.kept,
-                "failed": self.failed, "wall_time_s": self.wall_time_s}
+                "failed": self.failed, "wall_time_s": self.wall_time_s, "others": self.others}
 
 
 def _check_main_guard(workers: int) -> None:
@@ -357,8 +435,10 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
     columns = varied + [renamed.get(n, n) for n in figures] + list(TAIL) + ([RESULTS] if results is not None else [])
     table = Table(out, columns)
     try:
-        kept = table.open(resume=resume, overwrite=overwrite)
-        done = {tuple(row[c] for c in varied) for row in kept}
+        kept = table.open(resume=resume, overwrite=overwrite,
+                          configuration=configuration_of(model, varied, stop_time, options))
+        wanted = {case_key(case) for case in cases}
+        done = {row_key(row, varied) for row in kept} & wanted
         todo = [k for k, case in enumerate(cases) if case_key(case) not in done]
         files = {k: str(Path(results) / results_name(cases[k])) for k in todo} if results is not None else {}
         if results is not None:
@@ -392,7 +472,8 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
         raise SimulationInterrupted(f"interrupted; the finished cases are in {out} (resume runs the rest)") from None
     finally:
         table.close()
-    return SweepOutcome(Path(out), len(cases), len(todo), len(kept), failed, time.perf_counter() - start)
+    return SweepOutcome(Path(out), len(cases), len(todo), len(done), failed, time.perf_counter() - start,
+                        len(kept) - len(done))
 
 
 def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[str, object]]) -> list[str]:
@@ -531,7 +612,7 @@ def in_case_order(path: str | Path, cases: Sequence[Case]) -> pandas.DataFrame:
     holding the cases' own values."""
     header, rows = _read_rows(Path(path))
     varied = list(cases[0])
-    index = {tuple(row[c] for c in varied): k for k, row in enumerate(rows)}
+    index = {row_key(row, varied): k for k, row in enumerate(rows)}
     table = read_table(path).iloc[[index[case_key(case)] for case in cases]].reset_index(drop=True)
     for name in varied:
         values = [case[name] for case in cases]

@@ -80,6 +80,12 @@ class SystemFile(Model):
             raise SimuunError(f"{path.name}: {exc}") from None
         return system, stored
 
+    def configuration(self) -> dict[str, str]:
+        """The fields, and the hash of the file's content (a file changed under the same name is another study)."""
+        import hashlib
+        digest = hashlib.sha256(Path(self.path).read_bytes()).hexdigest()
+        return {**super().configuration(), "sha256 of the file": digest}
+
     def check_options(self, stop_time: float | None = None, **options: Any) -> None:
         unknown = sorted(set(options) - set(MASTER_OPTIONS))
         if unknown:

@@ -21,7 +21,8 @@ from orchestrator.ssp import write_ssp
 from simuun import Centering, CpgSwimmer, Swimmer, sweep
 from simuun.arguments import parse_values
 from simuun.cli import main
-from simuun.studies import Table, read_table, results_name
+from orchestrator.errors import SimuunError
+from simuun.studies import Table, read_table, results_name, run_sweep
 
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
 
@@ -119,6 +120,42 @@ def test_resume_after_a_kill_runs_only_the_missing_cases(tmp_path, fmu_dir):
     assert after.startswith(before)                        # the finished rows stay as they were
     t = read_table(table)
     assert np.degrees(sorted(t["amplitude"])) == pytest.approx(range(10, 81, 5)) and set(t["status"]) == {"ok"}
+
+
+def test_resume_continues_only_the_same_study_and_only_its_own_cases(tmp_path, fmu_dir):
+    """A table records what its rows were computed under (``TABLE.csv-study.json``): resumed
+    with another fixed field it is refused, naming the field, and left as it was; resumed
+    with fewer cases it keeps theirs, runs none, returns only them, and keeps the other
+    row in the file without counting it; 10 and 10.0 degrees are one case."""
+    table = tmp_path / "t.csv"
+    angles = [math.radians(a) for a in (10, 20, 30)]
+    first = sweep(Swimmer(), vary={"amplitude": angles}, stop_time=3, fmu_dir=fmu_dir, workers=1, out=table)
+    before = table.read_text()
+    assert json.loads((tmp_path / "t.csv-study.json").read_text())["field lambda_t"] == "1.0"
+    with pytest.raises(SimuunError, match="computed with field lambda_n = 10.0, this sweep has 1.0"):
+        sweep(Swimmer(lambda_t=10.0, lambda_n=1.0), vary={"amplitude": angles}, stop_time=3, fmu_dir=fmu_dir,
+              workers=1, out=table, resume=True)
+    with pytest.raises(SimuunError, match="stop_time = 3, this sweep has 4"):
+        sweep(Swimmer(), vary={"amplitude": angles}, stop_time=4, fmu_dir=fmu_dir, workers=1, out=table, resume=True)
+    assert table.read_text() == before
+
+    outcome = run_sweep(Swimmer(), [{"amplitude": angles[0]}, {"amplitude": angles[2]}], table, stop_time=3,
+                        fmu_dir=fmu_dir, workers=1, resume=True)
+    assert (outcome.cases, outcome.ran, outcome.kept, outcome.others) == (2, 0, 2, 1)
+    assert len(read_table(table)) == 3                     # nothing finished is lost
+    again = sweep(Swimmer(), vary={"amplitude": [angles[0], angles[2]]}, stop_time=3, fmu_dir=fmu_dir, workers=1,
+                  out=table, resume=True)
+    assert list(again["U"]) == [first["U"][0], first["U"][2]]
+    with pytest.raises(SimuunError, match="case 2 repeats case 1"):
+        sweep(Swimmer(), vary={"n_links": [7, 7.0]}, stop_time=3, fmu_dir=fmu_dir, workers=1)
+
+
+def test_a_table_without_its_recorded_study_is_not_resumed(tmp_path, fmu_dir):
+    table = tmp_path / "t.csv"
+    sweep(Swimmer(), vary={"amplitude": [0.3]}, stop_time=3, fmu_dir=fmu_dir, workers=1, out=table)
+    (tmp_path / "t.csv-study.json").unlink()
+    with pytest.raises(SimuunError, match="t.csv-study.json is missing"):
+        sweep(Swimmer(), vary={"amplitude": [0.3]}, stop_time=3, fmu_dir=fmu_dir, workers=1, out=table, resume=True)
 
 
 def test_a_table_another_sweep_writes_is_refused(tmp_path, fmu_dir, capsys):
