@@ -40,7 +40,7 @@ TIGHT_S_BEND = passage("tight S-bend: bends of 45 and -90 degrees of radius 8 m,
 def _run(fmu_dir, control="cpg", **setup):
     """The report's set-up for ``control`` with ``setup`` over it, run (its drift measured
     first): the results and their centering metrics."""
-    run = Centering.report(control, **setup).run(fmu_dir=fmu_dir)
+    run = Centering.report(control, **setup).run(fmu_dir=fmu_dir, outputs=[])   # what the figures read
     return run.result, centering_metrics(run.result, run.system)
 
 

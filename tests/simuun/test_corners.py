@@ -50,7 +50,9 @@ def _crossings(result: np.ndarray, centering: Centering) -> int:
 @pytest.fixture(scope="module", params=list(CASES))
 def run(request, fmu_dir):
     walls, control, body = CASES[request.param]
-    swum = Centering(walls=walls, control=control, **(ROUGH if body == "rough" else {})).run(fmu_dir=fmu_dir)
+    # outputs=[]: only what the figures read (links, joints, sensors, controller), a tenth less work
+    swum = Centering(walls=walls, control=control, **(ROUGH if body == "rough" else {})).run(fmu_dir=fmu_dir,
+                                                                                             outputs=[])
     return request.param, swum.model, swum.result, centering_metrics(swum.result, swum.system)
 
 
@@ -78,8 +80,9 @@ def test_a_swimmer_driven_straight_at_a_wall_never_crosses_it(fmu_dir, control, 
     """No steering (k = 0, k_psi = 0): the CPG swimmer reaches the end wall after about
     3 s and presses on it for 3 s more, the explicit one (0.2 m/s) after 5 s; with ghost
     walls the same CPG swimmer goes through (which shows the check can fail)."""
+    contact = ["drag.contact*", "drag.overlap"] if solid else []   # ghost walls: a drag model, no contact
     run = Centering(walls=BOX.to_json(), control=control, solid=solid, k=0.0, k_psi=0.0,
-                    stop_time=6.0 if control == "cpg" else 9.0).run(fmu_dir=fmu_dir)
+                    stop_time=6.0 if control == "cpg" else 9.0).run(fmu_dir=fmu_dir, outputs=contact)
     centering, result = run.model, run.result
     metrics = centering_metrics(result, run.system)
     head = result["body.link[1].x"]
