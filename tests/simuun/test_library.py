@@ -1,9 +1,9 @@
 """simuun is a library with a command line on top, not the other way round.
 
-- Only the command line imports the command line: no module of ``simuun`` but
-  ``simuun/cli.py``, ``simuun/arguments.py`` and ``simuun/__main__.py`` (``python -m
-  simuun``) imports ``argparse``, ``simuun.cli`` or ``simuun.arguments`` (read with
-  :mod:`ast`, as ``tests/orchestrator/test_architecture.py`` reads the engine's imports).
+- Only the command line imports the command line: no module of ``simuun`` outside the
+  package ``simuun/cli/`` and ``simuun/__main__.py`` (``python -m simuun``) imports
+  ``argparse`` or ``simuun.cli`` (read with :mod:`ast`, as
+  ``tests/orchestrator/test_architecture.py`` reads the engine's imports).
 - The options of ``simuun swim``, ``crawl`` and ``centering`` are those the models'
   parameters generate, each showing the model's own default in its unit.
 - The command's numbers are the library's.
@@ -25,13 +25,13 @@ import pytest
 import simuun
 from fmus.drag_model.friction import GroundFriction
 from orchestrator.settings import MasterSettings
-from simuun.arguments import MASTER, subparser
+from simuun.cli.options import MASTER, subparser
 from simuun.cli import main
 from simuun.parameters import describe_value, parameters
 
 PACKAGE_DIR = Path(simuun.__file__).resolve().parent
-COMMAND_LINE = ("cli.py", "arguments.py", "__main__.py")
-FORBIDDEN = ("argparse", "simuun.cli", "simuun.arguments")
+COMMAND_LINE = PACKAGE_DIR / "cli"
+FORBIDDEN = ("argparse", "simuun.cli")
 
 
 def _forbidden(name: str) -> bool:
@@ -65,11 +65,15 @@ def command_line_imports(source: str, filename: str) -> list[str]:
 
 def test_only_the_command_line_imports_argparse_or_the_command_line():
     modules = sorted(PACKAGE_DIR.rglob("*.py"))
-    assert {p.name for p in modules} >= {"model.py", "studies.py", "swimmers.py", "cli.py", "arguments.py"}
-    problems = [problem for path in modules if path.name not in COMMAND_LINE
+    assert {p.name for p in modules} >= {"model.py", "studies.py", "swimmers.py", "commands.py", "options.py"}
+    library = [path for path in modules if COMMAND_LINE not in path.parents and path != PACKAGE_DIR / "__main__.py"]
+    # the checker resolves "." as simuun: every library module sits in the package itself
+    assert len(library) < len(modules) - 3 and all(path.parent == PACKAGE_DIR for path in library)
+    problems = [problem for path in library
                 for problem in command_line_imports(path.read_text(encoding="utf-8"), path.name)]
     assert not problems, "the library must not import the command line:\n" + "\n".join(problems)
     assert not (PACKAGE_DIR / "sweeps.py").exists()   # sweeps through argument vectors are gone
+    assert not (PACKAGE_DIR / "arguments.py").exists()  # the options live inside the command line
 
 
 def test_the_import_checker_finds_every_kind():
@@ -78,20 +82,20 @@ def test_the_import_checker_finds_every_kind():
         import argparse
         from argparse import ArgumentParser
         from . import cli
-        from .arguments import parser
+        from .cli.options import parser
         from .studies import sweep
 
 
         def later():
             import importlib
             import os, simuun.cli as c
-            importlib.import_module("simuun.arguments")
+            importlib.import_module("simuun.cli.options")
             __import__("argparse")
             importlib.import_module(".cli", "simuun")
         """)
     assert [p.split(": ", 1)[1] for p in command_line_imports(source, "fake.py")] == [
-        "import argparse", "from argparse import ArgumentParser", "from . import cli", "from .arguments import parser",
-        "import os, simuun.cli as c", "importlib.import_module('simuun.arguments')", "__import__('argparse')",
+        "import argparse", "from argparse import ArgumentParser", "from . import cli", "from .cli.options import parser",
+        "import os, simuun.cli as c", "importlib.import_module('simuun.cli.options')", "__import__('argparse')",
         "importlib.import_module('.cli', 'simuun')"]
 
 

@@ -19,7 +19,7 @@ from fmpy.util import read_csv
 
 from orchestrator.ssp import write_ssp
 from simuun import Centering, CpgSwimmer, Swimmer, sweep
-from simuun.arguments import parse_values
+from simuun.cli.options import parse_values
 from simuun.cli import main
 from orchestrator.errors import SimuunError
 from simuun.studies import Table, read_table, results_name, run_sweep

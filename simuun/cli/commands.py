@@ -1,14 +1,5 @@
-"""The ``simuun`` command line, a thin face over the library: each command turns its
-options into a model object (:mod:`simuun.arguments`) and calls the library.
-
-    simuun swim [--amplitude 30 ...]           Swimmer / CpgSwimmer: run, CSV, plot, figures
-    simuun crawl [--mu-n 0.4 ...]              Crawler
-    simuun centering [--walls maze ...]        Centering: the passage figures too
-    simuun run SYSTEM.ssp [--set c.v=x ...]    SystemFile: any SSP/SSD system
-    simuun sweep swim --vary amplitude=10:80:10 --out table.csv    simuun.studies.run_sweep
-    simuun experiment fig10 --out docs/        simuun.experiments
-    simuun build | graph | info | plot         FMUs, wiring, variables, result columns
-"""
+"""The commands: each turns its options into a model object (:mod:`simuun.cli.options`)
+and calls the library."""
 
 from __future__ import annotations
 
@@ -31,16 +22,16 @@ from orchestrator.settings import MasterSettings
 from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
-from . import arguments
-from .arguments import UsageError
-from .build import BuildError, build_fmus, default_fmu_dir
-from .figures import draw_passage, plot_columns
-from .info import describe, info
-from .metrics import centering_metrics
-from .model import Model, execute
-from .roles import Roles
-from .runs import Metrics, Run, matching
-from .studies import run_sweep
+from ..build import BuildError, build_fmus, default_fmu_dir
+from ..figures import draw_passage, plot_columns
+from ..info import describe, info
+from ..metrics import centering_metrics
+from ..model import Model, execute
+from ..roles import Roles
+from ..runs import Metrics, Run, matching
+from ..studies import run_sweep
+from . import options
+from .options import UsageError
 
 
 def _setup(model: Model, args) -> tuple[Model, System, MasterSettings]:
@@ -48,7 +39,7 @@ def _setup(model: Model, args) -> tuple[Model, System, MasterSettings]:
     the model prepared, its system and its master settings with the options given."""
     fmu_dir = args.fmu_dir or default_fmu_dir()
     model = model.prepared(fmu_dir)
-    settings = model.run_settings(args.stop_time, **arguments.master_options(args))
+    settings = model.run_settings(args.stop_time, **options.master_options(args))
     return model, model.system(fmu_dir), settings
 
 
@@ -71,7 +62,7 @@ def _run(model: Model, system: System, settings: MasterSettings, args, scratch: 
 
     outputs = None if args.outputs is None else args.outputs.split()
     try:
-        run = execute(model, system, settings, outputs=outputs, progress=arguments.progress(args), workdir=scratch,
+        run = execute(model, system, settings, outputs=outputs, progress=options.progress(args), workdir=scratch,
                       on_hang=abandon)
     except SimulationError as exc:
         partial = getattr(exc, "run", None)
@@ -86,11 +77,11 @@ def _run(model: Model, system: System, settings: MasterSettings, args, scratch: 
 
 def cmd_locomote(args) -> int:
     """``simuun swim`` and ``simuun crawl``."""
-    model, system, settings = _setup(arguments.MODELS[args.command](args), args)
+    model, system, settings = _setup(options.MODELS[args.command](args), args)
     args.out = args.out or Path(f"{args.command}.csv")
     args.plot = args.plot or args.out.with_suffix(".png")
     config = getattr(model, "config", None)
-    files = arguments.check_files(args, system, ("out", "plot", "ssp", "animation"),
+    files = options.check_files(args, system, ("out", "plot", "ssp", "animation"),
                                   **{"--cpg-config": None if config is None else Path(config)})
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
@@ -107,11 +98,11 @@ def cmd_locomote(args) -> int:
 def cmd_centering(args) -> int:
     if args.no_run and args.ssp is None:
         raise SimuunError("--no-run needs --ssp FILE")
-    model, system, settings = _setup(arguments.centering(args), args)
+    model, system, settings = _setup(options.centering(args), args)
     if args.out is None and not args.no_run:
         args.out = Path("centering.csv")
     walls = Path(model.walls)  # type: ignore[attr-defined]
-    files = arguments.check_files(args, system, ("out", "ssp"), None if args.no_run else arguments.plots_prefix(args),
+    files = options.check_files(args, system, ("out", "ssp"), None if args.no_run else options.plots_prefix(args),
                                   **{"--walls": walls if walls.is_file() else None})
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
@@ -120,7 +111,7 @@ def cmd_centering(args) -> int:
             return 0
     run = _run(model, system, settings, args)
     figures = Metrics(centering_metrics(run.result, system).as_dict())
-    report = {**figures, **_passage(run, arguments.plots_prefix(args)), "wall_time_s": run.wall_time,
+    report = {**figures, **_passage(run, options.plots_prefix(args)), "wall_time_s": run.wall_time,
               "stop_time": settings.stop_time, "simulated": run.simulated}
     _report(args, report, files, [f"simulated {run.simulated:g} s of '{system.name}' in {run.wall_time:.2f} s",
                                   *figures.lines()])
@@ -128,13 +119,13 @@ def cmd_centering(args) -> int:
 
 
 def cmd_run(args) -> int:
-    model = arguments.system_file(args)
+    model = options.system_file(args)
     parameter_file = Path(args.parameter_set or "")
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
-        system, settings = model.read(workdir, args.stop_time, **arguments.master_options(args))
+        system, settings = model.read(workdir, args.stop_time, **options.master_options(args))
         roles = Roles.of(system)
-        plots = arguments.plots_prefix(args) if roles is not None and roles.sensors is not None else None
-        files = arguments.check_files(args, system, ("out",), plots, **{
+        plots = options.plots_prefix(args) if roles is not None and roles.sensors is not None else None
+        files = options.check_files(args, system, ("out",), plots, **{
             "the system": args.system, "--parameter-set": parameter_file if parameter_file.is_file() else None})
         run = _run(model, system, settings, args, scratch=Path(workdir))
         drawn = _passage(run, plots) if plots is not None else {}
@@ -147,12 +138,12 @@ def cmd_run(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    model, fixed = arguments.study(args)
-    cases = arguments.sweep_cases(args, model, fixed)
-    with arguments.dask_client(args.scheduler) as client:
-        outcome = run_sweep(model, cases, args.out, stop_time=fixed.stop_time, options=arguments.master_options(fixed),
+    model, fixed = options.study(args)
+    cases = options.sweep_cases(args, model, fixed)
+    with options.dask_client(args.scheduler) as client:
+        outcome = run_sweep(model, cases, args.out, stop_time=fixed.stop_time, options=options.master_options(fixed),
                             fmu_dir=getattr(fixed, "fmu_dir", None), workers=args.workers, client=client,
-                            resume=args.resume, results=args.results, progress=arguments.progress(args))
+                            resume=args.resume, results=args.results, progress=options.progress(args))
     kept = f", {outcome.kept} kept from before" if outcome.kept else ""
     kept += f" ({outcome.others} other row{'s' * (outcome.others != 1)} left in the table)" if outcome.others else ""
     print(json.dumps(outcome.as_dict()) if args.json else f"{outcome.cases} cases: {outcome.ran} run{kept}, "
@@ -164,7 +155,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_experiment(args) -> int:
-    from .experiments import EXPERIMENTS   # the studies and their figures: only this command needs them
+    from ..experiments import EXPERIMENTS   # the studies and their figures: only this command needs them
     names = list(EXPERIMENTS) if args.name == "all" and args.table is None else [args.name]
     if names[0] not in EXPERIMENTS:
         raise UsageError(f"simuun experiment: error: '{args.name}' is not one of {', '.join(EXPERIMENTS)}"
@@ -172,7 +163,7 @@ def cmd_experiment(args) -> int:
     if args.out is None and args.table is None:
         raise UsageError("simuun experiment: error: running a study needs --out DIR (--from TABLE.csv draws one)")
     failed = 0
-    with arguments.dask_client(args.scheduler) as client:
+    with options.dask_client(args.scheduler) as client:
         for study in (EXPERIMENTS[name] for name in names):
             if args.table is not None:   # drawn from the saved table (its results folder beside it), not run
                 table, results = study.read(args.table), args.table.with_name(f"{study.name}_results")
@@ -182,7 +173,7 @@ def cmd_experiment(args) -> int:
                 print(f"{study.name}: from {args.table}; figure {figure}")
             else:
                 outcome, table = study.run(args.out, stop_time=args.stop_time, workers=args.workers, client=client,
-                                           resume=args.resume, progress=arguments.progress(args), fmu_dir=args.fmu_dir)
+                                           resume=args.resume, progress=options.progress(args), fmu_dir=args.fmu_dir)
                 failed += outcome.failed
                 print(f"{study.name}: {outcome.cases} cases ({outcome.failed} failed) in {outcome.wall_time_s:.1f} s; "
                       f"table {outcome.table}; figure {study.draw(table, args.out / f'{study.name}.png')}")
@@ -194,7 +185,7 @@ def cmd_experiment(args) -> int:
 
 def cmd_build(args) -> int:
     try:
-        built = build_fmus(args.links, args.out, *arguments.build_choices(args))
+        built = build_fmus(args.links, args.out, *options.build_choices(args))
     except BuildError as exc:
         raise SimuunError(str(exc)) from None
     print("\n".join(f"{spec.kind:11s} {path}" for spec, path in built.items()))
@@ -204,7 +195,7 @@ def cmd_build(args) -> int:
 def cmd_graph(args) -> int:
     with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as workdir:
         system, _ = read_system(args.system, workdir)
-        arguments.check_files(args, system, ("out",), **{"the system": args.system})
+        options.check_files(args, system, ("out",), **{"the system": args.system})
         path = draw_system(system, args.out)
     print("\n".join([*map(str, collapse_buses(system)), f"wiring of '{system.name}' drawn to {path}"]))
     return 0
@@ -265,14 +256,14 @@ COMMANDS = {"build": cmd_build, "swim": cmd_locomote, "crawl": cmd_locomote, "ce
 
 def main(argv: list[str] | None = None) -> int:
     try:   # a sweep passes the options it does not take on to the command it sweeps
-        args, extra = arguments.parser().parse_known_args(argv)
+        args, extra = options.parser().parse_known_args(argv)
         if extra and args.command != "sweep":
-            arguments.parser().error(f"unrecognized arguments: {' '.join(extra)}")
+            options.parser().error(f"unrecognized arguments: {' '.join(extra)}")
         args.fixed = extra
     except UsageError as exc:
         print(exc, file=sys.stderr)
         return 2
-    if arguments.progress(args):   # simuun.build's "building X.fmu" (a build takes seconds)
+    if options.progress(args):   # simuun.build's "building X.fmu" (a build takes seconds)
         log = logging.getLogger("simuun.build")
         if not log.handlers:
             handler = logging.StreamHandler(sys.stderr)

@@ -12,8 +12,8 @@ radians. The master options come from the fields of
 :class:`~orchestrator.settings.MasterSettings`. A value that is not given stays None, so
 that a preset's or the model's own value stands.
 
-Only the command line imports this module: the library never builds or parses argument
-vectors (``tests/simuun/test_library.py``).
+Only the command line (this package) imports this module: the library never builds or
+parses argument vectors (``tests/simuun/test_library.py``).
 """
 
 from __future__ import annotations
@@ -38,15 +38,15 @@ from orchestrator.errors import SimuunError
 from orchestrator.settings import CHOICES, MasterSettings
 from orchestrator.system import System, parse_boolean
 
-from .build import ACTUATIONS, KINDS, default_fmu_dir
-from .centering import REPORT_SETUP, Centering
-from .crawlers import Crawler
-from .figures import passage_files
-from .model import Model
-from .parameters import Parameter, describe_value, parameters
-from .studies import MAX_CASES, combine
-from .swimmers import Body, Chain, CpgSwimmer, ExplicitGait, Swimmer
-from .systems import SystemFile
+from ..build import ACTUATIONS, KINDS, default_fmu_dir
+from ..centering import REPORT_SETUP, Centering
+from ..crawlers import Crawler
+from ..figures import passage_files
+from ..model import Model
+from ..parameters import Parameter, describe_value, parameters
+from ..studies import MAX_CASES, combine
+from ..swimmers import Body, Chain, CpgSwimmer, ExplicitGait, Swimmer
+from ..systems import SystemFile
 
 PRESETS = {"eel": "forward", "eel-backward": "backward"}   # swim --preset: the direction of Swimmer.eel
 # the options of one run's files, which a sweep (one table) does not take
