@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -33,6 +33,13 @@ from .runs import Run
 
 M = TypeVar("M", bound="Model")
 MASTER_OPTIONS = tuple(f.name for f in dataclasses.fields(MasterSettings))
+
+
+def check_master_options(options: Mapping[str, Any]) -> None:
+    """Refuse names that are no field of :class:`~orchestrator.settings.MasterSettings`."""
+    unknown = sorted(set(options) - set(MASTER_OPTIONS))
+    if unknown:
+        raise SimuunError(f"'{unknown[0]}' is not a master option; the options are {', '.join(MASTER_OPTIONS)}")
 
 
 class Model:
@@ -117,9 +124,7 @@ class Model:
     def run_settings(self, stop_time: float | None = None, **options: Any) -> MasterSettings:
         """:meth:`settings` with ``stop_time`` and master ``options`` (fields of
         :class:`~orchestrator.settings.MasterSettings`) changed, checked for this model."""
-        unknown = sorted(set(options) - set(MASTER_OPTIONS))
-        if unknown:
-            raise SimuunError(f"'{unknown[0]}' is not a master option; the options are {', '.join(MASTER_OPTIONS)}")
+        check_master_options(options)
         settings = MasterSettings.from_dict(self.settings().as_dict(), stop_time=stop_time, **options)
         self.check_settings(settings)
         return settings
@@ -137,6 +142,16 @@ class Model:
         a sweep's columns, known before any case runs), building its FMUs into ``fmu_dir``."""
         system = self.prepared(fmu_dir).system(fmu_dir)
         return figure_names(system)
+
+    def ready(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
+              **options: Any) -> tuple[Model, System, MasterSettings]:
+        """What :meth:`run` co-simulates, before it runs: the model prepared (its FMUs built
+        into ``fmu_dir``), its system, and its master settings with ``stop_time`` and
+        ``options``. The command line takes these steps apart to check and write files first."""
+        fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
+        model = self.prepared(fmu_dir)
+        settings = model.run_settings(stop_time, **options)
+        return model, model.system(fmu_dir), settings
 
     def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
             outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
@@ -167,11 +182,8 @@ class Model:
             The run stopped early; its ``run`` attribute holds the :class:`~simuun.runs.Run`
             of what was computed up to then.
         """
-        fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
-        model = self.prepared(fmu_dir)
-        settings = model.run_settings(stop_time, **options)
-        return execute(model, model.system(fmu_dir), settings, outputs=outputs, progress=progress, workdir=workdir,
-                       on_hang=on_hang)
+        return execute(*self.ready(stop_time, fmu_dir=fmu_dir, **options), outputs=outputs, progress=progress,
+                       workdir=workdir, on_hang=on_hang)
 
 
 def plain(value: Any) -> Any:

@@ -19,7 +19,7 @@ from orchestrator.settings import MasterSettings
 from orchestrator.ssp import read_system
 from orchestrator.system import System
 
-from .model import MASTER_OPTIONS, Model, execute, figure_names
+from .model import Model, check_master_options, execute, figure_names
 from .parameters import parameter
 from .roles import Roles
 from .runs import Run
@@ -87,9 +87,7 @@ class SystemFile(Model):
         return {**super().configuration(), "sha256 of the file": digest}
 
     def check_options(self, stop_time: float | None = None, **options: Any) -> None:
-        unknown = sorted(set(options) - set(MASTER_OPTIONS))
-        if unknown:
-            raise SimuunError(f"'{unknown[0]}' is not a master option; the options are {', '.join(MASTER_OPTIONS)}")
+        check_master_options(options)
 
     def figure_names(self, fmu_dir: str | Path | None = None) -> list[str]:
         with tempfile.TemporaryDirectory(prefix="simuun_ssp_") as scratch:

@@ -22,7 +22,7 @@ from orchestrator.settings import MasterSettings
 from orchestrator.ssp import read_system, write_ssp
 from orchestrator.system import System
 
-from ..build import BuildError, build_fmus, default_fmu_dir
+from ..build import BuildError, build_fmus
 from ..figures import draw_passage, plot_columns
 from ..info import describe, info
 from ..metrics import centering_metrics
@@ -32,15 +32,6 @@ from ..runs import Metrics, Run, matching
 from ..studies import run_sweep
 from . import options
 from .options import UsageError
-
-
-def _setup(model: Model, args) -> tuple[Model, System, MasterSettings]:
-    """What :meth:`Model.run` runs, ready before it runs (to check and write files first):
-    the model prepared, its system and its master settings with the options given."""
-    fmu_dir = args.fmu_dir or default_fmu_dir()
-    model = model.prepared(fmu_dir)
-    settings = model.run_settings(args.stop_time, **options.master_options(args))
-    return model, model.system(fmu_dir), settings
 
 
 def _run(model: Model, system: System, settings: MasterSettings, args, scratch: Path | None = None) -> Run:
@@ -77,7 +68,8 @@ def _run(model: Model, system: System, settings: MasterSettings, args, scratch: 
 
 def cmd_locomote(args) -> int:
     """``simuun swim`` and ``simuun crawl``."""
-    model, system, settings = _setup(options.MODELS[args.command](args), args)
+    model, system, settings = options.MODELS[args.command](args).ready(args.stop_time, fmu_dir=args.fmu_dir,
+                                                                        **options.master_options(args))
     args.out = args.out or Path(f"{args.command}.csv")
     args.plot = args.plot or args.out.with_suffix(".png")
     config = getattr(model, "config", None)
@@ -98,7 +90,8 @@ def cmd_locomote(args) -> int:
 def cmd_centering(args) -> int:
     if args.no_run and args.ssp is None:
         raise SimuunError("--no-run needs --ssp FILE")
-    model, system, settings = _setup(options.centering(args), args)
+    model, system, settings = options.centering(args).ready(args.stop_time, fmu_dir=args.fmu_dir,
+                                                              **options.master_options(args))
     if args.out is None and not args.no_run:
         args.out = Path("centering.csv")
     walls = Path(model.walls)  # type: ignore[attr-defined]
