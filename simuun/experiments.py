@@ -331,61 +331,77 @@ class DragRatioStudy(Experiment):
 
 
 @dataclass(frozen=True)
-class TurningStudy(Experiment):
-    """Fig. 12: the turning paths of the smooth and the rough body."""
+class PathStudy(Experiment):
+    """A study whose figure and summary read each case's recorded results: a quantity
+    per case (:meth:`analyse`), by the case's label (:meth:`labels`)."""
 
     keeps_results: ClassVar[bool] = True
-    reads: ClassVar[tuple[str, ...]] = ("U", "heading_rate")
 
-    def turns(self, table: pandas.DataFrame, results: str | Path | None = None) -> dict[str, Turn]:
-        """Each body's :class:`Turn`, by body name, of the cases that ran."""
-        names = body_names(table)
-        return {names[k]: turn_of(result, swimmer) for k, (swimmer, result) in self.case_runs(table, results).items()}
+    @abstractmethod
+    def labels(self, table: pandas.DataFrame) -> np.ndarray:
+        """Each row's name (the body, the direction)."""
 
-    def figure(self, table: pandas.DataFrame, results: Path) -> Figure:
-        return study_figures.fig12(table, self.turns(table, results), self.model)
+    @abstractmethod
+    def analyse(self, result: np.ndarray, model: Swimmer) -> Any:
+        """What the figure and the summary read of one case's results."""
+
+    @abstractmethod
+    def line(self, label: str, row: pandas.Series, found: Any) -> str:
+        """The summary's line of one case that ran."""
+
+    def analysed(self, table: pandas.DataFrame, results: str | Path | None = None) -> dict[str, Any]:
+        """:meth:`analyse` of each case that ran, by its label; ``results`` as for :meth:`draw`."""
+        labels = self.labels(table)
+        return {labels[k]: self.analyse(result, model) for k, (model, result) in self.case_runs(table, results).items()}
 
     def summary(self, table: pandas.DataFrame, results: str | Path | None = None) -> list[str]:
-        turns = self.turns(table, results)
-        names = body_names(table)
-        lines = []
-        for k in range(len(table)):
-            if names[k] in turns:
-                row, turn = table.iloc[k], turns[names[k]]
-                lines.append(f"{names[k]}: heading rate {math.degrees(row['heading_rate']):+.2f} deg/s, "
-                             f"U {row['U']:+.4f} m/s; mean path of the tail link {1000 * turn.tail:.1f} mm and of "
-                             f"the head link {1000 * turn.head:.1f} mm from the middle link's")
-        return lines
+        found, labels = self.analysed(table, results), self.labels(table)
+        return [self.line(label, table.iloc[k], found[label]) for k, label in enumerate(labels) if label in found]
 
 
 @dataclass(frozen=True)
-class EelStudy(Experiment):
-    """Fig. 18: the eel forward and backward against D'Aout & Aerts (1999)."""
+class TurningStudy(PathStudy):
+    """Fig. 12: the turning paths of the smooth and the rough body."""
 
-    keeps_results: ClassVar[bool] = True
-    reads: ClassVar[tuple[str, ...]] = ("U", "efficiency")
+    reads: ClassVar[tuple[str, ...]] = ("U", "heading_rate")
 
-    def strokes(self, table: pandas.DataFrame, results: str | Path | None = None) -> dict[str, Stroke]:
-        """Each direction's :class:`Stroke`, by direction, of the cases that ran."""
-        directions = eel_directions(table)
-        return {directions[k]: stroke_of(result, eel) for k, (eel, result) in self.case_runs(table, results).items()}
+    def labels(self, table: pandas.DataFrame) -> np.ndarray:
+        return body_names(table)
+
+    def analyse(self, result: np.ndarray, model: Swimmer) -> Turn:
+        return turn_of(result, model)
 
     def figure(self, table: pandas.DataFrame, results: Path) -> Figure:
-        return study_figures.fig18(table, self.strokes(table, results), self.model)
+        return study_figures.fig12(table, self.analysed(table, results), self.model)
 
-    def summary(self, table: pandas.DataFrame, results: str | Path | None = None) -> list[str]:
-        strokes = self.strokes(table, results)
-        directions = eel_directions(table)
-        lines = []
-        for k in range(len(table)):
-            if directions[k] in strokes:
-                row, s = table.iloc[k], strokes[directions[k]]
-                lines.append(f"{directions[k]} ({'head' if s.head_first else 'tail'} first): U = {row['U']:.4f} m/s = "
-                             f"{row['U'] / s.length:.3f} L/s, stride {s.stride(row['U']):.3f} L per cycle, "
-                             f"|U/V| = {row['efficiency']:.3f}; lateral amplitude head {s.amplitude[0]:.3f} L, "
-                             f"middle {s.amplitude[len(s.amplitude) // 2]:.3f} L, tail tip {s.amplitude[-1]:.3f} L; "
-                             f"head yaw +/-{s.head_yaw:.1f} deg")
-        return lines
+    def line(self, label: str, row: pandas.Series, found: Turn) -> str:
+        return (f"{label}: heading rate {math.degrees(row['heading_rate']):+.2f} deg/s, U {row['U']:+.4f} m/s; "
+                f"mean path of the tail link {1000 * found.tail:.1f} mm and of the head link {1000 * found.head:.1f} "
+                "mm from the middle link's")
+
+
+@dataclass(frozen=True)
+class EelStudy(PathStudy):
+    """Fig. 18: the eel forward and backward against D'Aout & Aerts (1999)."""
+
+    reads: ClassVar[tuple[str, ...]] = ("U", "efficiency")
+
+    def labels(self, table: pandas.DataFrame) -> np.ndarray:
+        return eel_directions(table)
+
+    def analyse(self, result: np.ndarray, model: Swimmer) -> Stroke:
+        return stroke_of(result, model)
+
+    def figure(self, table: pandas.DataFrame, results: Path) -> Figure:
+        return study_figures.fig18(table, self.analysed(table, results), self.model)
+
+    def line(self, label: str, row: pandas.Series, found: Stroke) -> str:
+        s = found
+        return (f"{label} ({'head' if s.head_first else 'tail'} first): U = {row['U']:.4f} m/s = "
+                f"{row['U'] / s.length:.3f} L/s, stride {s.stride(row['U']):.3f} L per cycle, "
+                f"|U/V| = {row['efficiency']:.3f}; lateral amplitude head {s.amplitude[0]:.3f} L, "
+                f"middle {s.amplitude[len(s.amplitude) // 2]:.3f} L, tail tip {s.amplitude[-1]:.3f} L; "
+                f"head yaw +/-{s.head_yaw:.1f} deg")
 
 
 def fig10_models() -> list[Swimmer]:

@@ -88,7 +88,7 @@ def test_fig12_rough_body_distal_links_follow_an_offset_mean_path(tmp_path, fmu_
 
     request.getfixturevalue("no_runs")
     saved, lines = redrawn(study, tmp_path / "run", tmp_path)
-    turns = study.turns(saved)
+    turns = study.analysed(saved)
     offsets = {body: turn.tail for body, turn in turns.items()}
     turning = dict(zip(("smooth", "rough"), saved["heading_rate"].abs()))
     # report section 4: "in rough-body locomotion, the mean path of distal links has a distinct offset"
@@ -116,7 +116,7 @@ def test_fig18_eel_forward_and_backward_as_daout_and_aerts_describe(tmp_path, fm
 
     request.getfixturevalue("no_runs")
     saved, lines = redrawn(study, tmp_path, tmp_path)
-    strokes = study.strokes(saved)
+    strokes = study.analysed(saved)
     assert {name: s.head_first for name, s in strokes.items()} == {"forward": True, "backward": False}
     forward, backward = strokes["forward"].amplitude, strokes["backward"].amplitude
     assert len(forward) == EELS["forward"].n_links + 1
