@@ -18,10 +18,9 @@ the workers only reuse them; on a Dask cluster whose workers are other machines,
 machine builds a group's FMUs once into its own cache, keyed by the hash of their sources,
 under a lock.
 
-The table is a CSV file written by one sweep at a time (an exclusive lock beside it).
-Rows are appended as cases finish, each one whole line in one write followed by an
-fsync, so a killed sweep keeps every finished row and never leaves half a row; a resumed
-sweep keeps the rows that succeeded and runs the other cases.
+The table (:mod:`simuun.tables`) is a CSV file written by one sweep at a time, a row
+appended as each case finishes; a resumed sweep keeps the rows that succeeded and runs
+the other cases.
 
 Local workers are started with the ``spawn`` method, which imports the calling script
 anew in each worker: a script that sweeps must do so under ``if __name__ == "__main__":``;
@@ -30,22 +29,16 @@ anew in each worker: a script that sweeps must do so under ``if __name__ == "__m
 
 from __future__ import annotations
 
-import csv
-import fcntl
 import hashlib
-import io
 import itertools
-import json
 import multiprocessing
 import os
 import signal
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -53,20 +46,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from orchestrator.errors import SimuunError
-from orchestrator.files import write_atomically
 from orchestrator.master import SimulationInterrupted
 from orchestrator.progress import Progress
-from orchestrator.results import write_results
 
+from . import cluster
+from .cases import one_line, row_of, run_case
 from .model import Model
+from .tables import RESULTS, TAIL, Table, cell, read_rows, read_table
 
 if TYPE_CHECKING:
     import pandas
 
 Case = dict[str, Any]  # field -> value
-TAIL = ("wall_time_s", "status", "error")
-RESULTS = "results"         # the column naming each case's results file (with results=DIR)
-TEXT_COLUMNS = ("status", "error", RESULTS)
 MAX_CASES = 1_000_000
 
 
@@ -112,13 +103,13 @@ def _values(name: str, values: Any) -> list[Any]:
 
 
 def describe(case: Mapping[str, Any]) -> str:
-    return ", ".join(f"{name}={_cell(value)}" for name, value in case.items())
+    return ", ".join(f"{name}={cell(value)}" for name, value in case.items())
 
 
 def case_key(case: Mapping[str, Any]) -> tuple[str, ...]:
     """A case's values compared by value (10 and 10.0 are one case), by which a resumed
     sweep knows it: each as the table's cell, its numbers in one spelling."""
-    return tuple(_canonical(_cell(value)) for value in case.values())
+    return tuple(_canonical(cell(value)) for value in case.values())
 
 
 def row_key(row: Mapping[str, str], varied: Sequence[str]) -> tuple[str, ...]:
@@ -142,166 +133,6 @@ def results_name(case: Mapping[str, Any]) -> str:
     return f"case_{digest[:16]}.csv"
 
 
-# -- one case ------------------------------------------------------------------------
-# A worker process runs one case at a time, whatever threads its host gives it (a Dask
-# worker may run several tasks at once): pythonfmu runs each FMU's Python in the worker's
-# own interpreter.
-_ONE_AT_A_TIME = threading.Lock()
-
-
-def flatten(figures: Mapping[str, object]) -> dict[str, object]:
-    """Figures as table cells: a list figure as ``name[1]``, ``name[2]``, ..."""
-    cells: dict[str, object] = {}
-    for name, value in figures.items():
-        if isinstance(value, (list, tuple)):
-            cells.update({f"{name}[{i}]": v for i, v in enumerate(value, start=1)})
-        elif not isinstance(value, dict):
-            cells[name] = value
-    return cells
-
-
-def run_case(model: Model, stop_time: float | None, options: Mapping[str, Any], fmu_dir: str | None,
-             results: str | None = None) -> dict[str, object]:
-    """Run one case in this process; return its figures, ``wall_time_s``, ``status`` and
-    ``error``. A case that fails is returned with status ``error`` and the message; an
-    interrupt is raised. ``results``: a CSV file for the case's recorded outputs."""
-    start = time.perf_counter()
-    with _ONE_AT_A_TIME:
-        try:
-            run = model.run(stop_time, fmu_dir=fmu_dir, **options)
-            metrics = run.metrics
-            if metrics.note is not None:
-                raise SimuunError(metrics.note)
-            row: dict[str, object] = flatten(metrics.as_dict())
-            if results is not None:
-                write_results(run.result, results)
-            row.update(status="ok", error="")
-        except SimulationInterrupted:
-            raise
-        except SimuunError as exc:
-            row = {"status": "error", "error": _one_line(str(exc))}
-        except Exception as exc:  # noqa: BLE001 - whatever one case does wrong is that case's row
-            row = {"status": "error", "error": _one_line(f"{type(exc).__name__}: {exc}")}
-    row["wall_time_s"] = time.perf_counter() - start
-    return row
-
-
-def _one_line(text: str) -> str:
-    return " ".join(text.split())
-
-
-# -- the table -----------------------------------------------------------------------
-def _cell(value: object) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, bool):  # numbers, so the column stays numeric
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):  # numpy's repr reads np.float64(...) since numpy 2
-        return repr(float(value))  # round-trips: the table holds the very number computed
-    if isinstance(value, (tuple, list)):  # one per link or joint
-        return " ".join(_cell(v) for v in value)
-    return str(value)
-
-
-def _lines(rows: Sequence[Sequence[str]]) -> str:
-    out = io.StringIO()
-    csv.writer(out, lineterminator="\n").writerows(rows)
-    return out.getvalue()
-
-
-def _read_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
-    """A table's header and rows; a last line without its end (a write cut short) is dropped."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SimuunError(f"{path}: cannot be read as a sweep table ({exc})") from None
-    text = text[: text.rfind("\n") + 1]
-    rows = list(csv.reader(io.StringIO(text)))
-    if not rows:
-        raise SimuunError(f"{path}: not a sweep table (no header line)")
-    header = rows[0]
-    return header, [dict(zip(header, row)) for row in rows[1:] if len(row) == len(header)]
-
-
-class Table:
-    """A sweep's CSV table, written by one sweep at a time.
-
-    :meth:`open` takes an exclusive lock (``.NAME.lock`` beside the table, released
-    when the sweep ends, killed or not) and writes the header; :meth:`append` adds one
-    row as one line in one write, then fsyncs it.
-    """
-
-    def __init__(self, path: str | Path, columns: Sequence[str]):
-        self.path, self.columns = Path(path), list(columns)
-        self._lock: int | None = None
-        self._fd: int | None = None
-
-    def open(self, resume: bool = False, overwrite: bool = False,
-             configuration: Mapping[str, str] | None = None) -> list[dict[str, str]]:
-        """Lock the table and start it; return the rows it keeps. An existing table is
-        refused unless ``resume`` (keep its rows that succeeded; its columns and its
-        ``configuration``, recorded beside it, must be this sweep's) or ``overwrite``."""
-        self._take_lock()
-        kept: list[dict[str, str]] = []
-        recorded = configuration_path(self.path)
-        if self.path.exists() and not overwrite:
-            if not resume:
-                raise SimuunError(f"{self.path}: the table exists; resume runs only the cases it lacks "
-                                  "(remove it to start again)")
-            header, rows = _read_rows(self.path)
-            if header != self.columns:
-                raise SimuunError(f"{self.path}: its columns ({', '.join(header)}) are not this sweep's "
-                                  f"({', '.join(self.columns)}); give another out")
-            if configuration is not None:
-                _same_configuration(self.path, read_configuration(self.path), configuration)
-            kept = [row for row in rows if row["status"] == "ok"]
-        body = _lines([self.columns] + [[row[c] for c in self.columns] for row in kept])
-        if configuration is not None:
-            text = json.dumps(dict(configuration), indent=1) + "\n"
-            write_atomically(recorded, lambda tmp: tmp.write_text(text, encoding="utf-8"))
-        write_atomically(self.path, lambda tmp: tmp.write_text(body, encoding="utf-8"))
-        self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
-        return kept
-
-    def _take_lock(self) -> None:
-        lock = self.path.with_name(f".{self.path.name}.lock")
-        try:
-            lock.parent.mkdir(parents=True, exist_ok=True)
-            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
-        except OSError as exc:
-            raise SimuunError(f"{self.path}: cannot be written ({exc.strerror or exc})") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
-            os.close(fd)
-            raise SimuunError(f"{self.path}: another sweep (process {holder}) is writing this table; "
-                              "wait for it to end or give another out") from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
-        self._lock = fd
-
-    def append(self, row: Mapping[str, object]) -> None:
-        unknown = set(row) - set(self.columns)
-        if unknown:  # the figures a system gives must be known before it runs (summary_names)
-            raise ValueError(f"{self.path}: a row has columns the table lacks: {', '.join(sorted(unknown))}")
-        line = _lines([[_cell(row.get(c)) for c in self.columns]]).encode("utf-8")
-        os.write(self._fd, line)
-        os.fsync(self._fd)
-
-    def close(self) -> None:
-        for fd in (self._fd, self._lock):  # closing the lock's descriptor releases it
-            if fd is not None:
-                os.close(fd)
-        self._fd = self._lock = None
-
-
-def configuration_path(table: str | Path) -> Path:
-    """Where a sweep's table keeps the configuration its rows were computed under."""
-    table = Path(table)
-    return table.with_name(table.name + "-study.json")
-
-
 def configuration_of(model: Model, varied: Sequence[str], stop_time: float | None,
                      options: Mapping[str, Any]) -> dict[str, str]:
     """What every row of a sweep's table was computed under besides its varied values:
@@ -320,55 +151,6 @@ def configuration_of(model: Model, varied: Sequence[str], stop_time: float | Non
     found.update({f"option {name}": repr(value) for name, value in sorted(options.items())})
     found.update({f"sources of {kind}": source_hash(kind) for kind in KINDS})
     return found
-
-
-def read_configuration(table: str | Path) -> dict[str, str] | None:
-    """The configuration recorded beside ``table`` (None when there is none)."""
-    path = configuration_path(table)
-    if not path.is_file():
-        return None
-    try:
-        found = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise SimuunError(f"{path}: not a sweep's configuration ({exc})") from None
-    if not isinstance(found, dict) or not all(isinstance(v, str) for v in found.values()):
-        raise SimuunError(f"{path}: not a sweep's configuration (an object of texts)")
-    return found
-
-
-def _same_configuration(table: Path, recorded: Mapping[str, str] | None, wanted: Mapping[str, str]) -> None:
-    """Refuse to resume ``table`` under another configuration than the one its rows had,
-    naming the first difference."""
-    if recorded is None:
-        raise SimuunError(f"{table}: the configuration its rows were computed under is not recorded "
-                          f"({configuration_path(table).name} is missing), so they cannot be resumed; give another "
-                          "out, or overwrite it")
-    for key in sorted(set(recorded) | set(wanted)):
-        if recorded.get(key) != wanted.get(key):
-            raise SimuunError(f"{table}: its rows were computed with {key} = {recorded.get(key, 'none')}, this sweep "
-                              f"has {wanted.get(key, 'none')}; resume continues only the same study (give another "
-                              "out, or overwrite it)")
-
-
-def read_table(path: str | Path) -> pandas.DataFrame:
-    """A sweep's table as a pandas DataFrame: numbers as floats (an empty cell as NaN),
-    ``status``, ``error``, ``results`` and other columns that are not all numbers as text."""
-    import pandas
-    path = Path(path)
-    header, rows = _read_rows(path)
-    data: dict[str, list[Any]] = {}
-    for name in header:
-        cells = [row[name] for row in rows]
-        numbers = None if name in TEXT_COLUMNS else _numbers(cells)
-        data[name] = cells if numbers is None else numbers
-    return pandas.DataFrame(data, columns=header)
-
-
-def _numbers(cells: Sequence[str]) -> list[float] | None:
-    try:
-        return [float(c) if c else np.nan for c in cells]
-    except ValueError:
-        return None
 
 
 # -- running ------------------------------------------------------------------------------
@@ -427,7 +209,7 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
         try:
             models[k] = model.replace(**case)
         except SimuunError as exc:
-            rows[k] = {"status": "error", "error": _one_line(str(exc)), "wall_time_s": 0.0}
+            rows[k] = {"status": "error", "error": one_line(str(exc)), "wall_time_s": 0.0}
     figures = _prepare(models, fmu, rows)
     # a figure named like a varied field (the wave frequency measured, when the gait's
     # frequency is varied) keeps both: the figure as NAME_measured
@@ -450,9 +232,9 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
         def record(k: int, row: dict[str, object]) -> None:
             nonlocal failed
             failed += row["status"] != "ok"
-            cell = {RESULTS: Path(files[k]).name} if k in files and row["status"] == "ok" else {}
-            table.append({**{c: _cell(v) for c, v in cases[k].items()}, **{renamed.get(n, n): v for n, v in row.items()},
-                          **cell})
+            named = {RESULTS: Path(files[k]).name} if k in files and row["status"] == "ok" else {}
+            table.append({**{c: cell(v) for c, v in cases[k].items()}, **{renamed.get(n, n): v for n, v in row.items()},
+                          **named})
             if bar:
                 bar.update(finished, f"{finished}/{len(todo)} cases, {failed} failed,")
 
@@ -490,7 +272,7 @@ def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[
             try:
                 found = models[k].figure_names(fmu_dir)
             except SimuunError as exc:
-                refused[k] = {"status": "error", "error": _one_line(str(exc)), "wall_time_s": 0.0}
+                refused[k] = {"status": "error", "error": one_line(str(exc)), "wall_time_s": 0.0}
                 continue
             names += [n for n in found if n not in names]
             break
@@ -509,7 +291,7 @@ def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None,
     if not jobs:
         return
     if client is not None:
-        yield from _on_dask(jobs, stop_time, options, fmu_dir, client)
+        yield from cluster.run_cases(jobs, stop_time, options, fmu_dir, client)
     elif workers == 1:
         for k, model, results in jobs:
             yield k, run_case(model, stop_time, options, fmu_dir, results)
@@ -520,33 +302,10 @@ def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None,
                        for k, model, results in jobs}
             try:
                 for future in as_completed(futures):
-                    yield futures[future], _row_of(future)
+                    yield futures[future], row_of(future)
             finally:
                 for future in futures:
                     future.cancel()
-
-
-def _on_dask(jobs, stop_time, options, fmu_dir, client) -> Iterator[tuple[int, dict[str, object]]]:
-    from distributed import as_completed as dask_completed
-    futures = [client.submit(run_case, model, stop_time, options, fmu_dir, results, pure=False)
-               for _, model, results in jobs]
-    number = {future.key: k for future, (k, _, _) in zip(futures, jobs)}
-    try:
-        for future in dask_completed(futures):
-            yield number[future.key], _row_of(future)
-    finally:
-        client.cancel(futures)
-
-
-def _row_of(future: Any) -> dict[str, object]:
-    """A finished case's row; a case interrupted on its own (its worker got SIGINT) failed."""
-    try:
-        return future.result()
-    except BrokenProcessPool as exc:
-        raise SimuunError(f"a worker process died ({exc}); the finished cases are kept, "
-                          "resume runs the rest") from None
-    except SimulationInterrupted as exc:
-        return {"status": "error", "error": _one_line(str(exc)), "wall_time_s": 0.0}
 
 
 def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
@@ -610,7 +369,7 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
 def in_case_order(path: str | Path, cases: Sequence[Case]) -> pandas.DataFrame:
     """The rows of the table at ``path`` for ``cases``, in their order, the varied columns
     holding the cases' own values."""
-    header, rows = _read_rows(Path(path))
+    header, rows = read_rows(Path(path))
     varied = list(cases[0])
     index = {row_key(row, varied): k for k, row in enumerate(rows)}
     table = read_table(path).iloc[[index[case_key(case)] for case in cases]].reset_index(drop=True)

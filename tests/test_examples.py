@@ -22,7 +22,7 @@ from fmpy.util import read_csv
 import simuun
 from fmus.sensors.walls import LAYOUTS
 from orchestrator.results import read_metadata
-from simuun.studies import read_table
+from simuun.tables import read_table
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 STOP_TIME = 3.0   # s: the figures average whole periods over the run's last half, one of the slowest wave (1 Hz)

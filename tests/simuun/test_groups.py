@@ -15,7 +15,7 @@ from orchestrator.ssp import read_system
 from orchestrator.system import System
 from simuun import CpgSwimmer, Group, Placed, Roles, Swimmer, SystemFile, member_summaries
 from simuun.crawlers import Crawler
-from simuun.studies import flatten
+from simuun.cases import flatten
 
 STOP = 2.5   # s: the last half holds one whole wave period of each body
 GROUP = Group({"eel1": Placed(Swimmer()),   # its drag in its body; eel2's beside it

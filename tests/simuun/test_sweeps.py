@@ -22,7 +22,8 @@ from simuun import Centering, CpgSwimmer, Swimmer, sweep
 from simuun.cli.options import parse_values
 from simuun.cli import main
 from orchestrator.errors import SimuunError
-from simuun.studies import Table, read_table, results_name, run_sweep
+from simuun.studies import results_name, run_sweep
+from simuun.tables import Table, read_table
 
 FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
 

@@ -1,0 +1,72 @@
+"""One case of a study, run in a worker: the model run, its figures as the table's cells."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Mapping
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+from orchestrator.errors import SimuunError
+from orchestrator.master import SimulationInterrupted
+from orchestrator.results import write_results
+
+from .model import Model
+
+# A worker process runs one case at a time, whatever threads its host gives it (a Dask
+# worker may run several tasks at once): pythonfmu runs each FMU's Python in the worker's
+# own interpreter.
+_ONE_AT_A_TIME = threading.Lock()
+
+
+def flatten(figures: Mapping[str, object]) -> dict[str, object]:
+    """Figures as table cells: a list figure as ``name[1]``, ``name[2]``, ..."""
+    cells: dict[str, object] = {}
+    for name, value in figures.items():
+        if isinstance(value, (list, tuple)):
+            cells.update({f"{name}[{i}]": v for i, v in enumerate(value, start=1)})
+        elif not isinstance(value, dict):
+            cells[name] = value
+    return cells
+
+
+def run_case(model: Model, stop_time: float | None, options: Mapping[str, Any], fmu_dir: str | None,
+             results: str | None = None) -> dict[str, object]:
+    """Run one case in this process; return its figures, ``wall_time_s``, ``status`` and
+    ``error``. A case that fails is returned with status ``error`` and the message; an
+    interrupt is raised. ``results``: a CSV file for the case's recorded outputs."""
+    start = time.perf_counter()
+    with _ONE_AT_A_TIME:
+        try:
+            run = model.run(stop_time, fmu_dir=fmu_dir, **options)
+            metrics = run.metrics
+            if metrics.note is not None:
+                raise SimuunError(metrics.note)
+            row: dict[str, object] = flatten(metrics.as_dict())
+            if results is not None:
+                write_results(run.result, results)
+            row.update(status="ok", error="")
+        except SimulationInterrupted:
+            raise
+        except SimuunError as exc:
+            row = {"status": "error", "error": one_line(str(exc))}
+        except Exception as exc:  # noqa: BLE001 - whatever one case does wrong is that case's row
+            row = {"status": "error", "error": one_line(f"{type(exc).__name__}: {exc}")}
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+def one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def row_of(future: Any) -> dict[str, object]:
+    """A finished case's row; a case interrupted on its own (its worker got SIGINT) failed."""
+    try:
+        return future.result()
+    except BrokenProcessPool as exc:
+        raise SimuunError(f"a worker process died ({exc}); the finished cases are kept, "
+                          "resume runs the rest") from None
+    except SimulationInterrupted as exc:
+        return {"status": "error", "error": one_line(str(exc)), "wall_time_s": 0.0}

@@ -1,0 +1,189 @@
+"""A sweep's table: a CSV file of one row per case, written by one sweep at a time,
+and the configuration its rows were computed under, recorded beside it.
+
+Rows are appended as cases finish, each one whole line in one write followed by an
+fsync, so a killed sweep keeps every finished row and never leaves half a row.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import io
+import json
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from orchestrator.errors import SimuunError
+from orchestrator.files import write_atomically
+
+if TYPE_CHECKING:
+    import pandas
+
+TAIL = ("wall_time_s", "status", "error")
+RESULTS = "results"         # the column naming each case's results file (with results=DIR)
+TEXT_COLUMNS = ("status", "error", RESULTS)
+
+
+def cell(value: object) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):  # numbers, so the column stays numeric
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):  # numpy's repr reads np.float64(...) since numpy 2
+        return repr(float(value))  # round-trips: the table holds the very number computed
+    if isinstance(value, (tuple, list)):  # one per link or joint
+        return " ".join(cell(v) for v in value)
+    return str(value)
+
+
+def _lines(rows: Sequence[Sequence[str]]) -> str:
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerows(rows)
+    return out.getvalue()
+
+
+def read_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
+    """A table's header and rows; a last line without its end (a write cut short) is dropped."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SimuunError(f"{path}: cannot be read as a sweep table ({exc})") from None
+    text = text[: text.rfind("\n") + 1]
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise SimuunError(f"{path}: not a sweep table (no header line)")
+    header = rows[0]
+    return header, [dict(zip(header, row)) for row in rows[1:] if len(row) == len(header)]
+
+
+class Table:
+    """A sweep's CSV table, written by one sweep at a time.
+
+    :meth:`open` takes an exclusive lock (``.NAME.lock`` beside the table, released
+    when the sweep ends, killed or not) and writes the header; :meth:`append` adds one
+    row as one line in one write, then fsyncs it.
+    """
+
+    def __init__(self, path: str | Path, columns: Sequence[str]):
+        self.path, self.columns = Path(path), list(columns)
+        self._lock: int | None = None
+        self._fd: int | None = None
+
+    def open(self, resume: bool = False, overwrite: bool = False,
+             configuration: Mapping[str, str] | None = None) -> list[dict[str, str]]:
+        """Lock the table and start it; return the rows it keeps. An existing table is
+        refused unless ``resume`` (keep its rows that succeeded; its columns and its
+        ``configuration``, recorded beside it, must be this sweep's) or ``overwrite``."""
+        self._take_lock()
+        kept: list[dict[str, str]] = []
+        recorded = configuration_path(self.path)
+        if self.path.exists() and not overwrite:
+            if not resume:
+                raise SimuunError(f"{self.path}: the table exists; resume runs only the cases it lacks "
+                                  "(remove it to start again)")
+            header, rows = read_rows(self.path)
+            if header != self.columns:
+                raise SimuunError(f"{self.path}: its columns ({', '.join(header)}) are not this sweep's "
+                                  f"({', '.join(self.columns)}); give another out")
+            if configuration is not None:
+                _same_configuration(self.path, read_configuration(self.path), configuration)
+            kept = [row for row in rows if row["status"] == "ok"]
+        body = _lines([self.columns] + [[row[c] for c in self.columns] for row in kept])
+        if configuration is not None:
+            text = json.dumps(dict(configuration), indent=1) + "\n"
+            write_atomically(recorded, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        write_atomically(self.path, lambda tmp: tmp.write_text(body, encoding="utf-8"))
+        self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        return kept
+
+    def _take_lock(self) -> None:
+        lock = self.path.with_name(f".{self.path.name}.lock")
+        try:
+            lock.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise SimuunError(f"{self.path}: cannot be written ({exc.strerror or exc})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise SimuunError(f"{self.path}: another sweep (process {holder}) is writing this table; "
+                              "wait for it to end or give another out") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self._lock = fd
+
+    def append(self, row: Mapping[str, object]) -> None:
+        unknown = set(row) - set(self.columns)
+        if unknown:  # the figures a system gives must be known before it runs (summary_names)
+            raise ValueError(f"{self.path}: a row has columns the table lacks: {', '.join(sorted(unknown))}")
+        line = _lines([[cell(row.get(c)) for c in self.columns]]).encode("utf-8")
+        os.write(self._fd, line)
+        os.fsync(self._fd)
+
+    def close(self) -> None:
+        for fd in (self._fd, self._lock):  # closing the lock's descriptor releases it
+            if fd is not None:
+                os.close(fd)
+        self._fd = self._lock = None
+
+
+def configuration_path(table: str | Path) -> Path:
+    """Where a sweep's table keeps the configuration its rows were computed under."""
+    table = Path(table)
+    return table.with_name(table.name + "-study.json")
+
+
+def read_configuration(table: str | Path) -> dict[str, str] | None:
+    """The configuration recorded beside ``table`` (None when there is none)."""
+    path = configuration_path(table)
+    if not path.is_file():
+        return None
+    try:
+        found = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SimuunError(f"{path}: not a sweep's configuration ({exc})") from None
+    if not isinstance(found, dict) or not all(isinstance(v, str) for v in found.values()):
+        raise SimuunError(f"{path}: not a sweep's configuration (an object of texts)")
+    return found
+
+
+def _same_configuration(table: Path, recorded: Mapping[str, str] | None, wanted: Mapping[str, str]) -> None:
+    """Refuse to resume ``table`` under another configuration than the one its rows had,
+    naming the first difference."""
+    if recorded is None:
+        raise SimuunError(f"{table}: the configuration its rows were computed under is not recorded "
+                          f"({configuration_path(table).name} is missing), so they cannot be resumed; give another "
+                          "out, or overwrite it")
+    for key in sorted(set(recorded) | set(wanted)):
+        if recorded.get(key) != wanted.get(key):
+            raise SimuunError(f"{table}: its rows were computed with {key} = {recorded.get(key, 'none')}, this sweep "
+                              f"has {wanted.get(key, 'none')}; resume continues only the same study (give another "
+                              "out, or overwrite it)")
+
+
+def read_table(path: str | Path) -> pandas.DataFrame:
+    """A sweep's table as a pandas DataFrame: numbers as floats (an empty cell as NaN),
+    ``status``, ``error``, ``results`` and other columns that are not all numbers as text."""
+    import pandas
+    path = Path(path)
+    header, rows = read_rows(path)
+    data: dict[str, list[Any]] = {}
+    for name in header:
+        cells = [row[name] for row in rows]
+        numbers = None if name in TEXT_COLUMNS else _numbers(cells)
+        data[name] = cells if numbers is None else numbers
+    return pandas.DataFrame(data, columns=header)
+
+
+def _numbers(cells: Sequence[str]) -> list[float] | None:
+    try:
+        return [float(c) if c else np.nan for c in cells]
+    except ValueError:
+        return None
