@@ -36,29 +36,39 @@ GRACE = 2.0  # seconds a step may go on after a signal before the watchdog steps
 
 
 class Interrupted(KeyboardInterrupt):
-    """A signal asked the program to stop; ``signum`` says which."""
+    """A signal asked the program to stop; ``signum`` says which. A KeyboardInterrupt,
+    so that ``except Exception`` in the caller's code does not swallow it."""
 
-    def __init__(self, signum: int = signal.SIGINT):
-        super().__init__(signal.Signals(signum).name)
+    def __init__(self, signum: int = signal.SIGINT, message: str | None = None):
+        super().__init__(message or f"interrupted by {signal.Signals(signum).name}")
         self.signum = signum
-
-
-def _raise(signum: int, frame) -> None:
-    raise Interrupted(signum)
 
 
 @contextlib.contextmanager
 def raising() -> Iterator[None]:
-    """Within the block, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`."""
+    """Within the block, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`. The first
+    one also sets the three to be ignored, for good: the program is on its way out, and
+    a second signal must not cut its cleanup short (a sweep's workers being stopped, a
+    partial table being written) nor turn the exit status into a traceback."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = {signum: signal.signal(signum, _raise) for signum in SIGNALS}
+    interrupted = False
+
+    def stop(signum: int, frame) -> None:
+        nonlocal interrupted
+        interrupted = True
+        for each in SIGNALS:
+            signal.signal(each, signal.SIG_IGN)
+        raise Interrupted(signum)
+
+    previous = {signum: signal.signal(signum, stop) for signum in SIGNALS}
     try:
         yield
     finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        if not interrupted:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
 
 
 class StepGuard:

@@ -27,6 +27,7 @@ from __future__ import annotations
 import shutil
 import signal
 import tempfile
+import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -46,16 +47,22 @@ from .results import FEWER_ROWS, MAX_RESULT_BYTES, Recorder, max_rows
 from .settings import ALGORITHMS, MasterSettings
 from .system import System
 
-__all__ = ["ALGORITHMS", "MasterSettings", "SimulationInterrupted", "simulate"]
+__all__ = ["ALGORITHMS", "MasterSettings", "SimulationInterrupted", "SimulationTimeout", "simulate"]
 
 
-class SimulationInterrupted(SimulationError):
+class SimulationInterrupted(Interrupted):
     """A signal (Ctrl-C, SIGTERM, SIGHUP: ``signum``) stopped the run; ``result`` holds
-    what was computed."""
+    what was computed. Not an :class:`Exception`: the caller's ``except Exception`` lets
+    it through, as it does Ctrl-C."""
 
     def __init__(self, message: str, result: object = None, signum: int = signal.SIGINT):
-        super().__init__(message, result)
-        self.signum = signum
+        super().__init__(signum, message)
+        self.result = result
+
+
+class SimulationTimeout(SimulationError):
+    """The run took longer than its time limit (wall-clock seconds); ``result`` holds what
+    was computed."""
 
 
 class StepRejected(Exception):
@@ -116,7 +123,8 @@ def _check_capabilities(system: System, settings: MasterSettings) -> None:
 
 class _Master:
     def __init__(self, system: System, settings: MasterSettings, exchange: Exchange,
-                 instances: dict[str, Instance], recorder: Recorder, interrupt: StepGuard):
+                 instances: dict[str, Instance], recorder: Recorder, interrupt: StepGuard,
+                 time_limit: float | None = None, deadline: float | None = None):
         self.system, self.settings, self.exchange = system, settings, exchange
         self.instances, self.recorder = instances, recorder
         self.order = gauss_seidel_order(system) if settings.algorithm == "gauss-seidel" else list(instances)
@@ -133,6 +141,7 @@ class _Master:
         self.last_step = np.nan
         self.last_iterations = 0
         self.interrupt = interrupt
+        self.time_limit, self.deadline = time_limit, deadline  # seconds; time.monotonic()'s
         # the signal that ends the run when non-zero (settings.stop_when), or None
         self.stop_slot = None if settings.stop_when is None else exchange.slots[_stop_signal(system, settings)]
 
@@ -289,7 +298,14 @@ class _Master:
                 progress.update(n if done else k + 1)
             if done:
                 return
-            self.interrupt.check()
+            self.between_steps(t + h)
+
+    def between_steps(self, t: float) -> None:
+        """Stop if a signal came or the run is past its time limit."""
+        self.interrupt.check()
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise SimulationTimeout(f"the run passed its time limit of {self.time_limit:g} s of wall time at "
+                                    f"t = {t:g} s of {self.settings.stop_time:g} s")
 
     def _step_or_halve(self, t: float, h: float) -> None:
         """A fixed step; when strong coupling asks for it, two half steps instead."""
@@ -352,7 +368,7 @@ class _Master:
                 progress.update(1000 if done else int(1000 * (t - s.start_time) / (s.stop_time - s.start_time)))
             if done:
                 return
-            self.interrupt.check()
+            self.between_steps(t)
 
 
 def _fit_step(h: float, remaining: float, min_step: float) -> float:
@@ -368,7 +384,8 @@ def _fit_step(h: float, remaining: float, min_step: float) -> float:
 
 def simulate(system: System, settings: MasterSettings | None = None, output: list[str] | None = None,
              progress: bool = False, workdir: str | Path | None = None,
-             on_hang: Callable[[np.ndarray, int], None] | None = None) -> np.ndarray:
+             on_hang: Callable[[np.ndarray, int], None] | None = None,
+             time_limit: float | None = None) -> np.ndarray:
     """Co-simulate ``system`` and return the recorded outputs as a structured array.
 
     Parameters
@@ -392,12 +409,17 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
         after Ctrl-C, SIGTERM or SIGHUP (see :mod:`orchestrator.interrupt`): called with
         the results so far and the signal's number from a watchdog thread, after which
         the process exits with 128 + that number. Without it the run waits for the call.
+    time_limit:
+        Seconds of wall time the run may take, checked between communication steps
+        (a step stuck in an FMU's native code is not cut short).
 
     Raises
     ------
     SimulationInterrupted
         A signal stopped the run (between steps, or an FMU's Python code within
         :data:`~orchestrator.interrupt.GRACE` seconds); its ``result`` holds the rows so far.
+    SimulationTimeout
+        The run passed ``time_limit``; ``result`` as above.
     SimulationError
         A component failed, an output is not finite, or the results outgrew
         :data:`~orchestrator.results.MAX_RESULT_BYTES`; ``result`` as above.
@@ -405,6 +427,9 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
         Before anything runs, when the system or the settings cannot be run, or the
         planned rows would not fit in :data:`~orchestrator.results.MAX_RESULT_BYTES`.
     """
+    deadline = None if time_limit is None else time.monotonic() + time_limit
+    if time_limit is not None and not time_limit > 0:
+        raise SystemDescriptionError(f"time limit must be a positive number of seconds, got {time_limit!r}")
     settings = settings or MasterSettings()
     system.validate()
     _check_capabilities(system, settings)
@@ -440,7 +465,7 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
                 exchange = Exchange(system, instances, recorded, settings.predict,
                                     loop_tolerance=settings.coupling_tolerance,
                                     loop_iterations=settings.loop_iterations)
-                master = _Master(system, settings, exchange, instances, recorder, interrupt)
+                master = _Master(system, settings, exchange, instances, recorder, interrupt, time_limit, deadline)
                 master.initialize()
                 interrupt.check()
                 if bar:

@@ -5,14 +5,15 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Mapping
-from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from orchestrator.errors import SimuunError
-from orchestrator.master import SimulationInterrupted
+from orchestrator.master import SimulationInterrupted, SimulationTimeout
 from orchestrator.results import write_results
 
 from .model import Model
+
+OK, ERROR, TIMEOUT, CRASHED = "ok", "error", "timeout", "crashed"  # a row's status
 
 # A worker process runs one case at a time, whatever threads its host gives it (a Dask
 # worker may run several tasks at once): pythonfmu runs each FMU's Python in the worker's
@@ -32,27 +33,30 @@ def flatten(figures: Mapping[str, object]) -> dict[str, object]:
 
 
 def run_case(model: Model, stop_time: float | None, options: Mapping[str, Any], fmu_dir: str | None,
-             results: str | None = None) -> dict[str, object]:
-    """Run one case in this process; return its figures, ``wall_time_s``, ``status`` and
-    ``error``. A case that fails is returned with status ``error`` and the message; an
-    interrupt is raised. ``results``: a CSV file for the case's recorded outputs."""
+             results: str | None = None, time_limit: float | None = None) -> dict[str, object]:
+    """Run one case in this process; return its figures, ``wall_time_s``, ``status``,
+    ``error`` and ``note``, as ``simuun swim --json`` would: a run whose figures cannot be
+    computed (too short for U, a body that does not undulate) is ``ok`` with a ``note``
+    saying why. A case that fails has status ``error`` and the message, one past
+    ``time_limit`` seconds ``timeout``; an interrupt is raised. ``results``: a CSV file
+    for the case's recorded outputs."""
     start = time.perf_counter()
     with _ONE_AT_A_TIME:
         try:
-            run = model.run(stop_time, fmu_dir=fmu_dir, **options)
+            run = model.run(stop_time, fmu_dir=fmu_dir, time_limit=time_limit, **options)
             metrics = run.metrics
-            if metrics.note is not None:
-                raise SimuunError(metrics.note)
             row: dict[str, object] = flatten(metrics.as_dict())
             if results is not None:
                 write_results(run.result, results)
-            row.update(status="ok", error="")
+            row.update(status=OK, error="", note=metrics.note or "")
         except SimulationInterrupted:
             raise
+        except SimulationTimeout as exc:
+            row = {"status": TIMEOUT, "error": one_line(str(exc))}
         except SimuunError as exc:
-            row = {"status": "error", "error": one_line(str(exc))}
+            row = {"status": ERROR, "error": one_line(str(exc))}
         except Exception as exc:  # noqa: BLE001 - whatever one case does wrong is that case's row
-            row = {"status": "error", "error": one_line(f"{type(exc).__name__}: {exc}")}
+            row = {"status": ERROR, "error": one_line(f"{type(exc).__name__}: {exc}")}
     row["wall_time_s"] = time.perf_counter() - start
     return row
 
@@ -65,8 +69,5 @@ def row_of(future: Any) -> dict[str, object]:
     """A finished case's row; a case interrupted on its own (its worker got SIGINT) failed."""
     try:
         return future.result()
-    except BrokenProcessPool as exc:
-        raise SimuunError(f"a worker process died ({exc}); the finished cases are kept, "
-                          "resume runs the rest") from None
     except SimulationInterrupted as exc:
-        return {"status": "error", "error": one_line(str(exc)), "wall_time_s": 0.0}
+        return {"status": ERROR, "error": one_line(str(exc)), "wall_time_s": 0.0}

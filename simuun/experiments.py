@@ -42,7 +42,7 @@ from .figures import save_figure
 from .metrics import body_metrics, lateral_amplitudes, link_ends, link_positions, mean_paths, path_offset
 from .model import Model
 from .parameters import parameters
-from .studies import RESULTS, Case, SweepOutcome, case_key, combine, describe, in_case_order, read_table, run_sweep
+from .studies import CASE_TIMEOUT, RESULTS, Case, SweepOutcome, case_key, combine, describe, in_case_order, read_table, run_sweep
 from .study_figures import body_names, drag_levels, eel_directions
 from .swimmers import Swimmer
 
@@ -180,7 +180,8 @@ class Experiment(ABC):
 
     def run(self, folder: str | Path, *, stop_time: float | None = None, workers: int | None = None,
             client: Any = None, resume: bool = False, progress: bool = False,
-            fmu_dir: str | Path | None = None) -> tuple[SweepOutcome, pandas.DataFrame]:
+            fmu_dir: str | Path | None = None, case_timeout: float | None = CASE_TIMEOUT,
+            retry_failed: bool = False) -> tuple[SweepOutcome, pandas.DataFrame]:
         """Run the study into ``folder/NAME.csv`` (and each case's results into
         ``folder/NAME_results/`` for the figures that draw them); the sweep's outcome and
         its table, in case order. ``resume`` keeps the rows of an existing table that
@@ -191,7 +192,7 @@ class Experiment(ABC):
         outcome = run_sweep(self.model, cases, folder / f"{self.name}.csv", stop_time=stop_time,
                             options=self.options, fmu_dir=fmu_dir, workers=workers, client=client, resume=resume,
                             overwrite=not resume, results=self._results(folder) if self.keeps_results else None,
-                            progress=progress)
+                            progress=progress, case_timeout=case_timeout, retry_failed=retry_failed)
         return outcome, self._located(in_case_order(outcome.table, cases), folder)
 
     def read(self, path: str | Path) -> pandas.DataFrame:

@@ -21,7 +21,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from orchestrator.errors import SimulationError, SimuunError
-from orchestrator.master import simulate
+from orchestrator.master import SimulationInterrupted, simulate
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System
 
@@ -155,7 +155,8 @@ class Model:
 
     def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
             outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
-            on_hang: Callable[[Run, int], None] | None = None, **options: Any) -> Run:
+            on_hang: Callable[[Run, int], None] | None = None, time_limit: float | None = None,
+            **options: Any) -> Run:
         """Build the model's system and co-simulate it.
 
         Parameters
@@ -172,18 +173,21 @@ class Model:
         workdir, on_hang:
             Where the FMUs are unpacked, and what to do with the run so far when an FMU
             hangs after a signal, before the process exits (see :func:`orchestrator.simulate`).
+        time_limit:
+            Seconds of wall time the run may take (checked between communication steps).
         options:
             Master options: ``step``, ``algorithm``, ``extrapolation``, ``iterations``,
             ``adaptive``, ``output_interval``, ... (:class:`~orchestrator.settings.MasterSettings`).
 
         Raises
         ------
-        SimulationError
-            The run stopped early; its ``run`` attribute holds the :class:`~simuun.runs.Run`
-            of what was computed up to then.
+        SimulationError, SimulationInterrupted
+            The run stopped early (a component failed, the time limit passed, a signal
+            came); its ``run`` attribute holds the :class:`~simuun.runs.Run` of what was
+            computed up to then. ``SimulationInterrupted`` is a ``KeyboardInterrupt``.
         """
         return execute(*self.ready(stop_time, fmu_dir=fmu_dir, **options), outputs=outputs, progress=progress,
-                       workdir=workdir, on_hang=on_hang)
+                       workdir=workdir, on_hang=on_hang, time_limit=time_limit)
 
 
 def plain(value: Any) -> Any:
@@ -203,7 +207,7 @@ def figure_names(system: System) -> list[str]:
 
 def execute(model: Model | None, system: System, settings: MasterSettings, *, outputs: Sequence[str] | None = None,
             progress: bool = False, workdir: str | Path | None = None,
-            on_hang: Callable[[Run, int], None] | None = None) -> Run:
+            on_hang: Callable[[Run, int], None] | None = None, time_limit: float | None = None) -> Run:
     """Co-simulate ``system`` (built by ``model``) under ``settings`` into a :class:`~simuun.runs.Run`;
     the options are :meth:`Model.run`'s."""
     record = None
@@ -217,8 +221,9 @@ def execute(model: Model | None, system: System, settings: MasterSettings, *, ou
 
     hang = None if on_hang is None else (lambda rows, signum: on_hang(partial(rows), signum))
     try:
-        result = simulate(system, settings, output=record, progress=progress, workdir=workdir, on_hang=hang)
-    except SimulationError as exc:
+        result = simulate(system, settings, output=record, progress=progress, workdir=workdir, on_hang=hang,
+                          time_limit=time_limit)
+    except (SimulationError, SimulationInterrupted) as exc:
         if isinstance(exc.result, np.ndarray):
             exc.run = partial(exc.result)  # type: ignore[attr-defined]
         raise

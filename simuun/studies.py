@@ -38,7 +38,6 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -46,11 +45,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from orchestrator.errors import SimuunError
-from orchestrator.master import SimulationInterrupted
+from orchestrator.interrupt import Interrupted
 from orchestrator.progress import Progress
 
-from . import cluster
-from .cases import one_line, row_of, run_case
+from . import cluster, pool
+from .cases import CRASHED, ERROR, OK, TIMEOUT, one_line, run_case
 from .model import Model
 from .tables import RESULTS, TAIL, Table, cell, read_rows, read_table
 
@@ -58,7 +57,8 @@ if TYPE_CHECKING:
     import pandas
 
 Case = dict[str, Any]  # field -> value
-MAX_CASES = 1_000_000
+MAX_CASES = 100_000
+CASE_TIMEOUT = 3600.0  # seconds of wall time a case may take by default
 
 
 # -- cases ---------------------------------------------------------------------------
@@ -192,13 +192,16 @@ def _check_main_guard(workers: int) -> None:
 def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time: float | None = None,
               options: Mapping[str, Any] | None = None, fmu_dir: str | Path | None = None,
               workers: int | None = None, client: Any = None, resume: bool = False, overwrite: bool = False,
-              results: str | Path | None = None, progress: bool = False) -> SweepOutcome:
+              results: str | Path | None = None, progress: bool = False,
+              case_timeout: float | None = CASE_TIMEOUT, retry_failed: bool = False) -> SweepOutcome:
     """Run every case of ``model`` not yet in the table ``out`` and append its row; the
     arguments are :func:`sweep`'s."""
     from .build import default_fmu_dir
     start = time.perf_counter()
     if workers is not None and workers < 1:
         raise SimuunError(f"workers must be at least 1, got {workers}")
+    if case_timeout is not None and not case_timeout > 0:
+        raise SimuunError(f"case timeout must be a positive number of seconds, got {case_timeout!r}")
     options = dict(options or {})
     model.check_options(stop_time, **options)  # refuse bad options at once, not once per case
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
@@ -209,7 +212,7 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
         try:
             models[k] = model.replace(**case)
         except SimuunError as exc:
-            rows[k] = {"status": "error", "error": one_line(str(exc)), "wall_time_s": 0.0}
+            rows[k] = {"status": ERROR, "error": one_line(str(exc)), "wall_time_s": 0.0}
     figures = _prepare(models, fmu, rows)
     # a figure named like a varied field (the wave frequency measured, when the gait's
     # frequency is varied) keeps both: the figure as NAME_measured
@@ -217,7 +220,7 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
     columns = varied + [renamed.get(n, n) for n in figures] + list(TAIL) + ([RESULTS] if results is not None else [])
     table = Table(out, columns)
     try:
-        kept = table.open(resume=resume, overwrite=overwrite,
+        kept = table.open(resume=resume, overwrite=overwrite, keep=(OK,) if retry_failed else (OK, TIMEOUT, CRASHED),
                           configuration=configuration_of(model, varied, stop_time, options))
         wanted = {case_key(case) for case in cases}
         done = {row_key(row, varied) for row in kept} & wanted
@@ -231,8 +234,8 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
 
         def record(k: int, row: dict[str, object]) -> None:
             nonlocal failed
-            failed += row["status"] != "ok"
-            named = {RESULTS: Path(files[k]).name} if k in files and row["status"] == "ok" else {}
+            failed += row["status"] != OK
+            named = {RESULTS: Path(files[k]).name} if k in files and row["status"] == OK else {}
             table.append({**{c: cell(v) for c, v in cases[k].items()}, **{renamed.get(n, n): v for n, v in row.items()},
                           **named})
             if bar:
@@ -245,13 +248,15 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
         count = workers or os.cpu_count() or 1
         if client is None and len(jobs) > 1:
             _check_main_guard(count)
-        for k, row in _execute(jobs, stop_time, options, fmu, count, client):
+        for k, row in _execute(jobs, stop_time, options, fmu, count, client, case_timeout):
             finished += 1
             record(k, row)
         if bar:
             bar.close(f"{finished}/{len(todo)} cases, {failed} failed,")
-    except KeyboardInterrupt:
-        raise SimulationInterrupted(f"interrupted; the finished cases are in {out} (resume runs the rest)") from None
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        raise Interrupted(signum, f"interrupted by {signal.Signals(signum).name}; the finished cases are in {out} "
+                                  "(resume runs the rest)") from None
     finally:
         table.close()
     return SweepOutcome(Path(out), len(cases), len(todo), len(done), failed, time.perf_counter() - start,
@@ -279,14 +284,8 @@ def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[
     return names
 
 
-def _ignore_interrupts() -> None:
-    # Ctrl-C reaches the whole process group: the parent stops the sweep, and a worker
-    # waiting for its next case must not die with a traceback of its own
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None, options: Mapping[str, Any],
-             fmu_dir: str, workers: int, client: Any) -> Iterator[tuple[int, dict[str, object]]]:
+             fmu_dir: str, workers: int, client: Any, time_limit: float | None) -> Iterator[tuple[int, dict[str, object]]]:
     """Run the jobs ``(case number, model, results file)``; yield their rows as they finish."""
     if not jobs:
         return
@@ -294,28 +293,21 @@ def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None,
         yield from cluster.run_cases(jobs, stop_time, options, fmu_dir, client)
     elif workers == 1:
         for k, model, results in jobs:
-            yield k, run_case(model, stop_time, options, fmu_dir, results)
+            yield k, run_case(model, stop_time, options, fmu_dir, results, time_limit=time_limit)
     else:
-        context = multiprocessing.get_context("spawn")  # workers start clean, holding no lock of ours
-        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=context, initializer=_ignore_interrupts) as pool:
-            futures = {pool.submit(run_case, model, stop_time, options, fmu_dir, results): k
-                       for k, model, results in jobs}
-            try:
-                for future in as_completed(futures):
-                    yield futures[future], row_of(future)
-            finally:
-                for future in futures:
-                    future.cancel()
+        yield from pool.run_cases(jobs, stop_time, options, fmu_dir, min(workers, len(jobs)), time_limit)
 
 
 def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
           cases: Sequence[Mapping[str, Any]] | pandas.DataFrame | None = None, *, stop_time: float | None = None,
           out: str | Path | None = None, workers: int | None = None, client: Any = None, resume: bool = False,
           overwrite: bool = False, results: str | Path | None = None, progress: bool = False,
-          fmu_dir: str | Path | None = None, **options: Any) -> pandas.DataFrame:
+          fmu_dir: str | Path | None = None, case_timeout: float | None = CASE_TIMEOUT, retry_failed: bool = False,
+          **options: Any) -> pandas.DataFrame:
     """Run ``model`` once per case and return the table, one row per case in case order:
     the varied fields (the values given), then the figures of each run, ``wall_time_s``,
-    ``status`` and ``error``.
+    ``status`` (``ok``, ``error``, ``timeout`` or ``crashed``), ``error`` (why the case
+    failed) and ``note`` (why an ok run's figures are missing: too short for U, ...).
 
     Parameters
     ----------
@@ -335,12 +327,20 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
         The table's CSV file (default: a temporary one, removed afterwards).
     workers:
         Local worker processes (default :func:`os.cpu_count`; 1 runs the cases here, one
-        after another). From a script, sweep under ``if __name__ == "__main__":``.
+        after another, where a case that crashes ends the sweep). From a script, sweep
+        under ``if __name__ == "__main__":``. A case that kills its worker is recorded
+        as ``crashed``, and a fresh worker goes on.
     client:
         A ``dask.distributed.Client`` to run the cases on instead (one thread per worker).
     resume:
-        Keep the rows of an existing table ``out`` that succeeded and run the other cases;
-        without it (or ``overwrite``) an existing table is refused.
+        Keep the rows of an existing table ``out`` that succeeded, timed out or crashed
+        and run the other cases; without it (or ``overwrite``) an existing table is refused.
+    retry_failed:
+        On resume, run the cases that timed out or crashed again too.
+    case_timeout:
+        Seconds of wall time a case may take (default :data:`CASE_TIMEOUT`, None for no
+        limit): past it the run stops between communication steps, or its worker is
+        killed, and the case is recorded as ``timeout``.
     results:
         A folder for each case's recorded outputs (column ``results``, named by its values).
     progress:
@@ -356,13 +356,13 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
         try:
             run_sweep(model, all_cases, path, stop_time=stop_time, options=options, fmu_dir=fmu_dir,
                       workers=workers, client=client, resume=resume, overwrite=overwrite, results=results,
-                      progress=progress)
-        except SimulationInterrupted:
+                      progress=progress, case_timeout=case_timeout, retry_failed=retry_failed)
+        except Interrupted as exc:
             if out is not None:
                 raise
             # the table was a temporary one: there is nothing to resume from
-            raise SimulationInterrupted("interrupted; the finished cases went with the temporary table "
-                                        "(give out= to keep them and resume)") from None
+            raise Interrupted(exc.signum, f"interrupted by {signal.Signals(exc.signum).name}; the finished cases "
+                                          "went with the temporary table (give out= to keep them and resume)") from None
         return in_case_order(path, all_cases)
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import SimulationError, SimuunError
+from orchestrator.master import SimulationInterrupted
 from orchestrator.settings import MasterSettings
 from orchestrator.ssp import read_system
 from orchestrator.system import System
@@ -102,7 +103,7 @@ class SystemFile(Model):
 
     def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
             outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
-            on_hang: Any = None, **options: Any) -> Run:
+            on_hang: Any = None, time_limit: float | None = None, **options: Any) -> Run:
         """Read the system into a temporary folder of the run's own, which lives as long as
         the :class:`~simuun.runs.Run` does (its system's FMUs are there:
         :meth:`~simuun.runs.Run.to_ssp` copies them), and run it under its own master
@@ -114,8 +115,9 @@ class SystemFile(Model):
         system, settings = self.read(unpacked.name, stop_time, **options)
         try:
             run = execute(self, system, settings, outputs=outputs, progress=progress,
-                          workdir=workdir if workdir is not None else unpacked.name, on_hang=on_hang)
-        except SimulationError as exc:
+                          workdir=workdir if workdir is not None else unpacked.name, on_hang=on_hang,
+                          time_limit=time_limit)
+        except (SimulationError, SimulationInterrupted) as exc:
             if isinstance(getattr(exc, "run", None), Run):
                 exc.run.unpacked = unpacked  # type: ignore[attr-defined]
             raise

@@ -12,7 +12,7 @@ import fcntl
 import io
 import json
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -24,9 +24,9 @@ from orchestrator.files import write_atomically
 if TYPE_CHECKING:
     import pandas
 
-TAIL = ("wall_time_s", "status", "error")
+TAIL = ("wall_time_s", "status", "error", "note")
 RESULTS = "results"         # the column naming each case's results file (with results=DIR)
-TEXT_COLUMNS = ("status", "error", RESULTS)
+TEXT_COLUMNS = ("status", "error", "note", RESULTS)
 
 
 def cell(value: object) -> str:
@@ -75,9 +75,9 @@ class Table:
         self._fd: int | None = None
 
     def open(self, resume: bool = False, overwrite: bool = False,
-             configuration: Mapping[str, str] | None = None) -> list[dict[str, str]]:
+             configuration: Mapping[str, str] | None = None, keep: Collection[str] = ("ok",)) -> list[dict[str, str]]:
         """Lock the table and start it; return the rows it keeps. An existing table is
-        refused unless ``resume`` (keep its rows that succeeded; its columns and its
+        refused unless ``resume`` (keep its rows whose status is in ``keep``; its columns and its
         ``configuration``, recorded beside it, must be this sweep's) or ``overwrite``."""
         self._take_lock()
         kept: list[dict[str, str]] = []
@@ -92,7 +92,7 @@ class Table:
                                   f"({', '.join(self.columns)}); give another out")
             if configuration is not None:
                 _same_configuration(self.path, read_configuration(self.path), configuration)
-            kept = [row for row in rows if row["status"] == "ok"]
+            kept = [row for row in rows if row["status"] in keep]
         body = _lines([self.columns] + [[row[c] for c in self.columns] for row in kept])
         if configuration is not None:
             text = json.dumps(dict(configuration), indent=1) + "\n"

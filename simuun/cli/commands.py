@@ -55,7 +55,7 @@ def _run(model: Model, system: System, settings: MasterSettings, args, scratch: 
     try:
         run = execute(model, system, settings, outputs=outputs, progress=options.progress(args), workdir=scratch,
                       on_hang=abandon)
-    except SimulationError as exc:
+    except (SimulationError, SimulationInterrupted) as exc:
         partial = getattr(exc, "run", None)
         if args.out is not None and partial is not None and len(partial.result):
             partial.to_csv(args.out)
@@ -136,7 +136,8 @@ def cmd_sweep(args) -> int:
     with options.dask_client(args.scheduler) as client:
         outcome = run_sweep(model, cases, args.out, stop_time=fixed.stop_time, options=options.master_options(fixed),
                             fmu_dir=getattr(fixed, "fmu_dir", None), workers=args.workers, client=client,
-                            resume=args.resume, results=args.results, progress=options.progress(args))
+                            resume=args.resume, results=args.results, progress=options.progress(args),
+                            case_timeout=args.case_timeout, retry_failed=args.retry_failed)
     kept = f", {outcome.kept} kept from before" if outcome.kept else ""
     kept += f" ({outcome.others} other row{'s' * (outcome.others != 1)} left in the table)" if outcome.others else ""
     print(json.dumps(outcome.as_dict()) if args.json else f"{outcome.cases} cases: {outcome.ran} run{kept}, "
@@ -166,7 +167,8 @@ def cmd_experiment(args) -> int:
                 print(f"{study.name}: from {args.table}; figure {figure}")
             else:
                 outcome, table = study.run(args.out, stop_time=args.stop_time, workers=args.workers, client=client,
-                                           resume=args.resume, progress=options.progress(args), fmu_dir=args.fmu_dir)
+                                           resume=args.resume, progress=options.progress(args), fmu_dir=args.fmu_dir,
+                                           case_timeout=args.case_timeout, retry_failed=args.retry_failed)
                 failed += outcome.failed
                 print(f"{study.name}: {outcome.cases} cases ({outcome.failed} failed) in {outcome.wall_time_s:.1f} s; "
                       f"table {outcome.table}; figure {study.draw(table, args.out / f'{study.name}.png')}")
@@ -270,12 +272,9 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(exc, file=sys.stderr)
         return 2
-    except SimulationInterrupted as exc:
-        _say(f"simuun: {exc}")
-        return 128 + exc.signum
-    except KeyboardInterrupt as exc:
+    except KeyboardInterrupt as exc:  # Interrupted says which signal and what was kept
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
-        _say(f"simuun: interrupted by {signal.Signals(signum).name}")
+        _say(f"simuun: {exc if isinstance(exc, Interrupted) else 'interrupted by SIGINT'}")
         return 128 + signum
     except SimuunError as exc:
         print(f"simuun: error: {exc}", file=sys.stderr)

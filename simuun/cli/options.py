@@ -44,7 +44,7 @@ from ..crawlers import Crawler
 from ..figures import passage_files
 from ..model import Model
 from ..parameters import Parameter, describe_value, parameters
-from ..studies import MAX_CASES, combine
+from ..studies import CASE_TIMEOUT, MAX_CASES, combine
 from ..swimmers import Body, Chain, CpgSwimmer, ExplicitGait, Swimmer
 from ..systems import SystemFile
 
@@ -697,8 +697,10 @@ def _sweep(sub) -> None:
                         "with rows 1,10 and 10,1); an empty cell keeps the model's value; combined with --vary")
     v.add_argument("--out", type=Path, required=True, metavar="TABLE.csv", help="the table to write")
     v.add_argument("--resume", action="store_true",
-                   help="keep the rows of an existing table that succeeded and run only the other cases")
+                   help="keep the rows of an existing table that succeeded (or timed out, or crashed their worker) "
+                        "and run only the other cases")
     _workers(v)
+    _case_limits(v)
     v.add_argument("--results", type=Path, metavar="DIR",
                    help="also write each case's recorded outputs to DIR, a file named by the case's values "
                         "(column 'results')")
@@ -715,6 +717,14 @@ def _workers(p) -> None:
                    help="run the cases on the Dask cluster of this scheduler (e.g. tcp://host:8786) instead of local "
                         "workers; needs 'pip install simuun[dask]' here and simuun on the workers (one thread each); "
                         "a system file must be readable at the same path on the workers")
+
+
+def _case_limits(p) -> None:
+    p.add_argument("--case-timeout", type=number, default=CASE_TIMEOUT, metavar="S",
+                   help=f"seconds of wall time a case may take (default {CASE_TIMEOUT:g}); a case past it is stopped "
+                        "and recorded as 'timeout', and the sweep goes on")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="with --resume, run again the cases that timed out or crashed their worker (kept otherwise)")
 
 
 def _experiment(sub) -> None:
@@ -735,6 +745,7 @@ def _experiment(sub) -> None:
     e.add_argument("--stop-time", type=number, metavar="S",
                    help="simulated time of every case (default: the study's, the report's 15 s)")
     _workers(e)
+    _case_limits(e)
     e.add_argument("--fmu-dir", type=Path, metavar="DIR",
                    help=f"where FMUs are built and reused (default {default_fmu_dir()})")
     e.add_argument("--no-progress", action="store_true", help="do not draw progress bars")

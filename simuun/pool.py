@@ -1,0 +1,188 @@
+"""Local worker processes for a sweep's cases: each runs one case at a time, and the
+sweep outlives whatever a case does to its worker.
+
+- A case past its time limit is stopped by the master algorithm between communication
+  steps (:func:`orchestrator.simulate`'s ``time_limit``); one stuck inside an FMU's call
+  is killed with its worker :data:`KILL_GRACE` seconds later. Either way its row says
+  ``timeout`` and a fresh worker takes the next case.
+- A case that kills its worker (memory, a segfault in native code) is recorded as
+  ``crashed``, with how the worker ended, and a fresh worker takes the next case.
+- A signal in the parent (Ctrl-C, or SIGTERM and SIGHUP under
+  :func:`orchestrator.interrupt.raising`) kills every worker at once: the running cases
+  are cancelled, the rows already finished have been yielded, and no further signal can
+  hang the shutdown.
+- Workers end when their parent dies, however it dies (a thread watching the parent's
+  pid), and remove their scratch folder first: a worker's temporary files (the unpacked
+  FMUs) live in a folder of its own inside the sweep's, which the parent removes at the end.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import shutil
+import signal
+import tempfile
+import threading
+import time
+from collections import deque
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from pathlib import Path
+from typing import Any
+
+from orchestrator.interrupt import SIGNALS
+
+from .cases import CRASHED, TIMEOUT, run_case
+from .model import Model
+
+KILL_GRACE = 5.0  # seconds past its time limit before a case's worker is killed
+WATCH_PERIOD = 0.25  # seconds between a worker's looks at its parent
+
+Job = tuple[int, Model, "str | None"]  # case number, model, results file
+
+
+@dataclass
+class _Worker:
+    process: Any  # multiprocessing's SpawnProcess
+    connection: Connection
+    scratch: Path
+    job: Job | None = None
+    started: float = field(default=0.0)
+
+
+def run_cases(jobs: list[Job], stop_time: float | None, options: Mapping[str, Any], fmu_dir: str, workers: int,
+              time_limit: float | None) -> Iterator[tuple[int, dict[str, object]]]:
+    """Run the jobs on ``workers`` local processes; yield ``(case number, row)`` as each
+    case finishes (see the module for timeouts, crashes and signals)."""
+    context = multiprocessing.get_context("spawn")  # workers start clean, holding no lock of ours
+    scratch = Path(tempfile.mkdtemp(prefix="simuun_workers_"))
+    pending = deque(jobs)
+    pool: list[_Worker] = []
+    started = 0
+    try:
+        while pending or any(w.job for w in pool):
+            idle = [w for w in pool if w.job is None]
+            while pending and (idle or len(pool) < workers):
+                if idle:
+                    worker = idle.pop()
+                else:
+                    started += 1
+                    worker = _start(context, scratch / f"worker_{started}")
+                    pool.append(worker)
+                worker.job, worker.started = pending.popleft(), time.monotonic()
+                worker.connection.send((worker.job, stop_time, dict(options), fmu_dir, time_limit))
+            busy = [w for w in pool if w.job is not None]
+            wait([w.connection for w in busy] + [w.process.sentinel for w in busy], timeout=_until_due(busy, time_limit))
+            for worker in busy:
+                outcome = _outcome(worker, time_limit)
+                if outcome is None:
+                    continue
+                row, reusable = outcome
+                k, worker.job = worker.job[0], None  # type: ignore[index]
+                if not reusable:
+                    _stop([worker])
+                    pool.remove(worker)
+                yield k, row
+    finally:
+        with _signals_ignored():  # a second signal must not cut the shutdown short
+            _stop(pool)
+            shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _outcome(worker: _Worker, time_limit: float | None) -> tuple[dict[str, object], bool] | None:
+    """The row of the case ``worker`` runs, once it has one, and whether the worker can
+    take another case: the case's own row; ``crashed`` when the worker died; ``timeout``
+    when the case is :data:`KILL_GRACE` seconds past its time limit. None while it runs."""
+    elapsed = time.monotonic() - worker.started
+    with contextlib.suppress(EOFError, OSError):  # a worker dying while it sends
+        if worker.connection.poll():
+            return worker.connection.recv(), True
+    if not worker.process.is_alive():
+        worker.process.join()
+        return {"status": CRASHED, "wall_time_s": elapsed,
+                "error": f"the worker process running this case died ({_how(worker.process)})"}, False
+    if time_limit is not None and elapsed > time_limit + KILL_GRACE:
+        return {"status": TIMEOUT, "wall_time_s": elapsed,
+                "error": f"the case took longer than its time limit of {time_limit:g} s and did not stop "
+                         f"within {KILL_GRACE:g} s more (stuck in an FMU's call); its worker was killed"}, False
+    return None
+
+
+def _how(process: Any) -> str:
+    code = process.exitcode
+    if code is not None and code < 0:
+        return f"killed by {signal.Signals(-code).name}"
+    return f"exit status {code}"
+
+
+def _until_due(busy: list[_Worker], time_limit: float | None) -> float:
+    """Seconds until the next busy worker is due to be killed (at most a second)."""
+    if time_limit is None or not busy:
+        return 1.0
+    due = min(w.started for w in busy) + time_limit + KILL_GRACE - time.monotonic()
+    return min(1.0, max(0.0, due))
+
+
+def _start(context: Any, scratch: Path) -> _Worker:
+    scratch.mkdir()
+    parent, child = context.Pipe()
+    process = context.Process(target=_serve, args=(child, os.getpid(), str(scratch)), daemon=True,
+                              name=f"simuun-{scratch.name}")
+    process.start()
+    child.close()
+    return _Worker(process, parent, scratch)
+
+
+def _stop(workers: list[_Worker]) -> None:
+    """Kill the workers (a case's run has nothing to save), reap them, remove their scratch."""
+    for worker in workers:
+        with contextlib.suppress(OSError):
+            worker.process.kill()
+    for worker in workers:
+        worker.process.join()
+        worker.connection.close()
+        shutil.rmtree(worker.scratch, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _signals_ignored() -> Iterator[None]:
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {signum: signal.signal(signum, signal.SIG_IGN) for signum in SIGNALS}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+# -- in the worker ---------------------------------------------------------------------
+def _serve(connection: Connection, parent: int, scratch: str) -> None:
+    """A worker's life: run the cases the parent sends, one at a time, until it closes
+    the pipe or dies."""
+    # the signals of a terminal reach the whole process group: the parent decides
+    for signum in SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
+    tempfile.tempdir = scratch  # the run's unpacked FMUs go where the parent removes them
+    threading.Thread(target=_watch_parent, args=(parent, scratch), name="simuun-parent-watch", daemon=True).start()
+    while True:
+        try:
+            job, stop_time, options, fmu_dir, time_limit = connection.recv()
+        except (EOFError, OSError):
+            return
+        k, model, results = job
+        connection.send(run_case(model, stop_time, options, fmu_dir, results, time_limit=time_limit))
+
+
+def _watch_parent(parent: int, scratch: str) -> None:
+    """End this worker when its parent is gone (killed with -9, it could not say so)."""
+    while os.getppid() == parent:
+        time.sleep(WATCH_PERIOD)
+    shutil.rmtree(scratch, ignore_errors=True)
+    with contextlib.suppress(OSError):  # the sweep's folder, when this was its last worker
+        os.rmdir(os.path.dirname(scratch))
+    os._exit(1)
