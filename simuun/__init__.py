@@ -15,6 +15,8 @@
   :mod:`simuun.build` (the FMUs); :mod:`simuun.cli` is the ``simuun`` command.
 """
 
+__version__ = "0.2.0"  # the package's version (pyproject.toml reads it); CHANGELOG.md says what changed
+
 from .centering import Centering
 from .crawlers import Crawler
 from .groups import Group, Placed
@@ -25,6 +27,6 @@ from .studies import read_table, sweep
 from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
 from .systems import SystemFile
 
-__all__ = ["SWIM_SETTINGS", "Centering", "CpgSwimmer", "Crawler", "Group", "Metrics", "Placed", "Roles", "Run",
+__all__ = ["__version__", "SWIM_SETTINGS", "Centering", "CpgSwimmer", "Crawler", "Group", "Metrics", "Placed", "Roles", "Run",
            "Swimmer", "SwimmingMetrics", "SystemFile", "centering_metrics", "cpg_metrics", "member_summaries",
            "read_table", "summary", "sweep", "swimming_metrics"]

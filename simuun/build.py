@@ -331,13 +331,20 @@ def c_compiler() -> str | None:
     return next((path for path in found if path), None)
 
 
+_said_no_compiler = False  # said once per process, not once per kernel
+
+
 def compile_kernel(source: Path, library: Path) -> bool:
     """Compile the C kernel ``source`` into the shared library ``library``; False (and a
-    warning) when there is no C compiler. Raises :class:`BuildError` when it does not compile."""
+    warning, the first time) when there is no C compiler. Raises :class:`BuildError` when
+    it does not compile."""
+    global _said_no_compiler
     compiler = c_compiler()
     if compiler is None:
-        _log.warning("no C compiler (set CC): %s is built without its compiled kernel and runs slower",
-                     source.name)
+        if not _said_no_compiler:
+            _log.warning("no C compiler (set CC, or put cc or gcc on the PATH): the FMUs are built without their "
+                         "compiled kernels (%s, ...) and run their numpy form, several times slower", source.name)
+            _said_no_compiler = True
         return False
     proc = subprocess.run([compiler, "-O2", "-shared", "-fPIC", "-o", str(library), str(source), "-lm"],
                           capture_output=True, text=True)

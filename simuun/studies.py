@@ -138,15 +138,10 @@ def configuration_of(model: Model, varied: Sequence[str], stop_time: float | Non
     """What every row of a sweep's table was computed under besides its varied values:
     the model's kind and every field it keeps fixed, the stop time and master options,
     simuun's version and the hash of every FMU kind's sources."""
-    from importlib.metadata import PackageNotFoundError, version
-
+    from . import __version__
     from .build import KINDS, source_hash
-    try:
-        release = version("simuun")
-    except PackageNotFoundError:
-        release = "unknown"
     varied_fields = {name.partition(".")[0] for name in varied}
-    found = {"model": type(model).__name__, "simuun": release, "stop_time": repr(stop_time)}
+    found = {"model": type(model).__name__, "simuun": __version__, "stop_time": repr(stop_time)}
     found.update({f"field {name}": text for name, text in model.configuration().items() if name not in varied_fields})
     found.update({f"option {name}": repr(value) for name, value in sorted(options.items())})
     found.update({f"sources of {kind}": source_hash(kind) for kind in KINDS})

@@ -74,6 +74,7 @@ def built_with_and_without_kernel(spec: FmuSpec, fmu_dir: Path, folder: Path, mo
     ``folder`` where no C compiler is found, carrying none."""
     compiled = build_fmu(spec, fmu_dir)
     monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
+    monkeypatch.setattr("simuun.build._said_no_compiler", False)   # as in a process of its own
     plain = build_fmu(spec, folder)
     kernels = {fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("_kernel.so")] for fmu in (compiled, plain)}
     assert kernels[compiled] and not kernels[plain]

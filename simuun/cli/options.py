@@ -38,6 +38,7 @@ from orchestrator.errors import SimuunError
 from orchestrator.settings import CHOICES, MasterSettings
 from orchestrator.system import System, parse_boolean
 
+from .. import __version__
 from ..build import ACTUATIONS, KINDS, default_fmu_dir
 from ..centering import REPORT_SETUP, Centering
 from ..crawlers import Crawler
@@ -794,6 +795,7 @@ def _tools(sub) -> None:
 def parser() -> Parser:
     """The ``simuun`` command's parser."""
     top = Parser(prog="simuun", description="Undulatory locomotion as FMI 2.0 co-simulation (SIMUUN re-created).")
+    top.add_argument("--version", action="version", version=f"simuun {__version__}")
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
     for add in (_swim, _crawl, _centering, _run, _sweep, _experiment, _tools):
         add(sub)
