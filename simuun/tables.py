@@ -1,8 +1,9 @@
 """A sweep's table: a CSV file of one row per case, written by one sweep at a time,
 and the configuration its rows were computed under, recorded beside it.
 
-Rows are appended as cases finish, each one whole line in one write followed by an
-fsync, so a killed sweep keeps every finished row and never leaves half a row.
+Rows are appended as cases finish, each one whole line written and fsynced before the next
+(a write that fails, a full disk say, is cut back off), so a table holds only whole rows
+and a killed sweep keeps every finished one.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import json
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
@@ -66,13 +67,15 @@ class Table:
 
     :meth:`open` takes an exclusive lock (``.NAME.lock`` beside the table, released
     when the sweep ends, killed or not) and writes the header; :meth:`append` adds one
-    row as one line in one write, then fsyncs it.
+    row as one line, then fsyncs it. A write that fails raises :class:`SimuunError`
+    naming the table and leaves the table as it was before it.
     """
 
     def __init__(self, path: str | Path, columns: Sequence[str]):
         self.path, self.columns = Path(path), list(columns)
         self._lock: int | None = None
         self._fd: int | None = None
+        self._rows = 0  # whole rows in the file, for the message of a write that fails
 
     def open(self, resume: bool = False, overwrite: bool = False,
              configuration: Mapping[str, str] | None = None) -> list[dict[str, str]]:
@@ -80,8 +83,16 @@ class Table:
         refused unless ``resume`` (keep its rows that succeeded; its columns and its
         ``configuration``, recorded beside it, must be this sweep's) or ``overwrite``."""
         self._take_lock()
+        try:
+            kept = self._start(resume, overwrite, configuration)
+        except BaseException:
+            self.close()
+            raise
+        self._rows = len(kept)
+        return kept
+
+    def _start(self, resume: bool, overwrite: bool, configuration: Mapping[str, str] | None) -> list[dict[str, str]]:
         kept: list[dict[str, str]] = []
-        recorded = configuration_path(self.path)
         if self.path.exists() and not overwrite:
             if not resume:
                 raise SimuunError(f"{self.path}: the table exists; resume runs only the cases it lacks "
@@ -94,11 +105,16 @@ class Table:
                 _same_configuration(self.path, read_configuration(self.path), configuration)
             kept = [row for row in rows if row["status"] == "ok"]
         body = _lines([self.columns] + [[row[c] for c in self.columns] for row in kept])
+        # the table first: should its configuration then not be written, the rows it keeps
+        # are still those of the configuration recorded, never rows claimed by a new one
+        write_atomically(self.path, lambda tmp: tmp.write_text(body, encoding="utf-8"))
         if configuration is not None:
             text = json.dumps(dict(configuration), indent=1) + "\n"
-            write_atomically(recorded, lambda tmp: tmp.write_text(text, encoding="utf-8"))
-        write_atomically(self.path, lambda tmp: tmp.write_text(body, encoding="utf-8"))
-        self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+            write_atomically(configuration_path(self.path), lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        try:
+            self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        except OSError as exc:
+            raise SimuunError(f"{self.path}: cannot be opened to append rows ({exc.strerror or exc})") from None
         return kept
 
     def _take_lock(self) -> None:
@@ -115,17 +131,42 @@ class Table:
             os.close(fd)
             raise SimuunError(f"{self.path}: another sweep (process {holder}) is writing this table; "
                               "wait for it to end or give another out") from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
+        try:  # who holds it, for the message of a sweep refused
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+        except OSError as exc:
+            os.close(fd)
+            raise SimuunError(f"{lock}: cannot record this sweep in the table's lock ({exc.strerror or exc})") from None
         self._lock = fd
 
     def append(self, row: Mapping[str, object]) -> None:
+        """Write ``row`` (column -> value) as one line and fsync it, or, when a write
+        fails, cut the table back to its length before it and raise
+        :class:`SimuunError`."""
         unknown = set(row) - set(self.columns)
         if unknown:  # the figures a system gives must be known before it runs (summary_names)
             raise ValueError(f"{self.path}: a row has columns the table lacks: {', '.join(sorted(unknown))}")
-        line = _lines([[cell(row.get(c)) for c in self.columns]]).encode("utf-8")
-        os.write(self._fd, line)
-        os.fsync(self._fd)
+        cells = [cell(row.get(c)) for c in self.columns]
+        line = memoryview(_lines([cells]).encode("utf-8"))
+        size = os.fstat(self._fd).st_size
+        try:
+            while line:  # a write may take only part of the line (a disk filling up)
+                line = line[os.write(self._fd, line):]
+            os.fsync(self._fd)
+        except OSError as exc:
+            self._cut_back(size, exc)
+        self._rows += 1
+
+    def _cut_back(self, size: int, fault: OSError) -> NoReturn:
+        """Cut the table back to ``size`` bytes after a write failed with ``fault``; raise."""
+        reason = fault.strerror or str(fault)
+        try:
+            os.ftruncate(self._fd, size)
+        except OSError as exc:  # what is left of the row is a line that reading drops
+            raise SimuunError(f"{self.path}: cannot write a row ({reason}), nor cut the part written "
+                              f"({exc.strerror or exc}); reading drops it, resume runs the rest") from None
+        raise SimuunError(f"{self.path}: cannot write a row ({reason}); the table keeps its {self._rows} whole "
+                          f"row{'s' * (self._rows != 1)}, resume runs the rest") from None
 
     def close(self) -> None:
         for fd in (self._fd, self._lock):  # closing the lock's descriptor releases it

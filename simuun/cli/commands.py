@@ -280,8 +280,9 @@ def main(argv: list[str] | None = None) -> int:
     except SimuunError as exc:
         print(f"simuun: error: {exc}", file=sys.stderr)
         return 1
-    except OSError as exc:
-        print(f"simuun: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+    except OSError as exc:  # what the library reports names its file; a fault it did not foresee may not
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"simuun: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 1
 
 
