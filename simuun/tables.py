@@ -4,6 +4,13 @@ and the configuration its rows were computed under, recorded beside it.
 Rows are appended as cases finish, each one whole line written and fsynced before the next
 (a write that fails, a full disk say, is cut back off), so a table holds only whole rows
 and a killed sweep keeps every finished one.
+
+Its columns are the varied fields, the figures of the runs, ``wall_time_s``, ``status``
+(one of :data:`STATUSES`), ``error`` and optionally ``results`` (a file name). Reading
+checks every row against them and drops a damaged one, naming its line in a
+:class:`DamagedRowWarning`: a line that cannot be parsed (a NUL byte, text that is not
+UTF-8, an open quote), with the wrong number of cells, cut short, with an unknown status,
+without its wall time, with text in a column of numbers, or repeating an earlier row.
 """
 
 from __future__ import annotations
@@ -13,9 +20,10 @@ import fcntl
 import io
 import json
 import os
-from collections.abc import Mapping, Sequence
+import warnings
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import TYPE_CHECKING, Any, NamedTuple, NoReturn
 
 import numpy as np
 
@@ -28,6 +36,13 @@ if TYPE_CHECKING:
 TAIL = ("wall_time_s", "status", "error")
 RESULTS = "results"         # the column naming each case's results file (with results=DIR)
 TEXT_COLUMNS = ("status", "error", RESULTS)
+# a case's outcome: it ran, it failed, it ran out of time, its worker died
+STATUSES = ("ok", "error", "timeout", "crashed")
+
+
+class DamagedRowWarning(UserWarning):
+    """A damaged row of a sweep's table, dropped on reading; the message names the table,
+    the row's line and the fault: ``t.csv line 7: dropped (U is 'garbage', not a number)``."""
 
 
 def cell(value: object) -> str:
@@ -48,18 +63,133 @@ def _lines(rows: Sequence[Sequence[str]]) -> str:
     return out.getvalue()
 
 
-def read_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
-    """A table's header and rows; a last line without its end (a write cut short) is dropped."""
+class CheckedRows(NamedTuple):
+    """A table read and checked: its header, its sound rows, and the damaged ones dropped
+    as ``(line number, fault)``, the header being line 1."""
+
+    header: list[str]
+    rows: list[dict[str, str]]
+    dropped: list[tuple[int, str]]
+
+
+def check_rows(path: str | Path) -> CheckedRows:
+    """Read a sweep's table and check every row against its columns (the module's
+    docstring lists the faults); a table without a sound header is refused."""
+    path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SimuunError(f"{path}: cannot be read as a sweep table ({exc})") from None
-    text = text[: text.rfind("\n") + 1]
-    rows = list(csv.reader(io.StringIO(text)))
-    if not rows:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise SimuunError(f"{path}: cannot be read as a sweep table ({exc.strerror or exc})") from None
+    lines = data.split(b"\n")
+    cut = lines.pop()  # what follows the last end of line: nothing, unless a write was cut short
+    if not lines:
         raise SimuunError(f"{path}: not a sweep table (no header line)")
-    header = rows[0]
-    return header, [dict(zip(header, row)) for row in rows[1:] if len(row) == len(header)]
+    header, fault = _parse(lines[0])
+    if not header:
+        raise SimuunError(f"{path}: not a sweep table (its header line: {fault or 'empty'})")
+    repeated = sorted({name for name in header if header.count(name) > 1})
+    missing = [name for name in TAIL if name not in header]
+    if repeated or missing:
+        raise SimuunError(f"{path}: not a sweep table (" + (f"column {repeated[0]} appears twice)" if repeated
+                                                            else f"no {missing[0]} column)"))
+    dropped: list[tuple[int, str]] = []
+    parsed: list[tuple[int, dict[str, str]]] = []
+    for number, line in enumerate(lines[1:], start=2):
+        cells, fault = _parse(line)
+        if cells is not None:
+            row = dict(zip(header, cells))
+            fault = (f"{len(cells)} cells for {len(header)} columns" if len(cells) != len(header)
+                     else _tail_fault(row))
+        if fault is None:
+            parsed.append((number, row))
+        else:
+            dropped.append((number, fault))
+    numeric = _number_columns(header, [row for _, row in parsed])
+    kept: list[dict[str, str]] = []
+    seen: dict[tuple[str, ...], int] = {}
+    for number, row in parsed:
+        fault = next((f"{name} is {_quote(row[name])}, not a number" for name in numeric
+                      if row[name] and not _is_numbers(row[name])), None)
+        if fault is None:  # the case's values and figures: a row written twice, or the case run twice
+            first = seen.setdefault(tuple(row[name] for name in header if name not in (*TAIL, RESULTS)), number)
+            fault = f"repeats line {first}" if first != number else None
+        if fault is None:
+            kept.append(row)
+        else:
+            dropped.append((number, fault))
+    if cut:
+        dropped.append((len(lines) + 1, "cut short, without its end of line"))
+    return CheckedRows(header, kept, sorted(dropped))
+
+
+def _parse(line: bytes) -> tuple[list[str] | None, str | None]:
+    """One line's cells, or None and why it cannot be parsed: each line on its own, so
+    that a damaged one (an open quote, say) takes no other with it."""
+    if b"\0" in line:
+        return None, "a NUL byte"
+    try:
+        text = line.decode("utf-8")
+    except UnicodeDecodeError:
+        return None, "not UTF-8 text"
+    try:
+        return next(csv.reader([text], strict=True)), None
+    except csv.Error as exc:
+        return None, f"not CSV: {exc}"
+
+
+def _tail_fault(row: Mapping[str, str]) -> str | None:
+    """What is wrong with a row's status, wall time or results file, if anything."""
+    status, wall_time = row["status"], row["wall_time_s"]
+    if status not in STATUSES:
+        return f"status is {_quote(status)}, not one of {', '.join(STATUSES)}"
+    if (wall_time or status == "ok") and _number(wall_time) is None:  # a case that ran was timed
+        return f"wall_time_s is {_quote(wall_time)}, not a number"
+    name = row.get(RESULTS, "")
+    if name and (Path(name).name != name or name in (".", "..")):  # a file in the results folder
+        return f"{RESULTS} is {_quote(name)}, not a file name"
+    return None
+
+
+def _number_columns(header: Sequence[str], rows: Sequence[Mapping[str, str]]) -> list[str]:
+    """The columns of varied fields and figures whose cells are mostly numbers, where a
+    cell of text is damage. A figure is a number (or empty, where a case gives none); a
+    varied field a number, one per link, or text, and a column of text holds a number
+    only where a text value happens to read as one."""
+    numeric = []
+    for name in header:
+        if name in (*TAIL, RESULTS):
+            continue
+        filled = [row[name] for row in rows if row[name]]
+        if 2 * sum(map(_is_numbers, filled)) > len(filled):
+            numeric.append(name)
+    return numeric
+
+
+def _number(text: str) -> float | None:
+    try:
+        return float(text) if text.strip() == text else None
+    except ValueError:
+        return None
+
+
+def _is_numbers(text: str) -> bool:
+    """A cell of one number, or of several separated by spaces (one per link or joint)."""
+    return all(_number(word) is not None for word in text.split(" "))
+
+
+def _quote(text: str, limit: int = 40) -> str:
+    return repr(text if len(text) <= limit else text[:limit] + "...")
+
+
+def read_rows(path: str | Path) -> tuple[list[str], list[dict[str, str]]]:
+    """A table's header and its sound rows (:func:`check_rows`, without the damaged ones)."""
+    header, rows, _ = check_rows(path)
+    return header, rows
+
+
+def _report(path: Path, dropped: Sequence[tuple[int, str]]) -> None:
+    for line, fault in dropped:
+        warnings.warn(f"{path} line {line}: dropped ({fault})", DamagedRowWarning, stacklevel=3)
 
 
 class Table:
@@ -77,33 +207,37 @@ class Table:
         self._fd: int | None = None
         self._rows = 0  # whole rows in the file, for the message of a write that fails
 
-    def open(self, resume: bool = False, overwrite: bool = False,
-             configuration: Mapping[str, str] | None = None) -> list[dict[str, str]]:
+    def open(self, resume: bool = False, overwrite: bool = False, configuration: Mapping[str, str] | None = None,
+             keep: Collection[str] = ("ok",)) -> list[dict[str, str]]:
         """Lock the table and start it; return the rows it keeps. An existing table is
-        refused unless ``resume`` (keep its rows that succeeded; its columns and its
-        ``configuration``, recorded beside it, must be this sweep's) or ``overwrite``."""
+        refused unless ``resume`` (keep its sound rows whose status is one of ``keep``;
+        its columns and its ``configuration``, recorded beside it, must be this sweep's)
+        or ``overwrite``. The damaged rows of a resumed table are dropped, each with a
+        :class:`DamagedRowWarning`."""
         self._take_lock()
         try:
-            kept = self._start(resume, overwrite, configuration)
+            kept = self._start(resume, overwrite, configuration, keep)
         except BaseException:
             self.close()
             raise
         self._rows = len(kept)
         return kept
 
-    def _start(self, resume: bool, overwrite: bool, configuration: Mapping[str, str] | None) -> list[dict[str, str]]:
+    def _start(self, resume: bool, overwrite: bool, configuration: Mapping[str, str] | None,
+               keep: Collection[str]) -> list[dict[str, str]]:
         kept: list[dict[str, str]] = []
         if self.path.exists() and not overwrite:
             if not resume:
                 raise SimuunError(f"{self.path}: the table exists; resume runs only the cases it lacks "
                                   "(remove it to start again)")
-            header, rows = read_rows(self.path)
+            header, rows, dropped = check_rows(self.path)
             if header != self.columns:
                 raise SimuunError(f"{self.path}: its columns ({', '.join(header)}) are not this sweep's "
                                   f"({', '.join(self.columns)}); give another out")
             if configuration is not None:
                 _same_configuration(self.path, read_configuration(self.path), configuration)
-            kept = [row for row in rows if row["status"] == "ok"]
+            _report(self.path, dropped)
+            kept = [row for row in rows if row["status"] in keep]
         body = _lines([self.columns] + [[row[c] for c in self.columns] for row in kept])
         # the table first: should its configuration then not be written, the rows it keeps
         # are still those of the configuration recorded, never rows claimed by a new one
@@ -147,6 +281,10 @@ class Table:
         if unknown:  # the figures a system gives must be known before it runs (summary_names)
             raise ValueError(f"{self.path}: a row has columns the table lacks: {', '.join(sorted(unknown))}")
         cells = [cell(row.get(c)) for c in self.columns]
+        broken = next((c for c, text in zip(self.columns, cells) if "\n" in text or "\0" in text), None)
+        if broken is not None:  # reading takes a row per line and drops a line with a NUL
+            raise SimuunError(f"{self.path}: the {broken} of a row holds a line break or a NUL; a row of the "
+                              "table is one line of text")
         line = memoryview(_lines([cells]).encode("utf-8"))
         size = os.fstat(self._fd).st_size
         try:
@@ -211,10 +349,12 @@ def _same_configuration(table: Path, recorded: Mapping[str, str] | None, wanted:
 
 def read_table(path: str | Path) -> pandas.DataFrame:
     """A sweep's table as a pandas DataFrame: numbers as floats (an empty cell as NaN),
-    ``status``, ``error``, ``results`` and other columns that are not all numbers as text."""
+    ``status``, ``error``, ``results`` and other columns that are not all numbers as text.
+    Its damaged rows are dropped, each with a :class:`DamagedRowWarning`."""
     import pandas
     path = Path(path)
-    header, rows = read_rows(path)
+    header, rows, dropped = check_rows(path)
+    _report(path, dropped)
     data: dict[str, list[Any]] = {}
     for name in header:
         cells = [row[name] for row in rows]
@@ -224,7 +364,6 @@ def read_table(path: str | Path) -> pandas.DataFrame:
 
 
 def _numbers(cells: Sequence[str]) -> list[float] | None:
-    try:
-        return [float(c) if c else np.nan for c in cells]
-    except ValueError:
-        return None
+    """The cells as floats (an empty one as NaN), or None when one is not a number."""
+    values = [_number(c) if c else np.nan for c in cells]
+    return None if None in values else values

@@ -9,7 +9,9 @@ import shutil
 import signal
 import sys
 import tempfile
+import warnings
 from pathlib import Path
+from typing import TextIO
 
 from fmpy.util import read_csv
 
@@ -30,6 +32,7 @@ from ..model import Model, execute
 from ..roles import Roles
 from ..runs import Metrics, Run, matching
 from ..studies import run_sweep
+from ..tables import DamagedRowWarning
 from . import options
 from .options import UsageError
 
@@ -234,6 +237,16 @@ def _report(args, summary: dict, files: dict[str, Path], lines: list[str], note:
     print("\n".join(lines + drawn + written + ([f"note: {note}"] if note else [])))
 
 
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: TextIO | None = None, line: str | None = None) -> None:
+    """Show a damaged row of a table, dropped, in one line (``simuun: t.csv line 7:
+    dropped (...)``), other warnings as Python does."""
+    if issubclass(category, DamagedRowWarning):
+        _say(f"simuun: {message}")
+    else:
+        _say(warnings.formatwarning(message, category, filename, lineno, line).rstrip("\n"))
+
+
 def _say(message: str) -> None:
     """A last word on standard error, which may be gone (SIGHUP: the terminal closed)."""
     try:
@@ -265,7 +278,10 @@ def main(argv: list[str] | None = None) -> int:
             log.setLevel(logging.INFO)
             log.propagate = False
     try:
-        with raising():  # SIGTERM and SIGHUP unwind like Ctrl-C: temporary folders go
+        # SIGTERM and SIGHUP unwind like Ctrl-C: temporary folders go
+        with raising(), warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            warnings.simplefilter("always", DamagedRowWarning)  # every row dropped, by each reading
             return COMMANDS[args.command](args)
     except UsageError as exc:
         print(exc, file=sys.stderr)

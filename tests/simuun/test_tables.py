@@ -1,18 +1,21 @@
 """A sweep's table (simuun.tables): every row is written whole or not at all, and a write
 that fails (a full disk) is reported in one line naming the table, which keeps its whole
-rows for a resume. Runs are 2 s swims (0.1 s each)."""
+rows for a resume; reading drops a damaged row, naming its line, and reads the others as
+numbers. Runs are 2 s swims (0.1 s each)."""
 
 from __future__ import annotations
 
 import csv
 import errno
 import io
+import math
 import os
 import re
 import resource
 import signal
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +23,7 @@ import pytest
 
 from orchestrator.errors import SimuunError
 from simuun.cli import main
-from simuun.tables import Table, read_rows, read_table
+from simuun.tables import STATUSES, DamagedRowWarning, Table, check_rows, read_rows, read_table
 
 AMPLITUDES = [10 + 3.75 * k for k in range(9)]   # degrees: 9 cases, up to the fastest amplitude
 SWEEP = ["sweep", "swim", "--stop-time", "2", "--vary", "amplitude=10:40:3.75"]
@@ -194,3 +197,124 @@ def test_a_table_or_configuration_that_cannot_be_written_is_named_and_the_table_
     table = Table(path, header)   # the lock was released
     assert len(table.open(resume=True, configuration=configuration)) == len(rows)
     table.close()
+
+
+def test_a_cell_with_a_line_break_is_refused_before_it_is_written(tmp_path):
+    table = Table(tmp_path / "t.csv", ["walls", "U", "wall_time_s", "status", "error"])
+    table.open()
+    with pytest.raises(SimuunError, match="the walls of a row holds a line break"):
+        table.append({"walls": '{"walls":\n[]}', "U": 0.1, "wall_time_s": 0.1, "status": "ok", "error": ""})
+    table.close()
+    assert (tmp_path / "t.csv").read_text() == "walls,U,wall_time_s,status,error\n"
+
+
+# -- reading ---------------------------------------------------------------------------
+def damaged(whole: Path, folder: Path) -> tuple[Path, dict[int, str]]:
+    """The table ``whole`` with damaged lines: the line number of each and the fault read."""
+    lines = whole.read_text().splitlines(keepends=True)
+    header = lines[0].rstrip("\n").split(",")
+    u = header.index("U")
+
+    def changed(line: str, column: int, value: str) -> str:
+        cells = line.rstrip("\n").split(",")
+        cells[column] = value
+        return ",".join(cells) + "\n"
+
+    lines[2] = changed(lines[2], u, "garbage")                                    # line 3
+    lines[3] = lines[3].replace(".", "\0", 1)                                     # line 4
+    cut = lines[4][: len(lines[4]) // 2]
+    lines[4] = cut + "\n"                                                         # line 5
+    lines[5] = lines[5].rstrip("\n") + ",1.0\n"                                   # line 6
+    lines.insert(7, lines[6])                                                     # line 8 repeats 7
+    lines[8] = changed(lines[8], header.index("status"), "finished")             # line 9
+    lines[9] = changed(lines[9], header.index("wall_time_s"), "")                 # line 10: ok, untimed
+    lines[-1] = lines[-1][:-9]                                                    # line 11: no end of line
+    path = folder / "damaged.csv"
+    path.write_text("".join(lines))
+    faults = {3: "U is 'garbage', not a number", 4: "a NUL byte", 5: f"{cut.count(',') + 1} cells for {len(header)} columns",
+              6: f"{len(header) + 1} cells for {len(header)} columns", 8: "repeats line 7",
+              9: "status is 'finished', not one of ok, error, timeout, crashed", 10: "wall_time_s is '', not a number",
+              11: "cut short"}
+    return path, faults
+
+
+def test_damaged_rows_are_dropped_named_by_line_and_the_rest_read_as_numbers(whole, tmp_path):
+    path, faults = damaged(whole, tmp_path)
+    with pytest.warns(DamagedRowWarning) as caught:
+        t = read_table(path)
+    messages = [str(w.message) for w in caught]
+    assert len(messages) == len(faults)
+    for message, (line, fault) in zip(messages, sorted(faults.items())):
+        assert message.startswith(f"{path} line {line}: dropped ({fault}"), message
+    # the sound rows are lines 2 and 7, the first and sixth cases, their U as numbers
+    assert t["U"].dtype == float and t["amplitude"].dtype == float
+    assert list(np.degrees(t["amplitude"])) == pytest.approx([AMPLITUDES[0], AMPLITUDES[5]])
+    assert list(t["U"]) == list(read_table(whole)["U"][[0, 5]])
+    assert [line for line, _ in check_rows(path).dropped] == sorted(faults)
+
+
+def test_a_resumed_sweep_drops_the_damaged_rows_says_so_and_runs_their_cases_again(whole, fmu_dir, tmp_path,
+                                                                                   capsys):
+    path, faults = damaged(whole, tmp_path)
+    (tmp_path / "damaged.csv-study.json").write_bytes((whole.parent / "t.csv-study.json").read_bytes())
+    assert main([*SWEEP, "--fmu-dir", str(fmu_dir), "--workers", "1", "--out", str(path), "--resume"]) == 0
+    captured = capsys.readouterr()
+    said = captured.err.splitlines()   # one line per row dropped
+    assert len(said) == len(faults)
+    for message, (line, fault) in zip(said, sorted(faults.items())):
+        assert message.startswith(f"simuun: {path} line {line}: dropped ({fault}"), message
+    assert "9 cases: 7 run, 2 kept from before, 0 failed" in captured.out
+    rows = cells_of(path)
+    assert len(rows) == 1 + len(AMPLITUDES)
+    same_rows(rows[1:], cells_of(whole))
+
+
+def write_table(path: Path, text: str) -> Path:
+    path.write_text(textwrap.dedent(text).lstrip())
+    return path
+
+
+def test_cells_are_checked_against_their_columns(tmp_path):
+    """A varied text field stays text and a field of one number per link stays; a figure may
+    be empty (a corridor's exit not reached); a failed case has no figures and may have no
+    wall time; text in a column of numbers is damage."""
+    path = write_table(tmp_path / "t.csv", """
+        law,amplitude,U,exit_time,wall_time_s,status,error
+        travelling,0.1 0.2 0.3,0.05,,0.1,ok,
+        rotation,0.2,0.01,3.5,0.1,ok,
+        parking,0.3,,,,crashed,"worker died, signal 9"
+        travelling,0.4,fast,,0.1,ok,
+        travelling,0.5,,,0.0,timeout,ran out of time
+        """)
+    with pytest.warns(DamagedRowWarning, match=re.escape(f"{path} line 5: dropped (U is 'fast', not a number)")):
+        t = read_table(path)
+    assert list(t["law"]) == ["travelling", "rotation", "parking", "travelling"]
+    assert list(t["amplitude"]) == ["0.1 0.2 0.3", "0.2", "0.3", "0.5"]   # one per link: text
+    assert t["U"].dtype == float and math.isnan(t["U"][2]) and t["U"][0] == 0.05
+    assert math.isnan(t["exit_time"][0]) and t["exit_time"][1] == 3.5
+    assert list(t["status"]) == ["ok", "ok", "crashed", "timeout"] and math.isnan(t["wall_time_s"][2])
+
+
+@pytest.mark.parametrize("text, fault", [
+    ("", "no header line"),
+    ("amplitude,U,status,error\n", "no wall_time_s column"),
+    ("a,U,U,wall_time_s,status,error\n", "column U appears twice"),
+    ("a\0,wall_time_s,status,error\n", "its header line: a NUL byte"),
+])
+def test_a_file_without_a_sweep_tables_header_is_refused(tmp_path, text, fault):
+    (tmp_path / "t.csv").write_text(text)
+    with pytest.raises(SimuunError, match=re.escape(f"{tmp_path / 't.csv'}: not a sweep table ({fault}")):
+        read_table(tmp_path / "t.csv")
+
+
+def test_resume_keeps_the_rows_of_the_statuses_asked(tmp_path):
+    columns = ["a", "U", "wall_time_s", "status", "error"]
+    lines = [f"{k},{'0.1' if status == 'ok' else ''},0.5,{status},{'' if status == 'ok' else 'x'}"
+             for k, status in enumerate(STATUSES)]
+    for keep, expected in [(("ok",), ["ok"]), (("ok", "timeout", "crashed"), ["ok", "timeout", "crashed"])]:
+        path = write_table(tmp_path / "t.csv", "\n".join([",".join(columns), *lines]) + "\n")
+        table = Table(path, columns)
+        kept = table.open(resume=True, keep=keep)
+        table.close()
+        assert [row["status"] for row in kept] == expected
+        assert [row["status"] for row in read_rows(path)[1]] == expected   # the table holds just them
