@@ -214,6 +214,8 @@ class Table:
         its columns and its ``configuration``, recorded beside it, must be this sweep's)
         or ``overwrite``. The damaged rows of a resumed table are dropped, each with a
         :class:`DamagedRowWarning`."""
+        if self.path.is_dir():
+            raise SimuunError(f"{self.path}: is a folder; out names the table's CSV file")
         self._take_lock()
         try:
             kept = self._start(resume, overwrite, configuration, keep)

@@ -1,7 +1,7 @@
 """A sweep's table (simuun.tables): every row is written whole or not at all, and a write
 that fails (a full disk) is reported in one line naming the table, which keeps its whole
 rows for a resume; reading drops a damaged row, naming its line, and reads the others as
-numbers. Runs are 2 s swims (0.1 s each)."""
+numbers; an ``out`` that is a folder is refused as one. Runs are 2 s swims (0.1 s each)."""
 
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from orchestrator.errors import SimuunError
+from simuun import Swimmer, sweep
 from simuun.cli import main
 from simuun.tables import STATUSES, DamagedRowWarning, Table, check_rows, read_rows, read_table
 
@@ -318,3 +319,14 @@ def test_resume_keeps_the_rows_of_the_statuses_asked(tmp_path):
         table.close()
         assert [row["status"] for row in kept] == expected
         assert [row["status"] for row in read_rows(path)[1]] == expected   # the table holds just them
+
+
+def test_an_out_that_is_a_folder_is_refused_as_one(tmp_path, fmu_dir, capsys):
+    folder = tmp_path / "results"
+    folder.mkdir()
+    assert main([*SWEEP, "--fmu-dir", str(fmu_dir), "--out", str(folder)]) == 1
+    assert error_line(capsys) == f"simuun: error: {folder}: is a folder; out names the table's CSV file"
+    with pytest.raises(SimuunError, match=re.escape(f"{folder}: is a folder")):
+        sweep(Swimmer(), vary={"amplitude": [0.2]}, stop_time=2, fmu_dir=fmu_dir, workers=1, out=folder,
+              overwrite=True)
+    assert list(tmp_path.iterdir()) == [folder] and not any(folder.iterdir())
