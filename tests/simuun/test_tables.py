@@ -1,7 +1,8 @@
 """A sweep's table (simuun.tables): every row is written whole or not at all, and a write
 that fails (a full disk) is reported in one line naming the table, which keeps its whole
 rows for a resume; reading drops a damaged row, naming its line, and reads the others as
-numbers; an ``out`` that is a folder is refused as one. Runs are 2 s swims (0.1 s each)."""
+numbers; an ``out`` that is a folder is refused as one; and ``import simuun`` works from a
+folder holding folders named fmus and orchestrator. Runs are 2 s swims (0.1 s each)."""
 
 from __future__ import annotations
 
@@ -21,11 +22,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import simuun
 from orchestrator.errors import SimuunError
 from simuun import Swimmer, sweep
 from simuun.cli import main
 from simuun.tables import STATUSES, DamagedRowWarning, Table, check_rows, read_rows, read_table
 
+REPO = Path(simuun.__file__).resolve().parent.parent
 AMPLITUDES = [10 + 3.75 * k for k in range(9)]   # degrees: 9 cases, up to the fastest amplitude
 SWEEP = ["sweep", "swim", "--stop-time", "2", "--vary", "amplitude=10:40:3.75"]
 
@@ -330,3 +333,52 @@ def test_an_out_that_is_a_folder_is_refused_as_one(tmp_path, fmu_dir, capsys):
         sweep(Swimmer(), vary={"amplitude": [0.2]}, stop_time=2, fmu_dir=fmu_dir, workers=1, out=folder,
               overwrite=True)
     assert list(tmp_path.iterdir()) == [folder] and not any(folder.iterdir())
+
+
+# -- importing -------------------------------------------------------------------------
+# the setuptools editable install's import hook: simuun's packages found after the path
+# (not on it), as by default where several top-level packages sit in the project's root
+AS_EDITABLE_HOOK = f"""
+import importlib.util, sys
+from pathlib import Path
+root = Path({str(REPO)!r})
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != root]
+class Hook:
+    @classmethod
+    def find_spec(cls, name, path=None, target=None):
+        if name in ("fmus", "orchestrator", "simuun"):
+            return importlib.util.spec_from_file_location(name, root / name / "__init__.py")
+sys.meta_path.append(Hook)
+"""
+IMPORTS = """
+import simuun, simuun.build, fmus, orchestrator
+print(fmus.__file__, orchestrator.__file__, simuun.__file__, simuun.build.PACKAGE_ROOT)
+"""
+
+
+@pytest.fixture
+def shadowing(tmp_path) -> Path:
+    """A working folder holding a folder of FMUs named fmus and one named orchestrator."""
+    for name in ("fmus", "orchestrator"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "Body.fmu").write_bytes(b"PK\x05\x06" + bytes(18))   # an empty zip
+    return tmp_path
+
+
+@pytest.mark.parametrize("install", ["as installed", "as setuptools' editable hook"])
+def test_simuun_imports_its_own_packages_beside_folders_named_like_them(shadowing, install):
+    code = (AS_EDITABLE_HOOK if install != "as installed" else "") + IMPORTS
+    proc = subprocess.run([sys.executable, "-c", code], cwd=shadowing, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == [str(REPO / "fmus" / "__init__.py"), str(REPO / "orchestrator" / "__init__.py"),
+                                   str(REPO / "simuun" / "__init__.py"), str(REPO / "fmus")]
+
+
+def test_a_python_package_named_fmus_in_the_working_folder_is_refused_in_one_line(shadowing):
+    (shadowing / "fmus" / "__init__.py").write_text("")
+    proc = subprocess.run([sys.executable, "-c", "import simuun"], cwd=shadowing, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 1
+    assert proc.stderr.splitlines()[-1] == (f"ImportError: {shadowing / 'fmus'}: a Python package named fmus comes "
+                                            f"before simuun's own ({REPO / 'fmus'}) on the import path; rename it or "
+                                            "work from another folder")
