@@ -87,11 +87,9 @@ def check_rows(path: str | Path) -> CheckedRows:
     header, fault = _parse(lines[0])
     if not header:
         raise SimuunError(f"{path}: not a sweep table (its header line: {fault or 'empty'})")
-    repeated = sorted({name for name in header if header.count(name) > 1})
-    missing = [name for name in TAIL if name not in header]
-    if repeated or missing:
-        raise SimuunError(f"{path}: not a sweep table (" + (f"column {repeated[0]} appears twice)" if repeated
-                                                            else f"no {missing[0]} column)"))
+    repeated = [name for name in header if header.count(name) > 1]
+    if repeated:
+        raise SimuunError(f"{path}: not a sweep table (column {repeated[0]} appears twice)")
     dropped: list[tuple[int, str]] = []
     parsed: list[tuple[int, dict[str, str]]] = []
     for number, line in enumerate(lines[1:], start=2):
@@ -138,11 +136,12 @@ def _parse(line: bytes) -> tuple[list[str] | None, str | None]:
 
 
 def _tail_fault(row: Mapping[str, str]) -> str | None:
-    """What is wrong with a row's status, wall time or results file, if anything."""
-    status, wall_time = row["status"], row["wall_time_s"]
-    if status not in STATUSES:
+    """What is wrong with a row's status, wall time or results file (those of them its
+    table has: one written by hand may lack some), if anything."""
+    status, wall_time = row.get("status"), row.get("wall_time_s")
+    if status is not None and status not in STATUSES:
         return f"status is {_quote(status)}, not one of {', '.join(STATUSES)}"
-    if (wall_time or status == "ok") and _number(wall_time) is None:  # a case that ran was timed
+    if wall_time is not None and (wall_time or status == "ok") and _number(wall_time) is None:  # a case run is timed
         return f"wall_time_s is {_quote(wall_time)}, not a number"
     name = row.get(RESULTS, "")
     if name and (Path(name).name != name or name in (".", "..")):  # a file in the results folder

@@ -224,9 +224,9 @@ def damaged(whole: Path, folder: Path) -> tuple[Path, dict[int, str]]:
         cells[column] = value
         return ",".join(cells) + "\n"
 
+    cut = lines[4][: len(lines[4]) // 2]
     lines[2] = changed(lines[2], u, "garbage")                                    # line 3
     lines[3] = lines[3].replace(".", "\0", 1)                                     # line 4
-    cut = lines[4][: len(lines[4]) // 2]
     lines[4] = cut + "\n"                                                         # line 5
     lines[5] = lines[5].rstrip("\n") + ",1.0\n"                                   # line 6
     lines.insert(7, lines[6])                                                     # line 8 repeats 7
@@ -235,7 +235,8 @@ def damaged(whole: Path, folder: Path) -> tuple[Path, dict[int, str]]:
     lines[-1] = lines[-1][:-9]                                                    # line 11: no end of line
     path = folder / "damaged.csv"
     path.write_text("".join(lines))
-    faults = {3: "U is 'garbage', not a number", 4: "a NUL byte", 5: f"{cut.count(',') + 1} cells for {len(header)} columns",
+    faults = {3: "U is 'garbage', not a number", 4: "a NUL byte",
+              5: f"{cut.count(',') + 1} cells for {len(header)} columns",
               6: f"{len(header) + 1} cells for {len(header)} columns", 8: "repeats line 7",
               9: "status is 'finished', not one of ok, error, timeout, crashed", 10: "wall_time_s is '', not a number",
               11: "cut short"}
@@ -301,7 +302,6 @@ def test_cells_are_checked_against_their_columns(tmp_path):
 
 @pytest.mark.parametrize("text, fault", [
     ("", "no header line"),
-    ("amplitude,U,status,error\n", "no wall_time_s column"),
     ("a,U,U,wall_time_s,status,error\n", "column U appears twice"),
     ("a\0,wall_time_s,status,error\n", "its header line: a NUL byte"),
 ])
