@@ -12,8 +12,7 @@ from orchestrator.master import SimulationInterrupted, SimulationTimeout
 from orchestrator.results import write_results
 
 from .model import Model
-
-OK, ERROR, TIMEOUT, CRASHED = "ok", "error", "timeout", "crashed"  # a row's status
+from .tables import ERROR, OK, TIMEOUT
 
 # A worker process runs one case at a time, whatever threads its host gives it (a Dask
 # worker may run several tasks at once): pythonfmu runs each FMU's Python in the worker's

@@ -35,8 +35,9 @@ from typing import Any
 
 from orchestrator.interrupt import SIGNALS
 
-from .cases import CRASHED, TIMEOUT, run_case
+from .cases import run_case
 from .model import Model
+from .tables import CRASHED, TIMEOUT
 
 KILL_GRACE = 5.0  # seconds past its time limit before a case's worker is killed
 WATCH_PERIOD = 0.25  # seconds between a worker's looks at its parent

@@ -49,9 +49,9 @@ from orchestrator.interrupt import Interrupted
 from orchestrator.progress import Progress
 
 from . import cluster, pool
-from .cases import CRASHED, ERROR, OK, TIMEOUT, one_line, run_case
+from .cases import one_line, run_case
 from .model import Model
-from .tables import RESULTS, TAIL, Table, cell, read_rows, read_table
+from .tables import CRASHED, ERROR, OK, RESULTS, TAIL, TIMEOUT, Table, cell, read_rows, read_table
 
 if TYPE_CHECKING:
     import pandas
