@@ -180,10 +180,18 @@ def _serve(connection: Connection, parent: int, scratch: str) -> None:
 
 
 def _watch_parent(parent: int, scratch: str) -> None:
-    """End this worker when its parent is gone (killed with -9, it could not say so)."""
+    """End this worker when its parent is gone (killed with -9, it could not say so),
+    removing its scratch folder first, and the sweep's once its other workers have
+    removed theirs (they race, and the case running here may still be writing into its
+    own: each tries for a second)."""
     while os.getppid() == parent:
         time.sleep(WATCH_PERIOD)
-    shutil.rmtree(scratch, ignore_errors=True)
-    with contextlib.suppress(OSError):  # the sweep's folder, when this was its last worker
-        os.rmdir(os.path.dirname(scratch))
+    root = os.path.dirname(scratch)
+    for _ in range(20):
+        shutil.rmtree(scratch, ignore_errors=True)
+        with contextlib.suppress(OSError):
+            os.rmdir(root)
+        if not os.path.exists(root):
+            break
+        time.sleep(WATCH_PERIOD / 5)
     os._exit(1)
