@@ -13,7 +13,7 @@ sweep outlives whatever a case does to its worker.
   hang the shutdown.
 - Workers end when their parent dies, however it dies (a thread watching the parent's
   pid), and remove their scratch folder first: a worker's temporary files (the unpacked
-  FMUs) live in a folder of its own inside the sweep's, which the parent removes at the end.
+  FMUs) live in a folder of its own, which the parent removes when it stops the worker.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
@@ -41,6 +41,7 @@ from .tables import CRASHED, TIMEOUT
 
 KILL_GRACE = 5.0  # seconds past its time limit before a case's worker is killed
 WATCH_PERIOD = 0.25  # seconds between a worker's looks at its parent
+_STARTED = "started"  # what a worker says when it starts a case
 
 Job = tuple[int, Model, "str | None"]  # case number, model, results file
 
@@ -51,7 +52,7 @@ class _Worker:
     connection: Connection
     scratch: Path
     job: Job | None = None
-    started: float = field(default=0.0)
+    started: float | None = None  # time.monotonic() when the worker started the case
 
 
 def run_cases(jobs: list[Job], stop_time: float | None, options: Mapping[str, Any], fmu_dir: str, workers: int,
@@ -59,21 +60,16 @@ def run_cases(jobs: list[Job], stop_time: float | None, options: Mapping[str, An
     """Run the jobs on ``workers`` local processes; yield ``(case number, row)`` as each
     case finishes (see the module for timeouts, crashes and signals)."""
     context = multiprocessing.get_context("spawn")  # workers start clean, holding no lock of ours
-    scratch = Path(tempfile.mkdtemp(prefix="simuun_workers_"))
     pending = deque(jobs)
     pool: list[_Worker] = []
-    started = 0
     try:
         while pending or any(w.job for w in pool):
             idle = [w for w in pool if w.job is None]
             while pending and (idle or len(pool) < workers):
-                if idle:
-                    worker = idle.pop()
-                else:
-                    started += 1
-                    worker = _start(context, scratch / f"worker_{started}")
+                worker = idle.pop() if idle else _start(context)
+                if worker not in pool:
                     pool.append(worker)
-                worker.job, worker.started = pending.popleft(), time.monotonic()
+                worker.job, worker.started = pending.popleft(), None
                 worker.connection.send((worker.job, stop_time, dict(options), fmu_dir, time_limit))
             busy = [w for w in pool if w.job is not None]
             wait([w.connection for w in busy] + [w.process.sentinel for w in busy], timeout=_until_due(busy, time_limit))
@@ -90,17 +86,22 @@ def run_cases(jobs: list[Job], stop_time: float | None, options: Mapping[str, An
     finally:
         with _signals_ignored():  # a second signal must not cut the shutdown short
             _stop(pool)
-            shutil.rmtree(scratch, ignore_errors=True)
 
 
 def _outcome(worker: _Worker, time_limit: float | None) -> tuple[dict[str, object], bool] | None:
     """The row of the case ``worker`` runs, once it has one, and whether the worker can
     take another case: the case's own row; ``crashed`` when the worker died; ``timeout``
-    when the case is :data:`KILL_GRACE` seconds past its time limit. None while it runs."""
-    elapsed = time.monotonic() - worker.started
+    when the case is :data:`KILL_GRACE` seconds past its time limit. None while it runs.
+    The case's clock starts when the worker says it has started the case (a fresh
+    worker first imports simuun)."""
     with contextlib.suppress(EOFError, OSError):  # a worker dying while it sends
-        if worker.connection.poll():
-            return worker.connection.recv(), True
+        while worker.connection.poll():
+            message = worker.connection.recv()
+            if message == _STARTED:
+                worker.started = time.monotonic()
+            else:
+                return message, True
+    elapsed = 0.0 if worker.started is None else time.monotonic() - worker.started
     if not worker.process.is_alive():
         worker.process.join()
         return {"status": CRASHED, "wall_time_s": elapsed,
@@ -121,14 +122,15 @@ def _how(process: Any) -> str:
 
 def _until_due(busy: list[_Worker], time_limit: float | None) -> float:
     """Seconds until the next busy worker is due to be killed (at most a second)."""
-    if time_limit is None or not busy:
+    started = [w.started for w in busy if w.started is not None]
+    if time_limit is None or not started:
         return 1.0
-    due = min(w.started for w in busy) + time_limit + KILL_GRACE - time.monotonic()
+    due = min(started) + time_limit + KILL_GRACE - time.monotonic()
     return min(1.0, max(0.0, due))
 
 
-def _start(context: Any, scratch: Path) -> _Worker:
-    scratch.mkdir()
+def _start(context: Any) -> _Worker:
+    scratch = Path(tempfile.mkdtemp(prefix="simuun_worker_"))
     parent, child = context.Pipe()
     process = context.Process(target=_serve, args=(child, os.getpid(), str(scratch)), daemon=True,
                               name=f"simuun-{scratch.name}")
@@ -176,22 +178,19 @@ def _serve(connection: Connection, parent: int, scratch: str) -> None:
         except (EOFError, OSError):
             return
         k, model, results = job
+        connection.send(_STARTED)
         connection.send(run_case(model, stop_time, options, fmu_dir, results, time_limit=time_limit))
 
 
 def _watch_parent(parent: int, scratch: str) -> None:
     """End this worker when its parent is gone (killed with -9, it could not say so),
-    removing its scratch folder first, and the sweep's once its other workers have
-    removed theirs (they race, and the case running here may still be writing into its
-    own: each tries for a second)."""
+    removing its scratch folder first (for up to a second: the case running here may
+    still be writing into it)."""
     while os.getppid() == parent:
         time.sleep(WATCH_PERIOD)
-    root = os.path.dirname(scratch)
     for _ in range(20):
         shutil.rmtree(scratch, ignore_errors=True)
-        with contextlib.suppress(OSError):
-            os.rmdir(root)
-        if not os.path.exists(root):
+        if not os.path.exists(scratch):
             break
         time.sleep(WATCH_PERIOD / 5)
     os._exit(1)
