@@ -32,7 +32,7 @@ def flatten(figures: Mapping[str, object]) -> dict[str, object]:
 
 
 def run_case(model: Model, stop_time: float | None, options: Mapping[str, Any], fmu_dir: str | None,
-             results: str | None = None) -> dict[str, object]:
+             results: str | None = None, time_limit: float | None = None) -> dict[str, object]:
     """Run one case in this process; return its figures, ``wall_time_s``, ``status`` and
     ``error``. A case that fails is returned with status ``error`` and the message; an
     interrupt is raised. ``results``: a CSV file for the case's recorded outputs."""
