@@ -192,7 +192,8 @@ def _check_main_guard(workers: int) -> None:
 def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time: float | None = None,
               options: Mapping[str, Any] | None = None, fmu_dir: str | Path | None = None,
               workers: int | None = None, client: Any = None, resume: bool = False, overwrite: bool = False,
-              results: str | Path | None = None, progress: bool = False) -> SweepOutcome:
+              results: str | Path | None = None, progress: bool = False,
+              no_workers: cluster.NoWorkers = "wait") -> SweepOutcome:
     """Run every case of ``model`` not yet in the table ``out`` and append its row; the
     arguments are :func:`sweep`'s."""
     from .build import default_fmu_dir
@@ -245,7 +246,7 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
         count = workers or os.cpu_count() or 1
         if client is None and len(jobs) > 1:
             _check_main_guard(count)
-        for k, row in _execute(jobs, stop_time, options, fmu, count, client):
+        for k, row in _execute(jobs, stop_time, options, fmu, count, client, no_workers):
             finished += 1
             record(k, row)
         if bar:
@@ -286,12 +287,13 @@ def _ignore_interrupts() -> None:
 
 
 def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None, options: Mapping[str, Any],
-             fmu_dir: str, workers: int, client: Any) -> Iterator[tuple[int, dict[str, object]]]:
+             fmu_dir: str, workers: int, client: Any,
+             no_workers: cluster.NoWorkers) -> Iterator[tuple[int, dict[str, object]]]:
     """Run the jobs ``(case number, model, results file)``; yield their rows as they finish."""
     if not jobs:
         return
     if client is not None:
-        yield from cluster.run_cases(jobs, stop_time, options, fmu_dir, client)
+        yield from cluster.run_cases(jobs, stop_time, options, fmu_dir, client, no_workers=no_workers)
     elif workers == 1:
         for k, model, results in jobs:
             yield k, run_case(model, stop_time, options, fmu_dir, results)
@@ -312,7 +314,8 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
           cases: Sequence[Mapping[str, Any]] | pandas.DataFrame | None = None, *, stop_time: float | None = None,
           out: str | Path | None = None, workers: int | None = None, client: Any = None, resume: bool = False,
           overwrite: bool = False, results: str | Path | None = None, progress: bool = False,
-          fmu_dir: str | Path | None = None, **options: Any) -> pandas.DataFrame:
+          fmu_dir: str | Path | None = None, no_workers: cluster.NoWorkers = "wait",
+          **options: Any) -> pandas.DataFrame:
     """Run ``model`` once per case and return the table, one row per case in case order:
     the varied fields (the values given), then the figures of each run, ``wall_time_s``,
     ``status`` and ``error``.
@@ -338,6 +341,11 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
         after another). From a script, sweep under ``if __name__ == "__main__":``.
     client:
         A ``dask.distributed.Client`` to run the cases on instead (one thread per worker).
+    no_workers:
+        On ``client``'s cluster with no worker connected for a few seconds
+        (:data:`simuun.cluster.GRACE`): say so on standard error and ``"wait"`` for one,
+        or ``"end"`` the sweep with a :class:`~orchestrator.errors.SimuunError`, the
+        cases not run left for ``resume``.
     resume:
         Keep the rows of an existing table ``out`` that succeeded and run the other cases;
         without it (or ``overwrite``) an existing table is refused.
@@ -356,7 +364,7 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
         try:
             run_sweep(model, all_cases, path, stop_time=stop_time, options=options, fmu_dir=fmu_dir,
                       workers=workers, client=client, resume=resume, overwrite=overwrite, results=results,
-                      progress=progress)
+                      progress=progress, no_workers=no_workers)
         except SimulationInterrupted:
             if out is not None:
                 raise

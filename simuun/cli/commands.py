@@ -136,7 +136,8 @@ def cmd_sweep(args) -> int:
     with options.dask_client(args.scheduler) as client:
         outcome = run_sweep(model, cases, args.out, stop_time=fixed.stop_time, options=options.master_options(fixed),
                             fmu_dir=getattr(fixed, "fmu_dir", None), workers=args.workers, client=client,
-                            resume=args.resume, results=args.results, progress=options.progress(args))
+                            resume=args.resume, results=args.results, progress=options.progress(args),
+                            no_workers=args.no_workers)
     kept = f", {outcome.kept} kept from before" if outcome.kept else ""
     kept += f" ({outcome.others} other row{'s' * (outcome.others != 1)} left in the table)" if outcome.others else ""
     print(json.dumps(outcome.as_dict()) if args.json else f"{outcome.cases} cases: {outcome.ran} run{kept}, "

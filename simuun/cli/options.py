@@ -40,6 +40,7 @@ from orchestrator.system import System, parse_boolean
 
 from ..build import ACTUATIONS, KINDS, default_fmu_dir
 from ..centering import REPORT_SETUP, Centering
+from ..cluster import NO_WORKERS
 from ..crawlers import Crawler
 from ..figures import passage_files
 from ..model import Model
@@ -699,6 +700,11 @@ def _sweep(sub) -> None:
     v.add_argument("--resume", action="store_true",
                    help="keep the rows of an existing table that succeeded and run only the other cases")
     _workers(v)
+    v.add_argument("--no-workers", choices=NO_WORKERS, default="wait",
+                   help="with --scheduler, when no Dask worker has been connected for a few seconds (said on "
+                        "standard error): wait for one (the default: a cluster's workers may start later, from a "
+                        "batch queue or an adaptive cluster) or end, the exit status 1, the cases not run left for "
+                        "--resume")
     v.add_argument("--results", type=Path, metavar="DIR",
                    help="also write each case's recorded outputs to DIR, a file named by the case's values "
                         "(column 'results')")
@@ -713,8 +719,9 @@ def _workers(p) -> None:
                         "one after another in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run the cases on the Dask cluster of this scheduler (e.g. tcp://host:8786) instead of local "
-                        "workers; needs 'pip install simuun[dask]' here and simuun on the workers (one thread each); "
-                        "a system file must be readable at the same path on the workers")
+                        "workers; needs 'pip install simuun[dask]' here and simuun on the scheduler (it unpickles the "
+                        "cases) and the workers (one thread each); a system file must be readable at the same path "
+                        "on the workers")
 
 
 def _experiment(sub) -> None:
