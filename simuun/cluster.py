@@ -18,7 +18,7 @@ import queue
 import sys
 import time
 from collections.abc import Iterator, Mapping
-from typing import TYPE_CHECKING, Any, Literal, get_args
+from typing import TYPE_CHECKING, Any, Literal, NoReturn, get_args
 
 from orchestrator.errors import SimuunError
 
@@ -76,6 +76,8 @@ def run_cases(jobs: list[tuple[int, Model, str | None]], stop_time: float | None
 
 def _row(future: Any, watch: _Watch) -> dict[str, object]:
     """The row of a done case: what :func:`run_case` returned, or how its task failed."""
+    from concurrent.futures import CancelledError
+
     from distributed import KilledWorker
     while True:
         try:
@@ -89,9 +91,16 @@ def _row(future: Any, watch: _Watch) -> dict[str, object]:
             return {"status": "crashed", "wall_time_s": None,
                     "error": f"its worker died {exc.allowed_failures + 1} times running this case (the last was "
                              f"{exc.last_worker.address})"}
+        except CancelledError as exc:
+            # the client cancels every case when it loses the scheduler: the sweep's fault,
+            # not the cases'
+            reason = getattr(exc, "reason", "none given")
+            if reason == "scheduler-connection-lost":
+                watch.end(f"lost the connection to the Dask scheduler at {watch.address}")
+            return {"status": "error", "error": f"its Dask task was cancelled (reason: {reason})", "wall_time_s": None}
         except SimuunError as exc:
             return {"status": "error", "error": one_line(str(exc)), "wall_time_s": None}
-        except Exception as exc:  # noqa: BLE001 - whatever else befell the task (cancelled, unpicklable) is its row
+        except Exception as exc:  # noqa: BLE001 - whatever else befell the task (unpicklable, ...) is its row
             return {"status": "error", "error": one_line(f"{type(exc).__name__}: {exc}"), "wall_time_s": None}
         else:
             watch.working()   # a worker ran it: the sweep goes on, if it was waiting for one
@@ -118,7 +127,11 @@ class _Watch:
     def look(self) -> None:
         """Ask the scheduler for its workers; with none for :data:`GRACE` seconds, say so
         or end the sweep."""
-        if self.client.nthreads():
+        try:
+            workers = self.client.nthreads()
+        except OSError as exc:
+            self.end(one_line(f"lost the connection to the Dask scheduler at {self.address} ({exc})"))
+        if workers:
             self.working()
             return
         now = time.monotonic()
@@ -127,11 +140,15 @@ class _Watch:
         if self.told or now - self.gone_since < GRACE:
             return
         if self.no_workers == "end":
-            raise SimuunError(f"no Dask worker is connected to {self.address}; {self.cases - self.finished} of "
-                              f"{self.cases} cases were not run (the finished ones are kept; --resume runs the rest)")
+            self.end(f"no Dask worker is connected to {self.address}")
         _say(f"simuun: no Dask worker is connected to {self.address}; waiting for one (--no-workers end to stop "
              "instead)")
         self.told = True
+
+    def end(self, why: str) -> NoReturn:
+        """End the sweep: raise why, and how many cases were not run."""
+        raise SimuunError(f"{why}; {self.cases - self.finished} of {self.cases} cases were not run (the finished ones "
+                          "are kept; --resume runs the rest)")
 
 
 def _say(message: str) -> None:
