@@ -676,9 +676,9 @@ def _sweep(sub) -> None:
                                    "runs it, for every case: the product of the --vary values and the rows of "
                                    "--cases (simuun.studies.run_sweep). One CSV row per case,\nwritten as it "
                                    "finishes: the varied fields (their names, in the model's units: radians for "
-                                   "angles), the figures '--json' gives,\nwall_time_s, status (ok or error) and "
-                                   "error. A failing case is recorded and the others go on; the exit status is 1 "
-                                   "if any failed.",
+                                   "angles), the figures '--json' gives,\nwall_time_s, status (ok, error, or crashed: "
+                                   "it killed its Dask workers) and error. A failing case is recorded and the others "
+                                   "go on; the exit status is 1 if any failed.",
                        epilog="examples:\n"
                               "  simuun sweep swim --vary amplitude=10:80:10 --vary frequency=0.5,1,2 --out a.csv\n"
                               "  simuun sweep swim --lambda-t 10 --lambda-n 1 --vary amplitude=30,60 --out rough.csv\n"
