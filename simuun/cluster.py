@@ -50,15 +50,18 @@ def run_cases(jobs: list[tuple[int, Model, str | None]], stop_time: float | None
     """
     if no_workers not in NO_WORKERS:
         raise SimuunError(f"no_workers is one of {', '.join(NO_WORKERS)}, got {no_workers!r}")
-    futures = [client.submit(run_case, model, stop_time, options, fmu_dir, results, time_limit=time_limit,
-                             pure=False) for _, model, results in jobs]
-    number = {future.key: k for future, (k, _, _) in zip(futures, jobs)}
     # each future is put here once, from Dask's callback thread, when it is done (finished,
     # failed or cancelled): waiting on it with a timeout leaves time to look at the workers
     done: queue.SimpleQueue[Any] = queue.SimpleQueue()
-    watch = _Watch(client, no_workers, len(futures))
+    watch = _Watch(client, no_workers, len(jobs))
+    futures: list[Any] = []
+    number: dict[str, int] = {}   # future's key -> case number
     try:
-        for future in futures:
+        for k, model, results in jobs:
+            future = client.submit(run_case, model, stop_time, options, fmu_dir, results, time_limit=time_limit,
+                                   pure=False)
+            futures.append(future)
+            number[future.key] = k
             future.add_done_callback(done.put)
         for _ in futures:
             while True:
