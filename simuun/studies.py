@@ -188,7 +188,8 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
               options: Mapping[str, Any] | None = None, fmu_dir: str | Path | None = None,
               workers: int | None = None, client: Any = None, resume: bool = False, overwrite: bool = False,
               results: str | Path | None = None, progress: bool = False,
-              case_timeout: float | None = CASE_TIMEOUT, retry_failed: bool = False) -> SweepOutcome:
+              case_timeout: float | None = CASE_TIMEOUT, retry_failed: bool = False,
+              no_workers: cluster.NoWorkers = "wait") -> SweepOutcome:
     """Run every case of ``model`` not yet in the table ``out`` and append its row; the
     arguments are :func:`sweep`'s."""
     from .build import default_fmu_dir
@@ -243,7 +244,7 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
         count = workers or os.cpu_count() or 1
         if client is None and len(jobs) > 1:
             _check_main_guard(count)
-        for k, row in _execute(jobs, stop_time, options, fmu, count, client, case_timeout):
+        for k, row in _execute(jobs, stop_time, options, fmu, count, client, case_timeout, no_workers):
             finished += 1
             record(k, row)
         if bar:
@@ -280,12 +281,14 @@ def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[
 
 
 def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None, options: Mapping[str, Any],
-             fmu_dir: str, workers: int, client: Any, time_limit: float | None) -> Iterator[tuple[int, dict[str, object]]]:
+             fmu_dir: str, workers: int, client: Any, time_limit: float | None,
+             no_workers: cluster.NoWorkers) -> Iterator[tuple[int, dict[str, object]]]:
     """Run the jobs ``(case number, model, results file)``; yield their rows as they finish."""
     if not jobs:
         return
     if client is not None:
-        yield from cluster.run_cases(jobs, stop_time, options, fmu_dir, client)
+        yield from cluster.run_cases(jobs, stop_time, options, fmu_dir, client, time_limit=time_limit,
+                                     no_workers=no_workers)
     elif workers == 1:
         for k, model, results in jobs:
             yield k, run_case(model, stop_time, options, fmu_dir, results, time_limit=time_limit)
@@ -298,6 +301,7 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
           out: str | Path | None = None, workers: int | None = None, client: Any = None, resume: bool = False,
           overwrite: bool = False, results: str | Path | None = None, progress: bool = False,
           fmu_dir: str | Path | None = None, case_timeout: float | None = CASE_TIMEOUT, retry_failed: bool = False,
+          no_workers: cluster.NoWorkers = "wait",
           **options: Any) -> pandas.DataFrame:
     """Run ``model`` once per case and return the table, one row per case in case order:
     the varied fields (the values given), then the figures of each run, ``wall_time_s``,
@@ -327,6 +331,11 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
         as ``crashed``, and a fresh worker goes on.
     client:
         A ``dask.distributed.Client`` to run the cases on instead (one thread per worker).
+    no_workers:
+        On ``client``'s cluster with no worker connected for a few seconds
+        (:data:`simuun.cluster.GRACE`): say so on standard error and ``"wait"`` for one,
+        or ``"end"`` the sweep with a :class:`~orchestrator.errors.SimuunError`, the
+        cases not run left for ``resume``.
     resume:
         Keep the rows of an existing table ``out`` that succeeded, timed out or crashed
         and run the other cases; without it (or ``overwrite``) an existing table is refused.
@@ -351,7 +360,8 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
         try:
             run_sweep(model, all_cases, path, stop_time=stop_time, options=options, fmu_dir=fmu_dir,
                       workers=workers, client=client, resume=resume, overwrite=overwrite, results=results,
-                      progress=progress, case_timeout=case_timeout, retry_failed=retry_failed)
+                      progress=progress, case_timeout=case_timeout, retry_failed=retry_failed,
+                      no_workers=no_workers)
         except Interrupted as exc:
             if out is not None:
                 raise

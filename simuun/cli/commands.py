@@ -140,7 +140,8 @@ def cmd_sweep(args) -> int:
         outcome = run_sweep(model, cases, args.out, stop_time=fixed.stop_time, options=options.master_options(fixed),
                             fmu_dir=getattr(fixed, "fmu_dir", None), workers=args.workers, client=client,
                             resume=args.resume, results=args.results, progress=options.progress(args),
-                            case_timeout=args.case_timeout, retry_failed=args.retry_failed)
+                            case_timeout=args.case_timeout, retry_failed=args.retry_failed,
+                            no_workers=args.no_workers)
     kept = f", {outcome.kept} kept from before" if outcome.kept else ""
     kept += f" ({outcome.others} other row{'s' * (outcome.others != 1)} left in the table)" if outcome.others else ""
     print(json.dumps(outcome.as_dict()) if args.json else f"{outcome.cases} cases: {outcome.ran} run{kept}, "

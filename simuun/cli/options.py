@@ -41,6 +41,7 @@ from orchestrator.system import System, parse_boolean
 from .. import __version__
 from ..build import ACTUATIONS, KINDS, default_fmu_dir
 from ..centering import REPORT_SETUP, Centering
+from ..cluster import NO_WORKERS
 from ..crawlers import Crawler
 from ..figures import passage_files
 from ..model import Model
@@ -676,9 +677,9 @@ def _sweep(sub) -> None:
                                    "runs it, for every case: the product of the --vary values and the rows of "
                                    "--cases (simuun.studies.run_sweep). One CSV row per case,\nwritten as it "
                                    "finishes: the varied fields (their names, in the model's units: radians for "
-                                   "angles), the figures '--json' gives,\nwall_time_s, status (ok or error) and "
-                                   "error. A failing case is recorded and the others go on; the exit status is 1 "
-                                   "if any failed.",
+                                   "angles), the figures '--json' gives,\nwall_time_s, status (ok, error, or crashed: "
+                                   "it killed its Dask workers) and error. A failing case is recorded and the others "
+                                   "go on; the exit status is 1 if any failed.",
                        epilog="examples:\n"
                               "  simuun sweep swim --vary amplitude=10:80:10 --vary frequency=0.5,1,2 --out a.csv\n"
                               "  simuun sweep swim --lambda-t 10 --lambda-n 1 --vary amplitude=30,60 --out rough.csv\n"
@@ -702,6 +703,11 @@ def _sweep(sub) -> None:
                         "and run only the other cases")
     _workers(v)
     _case_limits(v)
+    v.add_argument("--no-workers", choices=NO_WORKERS, default="wait",
+                   help="with --scheduler, when no Dask worker has been connected for a few seconds (said on "
+                        "standard error): wait for one (the default: a cluster's workers may start later, from a "
+                        "batch queue or an adaptive cluster) or end, the exit status 1, the cases not run left for "
+                        "--resume")
     v.add_argument("--results", type=Path, metavar="DIR",
                    help="also write each case's recorded outputs to DIR, a file named by the case's values "
                         "(column 'results')")
@@ -716,8 +722,9 @@ def _workers(p) -> None:
                         "one after another in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run the cases on the Dask cluster of this scheduler (e.g. tcp://host:8786) instead of local "
-                        "workers; needs 'pip install simuun[dask]' here and simuun on the workers (one thread each); "
-                        "a system file must be readable at the same path on the workers")
+                        "workers; needs 'pip install simuun[dask]' here and simuun on the scheduler (it unpickles the "
+                        "cases) and the workers (one thread each); a system file must be readable at the same path "
+                        "on the workers")
 
 
 def _case_limits(p) -> None:
