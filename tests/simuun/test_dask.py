@@ -266,7 +266,7 @@ def test_an_interrupt_cancels_the_cases_at_once(client, simuun_sweep, tmp_path):
     _, stderr = proc.communicate(timeout=30)
     took = time.monotonic() - sent
     assert proc.returncode == 130 and took < 1, (proc.returncode, took, stderr)
-    assert stderr == f"simuun: interrupted; the finished cases are in {tmp_path / 't.csv'} (resume runs the rest)\n"
+    assert stderr == f"simuun: interrupted by SIGINT; the finished cases are in {tmp_path / 't.csv'} (resume runs the rest)\n"
     assert waiting(client) == 0
 
 
