@@ -238,7 +238,7 @@ def test_a_sweep_returns_a_dataframe_a_row_per_case_of_the_runs_figures(fmu_dir)
     table = simuun.sweep(Swimmer(), vary={"amplitude": AMPLITUDES}, stop_time=4, workers=1, fmu_dir=fmu_dir)
     assert isinstance(table, pandas.DataFrame) and len(table) == len(AMPLITUDES)
     figures = Swimmer().figure_names(fmu_dir)
-    assert list(table.columns) == ["amplitude", *figures, "wall_time_s", "status", "error"]
+    assert list(table.columns) == ["amplitude", *figures, "wall_time_s", "status", "error", "note"]
     assert list(table["amplitude"]) == AMPLITUDES and list(table["status"]) == ["ok", "ok"]
     for a, row in zip(AMPLITUDES, table.itertuples()):
         assert row.U == Swimmer(amplitude=a).run(stop_time=4, fmu_dir=fmu_dir).metrics.U
