@@ -60,8 +60,9 @@ class Phases:
 def phases(folder: Path) -> Phases:
     """``simuun swim``'s work, phase by phase, in this process (imports first)."""
     p = Phases()
-    modules = p.run("import simuun (numpy, fmpy, orchestrator)", lambda: (
-        __import__("simuun.cli"), __import__("simuun.figures")))
+    modules = p.run(
+        "import simuun (numpy, fmpy, orchestrator)", lambda: (__import__("simuun.cli"), __import__("simuun.figures"))
+    )
     del modules
     from orchestrator import simulate
     from orchestrator.results import write_metadata, write_results
@@ -93,16 +94,20 @@ def main() -> None:
         folder = Path(tmp)
         swim = [python, "-m", "simuun", "swim", "--out", str(folder / "cli.csv")]
         subprocess.run(swim, check=True, stdout=subprocess.DEVNULL)  # the FMU cache warm
-        print(f"load average {os.getloadavg()[0]:.2f}; best of {args.repeat}; PYTHONDONTWRITEBYTECODE "
-              + ("set" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "not set"))
+        print(
+            f"load average {os.getloadavg()[0]:.2f}; best of {args.repeat}; PYTHONDONTWRITEBYTECODE "
+            + ("set" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "not set")
+        )
         print(f"{'':44s} {'wall (s)':>9s} {'CPU (s)':>8s}")
         cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         cached["PYTHONPYCACHEPREFIX"] = str(folder / "bytecode")
         subprocess.run(swim, check=True, stdout=subprocess.DEVNULL, env=cached)  # the bytecode cache warm
-        for label, command, env in (("python -c pass", [python, "-c", "pass"], None),
-                                    ("python -c 'import simuun.cli'", [python, "-c", "import simuun.cli"], None),
-                                    ("simuun swim (the whole command)", swim, None),
-                                    ("the same, bytecode cached as when installed", swim, cached)):
+        for label, command, env in (
+            ("python -c pass", [python, "-c", "pass"], None),
+            ("python -c 'import simuun.cli'", [python, "-c", "import simuun.cli"], None),
+            ("simuun swim (the whole command)", swim, None),
+            ("the same, bytecode cached as when installed", swim, cached),
+        ):
             wall, cpu = child(command, args.repeat, env)
             print(f"{label:44s} {wall:9.3f} {cpu:8.3f}")
         print("\nin this process, as the command does it:")

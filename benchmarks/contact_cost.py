@@ -24,17 +24,25 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract
+from sensors_cost import (
+    LINK_LENGTH,
+    N_LINKS,
+    N_POSES,
+    SensorsInstance,
+    body_poses,
+    corridor_json,
+    kernel_runner,
+    per_call,
+)
 
-from sensors_cost import (LINK_LENGTH, N_LINKS, N_POSES, SensorsInstance, body_poses, corridor_json,
-                          kernel_runner, per_call)
-from simuun.build import FmuSpec, build_fmu
 from fmus.drag_model.contact import WallContact, continued_ends
 from fmus.drag_model.forces import point_drag
 from fmus.sensors.walls import parse_json
+from simuun.build import FmuSpec, build_fmu
 
 SEGMENTS = (4, 64, 1024)
 WIDTH, MASS = 0.035, 0.1
-SQUEEZE = 0.24        # m taken off each wall's |y|: from 0.25-0.3 to 0.01-0.06
+SQUEEZE = 0.24  # m taken off each wall's |y|: from 0.25-0.3 to 0.01-0.06
 
 
 def squeezed_json(m: int) -> str:
@@ -51,8 +59,17 @@ def velocities(poses: np.ndarray) -> np.ndarray:
 
 def contact_runner(walls: str, poses: np.ndarray, rates: np.ndarray, touching: list[int]):
     layout = parse_json(walls)
-    contact = WallContact(layout.segments, continued_ends(layout.walls), [LINK_LENGTH] * N_LINKS,
-                          [WIDTH] * N_LINKS, 1.0e4, 10.0, 0.3, MASS, 0.5)
+    contact = WallContact(
+        layout.segments,
+        continued_ends(layout.walls),
+        [LINK_LENGTH] * N_LINKS,
+        [WIDTH] * N_LINKS,
+        1.0e4,
+        10.0,
+        0.3,
+        MASS,
+        0.5,
+    )
 
     def run(count: int) -> None:
         for k in range(count):
@@ -83,10 +100,15 @@ def main() -> None:
     poses = body_poses()
     rates = velocities(poses)
     start = time.perf_counter()
-    print(f"{N_LINKS}-link body ({LINK_LENGTH:g} m links, {WIDTH:g} m wide) along a zig-zag corridor of M "
-          f"segments; best of {args.repeat} batches of ~{args.batch:g} s")
+    print(
+        f"{N_LINKS}-link body ({LINK_LENGTH:g} m links, {WIDTH:g} m wide) along a zig-zag corridor of M "
+        f"segments; best of {args.repeat} batches of ~{args.batch:g} s"
+    )
     print("1. Kernels alone, us per step")
-    header = f"{'M':>6s} {'contact free':>13s} {'contact touching':>17s} {'(contacts)':>11s} {'drag':>7s} {'sensors P=2':>12s}"
+    header = (
+        f"{'M':>6s} {'contact free':>13s} {'contact touching':>17s} {'(contacts)':>11s} {'drag':>7s} "
+        f"{'sensors P=2':>12s}"
+    )
     print(header)
     print("-" * len(header))
     drag = per_call(drag_runner(poses, rates), args.repeat, args.batch)
@@ -97,21 +119,24 @@ def main() -> None:
         if max(free_counts) != 0 or min(touch_counts) == 0:
             raise RuntimeError("the scenes do not touch as described")
         sensors = per_call(kernel_runner(2, parse_json(corridor_json(m)).segments, poses), args.repeat, args.batch)
-        print(f"{m:6d} {1e6 * free:13.1f} {1e6 * touch:17.1f} {np.mean(touch_counts):11.1f} {1e6 * drag:7.1f} "
-              f"{1e6 * sensors:12.1f}")
+        print(
+            f"{m:6d} {1e6 * free:13.1f} {1e6 * touch:17.1f} {np.mean(touch_counts):11.1f} {1e6 * drag:7.1f} "
+            f"{1e6 * sensors:12.1f}"
+        )
     print()
     print("2. Through the FMU at M = 64 (set inputs + doStep + get outputs), us per step")
     with tempfile.TemporaryDirectory(prefix="contact_cost_") as tmp:
         folder = Path(tmp)
         pose_names = [f"link[{i}].{q}" for i in range(1, N_LINKS + 1) for q in ("x", "y", "theta", "vx", "vy", "omega")]
-        rows = np.stack([np.column_stack((p[0], p[1], p[2], r[0], r[1], r[2])).ravel()
-                         for p, r in zip(poses, rates)])
+        rows = np.stack([np.column_stack((p[0], p[1], p[2], r[0], r[1], r[2])).ravel() for p, r in zip(poses, rates)])
         drag_names = [f"link[{i}].{q}" for i in range(1, N_LINKS + 1) for q in ("theta", "vx", "vy", "omega")]
         drag_rows = np.stack([np.column_stack((p[2], r[0], r[1], r[2])).ravel() for p, r in zip(poses, rates)])
-        cases = [("drag FMU", "drag_model", {}, drag_names, drag_rows),
-                 ("environment, no walls", "environment", {}, pose_names, rows),
-                 ("environment, free", "environment", {"walls": corridor_json(64)}, pose_names, rows),
-                 ("environment, touching", "environment", {"walls": squeezed_json(64)}, pose_names, rows)]
+        cases = [
+            ("drag FMU", "drag_model", {}, drag_names, drag_rows),
+            ("environment, no walls", "environment", {}, pose_names, rows),
+            ("environment, free", "environment", {"walls": corridor_json(64)}, pose_names, rows),
+            ("environment, touching", "environment", {"walls": squeezed_json(64)}, pose_names, rows),
+        ]
         for label, kind, strings, names, data in cases:
             path = build_fmu(FmuSpec(kind, N_LINKS), folder)
             unzip = Path(extract(str(path), str(folder / f"unzip_{label.replace(' ', '_').replace(',', '')}")))

@@ -44,8 +44,10 @@ def main() -> None:
     step = embedded.settings().step
     cases = [(embedded.system(default_fmu_dir()), embedded.settings(), "in body", [2 * step, step, step / 2])]
     cases += [(held_torque.system(default_fmu_dir()), held_torque.settings(), "torque", [0.01])]
-    cases += [(system, replace(settings, predict=predict), label, sorted({0.01, 0.0075, 0.005, settings.step}, reverse=True))
-              for predict, label in ((DRAG_FORCES, "held"), (settings.predict, "predicted"))]
+    cases += [
+        (system, replace(settings, predict=predict), label, sorted({0.01, 0.0075, 0.005, settings.step}, reverse=True))
+        for predict, label in ((DRAG_FORCES, "held"), (settings.predict, "predicted"))
+    ]
     for system, base, label, steps in cases:
         for step in steps:
             run = replace(base, stop_time=args.stop_time, step=step)
@@ -55,8 +57,11 @@ def main() -> None:
             except Exception as exc:  # noqa: BLE001 - a step that diverges is a result here
                 print(f"{label:>10s} {step:9.5f} diverged: {str(exc)[:60]}")
                 continue
-            print(f"{label:>10s} {step:9.5f} {u:+10.6f} {100 * (u / reference.U - 1):+8.4f}% "
-                  f"{time.process_time() - start:8.2f}", flush=True)
+            print(
+                f"{label:>10s} {step:9.5f} {u:+10.6f} {100 * (u / reference.U - 1):+8.4f}% "
+                f"{time.process_time() - start:8.2f}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

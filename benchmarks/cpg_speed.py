@@ -56,23 +56,32 @@ def main() -> None:
     args = ap.parse_args()
     stop = SWIM_SETTINGS.stop_time
     print(f"{stop:g} s simulated, {SWIM_SETTINGS.algorithm}; best of {args.repeat}")
-    header = (f"{'swimmer':24s} {'step (s)':>9s} {'wall (s)':>9s} {'x real time':>12s} {'CPU (s)':>8s} "
-              f"{'x real time':>12s} {'U (m/s)':>9s} {'f (Hz)':>7s}")
+    header = (
+        f"{'swimmer':24s} {'step (s)':>9s} {'wall (s)':>9s} {'x real time':>12s} {'CPU (s)':>8s} "
+        f"{'x real time':>12s} {'U (m/s)':>9s} {'f (Hz)':>7s}"
+    )
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory() as tmp:
         rows = {}
-        for name, swimmer in (("explicit gait", Swimmer()), ("neural control (CPG)", CpgSwimmer()),
-                              ("CPG, drag model beside", CpgSwimmer(coupling="separate"))):
+        for name, swimmer in (
+            ("explicit gait", Swimmer()),
+            ("neural control (CPG)", CpgSwimmer()),
+            ("CPG, drag model beside", CpgSwimmer(coupling="separate")),
+        ):
             system, settings = swimmer.system(Path(tmp)), swimmer.settings()
             wall, cpu, u, f = best_times(system, settings, args.repeat)
             rows[name] = cpu
-            print(f"{name:24s} {settings.step:9.5f} {wall:9.3f} {stop / wall:11.1f}x {cpu:8.3f} {stop / cpu:11.1f}x "
-                  f"{u:+9.4f} {f:7.3f}")
+            print(
+                f"{name:24s} {settings.step:9.5f} {wall:9.3f} {stop / wall:11.1f}x {cpu:8.3f} {stop / cpu:11.1f}x "
+                f"{u:+9.4f} {f:7.3f}"
+            )
         print(f"CPG / explicit (CPU): {rows['neural control (CPG)'] / rows['explicit gait']:.2f}")
         shares = fmu_shares(CpgSwimmer().system(Path(tmp)), CpgSwimmer().settings())
-        print("CPG swimmer, integration time per FMU (one profiled run, so slower): "
-              + ", ".join(f"{k} {v:.2f} s" for k, v in sorted(shares.items())))
+        print(
+            "CPG swimmer, integration time per FMU (one profiled run, so slower): "
+            + ", ".join(f"{k} {v:.2f} s" for k, v in sorted(shares.items()))
+        )
 
 
 if __name__ == "__main__":

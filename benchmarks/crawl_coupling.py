@@ -53,8 +53,7 @@ from simuun.metrics import MetricsUnavailable, swimming_metrics
 from simuun.monolithic import crawler_reference_metrics
 from simuun.swimmers import Swimmer
 
-
-BODY = ("integrator", "rtol", "atol")   # changes that go to the body FMU, as body_<name>
+BODY = ("integrator", "rtol", "atol")  # changes that go to the body FMU, as body_<name>
 
 
 def cosim(crawler: Crawler, fmu_dir: Path, stop_time: float, **changes) -> tuple[float, float, float]:
@@ -76,21 +75,40 @@ def cosim(crawler: Crawler, fmu_dir: Path, stop_time: float, **changes) -> tuple
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stop-time", type=float, default=6.0, help="simulated seconds per run (default 6)")
-    ap.add_argument("--isotropic", action="store_true",
-                    help="isotropic friction, 0.4 in every direction (default: the SPEC's anisotropic defaults)")
-    ap.add_argument("--default-only", action="store_true",
-                    help="only simuun crawl's default coupling against the reference (and the swimmer for scale)")
-    ap.add_argument("--spread", type=int, default=0, metavar="N",
-                    help="also run the default coupling N times with its body tolerances scaled by 0.9 to 1.1 "
-                         "(default 0: not)")
-    ap.add_argument("--rtol", type=float, default=EMBEDDED_RTOL,
-                    help=f"the default coupling's body rtol, scaled by --spread "
-                         f"(default {EMBEDDED_RTOL:g}, simuun crawl's)")
-    ap.add_argument("--atol", type=float, default=EMBEDDED_ATOL,
-                    help=f"the default coupling's body atol, scaled by --spread "
-                         f"(default {EMBEDDED_ATOL:g}, simuun crawl's)")
-    ap.add_argument("--python", action="store_true",
-                    help="build the FMUs without their compiled kernels, as where no C compiler is found")
+    ap.add_argument(
+        "--isotropic",
+        action="store_true",
+        help="isotropic friction, 0.4 in every direction (default: the SPEC's anisotropic defaults)",
+    )
+    ap.add_argument(
+        "--default-only",
+        action="store_true",
+        help="only simuun crawl's default coupling against the reference (and the swimmer for scale)",
+    )
+    ap.add_argument(
+        "--spread",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also run the default coupling N times with its body tolerances scaled by 0.9 to 1.1 (default 0: not)",
+    )
+    ap.add_argument(
+        "--rtol",
+        type=float,
+        default=EMBEDDED_RTOL,
+        help=f"the default coupling's body rtol, scaled by --spread (default {EMBEDDED_RTOL:g}, simuun crawl's)",
+    )
+    ap.add_argument(
+        "--atol",
+        type=float,
+        default=EMBEDDED_ATOL,
+        help=f"the default coupling's body atol, scaled by --spread (default {EMBEDDED_ATOL:g}, simuun crawl's)",
+    )
+    ap.add_argument(
+        "--python",
+        action="store_true",
+        help="build the FMUs without their compiled kernels, as where no C compiler is found",
+    )
     args = ap.parse_args()
     if args.python:
         mock.patch("simuun.build.c_compiler", lambda: None).start()
@@ -103,8 +121,10 @@ def main() -> None:
     embedded, separate = Crawler(friction=law), Crawler(friction=law, coupling="separate")
     start, cpu = time.perf_counter(), time.process_time()
     u_ref = crawler_reference_metrics(embedded, stop, rtol=1e-8).U
-    print(f"{stop:g} s simulated; monolithic LSODA rtol 1e-8: U = {u_ref:+.6f} m/s "
-          f"in {time.perf_counter() - start:.2f} s wall, {time.process_time() - cpu:.2f} s CPU")
+    print(
+        f"{stop:g} s simulated; monolithic LSODA rtol 1e-8: U = {u_ref:+.6f} m/s "
+        f"in {time.perf_counter() - start:.2f} s wall, {time.process_time() - cpu:.2f} s CPU"
+    )
     tolerances = {"body_rtol": args.rtol, "body_atol": args.atol}
     runs = [
         ("embedded, ROS34PW2 (simuun crawl)", embedded, dict(tolerances)),
@@ -112,15 +132,23 @@ def main() -> None:
         ("embedded, ROS34PW2", embedded, {"step": 0.05, **tolerances}),
         ("embedded, ROS34PW2 rtol 3e-3 atol 1e-4", embedded, {"body_rtol": 3e-3, "body_atol": 1e-4}),
         ("embedded, ROS34PW2 rtol 1e-3 atol 1e-5", embedded, {"body_rtol": 1e-3, "body_atol": 1e-5}),
-        ("embedded, body's dopri5 rtol 3e-3 atol 1e-4", embedded,
-         {"body_integrator": "dopri5", "body_rtol": 3e-3, "body_atol": 1e-4}),
+        (
+            "embedded, body's dopri5 rtol 3e-3 atol 1e-4",
+            embedded,
+            {"body_integrator": "dopri5", "body_rtol": 3e-3, "body_atol": 1e-4},
+        ),
         ("separate FMU, held force", separate, {}),
         ("separate FMU, held force", separate, {"step": 0.001}),
-        ("separate FMU, iterated implicit", separate,
-         {"step": 0.01, "iterations": 30, "implicitness": 1.0, "coupling_tolerance": 1e-4}),
-    ][:1 if args.default_only else None]
-    header = (f"{'coupling':40s} {'step (s)':>9s} {'U (m/s)':>10s} {'error in U':>11s} {'wall (s)':>9s} "
-              f"{'CPU (s)':>8s} {'x real time (wall, CPU)':>24s}")
+        (
+            "separate FMU, iterated implicit",
+            separate,
+            {"step": 0.01, "iterations": 30, "implicitness": 1.0, "coupling_tolerance": 1e-4},
+        ),
+    ][: 1 if args.default_only else None]
+    header = (
+        f"{'coupling':40s} {'step (s)':>9s} {'U (m/s)':>10s} {'error in U':>11s} {'wall (s)':>9s} "
+        f"{'CPU (s)':>8s} {'x real time (wall, CPU)':>24s}"
+    )
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory() as tmp:
@@ -129,8 +157,10 @@ def main() -> None:
         simulate(system, replace(swimmer.settings(), stop_time=0.5))
         start, cpu = time.perf_counter(), time.process_time()
         simulate(system, swimmer.settings())
-        print(f"for scale: simuun swim's default swimmer, 15 s simulated, {time.perf_counter() - start:.3f} s wall, "
-              f"{time.process_time() - cpu:.3f} s CPU")
+        print(
+            f"for scale: simuun swim's default swimmer, 15 s simulated, {time.perf_counter() - start:.3f} s wall, "
+            f"{time.process_time() - cpu:.3f} s CPU"
+        )
         for name, crawler, changes in runs:
             step = changes.get("step", crawler.settings().step)
             try:
@@ -138,8 +168,11 @@ def main() -> None:
             except (SimuunError, MetricsUnavailable) as exc:
                 print(f"{name:40s} {step:9.3g}   failed: {str(exc).splitlines()[0][:90]}")
                 continue
-            print(f"{name:40s} {step:9.3g} {u:+10.6f} {100 * abs(u / u_ref - 1):10.3f}% {wall:9.2f} {cpu:8.2f} "
-                  f"{stop / wall:14.1f}x {stop / cpu:7.1f}x", flush=True)
+            print(
+                f"{name:40s} {step:9.3g} {u:+10.6f} {100 * abs(u / u_ref - 1):10.3f}% {wall:9.2f} {cpu:8.2f} "
+                f"{stop / wall:14.1f}x {stop / cpu:7.1f}x",
+                flush=True,
+            )
         if args.spread:
             spread(embedded, Path(tmp), stop, u_ref, args.spread, args.rtol, args.atol)
 
@@ -153,8 +186,9 @@ def spread(crawler: Crawler, fmu_dir: Path, stop: float, u_ref: float, runs: int
         errors.append(100 * (u / u_ref - 1))
         print(f"tolerances x {factor:.3f}: U = {u:+.6f} m/s, error {errors[-1]:+.3f} %", flush=True)
     errors = np.array(errors)
-    print(f"spread over {runs} runs: RMS error {np.sqrt(np.mean(errors ** 2)):.3f} %, "
-          f"largest {np.abs(errors).max():.3f} %")
+    print(
+        f"spread over {runs} runs: RMS error {np.sqrt(np.mean(errors**2)):.3f} %, largest {np.abs(errors).max():.3f} %"
+    )
 
 
 if __name__ == "__main__":

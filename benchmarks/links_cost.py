@@ -57,8 +57,11 @@ def main() -> None:
             simulate(system, one)  # warm: the first load of these FMUs
             per_step = (best_wall(system, run, args.repeat) - best_wall(system, one, args.repeat)) / (args.steps - 1)
             first = first or per_step
-            print(f"{n:6d} {1e6 * per_step:12.1f} {1e6 * per_step / n:12.2f} {per_step / first:19.2f} "
-                  f"{n / SIZES[0]:10.2f}", flush=True)
+            print(
+                f"{n:6d} {1e6 * per_step:12.1f} {1e6 * per_step / n:12.2f} {per_step / first:19.2f} "
+                f"{n / SIZES[0]:10.2f}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

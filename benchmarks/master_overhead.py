@@ -43,10 +43,10 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from simuun.build import build_script_fmu, set_output_dependencies
 from orchestrator import master
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System
+from simuun.build import build_script_fmu, set_output_dependencies
 
 # issue 14's target: half the master's cost per step measured before it (12.8 us + 7.4 ns)
 TARGET_PER_STEP, TARGET_PER_CONNECTION = 6.4e-6, 3.7e-9
@@ -104,17 +104,24 @@ static const char *model_do_step(State *s, double t, double h) {{
 
 
 def c_model_description(n: int) -> str:
-    variables = [f'<ScalarVariable name="u[{i + 1}]" valueReference="{i}" causality="input"><Real start="0"/>'
-                 "</ScalarVariable>" for i in range(n)]
-    variables += [f'<ScalarVariable name="y[{i + 1}]" valueReference="{n + i}" causality="output" '
-                  'initial="calculated"><Real/></ScalarVariable>' for i in range(n)]
+    variables = [
+        f'<ScalarVariable name="u[{i + 1}]" valueReference="{i}" causality="input"><Real start="0"/></ScalarVariable>'
+        for i in range(n)
+    ]
+    variables += [
+        f'<ScalarVariable name="y[{i + 1}]" valueReference="{n + i}" causality="output" '
+        'initial="calculated"><Real/></ScalarVariable>'
+        for i in range(n)
+    ]
     outputs = "".join(f'<Unknown index="{n + i + 1}" dependencies=""/>' for i in range(n))
-    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="2.0" '
-            f'modelName="PassThrough{n}" guid="{{5a1d7e0c-3b9f-4c2a-8e61-0f4d2b7c9a{n:02x}}}">'
-            f'<CoSimulation modelIdentifier="PassThrough{n}" canHandleVariableCommunicationStepSize="true">'
-            f'<SourceFiles><File name="pass_through.c"/></SourceFiles></CoSimulation>'
-            f'<ModelVariables>{"".join(variables)}</ModelVariables>'
-            f'<ModelStructure><Outputs>{outputs}</Outputs></ModelStructure></fmiModelDescription>\n')
+    return (
+        f'<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="2.0" '
+        f'modelName="PassThrough{n}" guid="{{5a1d7e0c-3b9f-4c2a-8e61-0f4d2b7c9a{n:02x}}}">'
+        f'<CoSimulation modelIdentifier="PassThrough{n}" canHandleVariableCommunicationStepSize="true">'
+        f'<SourceFiles><File name="pass_through.c"/></SourceFiles></CoSimulation>'
+        f"<ModelVariables>{''.join(variables)}</ModelVariables>"
+        f"<ModelStructure><Outputs>{outputs}</Outputs></ModelStructure></fmiModelDescription>\n"
+    )
 
 
 def fmu_for(n: int, folder: Path, kind: str = "python") -> Path:
@@ -125,6 +132,7 @@ def fmu_for(n: int, folder: Path, kind: str = "python") -> Path:
         return set_output_dependencies(path, {f"y[{i}]": [] for i in range(1, n + 1)})
     sys.path.insert(0, str(TESTS))
     from conftest import FOREIGN, build_c_fmu  # the tests' build of their C stand-ins
+
     source = folder / "c" / f"pass{n}"
     source.mkdir(parents=True)
     shutil.copy(FOREIGN / "c" / "fmi2_slave.h", source.parent)
@@ -146,8 +154,12 @@ def floor_loop(path: Path, n: int, steps: int, folder: Path, predicting: bool = 
     md = read_model_description(str(path))
     fmus = []
     for k in range(2):
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), str(folder / f"floor{k}")),
-                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName=f"f{k}")
+        fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=extract(str(path), str(folder / f"floor{k}")),
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=f"f{k}",
+        )
         fmu.instantiate()
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
@@ -194,8 +206,9 @@ def master_run(system: System, steps: int, extrapolation: str = "constant") -> f
         run_fixed(self, progress)
         timed.append(time.process_time() - start)
 
-    settings = MasterSettings(stop_time=steps * 0.01, step=0.01, output_interval=steps * 0.01,
-                              extrapolation=extrapolation)
+    settings = MasterSettings(
+        stop_time=steps * 0.01, step=0.01, output_interval=steps * 0.01, extrapolation=extrapolation
+    )
     master._Master.run_fixed = timed_run
     try:
         master.simulate(system, settings, output=["a.y[1]"])
@@ -208,16 +221,25 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000, help="communication steps per run")
     ap.add_argument("--repeat", type=int, default=7, help="runs of each; the best is kept")
-    ap.add_argument("--fmu", choices=("python", "c"), default="python",
-                    help="pass-through FMUs made with pythonfmu (simuun's kind) or in C (calls that cost "
-                         "next to nothing, needs gcc)")
-    ap.add_argument("--extrapolation", choices=("constant", "linear", "quadratic"), default="constant",
-                    help="how the master holds the inputs over a step; other than constant, it predicts "
-                         "them all")
+    ap.add_argument(
+        "--fmu",
+        choices=("python", "c"),
+        default="python",
+        help="pass-through FMUs made with pythonfmu (simuun's kind) or in C (calls that cost "
+        "next to nothing, needs gcc)",
+    )
+    ap.add_argument(
+        "--extrapolation",
+        choices=("constant", "linear", "quadratic"),
+        default="constant",
+        help="how the master holds the inputs over a step; other than constant, it predicts them all",
+    )
     args = ap.parse_args()
     sizes = (1, 10, 100, 1000)
-    print(f"{args.steps} steps; two {args.fmu} pass-through FMUs in a ring of 2N connections, {args.extrapolation} "
-          f"extrapolation; CPU time of the stepping loop, best of {args.repeat}")
+    print(
+        f"{args.steps} steps; two {args.fmu} pass-through FMUs in a ring of 2N connections, {args.extrapolation} "
+        f"extrapolation; CPU time of the stepping loop, best of {args.repeat}"
+    )
     print(f"{'N':>6s} {'connections':>12s} {'floor us/step':>14s} {'master us/step':>15s} {'overhead us/step':>17s}")
     overheads = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -228,15 +250,19 @@ def main() -> None:
             master_run(system, 50)  # warm-up: imports and first loads
             floor = full = float("inf")
             for k in range(args.repeat):
-                floor = min(floor, floor_loop(path, n, args.steps, tmp / f"w{n}{k}",
-                                              args.extrapolation != "constant") / args.steps)
+                floor = min(
+                    floor,
+                    floor_loop(path, n, args.steps, tmp / f"w{n}{k}", args.extrapolation != "constant") / args.steps,
+                )
                 full = min(full, master_run(system, args.steps, args.extrapolation) / args.steps)
             overheads.append(full - floor)
             print(f"{n:6d} {2 * n:12d} {1e6 * floor:14.1f} {1e6 * full:15.1f} {1e6 * (full - floor):17.1f}")
     slope, intercept = np.polyfit([2 * n for n in sizes], overheads, 1)
-    print(f"\nmaster overhead: {1e6 * intercept:.1f} us per step + {1e9 * slope:.1f} ns per connection "
-          f"(target: at most {1e6 * TARGET_PER_STEP:.1f} us + {1e9 * TARGET_PER_CONNECTION:.1f} ns; "
-          f"{'met' if intercept <= TARGET_PER_STEP and slope <= TARGET_PER_CONNECTION else 'not met'})")
+    print(
+        f"\nmaster overhead: {1e6 * intercept:.1f} us per step + {1e9 * slope:.1f} ns per connection "
+        f"(target: at most {1e6 * TARGET_PER_STEP:.1f} us + {1e9 * TARGET_PER_CONNECTION:.1f} ns; "
+        f"{'met' if intercept <= TARGET_PER_STEP and slope <= TARGET_PER_CONNECTION else 'not met'})"
+    )
 
 
 if __name__ == "__main__":

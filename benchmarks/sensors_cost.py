@@ -37,9 +37,9 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from simuun.build import FmuSpec, build_fmu
 from fmus.sensors.rays import body_clearance, pair_rays, ray_distances
 from fmus.sensors.walls import parse_json
+from simuun.build import FmuSpec, build_fmu
 
 N_LINKS = 7
 LINK_LENGTH = 0.1
@@ -98,7 +98,7 @@ def per_call(run, repeat: int, batch: float) -> float:
     first = time.perf_counter() - start
     count = max(1, int(batch / max(first, 1e-7)))
     start = time.perf_counter()
-    run(count)   # a better estimate of the size, and a warm-up
+    run(count)  # a better estimate of the size, and a warm-up
     count = max(1, int(batch * count / max(time.perf_counter() - start, 1e-9)))
     best = math.inf
     for _ in range(repeat):
@@ -148,8 +148,10 @@ def check_scene(pairs, sizes, poses) -> str:
     origins, left, right = pair_rays(x, y, theta, links, angles)
     raw = ray_distances(np.vstack((origins, origins)), np.vstack((left, right)), segs, np.inf)
     clear, _ = body_clearance(x, y, theta, lengths, widths, segs)
-    return (f"P={p}, M={m}, first pose: {int(np.sum(raw < 1.0))} of {2 * p} rays see a wall within "
-            f"range; body clearance {clear:.3f} m")
+    return (
+        f"P={p}, M={m}, first pose: {int(np.sum(raw < 1.0))} of {2 * p} rays see a wall within "
+        f"range; body clearance {clear:.3f} m"
+    )
 
 
 def print_matrix(title: str, pairs, sizes, cell, fmt: str) -> None:
@@ -168,24 +170,37 @@ def kernel_level(pairs, sizes, poses, repeat: int, batch: float) -> dict[tuple[i
         assert len(segments) == m
         for p in pairs:
             times[p, m] = per_call(kernel_runner(p, segments, poses), repeat, batch)
-    clearance = {m: per_call(clearance_runner(parse_json(corridor_json(m)).segments, poses), repeat, batch)
-                 for m in sizes}
-    print("1. Kernel alone (compute_outputs' physics: pair_rays + ray_distances over 2P rays + "
-          "body_clearance), us per call")
+    clearance = {
+        m: per_call(clearance_runner(parse_json(corridor_json(m)).segments, poses), repeat, batch) for m in sizes
+    }
+    print(
+        "1. Kernel alone (compute_outputs' physics: pair_rays + ray_distances over 2P rays + "
+        "body_clearance), us per call"
+    )
     print_matrix("", pairs, sizes, lambda p, m: 1e6 * times[p, m], ".1f")
-    print(f"{'clear.':>7s}" + "".join(f"{1e6 * clearance[m]:>10.1f}" for m in sizes)
-          + "   <- body_clearance alone (7 links), us")
+    print(
+        f"{'clear.':>7s}"
+        + "".join(f"{1e6 * clearance[m]:>10.1f}" for m in sizes)
+        + "   <- body_clearance alone (7 links), us"
+    )
     base = BASELINE if BASELINE in times else (min(pairs), min(sizes))
     print()
-    print_matrix(f"ratio to P={base[0]}, M={base[1]} ({1e6 * times[base]:.1f} us)", pairs, sizes,
-                 lambda p, m: times[p, m] / times[base], ".2f")
+    print_matrix(
+        f"ratio to P={base[0]}, M={base[1]} ({1e6 * times[base]:.1f} us)",
+        pairs,
+        sizes,
+        lambda p, m: times[p, m] / times[base],
+        ".2f",
+    )
     # a fit of the cost: fixed + per segment (the clearance, P-free) + per ray-segment pair
     rows = [(1.0, m, 2 * p * m) for p, m in times]
     coef, *_ = np.linalg.lstsq(np.array(rows), np.array(list(times.values())), rcond=None)
     misfit = {key: float(np.dot(r, coef)) / t - 1 for key, r, t in zip(times, rows, times.values())}
     worst = max(misfit, key=lambda key: abs(misfit[key]))
-    print(f"fit: {1e6 * coef[0]:.1f} us + {1e9 * coef[1]:.1f} ns per segment + {1e9 * coef[2]:.2f} ns per "
-          f"ray-segment pair (2P*M); worst misfit {100 * misfit[worst]:+.0f}% at P={worst[0]}, M={worst[1]}")
+    print(
+        f"fit: {1e6 * coef[0]:.1f} us + {1e9 * coef[1]:.1f} ns per segment + {1e9 * coef[2]:.2f} ns per "
+        f"ray-segment pair (2P*M); worst misfit {100 * misfit[worst]:+.0f}% at P={worst[0]}, M={worst[1]}"
+    )
     return times
 
 
@@ -195,12 +210,20 @@ class SensorsInstance:
     default a sensors FMU given ``walls``, its inputs the links' x, y, theta; or any FMU
     given the string parameters ``strings`` and stepped with the inputs ``inputs``."""
 
-    def __init__(self, path: Path, unzip: Path, walls: str | None, name: str,
-                 strings: dict[str, str] | None = None, inputs: list[str] | None = None):
+    def __init__(
+        self,
+        path: Path,
+        unzip: Path,
+        walls: str | None,
+        name: str,
+        strings: dict[str, str] | None = None,
+        inputs: list[str] | None = None,
+    ):
         md = read_model_description(str(path))
         vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzip),
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu = FMU2Slave(
+            guid=md.guid, unzipDirectory=str(unzip), modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name
+        )
         self.fmu.instantiate()
         for key, value in ({"walls": walls} if strings is None else strings).items():
             self.fmu.setString([vr[key]], [value])
@@ -245,10 +268,13 @@ class SensorsInstance:
 
 
 def fmu_level(pairs, sizes, poses, repeat: int, batch: float, folder: Path) -> None:
-    print("2. Through the FMU (set 21 inputs + doStep + get 4P+6 outputs), us per step; "
-          "physics = the kernel, timed alone")
-    header = (f"{'P':>4s} {'M':>6s} {'FMU us/step':>12s} {'physics us':>11s} {'overhead us':>12s} "
-              f"{'FMU/physics':>12s} {'overhead %':>11s}")
+    print(
+        "2. Through the FMU (set 21 inputs + doStep + get 4P+6 outputs), us per step; physics = the kernel, timed alone"
+    )
+    header = (
+        f"{'P':>4s} {'M':>6s} {'FMU us/step':>12s} {'physics us':>11s} {'overhead us':>12s} "
+        f"{'FMU/physics':>12s} {'overhead %':>11s}"
+    )
     print(header)
     print("-" * len(header))
     overheads = []
@@ -268,11 +294,15 @@ def fmu_level(pairs, sizes, poses, repeat: int, batch: float, folder: Path) -> N
                 inst.free()
             physics = per_call(kernel_runner(p, segments, poses), repeat, batch)
             overheads.append((p, m, fmu - physics))
-            print(f"{p:4d} {m:6d} {1e6 * fmu:12.1f} {1e6 * physics:11.1f} {1e6 * (fmu - physics):12.1f} "
-                  f"{fmu / physics:12.2f} {100 * (fmu - physics) / fmu:10.0f}%")
+            print(
+                f"{p:4d} {m:6d} {1e6 * fmu:12.1f} {1e6 * physics:11.1f} {1e6 * (fmu - physics):12.1f} "
+                f"{fmu / physics:12.2f} {100 * (fmu - physics) / fmu:10.0f}%"
+            )
     values = np.array([o for _, _, o in overheads])
-    print(f"FMI overhead per step: median {1e6 * np.median(values):.1f} us "
-          f"(range {1e6 * values.min():.1f} to {1e6 * values.max():.1f} us)")
+    print(
+        f"FMI overhead per step: median {1e6 * np.median(values):.1f} us "
+        f"(range {1e6 * values.min():.1f} to {1e6 * values.max():.1f} us)"
+    )
 
 
 def main() -> None:
@@ -285,9 +315,11 @@ def main() -> None:
     fmu_grid = QUICK_FMU if args.quick else (FMU_PAIRS, FMU_SEGMENTS)
     poses = body_poses()
     start = time.perf_counter()
-    print(f"{N_LINKS}-link body ({LINK_LENGTH:g} m links) in a corridor of two zig-zag walls of M segments "
-          f"in all; pairs on the head at the FMU's default angles, range 1 m; best of {args.repeat} "
-          f"batches of ~{args.batch:g} s")
+    print(
+        f"{N_LINKS}-link body ({LINK_LENGTH:g} m links) in a corridor of two zig-zag walls of M segments "
+        f"in all; pairs on the head at the FMU's default angles, range 1 m; best of {args.repeat} "
+        f"batches of ~{args.batch:g} s"
+    )
     print(check_scene(*kernel_grid, poses))
     print()
     kernel_level(*kernel_grid, poses, args.repeat, args.batch)

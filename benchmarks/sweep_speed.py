@@ -53,10 +53,22 @@ def shell_loop(cases, stop_time: float, count: int, folder: Path) -> float:
     declared = {p.name: p for p in parameters(STUDY.model)}
     start = time.perf_counter()
     for case in cases[:count]:
-        options = [f"{declared[name].flag}={math.degrees(value) if declared[name].angle else value!r}"
-                   for name, value in case.items()]
-        argv = [sys.executable, "-m", "simuun.cli", "swim", "--stop-time", str(stop_time), "--json",
-                "--out", str(folder / "swim.csv"), *options]
+        options = [
+            f"{declared[name].flag}={math.degrees(value) if declared[name].angle else value!r}"
+            for name, value in case.items()
+        ]
+        argv = [
+            sys.executable,
+            "-m",
+            "simuun.cli",
+            "swim",
+            "--stop-time",
+            str(stop_time),
+            "--json",
+            "--out",
+            str(folder / "swim.csv"),
+            *options,
+        ]
         json.loads(subprocess.run(argv, capture_output=True, text=True, check=True).stdout.splitlines()[-1])
     return (time.perf_counter() - start) / count
 
@@ -76,17 +88,25 @@ def main() -> None:
         pool, table = timed(f"local pool (workers={os.cpu_count()})", cases, tmp / "pool.csv", a.stop_time)
         print(f"{'':38s} same table as one after another: {same(table, reference)}")
         start = time.perf_counter()
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-                Client(cluster) as client:
+        with (
+            LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+            Client(cluster) as client,
+        ):
             started = time.perf_counter() - start
             dask, table = timed("dask LocalCluster(2 workers)", cases, tmp / "dask.csv", a.stop_time, client=client)
-        print(f"{'':38s} same table as one after another: {same(table, reference)}; cluster start-up "
-              f"{started:.1f} s (not counted)")
+        print(
+            f"{'':38s} same table as one after another: {same(table, reference)}; cluster start-up "
+            f"{started:.1f} s (not counted)"
+        )
         loop = shell_loop(cases, a.stop_time, a.loop_cases, tmp)
-    print(f"{'shell loop of simuun swim --json':38s} {loop * len(cases):8.1f} s  (estimated: {loop:.2f} s per "
-          f"case over {a.loop_cases} cases)")
-    print(f"speed-up of the local pool over one after another: {serial / pool:.2f}x; dask: {serial / dask:.2f}x; "
-          f"local pool over the shell loop: {loop * len(cases) / pool:.2f}x")
+    print(
+        f"{'shell loop of simuun swim --json':38s} {loop * len(cases):8.1f} s  (estimated: {loop:.2f} s per "
+        f"case over {a.loop_cases} cases)"
+    )
+    print(
+        f"speed-up of the local pool over one after another: {serial / pool:.2f}x; dask: {serial / dask:.2f}x; "
+        f"local pool over the shell loop: {loop * len(cases) / pool:.2f}x"
+    )
     print(f"local pool: {pool:.1f} s for the grid, target < 60 s: {'met' if pool < 60 else 'missed'} on this machine")
 
 

@@ -55,12 +55,17 @@ def main() -> None:
     args = ap.parse_args()
     stop = SWIM_SETTINGS.stop_time
     print(f"{stop:g} s simulated, Jacobi, simuun swim's step for each coupling; best of {args.repeat}")
-    header = (f"{'case':30s} {'step':>7s} {'U ref (m/s)':>12s} {'cosim err':>10s} {'wall':>8s} {'x real':>7s} "
-              f"{'CPU':>7s} {'x real':>7s} {'mono wall, same err':>24s} {'ratio':>6s}")
+    header = (
+        f"{'case':30s} {'step':>7s} {'U ref (m/s)':>12s} {'cosim err':>10s} {'wall':>8s} {'x real':>7s} "
+        f"{'CPU':>7s} {'x real':>7s} {'mono wall, same err':>24s} {'ratio':>6s}"
+    )
     print(header)
     print("-" * len(header))
-    swimmers = (("7-link", Swimmer()), ("20-link eel forward", Swimmer.eel()),
-                ("20-link eel backward", Swimmer.eel("backward")))
+    swimmers = (
+        ("7-link", Swimmer()),
+        ("20-link eel forward", Swimmer.eel()),
+        ("20-link eel backward", Swimmer.eel("backward")),
+    )
     with tempfile.TemporaryDirectory() as tmp:
         for name, swimmer in swimmers:
             u_ref, _ = monolithic_U(swimmer, 1, rtol=1e-10, atol=1e-12, method="DOP853")
@@ -70,14 +75,16 @@ def main() -> None:
                 ladder.append((abs(u_m / u_ref - 1), wall_m, rtol))
             for coupling in COUPLINGS:
                 coupled = replace(swimmer, coupling=coupling)
-                simulate(coupled.system(Path(tmp)), replace(coupled.settings(), stop_time=0.1))   # built, warm
+                simulate(coupled.system(Path(tmp)), replace(coupled.settings(), stop_time=0.1))  # built, warm
                 u, wall, cpu = cosim_U(coupled, Path(tmp), args.repeat)
                 err = abs(u / u_ref - 1)
                 as_good = [(w, r) for e, w, r in ladder if e <= err]
                 wall_m, rtol = min(as_good) if as_good else (float("nan"), float("nan"))
-                print(f"{name + ', ' + coupling:30s} {coupled.settings().step:7.4f} {u_ref:12.6f} {100 * err:9.4f}% "
-                      f"{wall:7.3f}s {stop / wall:6.1f}x {cpu:6.3f}s {stop / cpu:6.1f}x "
-                      f"{wall_m:11.3f}s (rtol {rtol:.0e}) {wall / wall_m:6.1f}")
+                print(
+                    f"{name + ', ' + coupling:30s} {coupled.settings().step:7.4f} {u_ref:12.6f} {100 * err:9.4f}% "
+                    f"{wall:7.3f}s {stop / wall:6.1f}x {cpu:6.3f}s {stop / cpu:6.1f}x "
+                    f"{wall_m:11.3f}s (rtol {rtol:.0e}) {wall / wall_m:6.1f}"
+                )
             for e, w, r in ladder:
                 print(f"{'':30s}   monolithic RK45 rtol {r:.0e}: error {100 * e:.4f}%, {w:.3f} s")
 

@@ -24,7 +24,6 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, ParameterSet
 
@@ -43,8 +42,10 @@ OURS = [
     ("linear", dict(step=0.02, extrapolation="linear", predict=DRAG_FORCES)),
     ("linear", dict(step=0.005, extrapolation="linear", predict=DRAG_FORCES)),
     ("quadratic", dict(step=0.0125, extrapolation="quadratic", predict=DRAG_FORCES)),
-    ("iterated, trapezoidal", dict(step=0.02, iterations=10, coupling_tolerance=1e-8, predict=DRAG_FORCES,
-                                   extrapolation="linear")),
+    (
+        "iterated, trapezoidal",
+        dict(step=0.02, iterations=10, coupling_tolerance=1e-8, predict=DRAG_FORCES, extrapolation="linear"),
+    ),
 ]
 FMPY_STEPS = (0.01, 0.005, 0.0025, 0.00125)
 
@@ -77,8 +78,10 @@ def main() -> None:
     rows: dict[str, list[tuple[str, str, float, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         # the drag model beside the body: the system of three FMUs both runners take
-        for case, swimmer in (("7-link swimmer", Swimmer(coupling="separate")),
-                              ("20-link eel", Swimmer.eel("backward", coupling="separate"))):
+        for case, swimmer in (
+            ("7-link swimmer", Swimmer(coupling="separate")),
+            ("20-link eel", Swimmer.eel("backward", coupling="separate")),
+        ):
             system = swimmer.system(Path(tmp) / "fmus")
             ssp = write_ssp(system, Path(tmp) / f"{swimmer.n_links}.ssp", SWIM_SETTINGS.as_dict())
             u_ref = reference_metrics(swimmer, STOP, rtol=1e-10, atol=1e-12).U
@@ -88,8 +91,9 @@ def main() -> None:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
                     try:
-                        result = simulate_ssp(str(ssp), stop_time=STOP, step_size=h,
-                                              parameter_set=fmpy_parameters(system))
+                        result = simulate_ssp(
+                            str(ssp), stop_time=STOP, step_size=h, parameter_set=fmpy_parameters(system)
+                        )
                         err = error_of(result, system, u_ref)
                     except Exception:  # noqa: BLE001 - an unstable coupling can make the FMU fail
                         err = math.nan
@@ -105,8 +109,11 @@ def main() -> None:
                     err = math.nan
                 wall = time.perf_counter() - start
                 rows[case].append(("simuun " + label, f"step {options['step']:g}", err, wall))
-                print(f"{case:15s} ours  {label:22s} step {options['step']:<7g} error {100 * err:8.4f}%  "
-                      f"wall {wall:7.2f} s  ({STOP / wall:5.1f}x real time)", flush=True)
+                print(
+                    f"{case:15s} ours  {label:22s} step {options['step']:<7g} error {100 * err:8.4f}%  "
+                    f"wall {wall:7.2f} s  ({STOP / wall:5.1f}x real time)",
+                    flush=True,
+                )
     print()
     print("| case | runner | setting | error in U | wall time (15 s simulated) | x real time |")
     print("|---|---|---|---|---|---|")
@@ -120,6 +127,7 @@ def main() -> None:
 
 def plot(rows, path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

@@ -43,17 +43,23 @@ def mujoco_xml(kp: float = 5.0, kv: float = 0.05) -> str:
     bodies, closing = "", ""
     for i in range(1, LINKS + 1):
         if i == 1:
-            joints = ('<joint name="x" type="slide" axis="1 0 0"/><joint name="y" type="slide" axis="0 1 0"/>'
-                      '<joint name="heading" type="hinge" axis="0 0 1"/>')
+            joints = (
+                '<joint name="x" type="slide" axis="1 0 0"/><joint name="y" type="slide" axis="0 1 0"/>'
+                '<joint name="heading" type="hinge" axis="0 0 1"/>'
+            )
             pos = "0 0 0"
         else:
             joints, pos = f'<joint name="joint{i - 1}" type="hinge" axis="0 0 1"/>', f"{-LENGTH} 0 0"
-        bodies += (f'<body name="link{i}" pos="{pos}">{joints}<geom type="capsule" size="{RADIUS}" '
-                   f'fromto="{LENGTH / 2} 0 0 {-LENGTH / 2} 0 0" mass="{MASS}"/>')
+        bodies += (
+            f'<body name="link{i}" pos="{pos}">{joints}<geom type="capsule" size="{RADIUS}" '
+            f'fromto="{LENGTH / 2} 0 0 {-LENGTH / 2} 0 0" mass="{MASS}"/>'
+        )
         closing += "</body>"
     servos = "".join(f'<position joint="joint{i}" kp="{kp}" kv="{kv}"/>' for i in range(1, LINKS))
-    return (f'<mujoco><option timestep="0.001" integrator="RK4" density="1000" viscosity="0.001" '
-            f'gravity="0 0 0"/><worldbody>{bodies}{closing}</worldbody><actuator>{servos}</actuator></mujoco>')
+    return (
+        f'<mujoco><option timestep="0.001" integrator="RK4" density="1000" viscosity="0.001" '
+        f'gravity="0 0 0"/><worldbody>{bodies}{closing}</worldbody><actuator>{servos}</actuator></mujoco>'
+    )
 
 
 def mujoco_run(stop_time: float) -> tuple[float, float, float, float]:
@@ -69,11 +75,11 @@ def mujoco_run(stop_time: float) -> tuple[float, float, float, float]:
     half = np.zeros(2)
     worst = 0.0
     for k in range(steps):
-        data.ctrl[:] = amplitude * np.sin(omega * data.time + lag)   # eq. 3
+        data.ctrl[:] = amplitude * np.sin(omega * data.time + lag)  # eq. 3
         mujoco.mj_step(model, data)
         if k == steps // 2:
             half = data.qpos[:2].copy()
-            worst = 0.0   # the start-up transient is over
+            worst = 0.0  # the start-up transient is over
         worst = max(worst, float(np.abs(data.qpos[3:] - data.ctrl).max()))
     wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
     speed = float(np.linalg.norm(data.qpos[:2] - half)) / (stop_time - steps // 2 * model.opt.timestep)
@@ -103,7 +109,7 @@ def main() -> None:
         system = swimmer.system(Path(tmp))
         simulate(system, replace(settings, stop_time=0.1))  # warm: the first imports
         ours, theirs = [], []
-        for _ in range(args.repeat):   # interleaved, so that a load change hits both
+        for _ in range(args.repeat):  # interleaved, so that a load change hits both
             ours.append(ours_run(system, settings))
             theirs.append(mujoco_run(stop))
     wall, u = min(r[0] for r in ours), ours[0][2]
@@ -111,13 +117,17 @@ def main() -> None:
     wall_m, cpu_m = min(r[0] for r in theirs), min(r[1] for r in theirs)
     _, _, speed_m, servo = theirs[0]
     print(f"{stop:g} s simulated; best of {args.repeat}, interleaved; mujoco {mujoco.__version__}")
-    print(f"simuun ({len(system.components)} FMUs, {swimmer.fluid_coupling} drag, step {settings.step:.4g} s): "
-          f"wall {wall:.3f} s "
-          f"({stop / wall:.1f}x real time), CPU {cpu:.3f} s ({stop / cpu:.1f}x), U = {u:+.5f} m/s, "
-          f"{100 * abs(u / u_ref - 1):.4f} % from the monolithic integration ({u_ref:+.5f} m/s)")
-    print(f"MuJoCo (RK4 at 1 ms, fluid model, Python loop): wall {wall_m:.3f} s ({stop / wall_m:.1f}x real time), "
-          f"CPU {cpu_m:.3f} s ({stop / cpu_m:.1f}x), head speed {speed_m:.4f} m/s, servo lag up to "
-          f"{math.degrees(servo):.1f} deg")
+    print(
+        f"simuun ({len(system.components)} FMUs, {swimmer.fluid_coupling} drag, step {settings.step:.4g} s): "
+        f"wall {wall:.3f} s "
+        f"({stop / wall:.1f}x real time), CPU {cpu:.3f} s ({stop / cpu:.1f}x), U = {u:+.5f} m/s, "
+        f"{100 * abs(u / u_ref - 1):.4f} % from the monolithic integration ({u_ref:+.5f} m/s)"
+    )
+    print(
+        f"MuJoCo (RK4 at 1 ms, fluid model, Python loop): wall {wall_m:.3f} s ({stop / wall_m:.1f}x real time), "
+        f"CPU {cpu_m:.3f} s ({stop / cpu_m:.1f}x), head speed {speed_m:.4f} m/s, servo lag up to "
+        f"{math.degrees(servo):.1f} deg"
+    )
     print(f"real-time factor, simuun / MuJoCo: {wall_m / wall:.2f} in wall time, {cpu_m / cpu:.2f} in CPU time")
 
 

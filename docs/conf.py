@@ -65,11 +65,27 @@ def _parameter_table(app, what, name, obj, options, lines):
     declared = parameters(obj)
     if not declared:
         return
-    lines += ["", ".. rubric:: Parameters of the model", "", ".. list-table::", "   :header-rows: 1", "",
-              "   * - field", "     - type", "     - default", "     - unit", "     - what"]
+    lines += [
+        "",
+        ".. rubric:: Parameters of the model",
+        "",
+        ".. list-table::",
+        "   :header-rows: 1",
+        "",
+        "   * - field",
+        "     - type",
+        "     - default",
+        "     - unit",
+        "     - what",
+    ]
     for p in declared:
-        lines += [f"   * - ``{p.name}``", f"     - ``{p.type}``", f"     - ``{p.default!r}``", f"     - {_escaped(p.unit) or '-'}",
-                  f"     - {_escaped(p.doc) or '-'}"]
+        lines += [
+            f"   * - ``{p.name}``",
+            f"     - ``{p.type}``",
+            f"     - ``{p.default!r}``",
+            f"     - {_escaped(p.unit) or '-'}",
+            f"     - {_escaped(p.doc) or '-'}",
+        ]
     lines.append("")
 
 

@@ -24,10 +24,10 @@ from fmpy import simulate_fmu
 
 from simuun.build import FmuSpec, build_fmu, default_fmu_dir
 
-stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 6))   # s of each run; the tests shorten it
+stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 6))  # s of each run; the tests shorten it
 OUT = Path("results")
 STEP = 0.01
-JOINT_SEGMENTS = (3, 6, 9, 12, 15, 18)   # the default configuration's, for the 7-link body
+JOINT_SEGMENTS = (3, 6, 9, 12, 15, 18)  # the default configuration's, for the 7-link body
 
 
 def run(fmu: Path, changes: list[tuple[float, float, float]], stop: float) -> np.ndarray:
@@ -35,16 +35,18 @@ def run(fmu: Path, changes: list[tuple[float, float, float]], stop: float) -> np
     rows = []
     for k, (t, left, right) in enumerate(changes):
         if k:
-            rows.append((t, *changes[k - 1][1:]))   # hold until the switch: a step
+            rows.append((t, *changes[k - 1][1:]))  # hold until the switch: a step
         rows.append((t, left, right))
     rows.append((stop, *changes[-1][1:]))
-    joints = [f"joint[{i}].{q}" for i in range(1, 7) for q in ("angle", "rate")]   # no body: held at 0
-    signals = np.array([row + (0.0,) * len(joints) for row in rows],
-                       dtype=[("time", float), ("tonic_left", float), ("tonic_right", float)]
-                       + [(name, float) for name in joints])
+    joints = [f"joint[{i}].{q}" for i in range(1, 7) for q in ("angle", "rate")]  # no body: held at 0
+    signals = np.array(
+        [row + (0.0,) * len(joints) for row in rows],
+        dtype=[("time", float), ("tonic_left", float), ("tonic_right", float)] + [(name, float) for name in joints],
+    )
     outputs = [f"segment[{k}].{side}" for k in range(1, 21) for side in ("left", "right")]
-    return simulate_fmu(str(fmu), start_time=0.0, stop_time=stop, step_size=STEP, input=signals,
-                        output=outputs, output_interval=STEP)
+    return simulate_fmu(
+        str(fmu), start_time=0.0, stop_time=stop, step_size=STEP, input=signals, output=outputs, output_interval=STEP
+    )
 
 
 def rhythm(result: np.ndarray, segment: int, since: float) -> tuple[float, float]:

@@ -19,7 +19,7 @@ import numpy as np
 import simuun
 from simuun.metrics import body_points
 
-stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 6))   # s; the tests shorten it
+stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 6))  # s; the tests shorten it
 
 
 def panel(axes, run: simuun.Run, title: str) -> None:
@@ -33,12 +33,12 @@ def panel(axes, run: simuun.Run, title: str) -> None:
     axes[0].set_title(f"{title}: f = {m.frequency:.2f} Hz, U = {m.U:+.3f} m/s", fontsize=10)
     axes[0].legend(fontsize=7, ncol=3, loc="upper right")
     last = np.nonzero(t >= t[-1] - 1 / m.frequency)[0]
-    points = body_points(run.result, run.system)[last]             # (rows, N + 1, 2), head tip first
+    points = body_points(run.result, run.system)[last]  # (rows, N + 1, 2), head tip first
     theta = np.column_stack([run.result[name][last] for name in run.columns("body.link[*].theta")])
-    heading = np.angle(np.exp(1j * theta).mean())                   # the links' mean heading
+    heading = np.angle(np.exp(1j * theta).mean())  # the links' mean heading
     rotation = np.array([[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]])
-    frame = (points - points.mean(axis=(0, 1))) @ rotation         # along and across the mean heading
-    shapes = range(0, len(last), max(1, len(last) // 8))                # eight over the cycle
+    frame = (points - points.mean(axis=(0, 1))) @ rotation  # along and across the mean heading
+    shapes = range(0, len(last), max(1, len(last) // 8))  # eight over the cycle
     for colour, k in zip(plt.cm.viridis(np.linspace(0, 1, 8, endpoint=False)), shapes):
         axes[1].plot(frame[k, :, 0], frame[k, :, 1], "-o", ms=2, lw=1.2, color=colour)
         axes[1].plot(frame[k, 0, 0], frame[k, 0, 1], "o", color="crimson", ms=4)
@@ -61,6 +61,8 @@ if __name__ == "__main__":
     fig.tight_layout()
     Path("results").mkdir(exist_ok=True)
     fig.savefig("results/cpg_fig9.png")
-    print(f"neural control: U = {neural.metrics.U:+.4f} m/s at {neural.metrics.frequency:.3f} Hz; "
-          f"explicit gait: U = {explicit.metrics.U:+.4f} m/s")
+    print(
+        f"neural control: U = {neural.metrics.U:+.4f} m/s at {neural.metrics.frequency:.3f} Hz; "
+        f"explicit gait: U = {explicit.metrics.U:+.4f} m/s"
+    )
     print("wrote results/cpg_fig9.png")

@@ -25,36 +25,73 @@ from pathlib import Path
 from fmus.sensors.walls import LAYOUTS, write_text
 from simuun.passages import passage, with_dead_end
 
-WIDTH = 1.0     # m, of the passages with corners
-DIVIDER = 0.3   # m, the wall between the U-turn's two lanes
-LEFT, RIGHT = radians(90), radians(-90)   # sharp corners: turns of radius 0
+WIDTH = 1.0  # m, of the passages with corners
+DIVIDER = 0.3  # m, the wall between the U-turn's two lanes
+LEFT, RIGHT = radians(90), radians(-90)  # sharp corners: turns of radius 0
 
 
 def layouts() -> dict:
-    maze = passage("maze: corners right, left, left and right, 1 m wide, a dead end 1.2 m deep to "
-                   "the right of the third run", [("straight", 2.0, 0.0), ("turn", 0.0, RIGHT), ("straight", 2.0, 0.0),
-                                                 ("turn", 0.0, LEFT), ("straight", 3.0, 0.0), ("turn", 0.0, LEFT),
-                                                 ("straight", 2.0, 0.0), ("turn", 0.0, RIGHT),
-                                                 ("straight", 2.0, 0.0)], WIDTH)
+    maze = passage(
+        "maze: corners right, left, left and right, 1 m wide, a dead end 1.2 m deep to the right of the third run",
+        [
+            ("straight", 2.0, 0.0),
+            ("turn", 0.0, RIGHT),
+            ("straight", 2.0, 0.0),
+            ("turn", 0.0, LEFT),
+            ("straight", 3.0, 0.0),
+            ("turn", 0.0, LEFT),
+            ("straight", 2.0, 0.0),
+            ("turn", 0.0, RIGHT),
+            ("straight", 2.0, 0.0),
+        ],
+        WIDTH,
+    )
     return {
         "corridor": passage("straight corridor, 0.6 m wide", [("straight", 30.0, 0.0)], 0.6),
-        "bend": passage("corridor with a 60 degree bend to the left of radius 12 m, 0.6 m wide",
-                        [("straight", 3.0, 0.0), ("turn", 12.0, radians(60)), ("straight", 3.0, 0.0)], 0.6),
+        "bend": passage(
+            "corridor with a 60 degree bend to the left of radius 12 m, 0.6 m wide",
+            [("straight", 3.0, 0.0), ("turn", 12.0, radians(60)), ("straight", 3.0, 0.0)],
+            0.6,
+        ),
         # Bends are as tight as the report's gain k = 0.029 lets our CPG swimmer follow
         # without touching: it turns at about 27 deg/s per unit of k S (I_R - I_L = 2 k S),
         # so a bend of radius R at 0.3 m/s needs S = 0.3 / (R 0.47 k) (1/m), read only
         # within about 0.1 m of the outer wall when R = 12 m.
-        "bends": passage("bends: a winding passage, bends of 45, -90 and 45 degrees of radius 12 m, "
-                         "0.6 m wide (like Fig. 15)",
-                         [("straight", 2.5, 0.0), ("turn", 12.0, radians(45)), ("straight", 4.0, 0.0),
-                          ("turn", 12.0, radians(-90)), ("straight", 4.0, 0.0), ("turn", 12.0, radians(45)),
-                          ("straight", 4.0, 0.0)], 0.6),
-        "corners": passage("corners: right-angle corners to the left and to the right, 1 m wide",
-                           [("straight", 2.0, 0.0), ("turn", 0.0, LEFT), ("straight", 2.0, 0.0),
-                            ("turn", 0.0, RIGHT), ("straight", 2.0, 0.0)], WIDTH),
-        "uturn": passage(f"uturn: a U-turn to the left around a wall {DIVIDER} m thick, lanes 1 m wide",
-                         [("straight", 2.5, 0.0), ("turn", 0.0, LEFT), ("straight", WIDTH + DIVIDER, 0.0),
-                          ("turn", 0.0, LEFT), ("straight", 2.0, 0.0)], WIDTH),
+        "bends": passage(
+            "bends: a winding passage, bends of 45, -90 and 45 degrees of radius 12 m, 0.6 m wide (like Fig. 15)",
+            [
+                ("straight", 2.5, 0.0),
+                ("turn", 12.0, radians(45)),
+                ("straight", 4.0, 0.0),
+                ("turn", 12.0, radians(-90)),
+                ("straight", 4.0, 0.0),
+                ("turn", 12.0, radians(45)),
+                ("straight", 4.0, 0.0),
+            ],
+            0.6,
+        ),
+        "corners": passage(
+            "corners: right-angle corners to the left and to the right, 1 m wide",
+            [
+                ("straight", 2.0, 0.0),
+                ("turn", 0.0, LEFT),
+                ("straight", 2.0, 0.0),
+                ("turn", 0.0, RIGHT),
+                ("straight", 2.0, 0.0),
+            ],
+            WIDTH,
+        ),
+        "uturn": passage(
+            f"uturn: a U-turn to the left around a wall {DIVIDER} m thick, lanes 1 m wide",
+            [
+                ("straight", 2.5, 0.0),
+                ("turn", 0.0, LEFT),
+                ("straight", WIDTH + DIVIDER, 0.0),
+                ("turn", 0.0, LEFT),
+                ("straight", 2.0, 0.0),
+            ],
+            WIDTH,
+        ),
         # the dead end opens off the right wall of the third run (wall 1, segment 2), its
         # outer wall, in the middle of the run
         "maze": with_dead_end(maze, wall=1, segment=2, at=1.5, width=WIDTH, depth=1.2),

@@ -16,11 +16,16 @@ import numpy as np
 
 import simuun
 
-stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 15))   # s; the tests shorten it
+stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 15))  # s; the tests shorten it
 
 if __name__ == "__main__":
-    table = simuun.sweep(simuun.Swimmer(),
-                         vary={"amplitude": np.radians([15, 30, 45, 60]), "frequency": [1.0, 1.5, 2.0]},
-                         stop_time=stop_time, workers=2, out="results/sweep.csv", resume=True)
+    table = simuun.sweep(
+        simuun.Swimmer(),
+        vary={"amplitude": np.radians([15, 30, 45, 60]), "frequency": [1.0, 1.5, 2.0]},
+        stop_time=stop_time,
+        workers=2,
+        out="results/sweep.csv",
+        resume=True,
+    )
     shown = table.assign(amplitude_deg=np.degrees(table["amplitude"]))
     print(shown[["amplitude_deg", "frequency", "U", "V", "efficiency", "wall_time_s", "status"]].to_string(index=False))

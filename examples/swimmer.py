@@ -15,7 +15,7 @@ import os
 
 import simuun
 
-stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 15))   # s; the tests shorten it
+stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 15))  # s; the tests shorten it
 
 run = simuun.Swimmer(amplitude=math.radians(45), frequency=1.5).run(stop_time=stop_time)
 m = run.metrics

@@ -14,13 +14,20 @@ import os
 
 import simuun
 
-stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 6))   # s; the tests shorten it
+stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 6))  # s; the tests shorten it
 
-group = simuun.Group({
-    "eel1": simuun.Placed(simuun.Swimmer()),                                            # smooth, at the origin
-    "eel2": simuun.Placed(simuun.Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0),  # rough, 1 m to the left
-                          x=0.0, y=1.0, heading=math.radians(90)),
-}, name="two_swimmers")
+group = simuun.Group(
+    {
+        "eel1": simuun.Placed(simuun.Swimmer()),  # smooth, at the origin
+        "eel2": simuun.Placed(
+            simuun.Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0),  # rough, 1 m to the left
+            x=0.0,
+            y=1.0,
+            heading=math.radians(90),
+        ),
+    },
+    name="two_swimmers",
+)
 run = group.run(stop_time=stop_time)
 for body, figures in run.metrics.bodies.items():
     print(body, ", ".join(f"{name} = {value:+.4g}" for name, value in figures.items()))

@@ -14,22 +14,22 @@ from orchestrator import System, simulate, write_results
 from simuun import Roles, Swimmer, swimming_metrics
 from simuun.build import build_swimmer_fmus, default_fmu_dir
 
-stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 15))   # s; the tests shorten it
-fmus = build_swimmer_fmus(7, default_fmu_dir())              # body chain, drag model, gait
+stop_time = float(os.environ.get("SIMUUN_EXAMPLE_STOP_TIME", 15))  # s; the tests shorten it
+fmus = build_swimmer_fmus(7, default_fmu_dir())  # body chain, drag model, gait
 
 system = System("swimmer")
 system.add_component("gait", fmus["gait"])
 system.add_component("body", fmus["body_chain"])
 system.add_component("drag", fmus["drag_model"])
-for q in ("angle", "rate", "acceleration"):                  # eq. 3 drives the joints
+for q in ("angle", "rate", "acceleration"):  # eq. 3 drives the joints
     system.connect(f"gait.joint[*].{q}", f"body.joint[*].{q}_ref")
-for q in ("theta", "vx", "vy", "omega"):                     # link motion into eq. 1
+for q in ("theta", "vx", "vy", "omega"):  # link motion into eq. 1
     system.connect(f"body.link[*].{q}", f"drag.link[*].{q}")
-for q in ("fx", "fy", "torque"):                             # drag back onto the links
+for q in ("fx", "fy", "torque"):  # drag back onto the links
     system.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
-system.set("drag.lambda_t", 1.0)                             # smooth body
+system.set("drag.lambda_t", 1.0)  # smooth body
 system.set("drag.lambda_n", 10.0)
-Roles(body="body", links=7, gait="gait").record(system)      # what the metrics look at
+Roles(body="body", links=7, gait="gait").record(system)  # what the metrics look at
 
 # the separate coupling's master settings (the drag forces predicted over a step);
 # the result is a numpy structured array, a column per output

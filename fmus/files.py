@@ -18,8 +18,7 @@ import stat
 _OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
 
 
-def read_text(path: str | os.PathLike, where: str, max_bytes: int,
-              error: type[Exception] = ValueError) -> str:
+def read_text(path: str | os.PathLike, where: str, max_bytes: int, error: type[Exception] = ValueError) -> str:
     """The UTF-8 text of the regular file ``path``, at most ``max_bytes`` long.
 
     Anything else (a folder, a device, a FIFO, a socket) is refused before a byte is
@@ -71,4 +70,3 @@ def describe(value: object) -> str:
     if isinstance(value, dict):
         return "an object"
     return type(value).__name__
-

@@ -22,14 +22,15 @@ instead of one per stage.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-Rhs = Callable[[Any, NDArray], NDArray]           # f(t, y), or f(row, y) with coefficients
-Coefficients = Callable[[NDArray], NDArray]       # times -> one row per time
+Rhs = Callable[[Any, NDArray], NDArray]  # f(t, y), or f(row, y) with coefficients
+Coefficients = Callable[[NDArray], NDArray]  # times -> one row per time
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = [
@@ -50,9 +51,17 @@ class StepFailure(RuntimeError):
     """The integrator could not reach the end of the interval."""
 
 
-def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
-           h: float | None = None, max_steps: int = 100_000,
-           coefficients: Coefficients | None = None) -> tuple[NDArray, float, int]:
+def dopri5(
+    f: Rhs,
+    t0: float,
+    y0: NDArray,
+    t1: float,
+    rtol: float,
+    atol: float,
+    h: float | None = None,
+    max_steps: int = 100_000,
+    coefficients: Coefficients | None = None,
+) -> tuple[NDArray, float, int]:
     """Integrate ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
     Returns the state at ``t1``, the step size to try next and the number of accepted
@@ -66,11 +75,14 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
     t, y = t0, y0.astype(float, copy=True)
     k = np.empty((7, y.size))
     if coefficients is None:
+
         def stage(s: int, ys: NDArray) -> NDArray:
             return f(t + _C[s] * h, ys)
     else:
+
         def stage(s: int, ys: NDArray) -> NDArray:
             return f(rows[s], ys)
+
     steps = 0
     rejected = False
     for attempt in range(max_steps):
@@ -83,16 +95,16 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
         if coefficients is not None:
             rows = coefficients(t + _C * h)
         if attempt == 0:
-            k[0] = stage(0, y)   # later steps start from the last stage of the one before
+            k[0] = stage(0, y)  # later steps start from the last stage of the one before
         for s in range(1, 7):
             k[s] = stage(s, y + h * (_A[s] @ k[:s]))
         y_new = y + h * (_B @ k[:6])
         err = h * (_E @ k)
         scaled = err / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
-        norm = math.sqrt(scaled @ scaled / y.size)   # the RMS norm; np.mean's wrapper costs more than the sum
+        norm = math.sqrt(scaled @ scaled / y.size)  # the RMS norm; np.mean's wrapper costs more than the sum
         if norm <= 1.0:
             steps += 1
-            factor = min(5.0, 0.9 * norm ** -0.2) if norm > 0 else 5.0
+            factor = min(5.0, 0.9 * norm**-0.2) if norm > 0 else 5.0
             if last:
                 # a step cut short to land on t1 says little about the next one
                 return y_new, max(planned, h * factor), steps
@@ -100,7 +112,7 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
             k[0] = k[6]
             rejected = False
         else:
-            factor = max(0.2, 0.9 * norm ** -0.2) if np.isfinite(norm) else 0.1
+            factor = max(0.2, 0.9 * norm**-0.2) if np.isfinite(norm) else 0.1
             rejected = True
         h *= factor
         if h < 1e-14 * max(1.0, abs(t)):
@@ -108,8 +120,9 @@ def dopri5(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
     raise StepFailure(f"more than {max_steps} steps between t={t0:.6g} and t={t1:.6g}")
 
 
-def rk4(f: Rhs, t0: float, y0: NDArray, t1: float, substeps: int = 1,
-        coefficients: Coefficients | None = None) -> NDArray:
+def rk4(
+    f: Rhs, t0: float, y0: NDArray, t1: float, substeps: int = 1, coefficients: Coefficients | None = None
+) -> NDArray:
     """Integrate ``y' = f(t, y)`` from ``t0`` to ``t1`` in equal classical RK4 steps
     (``coefficients``: as for :func:`dopri5`, evaluated once for every substep)."""
     h = (t1 - t0) / substeps
@@ -130,15 +143,23 @@ def rk4(f: Rhs, t0: float, y0: NDArray, t1: float, substeps: int = 1,
 # alpha_ij k_j) + h J sum_j gamma_ij k_j + d_i h^2 df/dt, y1 = y + sum_i b_i k_i. Stiffly
 # accurate (b is the last row of alpha + gamma, b_4 = gamma), hence L-stable.
 _ROS_GAMMA = 4.3586652150845900e-01
-_ROS_ALPHA = np.array([[0.0, 0.0, 0.0],
-                       [8.7173304301691801e-01, 0.0, 0.0],
-                       [8.4457060015369423e-01, -1.1299064236484185e-01, 0.0],
-                       [0.0, 0.0, 1.0]])
-_ROS_GAMMAS = np.array([[0.0, 0.0, 0.0],
-                        [-8.7173304301691801e-01, 0.0, 0.0],
-                        [-9.0338057013044082e-01, 5.4180672388095326e-02, 0.0],
-                        [2.4212380706095346e-01, -1.2232505839045147e+00, 5.4526025533510214e-01]])
-_ROS_B = np.array([2.4212380706095346e-01, -1.2232505839045147e+00, 1.5452602553351020e+00, _ROS_GAMMA])
+_ROS_ALPHA = np.array(
+    [
+        [0.0, 0.0, 0.0],
+        [8.7173304301691801e-01, 0.0, 0.0],
+        [8.4457060015369423e-01, -1.1299064236484185e-01, 0.0],
+        [0.0, 0.0, 1.0],
+    ]
+)
+_ROS_GAMMAS = np.array(
+    [
+        [0.0, 0.0, 0.0],
+        [-8.7173304301691801e-01, 0.0, 0.0],
+        [-9.0338057013044082e-01, 5.4180672388095326e-02, 0.0],
+        [2.4212380706095346e-01, -1.2232505839045147e00, 5.4526025533510214e-01],
+    ]
+)
+_ROS_B = np.array([2.4212380706095346e-01, -1.2232505839045147e00, 1.5452602553351020e00, _ROS_GAMMA])
 _ROS_E = _ROS_B - np.array([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01])
 _ROS_C = _ROS_ALPHA.sum(axis=1)
 _ROS_D = _ROS_GAMMA + _ROS_GAMMAS.sum(axis=1)
@@ -154,12 +175,12 @@ _ROS_SHIFT[:, 0, 1:] = np.tril(np.pad(_ROS_ALPHA, ((0, 0), (0, 1))) @ _ROS_GAMMA
 _ROS_SHIFT[:, 1, 0] = _ROS_D
 _ROS_PER_H = np.zeros((4, 2, 5))
 _ROS_PER_H[:, 1, 1:] = -np.tril(_ROS_GAMMA_INV, -1)
-_ROS_WEIGHTS = np.stack((_ROS_B, _ROS_E)) @ _ROS_GAMMA_INV   # the step and its error estimate from u
+_ROS_WEIGHTS = np.stack((_ROS_B, _ROS_E)) @ _ROS_GAMMA_INV  # the step and its error estimate from u
 # the step-size controller's integral and proportional gains (Gustafsson's PI: 0.7, 0.4
 # over the order) and largest growth per step: on the crawler (docs/crawling.md) they
 # reject two in ten tries where the plain controller growing up to 5 times rejected four
 _PI_I, _PI_P, _ROS_GROWTH = 0.7, 0.4, 2.0
-_FD = 1.5e-8   # relative increment of the finite-difference Jacobian, about sqrt(machine epsilon)
+_FD = 1.5e-8  # relative increment of the finite-difference Jacobian, about sqrt(machine epsilon)
 
 
 def ros34pw2_tableau() -> NDArray:
@@ -167,8 +188,16 @@ def ros34pw2_tableau() -> NDArray:
     (``fmus/body_chain/grounded_kernel.c``): gamma, the PI gains, the growth limit, the
     finite-difference increment, c (4), d (4), the stage rows' shift and per-h parts
     (4 x 2 x 5 each) and the weights of the step and its error estimate (2 x 4)."""
-    return np.concatenate(([_ROS_GAMMA, _PI_I, _PI_P, _ROS_GROWTH, _FD], _ROS_C, _ROS_D, _ROS_SHIFT.ravel(),
-                           _ROS_PER_H.ravel(), _ROS_WEIGHTS.ravel()))
+    return np.concatenate(
+        (
+            [_ROS_GAMMA, _PI_I, _PI_P, _ROS_GROWTH, _FD],
+            _ROS_C,
+            _ROS_D,
+            _ROS_SHIFT.ravel(),
+            _ROS_PER_H.ravel(),
+            _ROS_WEIGHTS.ravel(),
+        )
+    )
 
 
 def jacobian(f: Rhs, t: float, y: NDArray, f0: NDArray, columns: NDArray | None = None) -> NDArray:
@@ -191,14 +220,20 @@ class Linearisation:
     f_t: NDArray
 
 
-Batch = Callable[[NDArray, NDArray], NDArray]     # f at times (B,) and states (B, n), rows (B, n)
+Batch = Callable[[NDArray, NDArray], NDArray]  # f at times (B,) and states (B, n), rows (B, n)
 # f and its Jacobian df/dy at (t, y), or at (row, y) with coefficients: an analytic linearisation
 Linearised = Callable[[Any, NDArray], tuple[NDArray, NDArray]]
 
 
-def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None, batch: Batch | None = None,
-              coefficients: Coefficients | None = None,
-              stage_times: NDArray | None = None) -> tuple[Linearisation, NDArray, NDArray | None]:
+def linearise(
+    f: Rhs,
+    t: float,
+    y: NDArray,
+    columns: NDArray | None,
+    batch: Batch | None = None,
+    coefficients: Coefficients | None = None,
+    stage_times: NDArray | None = None,
+) -> tuple[Linearisation, NDArray, NDArray | None]:
     """Finite differences of ``f`` at ``(t, y)`` (``columns``: see :func:`jacobian`), and
     ``f(t, y)``; ``batch`` evaluates them all in one call. Given ``coefficients``, the batch
     takes their rows at the times instead of the times (module docstring), and the rows at
@@ -209,7 +244,7 @@ def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None, batch: Batc
         return Linearisation(jacobian(f, t, y, f0, columns), (f(t + dt, y) - f0) / dt), f0, None
     cols = np.arange(y.size) if columns is None else np.asarray(columns)
     delta = _FD * np.maximum(np.abs(y[cols]), 1e-3)
-    ys = np.repeat(y[None, :], cols.size + 2, axis=0)   # y, y + delta_j e_j, y (at t + dt)
+    ys = np.repeat(y[None, :], cols.size + 2, axis=0)  # y, y + delta_j e_j, y (at t + dt)
     ys[1 + np.arange(cols.size), cols] += delta
     times = np.full(cols.size + 2, t)
     times[-1] += dt
@@ -218,14 +253,20 @@ def linearise(f: Rhs, t: float, y: NDArray, columns: NDArray | None, batch: Batc
         rows = batch(times, ys)
     else:
         at = coefficients(times if stage_times is None else np.concatenate((times, stage_times)))
-        rows, stages = batch(at[:times.size], ys), at[times.size:]
+        rows, stages = batch(at[: times.size], ys), at[times.size :]
     jac = np.zeros((y.size, y.size))
     jac[:, cols] = (rows[1:-1] - rows[0]).T / delta
     return Linearisation(jac, (rows[-1] - rows[0]) / dt), rows[0], stages
 
 
-def linearise_given(f: Rhs, linearised: Linearised, t: float, y: NDArray, coefficients: Coefficients | None = None,
-                    stage_times: NDArray | None = None) -> tuple[Linearisation, NDArray, Any]:
+def linearise_given(
+    f: Rhs,
+    linearised: Linearised,
+    t: float,
+    y: NDArray,
+    coefficients: Coefficients | None = None,
+    stage_times: NDArray | None = None,
+) -> tuple[Linearisation, NDArray, Any]:
     """:func:`linearise` with the Jacobian from ``linearised`` (f and df/dy at once), ``df/dt``
     by a forward difference; given ``coefficients``, the rows at ``t``, ``t + dt`` and
     ``stage_times`` in one call, the last returned third."""
@@ -238,10 +279,20 @@ def linearise_given(f: Rhs, linearised: Linearised, t: float, y: NDArray, coeffi
     return Linearisation(jac, (f(rows[1], y) - f0) / dt), f0, rows[2:]
 
 
-def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float | NDArray,
-             h: float | None = None, max_steps: int = 100_000, columns: NDArray | None = None,
-             batch: Batch | None = None, coefficients: Coefficients | None = None,
-             linearised: Linearised | None = None) -> tuple[NDArray, float, int]:
+def ros34pw2(
+    f: Rhs,
+    t0: float,
+    y0: NDArray,
+    t1: float,
+    rtol: float,
+    atol: float | NDArray,
+    h: float | None = None,
+    max_steps: int = 100_000,
+    columns: NDArray | None = None,
+    batch: Batch | None = None,
+    coefficients: Coefficients | None = None,
+    linearised: Linearised | None = None,
+) -> tuple[NDArray, float, int]:
     """Integrate the stiff ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
     Returns as :func:`dopri5`; ``atol`` may be one per state. Each step linearises ``f`` at its start, by finite
@@ -259,7 +310,7 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
     h = h or span
     t, y = t0, y0.astype(float, copy=True)
     identity = np.eye(y.size)
-    u = np.empty((5, y.size))   # h df/dt and the four stages' u_i
+    u = np.empty((5, y.size))  # h df/dt and the four stages' u_i
     atols = np.broadcast_to(atol, y.shape).tolist()
     steps = 0
     lin = None
@@ -273,7 +324,7 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
         last = t + (1.0 if rejected else 1.2) * h >= t1 - 1e-12 * abs(span)
         if last:
             h = t1 - t
-        at = t + _ROS_C * h   # the stages' times; given coefficients, their rows (row 0 unused)
+        at = t + _ROS_C * h  # the stages' times; given coefficients, their rows (row 0 unused)
         if lin is None:
             if linearised is None:
                 lin, f0, rows = linearise(f, t, y, columns, batch, coefficients, at[1:])
@@ -288,13 +339,18 @@ def ros34pw2(f: Rhs, t0: float, y0: NDArray, t1: float, rtol: float, atol: float
         np.multiply(lin.f_t, h, out=u[0])
         np.matmul(inverse, f0 + _ROS_D[0] * u[0], out=u[1])
         for s in range(1, 4):
-            shift, extra = rows[s, :, :s + 1] @ u[:s + 1]   # the stage's state shift and its extra term
+            shift, extra = rows[s, :, : s + 1] @ u[: s + 1]  # the stage's state shift and its extra term
             np.matmul(inverse, f(at[s], y + shift) + extra, out=u[s + 1])
-        increment, estimate = _ROS_WEIGHTS @ u[1:]   # the step and its error estimate in one product
+        increment, estimate = _ROS_WEIGHTS @ u[1:]  # the step and its error estimate in one product
         y_new = y + increment
         # the RMS norm, in Python numbers: on a few states cheaper than numpy's calls
-        norm = math.sqrt(sum((e / (tol + rtol * max(abs(a), abs(b)))) ** 2
-                             for e, a, b, tol in zip(estimate.tolist(), y.tolist(), y_new.tolist(), atols)) / y.size)
+        norm = math.sqrt(
+            sum(
+                (e / (tol + rtol * max(abs(a), abs(b)))) ** 2
+                for e, a, b, tol in zip(estimate.tolist(), y.tolist(), y_new.tolist(), atols)
+            )
+            / y.size
+        )
         if norm <= 1.0:
             steps += 1
             # PI control (Gustafsson): the last accepted error damps the swings of the
@@ -336,20 +392,39 @@ class StepIntegrator:
         if not (self.rtol > 0 and self.atol > 0 and self.fixed_step > 0):
             raise ValueError("rtol, atol and fixed_step must be positive")
 
-    def step(self, f: Rhs, t0: float, y0: NDArray, t1: float, coefficients: Coefficients | None = None,
-             columns: NDArray | None = None, batch: Batch | None = None,
-             linearised: Linearised | None = None, atol_scale: NDArray | None = None) -> NDArray:
+    def step(
+        self,
+        f: Rhs,
+        t0: float,
+        y0: NDArray,
+        t1: float,
+        coefficients: Coefficients | None = None,
+        columns: NDArray | None = None,
+        batch: Batch | None = None,
+        linearised: Linearised | None = None,
+        atol_scale: NDArray | None = None,
+    ) -> NDArray:
         """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5`, ``columns``, ``batch`` and
         ``linearised`` as for :func:`ros34pw2`; ``atol_scale`` (ros34pw2 only) scales
         ``atol`` state by state (states in other units than the ones ``atol`` is meant in)."""
         if self.method == "ros34pw2":
             atol = self.atol if atol_scale is None else self.atol * atol_scale
-            y1, self.h_next, _ = ros34pw2(f, t0, y0, t1, self.rtol, atol, self.h_next, columns=columns,
-                                          batch=batch, coefficients=coefficients, linearised=linearised)
+            y1, self.h_next, _ = ros34pw2(
+                f,
+                t0,
+                y0,
+                t1,
+                self.rtol,
+                atol,
+                self.h_next,
+                columns=columns,
+                batch=batch,
+                coefficients=coefficients,
+                linearised=linearised,
+            )
             return y1
         if self.method == "dopri5":
-            y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next,
-                                        coefficients=coefficients)
+            y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next, coefficients=coefficients)
             return y1
         return rk4(f, t0, y0, t1, self.substeps(t1 - t0), coefficients=coefficients)
 

@@ -32,9 +32,9 @@ from pythonfmu.enums import Fmi2Status
 
 from .integrate import StepIntegrator
 from .units import LINK_UNITS, UNITS
-
-ENVIRONMENT_INPUTS = ("theta", "vx", "vy", "omega")   # the link motion an environment FMU reads
 from .workarounds import guard_interpreter_exit
+
+ENVIRONMENT_INPUTS = ("theta", "vx", "vy", "omega")  # the link motion an environment FMU reads
 
 
 def _parse_start(kind: type, text: str) -> float | bool | int | str:
@@ -46,8 +46,7 @@ def _parse_start(kind: type, text: str) -> float | bool | int | str:
     return kind(text)
 
 
-_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
-              "output": Fmi2Causality.output}
+_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input, "output": Fmi2Causality.output}
 _TYPES = {float: Real, bool: Boolean, int: Integer, str: String}
 
 
@@ -68,7 +67,7 @@ class ArraySlave(Fmi2Slave):
         self._is_real: list[bool] = []
         self._causality: dict[str, str] = {}
         self._dependencies: dict[str, list[str]] = {}  # each output's direct inputs
-        self._units: dict[str, str] = {}                # each Real's unit
+        self._units: dict[str, str] = {}  # each Real's unit
         self.other: dict[int, Any] = {}  # non-Real values by value reference
         self.declare_variables()
         self.real = np.array([v if isinstance(v, float) else 0.0 for v in self._starts])
@@ -80,9 +79,16 @@ class ArraySlave(Fmi2Slave):
         self._dirty = True
 
     # -- declaration -------------------------------------------------------------
-    def declare(self, name: str, causality: str, start: float | bool | int | str = 0.0,
-                description: str = "", tunable: bool = False, depends_on: Sequence[str] = (),
-                unit: str | None = None) -> int:
+    def declare(
+        self,
+        name: str,
+        causality: str,
+        start: float | bool | int | str = 0.0,
+        description: str = "",
+        tunable: bool = False,
+        depends_on: Sequence[str] = (),
+        unit: str | None = None,
+    ) -> int:
         """Register one scalar; the Python type of ``start`` sets the FMI type.
 
         ``depends_on`` names, for an output, the inputs it is direct feedthrough of; an
@@ -91,8 +97,14 @@ class ArraySlave(Fmi2Slave):
         (Reals only) is one of :data:`fmus.units.UNITS`, ``"1"`` when dimensionless.
         """
         if unit is not None and (not isinstance(start, float) or unit not in UNITS):
-            raise ValueError(f"{name}: unit {unit!r} " + ("is not one of " + ", ".join(UNITS) if isinstance(start, float)
-                                                          else "given to a variable that is not Real"))
+            raise ValueError(
+                f"{name}: unit {unit!r} "
+                + (
+                    "is not one of " + ", ".join(UNITS)
+                    if isinstance(start, float)
+                    else "given to a variable that is not Real"
+                )
+            )
         if depends_on and causality != "output":
             raise ValueError(f"{name}: only outputs depend on inputs (causality {causality!r})")
         unknown = [dep for dep in depends_on if self._causality.get(dep) != "input"]
@@ -112,9 +124,15 @@ class ArraySlave(Fmi2Slave):
             self.other[vr] = start
             getter, setter = (lambda: self.other[vr]), (lambda v: self.other.__setitem__(vr, v))
         start_value = start if causality != "output" else None
-        var = kind(name, start=start_value, causality=_CAUSALITY[causality], variability=variability,
-                   description=description or None, getter=getter,
-                   setter=None if causality == "output" else setter)
+        var = kind(
+            name,
+            start=start_value,
+            causality=_CAUSALITY[causality],
+            variability=variability,
+            description=description or None,
+            getter=getter,
+            setter=None if causality == "output" else setter,
+        )
         self.register_variable(var, nested=False)
         self._names.append(name)
         self._vr[name] = vr
@@ -133,19 +151,29 @@ class ArraySlave(Fmi2Slave):
     def declare_integrator(self, rtol: float, atol: float, fixed_step: float) -> None:
         """Parameters choosing how a communication step is integrated (see :meth:`integrator`)."""
         d = self.declare
-        d("integrator", "parameter", "dopri5", "dopri5 (adaptive Dormand-Prince, as ode45), ros34pw2 (adaptive "
-          "Rosenbrock, L-stable, for stiff forces) or rk4 (fixed step)")
+        d(
+            "integrator",
+            "parameter",
+            "dopri5",
+            "dopri5 (adaptive Dormand-Prince, as ode45), ros34pw2 (adaptive "
+            "Rosenbrock, L-stable, for stiff forces) or rk4 (fixed step)",
+        )
         d("rtol", "parameter", rtol, "dopri5 and ros34pw2 relative tolerance", unit="1")
         d("atol", "parameter", atol, "dopri5 and ros34pw2 absolute tolerance (in the units of each state)", unit="1")
         d("fixed_step", "parameter", fixed_step, "rk4 step (s); a communication step is split evenly", unit="s")
 
     def integrator(self) -> StepIntegrator:
         """The integrator the parameters declared by :meth:`declare_integrator` ask for."""
-        return StepIntegrator(str(self.value("integrator")), float(self.value("rtol")),
-                              float(self.value("atol")), float(self.value("fixed_step")))
+        return StepIntegrator(
+            str(self.value("integrator")),
+            float(self.value("rtol")),
+            float(self.value("atol")),
+            float(self.value("fixed_step")),
+        )
 
-    def declare_link_environment(self, what: str, inputs: tuple[str, ...] = ENVIRONMENT_INPUTS
-                                 ) -> tuple[np.ndarray, np.ndarray]:
+    def declare_link_environment(
+        self, what: str, inputs: tuple[str, ...] = ENVIRONMENT_INPUTS
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The ports every environment FMU (fluid drag, ground friction, drag and wall
         contact) has, so a system swaps one for another: each link's ``inputs`` (by default
         ``theta``, ``vx``, ``vy``, ``omega``; walls also need ``x``, ``y``) in and its ``fx``,
@@ -159,10 +187,18 @@ class ArraySlave(Fmi2Slave):
             pose = [f"link[{i}].{q}" for q in inputs]
             d(f"link[{i}].fx", "output", 0.0, f"{what} force x at the link centre (N)", unit="N", depends_on=pose)
             d(f"link[{i}].fy", "output", 0.0, f"{what} force y at the link centre (N)", unit="N", depends_on=pose)
-            d(f"link[{i}].torque", "output", 0.0, f"{what} torque about the link centre (N m)", unit="N.m",
-              depends_on=pose)
-        return (self.vrs([f"link[{i}].{q}" for i in links for q in inputs]),
-                self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")]))
+            d(
+                f"link[{i}].torque",
+                "output",
+                0.0,
+                f"{what} torque about the link centre (N m)",
+                unit="N.m",
+                depends_on=pose,
+            )
+        return (
+            self.vrs([f"link[{i}].{q}" for i in links for q in inputs]),
+            self.vrs([f"link[{i}].{q}" for i in links for q in ("fx", "fy", "torque")]),
+        )
 
     def vrs(self, names: list[str]) -> np.ndarray:
         return np.array([self._vr[n] for n in names], dtype=np.intp)
@@ -240,8 +276,9 @@ class ArraySlave(Fmi2Slave):
     def inputs_set(self, vrs: np.ndarray) -> None:
         """Hook called after ``fmi2SetReal`` wrote ``vrs``."""
 
-    def setup_experiment(self, start_time: float, stop_time: float | None = None,
-                         tolerance: float | None = None) -> None:
+    def setup_experiment(
+        self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
+    ) -> None:
         self.time = start_time
 
     def enter_initialization_mode(self) -> None:
@@ -280,8 +317,13 @@ class ArraySlave(Fmi2Slave):
         pass
 
     def _get_fmu_state(self) -> dict[str, Any]:
-        return {"real": self.real.copy(), "other": dict(self.other), "time": self.time,
-                "started": self.started, "internal": copy.deepcopy(self.save_state())}
+        return {
+            "real": self.real.copy(),
+            "other": dict(self.other),
+            "time": self.time,
+            "started": self.started,
+            "internal": copy.deepcopy(self.save_state()),
+        }
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         self.real = state["real"].copy()

@@ -35,5 +35,14 @@ UNITS: dict[str, dict[str, int]] = {
 }
 
 # the planar link quantities the body, the environment and the sensors exchange
-LINK_UNITS = {"x": "m", "y": "m", "theta": "rad", "vx": "m/s", "vy": "m/s", "omega": "rad/s",
-              "fx": "N", "fy": "N", "torque": "N.m"}
+LINK_UNITS = {
+    "x": "m",
+    "y": "m",
+    "theta": "rad",
+    "vx": "m/s",
+    "vy": "m/s",
+    "omega": "rad/s",
+    "fx": "N",
+    "fy": "N",
+    "torque": "N.m",
+}

@@ -20,8 +20,9 @@ from pathlib import Path
 # releases one reference too many to its namespace (findClass decrefs the borrowed module
 # dict), so a second instance in one process finds it freed and crashes. Every script we
 # build starts with this line, which takes that reference back each time the script runs.
-LOADER_FIX = ("import ctypes  # see simuun's fmus/workarounds.py\n"
-              "ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))\n\n")
+LOADER_FIX = (
+    "import ctypes  # see simuun's fmus/workarounds.py\nctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))\n\n"
+)
 
 
 _EXIT_GUARDED: set[int] = set()  # dlopen handles of wrappers already guarded

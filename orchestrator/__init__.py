@@ -11,6 +11,19 @@ from .settings import MasterSettings
 from .ssp import list_parameter_sets, read_ssv, read_system, write_ssd, write_ssp, write_ssv, write_ssv_for
 from .system import Connection, System
 
-__all__ = ["Connection", "MasterSettings", "SimulationError", "SimuunError", "System",
-           "list_parameter_sets", "read_ssv", "read_system", "simulate", "write_results",
-           "write_ssd", "write_ssp", "write_ssv", "write_ssv_for"]
+__all__ = [
+    "Connection",
+    "MasterSettings",
+    "SimulationError",
+    "SimuunError",
+    "System",
+    "list_parameter_sets",
+    "read_ssv",
+    "read_system",
+    "simulate",
+    "write_results",
+    "write_ssd",
+    "write_ssp",
+    "write_ssv",
+    "write_ssv_for",
+]

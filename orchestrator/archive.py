@@ -29,8 +29,8 @@ from .errors import ArchiveError
 MAX_UNPACKED_BYTES = 2 * 1024**3
 MAX_MEMBERS = 10_000
 MAX_COMPRESSION_RATIO = 100
-MAX_XML_BYTES = 64 * 1024**2    # no system description is near this; refuse before parsing
-_RATIO_FLOOR = 1024**2          # small members may compress well (text); judge only big ones
+MAX_XML_BYTES = 64 * 1024**2  # no system description is near this; refuse before parsing
+_RATIO_FLOOR = 1024**2  # small members may compress well (text); judge only big ones
 _CHUNK = 1024**2
 
 # What the decompressors raise for a damaged member or a method zipfile lacks.
@@ -40,6 +40,7 @@ _CORRUPT = (zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError)
 # =====================================================================================
 # XML
 # =====================================================================================
+
 
 def read_xml(path: Path, where: str) -> etree._Element:
     """Parse an XML file of at most :data:`MAX_XML_BYTES`, see :func:`parse_xml`."""
@@ -55,9 +56,13 @@ def read_xml(path: Path, where: str) -> etree._Element:
 
 # "<!DOCTYPE" and "<!ENTITY" as they appear in every encoding a parser may detect
 # without a declaration: any ASCII-compatible one (the UTF-8 form), UTF-16 and UTF-32.
-_DECLARATION_MARKERS = tuple({marker.encode(codec)
-                              for marker in ("<!DOCTYPE", "<!ENTITY")
-                              for codec in ("utf-8", "utf-16-le", "utf-16-be", "utf-32-le", "utf-32-be")})
+_DECLARATION_MARKERS = tuple(
+    {
+        marker.encode(codec)
+        for marker in ("<!DOCTYPE", "<!ENTITY")
+        for codec in ("utf-8", "utf-16-le", "utf-16-be", "utf-32-le", "utf-32-be")
+    }
+)
 
 
 def parse_xml(data: bytes, where: str) -> etree._Element:
@@ -76,8 +81,9 @@ def parse_xml(data: bytes, where: str) -> etree._Element:
     # test the bytes first, so that the parser never even reads the declarations
     if any(marker in data for marker in _DECLARATION_MARKERS):
         raise refused
-    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
-                             huge_tree=False, remove_comments=True, remove_pis=True)
+    parser = etree.XMLParser(
+        resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False, remove_comments=True, remove_pis=True
+    )
     try:
         root = etree.fromstring(data, parser)
     except etree.XMLSyntaxError as exc:
@@ -91,6 +97,7 @@ def parse_xml(data: bytes, where: str) -> etree._Element:
 # =====================================================================================
 # Zip archives
 # =====================================================================================
+
 
 def read_member(archive: Path, member: str, max_bytes: int = MAX_XML_BYTES) -> bytes:
     """One member of an untrusted zip, at most ``max_bytes`` of it, unpacking nothing else."""
@@ -116,10 +123,13 @@ def read_member(archive: Path, member: str, max_bytes: int = MAX_XML_BYTES) -> b
         return data
 
 
-def check_archive(archive: str | Path, *,
-                  max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
-                  max_members: int = MAX_MEMBERS,
-                  max_ratio: float = MAX_COMPRESSION_RATIO) -> None:
+def check_archive(
+    archive: str | Path,
+    *,
+    max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
+    max_members: int = MAX_MEMBERS,
+    max_ratio: float = MAX_COMPRESSION_RATIO,
+) -> None:
     """Refuse an untrusted zip archive whose directory already gives it away.
 
     Unpacks nothing: the member names and the sizes the headers declare are checked as
@@ -131,10 +141,14 @@ def check_archive(archive: str | Path, *,
         _check_directory(zf.infolist(), archive.name, max_unpacked_bytes, max_members, max_ratio)
 
 
-def extract_archive(archive: str | Path, workdir: str | Path, *,
-                    max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
-                    max_members: int = MAX_MEMBERS,
-                    max_ratio: float = MAX_COMPRESSION_RATIO) -> Path:
+def extract_archive(
+    archive: str | Path,
+    workdir: str | Path,
+    *,
+    max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
+    max_members: int = MAX_MEMBERS,
+    max_ratio: float = MAX_COMPRESSION_RATIO,
+) -> Path:
     """Unpack an untrusted zip archive into ``workdir``.
 
     Every member name is checked before anything is written: absolute names, names
@@ -175,10 +189,13 @@ def extract_archive(archive: str | Path, workdir: str | Path, *,
     return root
 
 
-def verify_archive(archive: str | Path, *,
-                   max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
-                   max_members: int = MAX_MEMBERS,
-                   max_ratio: float = MAX_COMPRESSION_RATIO) -> None:
+def verify_archive(
+    archive: str | Path,
+    *,
+    max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
+    max_members: int = MAX_MEMBERS,
+    max_ratio: float = MAX_COMPRESSION_RATIO,
+) -> None:
     """Read every member of a zip archive through, writing nothing: refused as
     :func:`extract_archive` would refuse it, and when a member is damaged (its data do
     not match their CRC), which only reading it all can tell."""
@@ -212,8 +229,7 @@ def _check_member(info: zipfile.ZipInfo, label: str) -> None:
 
 
 def _corrupt(label: str, member: str, exc: Exception) -> ArchiveError:
-    return ArchiveError(f"{label}: member '{member}' is corrupt or compressed "
-                        f"in an unsupported way ({exc})")
+    return ArchiveError(f"{label}: member '{member}' is corrupt or compressed in an unsupported way ({exc})")
 
 
 def _prepare_workdir(workdir: Path, label: str) -> Path:
@@ -224,8 +240,9 @@ def _prepare_workdir(workdir: Path, label: str) -> Path:
     return workdir.resolve()
 
 
-def _check_directory(members: list[zipfile.ZipInfo], label: str, max_unpacked_bytes: int,
-                     max_members: int, max_ratio: float) -> list[tuple[str, ...]]:
+def _check_directory(
+    members: list[zipfile.ZipInfo], label: str, max_unpacked_bytes: int, max_members: int, max_ratio: float
+) -> list[tuple[str, ...]]:
     """Each member's path parts, refusing what the names and headers give away:
     too many members, unsafe or duplicate names, too much declared data, bombs."""
     if len(members) > max_members:
@@ -271,8 +288,7 @@ def _target(root: Path, info: zipfile.ZipInfo, parts: tuple[str, ...], label: st
 def _check_ratio(info: zipfile.ZipInfo, size: int, label: str, max_ratio: float) -> None:
     # the compressed size bounds what zipfile feeds the decompressor, so this ratio is real
     if size > _RATIO_FLOOR and size > max_ratio * max(info.compress_size, 1):
-        raise ArchiveError(f"{label}: member '{info.filename}' inflates more than "
-                           f"{max_ratio:g}-fold (a zip bomb?)")
+        raise ArchiveError(f"{label}: member '{info.filename}' inflates more than {max_ratio:g}-fold (a zip bomb?)")
 
 
 def _too_big(label: str, limit: int) -> ArchiveError:
@@ -285,7 +301,7 @@ class _Unpacker:
     def __init__(self, zf: zipfile.ZipFile, label: str, max_unpacked_bytes: int, max_ratio: float):
         self.zf, self.label = zf, label
         self.limit, self.max_ratio = max_unpacked_bytes, max_ratio
-        self.total = 0     # bytes written so far
+        self.total = 0  # bytes written so far
 
     def unpack(self, info: zipfile.ZipInfo, target: Path | None) -> None:
         """Copy a member to ``target``, or (None) only read it through."""
@@ -297,8 +313,10 @@ class _Unpacker:
         try:
             if target is not None:
                 target.parent.mkdir(parents=True, exist_ok=True)
-            with (self.zf.open(info) as src,
-                  open(target, "xb") if target is not None else contextlib.nullcontext() as dst):
+            with (
+                self.zf.open(info) as src,
+                open(target, "xb") if target is not None else contextlib.nullcontext() as dst,
+            ):
                 while chunk := src.read(_CHUNK):
                     written += len(chunk)
                     if self.total + written > self.limit:
@@ -311,8 +329,9 @@ class _Unpacker:
             raise _corrupt(self.label, info.filename, exc) from exc
         except OSError as exc:
             self._discard(target)
-            raise ArchiveError(f"{self.label}: member '{info.filename}' cannot be unpacked "
-                               f"({exc.strerror or exc})") from exc
+            raise ArchiveError(
+                f"{self.label}: member '{info.filename}' cannot be unpacked ({exc.strerror or exc})"
+            ) from exc
         except ArchiveError:
             self._discard(target)  # do not leave a truncated bomb behind
             raise

@@ -35,7 +35,7 @@ class Extrapolator:
 
     def __init__(self, order: int):
         self.order = order
-        self.times: list[float] = []            # newest first
+        self.times: list[float] = []  # newest first
         self.values = np.empty((order + 1, 0))  # row k: the values at times[k]
         self._weights_for: dict[tuple, np.ndarray] = {}
 
@@ -46,13 +46,13 @@ class Extrapolator:
             stale += 1
         if stale:
             del self.times[:stale]
-            self.values[:len(self.times)] = self.values[stale:stale + len(self.times)]
+            self.values[: len(self.times)] = self.values[stale : stale + len(self.times)]
         if self.values.shape[1] != len(values):
             self.values = np.empty((self.order + 1, len(values)))
             self.times.clear()
         kept = min(len(self.times), self.order)
         if kept:
-            self.values[1:kept + 1] = self.values[:kept]
+            self.values[1 : kept + 1] = self.values[:kept]
         self.values[0] = values
         self.times[kept:] = []
         self.times.insert(0, t)
@@ -83,16 +83,16 @@ class Extrapolator:
                 if i != j:
                     scaled = [c / (sj - si) for c in coefficients]
                     coefficients = [a - si * b for a, b in zip([0.0] + scaled, scaled + [0.0])]
-            weights.append(sum(c * h ** p / ((p + 1) if mean else 1) for p, c in enumerate(coefficients)))
+            weights.append(sum(c * h**p / ((p + 1) if mean else 1) for p, c in enumerate(coefficients)))
         return weights
 
     def mean(self, h: float) -> np.ndarray:
         """Mean over ``[t_k, t_k + h]`` of the extrapolating polynomial (the held value)."""
-        return np.dot(self._weights(h, mean=True), self.values[:len(self.times)])
+        return np.dot(self._weights(h, mean=True), self.values[: len(self.times)])
 
     def at(self, h: float) -> np.ndarray:
         """The extrapolating polynomial at ``t_k + h``: the prediction the step is checked against."""
-        return np.dot(self._weights(h, mean=False), self.values[:len(self.times)])
+        return np.dot(self._weights(h, mean=False), self.values[: len(self.times)])
 
     @property
     def reached_order(self) -> int:
@@ -133,7 +133,7 @@ class IQNILS:
         self._hx.append(hx)
         if len(self._r) == 1:
             return x + self.omega * r
-        self._r, self._hx = self._r[-self.columns - 1:], self._hx[-self.columns - 1:]
+        self._r, self._hx = self._r[-self.columns - 1 :], self._hx[-self.columns - 1 :]
         v = np.column_stack([self._r[-1] - ri for ri in self._r[:-1]])
         w = np.column_stack([self._hx[-1] - hi for hi in self._hx[:-1]])
         c, *_ = np.linalg.lstsq(v, -r, rcond=None)

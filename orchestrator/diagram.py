@@ -71,7 +71,7 @@ class _Family:
     source: str  # pattern, [*] where the index varies
     target: str
     count: int
-    same: bool   # every connection joins equally named variables
+    same: bool  # every connection joins equally named variables
 
 
 def _family_key(name: str) -> str:
@@ -96,9 +96,15 @@ def _label_lines(connections: list[Connection]) -> tuple[str, ...]:
     families: dict[tuple[str, str], list[Connection]] = {}
     for c in connections:
         families.setdefault((_family_key(c.source_var), _family_key(c.target_var)), []).append(c)
-    fams = [_Family(_pattern([c.source_var for c in cs]), _pattern([c.target_var for c in cs]), len(cs),
-                    all(c.source_var == c.target_var for c in cs))
-            for cs in families.values()]
+    fams = [
+        _Family(
+            _pattern([c.source_var for c in cs]),
+            _pattern([c.target_var for c in cs]),
+            len(cs),
+            all(c.source_var == c.target_var for c in cs),
+        )
+        for cs in families.values()
+    ]
     groups: dict[object, list[_Family]] = {}
     for i, f in enumerate(fams):
         s_head, _, _ = f.source.rpartition(".")
@@ -141,16 +147,26 @@ _FONT = "DejaVu Sans"
 _LABEL_SIZE = 8.0
 _LINE = 1.25  # line spacing, in font sizes
 _PAD = 0.06
-_STUB = 0.16        # spacing of the vertical runs beside a column
-_MIN_SLOT = 0.30    # vertical room per port
+_STUB = 0.16  # spacing of the vertical runs beside a column
+_MIN_SLOT = 0.30  # vertical room per port
 _BLOCK_VGAP = 0.55  # between blocks stacked in a column
-_MIN_ZONE = 0.55    # least horizontal room for a wire between columns
+_MIN_ZONE = 0.55  # least horizontal room for a wire between columns
 _LANE_GAP = 0.14
 _MARGIN = 0.25
-_WRAP = 56          # characters per label line in the picture
-_MAX_LINES = 8      # label lines shown per wire
-_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
-            "#17becf", "#7f7f7f", "#bcbd22"]
+_WRAP = 56  # characters per label line in the picture
+_MAX_LINES = 8  # label lines shown per wire
+_COLOURS = [
+    "#1f77b4",
+    "#d62728",
+    "#2ca02c",
+    "#9467bd",
+    "#ff7f0e",
+    "#8c564b",
+    "#e377c2",
+    "#17becf",
+    "#7f7f7f",
+    "#bcbd22",
+]
 
 _measurer = None
 
@@ -159,11 +175,11 @@ def _text_width(text: str, size: float, weight: str = "normal", style: str = "no
     global _measurer
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import TextToPath
+
     if _measurer is None:
         _measurer = TextToPath()
     prop = FontProperties(family=_FONT, size=size, weight=weight, style=style)
-    return max(_measurer.get_text_width_height_descent(line, prop, ismath=False)[0]
-               for line in text.split("\n")) / 72.0
+    return max(_measurer.get_text_width_height_descent(line, prop, ismath=False)[0] for line in text.split("\n")) / 72.0
 
 
 def _text_height(n_lines: int, size: float) -> float:
@@ -203,15 +219,15 @@ def _display_label(bus: Bus) -> str:
 class _Edge:
     bus: Bus
     colour: str
-    kind: str = "direct"   # direct (next column), over (skips columns), under (feedback)
+    kind: str = "direct"  # direct (next column), over (skips columns), under (feedback)
     lane: int = 0
     text: str = ""
     text_w: float = 0.0
     text_h: float = 0.0
-    y_out: float = 0.0     # port heights, relative to the block centre until placed
+    y_out: float = 0.0  # port heights, relative to the block centre until placed
     y_in: float = 0.0
-    x_out: float = 0.0     # vertical run beside the source (over, under) ...
-    x_in: float = 0.0      # ... and beside the target (over, under, bent direct)
+    x_out: float = 0.0  # vertical run beside the source (over, under) ...
+    x_in: float = 0.0  # ... and beside the target (over, under, bent direct)
     lane_y: float = 0.0
     zone: tuple[float, float] = (0.0, 0.0)
 
@@ -226,7 +242,7 @@ class _Block:
     height: float = 0.0
     x: float = 0.0  # centre
     y: float = 0.0
-    left: list[_Edge] = field(default_factory=list)   # incoming, top to bottom
+    left: list[_Edge] = field(default_factory=list)  # incoming, top to bottom
     right: list[_Edge] = field(default_factory=list)  # outgoing, top to bottom
 
     @property
@@ -267,13 +283,16 @@ def _order(names: list[str], buses: list[Bus]) -> list[str]:
         if remaining:  # every one left is on a cycle: break it where it costs least
             live, placed = set(remaining), set(left)
 
-            def merit(m: str):
+            def merit(m: str, live: set[str] = live, placed: set[str] = placed):
                 out_live = [t for t in succ[m] if t in live]
                 in_live = [t for t in pred[m] if t in live]
-                return (len(out_live) - len(in_live),                  # fewest wires sent back
-                        any(p in placed for p in pred[m]),             # fed by what is placed
-                        sum(succ[m][t] for t in out_live) - sum(pred[m][t] for t in in_live),
-                        -rank[m])
+                return (
+                    len(out_live) - len(in_live),  # fewest wires sent back
+                    any(p in placed for p in pred[m]),  # fed by what is placed
+                    sum(succ[m][t] for t in out_live) - sum(pred[m][t] for t in in_live),
+                    -rank[m],
+                )
+
             n = max(remaining, key=merit)
             left.append(n)
             remaining.remove(n)
@@ -298,8 +317,9 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
         columns[layer[n]].append(n)
     for e in edges:
         s, t = layer[e.bus.source], layer[e.bus.target]
-        e.kind = "direct" if t == s + 1 and pos[e.bus.source] < pos[e.bus.target] else (
-            "over" if t > s + 1 else "under")
+        e.kind = (
+            "direct" if t == s + 1 and pos[e.bus.source] < pos[e.bus.target] else ("over" if t > s + 1 else "under")
+        )
 
     # rows: barycentres of the neighbours in the previous column, then the next
     def sweep(cols, neighbours_of):
@@ -310,7 +330,9 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
             def centre(n, row=row, here=here):
                 near = [row[m] for m in neighbours_of(n) if m in row]
                 return ((sum(near) / len(near)) if near else here[n], here[n])
+
             cols[c].sort(key=centre)
+
     sweep(columns, lambda n: [e.bus.source for e in edges if e.bus.target == n and e.kind == "direct"])
     backwards = columns[::-1]
     sweep(backwards, lambda n: [e.bus.target for e in edges if e.bus.source == n and e.kind == "direct"])
@@ -344,6 +366,7 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
         if e.kind == "under":
             return (2, -e.lane)
         return (1, blocks[other].row)
+
     for e in edges:
         blocks[e.bus.source].right.append(e)
         blocks[e.bus.target].left.append(e)
@@ -354,12 +377,17 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
     # block sizes and port heights (relative to the block centre)
     name_size, small = 11.0, 8.0
     for b in blocks.values():
-        b.width = max(1.35, max(_text_width(b.texts[0], name_size, weight="bold"),
-                                _text_width(b.texts[1], small, style="italic"),
-                                _text_width(b.texts[2], small)) + 0.4)
+        b.width = max(
+            1.35,
+            max(
+                _text_width(b.texts[0], name_size, weight="bold"),
+                _text_width(b.texts[1], small, style="italic"),
+                _text_width(b.texts[2], small),
+            )
+            + 0.4,
+        )
         content = _text_height(1, name_size) + 2 * _text_height(1, small) + 0.32
-        right_slots = [max(_MIN_SLOT, 2 * e.text_h + 4 * _PAD) if e.kind == "direct" else _MIN_SLOT
-                       for e in b.right]
+        right_slots = [max(_MIN_SLOT, 2 * e.text_h + 4 * _PAD) if e.kind == "direct" else _MIN_SLOT for e in b.right]
         left_slots = [_MIN_SLOT for _ in b.left]
         b.height = max(content, sum(right_slots), sum(left_slots))
         for slots, side, attr in ((right_slots, b.right, "y_out"), (left_slots, b.left, "y_in")):
@@ -385,10 +413,16 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
             blocks[n].y += dy
 
     for c in range(n_cols):
-        incoming = [blocks[e.bus.source].y + e.y_out - (blocks[e.bus.target].y + e.y_in)
-                    for e in edges if e.kind == "direct" and layer[e.bus.target] == c]
-        outgoing = [blocks[e.bus.target].y + e.y_in - (blocks[e.bus.source].y + e.y_out)
-                    for e in edges if e.kind == "direct" and layer[e.bus.source] == c]
+        incoming = [
+            blocks[e.bus.source].y + e.y_out - (blocks[e.bus.target].y + e.y_in)
+            for e in edges
+            if e.kind == "direct" and layer[e.bus.target] == c
+        ]
+        outgoing = [
+            blocks[e.bus.target].y + e.y_in - (blocks[e.bus.source].y + e.y_out)
+            for e in edges
+            if e.kind == "direct" and layer[e.bus.source] == c
+        ]
         deltas = sorted(incoming or outgoing)
         if deltas:
             shift_column(c, deltas[len(deltas) // 2])
@@ -409,8 +443,10 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
             ins[layer[e.bus.target]].append(e)
 
     def run_order(es: list[_Edge]) -> list[_Edge]:  # nearest the column first
-        return (sorted((e for e in es if e.kind == "over"), key=lambda e: -e.lane)
-                + sorted((e for e in es if e.kind == "under"), key=lambda e: e.lane))
+        return sorted((e for e in es if e.kind == "over"), key=lambda e: -e.lane) + sorted(
+            (e for e in es if e.kind == "under"), key=lambda e: e.lane
+        )
+
     for c in range(n_cols):
         outs[c] = run_order(outs[c])
         ins[c] = run_order(ins[c])
@@ -506,17 +542,22 @@ def draw_system(system: System, path: str | Path, title: str | None = None) -> P
     x1 = max(b[2] for b in boxes) + _MARGIN
     heading = title if title is not None else f"{system.name}"
     n_conn = len(system.connections)
-    caption = (f"{len(blocks)} component{'s' if len(blocks) != 1 else ''}, "
-               + (f"{n_conn} scalar connection{'s' if n_conn != 1 else ''} in {len(edges)} "
-                  f"wire{'s' if len(edges) != 1 else ''}." if n_conn else "no connections."))
+    caption = f"{len(blocks)} component{'s' if len(blocks) != 1 else ''}, " + (
+        f"{n_conn} scalar connection{'s' if n_conn != 1 else ''} in {len(edges)} wire{'s' if len(edges) != 1 else ''}."
+        if n_conn
+        else "no connections."
+    )
     if any(e.bus.count > 1 for e in edges):
         caption += " Thick wire: a bus; (n): its number of scalar signals"
         caption += "; [*]: every index." if any("[*]" in e.bus.label for e in edges) else "."
     cap_size, title_size = 7.5, 13.0
     y1 = max(b[3] for b in boxes) + _MARGIN + (_text_height(1, title_size) + 0.1 if heading else 0)
     y0 = min(b[1] for b in boxes) - _MARGIN - _text_height(1, cap_size) - 0.05
-    width = max(x1 - x0, _text_width(heading, title_size, weight="bold") + 2 * _MARGIN,
-                _text_width(caption, cap_size) + 2 * _MARGIN)
+    width = max(
+        x1 - x0,
+        _text_width(heading, title_size, weight="bold") + 2 * _MARGIN,
+        _text_width(caption, cap_size) + 2 * _MARGIN,
+    )
     extra = width - (x1 - x0)
     x0, x1 = x0 - extra / 2, x1 + extra / 2
     height = y1 - y0
@@ -531,39 +572,110 @@ def draw_system(system: System, path: str | Path, title: str | None = None) -> P
 
         for e in edges:
             bus = e.bus.count > 1
-            ax.add_patch(FancyArrowPatch(path=MplPath(_route(e, blocks)), arrowstyle="-|>",
-                                         mutation_scale=14 if bus else 11, lw=2.4 if bus else 1.2,
-                                         color=e.colour, joinstyle="miter", capstyle="butt", zorder=2))
+            ax.add_patch(
+                FancyArrowPatch(
+                    path=MplPath(_route(e, blocks)),
+                    arrowstyle="-|>",
+                    mutation_scale=14 if bus else 11,
+                    lw=2.4 if bus else 1.2,
+                    color=e.colour,
+                    joinstyle="miter",
+                    capstyle="butt",
+                    zorder=2,
+                )
+            )
         for e in edges:
             lx, ly = _label_anchor(e)
-            ax.text(lx, ly, e.text, ha="center", va="bottom", fontsize=_LABEL_SIZE, color=e.colour,
-                    linespacing=_LINE, parse_math=False, zorder=4,
-                    bbox=dict(boxstyle="round,pad=0.18", fc="white", ec="none", alpha=0.9))
+            ax.text(
+                lx,
+                ly,
+                e.text,
+                ha="center",
+                va="bottom",
+                fontsize=_LABEL_SIZE,
+                color=e.colour,
+                linespacing=_LINE,
+                parse_math=False,
+                zorder=4,
+                bbox=dict(boxstyle="round,pad=0.18", fc="white", ec="none", alpha=0.9),
+            )
         for b in blocks.values():
-            ax.add_patch(FancyBboxPatch((b.x - b.width / 2, b.bottom), b.width, b.height,
-                                        boxstyle="round,pad=0,rounding_size=0.07", fc="#eaf1fb",
-                                        ec="#2b4c7e", lw=1.5, zorder=3))
+            ax.add_patch(
+                FancyBboxPatch(
+                    (b.x - b.width / 2, b.bottom),
+                    b.width,
+                    b.height,
+                    boxstyle="round,pad=0,rounding_size=0.07",
+                    fc="#eaf1fb",
+                    ec="#2b4c7e",
+                    lw=1.5,
+                    zorder=3,
+                )
+            )
             h_name, h_small = _text_height(1, 11.0), _text_height(1, 8.0)
             y = b.y + (h_name + 2 * h_small) / 2
-            ax.text(b.x, y, b.texts[0], ha="center", va="top", fontsize=11.0, weight="bold",
-                    color="#12233f", parse_math=False, zorder=5)
+            ax.text(
+                b.x,
+                y,
+                b.texts[0],
+                ha="center",
+                va="top",
+                fontsize=11.0,
+                weight="bold",
+                color="#12233f",
+                parse_math=False,
+                zorder=5,
+            )
             y -= h_name
-            ax.text(b.x, y, b.texts[1], ha="center", va="top", fontsize=8.0, style="italic",
-                    color="#4a5a70", parse_math=False, zorder=5)
+            ax.text(
+                b.x,
+                y,
+                b.texts[1],
+                ha="center",
+                va="top",
+                fontsize=8.0,
+                style="italic",
+                color="#4a5a70",
+                parse_math=False,
+                zorder=5,
+            )
             y -= h_small
-            ax.text(b.x, y, b.texts[2], ha="center", va="top", fontsize=8.0, color="#26364f",
-                    parse_math=False, zorder=5)
+            ax.text(
+                b.x, y, b.texts[2], ha="center", va="top", fontsize=8.0, color="#26364f", parse_math=False, zorder=5
+            )
         if heading:
-            ax.text((x0 + x1) / 2, y1 - 0.12, heading, ha="center", va="top", fontsize=title_size,
-                    weight="bold", color="#12233f", parse_math=False)
-        ax.text((x0 + x1) / 2, y0 + 0.1, caption, ha="center", va="bottom", fontsize=cap_size,
-                color="#666666", parse_math=False)
+            ax.text(
+                (x0 + x1) / 2,
+                y1 - 0.12,
+                heading,
+                ha="center",
+                va="top",
+                fontsize=title_size,
+                weight="bold",
+                color="#12233f",
+                parse_math=False,
+            )
+        ax.text(
+            (x0 + x1) / 2,
+            y0 + 0.1,
+            caption,
+            ha="center",
+            va="bottom",
+            fontsize=cap_size,
+            color="#666666",
+            parse_math=False,
+        )
 
         dpi = max(60.0, min(150.0, 6000.0 / max(width, height)))
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            fig.savefig(path, format=suffix[1:], dpi=dpi, facecolor="white",
-                        metadata={"Date": None} if suffix == ".svg" else None)
+            fig.savefig(
+                path,
+                format=suffix[1:],
+                dpi=dpi,
+                facecolor="white",
+                metadata={"Date": None} if suffix == ".svg" else None,
+            )
         except OSError as exc:
             raise SimuunError(f"{path}: cannot write the picture ({exc.strerror or exc})") from None
     return path

@@ -65,7 +65,7 @@ class _Op:
         start = int(self.index[0]) if len(real) else 0
         self.direct = np.array_equal(self.index, np.arange(start, start + len(real)))
         vrs = [variables[v].value_reference for v in real]
-        in_signals = signals[start:start + len(real)] if self.direct else None
+        in_signals = signals[start : start + len(real)] if self.direct else None
         # a set's own buffer takes the values from another source than the signals
         self.real = RealBatch(instance, vrs, in_signals if batch.kind == "get" else None)
         self._zeros = np.zeros(len(real))  # values . 0 is NaN exactly when a value is not finite
@@ -79,8 +79,8 @@ class _Op:
             self._sent = np.full(len(real), np.nan)
         # after Gauss-Seidel steps most batches are current (Instance.version): the pass then
         # makes no call for them
-        self._seen = -1          # the instance's version when last read here
-        self._stamp = -1         # its inputs' version right after this batch last wrote them here
+        self._seen = -1  # the instance's version when last read here
+        self._stamp = -1  # its inputs' version right after this batch last wrote them here
 
     def read_if_changed(self) -> None:
         """The outputs, unless the instance is as when they were last read here."""
@@ -124,15 +124,16 @@ class _Op:
             self._send_other(self.signals if source is None else source)
 
     def _send_other(self, source: np.ndarray) -> None:
-        self.instance.set_values({name: _typed(var.type, source[slot])
-                                  for (name, var), slot in zip(self.other, self.other_index)})
+        self.instance.set_values(
+            {name: _typed(var.type, source[slot]) for (name, var), slot in zip(self.other, self.other_index)}
+        )
 
     def _read(self) -> None:
         inst, signals = self.instance, self.signals
         values = self.real.get()
         if not self.direct:
             signals[self.index] = values
-        for (name, var), slot in zip(self.other, self.other_index):
+        for (_, var), slot in zip(self.other, self.other_index):
             signals[slot] = float(inst.get_values(var.type, [var.value_reference])[0])
 
     def check(self) -> None:
@@ -140,8 +141,9 @@ class _Op:
         values = self.signals[self.index] if not self.direct else self.real.values
         if np.dot(values, self._zeros) != 0.0:
             k = int(np.flatnonzero(~np.isfinite(values))[0])
-            raise SimulationError(f"component '{self.component}' output '{self.real_names[k]}' is "
-                                  f"{values[k]} at t={self.instance.time:g}")
+            raise SimulationError(
+                f"component '{self.component}' output '{self.real_names[k]}' is {values[k]} at t={self.instance.time:g}"
+            )
 
 
 class _Checks:
@@ -155,7 +157,7 @@ class _Checks:
         index = np.concatenate([op.index for op in gets])
         start = int(index[0]) if len(index) else 0
         consecutive = all(op.direct for op in gets) and np.array_equal(index, np.arange(start, start + len(index)))
-        self.values = signals[start:start + len(index)] if consecutive else None
+        self.values = signals[start : start + len(index)] if consecutive else None
         self._zeros = np.zeros(len(index))
 
     def run(self) -> None:
@@ -171,20 +173,32 @@ def _typed(kind: str, value: float):
 class _LoopOp:
     """An algebraic loop: iterate set-inputs / get-outputs until the inputs stop changing."""
 
-    def __init__(self, loop: Loop, instances: dict[str, Instance], slots, source_of, signals: np.ndarray,
-                 tolerance: float, iterations: int):
+    def __init__(
+        self,
+        loop: Loop,
+        instances: dict[str, Instance],
+        slots,
+        source_of,
+        signals: np.ndarray,
+        tolerance: float,
+        iterations: int,
+    ):
         self.loop, self.signals = loop, signals
         self.instances = [instances[c] for c in loop.components]
         for inst in self.instances:
             if not inst.component.model.can_get_set_state:
                 raise SystemDescriptionError(
                     f"algebraic loop through {loop.describe()} cannot be solved: component '{inst.name}' "
-                    "cannot save and restore its state (canGetAndSetFMUstate)")
+                    "cannot save and restore its state (canGetAndSetFMUstate)"
+                )
         self.sets = [_Op(b, instances[b.component], slots, source_of, signals) for b in loop.inputs]
         self.gets = [_Op(b, instances[b.component], slots, source_of, signals) for b in loop.outputs]
         # the loop's unknowns: the slots its inputs read
-        self.unknowns = np.unique(np.concatenate([op.index for op in self.sets] +
-                                                 [np.array(op.other_index, dtype=np.intp) for op in self.sets]))
+        self.unknowns = np.unique(
+            np.concatenate(
+                [op.index for op in self.sets] + [np.array(op.other_index, dtype=np.intp) for op in self.sets]
+            )
+        )
         self.tolerance, self.iterations = tolerance, iterations
         self.accelerator = IQNILS(omega=1.0)
 
@@ -209,8 +223,10 @@ class _LoopOp:
                     return
                 x = self.accelerator.update(x, hx)
             t = self.instances[0].time
-            raise SimulationError(f"algebraic loop through {self.loop.describe()} did not converge "
-                                  f"in {self.iterations} iterations at t={t:g}")
+            raise SimulationError(
+                f"algebraic loop through {self.loop.describe()} did not converge "
+                f"in {self.iterations} iterations at t={t:g}"
+            )
         finally:
             for inst, state in states:
                 inst.free_state(state)
@@ -219,15 +235,22 @@ class _LoopOp:
 class Exchange:
     """Signals, the propagation schedule and the batches of each component."""
 
-    def __init__(self, system: System, instances: dict[str, Instance], recorded: list[tuple[str, str]],
-                 predict: str = "*", loop_tolerance: float = 1e-10, loop_iterations: int = 100):
+    def __init__(
+        self,
+        system: System,
+        instances: dict[str, Instance],
+        recorded: list[tuple[str, str]],
+        predict: str = "*",
+        loop_tolerance: float = 1e-10,
+        loop_iterations: int = 100,
+    ):
         read: dict[str, set[str]] = {}
         for comp, var in recorded:
             read.setdefault(comp, set()).add(var)
         schedule = propagation_schedule(system, read)
         slots: dict[tuple[str, str], int] = {}
         for item in schedule:
-            for b in (item.outputs if isinstance(item, Loop) else [item]):
+            for b in item.outputs if isinstance(item, Loop) else [item]:
                 if b.kind == "get":
                     for v in b.variables:
                         slots.setdefault((b.component, v), len(slots))
@@ -238,8 +261,9 @@ class Exchange:
         self.ops: list[_Op | _LoopOp] = []
         for item in schedule:
             if isinstance(item, Loop):
-                self.ops.append(_LoopOp(item, instances, slots, source_of, self.signals, loop_tolerance,
-                                        loop_iterations))
+                self.ops.append(
+                    _LoopOp(item, instances, slots, source_of, self.signals, loop_tolerance, loop_iterations)
+                )
             else:
                 self.ops.append(_Op(item, instances[item.component], slots, source_of, self.signals))
         plain = [op for op in self.ops if isinstance(op, _Op)]
@@ -251,9 +275,12 @@ class Exchange:
         # inputs the master may predict: their source slots, and the set batches holding them
         _check_patterns(system, predict)
         match = pattern_regex(predict)
-        predicted = [c for c in system.connections
-                     if match.match(f"{c.target}.{c.target_var}")
-                     and system.components[c.target].model.variables[c.target_var].type == "Real"]
+        predicted = [
+            c
+            for c in system.connections
+            if match.match(f"{c.target}.{c.target_var}")
+            and system.components[c.target].model.variables[c.target_var].type == "Real"
+        ]
         self.predicted_slots = np.array(sorted({slots[(c.source, c.source_var)] for c in predicted}), dtype=np.intp)
         targets = {(c.target, c.target_var) for c in predicted}
         # per set batch holding predicted inputs: a batch of just those, and where each

@@ -153,28 +153,33 @@ def propagation_schedule(system: System, read: dict[str, set[str]]) -> list[Batc
             # Gets first: reading what is ready lets more inputs be set in one batch.
             for kind, tag in (("get", "out"), ("set", "in")):
                 for comp in order:
-                    batch = sorted(v for i in ready if not is_loop[i]
-                                   for c, v, k in sccs[i] if c == comp and k == tag)
+                    batch = sorted(v for i in ready if not is_loop[i] for c, v, k in sccs[i] if c == comp and k == tag)
                     if batch:
                         schedule.append(Batch(comp, kind, tuple(batch)))
                         finish({group[(comp, v, tag)] for v in batch})
         else:
             i = min(ready)
             members = sccs[i]
-            ins = tuple(Batch(c, "set", tuple(v for cc, v, k in members if cc == c and k == "in"))
-                        for c in order if any(cc == c and k == "in" for cc, _, k in members))
-            outs = tuple(Batch(c, "get", tuple(v for cc, v, k in members if cc == c and k == "out"))
-                         for c in order if any(cc == c and k == "out" for cc, _, k in members))
+            ins = tuple(
+                Batch(c, "set", tuple(v for cc, v, k in members if cc == c and k == "in"))
+                for c in order
+                if any(cc == c and k == "in" for cc, _, k in members)
+            )
+            outs = tuple(
+                Batch(c, "get", tuple(v for cc, v, k in members if cc == c and k == "out"))
+                for c in order
+                if any(cc == c and k == "out" for cc, _, k in members)
+            )
             schedule.append(Loop(ins, outs))
             finish({i})
     return _add_reads(schedule, read, system)
 
 
-def _add_reads(schedule: list[Batch | Loop], read: dict[str, set[str]],
-               system: System) -> list[Batch | Loop]:
+def _add_reads(schedule: list[Batch | Loop], read: dict[str, set[str]], system: System) -> list[Batch | Loop]:
     """Put each output in ``read`` into the component's first get batch after the last
     set of the inputs it depends on directly (a new batch at the end when there is none):
     an output of the state alone, or of inputs set early, costs no FMI call of its own."""
+
     def sets(item, comp: str) -> set[str]:
         batches = item.inputs if isinstance(item, Loop) else [item]
         return {v for b in batches if b.component == comp and b.kind == "set" for v in b.variables}
@@ -184,8 +189,14 @@ def _add_reads(schedule: list[Batch | Loop], read: dict[str, set[str]],
         for var in sorted(variables):
             needs = set(dependencies.get(var, ()))
             ready = max((i for i, b in enumerate(schedule) if needs & sets(b, comp)), default=-1)
-            target = next((i for i, b in enumerate(schedule) if i > ready and isinstance(b, Batch)
-                           and b.component == comp and b.kind == "get"), None)
+            target = next(
+                (
+                    i
+                    for i, b in enumerate(schedule)
+                    if i > ready and isinstance(b, Batch) and b.component == comp and b.kind == "get"
+                ),
+                None,
+            )
             if target is None:
                 schedule.append(Batch(comp, "get", (var,)))
             elif var not in schedule[target].variables:

@@ -13,9 +13,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy import calloc, free
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 
 from .archive import MAX_UNPACKED_BYTES, extract_archive, unpacked_size
 from .errors import ArchiveError, SimulationError
@@ -47,8 +52,7 @@ class LogBook:
 
 def _callbacks(log: LogBook) -> fmi2CallbackFunctions:
     def logger(env, instance_name, status, category, message):
-        log.add((instance_name or b"").decode(errors="replace"), status,
-                (message or b"").decode(errors="replace"))
+        log.add((instance_name or b"").decode(errors="replace"), status, (message or b"").decode(errors="replace"))
 
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmi2CallbackLoggerTYPE(logger)
@@ -56,6 +60,7 @@ def _callbacks(log: LogBook) -> fmi2CallbackFunctions:
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     try:  # fmpy's proxy formats printf-style messages before they reach Python
         from fmpy.logging import addLoggerProxy
+
         addLoggerProxy(ctypes.byref(callbacks))
     except Exception:  # noqa: BLE001 - without the proxy, messages stay unformatted
         pass
@@ -69,7 +74,7 @@ class RealBatch:
     contiguous slice of the master's signals, so that a get needs no copy); otherwise
     the batch has its own."""
 
-    def __init__(self, instance: "Instance", vrs: list[int], values: np.ndarray | None = None):
+    def __init__(self, instance: Instance, vrs: list[int], values: np.ndarray | None = None):
         self.instance = instance
         self.n = len(vrs)
         self.vr = (ctypes.c_uint32 * self.n)(*vrs)
@@ -103,8 +108,9 @@ class RealBatch:
 class Instance:
     """One instantiated FMU of a :class:`~orchestrator.system.Component`."""
 
-    def __init__(self, component: Component, unzip_dir: Path, log: LogBook,
-                 max_unpacked_bytes: int = MAX_UNPACKED_BYTES):
+    def __init__(
+        self, component: Component, unzip_dir: Path, log: LogBook, max_unpacked_bytes: int = MAX_UNPACKED_BYTES
+    ):
         """Unpack the component's FMU into ``unzip_dir``, a new folder the caller names
         (never after the component: a name is text from a file), with at most
         ``max_unpacked_bytes``, and load it."""
@@ -117,8 +123,12 @@ class Instance:
         except ArchiveError as exc:
             raise ArchiveError(f"component '{self.name}': {exc}") from None
         self.unpacked_bytes = unpacked_size(unzip_dir)
-        self.fmu = FMU2Slave(guid=model.guid, unzipDirectory=str(unzip_dir),
-                             modelIdentifier=model.model_identifier, instanceName=self.name)
+        self.fmu = FMU2Slave(
+            guid=model.guid,
+            unzipDirectory=str(unzip_dir),
+            modelIdentifier=model.model_identifier,
+            instanceName=self.name,
+        )
         self._callbacks = _callbacks(log)  # kept alive: the FMU calls back into it
         functions = self.fmu._functions
         self._get_real = functions["fmi2GetReal"]
@@ -129,8 +139,8 @@ class Instance:
         self.broken = 0  # 1: failed with an error, 2: with a fatal error
         # FMI 2.0: outputs change only by a step, an input or a state set; inputs only when set.
         # Counting both lets the exchange skip reading outputs, or writing inputs, unchanged.
-        self.version = 0          # outputs may have changed
-        self.inputs_version = 0   # inputs were written
+        self.version = 0  # outputs may have changed
+        self.inputs_version = 0  # inputs were written
 
     def inputs_written(self) -> None:
         self.version += 1
@@ -143,8 +153,10 @@ class Instance:
             self.broken = max(self.broken, 2 if status == 4 else 1)
         label = _STATUS[status] if isinstance(status, int) and status < len(_STATUS) else status
         detail = self.log.last_problem(self.name)
-        return ComponentError(f"component '{self.name}' failed in {function} at t={self.time:g} "
-                              f"({label})" + (f": {detail}" if detail else ""))
+        return ComponentError(
+            f"component '{self.name}' failed in {function} at t={self.time:g} "
+            f"({label})" + (f": {detail}" if detail else "")
+        )
 
     def _guard(self, function: str, call, *args):
         before = len(self.log.messages.get(self.name, []))
@@ -174,16 +186,24 @@ class Instance:
             vrs, vals = by_type.setdefault(var.type, ([], []))
             vrs.append(var.value_reference)
             vals.append(value)
-        setters = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-                   "Enumeration": self.fmu.setInteger, "Boolean": self.fmu.setBoolean,
-                   "String": self.fmu.setString}
+        setters = {
+            "Real": self.fmu.setReal,
+            "Integer": self.fmu.setInteger,
+            "Enumeration": self.fmu.setInteger,
+            "Boolean": self.fmu.setBoolean,
+            "String": self.fmu.setString,
+        }
         for kind, (vrs, vals) in by_type.items():
             self._guard(f"fmi2Set{'Integer' if kind == 'Enumeration' else kind}", setters[kind], vrs, vals)
 
     def get_values(self, kind: str, vrs: list[int]) -> list:
-        getters = {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger,
-                   "Enumeration": self.fmu.getInteger, "Boolean": self.fmu.getBoolean,
-                   "String": self.fmu.getString}
+        getters = {
+            "Real": self.fmu.getReal,
+            "Integer": self.fmu.getInteger,
+            "Enumeration": self.fmu.getInteger,
+            "Boolean": self.fmu.getBoolean,
+            "String": self.fmu.getString,
+        }
         return self._guard(f"fmi2Get{kind}", getters[kind], vrs)
 
     def setup(self, start_time: float, stop_time: float) -> None:

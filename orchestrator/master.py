@@ -75,9 +75,12 @@ def _recorded(system: System, output: list[str] | None) -> list[tuple[str, str]]
     A name may hold ``[*]`` (any index) and ``*`` (anything, ``body.link[4].*``); one with
     ``*`` outside ``[*]`` picks the numeric outputs it matches and must match one.
     """
-    every = [(name, v.name) for name, comp in system.components.items()
-             for v in comp.model.variables.values()
-             if v.causality == "output" and v.type != "String"]
+    every = [
+        (name, v.name)
+        for name, comp in system.components.items()
+        for v in comp.model.variables.values()
+        if v.causality == "output" and v.type != "String"
+    ]
     if output is None:
         return every
     chosen: list[tuple[str, str]] = []
@@ -114,17 +117,28 @@ def _check_capabilities(system: System, settings: MasterSettings) -> None:
     for name, comp in system.components.items():
         if needs_rollback and not comp.model.can_get_set_state:
             what = "strong coupling" if settings.iterations else "adaptive steps"
-            raise SystemDescriptionError(f"{what} need rollback, but component '{name}' cannot save and "
-                                         "restore its state (canGetAndSetFMUstate)")
+            raise SystemDescriptionError(
+                f"{what} need rollback, but component '{name}' cannot save and restore its state (canGetAndSetFMUstate)"
+            )
         if settings.adaptive and not comp.model.can_variable_step:
-            raise SystemDescriptionError(f"adaptive steps need variable step sizes, but component '{name}' "
-                                         "cannot handle them (canHandleVariableCommunicationStepSize)")
+            raise SystemDescriptionError(
+                f"adaptive steps need variable step sizes, but component '{name}' "
+                "cannot handle them (canHandleVariableCommunicationStepSize)"
+            )
 
 
 class _Master:
-    def __init__(self, system: System, settings: MasterSettings, exchange: Exchange,
-                 instances: dict[str, Instance], recorder: Recorder, interrupt: StepGuard,
-                 time_limit: float | None = None, deadline: float | None = None):
+    def __init__(
+        self,
+        system: System,
+        settings: MasterSettings,
+        exchange: Exchange,
+        instances: dict[str, Instance],
+        recorder: Recorder,
+        interrupt: StepGuard,
+        time_limit: float | None = None,
+        deadline: float | None = None,
+    ):
         self.system, self.settings, self.exchange = system, settings, exchange
         self.instances, self.recorder = instances, recorder
         self.order = gauss_seidel_order(system) if settings.algorithm == "gauss-seidel" else list(instances)
@@ -136,7 +150,7 @@ class _Master:
         first = int(self.predicted[0]) if len(self.predicted) else 0
         consecutive = np.array_equal(self.predicted, np.arange(first, first + len(self.predicted)))
         # the predicted signals as a view when their slots are consecutive (no gather per step)
-        self._predicted_view = exchange.signals[first:first + len(self.predicted)] if consecutive else None
+        self._predicted_view = exchange.signals[first : first + len(self.predicted)] if consecutive else None
         self.size = np.zeros(len(self.predicted))  # running magnitude of each predicted signal
         self.last_step = np.nan
         self.last_iterations = 0
@@ -231,7 +245,7 @@ class _Master:
                 op.run()
                 if held is not None:
                     held[op.index] = ex.signals[op.index]
-        ex.propagate(if_changed=True)   # each component's outputs were read after its step
+        ex.propagate(if_changed=True)  # each component's outputs were read after its step
 
     def step(self, t: float, h: float) -> None:
         """Advance every component from t to t + h; signals end consistent at t + h."""
@@ -262,8 +276,10 @@ class _Master:
             if s.on_divergence == "reduce":
                 self._restore(states, start)
                 raise StepRejected(f"coupling did not converge at t={t:g} with step {h:g}")
-            raise SimulationError(f"coupling did not converge in {s.iterations} iterations at t={t:g} "
-                                  f"(step {h:g}); largest changes on {self._worst(change)}")
+            raise SimulationError(
+                f"coupling did not converge in {s.iterations} iterations at t={t:g} "
+                f"(step {h:g}); largest changes on {self._worst(change)}"
+            )
         finally:
             for name, inst in self.instances.items():
                 inst.free_state(states[name])
@@ -280,8 +296,11 @@ class _Master:
         for c in self.system.connections:
             feeds.setdefault(f"{c.source}.{c.source_var}", []).append(f"{c.target}.{c.target_var}")
         worst = np.argsort(change)[::-1][:3]
-        return ", ".join(f"{source[self.predicted[i]]} -> {', '.join(feeds[source[self.predicted[i]]])} "
-                         f"(relative change {change[i]:.2g})" for i in worst)
+        return ", ".join(
+            f"{source[self.predicted[i]]} -> {', '.join(feeds[source[self.predicted[i]]])} "
+            f"(relative change {change[i]:.2g})"
+            for i in worst
+        )
 
     # -- the runs -------------------------------------------------------------------
     def run_fixed(self, progress: Progress | None) -> None:
@@ -304,8 +323,10 @@ class _Master:
         """Stop if a signal came or the run is past its time limit."""
         self.interrupt.check()
         if self.deadline is not None and time.monotonic() > self.deadline:
-            raise SimulationTimeout(f"the run passed its time limit of {self.time_limit:g} s of wall time at "
-                                    f"t = {t:g} s of {self.settings.stop_time:g} s")
+            raise SimulationTimeout(
+                f"the run passed its time limit of {self.time_limit:g} s of wall time at "
+                f"t = {t:g} s of {self.settings.stop_time:g} s"
+            )
 
     def _step_or_halve(self, t: float, h: float) -> None:
         """A fixed step; when strong coupling asks for it, two half steps instead."""
@@ -313,8 +334,9 @@ class _Master:
             self.step(t, h)
         except StepRejected as reason:
             if h / 2 < self.settings.min_step:
-                raise SimulationError(f"{reason}, and half of it is below the minimum step "
-                                      f"{self.settings.min_step:g}") from None
+                raise SimulationError(
+                    f"{reason}, and half of it is below the minimum step {self.settings.min_step:g}"
+                ) from None
             warnings.warn(f"{reason}; halving it", stacklevel=2)
             self._step_or_halve(t, h / 2)
             self._step_or_halve(t + h / 2, h / 2)
@@ -340,8 +362,13 @@ class _Master:
             try:
                 self.step(t, h)
                 reached = ex.signals[self.predicted]
-                error = float(np.max(np.abs(reached - prediction) / (
-                    s.tolerance * (np.maximum(self.size, np.abs(reached)) + 1e-300)), initial=0.0))
+                error = float(
+                    np.max(
+                        np.abs(reached - prediction)
+                        / (s.tolerance * (np.maximum(self.size, np.abs(reached)) + 1e-300)),
+                        initial=0.0,
+                    )
+                )
             except StepRejected:
                 error = np.inf
             except ComponentError as exc:
@@ -382,10 +409,15 @@ def _fit_step(h: float, remaining: float, min_step: float) -> float:
     return min(h, remaining - min_step)
 
 
-def simulate(system: System, settings: MasterSettings | None = None, output: list[str] | None = None,
-             progress: bool = False, workdir: str | Path | None = None,
-             on_hang: Callable[[np.ndarray, int], None] | None = None,
-             time_limit: float | None = None) -> np.ndarray:
+def simulate(
+    system: System,
+    settings: MasterSettings | None = None,
+    output: list[str] | None = None,
+    progress: bool = False,
+    workdir: str | Path | None = None,
+    on_hang: Callable[[np.ndarray, int], None] | None = None,
+    time_limit: float | None = None,
+) -> np.ndarray:
     """Co-simulate ``system`` and return the recorded outputs as a structured array.
 
     Parameters
@@ -435,7 +467,7 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
     _check_capabilities(system, settings)
     recorded = _recorded(system, output)
     if settings.stop_when is not None and _stop_signal(system, settings) not in recorded:
-        recorded.append(_stop_signal(system, settings))   # read at every step, so recorded
+        recorded.append(_stop_signal(system, settings))  # read at every step, so recorded
     names = [f"{c}.{v}" for c, v in recorded]
     names += ["master.step_size"] if settings.adaptive else []
     names += ["master.iterations"] if settings.iterations else []
@@ -444,8 +476,10 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
     # FMUs that run in this process (pythonfmu ones) share its BLAS: their small matrix
     # products gain nothing from threads, whose spinning on a busy machine made a
     # 100-link body cost 27 times a 7-link one (benchmarks/links_cost.py) instead of 1.6
-    with threadpool_limits(limits=1, user_api="blas"), \
-            tempfile.TemporaryDirectory(prefix="simuun_run_", dir=workdir) as unpack:
+    with (
+        threadpool_limits(limits=1, user_api="blas"),
+        tempfile.TemporaryDirectory(prefix="simuun_run_", dir=workdir) as unpack,
+    ):
         instances: dict[str, Instance] = {}
 
         def abandon(signum: int) -> None:
@@ -462,9 +496,14 @@ def simulate(system: System, settings: MasterSettings | None = None, output: lis
                     instances[name] = Instance(comp, Path(unpack) / str(index), log, max_unpacked_bytes=budget)
                     budget -= instances[name].unpacked_bytes
                     interrupt.check()
-                exchange = Exchange(system, instances, recorded, settings.predict,
-                                    loop_tolerance=settings.coupling_tolerance,
-                                    loop_iterations=settings.loop_iterations)
+                exchange = Exchange(
+                    system,
+                    instances,
+                    recorded,
+                    settings.predict,
+                    loop_tolerance=settings.coupling_tolerance,
+                    loop_iterations=settings.loop_iterations,
+                )
                 master = _Master(system, settings, exchange, instances, recorder, interrupt, time_limit, deadline)
                 master.initialize()
                 interrupt.check()
@@ -499,12 +538,14 @@ def _recorder(names: list[str], settings: MasterSettings) -> Recorder:
         raise SystemDescriptionError(
             f"recording {planned} rows of {columns} columns to stop time {settings.stop_time:g} at step "
             f"{settings.step:g} takes {8 * columns * planned / 1e9:.3g} GB, more than the limit of "
-            f"{MAX_RESULT_BYTES / 1e9:.3g} GB: " + FEWER_ROWS)
+            f"{MAX_RESULT_BYTES / 1e9:.3g} GB: " + FEWER_ROWS
+        )
     # an adaptive run's rows are unknown: start small, the recorder doubles as needed
     return Recorder(names, min(planned, 1024) if settings.adaptive else planned)
 
 
 def _interrupted(signum: int, recorder: Recorder) -> SimulationInterrupted:
     name = signal.Signals(signum).name
-    return SimulationInterrupted(f"interrupted by {name}; results up to the interrupt are kept",
-                                 recorder.result(), signum)
+    return SimulationInterrupted(
+        f"interrupted by {name}; results up to the interrupt are kept", recorder.result(), signum
+    )

@@ -24,8 +24,8 @@ MODEL_DESCRIPTION = "modelDescription.xml"
 class Variable:
     name: str
     value_reference: int
-    type: str            # Real, Integer, Boolean, String or Enumeration
-    causality: str       # parameter, calculatedParameter, input, output, local, independent
+    type: str  # Real, Integer, Boolean, String or Enumeration
+    causality: str  # parameter, calculatedParameter, input, output, local, independent
     variability: str
     start: object = None
     description: str = ""
@@ -48,7 +48,7 @@ class Model:
     description: object = field(default=None, repr=False)  # fmpy ModelDescription
 
     @classmethod
-    def load(cls, path: str | Path) -> "Model":
+    def load(cls, path: str | Path) -> Model:
         path = Path(path)
         if not path.exists():
             raise SystemDescriptionError(f"{path}: no such FMU")
@@ -65,10 +65,19 @@ class Model:
         if md.fmiVersion != "2.0" or md.coSimulation is None:
             raise SystemDescriptionError(
                 f"{path}: simuun runs FMI 2.0 Co-Simulation FMUs; this one is FMI {md.fmiVersion}"
-                f"{'' if md.coSimulation else ' without Co-Simulation'}")
+                f"{'' if md.coSimulation else ' without Co-Simulation'}"
+            )
         variables = {
-            v.name: Variable(v.name, v.valueReference, v.type, v.causality or "local",
-                             v.variability or "continuous", v.start, v.description or "", v.unit)
+            v.name: Variable(
+                v.name,
+                v.valueReference,
+                v.type,
+                v.causality or "local",
+                v.variability or "continuous",
+                v.start,
+                v.description or "",
+                v.unit,
+            )
             for v in md.modelVariables
         }
         inputs = tuple(n for n, v in variables.items() if v.causality == "input")
@@ -83,9 +92,17 @@ class Model:
             if v.causality == "output" and name not in dependencies:
                 dependencies[name] = inputs
         cs = md.coSimulation
-        return cls(path, cs.modelIdentifier, md.guid, variables, dependencies,
-                   bool(cs.canGetAndSetFMUstate), bool(cs.canHandleVariableCommunicationStepSize),
-                   md.generationTool or "", md)
+        return cls(
+            path,
+            cs.modelIdentifier,
+            md.guid,
+            variables,
+            dependencies,
+            bool(cs.canGetAndSetFMUstate),
+            bool(cs.canHandleVariableCommunicationStepSize),
+            md.generationTool or "",
+            md,
+        )
 
     def variable(self, name: str, component: str = "") -> Variable:
         try:
@@ -113,6 +130,7 @@ class Model:
 
 def _closest(name: str, names) -> str | None:
     import difflib
+
     close = difflib.get_close_matches(name, list(names), n=1)
     return close[0] if close else None
 
@@ -121,8 +139,7 @@ def fill_wildcards(pattern: str, indices: tuple[str, ...]) -> str:
     """Put the indices a source wildcard matched into a target pattern, in order."""
     parts = pattern.split("[*]")
     if len(parts) - 1 != len(indices):
-        raise SystemDescriptionError(
-            f"'{pattern}' has {len(parts) - 1} wildcards but its source has {len(indices)}")
+        raise SystemDescriptionError(f"'{pattern}' has {len(parts) - 1} wildcards but its source has {len(indices)}")
     out = parts[0]
     for idx, rest in zip(indices, parts[1:]):
         out += f"[{idx}]" + rest

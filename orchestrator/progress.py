@@ -44,8 +44,10 @@ class Progress:
             filled = int(width * fraction)
             elapsed = now - self.start
             eta = f"{elapsed / fraction - elapsed:5.1f}s left" if fraction > 0 else "   ...  "
-            self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
-                              f"{100 * fraction:5.1f}% {self.note} {elapsed:5.1f}s elapsed, {eta}")
+            self.stream.write(
+                f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
+                f"{100 * fraction:5.1f}% {self.note} {elapsed:5.1f}s elapsed, {eta}"
+            )
             self.stream.flush()
 
     def close(self, note: str | None = None) -> None:

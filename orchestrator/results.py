@@ -17,12 +17,13 @@ from pathlib import Path
 from urllib.parse import quote
 
 import numpy as np
+
 from .errors import SimulationError, SimuunError
 from .files import write_atomically
 from .system import System
 
 METADATA_SUFFIX = "-metadata.json"
-_MAX_METADATA_BYTES = 16 * 1024**2   # a column entry is ~100 bytes
+_MAX_METADATA_BYTES = 16 * 1024**2  # a column entry is ~100 bytes
 
 
 # Results live in memory until the run ends: a run planning more is refused before it
@@ -49,9 +50,10 @@ class Recorder:
     def record(self, t: float, values: np.ndarray) -> None:
         if self.rows == len(self.data):  # a caller asked for more rows than it planned
             if self.rows >= self.max_rows:
-                raise SimulationError(f"the results reached the limit of {MAX_RESULT_BYTES / 1e9:.3g} GB "
-                                      f"({self.rows} rows of {self.data.shape[1]} columns) at t={t:g}: "
-                                      + FEWER_ROWS)
+                raise SimulationError(
+                    f"the results reached the limit of {MAX_RESULT_BYTES / 1e9:.3g} GB "
+                    f"({self.rows} rows of {self.data.shape[1]} columns) at t={t:g}: " + FEWER_ROWS
+                )
             grown = np.empty((min(2 * self.rows, self.max_rows), self.data.shape[1]))
             grown[: self.rows] = self.data
             self.data = grown
@@ -86,6 +88,7 @@ def write_csv(path: str | Path, result: np.ndarray) -> None:
     columns = [result[name] for name in names]
     if any(c.dtype.kind not in "fiub" for c in columns):  # not one number per cell: fmpy's own way
         from fmpy.util import write_csv as fmpy_write_csv
+
         fmpy_write_csv(path, result)
         return
     with open(path, "w") as csv:
@@ -124,8 +127,12 @@ def column_metadata(result: np.ndarray, system: System, url: str) -> dict:
         elif name == "master.iterations":
             entry["dc:description"] = "coupling iterations of the step"
         columns.append(entry)
-    return {"@context": "http://www.w3.org/ns/csvw", "url": url, "dc:title": f"results of system '{system.name}'",
-            "tableSchema": {"columns": columns}}
+    return {
+        "@context": "http://www.w3.org/ns/csvw",
+        "url": url,
+        "dc:title": f"results of system '{system.name}'",
+        "tableSchema": {"columns": columns},
+    }
 
 
 def metadata_path(csv: str | Path) -> Path:
@@ -151,7 +158,12 @@ def read_metadata(csv: str | Path) -> dict[str, dict[str, str]]:
         if path.stat().st_size > _MAX_METADATA_BYTES:
             raise SimuunError(f"{path}: more than {_MAX_METADATA_BYTES} bytes of metadata")
         columns = json.loads(path.read_text(encoding="utf-8"))["tableSchema"]["columns"]
-        return {str(c["titles"]): {"unit": str(c.get("schema:unitText", "")),
-                                   "description": str(c.get("dc:description", ""))} for c in columns}
+        return {
+            str(c["titles"]): {
+                "unit": str(c.get("schema:unitText", "")),
+                "description": str(c.get("dc:description", "")),
+            }
+            for c in columns
+        }
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
         raise SimuunError(f"{path}: not CSVW column metadata ({type(exc).__name__}: {exc})") from None

@@ -13,11 +13,15 @@ from .system import parse_boolean
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 ON_DIVERGENCE = ("error", "reduce")
-MAX_STEPS = 10**9   # fixed steps in a run: days of wall time at the fastest
+MAX_STEPS = 10**9  # fixed steps in a run: days of wall time at the fastest
 _RESOLUTION = 1e-12  # the shortest step, relative to the times it runs at
 # the values each text setting may take
-CHOICES = {"algorithm": ALGORITHMS, "extrapolation": tuple(EXTRAPOLATIONS),
-           "acceleration": tuple(ACCELERATIONS), "on_divergence": ON_DIVERGENCE}
+CHOICES = {
+    "algorithm": ALGORITHMS,
+    "extrapolation": tuple(EXTRAPOLATIONS),
+    "acceleration": tuple(ACCELERATIONS),
+    "on_divergence": ON_DIVERGENCE,
+}
 
 
 @dataclass
@@ -85,8 +89,7 @@ class MasterSettings:
             value = getattr(self, f.name)
             if f.name in CHOICES:
                 if value not in CHOICES[f.name]:
-                    raise SystemDescriptionError(
-                        f"{f.name} must be one of {', '.join(CHOICES[f.name])}, got '{value}'")
+                    raise SystemDescriptionError(f"{f.name} must be one of {', '.join(CHOICES[f.name])}, got '{value}'")
             elif value is None or f.name in ("predict", "stop_when"):
                 continue
             else:
@@ -113,7 +116,8 @@ class MasterSettings:
             ratio = self.output_interval / self.step
             if not (ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) < 1e-6):
                 raise SystemDescriptionError(
-                    f"output interval {self.output_interval} must be a whole multiple of the step {self.step}")
+                    f"output interval {self.output_interval} must be a whole multiple of the step {self.step}"
+                )
 
     def _check_resolution(self) -> None:
         """Refuse steps time cannot resolve (t + h == t) and runs of more than
@@ -123,12 +127,16 @@ class MasterSettings:
         shortened = self.adaptive or self.on_divergence == "reduce"
         for name in ("step", "min_step") if shortened else ("step",):
             if getattr(self, name) < _RESOLUTION * scale:
-                raise SystemDescriptionError(f"{name} {getattr(self, name):g} is below the resolution of times "
-                                             f"up to {scale:g} s (at least {_RESOLUTION * scale:g})")
+                raise SystemDescriptionError(
+                    f"{name} {getattr(self, name):g} is below the resolution of times "
+                    f"up to {scale:g} s (at least {_RESOLUTION * scale:g})"
+                )
         span = self.stop_time - self.start_time
         if not self.adaptive and span / self.step > MAX_STEPS:
-            raise SystemDescriptionError(f"stop time {self.stop_time:g} at step {self.step:g} takes "
-                                         f"{span / self.step:.3g} steps, more than the limit of {MAX_STEPS:.0e}")
+            raise SystemDescriptionError(
+                f"stop time {self.stop_time:g} at step {self.step:g} takes "
+                f"{span / self.step:.3g} steps, more than the limit of {MAX_STEPS:.0e}"
+            )
         if self.adaptive:  # no step may be shorter than min_step: the first, the run, the outputs
             for name, value in (("step", self.step), ("the run", span), ("output_interval", self.output_interval)):
                 if value is not None and value < self.min_step:
@@ -149,11 +157,10 @@ class MasterSettings:
 
     def as_dict(self) -> dict[str, str]:
         """Every option as text, for the SSP annotation."""
-        return {k: str(v).lower() if isinstance(v, bool) else str(v)
-                for k, v in asdict(self).items() if v is not None}
+        return {k: str(v).lower() if isinstance(v, bool) else str(v) for k, v in asdict(self).items() if v is not None}
 
     @classmethod
-    def from_dict(cls, values: dict[str, str], **overrides) -> "MasterSettings":
+    def from_dict(cls, values: dict[str, str], **overrides) -> MasterSettings:
         """Settings from stored text (unknown keys are an error), then ``overrides``."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)

@@ -43,9 +43,12 @@ _TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
 
 def reads_own_start_values(root: etree._Element) -> bool:
     """Whether the model description ``root`` declares that the FMU reads its start values from it."""
-    return any(element.get("source") == SOURCE
-               for tool in root.iterfind("VendorAnnotations/Tool") if tool.get("name") == TOOL
-               for element in tool.iterfind(ELEMENT))
+    return any(
+        element.get("source") == SOURCE
+        for tool in root.iterfind("VendorAnnotations/Tool")
+        if tool.get("name") == TOOL
+        for element in tool.iterfind(ELEMENT)
+    )
 
 
 def set_start_values(root: etree._Element, starts: Mapping[str, str]) -> list[str]:
@@ -59,8 +62,11 @@ def set_start_values(root: etree._Element, starts: Mapping[str, str]) -> list[st
         name = variable.get("name")
         if name not in starts:
             continue
-        if (variable.get("causality") not in ("parameter", "input") or variable.get("variability") == "constant"
-                or variable.get("initial") == "calculated"):
+        if (
+            variable.get("causality") not in ("parameter", "input")
+            or variable.get("variability") == "constant"
+            or variable.get("initial") == "calculated"
+        ):
             continue
         typed = [child for child in variable if child.tag in _TYPES]
         if len(typed) == 1:

@@ -189,28 +189,37 @@ class System:
         self.component(dst_name)  # must exist
         if split_reference(source)[1].count("[*]") != dst_pattern.count("[*]"):
             raise SystemDescriptionError(f"'{source} -> {target}': both ends need the same number of [*]")
-        return [self.add_connection(Connection(src.name, var.name, dst_name, fill_wildcards(dst_pattern, indices)))
-                for var, indices in matches]
+        return [
+            self.add_connection(Connection(src.name, var.name, dst_name, fill_wildcards(dst_pattern, indices)))
+            for var, indices in matches
+        ]
 
     def add_connection(self, c: Connection) -> Connection:
         src = self.component(c.source).model.variable(c.source_var, c.source)
         dst = self.component(c.target).model.variable(c.target_var, c.target)
         if src.causality not in ("output", "parameter", "calculatedParameter"):
-            raise SystemDescriptionError(f"connection {c}: '{c.source}.{c.source_var}' is an {src.causality}, not an output")
+            raise SystemDescriptionError(
+                f"connection {c}: '{c.source}.{c.source_var}' is an {src.causality}, not an output"
+            )
         if dst.causality != "input":
-            raise SystemDescriptionError(f"connection {c}: '{c.target}.{c.target_var}' is an {dst.causality}, not an input")
+            raise SystemDescriptionError(
+                f"connection {c}: '{c.target}.{c.target_var}' is an {dst.causality}, not an input"
+            )
         if src.type != dst.type:
             raise SystemDescriptionError(f"connection {c}: type mismatch, {src.type} -> {dst.type}")
         if src.type == "String":  # the master carries signals as numbers
-            raise SystemDescriptionError(f"connection {c}: String signals cannot be connected; "
-                                         "the master exchanges Real, Integer, Boolean and Enumeration values")
+            raise SystemDescriptionError(
+                f"connection {c}: String signals cannot be connected; "
+                "the master exchanges Real, Integer, Boolean and Enumeration values"
+            )
         if len(self._feeds) != len(self.connections):  # the list was changed by hand
             self._feeds = {(o.target, o.target_var): o for o in self.connections}
         other = self._feeds.get((c.target, c.target_var))
         if other is not None:
             raise SystemDescriptionError(
                 f"input '{c.target}.{c.target_var}' is fed twice: by {other.source}.{other.source_var} "
-                f"and by {c.source}.{c.source_var}")
+                f"and by {c.source}.{c.source_var}"
+            )
         self.connections.append(c)
         self._feeds[(c.target, c.target_var)] = c
         return c
@@ -221,8 +230,10 @@ class System:
         for var, _ in matches:
             if var.causality not in ("parameter", "input") or var.variability == "constant":
                 raise SystemDescriptionError(
-                    f"'{comp.name}.{var.name}' is {'a constant' if var.variability == 'constant' else 'an ' + var.causality}"
-                    "; only parameters and inputs can be set")
+                    f"'{comp.name}.{var.name}' is "
+                    f"{'a constant' if var.variability == 'constant' else 'an ' + var.causality}"
+                    "; only parameters and inputs can be set"
+                )
             comp.values[var.name] = coerce(var, value, f"{comp.name}.{var.name}")
 
     def get(self, ref: str) -> Value | None:

@@ -35,8 +35,8 @@ def explicit_gait_drift(swimmer: Swimmer, fmu_dir: str | Path) -> float:
 @lru_cache(maxsize=64)
 def _drift(swimmer: Swimmer, fmu_dir: str) -> float:
     period = 1.0 / swimmer.frequency
-    run = simulate(swimmer.system(fmu_dir),
-                   replace(SWIM_SETTINGS, stop_time=3 * period), output=["body.com.x", "body.com.y"])
+    run = simulate(
+        swimmer.system(fmu_dir), replace(SWIM_SETTINGS, stop_time=3 * period), output=["body.com.x", "body.com.y"]
+    )
     i, j = int(np.searchsorted(run["time"], period)), len(run) - 1
-    return float(math.atan2(run["body.com.y"][j] - run["body.com.y"][i],
-                            run["body.com.x"][j] - run["body.com.x"][i]))
+    return float(math.atan2(run["body.com.y"][j] - run["body.com.y"][i], run["body.com.x"][j] - run["body.com.x"][i]))

@@ -31,8 +31,14 @@ def flatten(figures: Mapping[str, object]) -> dict[str, object]:
     return cells
 
 
-def run_case(model: Model, stop_time: float | None, options: Mapping[str, Any], fmu_dir: str | None,
-             results: str | None = None, time_limit: float | None = None) -> dict[str, object]:
+def run_case(
+    model: Model,
+    stop_time: float | None,
+    options: Mapping[str, Any],
+    fmu_dir: str | None,
+    results: str | None = None,
+    time_limit: float | None = None,
+) -> dict[str, object]:
     """Run one case in this process; return its figures, ``wall_time_s``, ``status``,
     ``error`` and ``note``, as ``simuun swim --json`` would: a run whose figures cannot be
     computed (too short for U, a body that does not undulate) is ``ok`` with a ``note``

@@ -32,8 +32,12 @@ CONTROLS = ("cpg", "explicit")
 # (A = 30 deg); rough body, CPG 0.054 in open water (tail first, at its drive 0.75; 0.035 to
 # 0.04 through the corner layouts), explicit gait 0.12 in open water (A growing to 70 deg),
 # 0.07 through the maze
-NOMINAL_SPEED = {("cpg", "smooth"): 0.25, ("explicit", "smooth"): 0.15,
-                 ("cpg", "rough"): 0.03, ("explicit", "rough"): 0.06}
+NOMINAL_SPEED = {
+    ("cpg", "smooth"): 0.25,
+    ("explicit", "smooth"): 0.15,
+    ("cpg", "rough"): 0.03,
+    ("explicit", "rough"): 0.06,
+}
 # The explicit gait's amplitudes when none are given: growing linearly along the body to
 # TAIL_AMPLITUDE at the last joint (from 2/7 of it at the first), so that the head, which
 # carries the sensors, yaws little, as an eel's does (D'Aout & Aerts 1999): under a uniform
@@ -49,10 +53,12 @@ TAIL_AMPLITUDE = {"smooth": math.radians(35), "rough": math.radians(70)}
 # at the top of the U-turn). Under the CPG the rough body keeps 45 and 90: its leading tail
 # meets a corner's far wall at a slant, and rays at 30 degrees, seeing that wall on the side
 # it is turned to, turned it back into the corner (docs/centering.md, "The rough body under the CPG")
-ANGLES = {("cpg", "smooth"): (math.radians(45), math.radians(90)),
-          ("explicit", "smooth"): (math.radians(45), math.radians(90)),
-          ("cpg", "rough"): (math.radians(45), math.radians(90)),
-          ("explicit", "rough"): (math.radians(30), math.radians(60))}
+ANGLES = {
+    ("cpg", "smooth"): (math.radians(45), math.radians(90)),
+    ("explicit", "smooth"): (math.radians(45), math.radians(90)),
+    ("cpg", "rough"): (math.radians(45), math.radians(90)),
+    ("explicit", "rough"): (math.radians(30), math.radians(60)),
+}
 # The explicit gait's gain k_psi (rad m) and derivative time tau_psi (s) when none are given.
 # The rough body turns less per radian of psi (in open water at its default amplitudes, 0.51
 # against the smooth body's 1.10 rad per metre swum at psi = 5 deg) and swims more slowly
@@ -84,8 +90,10 @@ LINK_WIDTH = 0.035
 # The report's set-up (section 5: k = 0.029 on the latest readings; the explicit gait's law
 # is ours, with the gains and the uniform 30 deg that centre it in a straight corridor),
 # per control: `simuun centering --preset report`
-REPORT_SETUP = {"cpg": {"k": 0.029, "window": 0.0, "drive": 1.0},
-                "explicit": {"k_psi": 0.01, "tau_psi": 5.0, "amplitude": math.radians(30)}}
+REPORT_SETUP = {
+    "cpg": {"k": 0.029, "window": 0.0, "drive": 1.0},
+    "explicit": {"k_psi": 0.01, "tau_psi": 5.0, "amplitude": math.radians(30)},
+}
 # Under the CPG, eq. 4's gain k (m) and the window (s) its controller averages S over, when
 # none are given. The smooth body: k = 4 over one cycle of the CPG's rhythm (3.3 Hz), which
 # keeps the law, near bang-bang at such a gain, from switching with the head's yaw (docs/centering.md:
@@ -133,62 +141,124 @@ class Centering(Body):
     :meth:`calibrated` (which :meth:`run` calls), a step before :meth:`system`, which only wires.
     """
 
-    walls: str = parameter("maze", "", "wall layout: a bundled one (corridor, bend, bends, corners, uturn, maze), "
-                           "a .json or two-column text file, or inline JSON")
-    control: str = parameter("cpg", "", "shape control: the CPG steered by its tonic inputs (the report's), or the "
-                             "explicit gait steered by its offset psi", choices=CONTROLS, build=True)
-    solid: bool = parameter(True, "", "the walls push back (penalty contact with friction on every link), else "
-                            "they are only seen", build=True, cli=False)
+    walls: str = parameter(
+        "maze",
+        "",
+        "wall layout: a bundled one (corridor, bend, bends, corners, uturn, maze), "
+        "a .json or two-column text file, or inline JSON",
+    )
+    control: str = parameter(
+        "cpg",
+        "",
+        "shape control: the CPG steered by its tonic inputs (the report's), or the "
+        "explicit gait steered by its offset psi",
+        choices=CONTROLS,
+        build=True,
+    )
+    solid: bool = parameter(
+        True,
+        "",
+        "the walls push back (penalty contact with friction on every link), else they are only seen",
+        build=True,
+        cli=False,
+    )
     link_width: float = parameter(LINK_WIDTH, "m", "diameter of the links' contact capsules", low=0)
-    stiffness: float | None = parameter(None, "N/m", "solid walls: contact stiffness k_c (None: the FMU's, 1e4)",
-                                        low=0, option="wall-stiffness")
-    damping: float | None = parameter(None, "N.s/m", "solid walls: contact damping c_c (None: the FMU's, 10)",
-                                      low=0, option="wall-damping")
-    friction: float | None = parameter(None, "1", "solid walls: contact friction coefficient (None: the FMU's)",
-                                       low=0, option="wall-friction")
-    sensor_links: tuple[int, ...] = parameter((1, 1), "", "the link carrying each distance-sensor pair, on the "
-                                              "leading end (1: the head)", build=True, cli=False)
-    angles: tuple[float, ...] | None = parameter(None, "rad", "aiming angle of each sensor pair from the direction "
-                                                 "of travel (None: 45 and 90 deg; 30 and 60 for the rough body "
-                                                 "under the explicit gait)", bound=math.pi, build=True)
+    stiffness: float | None = parameter(
+        None, "N/m", "solid walls: contact stiffness k_c (None: the FMU's, 1e4)", low=0, option="wall-stiffness"
+    )
+    damping: float | None = parameter(
+        None, "N.s/m", "solid walls: contact damping c_c (None: the FMU's, 10)", low=0, option="wall-damping"
+    )
+    friction: float | None = parameter(
+        None, "1", "solid walls: contact friction coefficient (None: the FMU's)", low=0, option="wall-friction"
+    )
+    sensor_links: tuple[int, ...] = parameter(
+        (1, 1),
+        "",
+        "the link carrying each distance-sensor pair, on the leading end (1: the head)",
+        build=True,
+        cli=False,
+    )
+    angles: tuple[float, ...] | None = parameter(
+        None,
+        "rad",
+        "aiming angle of each sensor pair from the direction "
+        "of travel (None: 45 and 90 deg; 30 and 60 for the rough body "
+        "under the explicit gait)",
+        bound=math.pi,
+        build=True,
+    )
     range: float = parameter(1.0, "m", "sensor range", low=0)
     noise: float = parameter(0.0, "m", "standard deviation of the sensors' Gaussian noise", low=0)
     seed: int = parameter(0, "1", "seed of the sensor noise")
-    k: float | None = parameter(None, "m", "eq. 4's gain k under the CPG (None: 4 for the smooth body, 6 for the "
-                                "rough; the report's 0.029 is the 'report' preset)", low=0)
+    k: float | None = parameter(
+        None,
+        "m",
+        "eq. 4's gain k under the CPG (None: 4 for the smooth body, 6 for the "
+        "rough; the report's 0.029 is the 'report' preset)",
+        low=0,
+    )
     q: tuple[float, ...] | None = parameter(None, "1", "eq. 5's weight q of each sensor pair (None: 1)", cli=False)
-    drive: float | None = parameter(None, "1", "the CPG's nominal tonic drive, eq. 4's 1, which bounds |k S| so that "
-                                    "the drives stay within [0, 2 drive] (None: 1 smooth, 0.75 rough)", low=0)
-    k_psi: float | None = parameter(None, "rad.m", "explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) (None: "
-                                    "0.1 smooth, 0.3 rough)", low=0)
-    tau_psi: float | None = parameter(None, "s", "explicit gait: derivative time tau_psi (None: 1 smooth, 3 rough)",
-                                      low=0)
+    drive: float | None = parameter(
+        None,
+        "1",
+        "the CPG's nominal tonic drive, eq. 4's 1, which bounds |k S| so that "
+        "the drives stay within [0, 2 drive] (None: 1 smooth, 0.75 rough)",
+        low=0,
+    )
+    k_psi: float | None = parameter(
+        None, "rad.m", "explicit gait: gain of psi = -k_psi (S + tau_psi dS/dt) (None: 0.1 smooth, 0.3 rough)", low=0
+    )
+    tau_psi: float | None = parameter(
+        None, "s", "explicit gait: derivative time tau_psi (None: 1 smooth, 3 rough)", low=0
+    )
     psi_max: float = parameter(0.3, "rad", "explicit gait: largest |psi|", low=0, bound=math.pi, cli=False)
-    psi_rate: float = parameter(0.2, "rad/s", "explicit gait: psi follows its law at most this fast", low=0,
-                                cli=False)
-    fade_in: float = parameter(5.0, "s", "explicit gait: psi fades in over this time once dS/dt is known", low=0,
-                               cli=False)
-    window: float | None = parameter(None, "s", "S averaged over this many seconds (None: 0.3 smooth and 1 rough "
-                                     "under the CPG, one wave period 1/f under the explicit gait; 0: the latest "
-                                     "reading)", low=0)
+    psi_rate: float = parameter(0.2, "rad/s", "explicit gait: psi follows its law at most this fast", low=0, cli=False)
+    fade_in: float = parameter(
+        5.0, "s", "explicit gait: psi fades in over this time once dS/dt is known", low=0, cli=False
+    )
+    window: float | None = parameter(
+        None,
+        "s",
+        "S averaged over this many seconds (None: 0.3 smooth and 1 rough "
+        "under the CPG, one wave period 1/f under the explicit gait; 0: the latest "
+        "reading)",
+        low=0,
+    )
     start_offset: float = parameter(0.0, "m", "start this far left of the layout's start point (negative: right)")
-    start: tuple[float, float, float] | None = parameter(None, "", "start pose (x, y, heading), None: the layout's",
-                                                         cli=False)
-    stop_time: float | None = parameter(None, "s", "simulated time (None: long enough to swim the layout's "
-                                        "midline; the run ends sooner when the head crosses the exit)",
-                                        low=0, strict=True, cli=False)
+    start: tuple[float, float, float] | None = parameter(
+        None, "", "start pose (x, y, heading), None: the layout's", cli=False
+    )
+    stop_time: float | None = parameter(
+        None,
+        "s",
+        "simulated time (None: long enough to swim the layout's "
+        "midline; the run ends sooner when the head crosses the exit)",
+        low=0,
+        strict=True,
+        cli=False,
+    )
     stop_at_exit: bool = parameter(True, "", "the run ends when the head crosses the layout's exit line", cli=False)
     config: str | None = parameter(None, "", "CPG configuration JSON file (None: the bundled one)", cli=False)
-    amplitude: float | tuple[float, ...] | None = parameter(None, "rad", "explicit gait: joint amplitude, one or one "
-                                                            "per joint (None: growing along the body, from 10 to 35 "
-                                                            "deg on the smooth body, 20 to 70 on the rough)",
-                                                            per="joint", bound=math.pi)
+    amplitude: float | tuple[float, ...] | None = parameter(
+        None,
+        "rad",
+        "explicit gait: joint amplitude, one or one "
+        "per joint (None: growing along the body, from 10 to 35 "
+        "deg on the smooth body, 20 to 70 on the rough)",
+        per="joint",
+        bound=math.pi,
+    )
     frequency: float = parameter(1.0, "Hz", "explicit gait: wave frequency f", low=0, strict=True)
-    drift: float | None = parameter(None, "rad", "explicit gait: the direction it swims off in from rest (None: "
-                                    "measured by calibrated())", cli=False)
+    drift: float | None = parameter(
+        None,
+        "rad",
+        "explicit gait: the direction it swims off in from rest (None: measured by calibrated())",
+        cli=False,
+    )
 
     def embeds_by_default(self) -> bool:
-        return False   # the closed loops were tuned with the drag model beside the body (SWIM_SETTINGS)
+        return False  # the closed loops were tuned with the drag model beside the body (SWIM_SETTINGS)
 
     def validate(self) -> None:
         super().validate()
@@ -208,7 +278,7 @@ class Centering(Body):
     @classmethod
     def report(cls, control: str = "cpg", **changes: Any) -> Centering:
         """The report's set-up for ``control`` (:data:`REPORT_SETUP`), ``changes`` over it."""
-        return cls(control=control, **{**REPORT_SETUP.get(control, {}), **changes})   # an unknown one refused
+        return cls(control=control, **{**REPORT_SETUP.get(control, {}), **changes})  # an unknown one refused
 
     @cached_property
     def layout(self) -> Layout:
@@ -224,10 +294,14 @@ class Centering(Body):
             length = float(np.sum(np.hypot(*np.diff(midline, axis=0).T)))
             stop_time = math.ceil(length / NOMINAL_SPEED[self.control, texture])
         defaults: dict[str, Any] = {
-            "k_psi": K_PSI[texture], "tau_psi": TAU_PSI[texture], "angles": ANGLES[self.control, texture],
-            "k": CPG_GAIN[texture], "drive": DRIVE[texture],
+            "k_psi": K_PSI[texture],
+            "tau_psi": TAU_PSI[texture],
+            "angles": ANGLES[self.control, texture],
+            "k": CPG_GAIN[texture],
+            "drive": DRIVE[texture],
             "amplitude": growing_amplitudes(TAIL_AMPLITUDE[texture], self.n_links - 1),
-            "window": 1.0 / self.frequency if self.control == "explicit" else CPG_WINDOW[texture]}
+            "window": 1.0 / self.frequency if self.control == "explicit" else CPG_WINDOW[texture],
+        }
         missing = {k: v for k, v in defaults.items() if getattr(self, k) is None}
         if not missing and self.stop_time is not None:
             return self
@@ -259,8 +333,10 @@ class Centering(Body):
         assert angles is not None
         if self.leading == "head":
             return tuple(self.sensor_links), tuple(angles)
-        mirrored = sorted(zip((self.n_links + 1 - k for k in self.sensor_links), (a + math.pi for a in angles)),
-                          key=lambda pair: pair[0])
+        mirrored = sorted(
+            zip((self.n_links + 1 - k for k in self.sensor_links), (a + math.pi for a in angles)),
+            key=lambda pair: pair[0],
+        )
         return tuple(k for k, _ in mirrored), tuple(a for _, a in mirrored)
 
     def swimmer(self, solid: bool | None = None) -> Swimmer | CpgSwimmer:
@@ -268,8 +344,7 @@ class Centering(Body):
         (``solid``: override, False for open water)."""
         solid = self.solid if solid is None else solid
         # the loop was tuned with the drag model beside the body, walls solid or not
-        body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None,
-                "coupling": self.fluid_coupling}
+        body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None, "coupling": self.fluid_coupling}
         if self.control == "cpg":
             return CpgSwimmer(config=self.config, driven=True, **body)
         # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body
@@ -305,8 +380,10 @@ class Centering(Body):
         drift = self.drift
         if drift is None:
             if self.control == "explicit":
-                raise SimuunError("the explicit gait's drift is not measured: build Centering(...).calibrated(fmu_dir) "
-                                  "(run() does it)")
+                raise SimuunError(
+                    "the explicit gait's drift is not measured: build Centering(...).calibrated(fmu_dir) "
+                    "(run() does it)"
+                )
             drift = self.calibrated(fmu_dir).drift
         s = self.swimmer().system(fmu_dir)
         s.name = f"centering_{self.control}"
@@ -317,10 +394,10 @@ class Centering(Body):
         s.set("body.x0", x)
         s.set("body.y0", y)
         s.set("body.heading0", heading - drift)
-        s.set("sensors.walls", self.layout.to_json())   # inline, so that a system file carries its walls
+        s.set("sensors.walls", self.layout.to_json())  # inline, so that a system file carries its walls
         set_each(s, "sensors.link[*].length", self.link_length)
         s.set("sensors.link[*].width", self.link_width)
-        if self.solid:   # the links' contact, and the appendages' (their own width) if any
+        if self.solid:  # the links' contact, and the appendages' (their own width) if any
             s.set("drag.link[*].width", self.link_width)
             for name in ("drag", "pdrag") if self.parapodia else ("drag",):
                 s.set(f"{name}.contact_mass_fraction", CONTACT_MASS_FRACTION[self.control])
@@ -337,7 +414,7 @@ class Centering(Body):
         s.set("sensors.seed", self.seed)
         for name in ("k", "drive", "k_psi", "tau_psi", "psi_max", "psi_rate", "fade_in"):
             s.set(f"centering.{name}", getattr(self, name))
-        s.set("centering.limit", self.drive)   # |k S| <= drive: neither drive negative
+        s.set("centering.limit", self.drive)  # |k S| <= drive: neither drive negative
         s.set("centering.window", self.window)
         for q in ("x", "y", "theta"):
             s.connect(f"body.link[*].{q}", f"sensors.link[*].{q}")

@@ -29,16 +29,23 @@ if TYPE_CHECKING:
 
 NoWorkers = Literal["wait", "end"]
 NO_WORKERS: tuple[str, ...] = get_args(NoWorkers)
-POLL = 2.0    # seconds between looks at the scheduler's workers while no case finishes
+POLL = 2.0  # seconds between looks at the scheduler's workers while no case finishes
 # seconds with no worker seen before the sweep acts on it (the second look after the first
 # that found none): a nanny restarts a worker that its case killed in a second or two,
 # and the sweep must not end over that
 GRACE = 3.0
 
 
-def run_cases(jobs: list[tuple[int, Model, str | None]], stop_time: float | None, options: Mapping[str, Any],
-              fmu_dir: str, client: Any, *, time_limit: float | None = None,
-              no_workers: NoWorkers = "wait") -> Iterator[tuple[int, dict[str, object]]]:
+def run_cases(
+    jobs: list[tuple[int, Model, str | None]],
+    stop_time: float | None,
+    options: Mapping[str, Any],
+    fmu_dir: str,
+    client: Any,
+    *,
+    time_limit: float | None = None,
+    no_workers: NoWorkers = "wait",
+) -> Iterator[tuple[int, dict[str, object]]]:
     """Run the jobs ``(case number, model, results file)`` on the Dask cluster of
     ``client``; yield their rows as they finish.
 
@@ -55,11 +62,12 @@ def run_cases(jobs: list[tuple[int, Model, str | None]], stop_time: float | None
     done: queue.SimpleQueue[Any] = queue.SimpleQueue()
     watch = _Watch(client, no_workers, len(jobs))
     futures: list[Any] = []
-    number: dict[str, int] = {}   # future's key -> case number
+    number: dict[str, int] = {}  # future's key -> case number
     try:
         for k, model, results in jobs:
-            future = client.submit(run_case, model, stop_time, options, fmu_dir, results, time_limit=time_limit,
-                                   pure=False)
+            future = client.submit(
+                run_case, model, stop_time, options, fmu_dir, results, time_limit=time_limit, pure=False
+            )
             futures.append(future)
             number[future.key] = k
             future.add_done_callback(done.put)
@@ -82,6 +90,7 @@ def _row(future: Any, watch: _Watch) -> dict[str, object]:
     from concurrent.futures import CancelledError
 
     from distributed import KilledWorker
+
     while True:
         try:
             row = future.result(timeout=POLL)
@@ -91,9 +100,12 @@ def _row(future: Any, watch: _Watch) -> dict[str, object]:
             # (an error of look() leaves this statement: the handlers below are the task's)
             watch.look()
         except KilledWorker as exc:
-            return {"status": "crashed", "wall_time_s": None,
-                    "error": f"its worker died {exc.allowed_failures + 1} times running this case (the last was "
-                             f"{exc.last_worker.address})"}
+            return {
+                "status": "crashed",
+                "wall_time_s": None,
+                "error": f"its worker died {exc.allowed_failures + 1} times running this case (the last was "
+                f"{exc.last_worker.address})",
+            }
         except CancelledError as exc:
             # the client cancels every case when it loses the scheduler: the sweep's fault,
             # not the cases'
@@ -106,7 +118,7 @@ def _row(future: Any, watch: _Watch) -> dict[str, object]:
         except Exception as exc:  # noqa: BLE001 - whatever else befell the task (unpicklable, ...) is its row
             return {"status": "error", "error": one_line(f"{type(exc).__name__}: {exc}"), "wall_time_s": None}
         else:
-            watch.working()   # a worker ran it: the sweep goes on, if it was waiting for one
+            watch.working()  # a worker ran it: the sweep goes on, if it was waiting for one
             return row
 
 
@@ -117,9 +129,9 @@ class _Watch:
     def __init__(self, client: Any, no_workers: NoWorkers, cases: int):
         self.client, self.no_workers, self.cases = client, no_workers, cases
         self.address = client.scheduler.address
-        self.finished = 0                   # cases whose rows were given
-        self.gone_since: float | None = None   # when no worker was first seen
-        self.told = False                   # the user was told there is none
+        self.finished = 0  # cases whose rows were given
+        self.gone_since: float | None = None  # when no worker was first seen
+        self.told = False  # the user was told there is none
 
     def working(self) -> None:
         """A worker is connected (or ran a case)."""
@@ -144,14 +156,17 @@ class _Watch:
             return
         if self.no_workers == "end":
             self.end(f"no Dask worker is connected to {self.address}")
-        _say(f"simuun: no Dask worker is connected to {self.address}; waiting for one (--no-workers end to stop "
-             "instead)")
+        _say(
+            f"simuun: no Dask worker is connected to {self.address}; waiting for one (--no-workers end to stop instead)"
+        )
         self.told = True
 
     def end(self, why: str) -> NoReturn:
         """End the sweep: raise why, and how many cases were not run."""
-        raise SimuunError(f"{why}; {self.cases - self.finished} of {self.cases} cases were not run (the finished ones "
-                          "are kept; --resume runs the rest)")
+        raise SimuunError(
+            f"{why}; {self.cases - self.finished} of {self.cases} cases were not run (the finished ones "
+            "are kept; --resume runs the rest)"
+        )
 
 
 def _say(message: str) -> None:

@@ -32,8 +32,18 @@ from orchestrator.system import System
 from .build import FmuSpec, default_fmu_dir
 from .parameters import parameter
 from .roles import Roles
-from .swimmers import (COUPLINGS, Appendages, Chain, ExplicitGait, add_chain, add_fmu, add_gait, set_each,
-                       wire_environment, wire_gait)
+from .swimmers import (
+    COUPLINGS,
+    Appendages,
+    Chain,
+    ExplicitGait,
+    add_chain,
+    add_fmu,
+    add_gait,
+    set_each,
+    wire_environment,
+    wire_gait,
+)
 
 # The body expands the gait's joint motion over a step, and the friction near stiction is
 # steep in the link velocities that this motion sets: to the second order U was 1.6 % off
@@ -62,12 +72,16 @@ class Crawler(ExplicitGait, Appendages, Chain):
     ground by the same law from its own motion (tangential along its axis, hinge to tip),
     under its own weight."""
 
-    friction: GroundFriction = parameter(GroundFriction(), "", "the ground friction law of section 2.2",
-                                         cli=False)
-    coupling: str = parameter("embedded", "", "embedded: the body evaluates the friction in its own L-stable "
-                              "(ROS34PW2) integration, at the gait's step; separate: a friction FMU beside the body, "
-                              "its forces held over steps short enough for stability (slow)", choices=COUPLINGS,
-                              build=True)
+    friction: GroundFriction = parameter(GroundFriction(), "", "the ground friction law of section 2.2", cli=False)
+    coupling: str = parameter(
+        "embedded",
+        "",
+        "embedded: the body evaluates the friction in its own L-stable "
+        "(ROS34PW2) integration, at the gait's step; separate: a friction FMU beside the body, "
+        "its forces held over steps short enough for stability (slow)",
+        choices=COUPLINGS,
+        build=True,
+    )
 
     @classmethod
     def with_friction(cls, coefficients: dict[str, float], **fields_: Any) -> Crawler:
@@ -104,8 +118,11 @@ class Crawler(ExplicitGait, Appendages, Chain):
         with the friction forces held at their value at the step's start."""
         if self.coupling == "embedded":
             return MasterSettings(stop_time=15.0, step=self.settings_step())
-        return MasterSettings(stop_time=15.0, step=min(self.stable_step(), self.settings_step()),
-                              predict=FRICTION_FORCES + (f" {APPENDAGE_FRICTION_FORCES}" if self.parapodia else ""))
+        return MasterSettings(
+            stop_time=15.0,
+            step=min(self.stable_step(), self.settings_step()),
+            predict=FRICTION_FORCES + (f" {APPENDAGE_FRICTION_FORCES}" if self.parapodia else ""),
+        )
 
     def system(self, fmu_dir: str | Path | None = None) -> System:
         fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
@@ -123,7 +140,8 @@ class Crawler(ExplicitGait, Appendages, Chain):
                 s.set(f"body.friction.{name}", value)
         else:
             grounds: list[tuple[str, str, int, float | tuple[float, ...]]] = [
-                ("ground", "link", self.n_links, self.link_mass)]
+                ("ground", "link", self.n_links, self.link_mass)
+            ]
             if self.parapodia:
                 grounds.append(("pground", "parapodium", 2 * len(self.parapodia), self.parapodium_mass))
             for name, elements, count, mass in grounds:

@@ -42,7 +42,18 @@ from .figures import save_figure
 from .metrics import body_metrics, lateral_amplitudes, link_ends, link_positions, mean_paths, path_offset
 from .model import Model
 from .parameters import parameters
-from .studies import CASE_TIMEOUT, RESULTS, Case, SweepOutcome, case_key, combine, describe, in_case_order, read_table, run_sweep
+from .studies import (
+    CASE_TIMEOUT,
+    RESULTS,
+    Case,
+    SweepOutcome,
+    case_key,
+    combine,
+    describe,
+    in_case_order,
+    read_table,
+    run_sweep,
+)
 from .study_figures import body_names, drag_levels, eel_directions
 from .swimmers import Swimmer
 
@@ -62,8 +73,12 @@ FIG11_RATIOS = (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50)
 FIG11_LEVELS = (1.0, math.sqrt(10), 4.0)
 FIG11_AMPLITUDES = (math.radians(35), math.radians(70))
 # Fig. 12: the report's turning gait
-FIG12_GAIT = {"amplitude": math.radians(30), "phase_lag": math.radians(51.4), "offset": math.radians(12),
-              "frequency": 1.0}
+FIG12_GAIT = {
+    "amplitude": math.radians(30),
+    "phase_lag": math.radians(51.4),
+    "offset": math.radians(12),
+    "frequency": 1.0,
+}
 # Section 6: the eel, forward and backward (Swimmer.eel)
 EELS = {direction: Swimmer.eel(direction) for direction in ("forward", "backward")}
 # The figures that draw paths and body contours over a wave period sample it this often:
@@ -143,8 +158,16 @@ def stroke_of(result: np.ndarray, eel: Swimmer) -> Stroke:
     direction = travel / np.hypot(*travel)
     head_first = float((points[last][-1, 0] - centre[-1]) @ direction) > 0
     head_yaw = 0.5 * np.degrees(np.ptp(np.unwrap(result[f"{roles.body}.link[1].theta"][last])))
-    return Stroke(points, last, direction, head_first, lateral_amplitudes(t, points, window) / length,
-                  float(head_yaw), length, eel.frequency)
+    return Stroke(
+        points,
+        last,
+        direction,
+        head_first,
+        lateral_amplitudes(t, points, window) / length,
+        float(head_yaw),
+        length,
+        eel.frequency,
+    )
 
 
 # -- the studies ---------------------------------------------------------------------------
@@ -178,10 +201,19 @@ class Experiment(ABC):
         """Every case the study runs, in order."""
         return combine(self.vary or None, self.cases)
 
-    def run(self, folder: str | Path, *, stop_time: float | None = None, workers: int | None = None,
-            client: Any = None, resume: bool = False, progress: bool = False,
-            fmu_dir: str | Path | None = None, case_timeout: float | None = CASE_TIMEOUT,
-            retry_failed: bool = False) -> tuple[SweepOutcome, pandas.DataFrame]:
+    def run(
+        self,
+        folder: str | Path,
+        *,
+        stop_time: float | None = None,
+        workers: int | None = None,
+        client: Any = None,
+        resume: bool = False,
+        progress: bool = False,
+        fmu_dir: str | Path | None = None,
+        case_timeout: float | None = CASE_TIMEOUT,
+        retry_failed: bool = False,
+    ) -> tuple[SweepOutcome, pandas.DataFrame]:
         """Run the study into ``folder/NAME.csv`` (and each case's results into
         ``folder/NAME_results/`` for the figures that draw them); the sweep's outcome and
         its table, in case order. ``resume`` keeps the rows of an existing table that
@@ -189,10 +221,22 @@ class Experiment(ABC):
         (default the model's, 15 s); the other options are :func:`simuun.sweep`'s."""
         folder = Path(folder)
         cases = self.all_cases()
-        outcome = run_sweep(self.model, cases, folder / f"{self.name}.csv", stop_time=stop_time,
-                            options=self.options, fmu_dir=fmu_dir, workers=workers, client=client, resume=resume,
-                            overwrite=not resume, results=self._results(folder) if self.keeps_results else None,
-                            progress=progress, case_timeout=case_timeout, retry_failed=retry_failed)
+        outcome = run_sweep(
+            self.model,
+            cases,
+            folder / f"{self.name}.csv",
+            stop_time=stop_time,
+            options=self.options,
+            fmu_dir=fmu_dir,
+            workers=workers,
+            client=client,
+            resume=resume,
+            overwrite=not resume,
+            results=self._results(folder) if self.keeps_results else None,
+            progress=progress,
+            case_timeout=case_timeout,
+            retry_failed=retry_failed,
+        )
         return outcome, self._located(in_case_order(outcome.table, cases), folder)
 
     def read(self, path: str | Path) -> pandas.DataFrame:
@@ -250,8 +294,9 @@ class Experiment(ABC):
             return Path(results)
         return Path(table.attrs.get("results") or self._results(folder))
 
-    def case_runs(self, table: pandas.DataFrame,
-                  results: str | Path | None = None) -> dict[int, tuple[Swimmer, np.ndarray]]:
+    def case_runs(
+        self, table: pandas.DataFrame, results: str | Path | None = None
+    ) -> dict[int, tuple[Swimmer, np.ndarray]]:
         """The model and the recorded results of each case of ``table`` that ran, by row
         (counted from 0); ``results`` as for :meth:`summary`."""
         folder = self._results_of(table, results, Path.cwd())
@@ -263,11 +308,13 @@ class Experiment(ABC):
                 continue
             path = folder / str(row[RESULTS])
             if not path.is_file():
-                raise SimuunError(f"{path}: the results of {self.name}'s case {describe(row[varied])} are missing "
-                                  f"(its sweep keeps them in {self.name}_results/ beside its table)")
+                raise SimuunError(
+                    f"{path}: the results of {self.name}'s case {describe(row[varied])} are missing "
+                    f"(its sweep keeps them in {self.name}_results/ beside its table)"
+                )
             try:
                 result = read_csv(path)
-            except ValueError as exc:   # numpy's parser: a malformed row
+            except ValueError as exc:  # numpy's parser: a malformed row
                 raise SimuunError(f"{path}: not a results CSV ({exc})") from None
             found[k] = self.model.replace(**{name: row[name] for name in varied}), result
         return found
@@ -291,13 +338,17 @@ class AmplitudeStudy(Experiment):
             at_1hz = mine[mine["frequency"] == 1.0]
             if len(at_1hz):
                 best = at_1hz.iloc[int(np.argmax(np.abs(at_1hz["U"].to_numpy())))]
-                lines.append(f"{body}, f = 1 Hz: largest |U| {best['U']:+.4f} m/s at A = "
-                             f"{math.degrees(best['amplitude']):g} deg, |U/V| {best['efficiency']:.3f}")
+                lines.append(
+                    f"{body}, f = 1 Hz: largest |U| {best['U']:+.4f} m/s at A = "
+                    f"{math.degrees(best['amplitude']):g} deg, |U/V| {best['efficiency']:.3f}"
+                )
             if len(mine):
                 per_cycle = mine["U"] / mine["frequency"]
                 spread = max(np.ptp(group) / np.abs(group).mean() for _, group in per_cycle.groupby(mine["amplitude"]))
-                lines.append(f"{body}: U/f varies by at most {100 * spread:.2f} % across f = "
-                             f"{mine['frequency'].min():g}-{mine['frequency'].max():g} Hz at one A")
+                lines.append(
+                    f"{body}: U/f varies by at most {100 * spread:.2f} % across f = "
+                    f"{mine['frequency'].min():g}-{mine['frequency'].max():g} Hz at one A"
+                )
         return lines
 
 
@@ -324,10 +375,12 @@ class DragRatioStudy(Experiment):
                 continue
             spread, where = max(spreads)
             largest = np.abs(U[at]).max()
-            lines.append(f"A = {math.degrees(a):g} deg: at one ratio, U differs across sqrt(lambda_N lambda_T) = "
-                         f"{', '.join(f'{g:.3g}' for g in np.unique(level[at]))} kg/m by up to {spread:.4f} m/s "
-                         f"({100 * spread / largest:.1f} % of the largest |U|, {largest:.3f} m/s; "
-                         f"at lambda_N/lambda_T = {where:g})")
+            lines.append(
+                f"A = {math.degrees(a):g} deg: at one ratio, U differs across sqrt(lambda_N lambda_T) = "
+                f"{', '.join(f'{g:.3g}' for g in np.unique(level[at]))} kg/m by up to {spread:.4f} m/s "
+                f"({100 * spread / largest:.1f} % of the largest |U|, {largest:.3f} m/s; "
+                f"at lambda_N/lambda_T = {where:g})"
+            )
         return lines
 
 
@@ -376,9 +429,11 @@ class TurningStudy(PathStudy):
         return study_figures.fig12(table, self.analysed(table, results), self.model)
 
     def line(self, label: str, row: pandas.Series, found: Turn) -> str:
-        return (f"{label}: heading rate {math.degrees(row['heading_rate']):+.2f} deg/s, U {row['U']:+.4f} m/s; "
-                f"mean path of the tail link {1000 * found.tail:.1f} mm and of the head link {1000 * found.head:.1f} "
-                "mm from the middle link's")
+        return (
+            f"{label}: heading rate {math.degrees(row['heading_rate']):+.2f} deg/s, U {row['U']:+.4f} m/s; "
+            f"mean path of the tail link {1000 * found.tail:.1f} mm and of the head link {1000 * found.head:.1f} "
+            "mm from the middle link's"
+        )
 
 
 @dataclass(frozen=True)
@@ -398,11 +453,13 @@ class EelStudy(PathStudy):
 
     def line(self, label: str, row: pandas.Series, found: Stroke) -> str:
         s = found
-        return (f"{label} ({'head' if s.head_first else 'tail'} first): U = {row['U']:.4f} m/s = "
-                f"{row['U'] / s.length:.3f} L/s, stride {s.stride(row['U']):.3f} L per cycle, "
-                f"|U/V| = {row['efficiency']:.3f}; lateral amplitude head {s.amplitude[0]:.3f} L, "
-                f"middle {s.amplitude[len(s.amplitude) // 2]:.3f} L, tail tip {s.amplitude[-1]:.3f} L; "
-                f"head yaw +/-{s.head_yaw:.1f} deg")
+        return (
+            f"{label} ({'head' if s.head_first else 'tail'} first): U = {row['U']:.4f} m/s = "
+            f"{row['U'] / s.length:.3f} L/s, stride {s.stride(row['U']):.3f} L per cycle, "
+            f"|U/V| = {row['efficiency']:.3f}; lateral amplitude head {s.amplitude[0]:.3f} L, "
+            f"middle {s.amplitude[len(s.amplitude) // 2]:.3f} L, tail tip {s.amplitude[-1]:.3f} L; "
+            f"head yaw +/-{s.head_yaw:.1f} deg"
+        )
 
 
 def fig10_models() -> list[Swimmer]:
@@ -416,8 +473,11 @@ def fig10_models() -> list[Swimmer]:
 def fig11_models() -> list[Swimmer]:
     """The drag pairs of Fig. 11: every ratio at every level (lambda_N lambda_T = level^2),
     to six figures, as the study has always run them."""
-    return [Swimmer(lambda_t=float(f"{g / math.sqrt(r):.6g}"), lambda_n=float(f"{g * math.sqrt(r):.6g}"))
-            for r in FIG11_RATIOS for g in FIG11_LEVELS]
+    return [
+        Swimmer(lambda_t=float(f"{g / math.sqrt(r):.6g}"), lambda_n=float(f"{g * math.sqrt(r):.6g}"))
+        for r in FIG11_RATIOS
+        for g in FIG11_LEVELS
+    ]
 
 
 def _study(cls: type[Experiment], name: str, title: str, models: Sequence[Swimmer], **kwargs: Any) -> Experiment:
@@ -425,14 +485,37 @@ def _study(cls: type[Experiment], name: str, title: str, models: Sequence[Swimme
 
 
 _TURNERS = [body.replace(**FIG12_GAIT) for body in BODIES.values()]
-EXPERIMENTS: dict[str, Experiment] = {study.name: study for study in (
-    _study(AmplitudeStudy, "fig10", "U and |U/V| against the joint amplitude, smooth and rough body",
-           fig10_models(), vary={"amplitude": FIG10_AMPLITUDES}),
-    _study(DragRatioStudy, "fig11", "U against the drag ratio lambda_N/lambda_T", fig11_models(),
-           vary={"amplitude": FIG11_AMPLITUDES}),
-    # the paths are drawn from the results' rows: ROWS_PER_PERIOD of them per period
-    _study(TurningStudy, "fig12", "turning paths of the smooth and the rough body", _TURNERS,
-           options={"step": 1 / (ROWS_PER_PERIOD * FIG12_GAIT["frequency"])}),
-    _study(EelStudy, "fig18", "the eel swimming forward and backward against D'Aout & Aerts (1999)",
-           list(EELS.values()), options={"step": 1 / (ROWS_PER_PERIOD * EELS["forward"].frequency)}),
-)}
+EXPERIMENTS: dict[str, Experiment] = {
+    study.name: study
+    for study in (
+        _study(
+            AmplitudeStudy,
+            "fig10",
+            "U and |U/V| against the joint amplitude, smooth and rough body",
+            fig10_models(),
+            vary={"amplitude": FIG10_AMPLITUDES},
+        ),
+        _study(
+            DragRatioStudy,
+            "fig11",
+            "U against the drag ratio lambda_N/lambda_T",
+            fig11_models(),
+            vary={"amplitude": FIG11_AMPLITUDES},
+        ),
+        # the paths are drawn from the results' rows: ROWS_PER_PERIOD of them per period
+        _study(
+            TurningStudy,
+            "fig12",
+            "turning paths of the smooth and the rough body",
+            _TURNERS,
+            options={"step": 1 / (ROWS_PER_PERIOD * FIG12_GAIT["frequency"])},
+        ),
+        _study(
+            EelStudy,
+            "fig18",
+            "the eel swimming forward and backward against D'Aout & Aerts (1999)",
+            list(EELS.values()),
+            options={"step": 1 / (ROWS_PER_PERIOD * EELS["forward"].frequency)},
+        ),
+    )
+}

@@ -28,6 +28,7 @@ def new_figure(rows: int = 1, size: tuple[float, float] = (8, 4.5), dpi: int = 1
     ``simuun swim``. Panels stacked in one column share their time axis."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
     fig = Figure(figsize=size, dpi=dpi)
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, cols, sharex=rows > 1 and cols == 1, squeeze=False)
@@ -51,13 +52,15 @@ def _segments(ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return line[:, 0], line[:, 1]
 
 
-def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapshots: int = 6,
-                      title: str | None = None) -> Path:
+def plot_trajectories(
+    result: np.ndarray, roles: Roles, path: str | Path, snapshots: int = 6, title: str | None = None
+) -> Path:
     """Save a PNG (or SVG, by suffix) of every link centre's path and a few body outlines."""
     fig, (ax,) = new_figure()
     x, y = link_positions(result, roles)
     n = x.shape[1]
     from matplotlib import colormaps
+
     colours = colormaps["viridis"](np.linspace(0, 1, n))
     for i in range(n):
         ax.plot(x[:, i], y[:, i], lw=0.8, color=colours[i], label=f"link {i + 1}" if i in (0, n - 1) else None)
@@ -72,16 +75,20 @@ def plot_trajectories(result: np.ndarray, roles: Roles, path: str | Path, snapsh
     ax.set_ylabel("y (m)")
     t = result["time"]
     # the paths are straight between communication points: say how far apart they are
-    ax.set_title(title or f"Link trajectories ({n} links, sampled every {np.median(np.diff(t)):.3g} s); "
-                 f"grey: body every {(t[-1] - t[0]) / max(snapshots - 1, 1):.3g} s, red: head"
-                 + (", orange: parapodia" if appendages.shape[1] else ""))
+    ax.set_title(
+        title
+        or f"Link trajectories ({n} links, sampled every {np.median(np.diff(t)):.3g} s); "
+        f"grey: body every {(t[-1] - t[0]) / max(snapshots - 1, 1):.3g} s, red: head"
+        + (", orange: parapodia" if appendages.shape[1] else "")
+    )
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     return save_figure(fig, path)
 
 
-def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 25,
-                 speed: float = 1.0, max_frames: int = 400) -> Path:
+def animate_body(
+    result: np.ndarray, roles: Roles, path: str | Path, fps: int = 25, speed: float = 1.0, max_frames: int = 400
+) -> Path:
     """Save an animated GIF of the body swimming: the links as a polyline, the head in red,
     the middle link's path so far. ``speed`` > 1 plays faster than real time."""
     from matplotlib.animation import FuncAnimation, PillowWriter
@@ -104,11 +111,11 @@ def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(alpha=0.3)
-    trail, = ax.plot([], [], "-", color="0.6", lw=0.8)
-    chain, = ax.plot([], [], "-o", color="0.2", ms=3, lw=2)
+    (trail,) = ax.plot([], [], "-", color="0.6", lw=0.8)
+    (chain,) = ax.plot([], [], "-o", color="0.2", ms=3, lw=2)
     appendages = appendage_segments(result, roles)
-    parapodia, = ax.plot([], [], "-", color="tab:orange", lw=1.5)
-    head, = ax.plot([], [], "o", color="crimson", ms=6)
+    (parapodia,) = ax.plot([], [], "-", color="tab:orange", lw=1.5)
+    (head,) = ax.plot([], [], "o", color="crimson", ms=6)
     label = ax.set_title("")
 
     def draw(k: int):
@@ -124,8 +131,7 @@ def animate_body(result: np.ndarray, roles: Roles, path: str | Path, fps: int = 
     return write_atomically(path, lambda tmp: animation.save(tmp, writer=PillowWriter(fps=fps)))
 
 
-def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | Path,
-                 snapshots: int = 8) -> Path:
+def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | Path, snapshots: int = 8) -> Path:
     """Fig. 15: the walls and the head's path through them (up to the exit), over faint
     body outlines; and, for a layout with a midline, the head's offset from it against the
     distance along it, on a scale where a few centimetres show, with the walls at +/- half
@@ -150,7 +156,7 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
     x, y = link_positions(result, roles)
     exited = f"{roles.sensors}.exited"
     if roles.sensors is not None and exited in result.dtype.names and np.any(result[exited] > 0.5):
-        end = int(np.argmax(result[exited] > 0.5)) + 1      # up to the exit, as the metrics are
+        end = int(np.argmax(result[exited] > 0.5)) + 1  # up to the exit, as the metrics are
         result, x, y = result[:end], x[:end], y[:end]
     for k in np.linspace(0, len(result) - 1, snapshots).astype(int):
         ax.plot(x[k], y[k], "-", color="0.45", lw=2.5, alpha=0.45, solid_capstyle="round")
@@ -158,8 +164,10 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title("Head trajectory through the walls; grey: body every "
-                 f"{(result['time'][-1] - result['time'][0]) / max(snapshots - 1, 1):.3g} s")
+    ax.set_title(
+        "Head trajectory through the walls; grey: body every "
+        f"{(result['time'][-1] - result['time'][0]) / max(snapshots - 1, 1):.3g} s"
+    )
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     if with_offset:
@@ -207,8 +215,14 @@ def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     if roles.cpg is not None:
         for k, style in ((1, "-"), (roles.segments, ":")):
             for side, colour in (("left", "tab:blue"), ("right", "tab:orange")):
-                top.plot(t, result[f"{roles.cpg}.segment[{k}].{side}"], style, lw=0.8, color=colour,
-                         label=f"segment {k} {side}")
+                top.plot(
+                    t,
+                    result[f"{roles.cpg}.segment[{k}].{side}"],
+                    style,
+                    lw=0.8,
+                    color=colour,
+                    label=f"segment {k} {side}",
+                )
         top.set_ylabel("motoneuron output")
         top.set_title(f"Motoneuron outputs of the first and last of {roles.segments} CPG segments")
         top.legend(loc="upper right", fontsize=7, ncol=2)
@@ -229,11 +243,12 @@ def plot_control(result: np.ndarray, roles: Roles, path: str | Path) -> Path:
     return save_figure(fig, path)
 
 
-_LEGEND_LINES = 12   # a panel with more lines names them in its title only
+_LEGEND_LINES = 12  # a panel with more lines names them in its title only
 
 
-def plot_columns(result: np.ndarray, names: list[str], path: str | Path,
-                 metadata: dict[str, dict[str, str]] | None = None) -> Path:
+def plot_columns(
+    result: np.ndarray, names: list[str], path: str | Path, metadata: dict[str, dict[str, str]] | None = None
+) -> Path:
     """Columns ``names`` of any result against time, one panel per unit, as PNG (or SVG...).
 
     ``metadata`` gives each column's ``unit`` and ``description``
@@ -273,10 +288,13 @@ def draw_passage(result: np.ndarray, system: System, roles: Roles, prefix: str |
     """Figs. 15-17 of a run between walls (the layout the sensors saw), as
     :func:`passage_files` names them; the control figure when a controller steered."""
     from .centering import layout_of
+
     layout = layout_of(system.get(f"{roles.sensors}.walls"))
     files = passage_files(prefix)
-    drawn = {"path": plot_passage(result, roles, layout, files["path"]),
-             "sensors": plot_sensor_readings(result, roles, files["sensors"])}
+    drawn = {
+        "path": plot_passage(result, roles, layout, files["path"]),
+        "sensors": plot_sensor_readings(result, roles, files["sensors"]),
+    }
     if roles.controller is not None:
         drawn["control"] = plot_control(result, roles, files["control"])
     return drawn

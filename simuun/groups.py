@@ -55,8 +55,11 @@ class Placed:
 
     def pose(self) -> dict[str, float]:
         """The start values this placement gives the body: parameter name to value."""
-        return {name: float(value) for name, value in (("x0", self.x), ("y0", self.y), ("heading0", self.heading))
-                if value is not None}
+        return {
+            name: float(value)
+            for name, value in (("x0", self.x), ("y0", self.y), ("heading0", self.heading))
+            if value is not None
+        }
 
 
 def component_name(member: str, component: str) -> str:
@@ -91,8 +94,12 @@ class Group(Model):
 
     def prepared(self, fmu_dir: str | Path | None = None) -> Group:
         """Every body prepared (resolved, and set-up steps measured)."""
-        return replace(self, members={member: replace(placed, setup=placed.setup.prepared(fmu_dir))
-                                      for member, placed in self.members.items()})
+        return replace(
+            self,
+            members={
+                member: replace(placed, setup=placed.setup.prepared(fmu_dir)) for member, placed in self.members.items()
+            },
+        )
 
     def system(self, fmu_dir: str | Path | None = None) -> System:
         """Every body's system, its components renamed, poses set and roles recorded by name."""
@@ -106,8 +113,11 @@ class Group(Model):
             for name, component in alone.components.items():
                 group.add_component(component_name(member, name), component.model).values.update(component.values)
             for c in alone.connections:
-                group.add_connection(Connection(component_name(member, c.source), c.source_var,
-                                                component_name(member, c.target), c.target_var))
+                group.add_connection(
+                    Connection(
+                        component_name(member, c.source), c.source_var, component_name(member, c.target), c.target_var
+                    )
+                )
             for start, value in placed.pose().items():
                 group.set(f"{component_name(member, roles.body)}.{start}", value)
             roles.renamed(lambda name, m=member: component_name(m, name)).record(group, member)
@@ -129,19 +139,30 @@ class Group(Model):
         first = next(iter(each))
         for member, algorithm in algorithms.items():
             if algorithm != algorithms[first]:
-                raise SimuunError(f"bodies '{first}' ({algorithms[first]}) and '{member}' ({algorithm}) step under "
-                                  "different master algorithms; one system runs under one (a CPG swimmer with "
-                                  "coupling 'separate' steps under jacobi)")
-        predicting = {member: settings for member, settings in each.items()
-                      if settings.extrapolation != "constant" or settings.iterations or settings.adaptive}
+                raise SimuunError(
+                    f"bodies '{first}' ({algorithms[first]}) and '{member}' ({algorithm}) step under "
+                    "different master algorithms; one system runs under one (a CPG swimmer with "
+                    "coupling 'separate' steps under jacobi)"
+                )
+        predicting = {
+            member: settings
+            for member, settings in each.items()
+            if settings.extrapolation != "constant" or settings.iterations or settings.adaptive
+        }
         base = next(iter((predicting or each).values()))
         coupling = replace(base, step=1.0, stop_time=1.0, predict="")
         predicted: list[str] = []
         for member, settings in predicting.items():
             if replace(settings, step=1.0, stop_time=1.0, predict="") != coupling:
                 first = next(iter(predicting))
-                raise SimuunError(f"bodies '{first}' and '{member}' need different master settings beyond the "
-                                  "step and the predicted inputs; one system runs under one")
+                raise SimuunError(
+                    f"bodies '{first}' and '{member}' need different master settings beyond the "
+                    "step and the predicted inputs; one system runs under one"
+                )
             predicted += [p for p in _renamed_patterns(member, settings.predict) if p not in predicted]
-        return replace(base, step=min(s.step for s in each.values()), stop_time=max(s.stop_time for s in each.values()),
-                       predict=" ".join(predicted) if predicting else base.predict)
+        return replace(
+            base,
+            step=min(s.step for s in each.values()),
+            stop_time=max(s.stop_time for s in each.values()),
+            predict=" ".join(predicted) if predicting else base.predict,
+        )

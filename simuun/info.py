@@ -24,11 +24,17 @@ from orchestrator.system import Component, System
 def _variables(model: Model, component: Component | None = None) -> list[dict[str, object]]:
     rows = []
     for v in model.variables.values():
-        row: dict[str, object] = {"name": v.name, "causality": v.causality, "variability": v.variability,
-                                  "type": v.type, "unit": v.unit or "", "start": v.start,
-                                  "description": v.description}
+        row: dict[str, object] = {
+            "name": v.name,
+            "causality": v.causality,
+            "variability": v.variability,
+            "type": v.type,
+            "unit": v.unit or "",
+            "start": v.start,
+            "description": v.description,
+        }
         if component is not None and v.name in component.values:
-            row["value"] = component.values[v.name]   # bound by the system
+            row["value"] = component.values[v.name]  # bound by the system
         rows.append(row)
     return rows
 
@@ -37,20 +43,30 @@ def fmu_info(path: str | Path) -> dict[str, object]:
     """The model and the variables of the FMU at ``path``."""
     model = Model.load(path)
     md = model.description
-    return {"fmu": str(path), "model_name": md.modelName, "model_identifier": model.model_identifier,
-            "fmi_version": md.fmiVersion, "guid": model.guid, "generation_tool": model.generation_tool,
-            "description": md.description or "",
-            "can_get_and_set_fmu_state": model.can_get_set_state,
-            "can_handle_variable_step": model.can_variable_step,
-            "variables": _variables(model)}
+    return {
+        "fmu": str(path),
+        "model_name": md.modelName,
+        "model_identifier": model.model_identifier,
+        "fmi_version": md.fmiVersion,
+        "guid": model.guid,
+        "generation_tool": model.generation_tool,
+        "description": md.description or "",
+        "can_get_and_set_fmu_state": model.can_get_set_state,
+        "can_handle_variable_step": model.can_variable_step,
+        "variables": _variables(model),
+    }
 
 
 def _set_changes(path: Path, name: str, base: System) -> dict[str, object]:
     """The values the parameter set ``name`` gives that differ from the system's own."""
     with tempfile.TemporaryDirectory(prefix="simuun_info_") as workdir:
         changed, _ = read_system(path, workdir, parameter_set=name)
-        return {f"{c}.{v}": value for c, component in changed.components.items()
-                for v, value in component.values.items() if base.components[c].values.get(v) != value}
+        return {
+            f"{c}.{v}": value
+            for c, component in changed.components.items()
+            for v, value in component.values.items()
+            if base.components[c].values.get(v) != value
+        }
 
 
 def system_info(path: str | Path) -> dict[str, object]:
@@ -59,13 +75,23 @@ def system_info(path: str | Path) -> dict[str, object]:
     with tempfile.TemporaryDirectory(prefix="simuun_info_") as workdir:
         system, settings = read_system(path, workdir)
         return {
-            "system": str(path), "name": system.name,
-            "components": [{"name": name, "fmu": c.fmu.name, "model_identifier": c.model.model_identifier,
-                            "variables": _variables(c.model, c)} for name, c in system.components.items()],
+            "system": str(path),
+            "name": system.name,
+            "components": [
+                {
+                    "name": name,
+                    "fmu": c.fmu.name,
+                    "model_identifier": c.model.model_identifier,
+                    "variables": _variables(c.model, c),
+                }
+                for name, c in system.components.items()
+            ],
             "connections": [str(c) for c in system.connections],
             "buses": [str(bus) for bus in collapse_buses(system)],
             "parameter_sets": {name: _set_changes(path, name, system) for name in list_parameter_sets(path)},
-            "settings": settings, "annotations": system.annotations}
+            "settings": settings,
+            "annotations": system.annotations,
+        }
 
 
 def info(path: str | Path) -> dict[str, object]:
@@ -80,35 +106,50 @@ def info(path: str | Path) -> dict[str, object]:
 
 def _text(value: object) -> str:
     text = "" if value is None else str(value)
-    return text if len(text) <= 40 else text[:37] + "..."   # inline layouts, long paths
+    return text if len(text) <= 40 else text[:37] + "..."  # inline layouts, long paths
 
 
 def _table(variables: list[dict[str, object]]) -> list[str]:
     head = ("name", "causality", "type", "unit", "start", "description")
-    rows = [(str(v["name"]), str(v["causality"]), str(v["type"]), str(v["unit"]),
-             _text(v["value"]) + " *" if "value" in v else _text(v["start"]), str(v["description"]))
-            for v in variables]
+    rows = [
+        (
+            str(v["name"]),
+            str(v["causality"]),
+            str(v["type"]),
+            str(v["unit"]),
+            _text(v["value"]) + " *" if "value" in v else _text(v["start"]),
+            str(v["description"]),
+        )
+        for v in variables
+    ]
     widths = [max(len(r[k]) for r in [head, *rows]) for k in range(len(head) - 1)]
-    return ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)) + "  " + row[-1]
-            for row in [head, *rows]]
+    return ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)) + "  " + row[-1] for row in [head, *rows]]
 
 
 def describe(found: dict[str, object]) -> str:
     """:func:`info`'s answer as text for a terminal."""
     if "fmu" in found:
-        lines = [f"{found['fmu']}: {found['model_name']} (model identifier {found['model_identifier']}, "
-                 f"FMI {found['fmi_version']} Co-Simulation, by {found['generation_tool'] or 'an unnamed tool'})",
-                 f"  {found['description']}" if found["description"] else "",
-                 f"  saves and restores its state: {'yes' if found['can_get_and_set_fmu_state'] else 'no'};  "
-                 f"variable steps: {'yes' if found['can_handle_variable_step'] else 'no'}",
-                 f"{len(found['variables'])} variables:", *("  " + line for line in _table(found["variables"]))]
+        lines = [
+            f"{found['fmu']}: {found['model_name']} (model identifier {found['model_identifier']}, "
+            f"FMI {found['fmi_version']} Co-Simulation, by {found['generation_tool'] or 'an unnamed tool'})",
+            f"  {found['description']}" if found["description"] else "",
+            f"  saves and restores its state: {'yes' if found['can_get_and_set_fmu_state'] else 'no'};  "
+            f"variable steps: {'yes' if found['can_handle_variable_step'] else 'no'}",
+            f"{len(found['variables'])} variables:",
+            *("  " + line for line in _table(found["variables"])),
+        ]
         return "\n".join(line for line in lines if line)
-    lines = [f"{found['system']}: system '{found['name']}', {len(found['components'])} components, "
-             f"{len(found['connections'])} connections"]
+    lines = [
+        f"{found['system']}: system '{found['name']}', {len(found['components'])} components, "
+        f"{len(found['connections'])} connections"
+    ]
     for component in found["components"]:
-        lines += ["", f"component {component['name']}: {component['fmu']} ({component['model_identifier']}), "
-                      f"{len(component['variables'])} variables (*: value bound by the system)",
-                  *("  " + line for line in _table(component["variables"]))]
+        lines += [
+            "",
+            f"component {component['name']}: {component['fmu']} ({component['model_identifier']}), "
+            f"{len(component['variables'])} variables (*: value bound by the system)",
+            *("  " + line for line in _table(component["variables"])),
+        ]
     lines += ["", "connections:", *(f"  {bus}" for bus in found["buses"])]
     sets = found["parameter_sets"]
     lines += ["", "parameter sets: " + ("none" if not sets else "")]

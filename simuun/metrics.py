@@ -38,13 +38,13 @@ from .roles import Roles
 
 @dataclass(frozen=True)
 class SwimmingMetrics:
-    U: float             # m/s, sign per SPEC
-    V: float             # m/s, wave speed f w
-    efficiency: float    # |U / V|
+    U: float  # m/s, sign per SPEC
+    V: float  # m/s, wave speed f w
+    efficiency: float  # |U / V|
     heading_rate: float  # rad/s, counter-clockwise positive
-    frequency: float     # Hz, of the body wave
-    wavelength: float    # m
-    phase_lag: float     # rad between consecutive joints; > 0: wave runs towards the head
+    frequency: float  # Hz, of the body wave
+    wavelength: float  # m
+    phase_lag: float  # rad between consecutive joints; > 0: wave runs towards the head
     window: tuple[float, float]
 
     def as_dict(self) -> dict[str, float]:
@@ -57,8 +57,10 @@ def roles_of(system: System) -> Roles:
     """The system's recorded roles; an error telling how to record them when there are none."""
     roles = Roles.of(system)
     if roles is None:
-        raise SimuunError(f"system '{system.name}' records no roles: say which component is the body, "
-                          "e.g. Roles(body='body', links=7).record(system)")
+        raise SimuunError(
+            f"system '{system.name}' records no roles: say which component is the body, "
+            "e.g. Roles(body='body', links=7).record(system)"
+        )
     return roles
 
 
@@ -181,8 +183,10 @@ def _wave_window(t: NDArray, angles: NDArray, frequency: float | None, what: str
     half = t >= t[0] + 0.5 * (t[-1] - t[0])
     if frequency is None:
         if np.ptp(angles[half], axis=0).max(initial=0.0) < STILL:
-            raise MetricsUnavailable("the body does not undulate: its joint angles stay constant over the "
-                                     f"last half of the run, so it has no wave, no frequency and no {what}")
+            raise MetricsUnavailable(
+                "the body does not undulate: its joint angles stay constant over the "
+                f"last half of the run, so it has no wave, no frequency and no {what}"
+            )
         # the last half, unless it holds too few samples (a run of a few long steps)
         f = dominant_frequency(t[half], angles[half]) if half.sum() >= 8 else dominant_frequency(t, angles)
     else:
@@ -195,9 +199,11 @@ def _wave_window(t: NDArray, angles: NDArray, frequency: float | None, what: str
     if periods < 1:
         if frequency is None:  # the whole record tells the frequency better than its half
             f = dominant_frequency(t, angles)
-        raise MetricsUnavailable(f"the run is too short for {what}, which averages whole wave periods over the "
-                                 f"last half of the run: it needs two wave periods, at the {f:.3g} Hz of the "
-                                 f"joints at least {2 / f:.3g} s (this one is {t[-1] - t[0]:.3g} s)")
+        raise MetricsUnavailable(
+            f"the run is too short for {what}, which averages whole wave periods over the "
+            f"last half of the run: it needs two wave periods, at the {f:.3g} Hz of the "
+            f"joints at least {2 / f:.3g} s (this one is {t[-1] - t[0]:.3g} s)"
+        )
     return f, periods
 
 
@@ -218,8 +224,9 @@ def _mean_axis(t: NDArray, heading: NDArray, t0: float) -> NDArray:
     return np.array([np.cos(heading[window]) @ weights, np.sin(heading[window]) @ weights])
 
 
-def _window_motion(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike,
-                   frequency: float | None, what: str):
+def _window_motion(
+    t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike, frequency: float | None, what: str
+):
     """The samples as arrays (time, heading, joint angles), the wave frequency, the number
     of whole periods in the last half of the run and that window ``(t0, t1)``, the middle's
     displacement over it and its mean axis (unnormalised), for :func:`undulation_metrics`
@@ -229,12 +236,17 @@ def _window_motion(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_an
     f, periods = _wave_window(t, angles, frequency, what)
     t1 = t[-1]
     t0 = t1 - periods / f
-    return (t, heading, angles, f, periods, (t0, t1), _displacement(t, centre, t0, t1),
-            _mean_axis(t, heading, t0))
+    return (t, heading, angles, f, periods, (t0, t1), _displacement(t, centre, t0, t1), _mean_axis(t, heading, t0))
 
 
-def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike,
-                       link_lengths: ArrayLike, frequency: float | None = None) -> SwimmingMetrics:
+def undulation_metrics(
+    t: ArrayLike,
+    centre: ArrayLike,
+    heading: ArrayLike,
+    joint_angles: ArrayLike,
+    link_lengths: ArrayLike,
+    frequency: float | None = None,
+) -> SwimmingMetrics:
     """U, V, ``|U/V|`` and heading rate from the middle of the body and the joint angles.
 
     ``centre`` (T, 2) and ``heading`` (T,) are the middle link's centre and heading (for
@@ -250,8 +262,7 @@ def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, join
         last half of the run holds no whole wave period; the message gives the duration
         the run needs.
     """
-    t, heading, angles, f, periods, (t0, t1), d, axis = _window_motion(t, centre, heading, joint_angles,
-                                                                       frequency, "U")
+    t, heading, angles, f, periods, (t0, t1), d, axis = _window_motion(t, centre, heading, joint_angles, frequency, "U")
     window = t >= t0 - 1e-12
     lag = _phase_lag(t[window], angles[window], f)
     towards_head = 1.0 if d @ axis >= 0 else -1.0
@@ -261,8 +272,16 @@ def undulation_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, join
     wavelength = float(lengths.mean() * 2 * np.pi / abs(lag)) if lag else float("inf")
     V = f * wavelength
     turned = _turned(t, heading, t0, t1)
-    return SwimmingMetrics(U, V, abs(U / V) if np.isfinite(V) and V else 0.0, turned * f / periods, f,
-                           wavelength, lag, (float(t0), float(t1)))
+    return SwimmingMetrics(
+        U,
+        V,
+        abs(U / V) if np.isfinite(V) and V else 0.0,
+        turned * f / periods,
+        f,
+        wavelength,
+        lag,
+        (float(t0), float(t1)),
+    )
 
 
 @dataclass(frozen=True)
@@ -271,16 +290,17 @@ class DriftMetrics:
     wave periods in the last half of the run (the window of :class:`SwimmingMetrics`):
     what the gaits that do not travel along the body (rotation, parking) produce."""
 
-    axial_velocity: float    # m/s, mean velocity along the mean axis e (towards the head)
+    axial_velocity: float  # m/s, mean velocity along the mean axis e (towards the head)
     lateral_velocity: float  # m/s, mean velocity along the mean normal n (to the body's left)
-    drift_speed: float       # m/s, |displacement| / duration, whatever its direction
-    heading_rate: float      # rad/s, counter-clockwise positive, as SwimmingMetrics'
-    frequency: float         # Hz, of the joint angles
+    drift_speed: float  # m/s, |displacement| / duration, whatever its direction
+    heading_rate: float  # rad/s, counter-clockwise positive, as SwimmingMetrics'
+    frequency: float  # Hz, of the joint angles
     window: tuple[float, float]
 
 
-def drift_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike,
-                  frequency: float | None = None) -> DriftMetrics:
+def drift_metrics(
+    t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike, frequency: float | None = None
+) -> DriftMetrics:
     """The middle of the body's mean velocity along and across its mean axis, its speed and
     heading rate, from the same samples as :func:`undulation_metrics`.
 
@@ -293,13 +313,20 @@ def drift_metrics(t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_ang
     in parking; when it turns (rotation) ``drift_speed`` (``|d| / duration``) says how far
     the centre wandered.
     """
-    t, heading, _, f, periods, (t0, t1), d, axis = _window_motion(t, centre, heading, joint_angles,
-                                                                  frequency, "the drift")
+    t, heading, _, f, periods, (t0, t1), d, axis = _window_motion(
+        t, centre, heading, joint_angles, frequency, "the drift"
+    )
     duration = periods / f
     e = axis / np.hypot(*axis) if np.hypot(*axis) > 0 else np.array([np.cos(heading[-1]), np.sin(heading[-1])])
     axial, lateral = float(d @ e) / duration, float(d @ np.array([-e[1], e[0]])) / duration
-    return DriftMetrics(axial, lateral, float(np.hypot(*d)) / duration, _turned(t, heading, t0, t1) / duration,
-                        f, (float(t0), float(t1)))
+    return DriftMetrics(
+        axial,
+        lateral,
+        float(np.hypot(*d)) / duration,
+        _turned(t, heading, t0, t1) / duration,
+        f,
+        (float(t0), float(t1)),
+    )
 
 
 def _joint_angles(result: np.ndarray, roles: Roles) -> NDArray:
@@ -309,8 +336,10 @@ def _joint_angles(result: np.ndarray, roles: Roles) -> NDArray:
 def link_positions(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray]:
     """Every link centre's x and y, one column per link (head first)."""
     links = range(1, roles.links + 1)
-    return (np.column_stack([_column(result, f"{roles.body}.link[{i}].x") for i in links]),
-            np.column_stack([_column(result, f"{roles.body}.link[{i}].y") for i in links]))
+    return (
+        np.column_stack([_column(result, f"{roles.body}.link[{i}].x") for i in links]),
+        np.column_stack([_column(result, f"{roles.body}.link[{i}].y") for i in links]),
+    )
 
 
 def appendage_segments(result: np.ndarray, roles: Roles) -> NDArray:
@@ -321,8 +350,13 @@ def appendage_segments(result: np.ndarray, roles: Roles) -> NDArray:
         return np.zeros((len(result), 0, 2, 2))
     x, y = link_positions(result, roles)
     base = np.stack((x[:, links - 1], y[:, links - 1]), axis=-1)
-    centre = np.stack([np.column_stack([_column(result, f"{roles.body}.parapodium[{k}].{q}")
-                                        for k in range(1, links.size + 1)]) for q in ("x", "y")], axis=-1)
+    centre = np.stack(
+        [
+            np.column_stack([_column(result, f"{roles.body}.parapodium[{k}].{q}") for k in range(1, links.size + 1)])
+            for q in ("x", "y")
+        ],
+        axis=-1,
+    )
     return np.stack((base, 2 * centre - base), axis=2)
 
 
@@ -363,8 +397,10 @@ def mean_paths(t: ArrayLike, x: ArrayLike, y: ArrayLike, period: float) -> tuple
     t = np.asarray(t, dtype=float)
     n = max(1, int(round(period / np.median(np.diff(t)))))
     kernel = np.ones(n) / n
-    return tuple(np.column_stack([np.convolve(column, kernel, mode="valid") for column in np.asarray(a, dtype=float).T])
-                 for a in (x, y))
+    return tuple(
+        np.column_stack([np.convolve(column, kernel, mode="valid") for column in np.asarray(a, dtype=float).T])
+        for a in (x, y)
+    )
 
 
 def path_offset(xm: ArrayLike, ym: ArrayLike, link: int, reference: int) -> float:
@@ -372,7 +408,8 @@ def path_offset(xm: ArrayLike, ym: ArrayLike, link: int, reference: int) -> floa
     :func:`mean_paths`) from that of column ``reference``, over the second half of the run
     and where the reference path runs beside it (the leading link is also where the
     reference has not been yet)."""
-    from scipy.spatial import cKDTree   # only here: importing scipy costs a command a third of its time
+    from scipy.spatial import cKDTree  # only here: importing scipy costs a command a third of its time
+
     xm, ym = np.asarray(xm, dtype=float), np.asarray(ym, dtype=float)
     tree = cKDTree(np.column_stack((xm[:, reference], ym[:, reference])))
     half = len(xm) // 2
@@ -383,23 +420,30 @@ def path_offset(xm: ArrayLike, ym: ArrayLike, link: int, reference: int) -> floa
 
 def _middle_samples(result: np.ndarray, roles: Roles) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """Time, the middle of the body's centre (T, 2) and heading, and the joint angles."""
+
     def middle(q: str) -> NDArray:
         return np.mean([_column(result, f"{roles.body}.link[{i}].{q}") for i in middle_links(roles.links)], axis=0)
 
-    return (_column(result, "time"), np.column_stack((middle("x"), middle("y"))), middle("theta"),
-            _joint_angles(result, roles))
+    return (
+        _column(result, "time"),
+        np.column_stack((middle("x"), middle("y"))),
+        middle("theta"),
+        _joint_angles(result, roles),
+    )
 
 
-def swimming_metrics(result: np.ndarray, system: System, frequency: float | None = None,
-                     roles: Roles | None = None) -> SwimmingMetrics:
+def swimming_metrics(
+    result: np.ndarray, system: System, frequency: float | None = None, roles: Roles | None = None
+) -> SwimmingMetrics:
     """U, V, ``|U/V|`` and heading rate of the body of ``system`` in its ``result``; ``roles``:
     those of one of several bodies (:meth:`Roles.members`), else the system's."""
     roles = roles or roles_of(system)
     return body_metrics(result, roles, roles.link_lengths(system), frequency)
 
 
-def body_metrics(result: np.ndarray, roles: Roles, link_lengths: ArrayLike,
-                 frequency: float | None = None) -> SwimmingMetrics:
+def body_metrics(
+    result: np.ndarray, roles: Roles, link_lengths: ArrayLike, frequency: float | None = None
+) -> SwimmingMetrics:
     """:func:`swimming_metrics` of the body ``roles`` names, its links ``link_lengths`` long:
     for a model's results read back without its system."""
     t, centre, heading, angles = _middle_samples(result, roles)
@@ -426,8 +470,9 @@ def gait_law(system: System, roles: Roles) -> str:
     return str(law)
 
 
-def cpg_metrics(result: np.ndarray, system: System, window: tuple[float, float],
-                roles: Roles | None = None) -> dict[str, float | list[float]]:
+def cpg_metrics(
+    result: np.ndarray, system: System, window: tuple[float, float], roles: Roles | None = None
+) -> dict[str, float | list[float]]:
     """What the CPG of ``system`` produced over ``window`` (e.g. :attr:`SwimmingMetrics.window`):
     the frequency of its motoneuron rhythm (Hz, from left minus right activity of every
     segment) and each joint's amplitude (rad, half the range of its angle)."""
@@ -436,12 +481,17 @@ def cpg_metrics(result: np.ndarray, system: System, window: tuple[float, float],
         raise SimuunError(f"system '{system.name}' has no CPG")
     t = _column(result, "time")
     w = (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
-    rhythm = np.column_stack([_column(result, f"{roles.cpg}.segment[{k}].left")
-                              - _column(result, f"{roles.cpg}.segment[{k}].right")
-                              for k in range(1, roles.segments + 1)])
+    rhythm = np.column_stack(
+        [
+            _column(result, f"{roles.cpg}.segment[{k}].left") - _column(result, f"{roles.cpg}.segment[{k}].right")
+            for k in range(1, roles.segments + 1)
+        ]
+    )
     angles = _joint_angles(result, roles)[w]
-    return {"cpg_frequency": dominant_frequency(t[w], rhythm[w]),
-            "joint_amplitudes": [float(a) for a in 0.5 * np.ptp(angles, axis=0)]}
+    return {
+        "cpg_frequency": dominant_frequency(t[w], rhythm[w]),
+        "joint_amplitudes": [float(a) for a in 0.5 * np.ptp(angles, axis=0)],
+    }
 
 
 @dataclass(frozen=True)
@@ -451,11 +501,11 @@ class CenteringMetrics:
     when it never did."""
 
     reached_exit: bool
-    exit_time: float | None    # s, when the head crossed the exit line
-    min_clearance: float       # m, least distance between body and wall; <= 0: contact
-    mean_offset: float         # m, mean |distance of the head from the passage's midline|
-    touched: bool              # the body touched a wall
-    contact_time: float        # s, how long the body touched a wall (each recorded row held to the next)
+    exit_time: float | None  # s, when the head crossed the exit line
+    min_clearance: float  # m, least distance between body and wall; <= 0: contact
+    mean_offset: float  # m, mean |distance of the head from the passage's midline|
+    touched: bool  # the body touched a wall
+    contact_time: float  # s, how long the body touched a wall (each recorded row held to the next)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -475,19 +525,26 @@ def centering_metrics(result: np.ndarray, system: System, roles: Roles | None = 
     end = int(np.argmax(exited)) + 1 if exited.any() else len(t)
     # the FMU's running minimum also covers the steps between recorded rows
     low = float(min(clearance[:end].min(), _column(result, f"{sensors}.min_clearance")[end - 1]))
-    touching = clearance[:end - 1] <= 0.0
-    return CenteringMetrics(bool(exited.any()), float(t[end - 1]) if exited.any() else None, low,
-                            float(np.mean(np.abs(offset[:end]))), low <= 0.0,
-                            float(np.sum(np.diff(t[:end])[touching])))
+    touching = clearance[: end - 1] <= 0.0
+    return CenteringMetrics(
+        bool(exited.any()),
+        float(t[end - 1]) if exited.any() else None,
+        low,
+        float(np.mean(np.abs(offset[:end]))),
+        low <= 0.0,
+        float(np.sum(np.diff(t[:end])[touching])),
+    )
 
 
 # what summary() gives of every body, in order, by the gait that drives it: U and its kin
 # for eq. 3's travelling wave (and the CPG), the turn and how still the centre stays for
 # in-place rotation, the sideways speed and how still the heading stays for parking
 SWIMMING_FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
-GAIT_FIGURES = {"travelling": SWIMMING_FIGURES,
-                "rotation": ("heading_rate", "drift_speed", "frequency"),
-                "parking": ("lateral_velocity", "axial_velocity", "heading_rate", "frequency")}
+GAIT_FIGURES = {
+    "travelling": SWIMMING_FIGURES,
+    "rotation": ("heading_rate", "drift_speed", "frequency"),
+    "parking": ("lateral_velocity", "axial_velocity", "heading_rate", "frequency"),
+}
 
 
 def summary_names(roles: Roles, gait: str = GAITS[0]) -> list[str]:
@@ -510,11 +567,19 @@ def columns_read(roles: Roles) -> list[str]:
     if roles.parapodia:
         body += [f"{roles.body}.parapodium[*].{q}" for q in ("x", "y")]
     cpg = [] if roles.cpg is None else [f"{roles.cpg}.segment[*].{side}" for side in ("left", "right")]
-    sensors = [] if roles.sensors is None else (
-        [f"{roles.sensors}.sensor[*].{side}" for side in ("left", "right")]
-        + [f"{roles.sensors}.{name}" for name in ("exited", "clearance", "min_clearance", "head_offset")])
-    controller = [] if roles.controller is None else [f"{roles.controller}.{name}"
-                                                      for name in ("tonic_left", "tonic_right", "offset")]
+    sensors = (
+        []
+        if roles.sensors is None
+        else (
+            [f"{roles.sensors}.sensor[*].{side}" for side in ("left", "right")]
+            + [f"{roles.sensors}.{name}" for name in ("exited", "clearance", "min_clearance", "head_offset")]
+        )
+    )
+    controller = (
+        []
+        if roles.controller is None
+        else [f"{roles.controller}.{name}" for name in ("tonic_left", "tonic_right", "offset")]
+    )
     return body + cpg + sensors + controller
 
 

@@ -92,8 +92,9 @@ class Model:
         known = {p.name for p in parameters(self)}
         unknown = sorted(set(flat) - known) + sorted(set(nested) - known)
         if unknown:
-            raise SimuunError(f"{type(self).__name__} has no parameter '{unknown[0]}'; its parameters are "
-                              f"{', '.join(sorted(known))}")
+            raise SimuunError(
+                f"{type(self).__name__} has no parameter '{unknown[0]}'; its parameters are {', '.join(sorted(known))}"
+            )
         for outer, inner in nested.items():
             part = flat.get(outer, getattr(self, outer))
             if not dataclasses.is_dataclass(part) or isinstance(part, type):
@@ -101,8 +102,10 @@ class Model:
             parts = sorted(f.name for f in dataclasses.fields(part) if f.init)
             unknown = sorted(set(inner) - set(parts))
             if unknown:
-                raise SimuunError(f"{type(self).__name__}.{outer} has no parameter '{unknown[0]}'; its parameters "
-                                  f"are {', '.join(parts)}")
+                raise SimuunError(
+                    f"{type(self).__name__}.{outer} has no parameter '{unknown[0]}'; its parameters "
+                    f"are {', '.join(parts)}"
+                )
             try:
                 flat[outer] = dataclasses.replace(part, **inner)
             except (TypeError, ValueError) as exc:
@@ -143,8 +146,9 @@ class Model:
         system = self.prepared(fmu_dir).system(fmu_dir)
         return figure_names(system)
 
-    def ready(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
-              **options: Any) -> tuple[Model, System, MasterSettings]:
+    def ready(
+        self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None, **options: Any
+    ) -> tuple[Model, System, MasterSettings]:
         """What :meth:`run` co-simulates, before it runs: the model prepared (its FMUs built
         into ``fmu_dir``), its system, and its master settings with ``stop_time`` and
         ``options``. The command line takes these steps apart to check and write files first."""
@@ -153,10 +157,18 @@ class Model:
         settings = model.run_settings(stop_time, **options)
         return model, model.system(fmu_dir), settings
 
-    def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
-            outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
-            on_hang: Callable[[Run, int], None] | None = None, time_limit: float | None = None,
-            **options: Any) -> Run:
+    def run(
+        self,
+        stop_time: float | None = None,
+        *,
+        fmu_dir: str | Path | None = None,
+        outputs: Sequence[str] | None = None,
+        progress: bool = False,
+        workdir: str | Path | None = None,
+        on_hang: Callable[[Run, int], None] | None = None,
+        time_limit: float | None = None,
+        **options: Any,
+    ) -> Run:
         """Build the model's system and co-simulate it.
 
         Parameters
@@ -186,8 +198,14 @@ class Model:
             came); its ``run`` attribute holds the :class:`~simuun.runs.Run` of what was
             computed up to then. ``SimulationInterrupted`` is a ``KeyboardInterrupt``.
         """
-        return execute(*self.ready(stop_time, fmu_dir=fmu_dir, **options), outputs=outputs, progress=progress,
-                       workdir=workdir, on_hang=on_hang, time_limit=time_limit)
+        return execute(
+            *self.ready(stop_time, fmu_dir=fmu_dir, **options),
+            outputs=outputs,
+            progress=progress,
+            workdir=workdir,
+            on_hang=on_hang,
+            time_limit=time_limit,
+        )
 
 
 def plain(value: Any) -> Any:
@@ -205,9 +223,17 @@ def figure_names(system: System) -> list[str]:
     return summary_names(roles, gait_law(system, roles)) if roles is not None else []
 
 
-def execute(model: Model | None, system: System, settings: MasterSettings, *, outputs: Sequence[str] | None = None,
-            progress: bool = False, workdir: str | Path | None = None,
-            on_hang: Callable[[Run, int], None] | None = None, time_limit: float | None = None) -> Run:
+def execute(
+    model: Model | None,
+    system: System,
+    settings: MasterSettings,
+    *,
+    outputs: Sequence[str] | None = None,
+    progress: bool = False,
+    workdir: str | Path | None = None,
+    on_hang: Callable[[Run, int], None] | None = None,
+    time_limit: float | None = None,
+) -> Run:
     """Co-simulate ``system`` (built by ``model``) under ``settings`` into a :class:`~simuun.runs.Run`;
     the options are :meth:`Model.run`'s."""
     record = None
@@ -221,8 +247,9 @@ def execute(model: Model | None, system: System, settings: MasterSettings, *, ou
 
     hang = None if on_hang is None else (lambda rows, signum: on_hang(partial(rows), signum))
     try:
-        result = simulate(system, settings, output=record, progress=progress, workdir=workdir, on_hang=hang,
-                          time_limit=time_limit)
+        result = simulate(
+            system, settings, output=record, progress=progress, workdir=workdir, on_hang=hang, time_limit=time_limit
+        )
     except (SimulationError, SimulationInterrupted) as exc:
         if isinstance(exc.result, np.ndarray):
             exc.run = partial(exc.result)  # type: ignore[attr-defined]

@@ -54,29 +54,40 @@ class SwimmerParams:
     """
 
     n_links: int = 7
-    link_length: float | ArrayLike = 0.1       # m
-    link_mass: float | ArrayLike = 0.1         # kg
-    link_width: float | ArrayLike = 0.0        # m (0: uniform rod)
-    shape: str = "cylinder"                    # 'cylinder' or 'rectangle'
-    lambda_t: float | ArrayLike = 1.0          # kg/m, eq. 1
-    lambda_n: float | ArrayLike = 10.0         # kg/m, eq. 1
+    link_length: float | ArrayLike = 0.1  # m
+    link_mass: float | ArrayLike = 0.1  # kg
+    link_width: float | ArrayLike = 0.0  # m (0: uniform rod)
+    shape: str = "cylinder"  # 'cylinder' or 'rectangle'
+    lambda_t: float | ArrayLike = 1.0  # kg/m, eq. 1
+    lambda_n: float | ArrayLike = 10.0  # kg/m, eq. 1
     amplitude: float | ArrayLike = radians(30)  # rad, A_i of eq. 3
-    frequency: float = 1.0                     # Hz, f of eq. 3
-    phase_lag: float | None = None             # rad, phi_lag of eq. 3 (None: 2 pi / N)
-    offset: float = 0.0                        # rad, psi of eq. 3
-    law: str = GAITS[0]                        # joint law, fmus.cpg.gait
-    distributed: bool = False                  # drag integrated along each link
+    frequency: float = 1.0  # Hz, f of eq. 3
+    phase_lag: float | None = None  # rad, phi_lag of eq. 3 (None: 2 pi / N)
+    offset: float = 0.0  # rad, psi of eq. 3
+    law: str = GAITS[0]  # joint law, fmus.cpg.gait
+    distributed: bool = False  # drag integrated along each link
 
     @classmethod
     def of(cls, model: Swimmer | Crawler) -> SwimmerParams:
         """The body and gait of the co-simulated :class:`~simuun.swimmers.Swimmer` (or of
         :class:`~simuun.crawlers.Crawler`, in the default fluid), its defaults of None resolved."""
         model = model.resolved()
-        drag = {} if isinstance(model, Crawler) else dict(lambda_t=model.lambda_t, lambda_n=model.lambda_n,
-                                                          distributed=model.distributed_drag)
-        return cls(n_links=model.n_links, link_length=model.link_length, link_mass=model.link_mass,
-                   amplitude=model.amplitude, frequency=model.frequency, phase_lag=model.phase_lag,
-                   offset=model.offset, law=model.law, **drag)
+        drag = (
+            {}
+            if isinstance(model, Crawler)
+            else dict(lambda_t=model.lambda_t, lambda_n=model.lambda_n, distributed=model.distributed_drag)
+        )
+        return cls(
+            n_links=model.n_links,
+            link_length=model.link_length,
+            link_mass=model.link_mass,
+            amplitude=model.amplitude,
+            frequency=model.frequency,
+            phase_lag=model.phase_lag,
+            offset=model.offset,
+            law=model.law,
+            **drag,
+        )
 
     def per_link(self, value: float | ArrayLike) -> NDArray:
         return np.broadcast_to(np.asarray(value, dtype=float), (self.n_links,)).copy()
@@ -86,28 +97,26 @@ class SwimmerParams:
         return 2 * pi / self.n_links if self.phase_lag is None else float(self.phase_lag)
 
     def joint_amplitudes(self) -> NDArray:
-        return np.broadcast_to(np.asarray(self.amplitude, dtype=float),
-                               (self.n_links - 1,)).copy()
+        return np.broadcast_to(np.asarray(self.amplitude, dtype=float), (self.n_links - 1,)).copy()
 
     def chain(self) -> Chain:
         mass, length = self.per_link(self.link_mass), self.per_link(self.link_length)
-        return Chain(mass, length, link_inertia(mass, length, self.per_link(self.link_width),
-                                                self.shape))
+        return Chain(mass, length, link_inertia(mass, length, self.per_link(self.link_width), self.shape))
 
 
 @dataclass
 class SwimmerRun:
     """Samples of a monolithic run on a uniform time grid."""
 
-    time: NDArray           # (T,)
-    position: NDArray       # (T, N, 2) link centres
-    heading: NDArray        # (T, N) link headings theta_i
-    velocity: NDArray       # (T, N, 2) link centre velocities
-    angular_rate: NDArray   # (T, N)
-    com: NDArray            # (T, 2) centre of mass
-    com_velocity: NDArray   # (T, 2)
-    nfev: int               # right-hand side evaluations
-    wall_time: float        # s, integration and sampling
+    time: NDArray  # (T,)
+    position: NDArray  # (T, N, 2) link centres
+    heading: NDArray  # (T, N) link headings theta_i
+    velocity: NDArray  # (T, N, 2) link centre velocities
+    angular_rate: NDArray  # (T, N)
+    com: NDArray  # (T, 2) centre of mass
+    com_velocity: NDArray  # (T, 2)
+    nfev: int  # right-hand side evaluations
+    wall_time: float  # s, integration and sampling
 
     @property
     def joint_angle(self) -> NDArray:
@@ -125,8 +134,9 @@ class SwimmerRun:
 
     def metrics(self, link_lengths: ArrayLike) -> SwimmingMetrics:
         """U, V, ``|U/V|`` and heading rate of this run, by the co-simulation's own analysis."""
-        return undulation_metrics(self.time, self.middle, self.heading[:, self._middle].mean(axis=1),
-                                  self.joint_angle, link_lengths)
+        return undulation_metrics(
+            self.time, self.middle, self.heading[:, self._middle].mean(axis=1), self.joint_angle, link_lengths
+        )
 
 
 def _gait_kinematics(params: SwimmerParams, chain: Chain) -> Callable[[float, NDArray], tuple]:
@@ -146,17 +156,17 @@ def _gait_kinematics(params: SwimmerParams, chain: Chain) -> Callable[[float, ND
 
     def kinematics(t: float, y: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         kr = k_gait * cmath.exp(1j * w_gait * t)
-        z = np.exp(1j * (kr.imag + (y[2] - offset_sum)))   # e_j
-        rho = w_gait * kr.real                              # theta_j' - theta_1'
+        z = np.exp(1j * (kr.imag + (y[2] - offset_sum)))  # e_j
+        rho = w_gait * kr.real  # theta_j' - theta_1'
         # 1^T H with H_jk = G_jk cos(theta_j - theta_k) + I_j delta_jk (G symmetric)
         hs = (z.conj() * (g_mat @ z)).real + inertia
-        omega = rho + (y[5] - hs @ rho) / hs.sum()          # L = 1^T H omega
+        omega = rho + (y[5] - hs @ rho) / hs.sum()  # L = 1^T H omega
         return z, omega, complex(y[3], y[4]) + 1j * (a_mat @ (omega * z))
+
     return kinematics
 
 
-def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None
-                ) -> Callable[[float, NDArray], NDArray]:
+def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None) -> Callable[[float, NDArray], NDArray]:
     """Right-hand side ``f(t, y)`` of the swimmer for ``y = (c, theta_1, c', L)``.
 
     Per call: the gait (eq. 3) at phase ``2 pi f t``, the headings and angular rates that
@@ -173,7 +183,7 @@ def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None
     total_mass = chain.total_mass
     kinematics = _gait_kinematics(params, chain)
     lam_t, lam_n = params.per_link(params.lambda_t), params.per_link(params.lambda_n)
-    lam_tn = np.column_stack((lam_t, lam_n)).ravel()   # matches a complex array's float view
+    lam_tn = np.column_stack((lam_t, lam_n)).ravel()  # matches a complex array's float view
     length = chain.length
     vdot = np.vdot
 
@@ -181,26 +191,24 @@ def swimmer_rhs(params: SwimmerParams, chain: Chain | None = None
         z, omega, v = kinematics(t, y)
         # eq. 1: (v_T + i v_N) = v conj(e); the float view interleaves v_T, v_N per link
         w = (v * z.conj()).view(float)
-        force = (lam_tn * w * np.abs(w)).view(complex) * z    # minus the drag, world frame
+        force = (lam_tn * w * np.abs(w)).view(complex) * z  # minus the drag, world frame
         f_sum = force.sum() / -total_mass
         # torque about the centre of mass: sum_j n_j . (A^T F)_j = Im(sum_j conj(e_j) (A^T F)_j)
-        return np.array((y[3], y[4], omega[0], f_sum.real, f_sum.imag,
-                         -vdot(z, a_t @ force).imag))
+        return np.array((y[3], y[4], omega[0], f_sum.real, f_sum.imag, -vdot(z, a_t @ force).imag))
 
     def rhs_distributed(t: float, y: NDArray) -> NDArray:
         z, omega, v = kinematics(t, y)
-        f, tau = distributed_drag(np.angle(z), v.view(float).reshape(n, 2), omega, length,
-                                  lam_t, lam_n)
+        f, tau = distributed_drag(np.angle(z), v.view(float).reshape(n, 2), omega, length, lam_t, lam_n)
         force = f.view(complex).ravel()
         f_sum = force.sum() / total_mass
-        return np.array((y[3], y[4], omega[0], f_sum.real, f_sum.imag,
-                         vdot(z, a_t @ force).imag + tau.sum()))
+        return np.array((y[3], y[4], omega[0], f_sum.real, f_sum.imag, vdot(z, a_t @ force).imag + tau.sum()))
 
     return rhs_distributed if params.distributed else rhs
 
 
-def crawler_rhs(params: SwimmerParams, law: GroundFriction, chain: Chain | None = None
-                ) -> Callable[[float, NDArray], NDArray]:
+def crawler_rhs(
+    params: SwimmerParams, law: GroundFriction, chain: Chain | None = None
+) -> Callable[[float, NDArray], NDArray]:
     """Right-hand side ``f(t, y)`` of the explicit-gait crawler for ``y = (c, theta_1, c', L)``:
     the swimmer's kinematics (exact eq. 3, no expansion) with the ground friction ``law``
     (report 2.2, :class:`fmus.drag_model.friction.GroundFriction`) at each link centre."""
@@ -217,12 +225,19 @@ def crawler_rhs(params: SwimmerParams, law: GroundFriction, chain: Chain | None 
         f_sum = force.sum() / total_mass
         # torque about the centre of mass, as in swimmer_rhs
         return np.array((y[3], y[4], omega[0], f_sum.real, f_sum.imag, np.vdot(z, a_t @ force).imag))
+
     return rhs
 
 
-def simulate_swimmer(params: SwimmerParams | None = None, stop_time: float = 15.0,
-                     output_interval: float = 0.01, rtol: float = 1e-10, atol: float = 1e-12,
-                     method: str = "DOP853", rhs: Callable[[float, NDArray], NDArray] | None = None) -> SwimmerRun:
+def simulate_swimmer(
+    params: SwimmerParams | None = None,
+    stop_time: float = 15.0,
+    output_interval: float = 0.01,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    method: str = "DOP853",
+    rhs: Callable[[float, NDArray], NDArray] | None = None,
+) -> SwimmerRun:
     """Integrate the explicit-gait swimmer (eq. 1 drag, eq. 3 gait) from rest; with ``rhs``
     (e.g. :func:`crawler_rhs`) the same body under other forces.
 
@@ -239,34 +254,49 @@ def simulate_swimmer(params: SwimmerParams | None = None, stop_time: float = 15.
     chain = params.chain()
     n_out = int(round(stop_time / output_interval))
     t_eval = np.linspace(0.0, n_out * output_interval, n_out + 1)
-    sol = solve_ivp(rhs or swimmer_rhs(params, chain), (0.0, t_eval[-1]), np.zeros(6), method=method,
-                    t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_ivp(
+        rhs or swimmer_rhs(params, chain),
+        (0.0, t_eval[-1]),
+        np.zeros(6),
+        method=method,
+        t_eval=t_eval,
+        rtol=rtol,
+        atol=atol,
+    )
     if not sol.success:
         raise RuntimeError(f"monolithic integration failed: {sol.message}")
-    y = sol.y.T                                          # (T, 6)
+    y = sol.y.T  # (T, 6)
 
     # reconstruct the body on the output grid, vectorised over time
     amp, lag = params.joint_amplitudes(), params.lag
-    phi, phi_rate, _ = joint_motion(2 * pi * params.frequency * t_eval[:, None], amp,
-                                    params.frequency, lag, params.offset, params.law)
-    heading = y[:, 2:3] + np.concatenate((np.zeros((len(t_eval), 1)),
-                                          np.cumsum(phi, axis=1)), axis=1)
+    phi, phi_rate, _ = joint_motion(
+        2 * pi * params.frequency * t_eval[:, None], amp, params.frequency, lag, params.offset, params.law
+    )
+    heading = y[:, 2:3] + np.concatenate((np.zeros((len(t_eval), 1)), np.cumsum(phi, axis=1)), axis=1)
     rho = np.concatenate((np.zeros((len(t_eval), 1)), np.cumsum(phi_rate, axis=1)), axis=1)
     c, s = np.cos(heading), np.sin(heading)
     cosd = c[:, :, None] * c[:, None, :] + s[:, :, None] * s[:, None, :]
     hs = np.einsum("jk,tjk->tk", chain.G, cosd) + chain.inertia
     omega = rho + ((y[:, 5] - np.einsum("tk,tk->t", hs, rho)) / hs.sum(axis=1))[:, None]
     position = np.stack((y[:, :1] + c @ chain.A.T, y[:, 1:2] + s @ chain.A.T), axis=-1)
-    velocity = np.stack((y[:, 3:4] - (omega * s) @ chain.A.T,
-                         y[:, 4:5] + (omega * c) @ chain.A.T), axis=-1)
+    velocity = np.stack((y[:, 3:4] - (omega * s) @ chain.A.T, y[:, 4:5] + (omega * c) @ chain.A.T), axis=-1)
     wall = _time.perf_counter() - start
-    return SwimmerRun(time=t_eval, position=position, heading=heading, velocity=velocity,
-                      angular_rate=omega, com=y[:, :2].copy(), com_velocity=y[:, 3:5].copy(),
-                      nfev=int(sol.nfev), wall_time=wall)
+    return SwimmerRun(
+        time=t_eval,
+        position=position,
+        heading=heading,
+        velocity=velocity,
+        angular_rate=omega,
+        com=y[:, :2].copy(),
+        com_velocity=y[:, 3:5].copy(),
+        nfev=int(sol.nfev),
+        wall_time=wall,
+    )
 
 
-def reference_metrics(swimmer: Swimmer, stop_time: float = 15.0, rtol: float = 1e-9,
-                      atol: float = 1e-11) -> SwimmingMetrics:
+def reference_metrics(
+    swimmer: Swimmer, stop_time: float = 15.0, rtol: float = 1e-9, atol: float = 1e-11
+) -> SwimmingMetrics:
     """The metrics of ``swimmer`` integrated monolithically, tightly by default: what the
     co-simulation's are measured against (tests, benchmarks)."""
     params = SwimmerParams.of(swimmer)
@@ -274,18 +304,26 @@ def reference_metrics(swimmer: Swimmer, stop_time: float = 15.0, rtol: float = 1
     return run.metrics(params.per_link(params.link_length))
 
 
-def simulate_crawler(params: SwimmerParams, law: GroundFriction, stop_time: float = 15.0,
-                     output_interval: float = 0.01, rtol: float = 1e-8, atol: float = 1e-12,
-                     method: str = "LSODA") -> SwimmerRun:
+def simulate_crawler(
+    params: SwimmerParams,
+    law: GroundFriction,
+    stop_time: float = 15.0,
+    output_interval: float = 0.01,
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+    method: str = "LSODA",
+) -> SwimmerRun:
     """Integrate the explicit-gait crawler (ground friction ``law``, eq. 3) from rest with a
     method that switches to BDF where the friction's slope near rest makes the equations
     stiff (LSODA: three times faster here than Radau at the same tolerance)."""
-    return simulate_swimmer(params, stop_time, output_interval, rtol, atol, method,
-                            rhs=crawler_rhs(params, law, params.chain()))
+    return simulate_swimmer(
+        params, stop_time, output_interval, rtol, atol, method, rhs=crawler_rhs(params, law, params.chain())
+    )
 
 
-def crawler_reference_metrics(crawler: Crawler, stop_time: float = 15.0, rtol: float = 1e-8,
-                              atol: float = 1e-12) -> SwimmingMetrics:
+def crawler_reference_metrics(
+    crawler: Crawler, stop_time: float = 15.0, rtol: float = 1e-8, atol: float = 1e-12
+) -> SwimmingMetrics:
     """The metrics of ``crawler`` integrated monolithically, what ``simuun crawl`` is measured against."""
     params = SwimmerParams.of(crawler)
     run = simulate_crawler(params, crawler.friction, stop_time=stop_time, rtol=rtol, atol=atol)
@@ -293,6 +331,7 @@ def crawler_reference_metrics(crawler: Crawler, stop_time: float = 15.0, rtol: f
 
 
 # -- the neural-control swimmer (section 3.2.2) -------------------------------------------
+
 
 def cpg_swimmer_rhs(system: System) -> tuple[Callable[[float, NDArray], NDArray], NDArray, Chain]:
     """Right-hand side ``f(t, y)`` of :class:`~simuun.swimmers.CpgSwimmer`'s system as one
@@ -313,21 +352,28 @@ def cpg_swimmer_rhs(system: System) -> tuple[Callable[[float, NDArray], NDArray]
     shapes = [str(value(f"body.link[{i}].shape")) for i in range(1, n + 1)]
     chain = Chain(mass, length, link_inertia(mass, length, width, shapes))
     network = Network(load_config(str(value("cpg.config") or "")))
-    driving = network.motoneurons[np.array(network.config.joint_map(n - 1)) - 1]   # (joints, 2)
+    driving = network.motoneurons[np.array(network.config.joint_map(n - 1)) - 1]  # (joints, 2)
     gains = MuscleGains(*(float(value(f"cpg.{k}")) for k in ("alpha", "beta", "gamma", "delta")))
     neural = network.field((float(value("cpg.tonic_left")), float(value("cpg.tonic_right"))))
     # the drag model's values, or the body's where it carries its fluid (the embedded coupling)
     drag = "body.drag" if "drag" not in system.components else "drag"
-    lambda_t = float(value(f"{drag}.lambda_t")) * np.array([value(f"{drag}.link[{i}].scale_t") for i in range(1, n + 1)])
-    lambda_n = float(value(f"{drag}.lambda_n")) * np.array([value(f"{drag}.link[{i}].scale_n") for i in range(1, n + 1)])
-    drag_length = length if drag == "body.drag" else np.array([value(f"drag.link[{i}].length")
-                                                               for i in range(1, n + 1)], dtype=float)
+    lambda_t = float(value(f"{drag}.lambda_t")) * np.array(
+        [value(f"{drag}.link[{i}].scale_t") for i in range(1, n + 1)]
+    )
+    lambda_n = float(value(f"{drag}.lambda_n")) * np.array(
+        [value(f"{drag}.link[{i}].scale_n") for i in range(1, n + 1)]
+    )
+    drag_length = (
+        length
+        if drag == "body.drag"
+        else np.array([value(f"drag.link[{i}].length") for i in range(1, n + 1)], dtype=float)
+    )
     distributed = bool(value(f"{drag}.distributed"))
     m = network.n_states
 
     def rhs(t: float, y: NDArray) -> NDArray:
         neurons, body = y[:m], y[m:]
-        theta, v_c, omega = body[2:2 + n], body[2 + n:4 + n], body[4 + n:]
+        theta, v_c, omega = body[2 : 2 + n], body[2 + n : 4 + n], body[4 + n :]
         activity = network.output(neurons)[driving]
         u = joint_torque(activity[:, 0], activity[:, 1], np.diff(theta), np.diff(omega), gains)
         velocity = chain.velocities(v_c, theta, omega)
@@ -344,8 +390,14 @@ def cpg_swimmer_rhs(system: System) -> tuple[Callable[[float, NDArray], NDArray]
     return rhs, y0, chain
 
 
-def cpg_reference_metrics(system: System, stop_time: float = 15.0, output_interval: float = 0.01,
-                          rtol: float = 1e-9, atol: float = 1e-11, method: str = "DOP853") -> SwimmingMetrics:
+def cpg_reference_metrics(
+    system: System,
+    stop_time: float = 15.0,
+    output_interval: float = 0.01,
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
+    method: str = "DOP853",
+) -> SwimmingMetrics:
     """The metrics of the CPG swimmer ``system`` integrated monolithically, tightly by
     default: what its co-simulation is measured against. The motoneurons' kinks (activity
     cut at zero) keep the steps short: 15 s take minutes at these tolerances."""
@@ -355,9 +407,10 @@ def cpg_reference_metrics(system: System, stop_time: float = 15.0, output_interv
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"monolithic CPG swimmer integration failed: {sol.message}")
-    body = sol.y[len(y0) - 4 - 2 * n:].T                     # (T, 4 + 2N)
-    heading = body[:, 2:2 + n]
+    body = sol.y[len(y0) - 4 - 2 * n :].T  # (T, 4 + 2N)
+    heading = body[:, 2 : 2 + n]
     centres = body[:, None, :2] + np.stack(((np.cos(heading) @ chain.A.T), np.sin(heading) @ chain.A.T), axis=-1)
     middle = np.array(middle_links(n)) - 1
-    return undulation_metrics(t_eval, centres[:, middle].mean(axis=1), heading[:, middle].mean(axis=1),
-                              np.diff(heading, axis=1), chain.length)
+    return undulation_metrics(
+        t_eval, centres[:, middle].mean(axis=1), heading[:, middle].mean(axis=1), np.diff(heading, axis=1), chain.length
+    )

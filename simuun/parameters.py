@@ -51,9 +51,20 @@ class Parameter:
         return "--" + (self.option or self.name.replace("_", "-"))
 
 
-def parameter(default: Any, unit: str = "", doc: str = "", *, build: bool = False, per: str | None = None,
-              choices: Sequence[str] | None = None, bound: float | None = None, low: float | None = None,
-              strict: bool = False, option: str | None = None, cli: bool = True) -> Any:
+def parameter(
+    default: Any,
+    unit: str = "",
+    doc: str = "",
+    *,
+    build: bool = False,
+    per: str | None = None,
+    choices: Sequence[str] | None = None,
+    bound: float | None = None,
+    low: float | None = None,
+    strict: bool = False,
+    option: str | None = None,
+    cli: bool = True,
+) -> Any:
     """A dataclass field with its default and what :class:`Parameter` records of it.
 
     Parameters
@@ -82,8 +93,20 @@ def parameter(default: Any, unit: str = "", doc: str = "", *, build: bool = Fals
     cli:
         Offered as a command-line option.
     """
-    meta = {"parameter": dict(unit=unit, doc=doc, build=build, per=per, choices=tuple(choices) if choices else None,
-                              bound=bound, low=low, strict=strict, option=option, cli=cli)}
+    meta = {
+        "parameter": dict(
+            unit=unit,
+            doc=doc,
+            build=build,
+            per=per,
+            choices=tuple(choices) if choices else None,
+            bound=bound,
+            low=low,
+            strict=strict,
+            option=option,
+            cli=cli,
+        )
+    }
     if isinstance(default, (list, dict, set)):
         raise TypeError("parameter defaults are immutable: give a tuple")
     return field(default=default, metadata=meta)
@@ -138,8 +161,9 @@ def per_element(p: Parameter, value: Any, count: int) -> float | tuple[float, ..
         if len(values) == 1:
             return values[0]
         if len(values) != count:
-            raise SimuunError(f"{p.name} takes one number for every {p.per} or one per {p.per} ({count}), "
-                              f"got {len(values)}")
+            raise SimuunError(
+                f"{p.name} takes one number for every {p.per} or one per {p.per} ({count}), got {len(values)}"
+            )
         return values
     raise SimuunError(f"{p.name} takes one number or one per {p.per} ({count}), got {value!r}")
 
@@ -171,10 +195,18 @@ def check_value(p: Parameter, value: Any) -> None:
         if not math.isfinite(number):
             raise SimuunError(f"{p.name} must be a finite number, got {number}")
         if p.low is not None and (number <= p.low if p.strict else number < p.low):
-            which = "positive" if p.low == 0 and p.strict else "non-negative" if p.low == 0 else \
-                f"{'above' if p.strict else 'at least'} {p.low:g}"
-            raise SimuunError(f"{p.name} must be {which}, got {number:g}" + (f" {p.unit}" if p.unit not in ("", "1")
-                                                                               else ""))
+            which = (
+                "positive"
+                if p.low == 0 and p.strict
+                else "non-negative"
+                if p.low == 0
+                else f"{'above' if p.strict else 'at least'} {p.low:g}"
+            )
+            raise SimuunError(
+                f"{p.name} must be {which}, got {number:g}" + (f" {p.unit}" if p.unit not in ("", "1") else "")
+            )
         if p.bound is not None and abs(number) > p.bound + 1e-12:
-            raise SimuunError(f"{p.name} is in radians: {number:g} rad is {math.degrees(number):.0f} degrees, more "
-                              f"than {math.degrees(p.bound):g}; for {number:g} degrees give math.radians({number:g})")
+            raise SimuunError(
+                f"{p.name} is in radians: {number:g} rad is {math.degrees(number):.0f} degrees, more "
+                f"than {math.degrees(p.bound):g}; for {number:g} degrees give math.radians({number:g})"
+            )

@@ -14,11 +14,15 @@ import numpy as np
 from fmus.sensors.rays import point_segment_distances
 from fmus.sensors.walls import Layout
 
-Piece = tuple[str, float, float]   # ("straight", length, 0) or ("turn", radius, angle in radians)
+Piece = tuple[str, float, float]  # ("straight", length, 0) or ("turn", radius, angle in radians)
 
 
-def midline(pieces: list[Piece], start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
-            arc_step: float = math.radians(3.0)) -> tuple[np.ndarray, float]:
+def midline(
+    pieces: list[Piece],
+    start: tuple[float, float] = (0.0, 0.0),
+    heading: float = 0.0,
+    arc_step: float = math.radians(3.0),
+) -> tuple[np.ndarray, float]:
     """Points of a path of ``("straight", length, 0)`` and ``("turn", radius, angle)``
     pieces (the angle in radians, > 0: counter-clockwise; radius 0: a sharp corner, of less
     than pi), and the heading (rad) at its end."""
@@ -32,7 +36,7 @@ def midline(pieces: list[Piece], start: tuple[float, float] = (0.0, 0.0), headin
         if kind != "turn":
             raise ValueError(f"a passage is made of 'straight' and 'turn' pieces, got {kind!r}")
         radius, angle = a, b
-        if radius == 0:   # a corner: the next run starts here in the new direction
+        if radius == 0:  # a corner: the next run starts here in the new direction
             if not abs(angle) < math.pi:
                 raise ValueError(f"a sharp corner turns by less than pi radians, got {angle:g}")
             heading += angle
@@ -72,13 +76,18 @@ def passage(name: str, pieces: list[Piece], width: float, lead_in: float = 1.0, 
     left, right = offset(line, half), offset(line, -half)
     back = np.array([right[0], left[0]])
     walls = [left, right, back]
-    return Layout(walls=[np.round(w, 6) for w in walls], midline=np.round(line, 6),
-                  exit=np.round(np.array([right[-1], left[-1]]), 6),
-                  start=(start_at, 0.0, 0.0), name=name)
+    return Layout(
+        walls=[np.round(w, 6) for w in walls],
+        midline=np.round(line, 6),
+        exit=np.round(np.array([right[-1], left[-1]]), 6),
+        start=(start_at, 0.0, 0.0),
+        name=name,
+    )
 
 
-def with_dead_end(layout: Layout, wall: int, segment: int, at: float, width: float, depth: float,
-                  name: str | None = None) -> Layout:
+def with_dead_end(
+    layout: Layout, wall: int, segment: int, at: float, width: float, depth: float, name: str | None = None
+) -> Layout:
     """``layout`` with a blind side branch: an opening ``width`` wide in segment ``segment``
     (0-based) of wall polyline ``wall``, starting ``at`` metres from the segment's start,
     into a branch ``depth`` metres deep that ends in a wall, on the side of the wall away
@@ -99,9 +108,14 @@ def with_dead_end(layout: Layout, wall: int, segment: int, at: float, width: flo
     p, q = a + at * along, a + (at + width) * along
     notch = np.round(np.array([p, p + depth * normal, q + depth * normal, q]), 6)
     walls = list(layout.walls)
-    walls[wall] = np.vstack((polyline[:segment + 1], notch, polyline[segment + 1:]))
-    return Layout(walls=walls, midline=layout.midline, exit=layout.exit, start=layout.start,
-                  name=layout.name if name is None else name)
+    walls[wall] = np.vstack((polyline[: segment + 1], notch, polyline[segment + 1 :]))
+    return Layout(
+        walls=walls,
+        midline=layout.midline,
+        exit=layout.exit,
+        start=layout.start,
+        name=layout.name if name is None else name,
+    )
 
 
 def stations(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -112,7 +126,7 @@ def stations(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarr
     d = b - a
     length = np.hypot(d[:, 0], d[:, 1])
     start = np.concatenate(([0.0], np.cumsum(length)[:-1]))
-    w = points[:, None, :] - a[None, :, :]                                   # (T, n-1, 2)
+    w = points[:, None, :] - a[None, :, :]  # (T, n-1, 2)
     u = np.clip(np.einsum("tsk,sk->ts", w, d) / length**2, 0.0, 1.0)
     gap = w - u[..., None] * d
     distance = np.hypot(gap[..., 0], gap[..., 1])
@@ -126,5 +140,7 @@ def half_width(layout: Layout) -> float:
     """Half the width of a passage of constant width: the median distance from the points
     of its midline (every 1 cm) to the nearest wall, in metres."""
     line = layout.midline
-    samples = np.vstack([np.linspace(p, q, max(2, int(np.hypot(*(q - p)) / 0.01))) for p, q in zip(line[:-1], line[1:])])
+    samples = np.vstack(
+        [np.linspace(p, q, max(2, int(np.hypot(*(q - p)) / 0.01))) for p, q in zip(line[:-1], line[1:])]
+    )
     return float(np.median(point_segment_distances(samples, layout.segments).min(axis=1)))

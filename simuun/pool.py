@@ -55,8 +55,14 @@ class _Worker:
     started: float | None = None  # time.monotonic() when the worker started the case
 
 
-def run_cases(jobs: list[Job], stop_time: float | None, options: Mapping[str, Any], fmu_dir: str, workers: int,
-              time_limit: float | None) -> Iterator[tuple[int, dict[str, object]]]:
+def run_cases(
+    jobs: list[Job],
+    stop_time: float | None,
+    options: Mapping[str, Any],
+    fmu_dir: str,
+    workers: int,
+    time_limit: float | None,
+) -> Iterator[tuple[int, dict[str, object]]]:
     """Run the jobs on ``workers`` local processes; yield ``(case number, row)`` as each
     case finishes (see the module for timeouts, crashes and signals)."""
     context = multiprocessing.get_context("spawn")  # workers start clean, holding no lock of ours
@@ -72,7 +78,9 @@ def run_cases(jobs: list[Job], stop_time: float | None, options: Mapping[str, An
                 worker.job, worker.started = pending.popleft(), None
                 worker.connection.send((worker.job, stop_time, dict(options), fmu_dir, time_limit))
             busy = [w for w in pool if w.job is not None]
-            wait([w.connection for w in busy] + [w.process.sentinel for w in busy], timeout=_until_due(busy, time_limit))
+            wait(
+                [w.connection for w in busy] + [w.process.sentinel for w in busy], timeout=_until_due(busy, time_limit)
+            )
             for worker in busy:
                 outcome = _outcome(worker, time_limit)
                 if outcome is None:
@@ -104,12 +112,18 @@ def _outcome(worker: _Worker, time_limit: float | None) -> tuple[dict[str, objec
     elapsed = 0.0 if worker.started is None else time.monotonic() - worker.started
     if not worker.process.is_alive():
         worker.process.join()
-        return {"status": CRASHED, "wall_time_s": elapsed,
-                "error": f"the worker process running this case died ({_how(worker.process)})"}, False
+        return {
+            "status": CRASHED,
+            "wall_time_s": elapsed,
+            "error": f"the worker process running this case died ({_how(worker.process)})",
+        }, False
     if time_limit is not None and elapsed > time_limit + KILL_GRACE:
-        return {"status": TIMEOUT, "wall_time_s": elapsed,
-                "error": f"the case took longer than its time limit of {time_limit:g} s and did not stop "
-                         f"within {KILL_GRACE:g} s more (stuck in an FMU's call); its worker was killed"}, False
+        return {
+            "status": TIMEOUT,
+            "wall_time_s": elapsed,
+            "error": f"the case took longer than its time limit of {time_limit:g} s and did not stop "
+            f"within {KILL_GRACE:g} s more (stuck in an FMU's call); its worker was killed",
+        }, False
     return None
 
 
@@ -132,8 +146,9 @@ def _until_due(busy: list[_Worker], time_limit: float | None) -> float:
 def _start(context: Any) -> _Worker:
     scratch = Path(tempfile.mkdtemp(prefix="simuun_worker_"))
     parent, child = context.Pipe()
-    process = context.Process(target=_serve, args=(child, os.getpid(), str(scratch)), daemon=True,
-                              name=f"simuun-{scratch.name}")
+    process = context.Process(
+        target=_serve, args=(child, os.getpid(), str(scratch)), daemon=True, name=f"simuun-{scratch.name}"
+    )
     process.start()
     child.close()
     return _Worker(process, parent, scratch)

@@ -27,7 +27,7 @@ MEMBER_NAME = re.compile(r"[A-Za-z][A-Za-z0-9-]{0,63}")
 # bounds on what an annotation from someone else's file may claim
 _MAX_LINKS = 10_000
 _MAX_COUNT = 10_000
-_LINKS = "tuple[int, ...]"   # the type (as annotated) of a role that lists links
+_LINKS = "tuple[int, ...]"  # the type (as annotated) of a role that lists links
 
 
 @dataclass(frozen=True)
@@ -70,14 +70,21 @@ class Roles:
         """Store these roles in ``system``'s annotations (kept by SSP files); ``member``: as
         those of one of its several bodies, by that body's name."""
         kind = ROLES if member is None else f"{ROLES}.{check_member_name(member)}"
-        system.annotations[kind] = {f.name: _text(getattr(self, f.name)) for f in fields(self)
-                                    if getattr(self, f.name) not in (None, ())}
+        system.annotations[kind] = {
+            f.name: _text(getattr(self, f.name)) for f in fields(self) if getattr(self, f.name) not in (None, ())
+        }
         return system
 
     def renamed(self, rename) -> Roles:
         """These roles with every component name passed through ``rename``."""
-        return replace(self, **{f.name: rename(getattr(self, f.name)) for f in fields(self)
-                                if f.type not in ("int", _LINKS) and getattr(self, f.name) is not None})
+        return replace(
+            self,
+            **{
+                f.name: rename(getattr(self, f.name))
+                for f in fields(self)
+                if f.type not in ("int", _LINKS) and getattr(self, f.name) is not None
+            },
+        )
 
     def appendages(self) -> list[tuple[int, str]]:
         """``(link, "left" or "right")`` of each of the body's ``parapodium[k]``, k = 1, 2, ..."""
@@ -98,8 +105,11 @@ class Roles:
         """The roles of each of the system's several bodies, by body name (in the order
         recorded), checked as :meth:`of` checks; empty for a system of one body."""
         prefix = ROLES + "."
-        return {kind[len(prefix):]: cls._parse(found, system, f"roles annotation of '{kind[len(prefix):]}'")
-                for kind, found in system.annotations.items() if kind.startswith(prefix)}
+        return {
+            kind[len(prefix) :]: cls._parse(found, system, f"roles annotation of '{kind[len(prefix) :]}'")
+            for kind, found in system.annotations.items()
+            if kind.startswith(prefix)
+        }
 
     @classmethod
     def _parse(cls, found: dict[str, str], system: System, where: str) -> Roles:
@@ -112,8 +122,9 @@ class Roles:
         values: dict[str, object] = {}
         for name, text in found.items():
             if known[name].type == "int":
-                values[name] = _count(name, text, 2 if name == "links" else 0,
-                                      _MAX_LINKS if name == "links" else _MAX_COUNT, where)
+                values[name] = _count(
+                    name, text, 2 if name == "links" else 0, _MAX_LINKS if name == "links" else _MAX_COUNT, where
+                )
             elif known[name].type == _LINKS:
                 values[name] = tuple(_count(name, word, 1, _MAX_LINKS, where) for word in text.split()[:_MAX_LINKS])
             else:
@@ -126,8 +137,10 @@ class Roles:
 def check_member_name(name: object) -> str:
     """``name`` if it can name one of several bodies (:data:`MEMBER_NAME`), else an error."""
     if not isinstance(name, str) or not MEMBER_NAME.fullmatch(name):
-        raise SimuunError(f"body name {name!r} is not valid: it must start with a letter and hold only letters, "
-                          "digits and '-', at most 64 characters")
+        raise SimuunError(
+            f"body name {name!r} is not valid: it must start with a letter and hold only letters, "
+            "digits and '-', at most 64 characters"
+        )
     return name
 
 

@@ -75,24 +75,33 @@ class Metrics(Mapping[str, Any]):
         for member, own in f.get("bodies", {}).items():
             lines += [f"{member}:"] + ["  " + line for line in Metrics(own).lines()]
         if "U" in f:
-            lines += [f"U     = {f['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
-                      f"V     = {f['V']:.5f} m/s    (wave speed f w, w = {f['wavelength']:.4g} m)",
-                      f"|U/V| = {f['efficiency']:.5f}"]
+            lines += [
+                f"U     = {f['U']:+.5f} m/s   (mean swimming velocity; > 0: opposite to the wave)",
+                f"V     = {f['V']:.5f} m/s    (wave speed f w, w = {f['wavelength']:.4g} m)",
+                f"|U/V| = {f['efficiency']:.5f}",
+            ]
         if "lateral_velocity" in f:
-            lines += [f"lateral velocity = {f['lateral_velocity']:+.5f} m/s   (sideways; > 0: to the body's left)",
-                      f"axial velocity   = {f['axial_velocity']:+.5f} m/s   (along the body; > 0: towards the head)"]
+            lines += [
+                f"lateral velocity = {f['lateral_velocity']:+.5f} m/s   (sideways; > 0: to the body's left)",
+                f"axial velocity   = {f['axial_velocity']:+.5f} m/s   (along the body; > 0: towards the head)",
+            ]
         if "heading_rate" in f:
             lines.append(f"heading rate = {f['heading_rate']:+.3e} rad/s")
         if "drift_speed" in f:
             lines.append(f"drift speed  = {f['drift_speed']:.3e} m/s   (of the middle of the body)")
         if "cpg_frequency" in f:
-            lines.append(f"CPG frequency = {f['cpg_frequency']:.4f} Hz, joint amplitudes = "
-                         + ", ".join(f"{math.degrees(a):.1f}" for a in f["joint_amplitudes"]) + " deg")
+            lines.append(
+                f"CPG frequency = {f['cpg_frequency']:.4f} Hz, joint amplitudes = "
+                + ", ".join(f"{math.degrees(a):.1f}" for a in f["joint_amplitudes"])
+                + " deg"
+            )
         if "reached_exit" in f:
             reached = f"yes, at t = {f['exit_time']:.2f} s" if f["reached_exit"] else "no"
-            lines.append(f"reached the exit: {reached};  least clearance {f['min_clearance']:.3f} m"
-                         f"{' (touched a wall)' if f['touched'] else ''};  mean offset from the midline "
-                         f"{f['mean_offset']:.3f} m")
+            lines.append(
+                f"reached the exit: {reached};  least clearance {f['min_clearance']:.3f} m"
+                f"{' (touched a wall)' if f['touched'] else ''};  mean offset from the midline "
+                f"{f['mean_offset']:.3f} m"
+            )
         return lines
 
 
@@ -197,8 +206,9 @@ class Run:
         if self.outputs is None:
             return self.result
         match = pattern_regex(" ".join(self.outputs))
-        return select_columns(self.result, [n for n in self.result.dtype.names[1:]
-                                            if match.match(n) or n.startswith("master.")])
+        return select_columns(
+            self.result, [n for n in self.result.dtype.names[1:] if match.match(n) or n.startswith("master.")]
+        )
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the results as CSV (fmpy and spreadsheets read it), with their units and
@@ -211,6 +221,7 @@ class Run:
     def to_dataframe(self) -> pandas.DataFrame:
         """The results as a pandas DataFrame indexed by time."""
         import pandas
+
         recorded = self.recorded()
         return pandas.DataFrame({n: recorded[n] for n in recorded.dtype.names}).set_index("time")
 
@@ -231,6 +242,7 @@ class Run:
         readings (Fig. 16) and the control (Fig. 17) as ``PATH_path``, ``_sensors``,
         ``_control`` beside ``path``."""
         from .figures import draw_passage, plot_trajectories
+
         roles = self._roles()
         if roles.sensors is not None:
             drawn = draw_passage(self.result, self.system, roles, Path(path).with_suffix(""))
@@ -240,12 +252,16 @@ class Run:
     def plot_columns(self, *patterns: str, path: str | Path) -> Path:
         """Draw the columns ``patterns`` match against time, one panel per unit."""
         from .figures import plot_columns
+
         names = self.columns(*patterns)
         described: dict[str, dict[str, str]] = {}
         for name in names:
             component, _, variable = name.partition(".")
-            var = self.system.components[component].model.variables.get(variable) \
-                if component in self.system.components else None
+            var = (
+                self.system.components[component].model.variables.get(variable)
+                if component in self.system.components
+                else None
+            )
             if var is not None:
                 described[name] = {"unit": var.unit or "", "description": var.description or ""}
         return plot_columns(self.result, names, path, described)
@@ -253,4 +269,5 @@ class Run:
     def animate(self, path: str | Path) -> Path:
         """Write an animated GIF of the body moving."""
         from .figures import animate_body
+
         return animate_body(self.result, self._roles(), path)

@@ -62,8 +62,9 @@ CASE_TIMEOUT = 3600.0  # seconds of wall time a case may take by default
 
 
 # -- cases ---------------------------------------------------------------------------
-def combine(vary: Mapping[str, Sequence[Any]] | None = None,
-            cases: Sequence[Mapping[str, Any]] | None = None) -> list[Case]:
+def combine(
+    vary: Mapping[str, Sequence[Any]] | None = None, cases: Sequence[Mapping[str, Any]] | None = None
+) -> list[Case]:
     """Every case of ``cases`` with every combination of the ``vary`` values (the last
     varied name changing fastest); refused when a name is varied twice or a case repeats
     another."""
@@ -81,8 +82,9 @@ def combine(vary: Mapping[str, Sequence[Any]] | None = None,
     total = max(len(table or ()), 1) * int(np.prod([len(values) for values in vary.values()]))
     if total > MAX_CASES:
         raise SimuunError(f"{total} cases; a sweep takes at most {MAX_CASES}")
-    combined = [{**base, **dict(zip(vary, combo))} for base in (table or [{}])
-                for combo in itertools.product(*vary.values())]
+    combined = [
+        {**base, **dict(zip(vary, combo))} for base in (table or [{}]) for combo in itertools.product(*vary.values())
+    ]
     if not combined or not combined[0]:
         raise SimuunError("nothing to sweep: give vary={field: values} or cases=[{field: value}, ...]")
     seen: dict[tuple[str, ...], int] = {}
@@ -133,13 +135,15 @@ def results_name(case: Mapping[str, Any]) -> str:
     return f"case_{digest[:16]}.csv"
 
 
-def configuration_of(model: Model, varied: Sequence[str], stop_time: float | None,
-                     options: Mapping[str, Any]) -> dict[str, str]:
+def configuration_of(
+    model: Model, varied: Sequence[str], stop_time: float | None, options: Mapping[str, Any]
+) -> dict[str, str]:
     """What every row of a sweep's table was computed under besides its varied values:
     the model's kind and every field it keeps fixed, the stop time and master options,
     simuun's version and the hash of every FMU kind's sources."""
     from . import __version__
     from .build import KINDS, source_hash
+
     varied_fields = {name.partition(".")[0] for name in varied}
     found = {"model": type(model).__name__, "simuun": __version__, "stop_time": repr(stop_time)}
     found.update({f"field {name}": text for name, text in model.configuration().items() if name not in varied_fields})
@@ -159,11 +163,18 @@ class SweepOutcome:
     kept: int
     failed: int
     wall_time_s: float
-    others: int = 0   # rows of the table's other cases, kept in it but not in this sweep
+    others: int = 0  # rows of the table's other cases, kept in it but not in this sweep
 
     def as_dict(self) -> dict[str, object]:
-        return {"table": str(self.table), "cases": self.cases, "ran": self.ran, "kept": self.kept,
-                "failed": self.failed, "wall_time_s": self.wall_time_s, "others": self.others}
+        return {
+            "table": str(self.table),
+            "cases": self.cases,
+            "ran": self.ran,
+            "kept": self.kept,
+            "failed": self.failed,
+            "wall_time_s": self.wall_time_s,
+            "others": self.others,
+        }
 
 
 def _check_main_guard(workers: int) -> None:
@@ -180,19 +191,34 @@ def _check_main_guard(workers: int) -> None:
     except (OSError, UnicodeDecodeError):
         return
     if "__main__" not in text:
-        raise SimuunError(f"{path}: a sweep with workers starts them by importing this script anew; put the sweep "
-                          "under 'if __name__ == \"__main__\":' (or pass workers=1)")
+        raise SimuunError(
+            f"{path}: a sweep with workers starts them by importing this script anew; put the sweep "
+            "under 'if __name__ == \"__main__\":' (or pass workers=1)"
+        )
 
 
-def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time: float | None = None,
-              options: Mapping[str, Any] | None = None, fmu_dir: str | Path | None = None,
-              workers: int | None = None, client: Any = None, resume: bool = False, overwrite: bool = False,
-              results: str | Path | None = None, progress: bool = False,
-              case_timeout: float | None = CASE_TIMEOUT, retry_failed: bool = False,
-              no_workers: cluster.NoWorkers = "wait") -> SweepOutcome:
+def run_sweep(
+    model: Model,
+    cases: Sequence[Case],
+    out: str | Path,
+    *,
+    stop_time: float | None = None,
+    options: Mapping[str, Any] | None = None,
+    fmu_dir: str | Path | None = None,
+    workers: int | None = None,
+    client: Any = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    results: str | Path | None = None,
+    progress: bool = False,
+    case_timeout: float | None = CASE_TIMEOUT,
+    retry_failed: bool = False,
+    no_workers: cluster.NoWorkers = "wait",
+) -> SweepOutcome:
     """Run every case of ``model`` not yet in the table ``out`` and append its row; the
     arguments are :func:`sweep`'s."""
     from .build import default_fmu_dir
+
     start = time.perf_counter()
     if workers is not None and workers < 1:
         raise SimuunError(f"workers must be at least 1, got {workers}")
@@ -202,7 +228,7 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
     model.check_options(stop_time, **options)  # refuse bad options at once, not once per case
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
     varied = list(cases[0])
-    rows: dict[int, dict[str, object]] = {}        # cases refused before running
+    rows: dict[int, dict[str, object]] = {}  # cases refused before running
     models: dict[int, Model] = {}
     for k, case in enumerate(cases):
         try:
@@ -216,8 +242,12 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
     columns = varied + [renamed.get(n, n) for n in figures] + list(TAIL) + ([RESULTS] if results is not None else [])
     table = Table(out, columns)
     try:
-        kept = table.open(resume=resume, overwrite=overwrite, keep=(OK,) if retry_failed else (OK, TIMEOUT, CRASHED),
-                          configuration=configuration_of(model, varied, stop_time, options))
+        kept = table.open(
+            resume=resume,
+            overwrite=overwrite,
+            keep=(OK,) if retry_failed else (OK, TIMEOUT, CRASHED),
+            configuration=configuration_of(model, varied, stop_time, options),
+        )
         wanted = {case_key(case) for case in cases}
         done = {row_key(row, varied) for row in kept} & wanted
         todo = [k for k, case in enumerate(cases) if case_key(case) not in done]
@@ -232,8 +262,9 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
             nonlocal failed
             failed += row["status"] != OK
             named = {RESULTS: Path(files[k]).name} if k in files and row["status"] == OK else {}
-            table.append({**{c: cell(v) for c, v in cases[k].items()}, **{renamed.get(n, n): v for n, v in row.items()},
-                          **named})
+            table.append(
+                {**{c: cell(v) for c, v in cases[k].items()}, **{renamed.get(n, n): v for n, v in row.items()}, **named}
+            )
             if bar:
                 bar.update(finished, f"{finished}/{len(todo)} cases, {failed} failed,")
 
@@ -251,12 +282,15 @@ def run_sweep(model: Model, cases: Sequence[Case], out: str | Path, *, stop_time
             bar.close(f"{finished}/{len(todo)} cases, {failed} failed,")
     except KeyboardInterrupt as exc:
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
-        raise Interrupted(signum, f"interrupted by {signal.Signals(signum).name}; the finished cases are in {out} "
-                                  "(resume runs the rest)") from None
+        raise Interrupted(
+            signum,
+            f"interrupted by {signal.Signals(signum).name}; the finished cases are in {out} (resume runs the rest)",
+        ) from None
     finally:
         table.close()
-    return SweepOutcome(Path(out), len(cases), len(todo), len(done), failed, time.perf_counter() - start,
-                        len(kept) - len(done))
+    return SweepOutcome(
+        Path(out), len(cases), len(todo), len(done), failed, time.perf_counter() - start, len(kept) - len(done)
+    )
 
 
 def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[str, object]]) -> list[str]:
@@ -264,6 +298,7 @@ def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[
     any worker needs them; return the figures the groups' systems give (the table's
     columns). Cases whose system cannot be built go into ``refused`` as rows."""
     from .parameters import build_values
+
     groups: dict[tuple, list[int]] = {}
     for k, model in models.items():
         groups.setdefault(build_values(model), []).append(k)
@@ -280,15 +315,23 @@ def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[
     return names
 
 
-def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None, options: Mapping[str, Any],
-             fmu_dir: str, workers: int, client: Any, time_limit: float | None,
-             no_workers: cluster.NoWorkers) -> Iterator[tuple[int, dict[str, object]]]:
+def _execute(
+    jobs: list[tuple[int, Model, str | None]],
+    stop_time: float | None,
+    options: Mapping[str, Any],
+    fmu_dir: str,
+    workers: int,
+    client: Any,
+    time_limit: float | None,
+    no_workers: cluster.NoWorkers,
+) -> Iterator[tuple[int, dict[str, object]]]:
     """Run the jobs ``(case number, model, results file)``; yield their rows as they finish."""
     if not jobs:
         return
     if client is not None:
-        yield from cluster.run_cases(jobs, stop_time, options, fmu_dir, client, time_limit=time_limit,
-                                     no_workers=no_workers)
+        yield from cluster.run_cases(
+            jobs, stop_time, options, fmu_dir, client, time_limit=time_limit, no_workers=no_workers
+        )
     elif workers == 1:
         for k, model, results in jobs:
             yield k, run_case(model, stop_time, options, fmu_dir, results, time_limit=time_limit)
@@ -296,13 +339,25 @@ def _execute(jobs: list[tuple[int, Model, str | None]], stop_time: float | None,
         yield from pool.run_cases(jobs, stop_time, options, fmu_dir, min(workers, len(jobs)), time_limit)
 
 
-def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
-          cases: Sequence[Mapping[str, Any]] | pandas.DataFrame | None = None, *, stop_time: float | None = None,
-          out: str | Path | None = None, workers: int | None = None, client: Any = None, resume: bool = False,
-          overwrite: bool = False, results: str | Path | None = None, progress: bool = False,
-          fmu_dir: str | Path | None = None, case_timeout: float | None = CASE_TIMEOUT, retry_failed: bool = False,
-          no_workers: cluster.NoWorkers = "wait",
-          **options: Any) -> pandas.DataFrame:
+def sweep(
+    model: Model,
+    vary: Mapping[str, Sequence[Any]] | None = None,
+    cases: Sequence[Mapping[str, Any]] | pandas.DataFrame | None = None,
+    *,
+    stop_time: float | None = None,
+    out: str | Path | None = None,
+    workers: int | None = None,
+    client: Any = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    results: str | Path | None = None,
+    progress: bool = False,
+    fmu_dir: str | Path | None = None,
+    case_timeout: float | None = CASE_TIMEOUT,
+    retry_failed: bool = False,
+    no_workers: cluster.NoWorkers = "wait",
+    **options: Any,
+) -> pandas.DataFrame:
     """Run ``model`` once per case and return the table, one row per case in case order:
     the varied fields (the values given), then the figures of each run, ``wall_time_s``,
     ``status`` (``ok``, ``error``, ``timeout`` or ``crashed``), ``error`` (why the case
@@ -358,16 +413,32 @@ def sweep(model: Model, vary: Mapping[str, Sequence[Any]] | None = None,
     with tempfile.TemporaryDirectory(prefix="simuun_sweep_") as scratch:
         path = Path(out) if out is not None else Path(scratch) / "sweep.csv"
         try:
-            run_sweep(model, all_cases, path, stop_time=stop_time, options=options, fmu_dir=fmu_dir,
-                      workers=workers, client=client, resume=resume, overwrite=overwrite, results=results,
-                      progress=progress, case_timeout=case_timeout, retry_failed=retry_failed,
-                      no_workers=no_workers)
+            run_sweep(
+                model,
+                all_cases,
+                path,
+                stop_time=stop_time,
+                options=options,
+                fmu_dir=fmu_dir,
+                workers=workers,
+                client=client,
+                resume=resume,
+                overwrite=overwrite,
+                results=results,
+                progress=progress,
+                case_timeout=case_timeout,
+                retry_failed=retry_failed,
+                no_workers=no_workers,
+            )
         except Interrupted as exc:
             if out is not None:
                 raise
             # the table was a temporary one: there is nothing to resume from
-            raise Interrupted(exc.signum, f"interrupted by {signal.Signals(exc.signum).name}; the finished cases "
-                                          "went with the temporary table (give out= to keep them and resume)") from None
+            raise Interrupted(
+                exc.signum,
+                f"interrupted by {signal.Signals(exc.signum).name}; the finished cases "
+                "went with the temporary table (give out= to keep them and resume)",
+            ) from None
         return in_case_order(path, all_cases)
 
 

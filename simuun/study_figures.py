@@ -51,6 +51,7 @@ def _ok(table: pandas.DataFrame) -> pandas.DataFrame:
 
 def _colours(name: str, count: int, top: float = 1.0) -> np.ndarray:
     from matplotlib import colormaps
+
     return colormaps[name](np.linspace(0, top, max(count, 1)))
 
 
@@ -74,22 +75,38 @@ def fig10(table: pandas.DataFrame) -> Figure:
         ax_e.plot([], [], style, color="0.2", ms=3.5, lw=1, label=f"{body} body")
         for a, c in zip((30, 45, 70), ("tab:blue", "tab:green", "tab:red")):
             rows = ok[mine & np.isclose(degrees, a)].sort_values("frequency")
-            ax_f.plot(rows["frequency"], rows["U"] / rows["frequency"], style, color=c, ms=4, lw=1,
-                      label=f"{body}, A = {a} deg")
+            ax_f.plot(
+                rows["frequency"],
+                rows["U"] / rows["frequency"],
+                style,
+                color=c,
+                ms=4,
+                lw=1,
+                label=f"{body}, A = {a} deg",
+            )
     ax_u.axhline(0, color="0.5", lw=0.6)
     ax_f.axhline(0, color="0.5", lw=0.6)
-    ax_u.set(xlabel="joint amplitude A (deg)", ylabel="U (m/s)",
-             title="(a) velocity; > 0: against the wave (smooth), < 0: with it (rough)")
-    ax_e.set(xlabel="joint amplitude A (deg)", ylabel="|U/V|",
-             title="(b) propeller efficiency (colours: f as in (a); all f overlap)")
+    ax_u.set(
+        xlabel="joint amplitude A (deg)",
+        ylabel="U (m/s)",
+        title="(a) velocity; > 0: against the wave (smooth), < 0: with it (rough)",
+    )
+    ax_e.set(
+        xlabel="joint amplitude A (deg)",
+        ylabel="|U/V|",
+        title="(b) propeller efficiency (colours: f as in (a); all f overlap)",
+    )
     ax_f.set(xlabel="f (Hz)", ylabel="U/f (m per cycle)", title="(c) U/f against f: flat, U grows linearly with f")
     ax_u.legend(fontsize=6, ncol=2)
     ax_e.legend(fontsize=7)
     ax_f.legend(fontsize=7)
     for ax in (ax_u, ax_e, ax_f):
         ax.grid(alpha=0.3)
-    fig.suptitle("Fig. 10: 7-link swimmer, explicit gait (eq. 3), phi_lag = 360/7 deg; "
-                 "smooth: lambda_T = 1, lambda_N = 10; rough: 10, 1 (kg/m)", fontsize=10)
+    fig.suptitle(
+        "Fig. 10: 7-link swimmer, explicit gait (eq. 3), phi_lag = 360/7 deg; "
+        "smooth: lambda_T = 1, lambda_N = 10; rough: 10, 1 (kg/m)",
+        fontsize=10,
+    )
     return fig
 
 
@@ -114,16 +131,32 @@ def fig11(table: pandas.DataFrame) -> Figure:
         for g, marker in zip(levels, "os^vD<>"):
             row = at & (level == g)
             order = np.argsort(ratio[row])
-            ax.plot(ratio[row][order], ok["U"].to_numpy()[row][order], marker + "-", color=colour, ms=4, lw=0.8,
-                    alpha=1.0 if math.isclose(g, REPORT_LEVEL, rel_tol=1e-3) else 0.5,
-                    label=f"A = {math.degrees(a):g} deg, sqrt(lambda_N lambda_T) = {g:.3g} kg/m")
+            ax.plot(
+                ratio[row][order],
+                ok["U"].to_numpy()[row][order],
+                marker + "-",
+                color=colour,
+                ms=4,
+                lw=0.8,
+                alpha=1.0 if math.isclose(g, REPORT_LEVEL, rel_tol=1e-3) else 0.5,
+                label=f"A = {math.degrees(a):g} deg, sqrt(lambda_N lambda_T) = {g:.3g} kg/m",
+            )
         order = np.argsort(ratio[at])
-        ax.plot(ratio[at][order], np.abs(ok["V"].to_numpy()[at][order]), "--", color=colour, lw=1,
-                label=f"|V|, A = {math.degrees(a):g} deg")
+        ax.plot(
+            ratio[at][order],
+            np.abs(ok["V"].to_numpy()[at][order]),
+            "--",
+            color=colour,
+            lw=1,
+            label=f"|V|, A = {math.degrees(a):g} deg",
+        )
     ax.axhline(0, color="0.5", lw=0.6)
     ax.set_xscale("log")
-    ax.set(xlabel="lambda_N / lambda_T", ylabel="U (m/s)",
-           title="Fig. 11: U against the drag ratio (7 links, f = 1 Hz); dashed: |V|")
+    ax.set(
+        xlabel="lambda_N / lambda_T",
+        ylabel="U (m/s)",
+        title="Fig. 11: U against the drag ratio (7 links, f = 1 Hz); dashed: |V|",
+    )
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     return fig
@@ -135,6 +168,7 @@ def fig12(table: pandas.DataFrame, turns: Mapping[str, Turn], swimmer: Swimmer) 
     body's :class:`~simuun.experiments.Turn`, by body name; ``swimmer``: the gait both
     turned with (for the title)."""
     from matplotlib import colormaps
+
     fig, axes = new_figure(1, (13, 6), DPI, cols=2)
     names = body_names(table)
     for ax, body, letter in zip(axes, ("smooth", "rough"), "ab"):
@@ -148,20 +182,30 @@ def fig12(table: pandas.DataFrame, turns: Mapping[str, Turn], swimmer: Swimmer) 
         colours = colormaps["viridis"](np.linspace(0, 1, n))
         for i in range(n):
             ax.plot(turn.x[:, i], turn.y[:, i], lw=0.4, color=colours[i], alpha=0.6)
-            ax.plot(turn.xm[:, i], turn.ym[:, i], lw=1.8, color=colours[i],
-                    label=f"link {i + 1} mean path" if i in (0, n // 2, n - 1) else None)
+            ax.plot(
+                turn.xm[:, i],
+                turn.ym[:, i],
+                lw=1.8,
+                color=colours[i],
+                label=f"link {i + 1} mean path" if i in (0, n // 2, n - 1) else None,
+            )
         ax.plot(turn.x[0, :], turn.y[0, :], "-o", color="0.2", ms=2.5, lw=1)
         ax.set_aspect("equal", adjustable="datalim")
-        ax.set(xlabel="x (m)", ylabel="y (m)",
-               title=f"({letter}) {body} body: heading rate {math.degrees(row['heading_rate']):+.1f} deg/s;"
-                     f"\nmean path offset from the middle link's: tail {1000 * turn.tail:.1f} mm, "
-                     f"head {1000 * turn.head:.1f} mm")
+        ax.set(
+            xlabel="x (m)",
+            ylabel="y (m)",
+            title=f"({letter}) {body} body: heading rate {math.degrees(row['heading_rate']):+.1f} deg/s;"
+            f"\nmean path offset from the middle link's: tail {1000 * turn.tail:.1f} mm, "
+            f"head {1000 * turn.head:.1f} mm",
+        )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(f"Fig. 12: turning, {swimmer.n_links} links, A = {math.degrees(swimmer.amplitude):g} deg, "
-                 f"phi_lag = {math.degrees(swimmer.phase_lag):g} deg, psi = {math.degrees(swimmer.offset):g} deg, "
-                 f"f = {swimmer.frequency:g} Hz; thin: link centres, thick: their mean paths over one period",
-                 fontsize=10)
+    fig.suptitle(
+        f"Fig. 12: turning, {swimmer.n_links} links, A = {math.degrees(swimmer.amplitude):g} deg, "
+        f"phi_lag = {math.degrees(swimmer.phase_lag):g} deg, psi = {math.degrees(swimmer.offset):g} deg, "
+        f"f = {swimmer.frequency:g} Hz; thin: link centres, thick: their mean paths over one period",
+        fontsize=10,
+    )
     return fig
 
 
@@ -171,6 +215,7 @@ def fig18(table: pandas.DataFrame, strokes: Mapping[str, Stroke], eel: Swimmer) 
     of the swimming direction; ``strokes``: each direction's :class:`~simuun.experiments.Stroke`;
     ``eel``: the body both swam with (for the title)."""
     from matplotlib import colormaps
+
     fig, _ = new_figure(1, (15, 6.5), DPI)
     fig.clear()
     grid = fig.add_gridspec(2, 2, width_ratios=(1, 1.6))
@@ -195,24 +240,39 @@ def fig18(table: pandas.DataFrame, strokes: Mapping[str, Stroke], eel: Swimmer) 
             ax.plot(along[0] / stroke.length, across[0] / stroke.length, "o", color="crimson", ms=3)
         ax.set_aspect("equal")
         ax.set_ylim(-0.15, 0.15)
-        ax.set(xlabel="along the swimming direction (L)", ylabel="lateral (L)",
-               title=f"{name}, {'head' if stroke.head_first else 'tail'} first: body every 1/8 cycle (red: head)\n"
-                     f"U = {row['U'] / stroke.length:.2f} L/s, {stroke.stride(row['U']):.2f} L per cycle, "
-                     f"|U/V| = {row['efficiency']:.2f}")
+        ax.set(
+            xlabel="along the swimming direction (L)",
+            ylabel="lateral (L)",
+            title=f"{name}, {'head' if stroke.head_first else 'tail'} first: body every 1/8 cycle (red: head)\n"
+            f"U = {row['U'] / stroke.length:.2f} L/s, {stroke.stride(row['U']):.2f} L per cycle, "
+            f"|U/V| = {row['efficiency']:.2f}",
+        )
         ax.grid(alpha=0.3)
-    ax_a.plot([1.0], [EEL_AMPLITUDE], "*", color="tab:orange", ms=12,
-              label="D'Aout & Aerts 1999: forward, tail tip ~0.15 L (head yaw minimal)")
-    ax_a.axhline(EEL_AMPLITUDE, color="tab:orange", ls=":", lw=1.5,
-                 label="D'Aout & Aerts 1999: backward, about uniform ~0.15 L")
-    ax_a.set(xlabel="position along the body (head 0, tail 1)", ylabel="lateral amplitude, left to right (L)",
-             title="amplitude profile")
+    ax_a.plot(
+        [1.0],
+        [EEL_AMPLITUDE],
+        "*",
+        color="tab:orange",
+        ms=12,
+        label="D'Aout & Aerts 1999: forward, tail tip ~0.15 L (head yaw minimal)",
+    )
+    ax_a.axhline(
+        EEL_AMPLITUDE, color="tab:orange", ls=":", lw=1.5, label="D'Aout & Aerts 1999: backward, about uniform ~0.15 L"
+    )
+    ax_a.set(
+        xlabel="position along the body (head 0, tail 1)",
+        ylabel="lateral amplitude, left to right (L)",
+        title="amplitude profile",
+    )
     ax_a.set_ylim(bottom=0)
     ax_a.grid(alpha=0.3)
     ax_a.legend(fontsize=7)
     length = float(np.sum(np.broadcast_to(eel.link_length, eel.n_links)))
     mass = float(np.sum(np.broadcast_to(eel.link_mass, eel.n_links)))
-    fig.suptitle(f"Fig. 18: eel ({eel.n_links} links, L = {length:g} m, M = {1000 * mass:g} g, lambda_N = "
-                 f"{eel.lambda_n:g}, lambda_T = {eel.lambda_t:g} kg/m), f = {eel.frequency:g} Hz, |phi_lag| = "
-                 f"{math.degrees(abs(eel.phase_lag)):g} deg; joint amplitudes from D'Aout & Aerts's envelopes",
-                 fontsize=10)
+    fig.suptitle(
+        f"Fig. 18: eel ({eel.n_links} links, L = {length:g} m, M = {1000 * mass:g} g, lambda_N = "
+        f"{eel.lambda_n:g}, lambda_T = {eel.lambda_t:g} kg/m), f = {eel.frequency:g} Hz, |phi_lag| = "
+        f"{math.degrees(abs(eel.phase_lag)):g} deg; joint amplitudes from D'Aout & Aerts's envelopes",
+        fontsize=10,
+    )
     return fig

@@ -162,23 +162,28 @@ class Chain(Model):
     """N rigid links in series (section 2.1), link 1 the head."""
 
     n_links: int = parameter(7, "1", "number of links N", build=True, low=2, option="links")
-    link_length: float | tuple[float, ...] = parameter(0.1, "m", "length of each link (one, or one per link)",
-                                                       per="link", low=0, strict=True)
-    link_mass: float | tuple[float, ...] = parameter(0.1, "kg", "mass of each link (one, or one per link)",
-                                                     per="link", low=0, strict=True)
+    link_length: float | tuple[float, ...] = parameter(
+        0.1, "m", "length of each link (one, or one per link)", per="link", low=0, strict=True
+    )
+    link_mass: float | tuple[float, ...] = parameter(
+        0.1, "kg", "mass of each link (one, or one per link)", per="link", low=0, strict=True
+    )
 
 
 @dataclass(frozen=True)
 class Appendages(Model):
     """Twin parapodia on some links (section 2.1, Fig. 3-f), driven by the explicit gait's stroke."""
 
-    parapodia: tuple[int, ...] = parameter((), "", "the links (head = 1) whose segments carry twin appendages on "
-                                           "active joints at their sides", build=True)
-    parapodium_length: float = parameter(PARAPODIUM_DEFAULTS["length"], "m", "length of each appendage",
-                                         low=0, strict=True)
+    parapodia: tuple[int, ...] = parameter(
+        (), "", "the links (head = 1) whose segments carry twin appendages on active joints at their sides", build=True
+    )
+    parapodium_length: float = parameter(
+        PARAPODIUM_DEFAULTS["length"], "m", "length of each appendage", low=0, strict=True
+    )
     parapodium_mass: float = parameter(PARAPODIUM_DEFAULTS["mass"], "kg", "mass of each appendage", low=0)
-    parapodium_width: float = parameter(PARAPODIUM_DEFAULTS["width"], "m",
-                                        "width of each appendage (a flat plate; sets its inertia)", low=0)
+    parapodium_width: float = parameter(
+        PARAPODIUM_DEFAULTS["width"], "m", "width of each appendage (a flat plate; sets its inertia)", low=0
+    )
 
     def validate(self) -> None:
         super().validate()
@@ -202,25 +207,49 @@ class ExplicitGait(Model):
     others.
     """
 
-    amplitude: float | tuple[float, ...] = parameter(math.radians(30), "rad", "joint amplitude A_i of eq. 3 (one, "
-                                                     "or one per joint, head first)", per="joint", bound=math.pi)
+    amplitude: float | tuple[float, ...] = parameter(
+        math.radians(30),
+        "rad",
+        "joint amplitude A_i of eq. 3 (one, or one per joint, head first)",
+        per="joint",
+        bound=math.pi,
+    )
     frequency: float = parameter(1.0, "Hz", "wave frequency f of eq. 3", low=0)
-    phase_lag: float | None = parameter(None, "rad", "phase lag phi_lag between joints (None: 2 pi / N, one wave "
-                                        "on the body; > 0 runs the wave from tail to head)", bound=2 * math.pi)
-    offset: float | None = parameter(None, "rad", "joint offset psi (None: 0 for the travelling wave, where it "
-                                     f"turns; {math.degrees(GAIT_BEND):g} deg for rotation and parking, where it bends "
-                                     "the half-bodies and its sign sets the direction)", bound=math.pi)
-    law: str = parameter(GAITS[0], "", "joint law: travelling (eq. 3), rotation in place or parking sideways",
-                         choices=GAITS, build=True, option="gait")
-    stroke_amplitude: float = parameter(math.radians(30), "rad", "amplitude A_p of the parapodial stroke",
-                                        bound=math.pi)
-    stroke_phase: float = parameter(0.0, "rad", "phase phi_p of the parapodial stroke, relative to the body wave",
-                                    bound=2 * math.pi)
+    phase_lag: float | None = parameter(
+        None,
+        "rad",
+        "phase lag phi_lag between joints (None: 2 pi / N, one wave on the body; > 0 runs the wave from tail to head)",
+        bound=2 * math.pi,
+    )
+    offset: float | None = parameter(
+        None,
+        "rad",
+        "joint offset psi (None: 0 for the travelling wave, where it "
+        f"turns; {math.degrees(GAIT_BEND):g} deg for rotation and parking, where it bends "
+        "the half-bodies and its sign sets the direction)",
+        bound=math.pi,
+    )
+    law: str = parameter(
+        GAITS[0],
+        "",
+        "joint law: travelling (eq. 3), rotation in place or parking sideways",
+        choices=GAITS,
+        build=True,
+        option="gait",
+    )
+    stroke_amplitude: float = parameter(
+        math.radians(30), "rad", "amplitude A_p of the parapodial stroke", bound=math.pi
+    )
+    stroke_phase: float = parameter(
+        0.0, "rad", "phase phi_p of the parapodial stroke, relative to the body wave", bound=2 * math.pi
+    )
 
     def gait_values(self) -> dict[str, object]:
         """The phase lag and offset that None stands for, by field name."""
-        return {"phase_lag": 2 * math.pi / self.n_links if self.phase_lag is None else self.phase_lag,  # type: ignore[attr-defined]
-                "offset": (0.0 if self.law == GAITS[0] else GAIT_BEND) if self.offset is None else self.offset}
+        return {
+            "phase_lag": 2 * math.pi / self.n_links if self.phase_lag is None else self.phase_lag,  # type: ignore[attr-defined]
+            "offset": (0.0 if self.law == GAITS[0] else GAIT_BEND) if self.offset is None else self.offset,
+        }
 
 
 @dataclass(frozen=True)
@@ -239,19 +268,31 @@ class Body(Appendages, Chain):
     or is among solid walls (where embedded is refused).
     """
 
-    lambda_t: float | tuple[float, ...] = parameter(1.0, "kg/m", "tangential drag coefficient lambda_T of eq. 1 "
-                                                    "(1: smooth body; 10 with lambda_n 1: rough)", per="link", low=0)
-    lambda_n: float | tuple[float, ...] = parameter(10.0, "kg/m", "normal drag coefficient lambda_N of eq. 1 "
-                                                    "(10: smooth body)", per="link", low=0)
+    lambda_t: float | tuple[float, ...] = parameter(
+        1.0,
+        "kg/m",
+        "tangential drag coefficient lambda_T of eq. 1 (1: smooth body; 10 with lambda_n 1: rough)",
+        per="link",
+        low=0,
+    )
+    lambda_n: float | tuple[float, ...] = parameter(
+        10.0, "kg/m", "normal drag coefficient lambda_N of eq. 1 (10: smooth body)", per="link", low=0
+    )
     distributed_drag: bool = parameter(False, "", "integrate the drag along each link instead of at its centre")
     parapodium_lambda_t: float = parameter(0.1, "kg/m", "drag coefficient along each appendage", low=0)
-    parapodium_lambda_n: float = parameter(1.0, "kg/m", "drag coefficient across each appendage, the paddle's",
-                                           low=0)
-    solid_walls: str | None = parameter(None, "", "a wall layout (inline JSON) whose walls push back",
-                                        build=True, cli=False)
-    coupling: str | None = parameter(None, "", "embedded: the body evaluates the drag in its own integration; "
-                                     "separate: a drag model FMU beside it (None: embedded unless the body has "
-                                     "parapodia or solid walls)", choices=COUPLINGS, build=True)
+    parapodium_lambda_n: float = parameter(1.0, "kg/m", "drag coefficient across each appendage, the paddle's", low=0)
+    solid_walls: str | None = parameter(
+        None, "", "a wall layout (inline JSON) whose walls push back", build=True, cli=False
+    )
+    coupling: str | None = parameter(
+        None,
+        "",
+        "embedded: the body evaluates the drag in its own integration; "
+        "separate: a drag model FMU beside it (None: embedded unless the body has "
+        "parapodia or solid walls)",
+        choices=COUPLINGS,
+        build=True,
+    )
 
     # whether the body may carry its fluid when no coupling is chosen (a subclass's choice)
     def embeds_by_default(self) -> bool:
@@ -272,8 +313,10 @@ class Body(Appendages, Chain):
     def validate(self) -> None:
         super().validate()
         if self.fluid_coupling == "embedded" and self.solid_walls is not None:
-            raise SimuunError("the embedded coupling carries the fluid, not the walls' contact: a body among solid "
-                              "walls needs coupling 'separate'")
+            raise SimuunError(
+                "the embedded coupling carries the fluid, not the walls' contact: a body among solid "
+                "walls needs coupling 'separate'"
+            )
 
     def body(self) -> dict[str, object]:
         """This body's fields, to build another set-up on the same body."""
@@ -289,7 +332,7 @@ class Body(Appendages, Chain):
         appendages' drag model if the body has parapodia; with the embedded coupling, the
         body with the drag's values instead."""
         self.add_body(s, actuation, fmu_dir)
-        if self.fluid_coupling == "embedded":   # the body carries the drag on its own links
+        if self.fluid_coupling == "embedded":  # the body carries the drag on its own links
             s.set("body.environment", "fluid")
             s.set("body.rtol", EMBEDDED_RTOL)
             if actuation == "prescribed":
@@ -306,7 +349,8 @@ class Body(Appendages, Chain):
         kind = "drag_model" if self.solid_walls is None else "environment"
         add_fmu(s, "drag", FmuSpec(kind, self.n_links), fmu_dir)
         drags: list[tuple[str, float | tuple[float, ...], float | tuple[float, ...], float | tuple[float, ...]]] = [
-            ("drag", self.link_length, self.lambda_t, self.lambda_n)]
+            ("drag", self.link_length, self.lambda_t, self.lambda_n)
+        ]
         masses: dict[str, float | tuple[float, ...]] = {"drag": self.link_mass}
         if self.parapodia:
             add_fmu(s, "pdrag", FmuSpec(kind, 2 * len(self.parapodia)), fmu_dir)
@@ -335,8 +379,9 @@ def add_chain(body: Chain, s: System, actuation: str, fmu_dir: str | Path) -> No
     """Add the body chain component ``body`` of ``body``'s links (and appendages)."""
     parapodia = getattr(body, "parapodia", ())
     if parapodia and actuation != "prescribed":
-        raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), "
-                          f"not by {actuation} actuation")
+        raise SimuunError(
+            f"parapodia move by prescribed joint motion only (the explicit gait), not by {actuation} actuation"
+        )
     add_fmu(s, "body", FmuSpec("body_chain", body.n_links, actuation, parapodia=parapodia), fmu_dir)
     set_each(s, "body.link[*].mass", body.link_mass)
     set_each(s, "body.link[*].length", body.link_length)
@@ -414,12 +459,18 @@ class Swimmer(ExplicitGait, Body):
         """
         if direction not in ("forward", "backward"):
             raise SimuunError(f"an eel swims forward or backward, not {direction!r}")
-        base: dict[str, Any] = dict(n_links=20, link_length=0.22 / 20, link_mass=0.013 / 20, lambda_t=0.01,
-                                    lambda_n=0.5, frequency=2.0,
-                                    phase_lag=math.radians(27) * (-1 if direction == "forward" else 1))
+        base: dict[str, Any] = dict(
+            n_links=20,
+            link_length=0.22 / 20,
+            link_mass=0.013 / 20,
+            lambda_t=0.01,
+            lambda_n=0.5,
+            frequency=2.0,
+            phase_lag=math.radians(27) * (-1 if direction == "forward" else 1),
+        )
         base.update({k: v for k, v in changes.items() if k != "amplitude"})
         n, lag = base["n_links"], base["phase_lag"]
-        along = [i / n for i in range(1, n)]                     # the joints, head 0 to tail 1
+        along = [i / n for i in range(1, n)]  # the joints, head 0 to tail 1
         envelope = [EEL_AMPLITUDE * (s if direction == "forward" else 1.0) for s in along]
         base["amplitude"] = changes.get("amplitude", wave_amplitudes(envelope, n * base["link_length"], n, lag))
         return cls(**base)
@@ -441,14 +492,26 @@ class Swimmer(ExplicitGait, Body):
             step = 1.0 / (EMBEDDED_STEPS_PER_PERIOD * self.frequency) if self.frequency > 0 else SWIM_SETTINGS.step
             return MasterSettings(stop_time=SWIM_SETTINGS.stop_time, step=step / GAIT_STEP_DIVISOR[self.law])
         mass = min(self.link_mass) if isinstance(self.link_mass, tuple) else self.link_mass
-        gain = (self.frequency * largest(self.amplitude) * max(largest(self.lambda_t), largest(self.lambda_n))
-                * largest(self.link_length) / mass)
+        gain = (
+            self.frequency
+            * largest(self.amplitude)
+            * max(largest(self.lambda_t), largest(self.lambda_n))
+            * largest(self.link_length)
+            / mass
+        )
         settings = SWIM_SETTINGS
         if self.parapodia:
             settings = replace(SWIM_SETTINGS, predict=f"{DRAG_FORCES} {APPENDAGE_DRAG_FORCES}")
-            gain = max(gain, 2 * self.frequency * abs(self.stroke_amplitude) * self.parapodium_length
-                       * max(self.parapodium_lambda_t, self.parapodium_lambda_n) / mass)
-        if not gain > 0:   # a body that does not move: no coupling to resolve
+            gain = max(
+                gain,
+                2
+                * self.frequency
+                * abs(self.stroke_amplitude)
+                * self.parapodium_length
+                * max(self.parapodium_lambda_t, self.parapodium_lambda_n)
+                / mass,
+            )
+        if not gain > 0:  # a body that does not move: no coupling to resolve
             return settings
         step = min(1.0 / (STEPS_PER_PERIOD * self.frequency), COUPLING_GAIN / gain)
         return replace(settings, step=step / GAIT_STEP_DIVISOR[self.law])
@@ -456,8 +519,10 @@ class Swimmer(ExplicitGait, Body):
     def check_settings(self, settings: MasterSettings) -> None:
         if settings.adaptive and self.fluid_coupling == "embedded" and settings.predict == "*":
             # every input would be predicted, the joint references held constant: the smallest steps
-            raise SimuunError("adaptive steps are set from the error of the predicted inputs, and with the drag in "
-                              "the body (coupling embedded) there are none to predict: use coupling 'separate'")
+            raise SimuunError(
+                "adaptive steps are set from the error of the predicted inputs, and with the drag in "
+                "the body (coupling embedded) there are none to predict: use coupling 'separate'"
+            )
 
     def system(self, fmu_dir: str | Path | None = None) -> System:
         fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
@@ -485,24 +550,38 @@ class CpgSwimmer(Body):
     run it under :meth:`settings` (Gauss-Seidel; a shorter step is fine), not Jacobi.
     """
 
-    tonic_left: float = parameter(1.0, "1", "tonic drive I_L of the CPG's left side (larger than the right "
-                                  "turns left)")
+    tonic_left: float = parameter(1.0, "1", "tonic drive I_L of the CPG's left side (larger than the right turns left)")
     tonic_right: float = parameter(1.0, "1", "tonic drive I_R of the CPG's right side")
-    config: str | None = parameter(None, "", "CPG configuration JSON file (None: the bundled 20-oscillator "
-                                   "lamprey set-up; 'python -m fmus.cpg.lamprey' prints it to start from)",
-                                   option="cpg-config")
+    config: str | None = parameter(
+        None,
+        "",
+        "CPG configuration JSON file (None: the bundled 20-oscillator "
+        "lamprey set-up; 'python -m fmus.cpg.lamprey' prints it to start from)",
+        option="cpg-config",
+    )
     alpha: float | None = parameter(None, "N.m", "muscle gain alpha (None: the FMU's)", low=0, cli=False)
     beta: float | None = parameter(None, "N.m/rad", "muscle stiffness gain beta (None: the FMU's)", low=0, cli=False)
     gamma: float | None = parameter(None, "1", "muscle tonic stiffness gamma (None: the FMU's)", low=0, cli=False)
     delta: float | None = parameter(None, "N.m.s/rad", "muscle damping delta (None: the FMU's)", low=0, cli=False)
-    driven: bool = parameter(False, "", "leave the tonic inputs free for a controller to drive (section 5)",
-                             build=True, cli=False)
-    muscles: str = parameter("spring-damper", "", "how the muscles reach the body: spring-damper (applied by the "
-                             "body at its own joint state within a step) or torque (held over a step)",
-                             choices=MUSCLE_COUPLINGS, build=True, cli=False)
-    body_integrator: str = parameter("rk4", "", "the body's integration of spring-damper muscles: rk4 (one step "
-                                     "per communication step) or dopri5 (rtol 1e-5)", choices=CPG_BODY_INTEGRATORS,
-                                     cli=False)
+    driven: bool = parameter(
+        False, "", "leave the tonic inputs free for a controller to drive (section 5)", build=True, cli=False
+    )
+    muscles: str = parameter(
+        "spring-damper",
+        "",
+        "how the muscles reach the body: spring-damper (applied by the "
+        "body at its own joint state within a step) or torque (held over a step)",
+        choices=MUSCLE_COUPLINGS,
+        build=True,
+        cli=False,
+    )
+    body_integrator: str = parameter(
+        "rk4",
+        "",
+        "the body's integration of spring-damper muscles: rk4 (one step per communication step) or dopri5 (rtol 1e-5)",
+        choices=CPG_BODY_INTEGRATORS,
+        cli=False,
+    )
 
     def embeds_by_default(self) -> bool:
         # a controller driving the tonic inputs (centering) keeps the drag model beside the body
@@ -511,11 +590,14 @@ class CpgSwimmer(Body):
     def validate(self) -> None:
         super().validate()
         if self.parapodia:
-            raise SimuunError("parapodia move by prescribed joint motion only (the explicit gait), not by the CPG's "
-                              "joint torques")
+            raise SimuunError(
+                "parapodia move by prescribed joint motion only (the explicit gait), not by the CPG's joint torques"
+            )
         if self.fluid_coupling == "embedded" and self.muscles != "spring-damper":
-            raise SimuunError("the CPG swimmer carries its fluid in the body (coupling embedded) with the "
-                              "muscles as a spring-damper only")
+            raise SimuunError(
+                "the CPG swimmer carries its fluid in the body (coupling embedded) with the "
+                "muscles as a spring-damper only"
+            )
         if self.config is not None and not Path(self.config).is_file():
             raise SimuunError(f"CPG configuration '{self.config}' is not a file")
 
@@ -530,15 +612,20 @@ class CpgSwimmer(Body):
         if self.muscles == "torque":
             return SWIM_SETTINGS
         if self.fluid_coupling == "embedded":
-            return MasterSettings(stop_time=SWIM_SETTINGS.stop_time, step=CPG_EMBEDDED_STEP / (2 if self.rough else 1),
-                                  algorithm="gauss-seidel")
+            return MasterSettings(
+                stop_time=SWIM_SETTINGS.stop_time,
+                step=CPG_EMBEDDED_STEP / (2 if self.rough else 1),
+                algorithm="gauss-seidel",
+            )
         return replace(SWIM_SETTINGS, step=CPG_STEP / (2 if self.rough else 1), predict=f"{DRAG_FORCES} {MUSCLES}")
 
     def check_settings(self, settings: MasterSettings) -> None:
         if self.fluid_coupling == "embedded" and settings.algorithm != "gauss-seidel":
             # the body takes its inputs as those of the step's end: what the CPG reached first
-            raise SimuunError("the CPG swimmer carrying its fluid steps its body after the CPG: algorithm "
-                              f"{settings.algorithm} needs coupling 'separate'")
+            raise SimuunError(
+                "the CPG swimmer carrying its fluid steps its body after the CPG: algorithm "
+                f"{settings.algorithm} needs coupling 'separate'"
+            )
 
     def system(self, fmu_dir: str | Path | None = None) -> System:
         fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
@@ -565,7 +652,7 @@ class CpgSwimmer(Body):
                 s.set("body.fixed_step", min(self.settings().step, CPG_STEP))
             else:
                 s.set("body.rtol", CPG_BODY_RTOL)
-            if self.fluid_coupling == "embedded":   # the muscles at the step's end and middle, the CPG first
+            if self.fluid_coupling == "embedded":  # the muscles at the step's end and middle, the CPG first
                 s.set("body.torque_points", CPG_TORQUE_POINTS)
                 s.set("body.torque_inputs_lead", True)
                 s.set("body.torque_midpoints", True)
@@ -573,7 +660,7 @@ class CpgSwimmer(Body):
                 for q in ("active_torque", "stiffness"):
                     s.connect(f"cpg.joint[*].{q}_mid", f"body.joint[*].{q.replace('active_', '')}_mid")
             s.set("cpg.rtol", CPG_NEURAL_RTOL)
-        for q in ("angle", "rate"):   # for the CPG's joint[i].torque outputs
+        for q in ("angle", "rate"):  # for the CPG's joint[i].torque outputs
             s.connect(f"body.joint[*].{q}", f"cpg.joint[*].{q}")
         self.wire_drag(s)
         if not self.driven:

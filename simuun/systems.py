@@ -35,8 +35,7 @@ class SystemFile(Model):
 
     path: str | Path = parameter("", "", "the .ssp or .ssd file", cli=False)
     values: Mapping[str, Any] = field(default_factory=dict)
-    parameter_set: str | None = parameter(None, "", "a parameter set the file lists, or an .ssv file",
-                                          cli=False)
+    parameter_set: str | None = parameter(None, "", "a parameter set the file lists, or an .ssv file", cli=False)
 
     def validate(self) -> None:
         path = Path(self.path)
@@ -53,8 +52,9 @@ class SystemFile(Model):
         merged = {**self.values, **own.pop("values", {}), **values}
         return dataclasses.replace(super().replace(**own), values=merged)  # values: no parameter of its own
 
-    def read(self, workdir: str | Path, stop_time: float | None = None,
-             **options: Any) -> tuple[System, MasterSettings]:
+    def read(
+        self, workdir: str | Path, stop_time: float | None = None, **options: Any
+    ) -> tuple[System, MasterSettings]:
         """The system read into ``workdir`` (keep it while the system runs), its values set,
         and the master settings it stores with ``stop_time`` and ``options`` over them; a
         fault of the file (of its own settings too) names it."""
@@ -67,7 +67,7 @@ class SystemFile(Model):
                 MasterSettings.from_dict(stored)
             except SimuunError:
                 raise SimuunError(f"{path.name}: {exc}") from None
-            raise   # the options' fault: the file's own settings stand (a step too small, replaced)
+            raise  # the options' fault: the file's own settings stand (a step too small, replaced)
 
     def _read(self, workdir: str | Path) -> tuple[System, dict[str, str]]:
         path = Path(self.path)
@@ -84,6 +84,7 @@ class SystemFile(Model):
     def configuration(self) -> dict[str, str]:
         """The fields, and the hash of the file's content (a file changed under the same name is another study)."""
         import hashlib
+
         digest = hashlib.sha256(Path(self.path).read_bytes()).hexdigest()
         return {**super().configuration(), "sha256 of the file": digest}
 
@@ -101,9 +102,18 @@ class SystemFile(Model):
             raise SimuunError("a system file's FMUs are unpacked into a folder: give fmu_dir")
         return self._read(fmu_dir)[0]
 
-    def run(self, stop_time: float | None = None, *, fmu_dir: str | Path | None = None,
-            outputs: Sequence[str] | None = None, progress: bool = False, workdir: str | Path | None = None,
-            on_hang: Any = None, time_limit: float | None = None, **options: Any) -> Run:
+    def run(
+        self,
+        stop_time: float | None = None,
+        *,
+        fmu_dir: str | Path | None = None,
+        outputs: Sequence[str] | None = None,
+        progress: bool = False,
+        workdir: str | Path | None = None,
+        on_hang: Any = None,
+        time_limit: float | None = None,
+        **options: Any,
+    ) -> Run:
         """Read the system into a temporary folder of the run's own, which lives as long as
         the :class:`~simuun.runs.Run` does (its system's FMUs are there:
         :meth:`~simuun.runs.Run.to_ssp` copies them), and run it under its own master
@@ -114,9 +124,16 @@ class SystemFile(Model):
         unpacked = tempfile.TemporaryDirectory(prefix="simuun_ssp_")
         system, settings = self.read(unpacked.name, stop_time, **options)
         try:
-            run = execute(self, system, settings, outputs=outputs, progress=progress,
-                          workdir=workdir if workdir is not None else unpacked.name, on_hang=on_hang,
-                          time_limit=time_limit)
+            run = execute(
+                self,
+                system,
+                settings,
+                outputs=outputs,
+                progress=progress,
+                workdir=workdir if workdir is not None else unpacked.name,
+                on_hang=on_hang,
+                time_limit=time_limit,
+            )
         except (SimulationError, SimulationInterrupted) as exc:
             if isinstance(getattr(exc, "run", None), Run):
                 exc.run.unpacked = unpacked  # type: ignore[attr-defined]

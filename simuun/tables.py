@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     import pandas
 
 TAIL = ("wall_time_s", "status", "error", "note")
-RESULTS = "results"         # the column naming each case's results file (with results=DIR)
+RESULTS = "results"  # the column naming each case's results file (with results=DIR)
 TEXT_COLUMNS = ("status", "error", "note", RESULTS)
 # a case's outcome: it ran, it failed, it ran out of time, its worker died
 OK, ERROR, TIMEOUT, CRASHED = "ok", "error", "timeout", "crashed"
@@ -97,8 +97,7 @@ def check_rows(path: str | Path) -> CheckedRows:
         cells, fault = _parse(line)
         if cells is not None:
             row = dict(zip(header, cells))
-            fault = (f"{len(cells)} cells for {len(header)} columns" if len(cells) != len(header)
-                     else _tail_fault(row))
+            fault = f"{len(cells)} cells for {len(header)} columns" if len(cells) != len(header) else _tail_fault(row)
         if fault is None:
             parsed.append((number, row))
         else:
@@ -107,8 +106,14 @@ def check_rows(path: str | Path) -> CheckedRows:
     kept: list[dict[str, str]] = []
     seen: dict[tuple[str, ...], int] = {}
     for number, row in parsed:
-        fault = next((f"{name} is {_quote(row[name])}, not a number" for name in numeric
-                      if row[name] and not _is_numbers(row[name])), None)
+        fault = next(
+            (
+                f"{name} is {_quote(row[name])}, not a number"
+                for name in numeric
+                if row[name] and not _is_numbers(row[name])
+            ),
+            None,
+        )
         if fault is None:  # the case's values and figures: a row written twice, or the case run twice
             first = seen.setdefault(tuple(row[name] for name in header if name not in (*TAIL, RESULTS)), number)
             fault = f"repeats line {first}" if first != number else None
@@ -207,8 +212,13 @@ class Table:
         self._fd: int | None = None
         self._rows = 0  # whole rows in the file, for the message of a write that fails
 
-    def open(self, resume: bool = False, overwrite: bool = False, configuration: Mapping[str, str] | None = None,
-             keep: Collection[str] = ("ok",)) -> list[dict[str, str]]:
+    def open(
+        self,
+        resume: bool = False,
+        overwrite: bool = False,
+        configuration: Mapping[str, str] | None = None,
+        keep: Collection[str] = ("ok",),
+    ) -> list[dict[str, str]]:
         """Lock the table and start it; return the rows it keeps. An existing table is
         refused unless ``resume`` (keep its sound rows whose status is one of ``keep``;
         its columns and its ``configuration``, recorded beside it, must be this sweep's)
@@ -225,17 +235,21 @@ class Table:
         self._rows = len(kept)
         return kept
 
-    def _start(self, resume: bool, overwrite: bool, configuration: Mapping[str, str] | None,
-               keep: Collection[str]) -> list[dict[str, str]]:
+    def _start(
+        self, resume: bool, overwrite: bool, configuration: Mapping[str, str] | None, keep: Collection[str]
+    ) -> list[dict[str, str]]:
         kept: list[dict[str, str]] = []
         if self.path.exists() and not overwrite:
             if not resume:
-                raise SimuunError(f"{self.path}: the table exists; resume runs only the cases it lacks "
-                                  "(remove it to start again)")
+                raise SimuunError(
+                    f"{self.path}: the table exists; resume runs only the cases it lacks (remove it to start again)"
+                )
             header, rows, dropped = check_rows(self.path)
             if header != self.columns:
-                raise SimuunError(f"{self.path}: its columns ({', '.join(header)}) are not this sweep's "
-                                  f"({', '.join(self.columns)}); give another out")
+                raise SimuunError(
+                    f"{self.path}: its columns ({', '.join(header)}) are not this sweep's "
+                    f"({', '.join(self.columns)}); give another out"
+                )
             if configuration is not None:
                 _same_configuration(self.path, read_configuration(self.path), configuration)
             _report(self.path, dropped)
@@ -265,8 +279,10 @@ class Table:
         except BlockingIOError:
             holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
             os.close(fd)
-            raise SimuunError(f"{self.path}: another sweep (process {holder}) is writing this table; "
-                              "wait for it to end or give another out") from None
+            raise SimuunError(
+                f"{self.path}: another sweep (process {holder}) is writing this table; "
+                "wait for it to end or give another out"
+            ) from None
         try:  # who holds it, for the message of a sweep refused
             os.ftruncate(fd, 0)
             os.write(fd, f"{os.getpid()}\n".encode())
@@ -285,13 +301,15 @@ class Table:
         cells = [cell(row.get(c)) for c in self.columns]
         broken = next((c for c, text in zip(self.columns, cells) if "\n" in text or "\0" in text), None)
         if broken is not None:  # reading takes a row per line and drops a line with a NUL
-            raise SimuunError(f"{self.path}: the {broken} of a row holds a line break or a NUL; a row of the "
-                              "table is one line of text")
+            raise SimuunError(
+                f"{self.path}: the {broken} of a row holds a line break or a NUL; a row of the "
+                "table is one line of text"
+            )
         line = memoryview(_lines([cells]).encode("utf-8"))
         size = os.fstat(self._fd).st_size
         try:
             while line:  # a write may take only part of the line (a disk filling up)
-                line = line[os.write(self._fd, line):]
+                line = line[os.write(self._fd, line) :]
             os.fsync(self._fd)
         except OSError as exc:
             self._cut_back(size, exc)
@@ -303,10 +321,14 @@ class Table:
         try:
             os.ftruncate(self._fd, size)
         except OSError as exc:  # what is left of the row is a line that reading drops
-            raise SimuunError(f"{self.path}: cannot write a row ({reason}), nor cut the part written "
-                              f"({exc.strerror or exc}); reading drops it, resume runs the rest") from None
-        raise SimuunError(f"{self.path}: cannot write a row ({reason}); the table keeps its {self._rows} whole "
-                          f"row{'s' * (self._rows != 1)}, resume runs the rest") from None
+            raise SimuunError(
+                f"{self.path}: cannot write a row ({reason}), nor cut the part written "
+                f"({exc.strerror or exc}); reading drops it, resume runs the rest"
+            ) from None
+        raise SimuunError(
+            f"{self.path}: cannot write a row ({reason}); the table keeps its {self._rows} whole "
+            f"row{'s' * (self._rows != 1)}, resume runs the rest"
+        ) from None
 
     def close(self) -> None:
         for fd in (self._fd, self._lock):  # closing the lock's descriptor releases it
@@ -339,14 +361,18 @@ def _same_configuration(table: Path, recorded: Mapping[str, str] | None, wanted:
     """Refuse to resume ``table`` under another configuration than the one its rows had,
     naming the first difference."""
     if recorded is None:
-        raise SimuunError(f"{table}: the configuration its rows were computed under is not recorded "
-                          f"({configuration_path(table).name} is missing), so they cannot be resumed; give another "
-                          "out, or overwrite it")
+        raise SimuunError(
+            f"{table}: the configuration its rows were computed under is not recorded "
+            f"({configuration_path(table).name} is missing), so they cannot be resumed; give another "
+            "out, or overwrite it"
+        )
     for key in sorted(set(recorded) | set(wanted)):
         if recorded.get(key) != wanted.get(key):
-            raise SimuunError(f"{table}: its rows were computed with {key} = {recorded.get(key, 'none')}, this sweep "
-                              f"has {wanted.get(key, 'none')}; resume continues only the same study (give another "
-                              "out, or overwrite it)")
+            raise SimuunError(
+                f"{table}: its rows were computed with {key} = {recorded.get(key, 'none')}, this sweep "
+                f"has {wanted.get(key, 'none')}; resume continues only the same study (give another "
+                "out, or overwrite it)"
+            )
 
 
 def read_table(path: str | Path) -> pandas.DataFrame:
@@ -354,6 +380,7 @@ def read_table(path: str | Path) -> pandas.DataFrame:
     ``status``, ``error``, ``results`` and other columns that are not all numbers as text.
     Its damaged rows are dropped, each with a :class:`DamagedRowWarning`."""
     import pandas
+
     path = Path(path)
     header, rows, dropped = check_rows(path)
     _report(path, dropped)

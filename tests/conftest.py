@@ -74,17 +74,24 @@ def built_with_and_without_kernel(spec: FmuSpec, fmu_dir: Path, folder: Path, mo
     ``folder`` where no C compiler is found, carrying none."""
     compiled = build_fmu(spec, fmu_dir)
     monkeypatch.setattr("simuun.build.c_compiler", lambda: None)
-    monkeypatch.setattr("simuun.build._said_no_compiler", False)   # as in a process of its own
+    monkeypatch.setattr("simuun.build._said_no_compiler", False)  # as in a process of its own
     plain = build_fmu(spec, folder)
-    kernels = {fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("_kernel.so")] for fmu in (compiled, plain)}
+    kernels = {
+        fmu: [n for n in zipfile.ZipFile(fmu).namelist() if n.endswith("_kernel.so")] for fmu in (compiled, plain)
+    }
     assert kernels[compiled] and not kernels[plain]
     return compiled, plain
 
 
 def run_without_simuun(code: str, cwd: Path) -> subprocess.CompletedProcess:
     """Run ``code`` in a fresh interpreter that cannot import simuun's packages."""
-    proc = subprocess.run([sys.executable, "-c", _WITHOUT_SIMUUN + textwrap.dedent(code)], cwd=cwd,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-c", _WITHOUT_SIMUUN + textwrap.dedent(code)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     return proc
 
@@ -107,8 +114,12 @@ def fmu_instance(path, unzip, name: str, reals: dict[str, float] | None = None):
 
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), str(unzip)),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=extract(str(path), str(unzip)),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName=name,
+    )
     fmu.instantiate()
     if reals:
         fmu.setReal([vr[k] for k in reals], list(reals.values()))
@@ -132,6 +143,7 @@ def build_c_fmu(source: Path, identifier: str, dest: Path) -> Path:
         shutil.copy(path, sources)
     if shutil.which("cmake"):
         from fmpy.build import build_platform_binary
+
         build_dir = dest / f"{identifier}_build"
         build_dir.mkdir()
         build_platform_binary(unzip, build_dir, all_warnings=True)
@@ -140,8 +152,22 @@ def build_c_fmu(source: Path, identifier: str, dest: Path) -> Path:
         binaries.mkdir(parents=True)
         headers = Path(fmpy.__file__).parent / "c-code"
         library = binaries / f"{identifier}{fmpy.sharedLibraryExtension}"
-        subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", f"-I{headers}", f"-I{sources}",
-                        *map(str, sorted(sources.glob("*.c"))), "-o", str(library)], check=True)
+        subprocess.run(
+            [
+                "gcc",
+                "-shared",
+                "-fPIC",
+                "-O2",
+                "-Wall",
+                "-Wextra",
+                f"-I{headers}",
+                f"-I{sources}",
+                *map(str, sorted(sources.glob("*.c"))),
+                "-o",
+                str(library),
+            ],
+            check=True,
+        )
     fmu = dest / f"{identifier}.fmu"
     create_zip_archive(fmu, unzip)
     return fmu
@@ -152,16 +178,21 @@ def libpython() -> Path:
     name, libdir = sysconfig.get_config_var("LDLIBRARY"), sysconfig.get_config_var("LIBDIR")
     path = Path(libdir or "") / (name or "")
     if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not path.is_file():
-        pytest.fail(f"this Python ({sys.executable}) has no shared libpython ({path}); pythonfmu's "
-                    "FMUs need one in a non-Python host: use a Python built with --enable-shared")
+        pytest.fail(
+            f"this Python ({sys.executable}) has no shared libpython ({path}); pythonfmu's "
+            "FMUs need one in a non-Python host: use a Python built with --enable-shared"
+        )
     return path
 
 
 def host_env(preload: bool = True, tunables: str | None = None) -> dict[str, str]:
     """The environment a non-Python host runs our FMUs in: libpython preloaded, and the
     site-packages holding numpy and scipy on the embedded interpreter's path."""
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("PYTHONHOME", "PYTHONPATH", "LD_PRELOAD", "GLIBC_TUNABLES", "PYTHONEXECUTABLE")}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("PYTHONHOME", "PYTHONPATH", "LD_PRELOAD", "GLIBC_TUNABLES", "PYTHONEXECUTABLE")
+    }
     paths = dict.fromkeys([sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]])
     env["PYTHONPATH"] = os.pathsep.join(paths)  # numpy, scipy; not simuun: FMUs carry their code
     if preload:

@@ -44,11 +44,20 @@ def executable() -> Path:
             raise RuntimeError("building fmi-sim needs cargo (rustup.rs) and gcc")
         print(f"building the FMI host fmi-sim {VERSION} into {root} (once; about 8 minutes)", file=sys.stderr)
         import clang  # the libclang wheel
+
         headers = subprocess.run([gcc, "-print-file-name=include"], capture_output=True, text=True).stdout.strip()
-        env = dict(os.environ, LIBCLANG_PATH=str(Path(clang.__file__).parent / "native"),
-                   BINDGEN_EXTRA_CLANG_ARGS=f"-I{headers}")
-        proc = subprocess.run([cargo, "install", "--root", str(root), "fmi-sim", "--version", VERSION, "--locked"],
-                              env=env, capture_output=True, text=True, timeout=3600)
+        env = dict(
+            os.environ,
+            LIBCLANG_PATH=str(Path(clang.__file__).parent / "native"),
+            BINDGEN_EXTRA_CLANG_ARGS=f"-I{headers}",
+        )
+        proc = subprocess.run(
+            [cargo, "install", "--root", str(root), "fmi-sim", "--version", VERSION, "--locked"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=3600,
+        )
         if proc.returncode != 0 or not exe.is_file():
             raise RuntimeError(f"cargo install fmi-sim {VERSION} failed:\n{proc.stderr[-4000:]}")
     return exe

@@ -25,16 +25,18 @@ from orchestrator.results import read_metadata
 from simuun.tables import read_table
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-STOP_TIME = 3.0   # s: the figures average whole periods over the run's last half, one of the slowest wave (1 Hz)
+STOP_TIME = 3.0  # s: the figures average whole periods over the run's last half, one of the slowest wave (1 Hz)
 NUMBER = r"[-+]?\d+\.\d+"
-TESTED: dict[str, Callable] = {}   # example file -> its test
+TESTED: dict[str, Callable] = {}  # example file -> its test
 
 
 def runs(example: str) -> Callable[[Callable], Callable]:
     """Mark a test as the one that runs ``example``."""
+
     def mark(test: Callable) -> Callable:
         TESTED[example] = test
         return test
+
     return mark
 
 
@@ -47,8 +49,14 @@ def run_example(name: str, folder: Path, *args: str) -> str:
     write only under ``folder``'s results/ (or a folder given in ``args``) and leave the
     package's data as it was."""
     before = bundled_data()
-    proc = subprocess.run([sys.executable, str(EXAMPLES / name), *args], cwd=folder, capture_output=True, text=True,
-                          env={**os.environ, "SIMUUN_EXAMPLE_STOP_TIME": str(STOP_TIME)}, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "SIMUUN_EXAMPLE_STOP_TIME": str(STOP_TIME)},
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
     assert {p.name for p in folder.iterdir()} <= {"results", *(Path(a).name for a in args)}
     assert bundled_data() == before
@@ -66,7 +74,7 @@ def test_polychaete_swims_and_crawls_with_its_wave_at_every_stroke_phase(tmp_pat
     swimming, crawling = out.split("crawling:")
     for text in (swimming, crawling):
         speeds = figures(text, "U")
-        assert len(speeds) == 2 + 5 and all(u < 0 for u in speeds)   # no parapodia, held, 5 phases
+        assert len(speeds) == 2 + 5 and all(u < 0 for u in speeds)  # no parapodia, held, 5 phases
     assert (tmp_path / "results" / "polychaete_phase.png").stat().st_size > 10_000
 
 
@@ -80,9 +88,15 @@ def test_the_amplitude_notebook_runs_both_bodies(tmp_path, monkeypatch):
     # a kernel of this interpreter, found first whatever kernels the machine has
     kernels = tmp_path / "jupyter" / "kernels" / "simuun-examples"
     kernels.mkdir(parents=True)
-    (kernels / "kernel.json").write_text(json.dumps({
-        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
-        "display_name": "simuun examples", "language": "python"}))
+    (kernels / "kernel.json").write_text(
+        json.dumps(
+            {
+                "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+                "display_name": "simuun examples",
+                "language": "python",
+            }
+        )
+    )
     monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
     monkeypatch.setenv("SIMUUN_EXAMPLE_STOP_TIME", str(STOP_TIME))
     assert KernelSpecManager().get_kernel_spec("simuun-examples").argv[0] == sys.executable
@@ -90,20 +104,24 @@ def test_the_amplitude_notebook_runs_both_bodies(tmp_path, monkeypatch):
     nb = jupytext.read(EXAMPLES / "amplitude_study.md")
     parameters = next(k for k, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", ()))
     nb.cells.insert(parameters + 1, nbformat.v4.new_code_cell("amplitudes = np.radians([20, 60])"))
-    nb.cells.append(nbformat.v4.new_code_cell('print(table[["lambda_t", "amplitude", "U", "efficiency", '
-                                              '"status"]].to_json(orient="records"))'))
+    nb.cells.append(
+        nbformat.v4.new_code_cell(
+            'print(table[["lambda_t", "amplitude", "U", "efficiency", "status"]].to_json(orient="records"))'
+        )
+    )
     (tmp_path / "run").mkdir()
-    NotebookClient(nb, kernel_name="simuun-examples", timeout=600,
-                   resources={"metadata": {"path": str(tmp_path / "run")}}).execute()
+    NotebookClient(
+        nb, kernel_name="simuun-examples", timeout=600, resources={"metadata": {"path": str(tmp_path / "run")}}
+    ).execute()
     rows = json.loads(nb.cells[-1].outputs[0]["text"])
     cases = [(r["lambda_t"], round(math.degrees(r["amplitude"]))) for r in rows]
     assert cases == [(1, 20), (1, 60), (10, 20), (10, 60)]
     assert all(r["status"] == "ok" for r in rows)
     smooth, rough = rows[:2], rows[2:]
     assert all(r["U"] > 0 for r in smooth) and all(r["U"] < 0 for r in rough)
-    assert rough[1]["efficiency"] > rough[0]["efficiency"]   # the rough body gains from a larger amplitude
+    assert rough[1]["efficiency"] > rough[0]["efficiency"]  # the rough body gains from a larger amplitude
     assert any("image/png" in o.get("data", {}) for c in nb.cells for o in c.get("outputs", ()))
-    assert not any((tmp_path / "run").iterdir())   # the notebook writes nothing
+    assert not any((tmp_path / "run").iterdir())  # the notebook writes nothing
 
 
 @runs("sweep.py")
@@ -115,7 +133,7 @@ def test_a_sweep_from_a_script_prints_and_keeps_its_table(tmp_path):
     # U grows with the frequency at a given amplitude (the drag is quadratic: U is proportional to f)
     for _, rows in table.groupby("amplitude"):
         assert rows.sort_values("frequency")["U"].is_monotonic_increasing
-    assert run_example("sweep.py", tmp_path) == out   # run again: every row kept, none run anew
+    assert run_example("sweep.py", tmp_path) == out  # run again: every row kept, none run anew
 
 
 @runs("cpg_fig9.py")
@@ -140,7 +158,7 @@ def test_the_cpg_alone_beats_faster_and_stronger_the_stronger_its_drive(tmp_path
 def test_one_swimmer_prints_its_figures_and_writes_csv_and_plot(tmp_path):
     out = run_example("swimmer.py", tmp_path)
     (u,), (v,), (efficiency,) = figures(out, "U"), figures(out, "V"), figures(out, r"\|U/V\|")
-    assert 0.2 < u < 0.5 and efficiency == pytest.approx(abs(u / v), abs=2e-4)   # smooth: against its wave
+    assert 0.2 < u < 0.5 and efficiency == pytest.approx(abs(u / v), abs=2e-4)  # smooth: against its wave
     result = read_csv(tmp_path / "results" / "swimmer.csv")
     assert result["time"][-1] == pytest.approx(STOP_TIME) and "body.link[4].x" in result.dtype.names
     assert read_metadata(tmp_path / "results" / "swimmer.csv")["body.link[4].vx"]["unit"] == "m/s"
@@ -152,7 +170,7 @@ def test_two_swimmers_have_figures_each_and_their_ssp_runs_again(tmp_path):
     out = run_example("two_swimmers.py", tmp_path)
     travelling = re.search(rf"^eel1 U = ({NUMBER})", out, re.M)
     rotating = re.search(rf"^eel2 heading_rate = ({NUMBER})", out, re.M)
-    assert float(travelling[1]) > 0.1 and float(rotating[1]) > 0.05   # the rough body turns anticlockwise
+    assert float(travelling[1]) > 0.1 and float(rotating[1]) > 0.05  # the rough body turns anticlockwise
     names = read_csv(tmp_path / "results" / "two_swimmers.csv").dtype.names
     assert "eel1_body.link[4].x" in names and "eel2_body.link[4].x" in names
     again = simuun.SystemFile(tmp_path / "results" / "two_swimmers.ssp").run().metrics.bodies

@@ -61,25 +61,41 @@ from ..drag_model.friction import PARAMETERS, GroundFriction
 from ..slave import ArraySlave
 from ..units import LINK_UNITS
 from .dynamics import CHAIN_KERNEL, Chain, LinkShape, PrescribedStep, TorqueKernel, link_inertia
-from .environment import (GROUNDED_KERNEL, Environment, Ground, GroundedStep, PrescribedWithEnvironment,
-                          expansion_at, fluid, ground, input_polynomial, joint_expansion, link_loads,
-                          torque_rhs_with_environment)
+from .environment import (
+    GROUNDED_KERNEL,
+    Environment,
+    Ground,
+    GroundedStep,
+    PrescribedWithEnvironment,
+    expansion_at,
+    fluid,
+    ground,
+    input_polynomial,
+    joint_expansion,
+    link_loads,
+    torque_rhs_with_environment,
+)
 from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
 
 LINK_OUTPUTS = ("x", "y", "theta", "vx", "vy", "omega")
-_LINK_OUTPUT_MEANING = {"x": "link centre x", "y": "link centre y", "theta": "link heading, the angle of its axis e_i",
-                        "vx": "link centre velocity x", "vy": "link centre velocity y",
-                        "omega": "link angular velocity"}
+_LINK_OUTPUT_MEANING = {
+    "x": "link centre x",
+    "y": "link centre y",
+    "theta": "link heading, the angle of its axis e_i",
+    "vx": "link centre velocity x",
+    "vy": "link centre velocity y",
+    "omega": "link angular velocity",
+}
 LINK_RATES = ("vx", "vy", "omega")
 LINK_INPUTS = ("fx", "fy", "torque")
 REFERENCES = ("angle", "rate", "acceleration")
-ENVIRONMENTS = ("none", "friction", "fluid")   # the force model the body carries (module docstring)
+ENVIRONMENTS = ("none", "friction", "fluid")  # the force model the body carries (module docstring)
 
 
 class BodyChainSlave(FluidDrag, ArraySlave):
     n_links: int = 7
     actuation: str = "prescribed"
-    parapodia: tuple[int, ...] = ()   # the links carrying a pair of appendages
+    parapodia: tuple[int, ...] = ()  # the links carrying a pair of appendages
     description = "Planar chain of rigid links (SIMUUN body, report section 2.1)"
 
     def appendages(self) -> list[str]:
@@ -102,60 +118,128 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             d(f"link[{i}].shape", "parameter", "cylinder", "cylinder or rectangle (sets the inertia)")
         for a, (link, side) in zip(appendages, sides):
             for q, unit in (("mass", "kg"), ("length", "m"), ("width", "m")):
-                d(f"{a}.{q}", "parameter", PARAPODIUM_DEFAULTS[q],
-                  f"{q} of the {side} appendage of link {link} ({unit})", unit=unit)
+                d(
+                    f"{a}.{q}",
+                    "parameter",
+                    PARAPODIUM_DEFAULTS[q],
+                    f"{q} of the {side} appendage of link {link} ({unit})",
+                    unit=unit,
+                )
         d("x0", "parameter", 0.0, "initial centre of mass x (m)", unit="m")
         d("y0", "parameter", 0.0, "initial centre of mass y (m)", unit="m")
         d("heading0", "parameter", 0.0, "initial heading of link 1 (rad)", unit="rad")
         if self.actuation == "torque":
             for i in range(1, n):
                 d(f"joint[{i}].angle0", "parameter", 0.0, "initial joint angle (rad)", unit="rad")
-            d("torque_points", "parameter", 1, "the communication points whose joint torque and stiffness inputs "
-              "the body's polynomial over a step goes through: 1 (held over the step), 2, 3 or 4")
-            d("torque_inputs_lead", "parameter", False, "the joint inputs given before a step are those of its end "
-              "(the body steps after its controller, Gauss-Seidel): the polynomial then interpolates")
-            d("torque_midpoints", "parameter", False, "with torque_inputs_lead, the polynomial also goes through "
-              "the joint torque and stiffness at the step's middle (joint[i].torque_mid, .stiffness_mid)")
+            d(
+                "torque_points",
+                "parameter",
+                1,
+                "the communication points whose joint torque and stiffness inputs "
+                "the body's polynomial over a step goes through: 1 (held over the step), 2, 3 or 4",
+            )
+            d(
+                "torque_inputs_lead",
+                "parameter",
+                False,
+                "the joint inputs given before a step are those of its end "
+                "(the body steps after its controller, Gauss-Seidel): the polynomial then interpolates",
+            )
+            d(
+                "torque_midpoints",
+                "parameter",
+                False,
+                "with torque_inputs_lead, the polynomial also goes through "
+                "the joint torque and stiffness at the step's middle (joint[i].torque_mid, .stiffness_mid)",
+            )
         self.declare_integrator(rtol=1e-6, atol=1e-9, fixed_step=0.01)
-        d("environment", "parameter", "none", "the force model evaluated from the body's own motion within its "
-          "integration, added to the link load inputs: none, friction (ground friction, report 2.2, friction.*) "
-          "or fluid (fluid drag, eq. 1, drag.*)")
+        d(
+            "environment",
+            "parameter",
+            "none",
+            "the force model evaluated from the body's own motion within its "
+            "integration, added to the link load inputs: none, friction (ground friction, report 2.2, friction.*) "
+            "or fluid (fluid drag, eq. 1, drag.*)",
+        )
         for name, start, unit, meaning in PARAMETERS:
             d(f"friction.{name}", "parameter", start, f"ground friction: {meaning}", unit=unit)
         self.declare_drag("drag.", lengths=False, tunable=False)
-        if self.parapodia:   # eq. 1 on the appendages, along and across each, from their own motion
-            d("drag.parapodium_lambda_t", "parameter", 0.1, "with environment fluid, the appendages' tangential "
-              "drag coefficient (kg/m)", unit="kg/m")
-            d("drag.parapodium_lambda_n", "parameter", 1.0, "with environment fluid, the appendages' normal drag "
-              "coefficient (kg/m)", unit="kg/m")
-        d("expansion_points", "parameter", 2, "with an embedded environment, the communication points whose "
-          "joint references the shape's expansion over a step goes through: 1 (second order), 2 (fifth), "
-          "3 (eighth) or 4 (eleventh)")
+        if self.parapodia:  # eq. 1 on the appendages, along and across each, from their own motion
+            d(
+                "drag.parapodium_lambda_t",
+                "parameter",
+                0.1,
+                "with environment fluid, the appendages' tangential drag coefficient (kg/m)",
+                unit="kg/m",
+            )
+            d(
+                "drag.parapodium_lambda_n",
+                "parameter",
+                1.0,
+                "with environment fluid, the appendages' normal drag coefficient (kg/m)",
+                unit="kg/m",
+            )
+        d(
+            "expansion_points",
+            "parameter",
+            2,
+            "with an embedded environment, the communication points whose "
+            "joint references the shape's expansion over a step goes through: 1 (second order), 2 (fifth), "
+            "3 (eighth) or 4 (eleventh)",
+        )
         for i in range(1, n + 1):
             for q in LINK_INPUTS:
-                d(f"link[{i}].{q}", "input", 0.0, f"external {q} on the link centre (N, N m, world frame)",
-                  unit=LINK_UNITS[q])
+                d(
+                    f"link[{i}].{q}",
+                    "input",
+                    0.0,
+                    f"external {q} on the link centre (N, N m, world frame)",
+                    unit=LINK_UNITS[q],
+                )
         for a, (link, side) in zip(appendages, sides):
             for q in LINK_INPUTS:
-                d(f"{a}.{q}", "input", 0.0, f"external {q} on the centre of the {side} appendage of link {link} "
-                  "(N, N m, world frame)", unit=LINK_UNITS[q])
+                d(
+                    f"{a}.{q}",
+                    "input",
+                    0.0,
+                    f"external {q} on the centre of the {side} appendage of link {link} (N, N m, world frame)",
+                    unit=LINK_UNITS[q],
+                )
         for i in range(1, n):
             if self.actuation == "prescribed":
                 d(f"joint[{i}].angle_ref", "input", 0.0, "prescribed joint angle (rad)", unit="rad")
                 d(f"joint[{i}].rate_ref", "input", 0.0, "prescribed joint rate (rad/s)", unit="rad/s")
-                d(f"joint[{i}].acceleration_ref", "input", 0.0, "prescribed joint acceleration (rad/s2)",
-                  unit="rad/s2")
+                d(f"joint[{i}].acceleration_ref", "input", 0.0, "prescribed joint acceleration (rad/s2)", unit="rad/s2")
             else:
-                d(f"joint[{i}].torque", "input", 0.0, "joint torque on link i+1, reaction on link i (N m)",
-                  unit="N.m")
-                d(f"joint[{i}].stiffness", "input", 0.0, "joint stiffness k_i: adds -k_i phi_i to the torque "
-                  "(N m/rad)", unit="N.m/rad")
-                d(f"joint[{i}].damping", "input", 0.0, "joint damping c_i: adds -c_i phi_i' to the torque "
-                  "(N m s/rad)", unit="N.m.s/rad")
-                d(f"joint[{i}].torque_mid", "input", 0.0, "with torque_midpoints, the joint torque at the middle "
-                  "of the step (N m)", unit="N.m")
-                d(f"joint[{i}].stiffness_mid", "input", 0.0, "with torque_midpoints, the joint stiffness at the "
-                  "middle of the step (N m/rad)", unit="N.m/rad")
+                d(f"joint[{i}].torque", "input", 0.0, "joint torque on link i+1, reaction on link i (N m)", unit="N.m")
+                d(
+                    f"joint[{i}].stiffness",
+                    "input",
+                    0.0,
+                    "joint stiffness k_i: adds -k_i phi_i to the torque (N m/rad)",
+                    unit="N.m/rad",
+                )
+                d(
+                    f"joint[{i}].damping",
+                    "input",
+                    0.0,
+                    "joint damping c_i: adds -c_i phi_i' to the torque (N m s/rad)",
+                    unit="N.m.s/rad",
+                )
+                d(
+                    f"joint[{i}].torque_mid",
+                    "input",
+                    0.0,
+                    "with torque_midpoints, the joint torque at the middle of the step (N m)",
+                    unit="N.m",
+                )
+                d(
+                    f"joint[{i}].stiffness_mid",
+                    "input",
+                    0.0,
+                    "with torque_midpoints, the joint stiffness at the middle of the step (N m/rad)",
+                    unit="N.m/rad",
+                )
         for a, (link, side) in zip(appendages, sides):
             what = f"of the {side} appendage's joint on link {link}, 0 along the link's {side} normal"
             d(f"{a}.angle_ref", "input", 0.0, f"prescribed angle {what} (rad)", unit="rad")
@@ -172,33 +256,71 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             rates = [f"{j}.rate_ref" for j in joints]
         for i in range(1, n + 1):
             for q in LINK_OUTPUTS:
-                d(f"link[{i}].{q}", "output", 0.0, f"{_LINK_OUTPUT_MEANING[q]} (world frame)", unit=LINK_UNITS[q],
-                  depends_on=angles + rates if q in LINK_RATES else angles)
+                d(
+                    f"link[{i}].{q}",
+                    "output",
+                    0.0,
+                    f"{_LINK_OUTPUT_MEANING[q]} (world frame)",
+                    unit=LINK_UNITS[q],
+                    depends_on=angles + rates if q in LINK_RATES else angles,
+                )
         for a, (link, side) in zip(appendages, sides):
             for q in LINK_OUTPUTS:
-                meaning = _LINK_OUTPUT_MEANING[q].replace("link centre", "appendage centre").replace(
-                    "link heading, the angle of its axis e_i", "heading of its axis from hinge to tip").replace(
-                    "link angular", "appendage angular")
-                d(f"{a}.{q}", "output", 0.0, f"{meaning}, {side} appendage of link {link} (world frame)",
-                  unit=LINK_UNITS[q], depends_on=angles + rates if q in LINK_RATES else angles)
-        for i in range(1, n):   # a joint's angle and rate follow its own references
-            d(f"joint[{i}].angle", "output", 0.0, "joint angle theta_{i+1} - theta_i (rad)", unit="rad",
-              depends_on=angles[i - 1:i])
-            d(f"joint[{i}].rate", "output", 0.0, "joint rate (rad/s)", unit="rad/s", depends_on=rates[i - 1:i])
+                meaning = (
+                    _LINK_OUTPUT_MEANING[q]
+                    .replace("link centre", "appendage centre")
+                    .replace("link heading, the angle of its axis e_i", "heading of its axis from hinge to tip")
+                    .replace("link angular", "appendage angular")
+                )
+                d(
+                    f"{a}.{q}",
+                    "output",
+                    0.0,
+                    f"{meaning}, {side} appendage of link {link} (world frame)",
+                    unit=LINK_UNITS[q],
+                    depends_on=angles + rates if q in LINK_RATES else angles,
+                )
+        for i in range(1, n):  # a joint's angle and rate follow its own references
+            d(
+                f"joint[{i}].angle",
+                "output",
+                0.0,
+                "joint angle theta_{i+1} - theta_i (rad)",
+                unit="rad",
+                depends_on=angles[i - 1 : i],
+            )
+            d(f"joint[{i}].rate", "output", 0.0, "joint rate (rad/s)", unit="rad/s", depends_on=rates[i - 1 : i])
             if self.actuation == "prescribed":
-                d(f"joint[{i}].torque", "output", 0.0, "actuation torque realising the motion (N m)", unit="N.m",
-                  depends_on=self.inputs())
+                d(
+                    f"joint[{i}].torque",
+                    "output",
+                    0.0,
+                    "actuation torque realising the motion (N m)",
+                    unit="N.m",
+                    depends_on=self.inputs(),
+                )
         for k, a in enumerate(appendages, n):
-            d(f"{a}.angle", "output", 0.0, "appendage joint angle, from the link's side normal (rad)", unit="rad",
-              depends_on=angles[k - 1:k])
-            d(f"{a}.rate", "output", 0.0, "appendage joint rate (rad/s)", unit="rad/s", depends_on=rates[k - 1:k])
-            d(f"{a}.joint_torque", "output", 0.0, "actuation torque of the appendage joint realising its stroke "
-              "(N m)", unit="N.m", depends_on=self.inputs())
+            d(
+                f"{a}.angle",
+                "output",
+                0.0,
+                "appendage joint angle, from the link's side normal (rad)",
+                unit="rad",
+                depends_on=angles[k - 1 : k],
+            )
+            d(f"{a}.rate", "output", 0.0, "appendage joint rate (rad/s)", unit="rad/s", depends_on=rates[k - 1 : k])
+            d(
+                f"{a}.joint_torque",
+                "output",
+                0.0,
+                "actuation torque of the appendage joint realising its stroke (N m)",
+                unit="N.m",
+                depends_on=self.inputs(),
+            )
         for q in ("x", "y", "vx", "vy"):
             d(f"com.{q}", "output", 0.0, f"centre of mass {q}", unit=LINK_UNITS[q])
         d("kinetic_energy", "output", 0.0, "kinetic energy (J)", unit="J", depends_on=angles + rates)
-        d("angular_momentum", "output", 0.0, "angular momentum about the centre of mass (kg m2/s)",
-          unit="kg.m2/s")
+        d("angular_momentum", "output", 0.0, "angular momentum about the centre of mass (kg m2/s)", unit="kg.m2/s")
         self._index()
 
     def _index(self) -> None:
@@ -213,12 +335,12 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         self._vr_links = self.vrs([f"{e}.{q}" for e in elements for q in LINK_OUTPUTS])
         self._vr_joints = self.vrs([f"{j}.{q}" for j in joints for q in ("angle", "rate")])
         self._link_values, self._joint_values = np.empty((len(elements), len(LINK_OUTPUTS))), np.empty((len(joints), 2))
-        self._vr_com = self.vrs(["com.x", "com.y", "com.vx", "com.vy", "kinetic_energy",
-                                 "angular_momentum"])
+        self._vr_com = self.vrs(["com.x", "com.y", "com.vx", "com.vy", "kinetic_energy", "angular_momentum"])
         if self.actuation == "prescribed":
             self._vr_ref = self.vrs([f"{j}.{q}_ref" for q in REFERENCES for j in joints])
-            self._vr_actuation = self.vrs([f"joint[{i}].torque" for i in range(1, n)]
-                                          + [f"{a}.joint_torque" for a in self.appendages()])
+            self._vr_actuation = self.vrs(
+                [f"joint[{i}].torque" for i in range(1, n)] + [f"{a}.joint_torque" for a in self.appendages()]
+            )
             self._ref_mask = np.zeros(len(self._names), bool)
             self._ref_mask[self._vr_ref] = True
             self._actuation_mask = np.zeros(len(self._names), bool)
@@ -249,8 +371,9 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             for q, values in appendage.items():
                 if np.any(~(values >= 0)):
                     raise ValueError(f"every parapodium {q} must be non-negative, got {values}")
-            self.chain: Chain = ParapodialChain(mass, length, inertia, width, self.parapodia, appendage["mass"],
-                                                appendage["length"], appendage["width"])
+            self.chain: Chain = ParapodialChain(
+                mass, length, inertia, width, self.parapodia, appendage["mass"], appendage["length"], appendage["width"]
+            )
         else:
             self.chain = Chain(mass, length, inertia)
         self.stepper = self.integrator()
@@ -263,8 +386,10 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         if not 1 <= self._points <= 4:
             raise ValueError(f"{points} must be 1 to 4, got {self._points}")
         if self.actuation == "torque" and self.value("torque_midpoints") and not self.value("torque_inputs_lead"):
-            raise ValueError("torque_midpoints needs torque_inputs_lead: the middle of a step lies between its "
-                             "start and the end the inputs give")
+            raise ValueError(
+                "torque_midpoints needs torque_inputs_lead: the middle of a step lies between its "
+                "start and the end the inputs give"
+            )
         com = np.array([self.value("x0"), self.value("y0")])
         heading = float(self.value("heading0"))
         if self.actuation == "prescribed":
@@ -287,18 +412,21 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             raise ValueError(f"environment must be one of {', '.join(ENVIRONMENTS)}, got {kind!r}")
         if kind == "friction":
             law = GroundFriction.of({name: self.value(f"friction.{name}") for name, *_ in PARAMETERS})
-            return ground(law, self.chain.mass)   # every element under its own weight
+            return ground(law, self.chain.mass)  # every element under its own weight
         if kind == "fluid":
-            law = self.drag_law(self.chain.length)   # the links'
-            if self.parapodia:   # and the appendages', on their own lengths
+            law = self.drag_law(self.chain.length)  # the links'
+            if self.parapodia:  # and the appendages', on their own lengths
                 k = len(self.appendages())
                 coefficients = [np.full(k, float(self.value(f"drag.parapodium_lambda_{q}"))) for q in "tn"]
                 if not all(np.all(c >= 0) for c in coefficients):
                     raise ValueError("the appendages' drag coefficients must be non-negative")
                 lengths = np.array([self.value(f"{a}.length") for a in self.appendages()])
-                law = FluidDragLaw(np.concatenate((law.lambda_t, coefficients[0])),
-                                   np.concatenate((law.lambda_n, coefficients[1])),
-                                   np.concatenate((law.length, lengths)), law.distributed)
+                law = FluidDragLaw(
+                    np.concatenate((law.lambda_t, coefficients[0])),
+                    np.concatenate((law.lambda_n, coefficients[1])),
+                    np.concatenate((law.length, lengths)),
+                    law.distributed,
+                )
             return fluid(law)
         return None
 
@@ -309,7 +437,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             return None
         if self.environment is None:
             return TorqueKernel(self.chain, CHAIN_KERNEL)
-        law = self.drag_law(self.chain.length)   # the fluid's (torque mode: the links alone)
+        law = self.drag_law(self.chain.length)  # the fluid's (torque mode: the links alone)
         return None if law.distributed else TorqueKernel(self.chain, CHAIN_KERNEL, law.point_coefficients)
 
     def _loads(self) -> tuple[np.ndarray, np.ndarray]:
@@ -362,27 +490,43 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 # the joint motion's polynomial through the references given now and at the last
                 # communication points (a step repeated from a saved state keeps its own history)
                 taylor = joint_expansion(self._remember(t, np.array((phi, rate, acc)), h))
-                if isinstance(self.environment, Ground):   # its Jacobian in closed form
+                if isinstance(self.environment, Ground):  # its Jacobian in closed form
                     grounded = GroundedStep(chain, self.environment, t, taylor, force, torque, span=h)
                     stepper = self.stepper
                     if self.grounded_kernel is not None and grounded.fitted and stepper.method == "ros34pw2":
                         atol = stepper.atol * grounded.atol_scale
-                        self.y, stepper.h_next = grounded.compiled_step(self.grounded_kernel, self.y, t + h,
-                                                                        stepper.rtol, atol, stepper.h_next)
+                        self.y, stepper.h_next = grounded.compiled_step(
+                            self.grounded_kernel, self.y, t + h, stepper.rtol, atol, stepper.h_next
+                        )
                     else:
-                        self.y = stepper.step(grounded.rhs, t, self.y, t + h, coefficients=grounded.coefficients,
-                                              linearised=grounded.linearisation, atol_scale=grounded.atol_scale)
+                        self.y = stepper.step(
+                            grounded.rhs,
+                            t,
+                            self.y,
+                            t + h,
+                            coefficients=grounded.coefficients,
+                            linearised=grounded.linearisation,
+                            atol_scale=grounded.atol_scale,
+                        )
                 else:
                     embedded = PrescribedWithEnvironment(chain, self.environment, t, taylor, force, torque)
-                    self.y = self.stepper.step(embedded.rhs, t, self.y, t + h, coefficients=embedded.coefficients,
-                                               columns=embedded.COLUMNS, batch=embedded.rhs)
+                    self.y = self.stepper.step(
+                        embedded.rhs,
+                        t,
+                        self.y,
+                        t + h,
+                        coefficients=embedded.coefficients,
+                        columns=embedded.COLUMNS,
+                        batch=embedded.rhs,
+                    )
                 self.shape = expansion_at(taylor, h)
         else:
             # the active torques and stiffnesses through the inputs given now and at the last
             # communication points, those of the step's end with torque_inputs_lead
             at = t + h if self.value("torque_inputs_lead") else t
-            points = self._remember(at, np.concatenate([self.real[vr] for vr in (self._vr_actuation,
-                                                                                  self._vr_stiffness)]), h)
+            points = self._remember(
+                at, np.concatenate([self.real[vr] for vr in (self._vr_actuation, self._vr_stiffness)]), h
+            )
             if self.value("torque_midpoints"):
                 points = points[:-1] + [(t + h / 2, self.real[self._vr_midpoint])] + points[-1:]
             polynomial, damping = input_polynomial(points, t), self.real[self._vr_damping]
@@ -390,8 +534,9 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 self.y = self.kernel.rk4(self.y, h, self.stepper.substeps(h), polynomial, damping, force, torque)
             else:
                 rhs = torque_rhs_with_environment(chain, self.environment, t, polynomial, force, torque, damping)
-                self.y = self.stepper.step(rhs, t, self.y, t + h,
-                                           columns=None if self.environment is None else np.arange(2, self.y.size))
+                self.y = self.stepper.step(
+                    rhs, t, self.y, t + h, columns=None if self.environment is None else np.arange(2, self.y.size)
+                )
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the chain state is no longer finite")
         self._stale()
@@ -401,17 +546,18 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         points, oldest first, ending with ``inputs`` at ``at``; a step repeated from a saved
         state drops what it had given at or after ``at`` (to 1e-9 of the step ``h``)."""
         earlier = [entry for entry in self._history if entry[0] < at - 1e-9 * h]
-        self._history = earlier[max(0, len(earlier) + 1 - self._points):] + [(at, inputs)]
+        self._history = earlier[max(0, len(earlier) + 1 - self._points) :] + [(at, inputs)]
         return self._history
 
     def get_real(self, vrs: list[int]) -> list[float]:
         # The actuation torques depend on every input: computed when asked for, so not
         # before the loads they work against have arrived.
-        if (self.actuation == "prescribed" and self.started and self._torque_stale
-                and self._actuation_mask[vrs].any()):
+        if self.actuation == "prescribed" and self.started and self._torque_stale and self._actuation_mask[vrs].any():
             force, torque = self._loads_now()
-            self.publish(self._vr_actuation, self.chain.realising_torque(
-                self._prescribed_motion(), self._reference()[2], force, torque))
+            self.publish(
+                self._vr_actuation,
+                self.chain.realising_torque(self._prescribed_motion(), self._reference()[2], force, torque),
+            )
             self._torque_stale = False
         return super().get_real(vrs)
 
@@ -427,8 +573,8 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             com, v_c = y[0:2], y[3:5]
             theta, omega, _ = self._prescribed_motion()
         else:
-            com, theta, v_c, omega = y[0:2], y[2:2 + n], y[2 + n:4 + n], y[4 + n:]
-        links = self._link_values   # columns: LINK_OUTPUTS
+            com, theta, v_c, omega = y[0:2], y[2 : 2 + n], y[2 + n : 4 + n], y[4 + n :]
+        links = self._link_values  # columns: LINK_OUTPUTS
         links[:, 0:2] = chain.positions(com, theta)
         links[:, 2] = chain.axis_headings(theta)
         links[:, 3:5] = chain.velocities(v_c, theta, omega)
@@ -440,8 +586,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         self.publish(self._vr_com, np.array([*com, *v_c, *chain.energy_and_momentum(v_c, theta, omega)]))
 
     def save_state(self) -> Any:
-        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape,
-                "history": list(self._history)}
+        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape, "history": list(self._history)}
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]

@@ -47,19 +47,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..kernels import load_kernel
 
-
 _COMPLEX_UNITS = np.array([1.0, 1.0j])  # (x, y) @ this: the planar vector x + i y
 
 
-class LinkShape(str, Enum):
+class LinkShape(str, Enum):  # noqa: UP042 - str() gives the member's name, which messages show
     """Cross-section of a link, which sets its moment of inertia."""
 
     CYLINDER = "cylinder"
     RECTANGLE = "rectangle"
 
 
-def link_inertia(mass: ArrayLike, length: ArrayLike, width: ArrayLike,
-                 shape: LinkShape | str | list = LinkShape.CYLINDER) -> NDArray:
+def link_inertia(
+    mass: ArrayLike, length: ArrayLike, width: ArrayLike, shape: LinkShape | str | list = LinkShape.CYLINDER
+) -> NDArray:
     """Moment of inertia of each link about its centre, for rotation in the plane.
 
     A cylinder of diameter ``width`` lying along the link axis has
@@ -68,8 +68,7 @@ def link_inertia(mass: ArrayLike, length: ArrayLike, width: ArrayLike,
     """
     m, l, w = (np.asarray(a, dtype=float) for a in (mass, length, width))
     shapes = np.broadcast_to(np.asarray(shape, dtype=object), m.shape)
-    cylinder = np.array([LinkShape(s) is LinkShape.CYLINDER for s in shapes.ravel()],
-                        dtype=bool).reshape(m.shape)
+    cylinder = np.array([LinkShape(s) is LinkShape.CYLINDER for s in shapes.ravel()], dtype=bool).reshape(m.shape)
     return np.where(cylinder, m * (l**2 / 12 + w**2 / 16), m * (l**2 + w**2) / 12)
 
 
@@ -104,7 +103,7 @@ class Chain:
             b[i] = b[i - 1]
             b[i, i - 1] -= half[i - 1]
             b[i, i] -= half[i]
-        self.B = b   # kept: a chain with parapodia (fmus.body_chain.parapodia) extends it
+        self.B = b  # kept: a chain with parapodia (fmus.body_chain.parapodia) extends it
         self.A = b - (self.mass @ b) / self.total_mass
         self.G = self.A.T @ (self.mass[:, None] * self.A)
         # S maps (theta_1, phi) to the headings: theta = theta_1 + S phi.
@@ -153,7 +152,7 @@ class Chain:
         ``x`` may hold one vector per row (shape (K, N), axes of the same shape), or be a
         number, the same in every element (1: ``1^T H``, H being symmetric).
         """
-        return (e.conj() * ((e * x) @ self._G)).real + self.inertia * x   # G is symmetric
+        return (e.conj() * ((e * x) @ self._G)).real + self.inertia * x  # G is symmetric
 
     def coriolis(self, theta: NDArray, omega: NDArray) -> NDArray:
         """C_j = sum_k G_jk sin(theta_j - theta_k) omega_k^2 = Im(e_j sum_k G_jk conj(e_k) omega_k^2)."""
@@ -168,8 +167,10 @@ class Chain:
     def energy_and_momentum(self, com_velocity: NDArray, theta: NDArray, omega: NDArray) -> tuple[float, float]:
         """The kinetic energy and the angular momentum about the centre of mass, 1^T H omega."""
         h_omega = self.mass_matrix_product(self.axes(theta), omega)
-        return (0.5 * (self.total_mass * float(com_velocity @ com_velocity) + float(omega @ h_omega)),
-                float(np.sum(h_omega)))
+        return (
+            0.5 * (self.total_mass * float(com_velocity @ com_velocity) + float(omega @ h_omega)),
+            float(np.sum(h_omega)),
+        )
 
     def energy(self, com_velocity: NDArray, theta: NDArray, omega: NDArray) -> float:
         return self.energy_and_momentum(com_velocity, theta, omega)[0]
@@ -179,8 +180,15 @@ class Chain:
         return self.energy_and_momentum(np.zeros(2), theta, omega)[1]
 
     # -- torque-driven joints ----------------------------------------------------
-    def torque_rhs(self, y: NDArray, joint_torque: NDArray, force: NDArray, torque: NDArray,
-                   stiffness: NDArray | None = None, damping: NDArray | None = None) -> NDArray:
+    def torque_rhs(
+        self,
+        y: NDArray,
+        joint_torque: NDArray,
+        force: NDArray,
+        torque: NDArray,
+        stiffness: NDArray | None = None,
+        damping: NDArray | None = None,
+    ) -> NDArray:
         """Time derivative of ``y = (c, theta, c', omega)`` with joint torques given.
 
         With a ``stiffness`` k and a ``damping`` c per joint, each joint's torque is
@@ -189,9 +197,9 @@ class Chain:
         ``Q - C`` as :meth:`net_generalised_force`; a dozen numpy calls in all.
         """
         n = self.n_links
-        theta, omega = y[2:2 + n], y[4 + n:]
+        theta, omega = y[2 : 2 + n], y[4 + n :]
         e = np.exp(1j * theta)
-        h = self.G * np.multiply.outer(e.conj(), e).real   # G_jk cos(theta_j - theta_k)
+        h = self.G * np.multiply.outer(e.conj(), e).real  # G_jk cos(theta_j - theta_k)
         h.flat[self._diagonal] += self.inertia
         q = self.net_generalised_force(e, omega, force, torque)
         u = joint_torque
@@ -202,20 +210,22 @@ class Chain:
         q[:-1] -= u
         q[1:] += u
         rate = np.empty_like(y)
-        rate[:2 + n] = y[2 + n:]
-        rate[2 + n:4 + n] = force.sum(axis=0) / self.total_mass
-        rate[4 + n:] = np.linalg.solve(h, q)
+        rate[: 2 + n] = y[2 + n :]
+        rate[2 + n : 4 + n] = force.sum(axis=0) / self.total_mass
+        rate[4 + n :] = np.linalg.solve(h, q)
         return rate
 
     def net_generalised_force(self, e: NDArray, omega: NDArray, force: NDArray, torque: NDArray) -> NDArray:
         """``Q - C`` (:meth:`generalised_force` less :meth:`coriolis`) for the axes ``e``:
         ``Im(conj(e_j) (A^T F)_j - e_j (G conj(e) omega^2)_j) + tau_j``."""
-        return (e.conj() * (self._At @ (force @ _COMPLEX_UNITS))
-                - e * (self._G @ (e.conj() * omega * omega))).imag + torque
+        return (
+            e.conj() * (self._At @ (force @ _COMPLEX_UNITS)) - e * (self._G @ (e.conj() * omega * omega))
+        ).imag + torque
 
     # -- prescribed joint motion -------------------------------------------------
-    def prescribed_rates(self, theta1: float, momentum: float, phi: NDArray,
-                         phi_rate: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    def prescribed_rates(
+        self, theta1: float, momentum: float, phi: NDArray, phi_rate: NDArray
+    ) -> tuple[NDArray, NDArray, NDArray]:
         """Headings, angular rates and axes ``e`` for the shape ``phi``, ``phi'`` and momentum L.
 
         ``L = 1^T H theta'`` with ``theta' = theta_1' + S phi'`` gives the head's rate.
@@ -227,27 +237,35 @@ class Chain:
         omega1 = (momentum - hs @ relative) / hs.sum()
         return theta, omega1 + relative, e
 
-    def prescribed_rhs(self, y: NDArray, phi: NDArray, phi_rate: NDArray, force: NDArray,
-                       torque: NDArray) -> NDArray:
+    def prescribed_rhs(self, y: NDArray, phi: NDArray, phi_rate: NDArray, force: NDArray, torque: NDArray) -> NDArray:
         """Time derivative of ``y = (c, theta_1, c', L)`` along a prescribed shape."""
         theta, omega, _ = self.prescribed_rates(y[2], y[5], phi, phi_rate)
         q = self.generalised_force(theta, force, torque)
         return np.array((y[3], y[4], omega[0], *(force.sum(axis=0) / self.total_mass), q.sum()))
 
-    def actuation_torque(self, theta1: float, momentum: float, phi: NDArray, phi_rate: NDArray,
-                         phi_acc: NDArray, force: NDArray, torque: NDArray) -> NDArray:
+    def actuation_torque(
+        self,
+        theta1: float,
+        momentum: float,
+        phi: NDArray,
+        phi_rate: NDArray,
+        phi_acc: NDArray,
+        force: NDArray,
+        torque: NDArray,
+    ) -> NDArray:
         """Joint torques u that realise the prescribed acceleration ``phi''``."""
-        return self.realising_torque(self.prescribed_rates(theta1, momentum, phi, phi_rate), phi_acc,
-                                     force, torque)
+        return self.realising_torque(self.prescribed_rates(theta1, momentum, phi, phi_rate), phi_acc, force, torque)
 
-    def realising_torque(self, motion: tuple[NDArray, NDArray, NDArray], phi_acc: NDArray,
-                         force: NDArray, torque: NDArray) -> NDArray:
+    def realising_torque(
+        self, motion: tuple[NDArray, NDArray, NDArray], phi_acc: NDArray, force: NDArray, torque: NDArray
+    ) -> NDArray:
         """Joint torques u that realise ``phi''`` in the ``motion`` :meth:`prescribed_rates` gave:
         from the residual ``r = D^T u`` of :meth:`residual`, ``u_j = -sum_{k<=j} r_k``."""
         return -np.cumsum(self.residual(motion, phi_acc, force, torque))[:-1]
 
-    def residual(self, motion: tuple[NDArray, NDArray, NDArray], phi_acc: NDArray,
-                 force: NDArray, torque: NDArray) -> NDArray:
+    def residual(
+        self, motion: tuple[NDArray, NDArray, NDArray], phi_acc: NDArray, force: NDArray, torque: NDArray
+    ) -> NDArray:
         """``r = H theta'' + C - Q``, the generalised actuation force of the prescribed motion.
 
         The head's angular acceleration follows from ``1^T (H theta'' + C) = 1^T Q``.
@@ -279,23 +297,25 @@ class PrescribedStep:
     (``fmus.integrate`` passes them back to :meth:`rhs` one stage at a time).
     """
 
-    def __init__(self, chain: Chain, t0: float, phi: NDArray, rate: NDArray, acc: NDArray,
-                 force: NDArray, torque: NDArray):
+    def __init__(
+        self, chain: Chain, t0: float, phi: NDArray, rate: NDArray, acc: NDArray, force: NDArray, torque: NDArray
+    ):
         self.chain, self.t0 = chain, t0
         self.psi = np.stack((chain.S @ phi, chain.S @ rate, 0.5 * (chain.S @ acc)))  # psi(d) = [1, d, d^2] @ .
-        self.rho = np.stack((chain.S @ rate, chain.S @ acc))                         # rho(d) = [1, d] @ .
+        self.rho = np.stack((chain.S @ rate, chain.S @ acc))  # rho(d) = [1, d] @ .
         self.com_acceleration = force.sum(axis=0) / chain.total_mass
-        self.moments = chain._At @ (force @ (1, 1j))   # (A^T F)_j as complex numbers
+        self.moments = chain._At @ (force @ (1, 1j))  # (A^T F)_j as complex numbers
         self.torque = float(torque.sum())
 
     def coefficients(self, times: NDArray) -> NDArray:
         """Rows ``(1^T H 1, 1^T H rho, gamma)`` at each of ``times``, shape (K, 3), complex."""
         d = times - self.t0
         powers = np.stack((np.ones_like(d), d, d * d), axis=1)
-        u = np.exp(1j * (powers @ self.psi))            # exp(i psi_j(s)), (K, N)
+        u = np.exp(1j * (powers @ self.psi))  # exp(i psi_j(s)), (K, N)
         hs = self.chain.mass_matrix_product(u, np.ones_like(self.psi[0]))
-        return np.column_stack((hs.sum(axis=1), np.sum(hs * (powers[:, :2] @ self.rho), axis=1),
-                                u.conj() @ self.moments))
+        return np.column_stack(
+            (hs.sum(axis=1), np.sum(hs * (powers[:, :2] @ self.rho), axis=1), u.conj() @ self.moments)
+        )
 
     def rhs(self, row: NDArray, z: NDArray) -> NDArray:
         """``(theta_1', L')`` for ``z = (theta_1, L)`` and one row of :meth:`coefficients`."""
@@ -313,9 +333,23 @@ def compiled_chain(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     (arrays by address: numpy's checked pointer types cost more than a step's work)."""
     if library is not None:
         address = ctypes.c_void_p
-        library.chain_torque_rk4.argtypes = [ctypes.c_int, address, address, address, ctypes.c_double, address,
-                                             address, ctypes.c_int, address, address, address, address,
-                                             ctypes.c_double, ctypes.c_int, address]
+        library.chain_torque_rk4.argtypes = [
+            ctypes.c_int,
+            address,
+            address,
+            address,
+            ctypes.c_double,
+            address,
+            address,
+            ctypes.c_int,
+            address,
+            address,
+            address,
+            address,
+            ctypes.c_double,
+            ctypes.c_int,
+            address,
+        ]
         library.chain_torque_rk4.restype = None
     return library
 
@@ -342,21 +376,41 @@ class TorqueKernel:
         self._y, self._muscle = np.empty(2 * n + 4), np.empty((0, 2 * joints))
         self._damping, self._force, self._torque = np.empty(joints), np.empty((n, 2)), np.empty(n)
         self._work = np.empty(5 * (2 * n + 4) + n * n + 7 * n)
-        self._addresses = [a.ctypes.data for a in (*self._constants, self._damping, self._force, self._torque,
-                                                   self._y, self._work)]
+        self._addresses = [
+            a.ctypes.data for a in (*self._constants, self._damping, self._force, self._torque, self._y, self._work)
+        ]
 
-    def rk4(self, y: NDArray, span: float, substeps: int, muscle: NDArray, damping: NDArray, force: NDArray,
-            torque: NDArray) -> NDArray:
+    def rk4(
+        self, y: NDArray, span: float, substeps: int, muscle: NDArray, damping: NDArray, force: NDArray, torque: NDArray
+    ) -> NDArray:
         """``y`` after ``span`` s in ``substeps`` equal steps; ``muscle`` (P, 2 (N-1)): the
         joints' active torques and stiffnesses as polynomials of degree P - 1 in the time
         since the step's start, ``sum_p muscle[p] d^p`` (one row: held over the step)."""
         if muscle.shape != self._muscle.shape:
             self._muscle = np.empty(muscle.shape)
         self._muscle[:], self._damping[:], self._force[:], self._torque[:], self._y[:] = (
-            muscle, damping, force, torque, y)
+            muscle,
+            damping,
+            force,
+            torque,
+            y,
+        )
         g, a, inertia, damping_at, force_at, torque_at, y_at, work = self._addresses
-        self.library.chain_torque_rk4(self.n, g, a, inertia, self.total_mass,
-                                      None if self._drag is None else self._drag.ctypes.data,
-                                      self._muscle.ctypes.data, len(self._muscle) - 1, damping_at, force_at,
-                                      torque_at, y_at, span, substeps, work)
+        self.library.chain_torque_rk4(
+            self.n,
+            g,
+            a,
+            inertia,
+            self.total_mass,
+            None if self._drag is None else self._drag.ctypes.data,
+            self._muscle.ctypes.data,
+            len(self._muscle) - 1,
+            damping_at,
+            force_at,
+            torque_at,
+            y_at,
+            span,
+            substeps,
+            work,
+        )
         return self._y.copy()

@@ -72,8 +72,15 @@ def fluid(law: FluidDragLaw) -> Environment:
     return law.on_axes
 
 
-def link_loads(chain: Chain, environment: Environment, com_velocity: NDArray, theta: NDArray, omega: NDArray,
-               force: NDArray, torque: NDArray) -> tuple[NDArray, NDArray]:
+def link_loads(
+    chain: Chain,
+    environment: Environment,
+    com_velocity: NDArray,
+    theta: NDArray,
+    omega: NDArray,
+    force: NDArray,
+    torque: NDArray,
+) -> tuple[NDArray, NDArray]:
     """Force (N, 2) and torque (N,) on each link: the ``environment``'s from the links'
     motion plus the external ``force`` and ``torque``."""
     velocity = chain.velocities(com_velocity, theta, omega).view(complex)[:, 0]
@@ -95,7 +102,7 @@ def joint_expansion(history: list[tuple[float, NDArray]]) -> NDArray:
     t, reference = history[-1]
     if len(history) == 1:
         return np.concatenate((reference * np.array([1.0, 1.0, 0.5])[:, None], np.zeros_like(reference)))
-    scale = t - history[-2][0]    # the unknowns c_k scale^k, the conditions in units of scale
+    scale = t - history[-2][0]  # the unknowns c_k scale^k, the conditions in units of scale
     offsets = tuple(round((time - t) / scale, 12) for time, _ in history)
     conditions = np.concatenate([ref * np.array([1.0, scale, scale * scale])[:, None] for _, ref in history])
     taylor = _hermite_inverse(offsets) @ conditions
@@ -110,7 +117,7 @@ def _hermite_inverse(offsets: tuple[float, ...]) -> NDArray:
     k = np.arange(3 * len(offsets), dtype=float)
     rows = []
     for d in offsets:
-        powers = np.array([d ** max(j, 0) for j in range(-2, len(k))])   # d^(k-2), d^(k-1), d^k, k >= 0
+        powers = np.array([d ** max(j, 0) for j in range(-2, len(k))])  # d^(k-2), d^(k-1), d^k, k >= 0
         rows += [powers[2:], k * powers[1:-1], k * (k - 1) * powers[:-2]]
     return np.linalg.inv(np.array(rows))
 
@@ -118,7 +125,7 @@ def _hermite_inverse(offsets: tuple[float, ...]) -> NDArray:
 def expansion_at(taylor: NDArray, d: float) -> NDArray:
     """The angle, rate and acceleration (3, J) of the expansion :func:`joint_expansion` at ``t + d``."""
     k = np.arange(len(taylor), dtype=float)
-    powers = d ** np.maximum(k - np.array([[0.0], [1.0], [2.0]]), 0.0)   # d^k, d^(k-1), d^(k-2)
+    powers = d ** np.maximum(k - np.array([[0.0], [1.0], [2.0]]), 0.0)  # d^k, d^(k-1), d^(k-2)
     return (powers * np.stack((np.ones_like(k), k, k * (k - 1)))) @ taylor
 
 
@@ -155,8 +162,9 @@ class PrescribedWithEnvironment:
 
     COLUMNS = np.array([3, 4, 5])
 
-    def __init__(self, chain: Chain, environment: Environment, t0: float, taylor: NDArray, force: NDArray,
-                 torque: NDArray):
+    def __init__(
+        self, chain: Chain, environment: Environment, t0: float, taylor: NDArray, force: NDArray, torque: NDArray
+    ):
         self.chain, self.environment, self.t0 = chain, environment, t0
         # relative headings psi(d) = theta - theta_1 = [1, d, .., d^D] @ psi, rates [1, d, .., d^D] @ rho,
         # side by side: [psi | rho](d) in one product (rho has no d^D term)
@@ -166,9 +174,9 @@ class PrescribedWithEnvironment:
         self._expansion = np.concatenate((psi, rho), axis=1)
         self._orders = np.arange(len(taylor), dtype=float)
         self.force = np.ascontiguousarray(force, dtype=float).view(complex).ravel()
-        self._pushed = bool(np.any(self.force))   # external forces to add to the environment's
+        self._pushed = bool(np.any(self.force))  # external forces to add to the environment's
         self.torque = float(np.sum(torque))
-        self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)   # i (x @ A^T) = i A x as a row
+        self._velocity_map = 1j * np.ascontiguousarray(chain._A.T)  # i (x @ A^T) = i A x as a row
         # u @ this: u G (for 1^T H), i A u and A u in one product
         self._products = np.concatenate((chain._G, self._velocity_map, chain._A.T), axis=1)
         n = self.n = psi.shape[1]
@@ -195,10 +203,20 @@ class PrescribedWithEnvironment:
         """One row (complex, see the class docstring) for each of ``times``, shape (K, 6 E + 2)."""
         n = self.n
         rho, u, products, hs, axis = self._shape(times)
-        total = np.add.reduce   # np.sum's Python wrapper costs as much as the sum here
-        return np.concatenate((axis, rho, (rho * u) @ self._velocity_map, products[:, n:2 * n], np.ones_like(rho),
-                               products[:, 2 * n:].conj(), total(hs * rho, axis=1, keepdims=True),
-                               total(hs, axis=1, keepdims=True)), axis=1)
+        total = np.add.reduce  # np.sum's Python wrapper costs as much as the sum here
+        return np.concatenate(
+            (
+                axis,
+                rho,
+                (rho * u) @ self._velocity_map,
+                products[:, n : 2 * n],
+                np.ones_like(rho),
+                products[:, 2 * n :].conj(),
+                total(hs * rho, axis=1, keepdims=True),
+                total(hs, axis=1, keepdims=True),
+            ),
+            axis=1,
+        )
 
     def rhs(self, row: NDArray, ys: NDArray) -> NDArray:
         """``y'`` for one row of :meth:`coefficients` and a state (6,), or for rows (B, ...)
@@ -207,7 +225,7 @@ class PrescribedWithEnvironment:
             return self._rhs(row, ys)
         real = row.real
         z = np.exp(1j * ys[:, 2:3])
-        k = (ys[:, 5:6] - real[:, self._p, None]) / real[:, self._hs, None]     # theta_1'
+        k = (ys[:, 5:6] - real[:, self._p, None]) / real[:, self._hs, None]  # theta_1'
         v = ys[:, 3:5].view(complex) + z * (row[:, self._b_rho] + k * row[:, self._b_1])
         f_env, tau_env = self.environment(z * row[:, self._axis], v, real[:, self._rho] + k)
         force = f_env + self.force if self._pushed else f_env
@@ -227,11 +245,11 @@ class PrescribedWithEnvironment:
         """:meth:`rhs` for one state: its scalars as Python numbers, the fewest numpy calls
         (the explicit integrator makes six of these per step)."""
         z = cmath.exp(1j * y[2])
-        k = (y[5] - row[self._p].real) / row[self._hs].real     # theta_1'
+        k = (y[5] - row[self._p].real) / row[self._hs].real  # theta_1'
         v = complex(y[3], y[4]) + z * (row[self._b_rho] + k * row[self._b_1])
         f_env, tau_env = self.environment(z * row[self._axis], v, row[self._rho].real + k)
         force = f_env + self.force if self._pushed else f_env
-        total, spin = row[self._sums].reshape(2, self.n) @ force   # sum_i F_i, sum_i F_i conj((A u)_i)
+        total, spin = row[self._sums].reshape(2, self.n) @ force  # sum_i F_i, sum_i F_i conj((A u)_i)
         a = total / self.chain.total_mass
         spin = (z.conjugate() * spin).imag + self.torque
         if tau_env is not None:
@@ -258,9 +276,28 @@ def compiled_grounded(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     (arrays by address)."""
     if library is not None:
         address, real, integer = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
-        library.grounded_ros34pw2.argtypes = [integer, integer, address, real, real, address, address, real, real,
-                                              real, real, address, address, real, real, real, address, address,
-                                              integer, address]
+        library.grounded_ros34pw2.argtypes = [
+            integer,
+            integer,
+            address,
+            real,
+            real,
+            address,
+            address,
+            real,
+            real,
+            real,
+            real,
+            address,
+            address,
+            real,
+            real,
+            real,
+            address,
+            address,
+            integer,
+            address,
+        ]
         library.grounded_ros34pw2.restype = integer
     return library
 
@@ -285,8 +322,16 @@ class GroundedStep(PrescribedWithEnvironment):
     conj(x_i) dc' + conj(x_i) B_1i dL / 1^T H 1``: the Jacobian's columns of ``c'`` and ``L``
     (:data:`COLUMNS`) are a few sums over the elements (:meth:`linearisation`)."""
 
-    def __init__(self, chain: Chain, environment: Ground, t0: float, taylor: NDArray, force: NDArray,
-                 torque: NDArray, span: float | None = None):
+    def __init__(
+        self,
+        chain: Chain,
+        environment: Ground,
+        t0: float,
+        taylor: NDArray,
+        force: NDArray,
+        torque: NDArray,
+        span: float | None = None,
+    ):
         super().__init__(chain, environment, t0, taylor, force, torque)
         self.law, self._loads = environment.law, environment.elements
         self._pushed_total = complex(self.force.sum())
@@ -302,8 +347,9 @@ class GroundedStep(PrescribedWithEnvironment):
         """Whether the coefficients come from the fit over the step (:meth:`_fitted`)."""
         return self._fit is not None
 
-    def compiled_step(self, library: ctypes.CDLL, y: NDArray, t1: float, rtol: float, atol: NDArray,
-                      h: float | None) -> tuple[NDArray, float]:
+    def compiled_step(
+        self, library: ctypes.CDLL, y: NDArray, t1: float, rtol: float, atol: NDArray, h: float | None
+    ) -> tuple[NDArray, float]:
         """``y`` at ``t1`` and the next step to try: :func:`fmus.integrate.ros34pw2` with
         :meth:`linearisation` from ``t0``, in one call to the compiled ``grounded_kernel.c``
         (``library``, :func:`compiled_grounded`); only for a :attr:`fitted` step. Raises
@@ -314,9 +360,27 @@ class GroundedStep(PrescribedWithEnvironment):
         loads, constants = self.environment.kernel_loads, self.environment.kernel_constants
         atol, scratch = np.ascontiguousarray(np.broadcast_to(atol, 6), dtype=float), np.empty(2 * table.shape[1])
         steps = library.grounded_ros34pw2(
-            self.n, _FIT_DEGREE, table.ctypes.data, self.t0, span, loads.ctypes.data, constants.ctypes.data,
-            self.chain.total_mass, self.torque, self._pushed_total.real, self._pushed_total.imag, _TABLEAU.ctypes.data,
-            y1.ctypes.data, self.t0, t1, rtol, atol.ctypes.data, out.ctypes.data, 100_000, scratch.ctypes.data)
+            self.n,
+            _FIT_DEGREE,
+            table.ctypes.data,
+            self.t0,
+            span,
+            loads.ctypes.data,
+            constants.ctypes.data,
+            self.chain.total_mass,
+            self.torque,
+            self._pushed_total.real,
+            self._pushed_total.imag,
+            _TABLEAU.ctypes.data,
+            y1.ctypes.data,
+            self.t0,
+            t1,
+            rtol,
+            atol.ctypes.data,
+            out.ctypes.data,
+            100_000,
+            scratch.ctypes.data,
+        )
         if steps == -1:
             raise StepFailure(f"step size underflow at t={out[1]:.6g}")
         if steps == -2:
@@ -341,16 +405,16 @@ class GroundedStep(PrescribedWithEnvironment):
         forces) ``sum_i F_i conj((A u)_i)``."""
         n = self.n
         rho, u, products, hs, axis = self._shape(times)
-        packed = np.empty((len(times), 5 * n + 3), dtype=complex)   # filled in place: the fewest numpy calls
+        packed = np.empty((len(times), 5 * n + 3), dtype=complex)  # filled in place: the fewest numpy calls
         back = np.conjugate(axis, out=packed[:, :n])
-        np.multiply((rho * u) @ self._velocity_map, back, out=packed[:, n:2 * n])
-        np.multiply(products[:, n:2 * n], back, out=packed[:, 2 * n:3 * n])
-        packed[:, 3 * n:4 * n] = axis
-        arm = np.multiply(products[:, 2 * n:], back, out=packed[:, 4 * n:5 * n])
+        np.multiply((rho * u) @ self._velocity_map, back, out=packed[:, n : 2 * n])
+        np.multiply(products[:, n : 2 * n], back, out=packed[:, 2 * n : 3 * n])
+        packed[:, 3 * n : 4 * n] = axis
+        arm = np.multiply(products[:, 2 * n :], back, out=packed[:, 4 * n : 5 * n])
         np.conjugate(arm, out=arm)
         packed[:, 5 * n] = np.add.reduce(hs * rho, axis=1)
         packed[:, 5 * n + 1] = np.add.reduce(hs, axis=1)
-        packed[:, 5 * n + 2] = products[:, 2 * n:].conj() @ self.force if self._pushed else 0.0
+        packed[:, 5 * n + 2] = products[:, 2 * n :].conj() @ self.force if self._pushed else 0.0
         return packed
 
     def coefficients(self, times: NDArray) -> list:
@@ -364,8 +428,13 @@ class GroundedStep(PrescribedWithEnvironment):
         else:
             span, table = self._fit
             packed = (((times - self.t0) * (2.0 / span) - 1.0)[:, None] ** _FIT_ORDERS) @ table
-        return list(zip(packed[:, :5 * n].reshape(-1, 5, n).transpose(0, 2, 1).tolist(),
-                        packed[:, 5 * n:5 * n + 2].real.tolist(), packed[:, 5 * n + 2].tolist()))
+        return list(
+            zip(
+                packed[:, : 5 * n].reshape(-1, 5, n).transpose(0, 2, 1).tolist(),
+                packed[:, 5 * n : 5 * n + 2].real.tolist(),
+                packed[:, 5 * n + 2].tolist(),
+            )
+        )
 
     def _forces(self, row: tuple, y: NDArray, slopes: bool) -> tuple:
         """The element sums of :meth:`rhs`, and with ``slopes`` those of :meth:`linearisation`."""
@@ -410,9 +479,9 @@ class GroundedStep(PrescribedWithEnvironment):
         z = back_z.conjugate()
         hs, mass = row[1][1], self.chain.total_mass
         jac = np.zeros((6, 6))
-        along_x = (p_sum + z * z * q_sum) / mass              # d a / d c'_x, as x + i y
-        along_y = 1j * (p_sum - z * z * q_sum) / mass         # d a / d c'_y
-        along_l = z * l_sum / (mass * hs)                     # d a / d L
+        along_x = (p_sum + z * z * q_sum) / mass  # d a / d c'_x, as x + i y
+        along_y = 1j * (p_sum - z * z * q_sum) / mass  # d a / d c'_y
+        along_l = z * l_sum / (mass * hs)  # d a / d L
         jac[0, 3] = jac[1, 4] = 1.0
         jac[2, 5] = 1.0 / hs
         jac[3:5, 3:6] = ((along_x.real, along_y.real, along_l.real), (along_x.imag, along_y.imag, along_l.imag))
@@ -420,8 +489,15 @@ class GroundedStep(PrescribedWithEnvironment):
         return self._derivative(row, y, back_z, k, total, spin), jac
 
 
-def torque_rhs_with_environment(chain: Chain, environment: Environment | None, t0: float, muscle: NDArray,
-                                force: NDArray, torque: NDArray, damping: NDArray) -> Callable[[float, NDArray], NDArray]:
+def torque_rhs_with_environment(
+    chain: Chain,
+    environment: Environment | None,
+    t0: float,
+    muscle: NDArray,
+    force: NDArray,
+    torque: NDArray,
+    damping: NDArray,
+) -> Callable[[float, NDArray], NDArray]:
     """``f(t, y)`` of the torque-driven chain, ``y = (c, theta, c', omega)``, with the
     ``environment``'s forces from its own motion (its Jacobian columns: ``y[2:]``; None: the
     loads alone) and the joints' spring-dampers (:meth:`Chain.torque_rhs`): active torques
@@ -434,8 +510,9 @@ def torque_rhs_with_environment(chain: Chain, environment: Environment | None, t
         now = held if held is not None else ((t - t0) ** powers) @ muscle
         f, tau = force, torque
         if environment is not None:
-            f, tau = link_loads(chain, environment, y[2 + n:4 + n], y[2:2 + n], y[4 + n:], force, torque)
+            f, tau = link_loads(chain, environment, y[2 + n : 4 + n], y[2 : 2 + n], y[4 + n :], force, torque)
         return chain.torque_rhs(y, now[:joints], f, tau, now[joints:], damping)
+
     return rhs
 
 
@@ -445,9 +522,9 @@ def input_polynomial(history: list[tuple[float, NDArray]], t0: float) -> NDArray
     if len(history) == 1:
         return history[0][1][None]
     times = [time - t0 for time, _ in history]
-    scale = max(abs(d) for d in times)   # the Vandermonde matrix in units of the span
+    scale = max(abs(d) for d in times)  # the Vandermonde matrix in units of the span
     inverse, powers = _vandermonde_inverse(tuple(round(d / scale, 12) for d in times))
-    return (inverse @ np.stack([v for _, v in history])) / scale ** powers
+    return (inverse @ np.stack([v for _, v in history])) / scale**powers
 
 
 @lru_cache(maxsize=16)

@@ -54,7 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .dynamics import Chain, LinkShape, link_inertia
 
-SIDES = (1, -1)   # left (along n_j at alpha = 0), right (along -n_j)
+SIDES = (1, -1)  # left (along n_j at alpha = 0), right (along -n_j)
 # an appendage of the default 7-link mechanism (0.1 m, 0.1 kg links), where the report
 # gives no number: a thin paddle a third of a link long, 5 % of its mass
 PARAPODIUM_DEFAULTS = {"mass": 0.005, "length": 0.03, "width": 0.01}
@@ -90,21 +90,33 @@ class ParapodialChain(Chain):
         width (m), all non-negative; zero mass and length leave the plain chain.
     """
 
-    def __init__(self, mass: ArrayLike, length: ArrayLike, inertia: ArrayLike, width: ArrayLike,
-                 carriers: tuple[int, ...], appendage_mass: ArrayLike, appendage_length: ArrayLike,
-                 appendage_width: ArrayLike):
+    def __init__(
+        self,
+        mass: ArrayLike,
+        length: ArrayLike,
+        inertia: ArrayLike,
+        width: ArrayLike,
+        carriers: tuple[int, ...],
+        appendage_mass: ArrayLike,
+        appendage_length: ArrayLike,
+        appendage_width: ArrayLike,
+    ):
         super().__init__(mass, length, inertia)
         n = self.n_links
         self.carriers = check_parapodia_links(carriers, n)
         k = 2 * len(self.carriers)
         link_width = np.asarray(width, dtype=float)
         am, al, aw = (np.asarray(a, dtype=float).copy() for a in (appendage_mass, appendage_length, appendage_width))
-        for name, values in (("link width", link_width), ("appendage mass", am), ("appendage length", al),
-                             ("appendage width", aw)):
+        for name, values in (
+            ("link width", link_width),
+            ("appendage mass", am),
+            ("appendage length", al),
+            ("appendage width", aw),
+        ):
             if values.shape != ((n,) if name == "link width" else (k,)) or np.any(~(values >= 0)):
                 raise ValueError(f"every {name} must be a non-negative number, got {values}")
         self.n_appendages = k
-        self.parent = np.repeat(np.array(self.carriers) - 1, 2)   # 0-based link of each appendage
+        self.parent = np.repeat(np.array(self.carriers) - 1, 2)  # 0-based link of each appendage
         self.side = np.tile(SIDES, len(self.carriers)).astype(float)
         # rows of B: p_e = p_1 + sum_k B_ek u_k; an appendage is its link's centre, the hinge
         # offset along the link normal (i u_j) and half its length along its own axis (s i u_a)
@@ -119,13 +131,13 @@ class ParapodialChain(Chain):
         self.inertia = np.concatenate((self.inertia, appendage_inertia(am, al, aw)))
         self.total_mass = float(self.mass.sum())
         self.A = b - (self.mass @ b) / self.total_mass
-        self.G = self.A.conj().T @ (self.mass[:, None] * self.A)   # Hermitian
+        self.G = self.A.conj().T @ (self.mass[:, None] * self.A)  # Hermitian
         # S maps sigma = (phi, alpha) to the headings: Theta = theta_1 + S sigma, an
         # appendage turning with its link plus its own stroke
         s_mat = np.zeros((n + k, n - 1 + k))
-        s_mat[:n, :n - 1] = self.S
-        s_mat[n:, :n - 1] = self.S[self.parent]
-        s_mat[n:, n - 1:] = np.eye(k)
+        s_mat[:n, : n - 1] = self.S
+        s_mat[n:, : n - 1] = self.S[self.parent]
+        s_mat[n:, n - 1 :] = np.eye(k)
         self.S = s_mat
         self._diagonal = np.arange(n + k) * (n + k + 1)
         self._A = self.A
@@ -141,13 +153,13 @@ class ParapodialChain(Chain):
     def axis_headings(self, theta: NDArray) -> NDArray:
         """Headings of every element's axis: a link's heading; an appendage's from hinge to tip."""
         out = np.array(theta, dtype=float)
-        out[..., self.n_links:] += self.side * (np.pi / 2)   # (..., E): a batch of states too
+        out[..., self.n_links :] += self.side * (np.pi / 2)  # (..., E): a batch of states too
         return out
 
     def joint_angles(self, theta: NDArray) -> NDArray:
         """``sigma = D Theta``: the body's joint angles, then each appendage's from its link."""
         n = self.n_links
-        return np.concatenate((theta[1:n] - theta[:n - 1], theta[n:] - theta[self.parent]))
+        return np.concatenate((theta[1:n] - theta[: n - 1], theta[n:] - theta[self.parent]))
 
     def mass_matrix(self, theta: NDArray) -> NDArray:
         """H(Theta): ``Re(conj(u_j) G_jk u_k) + I_j delta_jk``."""
@@ -163,8 +175,9 @@ class ParapodialChain(Chain):
     def torque_rhs(self, y: NDArray, joint_torque: NDArray, force: NDArray, torque: NDArray) -> NDArray:
         raise NotImplementedError("a body with parapodia moves by prescribed joint motion only")
 
-    def realising_torque(self, motion: tuple[NDArray, NDArray, NDArray], sigma_acc: NDArray,
-                         force: NDArray, torque: NDArray) -> NDArray:
+    def realising_torque(
+        self, motion: tuple[NDArray, NDArray, NDArray], sigma_acc: NDArray, force: NDArray, torque: NDArray
+    ) -> NDArray:
         """Torques ``u = S^T r`` on every joint, the N-1 body joints then the 2K appendage
         joints, that realise ``sigma''`` in the ``motion`` :meth:`prescribed_rates` gave
         (``r = D^T u`` from :meth:`residual`, and ``D S = I``)."""

@@ -50,7 +50,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-D_MIN = 1e-3   # m
+D_MIN = 1e-3  # m
 
 
 def distance_metric(d_left: ArrayLike, d_right: ArrayLike, q: ArrayLike, d_min: float = D_MIN) -> float:
@@ -82,7 +82,7 @@ class MovingAverage:
 
     def __init__(self, window: float):
         self.window = float(window)
-        self.samples: list[tuple[float, float]] = []   # (held for h seconds, value), newest last
+        self.samples: list[tuple[float, float]] = []  # (held for h seconds, value), newest last
 
     @property
     def full(self) -> bool:
@@ -121,7 +121,7 @@ class WindowRate:
 
     def __init__(self, window: float):
         self.window = float(window)
-        self.samples: list[tuple[float, float]] = []   # (held for h seconds, value), newest last
+        self.samples: list[tuple[float, float]] = []  # (held for h seconds, value), newest last
 
     def add(self, value: float, h: float) -> float | None:
         rate, age = None, 0.0

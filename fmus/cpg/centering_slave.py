@@ -36,25 +36,54 @@ class CenteringSlave(ArraySlave):
     def declare_variables(self) -> None:
         d = self.declare
         pairs = range(1, len(self.sensor_links) + 1)
-        d("k", "parameter", 0.029, "eq. 4 gain k (m): I_L = drive - k S, I_R = drive + k S", tunable=True,
-          unit="m")
+        d("k", "parameter", 0.029, "eq. 4 gain k (m): I_L = drive - k S, I_R = drive + k S", tunable=True, unit="m")
         for j in pairs:
             d(f"q[{j}]", "parameter", 1.0, f"eq. 5 weight q_{j} of sensor pair {j}", tunable=True, unit="1")
         d("drive", "parameter", 1.0, "nominal tonic drive of both sides", tunable=True, unit="1")
-        d("limit", "parameter", 1.0, "bound on |k S| (1 keeps the drives within [0, 2 drive])", tunable=True,
-          unit="1")
-        d("k_psi", "parameter", 0.0, "explicit gait law psi = -k_psi S (rad m); > 0 turns a head-first swimmer away from the nearer wall",
-          tunable=True, unit="rad.m")
-        d("tau_psi", "parameter", 0.0, "derivative time of the explicit gait law (s): psi = -k_psi (S + tau_psi dS/dt)",
-          tunable=True, unit="s")
+        d("limit", "parameter", 1.0, "bound on |k S| (1 keeps the drives within [0, 2 drive])", tunable=True, unit="1")
+        d(
+            "k_psi",
+            "parameter",
+            0.0,
+            "explicit gait law psi = -k_psi S (rad m); > 0 turns a head-first swimmer away from the nearer wall",
+            tunable=True,
+            unit="rad.m",
+        )
+        d(
+            "tau_psi",
+            "parameter",
+            0.0,
+            "derivative time of the explicit gait law (s): psi = -k_psi (S + tau_psi dS/dt)",
+            tunable=True,
+            unit="s",
+        )
         d("psi_max", "parameter", 0.3, "bound on |psi| (rad)", tunable=True, unit="rad")
-        d("window", "parameter", 0.0, "S is averaged over the last window seconds (e.g. one period of the body "
-          "wave, 1/f); 0: the latest sample, held over each step", unit="s")
-        d("fade_in", "parameter", 5.0, "psi fades in linearly over this many seconds once dS/dt is known "
-          "(after two windows), so that the gait's offset does not start with a jump", tunable=True, unit="s")
-        d("psi_rate", "parameter", 0.2, "psi follows its law at most this fast (rad/s): eq. 3's offset bends "
-          "every joint at once, so a quick change of psi whips the tail sideways (into a wall)", tunable=True,
-          unit="rad/s")
+        d(
+            "window",
+            "parameter",
+            0.0,
+            "S is averaged over the last window seconds (e.g. one period of the body "
+            "wave, 1/f); 0: the latest sample, held over each step",
+            unit="s",
+        )
+        d(
+            "fade_in",
+            "parameter",
+            5.0,
+            "psi fades in linearly over this many seconds once dS/dt is known "
+            "(after two windows), so that the gait's offset does not start with a jump",
+            tunable=True,
+            unit="s",
+        )
+        d(
+            "psi_rate",
+            "parameter",
+            0.2,
+            "psi follows its law at most this fast (rad/s): eq. 3's offset bends "
+            "every joint at once, so a quick change of psi whips the tail sideways (into a wall)",
+            tunable=True,
+            unit="rad/s",
+        )
         d("d_min", "parameter", D_MIN, "floor of each weighted distance sum (m)", unit="m")
         for j in pairs:
             d(f"sensor[{j}].left", "input", 1.0, f"left distance of pair {j} (m)", unit="m")
@@ -84,16 +113,17 @@ class CenteringSlave(ArraySlave):
     def start(self) -> None:
         self._check()
         self.s, self.s_rate, self.psi = 0.0, 0.0, 0.0
-        self.active, self.fade = 0.0, 0.0   # time since dS/dt is known (s), psi's fade-in factor
+        self.active, self.fade = 0.0, 0.0  # time since dS/dt is known (s), psi's fade-in factor
         self.average = MovingAverage(float(self.value("window")))
         self.rate = WindowRate(float(self.value("window")))
 
     def _metric(self) -> float:
-        return distance_metric(self.real[self._vr_left], self.real[self._vr_right], self.real[self._vr_q],
-                               float(self.value("d_min")))
+        return distance_metric(
+            self.real[self._vr_left], self.real[self._vr_right], self.real[self._vr_q], float(self.value("d_min"))
+        )
 
     def advance(self, t: float, h: float) -> None:
-        self._check()   # the gains are tunable
+        self._check()  # the gains are tunable
         s = self.average.add(self._metric(), h)
         # dS/dt between full-window means one window apart; none (0) before: S was 0 before
         # the first sample only by convention, and a partial window's mean moves with the
@@ -101,7 +131,7 @@ class CenteringSlave(ArraySlave):
         rate = self.rate.add(s, h) if self.average.full else None
         self.s_rate = rate if rate is not None else 0.0
         self.s = s
-        if rate is not None:   # psi fades in once both terms of its law are known
+        if rate is not None:  # psi fades in once both terms of its law are known
             fade_in = float(self.value("fade_in"))
             self.fade = min(1.0, self.active / fade_in) if fade_in > 0 else 1.0
             self.active += h
@@ -116,8 +146,15 @@ class CenteringSlave(ArraySlave):
         self.publish(self._vr_out, np.array([self.s, left, right, self.psi]))
 
     def save_state(self) -> Any:
-        return {"s": self.s, "s_rate": self.s_rate, "psi": self.psi, "samples": list(self.average.samples),
-                "rate_samples": list(self.rate.samples), "active": self.active, "fade": self.fade}
+        return {
+            "s": self.s,
+            "s_rate": self.s_rate,
+            "psi": self.psi,
+            "samples": list(self.average.samples),
+            "rate_samples": list(self.rate.samples),
+            "active": self.active,
+            "fade": self.fade,
+        }
 
     def restore_state(self, state: Any) -> None:
         self.s, self.s_rate, self.psi = state["s"], state["s_rate"], state["psi"]

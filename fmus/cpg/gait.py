@@ -48,7 +48,7 @@ def joint_pattern(gait: str, n_joints: int) -> tuple[NDArray, NDArray]:
     n_links = n_joints + 1
     if gait == "travelling":
         return i, np.ones(n_joints)
-    mirrored = np.minimum(i, n_links - i)   # joints N - i and i move alike
+    mirrored = np.minimum(i, n_links - i)  # joints N - i and i move alike
     if gait == "parking":
         return mirrored, np.ones(n_joints)
     if gait == "rotation":
@@ -56,8 +56,14 @@ def joint_pattern(gait: str, n_joints: int) -> tuple[NDArray, NDArray]:
     raise ValueError(f"gait must be one of {', '.join(GAITS)}, got {gait!r}")
 
 
-def joint_motion(phase: float | NDArray, amplitude: ArrayLike, frequency: float, phase_lag: float,
-                 offset: float, gait: str = "travelling") -> tuple[NDArray, NDArray, NDArray]:
+def joint_motion(
+    phase: float | NDArray,
+    amplitude: ArrayLike,
+    frequency: float,
+    phase_lag: float,
+    offset: float,
+    gait: str = "travelling",
+) -> tuple[NDArray, NDArray, NDArray]:
     """Angle, rate and acceleration of each joint (eq. 3 or a variation) at oscillator ``phase``.
 
     Rate and acceleration are the exact derivatives for constant ``A``, ``f`` and ``psi``.
@@ -71,8 +77,9 @@ def joint_motion(phase: float | NDArray, amplitude: ArrayLike, frequency: float,
     return a * s - sign * offset, a * w * c, -a * w**2 * s
 
 
-def stroke_motion(phase: float, links: ArrayLike, amplitude: float, frequency: float, phase_lag: float,
-                  stroke_phase: float) -> tuple[NDArray, NDArray, NDArray]:
+def stroke_motion(
+    phase: float, links: ArrayLike, amplitude: float, frequency: float, phase_lag: float, stroke_phase: float
+) -> tuple[NDArray, NDArray, NDArray]:
     """Angle, rate and acceleration of each appendage joint at oscillator ``phase``: the
     stroke ``alpha_i = A_p sin(phase + i phi_lag + phi_p)`` of link ``i`` in ``links`` on the
     left, mirrored (``-alpha_i``) on the right, so the pair sweeps towards the tail and

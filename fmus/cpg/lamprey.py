@@ -39,8 +39,13 @@ _NEURONS = {
 }
 # (from, to, side, weight) within a segment
 _INTRASEGMENTAL = [
-    ("E", "E", "same", 0.4), ("E", "C", "same", 3.0), ("E", "L", "same", 13.0), ("E", "M", "same", 1.0),
-    ("C", "E", "opposite", -2.0), ("C", "C", "opposite", -2.0), ("C", "L", "opposite", -1.0),
+    ("E", "E", "same", 0.4),
+    ("E", "C", "same", 3.0),
+    ("E", "L", "same", 13.0),
+    ("E", "M", "same", 1.0),
+    ("C", "E", "opposite", -2.0),
+    ("C", "C", "opposite", -2.0),
+    ("C", "L", "opposite", -1.0),
     ("C", "M", "opposite", -2.0),
     ("L", "C", "same", -1.0),
 ]
@@ -48,10 +53,18 @@ _ASCENDING = {"fraction": 0.3, "up": 2}
 
 
 def _connections() -> list[dict[str, Any]]:
-    local = [{"from": a, "to": b, "side": side, "weight": w, "up": 0, "down": 0}
-             for a, b, side, w in _INTRASEGMENTAL]
-    ascending = [{"from": a, "to": b, "side": side, "weight": round(_ASCENDING["fraction"] * w, 6),
-                  "up": _ASCENDING["up"], "down": 0} for a, b, side, w in _INTRASEGMENTAL]
+    local = [{"from": a, "to": b, "side": side, "weight": w, "up": 0, "down": 0} for a, b, side, w in _INTRASEGMENTAL]
+    ascending = [
+        {
+            "from": a,
+            "to": b,
+            "side": side,
+            "weight": round(_ASCENDING["fraction"] * w, 6),
+            "up": _ASCENDING["up"],
+            "down": 0,
+        }
+        for a, b, side, w in _INTRASEGMENTAL
+    ]
     return local + ascending
 
 

@@ -56,8 +56,9 @@ def spring_damper(m_left: ArrayLike, m_right: ArrayLike, gains: MuscleGains) -> 
     return gains.alpha * (m_right - m_left), gains.beta * (m_left + m_right + gains.gamma), gains.delta
 
 
-def joint_torque(m_left: ArrayLike, m_right: ArrayLike, angle: ArrayLike, rate: ArrayLike,
-                 gains: MuscleGains) -> NDArray:
+def joint_torque(
+    m_left: ArrayLike, m_right: ArrayLike, angle: ArrayLike, rate: ArrayLike, gains: MuscleGains
+) -> NDArray:
     """Torque on each joint (positive increases ``phi``) from its pair of muscles."""
     return spring_damper_torque(spring_damper(m_left, m_right, gains), angle, rate)
 

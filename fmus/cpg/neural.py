@@ -50,7 +50,7 @@ SIDES = ("left", "right")
 NEURON_KEYS = ("theta", "gamma", "tau_d", "mu", "tau_a")
 CONNECTION_KEYS = ("from", "to", "side", "weight", "up", "down")
 CONFIG_KEYS = ("segments", "neurons", "tonic", "connections", "joint_segments")
-MAX_SEGMENTS = 200            # the weights are dense: 128 doubles per segment squared (41 MB here)
+MAX_SEGMENTS = 200  # the weights are dense: 128 doubles per segment squared (41 MB here)
 MAX_CONFIG_BYTES = 1_000_000  # the report's set-up takes 3 kB
 _MAX_EXPONENT = 50.0  # exp((Theta - xi+) Gamma) beyond this gives u = 0 anyway
 
@@ -89,7 +89,7 @@ class Connection:
 class CpgConfig:
     segments: int
     neurons: dict[str, NeuronType]
-    tonic: dict[str, float]          # weight of the side's tonic input onto each type
+    tonic: dict[str, float]  # weight of the side's tonic input onto each type
     connections: tuple[Connection, ...]
     joint_segments: tuple[int, ...] | str  # 1-based segment per joint, or "even"
 
@@ -111,11 +111,13 @@ class CpgConfig:
         if len(self.joint_segments) != n_joints:
             raise CpgConfigError(
                 f"cpg config: joint_segments lists {len(self.joint_segments)} segments but the body "
-                f"has {n_joints} joints (give one segment per joint, or \"even\")")
+                f'has {n_joints} joints (give one segment per joint, or "even")'
+            )
         return self.joint_segments
 
 
 # -- reading and checking a configuration ------------------------------------------------
+
 
 def _fail(key: str, fault: str) -> CpgConfigError:
     return CpgConfigError(f"cpg config: {key} {fault}")
@@ -183,11 +185,13 @@ def parse_config(data: Any) -> CpgConfig:
         entry = _object(neurons_data[name], f"neurons.{name}")
         _only(entry, NEURON_KEYS, f"neurons.{name}.")
         where = f"neurons.{name}."
-        neurons[name] = NeuronType(theta=_number(entry, "theta", where),
-                                   gamma=_number(entry, "gamma", where, positive=True),
-                                   tau_d=_number(entry, "tau_d", where, positive=True),
-                                   mu=_number(entry, "mu", where, non_negative=True),
-                                   tau_a=_number(entry, "tau_a", where, positive=True))
+        neurons[name] = NeuronType(
+            theta=_number(entry, "theta", where),
+            gamma=_number(entry, "gamma", where, positive=True),
+            tau_d=_number(entry, "tau_d", where, positive=True),
+            mu=_number(entry, "mu", where, non_negative=True),
+            tau_a=_number(entry, "tau_a", where, positive=True),
+        )
     _only(neurons_data, NEURON_TYPES, "neurons.")
     tonic_data = _object(data.get("tonic"), "tonic")
     _only(tonic_data, NEURON_TYPES, "tonic.")
@@ -201,21 +205,25 @@ def parse_config(data: Any) -> CpgConfig:
         where = f"connections[{k}]."
         entry = _object(entry, f"connections[{k}]")
         _only(entry, CONNECTION_KEYS, where)
-        connections.append(Connection(
-            source=_choice(entry, "from", where, NEURON_TYPES),
-            target=_choice(entry, "to", where, NEURON_TYPES),
-            side=_choice(entry, "side", where, ("same", "opposite")),
-            weight=_number(entry, "weight", where),
-            up=_integer(entry, "up", where, 0) if "up" in entry else 0,
-            down=_integer(entry, "down", where, 0) if "down" in entry else 0))
+        connections.append(
+            Connection(
+                source=_choice(entry, "from", where, NEURON_TYPES),
+                target=_choice(entry, "to", where, NEURON_TYPES),
+                side=_choice(entry, "side", where, ("same", "opposite")),
+                weight=_number(entry, "weight", where),
+                up=_integer(entry, "up", where, 0) if "up" in entry else 0,
+                down=_integer(entry, "down", where, 0) if "down" in entry else 0,
+            )
+        )
     joints = data.get("joint_segments", "even")
     if joints != "even":
         if not isinstance(joints, list) or not joints:
-            raise _fail("joint_segments", f"must be \"even\" or a list of segment numbers, got {describe(joints)}")
+            raise _fail("joint_segments", f'must be "even" or a list of segment numbers, got {describe(joints)}')
         for k, seg in enumerate(joints):
             if isinstance(seg, bool) or not isinstance(seg, int) or not 1 <= seg <= segments:
-                raise _fail(f"joint_segments[{k}]", f"must be a segment number from 1 to {segments}, "
-                                                    f"got {describe(seg)}")
+                raise _fail(
+                    f"joint_segments[{k}]", f"must be a segment number from 1 to {segments}, got {describe(seg)}"
+                )
         joints = tuple(joints)
     return CpgConfig(segments, neurons, tonic, tuple(connections), joints)
 
@@ -225,6 +233,7 @@ def load_config(path: str | Path | None = None) -> CpgConfig:
     (:data:`fmus.cpg.lamprey.DEFAULT_CONFIG`)."""
     if path is None or str(path) == "":
         from .lamprey import DEFAULT_CONFIG
+
         return parse_config(DEFAULT_CONFIG)
     text = read_text(path, f"cpg config {str(path)!r}", MAX_CONFIG_BYTES, CpgConfigError)
     try:
@@ -239,13 +248,23 @@ def load_config(path: str | Path | None = None) -> CpgConfig:
 
 # -- the network ---------------------------------------------------------------------------
 
+
 def compiled_kernel(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
     """``library`` (``neural_kernel.c`` compiled) with its functions' argument types set:
     arrays by address (numpy's checked pointer types cost more than the kernel's work)."""
     if library is not None:
-        library.neural_dopri5.argtypes = [ctypes.c_int, *[ctypes.c_void_p] * 9, ctypes.c_double, ctypes.c_double,
-                                          ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double),
-                                          ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(ctypes.c_int)]
+        library.neural_dopri5.argtypes = [
+            ctypes.c_int,
+            *[ctypes.c_void_p] * 9,
+            ctypes.c_double,
+            ctypes.c_double,
+            ctypes.c_double,
+            ctypes.c_double,
+            ctypes.POINTER(ctypes.c_double),
+            ctypes.c_int,
+            ctypes.c_void_p,
+            ctypes.POINTER(ctypes.c_int),
+        ]
         library.neural_dopri5.restype = ctypes.c_int
     return library
 
@@ -293,10 +312,18 @@ class Network:
             # what the kernel reads and writes, kept alive here and passed by address
             self._tonic: tuple[float, float] | None = None
             self._y, self._external_now = np.empty(self.n_states), np.empty(2 * n)
-            self._buffers = (np.ascontiguousarray(self.theta, dtype=float), np.ascontiguousarray(self.gamma, dtype=float),
-                             np.ascontiguousarray(self.mu, dtype=float), self._rate, self._external_now,
-                             sparse.indptr.astype(np.intc), sparse.indices.astype(np.intc),
-                             np.ascontiguousarray(sparse.data, dtype=float), self._y, np.empty(10 * self.n_states + n))
+            self._buffers = (
+                np.ascontiguousarray(self.theta, dtype=float),
+                np.ascontiguousarray(self.gamma, dtype=float),
+                np.ascontiguousarray(self.mu, dtype=float),
+                self._rate,
+                self._external_now,
+                sparse.indptr.astype(np.intc),
+                sparse.indices.astype(np.intc),
+                np.ascontiguousarray(sparse.data, dtype=float),
+                self._y,
+                np.empty(10 * self.n_states + n),
+            )
             self._addresses = [b.ctypes.data for b in self._buffers]
             self._h, self._steps = ctypes.c_double(), ctypes.c_int()
         self.drive = np.zeros((n, len(SIDES)))  # tonic weight of each side's input on each neuron
@@ -304,8 +331,9 @@ class Network:
             for s in range(len(SIDES)):
                 for t, name in enumerate(NEURON_TYPES):
                     self.drive[self.index(k, s, t), s] = config.tonic[name]
-        self.motoneurons = np.array([[self.index(k, s, NEURON_TYPES.index("M")) for s in range(len(SIDES))]
-                                     for k in range(n_seg)])  # (segments, 2): left, right
+        self.motoneurons = np.array(
+            [[self.index(k, s, NEURON_TYPES.index("M")) for s in range(len(SIDES))] for k in range(n_seg)]
+        )  # (segments, 2): left, right
 
     @staticmethod
     def index(segment: int, side: int, neuron_type: int) -> int:
@@ -320,7 +348,7 @@ class Network:
         n = self.n_neurons
         arg = (self.theta - y[:n]) * self.gamma
         np.minimum(arg, _MAX_EXPONENT, out=arg)
-        u = 1.0 - np.exp(arg, out=arg) - y[n:2 * n] - self.mu * y[2 * n:]
+        u = 1.0 - np.exp(arg, out=arg) - y[n : 2 * n] - self.mu * y[2 * n :]
         return np.maximum(u, 0.0, out=u)
 
     def motoneuron_output(self, y: NDArray) -> NDArray:
@@ -338,16 +366,26 @@ class Network:
             synaptic = weights @ u
             synaptic += external
             return (np.concatenate((synaptic, u)) - y) * rate
+
         return rhs
 
     def _external(self, tonic: ArrayLike) -> NDArray:
         """The tonic inputs' share of every excitatory and inhibitory sum (2 n)."""
         external = np.zeros(2 * self.n_neurons)
-        external[:self.n_neurons] = self.drive @ np.asarray(tonic, dtype=float)
+        external[: self.n_neurons] = self.drive @ np.asarray(tonic, dtype=float)
         return external
 
-    def integrate(self, tonic: ArrayLike, t0: float, y0: NDArray, t1: float, rtol: float, atol: float,
-                  h: float | None = None, max_steps: int = 100_000) -> tuple[NDArray, float]:
+    def integrate(
+        self,
+        tonic: ArrayLike,
+        t0: float,
+        y0: NDArray,
+        t1: float,
+        rtol: float,
+        atol: float,
+        h: float | None = None,
+        max_steps: int = 100_000,
+    ) -> tuple[NDArray, float]:
         """The state at ``t1`` from ``y0`` at ``t0`` with the tonic inputs held, and the step
         to try next: :func:`fmus.integrate.dopri5` on :meth:`field` (``h`` as there), the
         same method, control and equations in one call to the kernel where there is one."""
@@ -361,8 +399,9 @@ class Network:
         self._y[:] = y0
         self._h.value = h or 0.0
         a = self._addresses
-        status = self.kernel.neural_dopri5(self.n_neurons, *a[:8], a[8], t0, t1, rtol, atol, self._h, max_steps,
-                                           a[9], self._steps)
+        status = self.kernel.neural_dopri5(
+            self.n_neurons, *a[:8], a[8], t0, t1, rtol, atol, self._h, max_steps, a[9], self._steps
+        )
         if status == 1:
             raise StepFailure(f"more than {max_steps} steps between t={t0:.6g} and t={t1:.6g}")
         if status == 2:

@@ -90,14 +90,19 @@ def continued_ends(walls: list[NDArray]) -> NDArray:
 class Contacts:
     """The contact forces of one configuration."""
 
-    force: NDArray        # (N, 2) world frame, on each element's centre (N)
-    torque: NDArray       # (N,) about each element's centre (N m)
-    count: NDArray        # (N,) wall segments each element overlaps
-    depth: NDArray        # (N,) each element's deepest overlap (m), 0 when free
+    force: NDArray  # (N, 2) world frame, on each element's centre (N)
+    torque: NDArray  # (N,) about each element's centre (N m)
+    count: NDArray  # (N,) wall segments each element overlaps
+    depth: NDArray  # (N,) each element's deepest overlap (m), 0 when free
 
 
-def coupling_spectral_radius(stiffness_ratio: float, damping_ratio: float, mass_ratio: float = 1.0,
-                             implicit: bool = True, extrapolation: str = "linear") -> float:
+def coupling_spectral_radius(
+    stiffness_ratio: float,
+    damping_ratio: float,
+    mass_ratio: float = 1.0,
+    implicit: bool = True,
+    extrapolation: str = "linear",
+) -> float:
     """Spectral radius of one communication step of a mass ``m`` under a penalty contact
     force computed at the step's start (as this module does, with contact mass ``m_c``)
     and held (``extrapolation="constant"``) or extrapolated linearly from the last two
@@ -131,22 +136,32 @@ class WallContact:
     element's contacts.
     """
 
-    def __init__(self, segments: ArrayLike, continued: ArrayLike, lengths: ArrayLike, widths: ArrayLike,
-                 stiffness: float, damping: float, friction: float, masses: ArrayLike, mass_fraction: float):
+    def __init__(
+        self,
+        segments: ArrayLike,
+        continued: ArrayLike,
+        lengths: ArrayLike,
+        widths: ArrayLike,
+        stiffness: float,
+        damping: float,
+        friction: float,
+        masses: ArrayLike,
+        mass_fraction: float,
+    ):
         self.segments = np.asarray(segments, dtype=float).reshape(-1, 4)
         self.continued = np.asarray(continued, dtype=bool).reshape(-1)
         self.lengths = np.asarray(lengths, dtype=float)
         self.radii = 0.5 * np.asarray(widths, dtype=float)
         self.stiffness, self.damping, self.friction = float(stiffness), float(damping), float(friction)
         self.masses = np.broadcast_to(np.asarray(masses, dtype=float), self.lengths.shape).copy()
-        self.inertias = self.masses * self.lengths**2 / 12      # of a thin rod: less than the capsule's
+        self.inertias = self.masses * self.lengths**2 / 12  # of a thin rod: less than the capsule's
         self.mass_fraction = float(mass_fraction)
         d = self.segments[:, 2:4] - self.segments[:, 0:2]
         self.lengths_of_segments = np.hypot(d[:, 0], d[:, 1])
         self.tangents = d / self.lengths_of_segments[:, None]
-        self.normals = np.column_stack((-self.tangents[:, 1], self.tangents[:, 0]))   # to each segment's left
-        self.sides: NDArray | None = None       # (N, M): +1 left of a segment's line, -1 right
-        self._last = None                       # the last pose and its geometry
+        self.normals = np.column_stack((-self.tangents[:, 1], self.tangents[:, 0]))  # to each segment's left
+        self.sides: NDArray | None = None  # (N, M): +1 left of a segment's line, -1 right
+        self._last = None  # the last pose and its geometry
 
     def _geometry(self, x: NDArray, y: NDArray, theta: NDArray):
         """Each element's axis ends (N, 4); for every element and segment the least distance
@@ -161,7 +176,7 @@ class WallContact:
         half = 0.5 * self.lengths
         axis = np.column_stack((np.cos(theta), np.sin(theta)))
         centres = np.column_stack((x, y))
-        ends = np.hstack((centres - half[:, None] * axis, centres + half[:, None] * axis))   # tail end, head end
+        ends = np.hstack((centres - half[:, None] * axis, centres + half[:, None] * axis))  # tail end, head end
         ox = x[:, None] - self.segments[None, :, 0]
         oy = y[:, None] - self.segments[None, :, 1]
         along = ox * self.tangents[None, :, 0] + oy * self.tangents[None, :, 1]
@@ -189,8 +204,9 @@ class WallContact:
         free = distance >= self.radii[:, None]
         self.sides = np.where(free, side, self.sides)
 
-    def forces(self, x: ArrayLike, y: ArrayLike, theta: ArrayLike, vx: ArrayLike, vy: ArrayLike,
-               omega: ArrayLike, h: float) -> Contacts:
+    def forces(
+        self, x: ArrayLike, y: ArrayLike, theta: ArrayLike, vx: ArrayLike, vy: ArrayLike, omega: ArrayLike, h: float
+    ) -> Contacts:
         """The contact forces for these poses and velocities, held over a step ``h``."""
         x, y, theta, vx, vy, omega = (np.asarray(v, dtype=float) for v in (x, y, theta, vx, vy, omega))
         n = len(x)
@@ -212,7 +228,7 @@ class WallContact:
         m = share * self.effective_masses(element, arm, normal)
         velocity = np.column_stack((vx[element] - omega[element] * arm[:, 1], vy[element] + omega[element] * arm[:, 0]))
         normal_speed = np.einsum("pk,pk->p", velocity, normal)
-        rate = -normal_speed                                       # of the penetration
+        rate = -normal_speed  # of the penetration
         k, c = self.stiffness, self.damping
         push = np.maximum(0.0, (k * (depth + h * rate) + c * rate) / (1.0 + (h * c + h * h * k) / m))
         sliding = velocity - normal_speed[:, None] * normal
@@ -220,7 +236,7 @@ class WallContact:
         with np.errstate(divide="ignore", invalid="ignore"):
             along = np.where(slip[:, None] > _EPS, sliding / slip[:, None], 0.0)
         m_t = share * self.effective_masses(element, arm, along)
-        grip = np.minimum(self.friction * push, 0.5 * m_t * slip / h)   # half the sliding stopped per step
+        grip = np.minimum(self.friction * push, 0.5 * m_t * slip / h)  # half the sliding stopped per step
         friction = -grip[:, None] * along
         pair_force = push[:, None] * normal + friction
         force = np.zeros((n, 2))
@@ -239,8 +255,9 @@ class WallContact:
         moment = arm[:, 0] * direction[:, 1] - arm[:, 1] * direction[:, 0]
         return 1.0 / (1.0 / self.masses[element] + moment**2 / self.inertias[element])
 
-    def _contact_points(self, i: NDArray, j: NDArray, ends: NDArray, distance: NDArray, line: NDArray,
-                        abreast: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    def _contact_points(
+        self, i: NDArray, j: NDArray, ends: NDArray, distance: NDArray, line: NDArray, abreast: NDArray
+    ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """The contacts of the overlapping pairs (element ``i``, segment ``j``): element,
         point on the element's surface, unit normal (from the wall) and depth of each.
 
@@ -264,13 +281,12 @@ class WallContact:
             elements.append(i[keep])
             normals.append(normal[keep])
             depths.append(depth[keep])
-            points.append(axis_point[keep] - r[keep, None] * normal[keep])   # on the element's surface
+            points.append(axis_point[keep] - r[keep, None] * normal[keep])  # on the element's surface
 
         # crossed: the deepest end of the axis, measured from the line on the side it came from
         beyond = np.column_stack([np.einsum("pk,pk->p", e - seg[:, 0:2], wall_normal) for e in (tail, head)])
         deeper = np.argmin(beyond, axis=1)
-        add(crossed, np.where(deeper[:, None] == 0, tail, head), wall_normal,
-            r - beyond[np.arange(len(i)), deeper])
+        add(crossed, np.where(deeper[:, None] == 0, tail, head), wall_normal, r - beyond[np.arange(len(i)), deeper])
         free = ~crossed
         # the axis's ends against the segment; a polyline's joint belongs to the segment that starts there
         for end in (tail, head):

@@ -33,7 +33,7 @@ from ..slave import ENVIRONMENT_INPUTS, ArraySlave
 from .contact import WallContact, continued_ends
 from .fluid import FluidDrag
 
-INPUTS = ("x", "y", *ENVIRONMENT_INPUTS)   # walls need the links' positions too
+INPUTS = ("x", "y", *ENVIRONMENT_INPUTS)  # walls need the links' positions too
 
 
 class EnvironmentSlave(FluidDrag, ArraySlave):
@@ -43,15 +43,31 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
     def declare_variables(self) -> None:
         n, d = self.n_links, self.declare
         self.declare_drag()
-        d("walls", "parameter", "", "wall layout: inline JSON, a JSON or two-column text file, or a bundled "
-          "layout's name (as the sensors FMU takes it); empty: no walls")
+        d(
+            "walls",
+            "parameter",
+            "",
+            "wall layout: inline JSON, a JSON or two-column text file, or a bundled "
+            "layout's name (as the sensors FMU takes it); empty: no walls",
+        )
         d("stiffness", "parameter", 1.0e4, "contact stiffness k (N/m)", unit="N/m")
         d("damping", "parameter", 10.0, "contact damping c (N s/m)", unit="N.s/m")
         d("friction", "parameter", 0.3, "wall friction coefficient mu", unit="1")
-        d("contact_mass_fraction", "parameter", 0.5, "each contact's mass m_c as a fraction of the link's own "
-          "effective mass at the contact point: a lower bound of the mass the contact meets", unit="1")
-        d("step", "parameter", 0.01, "communication step (s) the contact force is held over, before the first "
-          "step; then the last step's", unit="s")
+        d(
+            "contact_mass_fraction",
+            "parameter",
+            0.5,
+            "each contact's mass m_c as a fraction of the link's own "
+            "effective mass at the contact point: a lower bound of the mass the contact meets",
+            unit="1",
+        )
+        d(
+            "step",
+            "parameter",
+            0.01,
+            "communication step (s) the contact force is held over, before the first step; then the last step's",
+            unit="s",
+        )
         for i in range(1, n + 1):
             d(f"link[{i}].width", "parameter", 0.03, "link width (m): the contact capsule's diameter", unit="m")
             d(f"link[{i}].mass", "parameter", 0.1, "link mass (kg), for the contact mass", unit="kg")
@@ -59,14 +75,25 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
         for i in range(1, n + 1):
             own = [f"link[{i}].{q}" for q in INPUTS]
             for q in ("fx", "fy"):
-                d(f"link[{i}].contact_{q}", "output", 0.0, f"contact force {q[1]} on the link (N)", unit="N",
-                  depends_on=own)
-            d(f"link[{i}].contacts", "output", 0.0, "number of wall segments the link overlaps", unit="1",
-              depends_on=own)
+                d(
+                    f"link[{i}].contact_{q}",
+                    "output",
+                    0.0,
+                    f"contact force {q[1]} on the link (N)",
+                    unit="N",
+                    depends_on=own,
+                )
+            d(
+                f"link[{i}].contacts",
+                "output",
+                0.0,
+                "number of wall segments the link overlaps",
+                unit="1",
+                depends_on=own,
+            )
         body = self.inputs()
         d("contacts", "output", 0.0, "number of link-wall contacts", unit="1", depends_on=body)
-        d("contact_force", "output", 0.0, "sum of the magnitudes of the contact forces (N)", unit="N",
-          depends_on=body)
+        d("contact_force", "output", 0.0, "sum of the magnitudes of the contact forces (N)", unit="N", depends_on=body)
         d("overlap", "output", 0.0, "deepest overlap of a link with a wall (m)", unit="m", depends_on=body)
         links = range(1, n + 1)
         self._vr_contact = self.vrs([f"link[{i}].{q}" for i in links for q in ("contact_fx", "contact_fy", "contacts")])
@@ -77,11 +104,14 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
     def start(self) -> None:
         self.check_drag()
         widths, masses = self.real[self._vr_width], self.real[self._vr_mass]
-        values = {name: float(self.value(name)) for name in ("stiffness", "damping", "friction",
-                                                             "contact_mass_fraction", "step")}
+        values = {
+            name: float(self.value(name))
+            for name in ("stiffness", "damping", "friction", "contact_mass_fraction", "step")
+        }
         if not all(np.isfinite(v) and v >= 0 for v in values.values()):
-            raise ValueError(f"stiffness, damping, friction and the contact mass fraction must be non-negative, "
-                             f"got {values}")
+            raise ValueError(
+                f"stiffness, damping, friction and the contact mass fraction must be non-negative, got {values}"
+            )
         if not (values["step"] > 0 and values["contact_mass_fraction"] > 0):
             raise ValueError("step and contact_mass_fraction must be positive")
         if not (np.all(widths >= 0) and np.all(masses > 0)):
@@ -92,16 +122,24 @@ class EnvironmentSlave(FluidDrag, ArraySlave):
         if walls.strip():
             layouts = Path(self.resources, *__package__.split(".")[:-1], "sensors", "layouts")
             layout = load_layout(walls, base=self.resources, layouts=layouts)
-            self.contact = WallContact(layout.segments, continued_ends(layout.walls), self.real[self._vr_length],
-                                       widths, values["stiffness"], values["damping"], values["friction"],
-                                       masses, values["contact_mass_fraction"])
+            self.contact = WallContact(
+                layout.segments,
+                continued_ends(layout.walls),
+                self.real[self._vr_length],
+                widths,
+                values["stiffness"],
+                values["damping"],
+                values["friction"],
+                masses,
+                values["contact_mass_fraction"],
+            )
 
     def _inputs(self) -> np.ndarray:
         """The inputs as rows x, y, theta, vx, vy, omega, each over the links."""
         return self.real[self._vr_pose].reshape(-1, len(INPUTS)).T
 
     def advance(self, t: float, h: float) -> None:
-        if self.contact is not None:   # the sides of the walls the links are on, at the step's start
+        if self.contact is not None:  # the sides of the walls the links are on, at the step's start
             x, y, theta, *_ = self._inputs()
             self.contact.remember(x, y, theta)
         self.step = h

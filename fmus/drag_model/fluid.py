@@ -23,8 +23,7 @@ class FluidDrag:
         :meth:`drag_law`); ``tunable``: the coefficients may change between steps."""
         n, d, p = self.n_links, self.declare, prefix
         self._drag_prefix = prefix
-        d(f"{p}lambda_t", "parameter", 1.0, "tangential drag coefficient lambda_T (kg/m)", tunable=tunable,
-          unit="kg/m")
+        d(f"{p}lambda_t", "parameter", 1.0, "tangential drag coefficient lambda_T (kg/m)", tunable=tunable, unit="kg/m")
         d(f"{p}lambda_n", "parameter", 10.0, "normal drag coefficient lambda_N (kg/m)", tunable=tunable, unit="kg/m")
         d(f"{p}distributed", "parameter", False, "integrate the drag along each link (adds a torque)")
         for i in range(1, n + 1):

@@ -25,8 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 def drag_coefficient(density: float, shape_coefficient: float, area: float) -> float:
     """Eq. 2: ``lambda = rho C S / 2`` in kg/m, from fluid density (kg/m^3), shape
     coefficient C and effective area S (m^2 per metre of link, i.e. m)."""
-    for name, value in (("density", density), ("shape coefficient", shape_coefficient),
-                        ("area", area)):
+    for name, value in (("density", density), ("shape coefficient", shape_coefficient), ("area", area)):
         if not value >= 0:
             raise ValueError(f"{name} must be non-negative, got {value}")
     return 0.5 * density * shape_coefficient * area
@@ -49,11 +48,10 @@ def quadratic_drag(v: NDArray, coefficient: ArrayLike) -> NDArray:
     return -np.asarray(coefficient) * v * np.abs(v)
 
 
-def point_drag(heading: NDArray, velocity: NDArray, lambda_t: ArrayLike,
-               lambda_n: ArrayLike) -> NDArray:
+def point_drag(heading: NDArray, velocity: NDArray, lambda_t: ArrayLike, lambda_n: ArrayLike) -> NDArray:
     """Eq. 1 at each link centre: world-frame forces (..., N, 2) from the headings (..., N)
     and centre velocities (..., N, 2); leading axes are a batch of states."""
-    e = np.exp(1j * np.asarray(heading, dtype=float))   # e_i; n_i = i e_i
+    e = np.exp(1j * np.asarray(heading, dtype=float))  # e_i; n_i = i e_i
     v = np.ascontiguousarray(velocity, dtype=float).view(complex)[..., 0]
     world = point_drag_on_axes(e, v, interleaved(lambda_t, lambda_n, e.shape[-1]))
     return world.view(float).reshape(world.shape + (2,))
@@ -89,16 +87,21 @@ def _normal_line_integrals(v_n: NDArray, omega: NDArray, length: NDArray) -> tup
     torque_same = np.abs(v_n) * omega * length**3 / 6
     # Otherwise |omega l| > 2 |v_n| > 0 and the antiderivatives in v are well conditioned.
     w = np.where(same_sign, 1.0, omega)
-    def cube(v): return np.abs(v) ** 3 / 3
-    def quart(v): return np.sign(v) * v**4 / 4
+
+    def cube(v):
+        return np.abs(v) ** 3 / 3
+
+    def quart(v):
+        return np.sign(v) * v**4 / 4
+
     force_cross = (cube(a) - cube(b)) / w
     torque_cross = (quart(a) - quart(b) - v_n * (cube(a) - cube(b))) / w**2
-    return (np.where(same_sign, force_same, force_cross),
-            np.where(same_sign, torque_same, torque_cross))
+    return (np.where(same_sign, force_same, force_cross), np.where(same_sign, torque_same, torque_cross))
 
 
-def distributed_drag(heading: NDArray, velocity: NDArray, omega: NDArray, length: ArrayLike,
-                     lambda_t: ArrayLike, lambda_n: ArrayLike) -> tuple[NDArray, NDArray]:
+def distributed_drag(
+    heading: NDArray, velocity: NDArray, omega: NDArray, length: ArrayLike, lambda_t: ArrayLike, lambda_n: ArrayLike
+) -> tuple[NDArray, NDArray]:
     """Eq. 1 per unit length integrated along each link.
 
     Returns world-frame forces (N, 2) and torques about the link centres (N,).

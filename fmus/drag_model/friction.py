@@ -20,11 +20,13 @@ the default ``v_eps`` = 1 mm/s, a stiff force (see the body's embedded environme
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from math import exp as _exp, tanh as _tanh   # bound once: element runs thousands of times per simulated second
+from math import exp as _exp  # bound once: element runs thousands of times per simulated second
+from math import tanh as _tanh
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
 
 @dataclass(frozen=True)
 class NormalLoad:
@@ -56,10 +58,12 @@ def _coefficient(default: float, unit: str, meaning: str) -> Any:
 class GroundFriction:
     """The coefficients of the law (module docstring), SI units; defaults from the SPEC."""
 
-    mu_t_forward: float = _coefficient(0.1, "1", "tangential Coulomb coefficient muC_T+ when moving head-first "
-                                                 "(v_T > 0)")
-    mu_t_backward: float = _coefficient(0.2, "1", "tangential Coulomb coefficient muC_T- when moving tail-first "
-                                                  "(v_T < 0)")
+    mu_t_forward: float = _coefficient(
+        0.1, "1", "tangential Coulomb coefficient muC_T+ when moving head-first (v_T > 0)"
+    )
+    mu_t_backward: float = _coefficient(
+        0.2, "1", "tangential Coulomb coefficient muC_T- when moving tail-first (v_T < 0)"
+    )
     mu_n: float = _coefficient(0.4, "1", "normal Coulomb coefficient muC_N")
     stiction_ratio: float = _coefficient(1.3, "1", "stiction ratio r_S = muS / muC")
     stribeck_velocity: float = _coefficient(0.01, "m/s", "Stribeck velocity v_S")
@@ -77,14 +81,18 @@ class GroundFriction:
                 raise CoefficientError(f.name, f"must be a non-negative number, got {value}")
         object.__setattr__(self, "_viscous", np.array((self.viscous_t, self.viscous_n)))
         # the scalar law's constants (element): -1 / v_S^2, 1 / v_eps, r_S - 1
-        object.__setattr__(self, "_scalars", (-1.0 / self.stribeck_velocity ** 2, 1.0 / self.regularisation_velocity,
-                                              self.stiction_ratio - 1.0))
+        object.__setattr__(
+            self,
+            "_scalars",
+            (-1.0 / self.stribeck_velocity**2, 1.0 / self.regularisation_velocity, self.stiction_ratio - 1.0),
+        )
 
     def forces(self, heading: NDArray, velocity: NDArray, mass: ArrayLike) -> NDArray:
         """World-frame friction forces (..., K, 2) on K elements of ``mass`` (kg) with these
         headings (..., K) and centre velocities (..., K, 2); leading axes are a batch."""
-        return self.forces_under(np.asarray(heading, dtype=float), np.ascontiguousarray(velocity, dtype=float),
-                                 self.normal_load(mass))
+        return self.forces_under(
+            np.asarray(heading, dtype=float), np.ascontiguousarray(velocity, dtype=float), self.normal_load(mass)
+        )
 
     def normal_load(self, mass: ArrayLike) -> NormalLoad:
         """The Coulomb forces ``W muC_d`` (:class:`NormalLoad`) of elements of ``mass`` (kg),
@@ -97,7 +105,7 @@ class GroundFriction:
         """:meth:`forces` under the normal ``load`` (:meth:`normal_load`), for a caller that
         evaluates it often on the same elements: float ``heading`` and C-contiguous float
         ``velocity`` arrays."""
-        e = np.exp(1j * heading)   # e_i; n_i = i e_i
+        e = np.exp(1j * heading)  # e_i; n_i = i e_i
         world = self.on_axes(e, velocity.view(complex)[..., 0], load)
         return world.view(float).reshape(world.shape + (2,))
 
@@ -114,14 +122,15 @@ class GroundFriction:
         # fewer and cheaper numpy calls than np.where (this runs thousands of times per
         # simulated second inside a body's integration)
         coulomb = load.backward + (v > 0) * load.forward_step
-        stribeck = 1.0 + (self.stiction_ratio - 1.0) * np.exp((v * v) * (-1.0 / self.stribeck_velocity ** 2))
+        stribeck = 1.0 + (self.stiction_ratio - 1.0) * np.exp((v * v) * (-1.0 / self.stribeck_velocity**2))
         force = coulomb * stribeck * np.tanh(v * (1.0 / self.regularisation_velocity))
         if self.viscous_t or self.viscous_n:
             force -= self._viscous * v
         return force
 
-    def element(self, v: complex, backward_t: float, backward_n: float, forward_step: float,
-                slopes: bool = False) -> tuple[complex, float, float]:
+    def element(
+        self, v: complex, backward_t: float, backward_n: float, forward_step: float, slopes: bool = False
+    ) -> tuple[complex, float, float]:
         """The law on one element, in Python numbers: the force ``F_T + i F_N`` from the
         velocity ``v_T + i v_N`` (``backward_t``, ``backward_n``, ``forward_step``: the
         element's :class:`NormalLoad` entries), and with ``slopes`` the slopes ``dF_T/dv_T``,
@@ -138,14 +147,22 @@ class GroundFriction:
         coulomb_t = backward_t + forward_step if v_t > 0 else backward_t
         peak_t, peak_n = excess * _exp(v_t * v_t * stribeck_scale), excess * _exp(v_n * v_n * stribeck_scale)
         sign_t, sign_n = _tanh(v_t * inverse_eps), _tanh(v_n * inverse_eps)
-        force = complex(coulomb_t * (1.0 + peak_t) * sign_t - self.viscous_t * v_t,
-                        backward_n * (1.0 + peak_n) * sign_n - self.viscous_n * v_n)
+        force = complex(
+            coulomb_t * (1.0 + peak_t) * sign_t - self.viscous_t * v_t,
+            backward_n * (1.0 + peak_n) * sign_n - self.viscous_n * v_n,
+        )
         if not slopes:
             return force, 0.0, 0.0
-        slope_t = coulomb_t * ((1.0 + peak_t) * (1.0 - sign_t * sign_t) * inverse_eps
-                               + 2.0 * stribeck_scale * peak_t * v_t * sign_t) - self.viscous_t
-        slope_n = backward_n * ((1.0 + peak_n) * (1.0 - sign_n * sign_n) * inverse_eps
-                                + 2.0 * stribeck_scale * peak_n * v_n * sign_n) - self.viscous_n
+        slope_t = (
+            coulomb_t
+            * ((1.0 + peak_t) * (1.0 - sign_t * sign_t) * inverse_eps + 2.0 * stribeck_scale * peak_t * v_t * sign_t)
+            - self.viscous_t
+        )
+        slope_n = (
+            backward_n
+            * ((1.0 + peak_n) * (1.0 - sign_n * sign_n) * inverse_eps + 2.0 * stribeck_scale * peak_n * v_n * sign_n)
+            - self.viscous_n
+        )
         return force, slope_t, slope_n
 
     @classmethod

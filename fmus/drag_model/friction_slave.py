@@ -24,8 +24,14 @@ class FrictionSlave(ArraySlave):
         for name, start, unit, meaning in PARAMETERS:
             d(name, "parameter", start, meaning, tunable=True, unit=unit)
         for i in range(1, self.n_links + 1):
-            d(f"link[{i}].mass", "parameter", 0.1, "link mass (kg), whose weight m g is the normal load",
-              tunable=True, unit="kg")
+            d(
+                f"link[{i}].mass",
+                "parameter",
+                0.1,
+                "link mass (kg), whose weight m g is the normal load",
+                tunable=True,
+                unit="kg",
+            )
         self._vr_pose, self._vr_out = self.declare_link_environment("friction")
         self._vr_mass = self.vrs([f"link[{i}].mass" for i in range(1, self.n_links + 1)])
         self._vr_law = self.vrs([name for name, *_ in PARAMETERS])
@@ -39,7 +45,7 @@ class FrictionSlave(ArraySlave):
         return self._law_of[1]
 
     def start(self) -> None:
-        self._law()   # refuses bad coefficients by name
+        self._law()  # refuses bad coefficients by name
         if np.any(~(self.real[self._vr_mass] > 0)):
             raise ValueError(f"link masses must be positive, got {self.real[self._vr_mass]}")
 

@@ -28,8 +28,7 @@ def _cross(ax, ay, bx, by):
     return ax * by - ay * bx
 
 
-def ray_distances(origins: ArrayLike, directions: ArrayLike, segments: ArrayLike,
-                  max_range: ArrayLike) -> NDArray:
+def ray_distances(origins: ArrayLike, directions: ArrayLike, segments: ArrayLike, max_range: ArrayLike) -> NDArray:
     """Distance along each ray to the nearest segment, capped at its range.
 
     origins, directions: (R, 2), directions of unit length; segments: (M, 4) rows
@@ -41,11 +40,11 @@ def ray_distances(origins: ArrayLike, directions: ArrayLike, segments: ArrayLike
     rng = np.broadcast_to(np.asarray(max_range, dtype=float), (len(p),)).astype(float)
     if len(seg) == 0 or len(p) == 0:
         return rng.copy()
-    px, py = p[:, 0:1], p[:, 1:2]                        # (R, 1)
+    px, py = p[:, 0:1], p[:, 1:2]  # (R, 1)
     rx, ry = r[:, 0:1], r[:, 1:2]
-    qx, qy = seg[None, :, 0], seg[None, :, 1]            # (1, M)
+    qx, qy = seg[None, :, 0], seg[None, :, 1]  # (1, M)
     sx, sy = seg[None, :, 2] - qx, seg[None, :, 3] - qy
-    wx, wy = qx - px, qy - py                            # (R, M): from the sensor to the segment start
+    wx, wy = qx - px, qy - py  # (R, M): from the sensor to the segment start
     denom = _cross(rx, ry, sx, sy)
     slen = np.hypot(sx, sy)
     scale = np.maximum(slen, np.hypot(wx, wy)) + 1.0
@@ -68,8 +67,9 @@ def ray_distances(origins: ArrayLike, directions: ArrayLike, segments: ArrayLike
     return np.minimum(d, rng)
 
 
-def pair_rays(x: ArrayLike, y: ArrayLike, theta: ArrayLike, links: ArrayLike,
-              angles: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+def pair_rays(
+    x: ArrayLike, y: ArrayLike, theta: ArrayLike, links: ArrayLike, angles: ArrayLike
+) -> tuple[NDArray, NDArray, NDArray]:
     """Origins (P, 2) and the left and right unit directions (P, 2) of P sensor pairs.
 
     ``links`` holds the 0-based link of each pair, ``angles`` its +/- aiming angle (rad)
@@ -144,8 +144,9 @@ def link_segments(x: ArrayLike, y: ArrayLike, theta: ArrayLike, lengths: ArrayLi
     return np.column_stack((x - ex, y - ey, x + ex, y + ey))
 
 
-def body_clearance(x: ArrayLike, y: ArrayLike, theta: ArrayLike, lengths: ArrayLike,
-                   widths: ArrayLike, segments: ArrayLike) -> tuple[float, int]:
+def body_clearance(
+    x: ArrayLike, y: ArrayLike, theta: ArrayLike, lengths: ArrayLike, widths: ArrayLike, segments: ArrayLike
+) -> tuple[float, int]:
     """Least distance between the body and the walls (m), and the 0-based link it is at.
 
     Each link is its axis segment thickened by half its width; <= 0 means contact.

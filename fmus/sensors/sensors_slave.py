@@ -54,12 +54,22 @@ class SensorsSlave(ArraySlave):
     def declare_variables(self) -> None:
         n, d = self.n_links, self.declare
         pairs = range(1, len(self.sensor_links) + 1)
-        d("walls", "parameter", "corridor", "wall layout: a bundled one (corridor, bend, maze), a JSON or "
-          "two-column text file (relative paths are looked up in the FMU's resources first), or the layout as "
-          "inline JSON")
+        d(
+            "walls",
+            "parameter",
+            "corridor",
+            "wall layout: a bundled one (corridor, bend, maze), a JSON or "
+            "two-column text file (relative paths are looked up in the FMU's resources first), or the layout as "
+            "inline JSON",
+        )
         for j, link in zip(pairs, self.sensor_links):
-            d(f"sensor[{j}].angle", "parameter", float(0.5 * math.pi * j / len(self.sensor_links)),
-              f"pair {j} (on link {link}): aiming angle +/- from the link axis (rad)", unit="rad")
+            d(
+                f"sensor[{j}].angle",
+                "parameter",
+                float(0.5 * math.pi * j / len(self.sensor_links)),
+                f"pair {j} (on link {link}): aiming angle +/- from the link axis (rad)",
+                unit="rad",
+            )
             d(f"sensor[{j}].range", "parameter", 1.0, f"pair {j}: maximum range (m)", unit="m")
         d("noise", "parameter", 0.0, "standard deviation of the Gaussian error of each reading (m)", unit="m")
         d("seed", "parameter", 0, "seed of the noise generator")
@@ -71,25 +81,48 @@ class SensorsSlave(ArraySlave):
             for q in ("x", "y", "theta"):
                 d(f"link[{i}].{q}", "input", 0.0, f"link centre {q} (world frame)", unit=LINK_UNITS[q])
         # a pair sees from the link carrying it; the clearance is the whole body's
-        carrier = {j: [f"link[{link}].{q}" for q in ("x", "y", "theta")]
-                   for j, link in zip(pairs, self.sensor_links)}
+        carrier = {j: [f"link[{link}].{q}" for q in ("x", "y", "theta")] for j, link in zip(pairs, self.sensor_links)}
         for j in pairs:
             for side, sign in (("left", "+"), ("right", "-")):
-                d(f"sensor[{j}].{side}", "output", 0.0, f"pair {j}: distance seen at {sign}angle (m)", unit="m",
-                  depends_on=carrier[j])
+                d(
+                    f"sensor[{j}].{side}",
+                    "output",
+                    0.0,
+                    f"pair {j}: distance seen at {sign}angle (m)",
+                    unit="m",
+                    depends_on=carrier[j],
+                )
         for j in pairs:
             for side in ("left", "right"):
-                d(f"whisker[{j}].{side}", "output", 0.0, f"pair {j}: 1 when the {side} whisker touches a wall",
-                  unit="1", depends_on=carrier[j])
-        body = self.inputs()   # every link's pose
-        d("clearance", "output", 0.0, "least distance between the body and a wall (m); <= 0: contact",
-          unit="m", depends_on=body)
+                d(
+                    f"whisker[{j}].{side}",
+                    "output",
+                    0.0,
+                    f"pair {j}: 1 when the {side} whisker touches a wall",
+                    unit="1",
+                    depends_on=carrier[j],
+                )
+        body = self.inputs()  # every link's pose
+        d(
+            "clearance",
+            "output",
+            0.0,
+            "least distance between the body and a wall (m); <= 0: contact",
+            unit="m",
+            depends_on=body,
+        )
         d("contact", "output", 0.0, "1 while the body touches a wall", unit="1", depends_on=body)
         d("min_clearance", "output", 0.0, "least clearance so far (m)", unit="m", depends_on=body)
         d("touched", "output", 0.0, "1 once the body has touched a wall", unit="1", depends_on=body)
         head = ["link[1].x", "link[1].y"]
-        d("head_offset", "output", 0.0, "signed distance of the head's centre from the midline (m), > 0: left",
-          unit="m", depends_on=head)
+        d(
+            "head_offset",
+            "output",
+            0.0,
+            "signed distance of the head's centre from the midline (m), > 0: left",
+            unit="m",
+            depends_on=head,
+        )
         d("exited", "output", 0.0, "1 once the head's centre has crossed the exit line", unit="1", depends_on=head)
         links = range(1, n + 1)
         self._vr_pose = [self.vrs([f"link[{i}].{q}" for i in links]) for q in ("x", "y", "theta")]
@@ -98,7 +131,7 @@ class SensorsSlave(ArraySlave):
         self._vr_clear = self.vrs(["clearance", "contact", "min_clearance", "touched", "head_offset", "exited"])
 
     def start(self) -> None:
-        n, pairs = self.n_links, range(1, len(self.sensor_links) + 1)   # FmuSpec checked the links
+        n, pairs = self.n_links, range(1, len(self.sensor_links) + 1)  # FmuSpec checked the links
         # this FMU's own copy of the layouts: a copy imported earlier in the process may
         # have come from another FMU's extraction folder, long deleted
         layouts = Path(self.resources, *__package__.split(".")) / "layouts"
@@ -124,10 +157,10 @@ class SensorsSlave(ArraySlave):
             raise ValueError(f"whisker_length must be a non-negative number (m), got {self.whisker}")
         self.rng = np.random.default_rng(int(self.value("seed")))
         self.errors = self._draw()
-        self.min_clearance = math.inf   # <= 0 once the body has touched a wall
+        self.min_clearance = math.inf  # <= 0 once the body has touched a wall
         self.exited = False
-        self.head = None          # the head's centre at the start of the last step
-        self.cached = None        # (clearance, link) for the current inputs
+        self.head = None  # the head's centre at the start of the last step
+        self.cached = None  # (clearance, link) for the current inputs
 
     def _draw(self) -> np.ndarray:
         if self.sigma == 0:
@@ -141,7 +174,7 @@ class SensorsSlave(ArraySlave):
         self.cached = None
 
     def _clearance(self) -> tuple[float, int]:
-        if self.cached is None:    # the pose is an input: one computation serves outputs and step
+        if self.cached is None:  # the pose is an input: one computation serves outputs and step
             x, y, theta = self._pose()
             self.cached = body_clearance(x, y, theta, self.lengths, self.widths, self.segments)
         return self.cached
@@ -151,7 +184,7 @@ class SensorsSlave(ArraySlave):
         return np.array([x[0], y[0]])
 
     def advance(self, t: float, h: float) -> None:
-        clearance, link = self._clearance()       # the pose at t, before the step
+        clearance, link = self._clearance()  # the pose at t, before the step
         self._note(clearance, link, t)
         head = self._head()
         if self.layout.exit is not None and self.head is not None and not self.exited:
@@ -161,9 +194,12 @@ class SensorsSlave(ArraySlave):
         self.errors = self._draw()
 
     def _note(self, clearance: float, link: int, t: float) -> None:
-        if clearance <= 0 < self.min_clearance:    # the first contact
-            self.log(f"{self.instance_name}: the body touches a wall at t={t:g} s (link {link + 1}); "
-                     "it has no contact forces and passes through", Fmi2Status.warning)
+        if clearance <= 0 < self.min_clearance:  # the first contact
+            self.log(
+                f"{self.instance_name}: the body touches a wall at t={t:g} s (link {link + 1}); "
+                "it has no contact forces and passes through",
+                Fmi2Status.warning,
+            )
         self.min_clearance = min(self.min_clearance, clearance)
 
     def compute_outputs(self) -> None:
@@ -178,13 +214,19 @@ class SensorsSlave(ArraySlave):
         clearance, _ = self._clearance()
         low = min(self.min_clearance, clearance)
         offset = 0.0 if self.layout.midline is None else signed_polyline_distance(self._head(), self.layout.midline)
-        self.publish(self._vr_clear, np.array([clearance, float(clearance <= 0), low, float(low <= 0), offset,
-                                               float(self.exited)]))
+        self.publish(
+            self._vr_clear,
+            np.array([clearance, float(clearance <= 0), low, float(low <= 0), offset, float(self.exited)]),
+        )
 
     def save_state(self) -> Any:
-        return {"rng": self.rng.bit_generator.state, "errors": self.errors.copy(),
-                "min_clearance": self.min_clearance, "exited": self.exited,
-                "head": None if self.head is None else self.head.copy()}
+        return {
+            "rng": self.rng.bit_generator.state,
+            "errors": self.errors.copy(),
+            "min_clearance": self.min_clearance,
+            "exited": self.exited,
+            "head": None if self.head is None else self.head.copy(),
+        }
 
     def restore_state(self, state: Any) -> None:
         self.rng.bit_generator.state = state["rng"]

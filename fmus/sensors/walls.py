@@ -36,8 +36,8 @@ import numpy as np
 
 from ..files import describe, read_text
 
-LAYOUTS = Path(__file__).resolve().parent / "layouts"   # the bundled ones, also in the FMU
-MAX_BYTES = 10_000_000       # a layout file larger than this is refused
+LAYOUTS = Path(__file__).resolve().parent / "layouts"  # the bundled ones, also in the FMU
+MAX_BYTES = 10_000_000  # a layout file larger than this is refused
 MAX_SEGMENTS = 100_000
 _KEYWORDS = ("wall", "midline", "exit", "start")
 
@@ -46,14 +46,14 @@ class WallError(ValueError):
     """A wall layout is missing or malformed."""
 
 
-@dataclass(eq=False)   # arrays have no single truth value: layouts compare by identity
+@dataclass(eq=False)  # arrays have no single truth value: layouts compare by identity
 class Layout:
     """Walls as polylines; optionally the passage's midline, an exit line and a start pose."""
 
-    walls: list[np.ndarray]                     # each (n, 2), n >= 2
-    midline: np.ndarray | None = None           # (n, 2)
-    exit: np.ndarray | None = None              # (2, 2)
-    start: tuple[float, float, float] | None = None   # x, y (m), heading (rad)
+    walls: list[np.ndarray]  # each (n, 2), n >= 2
+    midline: np.ndarray | None = None  # (n, 2)
+    exit: np.ndarray | None = None  # (2, 2)
+    start: tuple[float, float, float] | None = None  # x, y (m), heading (rad)
     name: str = ""
     source: str = field(default="", compare=False)
 
@@ -187,7 +187,7 @@ def _polyline(value, where: str) -> np.ndarray:
 # -- plain text --------------------------------------------------------------------------
 def parse_text(text: str, name: str = "text") -> Layout:
     where = f"walls '{name}'"
-    blocks: list[tuple[str, int, list[list[float]]]] = []   # kind, first line, rows
+    blocks: list[tuple[str, int, list[list[float]]]] = []  # kind, first line, rows
     kind, current = "wall", None
     for lineno, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
@@ -255,8 +255,9 @@ def _checked(layout: Layout, where: str) -> Layout:
         lengths = np.hypot(*np.diff(p, axis=0).T)
         if np.any(lengths == 0):
             k = int(np.argmax(lengths == 0))
-            raise WallError(f"{where}: wall {i + 1} repeats point {k + 1} ({p[k, 0]:g}, {p[k, 1]:g}): "
-                            "a segment of zero length")
+            raise WallError(
+                f"{where}: wall {i + 1} repeats point {k + 1} ({p[k, 0]:g}, {p[k, 1]:g}): a segment of zero length"
+            )
     if total > MAX_SEGMENTS:
         raise WallError(f"{where}: {total} wall segments, at most {MAX_SEGMENTS}")
     for label, line in (("midline", layout.midline), ("exit", layout.exit)):

@@ -70,5 +70,16 @@ from .common import NS, SSD_NAME
 from .read import extract_ssp, list_parameter_sets, parse_xml, read_ssv, read_system
 from .write import write_ssd, write_ssp, write_ssv, write_ssv_for
 
-__all__ = ["NS", "SSD_NAME", "extract_ssp", "list_parameter_sets", "parse_xml", "read_ssv", "read_system",
-           "write_ssd", "write_ssp", "write_ssv", "write_ssv_for"]
+__all__ = [
+    "NS",
+    "SSD_NAME",
+    "extract_ssp",
+    "list_parameter_sets",
+    "parse_xml",
+    "read_ssv",
+    "read_system",
+    "write_ssd",
+    "write_ssp",
+    "write_ssv",
+    "write_ssv_for",
+]

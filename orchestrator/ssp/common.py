@@ -72,12 +72,15 @@ def check_annotations(annotations: Mapping[object, object], where: str) -> None:
         raise SSPError(f"{where}: {len(annotations)} annotations is more than the limit of {MAX_ANNOTATIONS}")
     for kind, properties in annotations.items():
         if not isinstance(kind, str) or not _ANNOTATION_TYPE.fullmatch(kind):
-            raise SSPError(f"{where}: annotation type {kind!r} is not valid "
-                           "(a letter, then up to 255 letters, digits and '_.:/-')")
+            raise SSPError(
+                f"{where}: annotation type {kind!r} is not valid (a letter, then up to 255 letters, digits and '_.:/-')"
+            )
         if kind in RESERVED_ANNOTATIONS:
             raise SSPError(f"{where}: annotation type '{kind}' is simuun's own; choose another")
         if not isinstance(properties, Mapping):
             raise SSPError(f"{where}: annotation '{kind}' is not a mapping of keys to text")
         if len(properties) > MAX_PROPERTIES:
-            raise SSPError(f"{where}: annotation '{kind}' has {len(properties)} properties, "
-                           f"more than the limit of {MAX_PROPERTIES}")
+            raise SSPError(
+                f"{where}: annotation '{kind}' has {len(properties)} properties, "
+                f"more than the limit of {MAX_PROPERTIES}"
+            )

@@ -18,13 +18,23 @@ from urllib.parse import unquote, urlsplit
 
 from lxml import etree
 
-from ..archive import (MAX_COMPRESSION_RATIO, MAX_MEMBERS, MAX_UNPACKED_BYTES, extract_archive, read_member,
-                       read_xml)
+from ..archive import MAX_COMPRESSION_RATIO, MAX_MEMBERS, MAX_UNPACKED_BYTES, extract_archive, read_member, read_xml
 from ..archive import parse_xml as _parse_xml
 from ..errors import ArchiveError, SimuunError, SSPError
 from ..system import Connection, System
-from .common import (_SET_NAME, FMU_MIME, MASTER_ANNOTATION, NS, PARAMETER_SET_MIME, PARAMETER_SETS_ANNOTATION,
-                     RESERVED_ANNOTATIONS, SSD_NAME, _q, check_annotations, check_references)
+from .common import (
+    _SET_NAME,
+    FMU_MIME,
+    MASTER_ANNOTATION,
+    NS,
+    PARAMETER_SET_MIME,
+    PARAMETER_SETS_ANNOTATION,
+    RESERVED_ANNOTATIONS,
+    SSD_NAME,
+    _q,
+    check_annotations,
+    check_references,
+)
 
 _SSV_READABLE = ("Real", "Integer", "Boolean", "String", "Enumeration")
 
@@ -34,20 +44,26 @@ _R = TypeVar("_R")
 
 def _ssp_errors(function: Callable[_P, _R]) -> Callable[_P, _R]:
     """Report the faults of the archive and XML layer under an SSP reader as SSPErrors."""
+
     @functools.wraps(function)
     def reader(*args: _P.args, **kwargs: _P.kwargs) -> _R:
         try:
             return function(*args, **kwargs)
         except ArchiveError as exc:
             raise SSPError(str(exc)) from exc
+
     return reader
 
 
 @_ssp_errors
-def extract_ssp(archive: str | Path, workdir: str | Path, *,
-                max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
-                max_members: int = MAX_MEMBERS,
-                max_ratio: float = MAX_COMPRESSION_RATIO) -> Path:
+def extract_ssp(
+    archive: str | Path,
+    workdir: str | Path,
+    *,
+    max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
+    max_members: int = MAX_MEMBERS,
+    max_ratio: float = MAX_COMPRESSION_RATIO,
+) -> Path:
     """Unpack an untrusted ``.ssp`` into ``workdir`` (empty or not yet existing).
 
     The unpacking is :func:`orchestrator.archive.extract_archive`'s: every member
@@ -55,8 +71,9 @@ def extract_ssp(archive: str | Path, workdir: str | Path, *,
     compression ratio bounded by the limits given. Returns ``workdir``, resolved; a
     fault is an :class:`SSPError` naming the archive.
     """
-    return extract_archive(archive, workdir, max_unpacked_bytes=max_unpacked_bytes,
-                           max_members=max_members, max_ratio=max_ratio)
+    return extract_archive(
+        archive, workdir, max_unpacked_bytes=max_unpacked_bytes, max_members=max_members, max_ratio=max_ratio
+    )
 
 
 @_ssp_errors
@@ -66,11 +83,15 @@ def parse_xml(data: bytes, where: str) -> etree._Element:
 
 
 @_ssp_errors
-def read_system(path: str | Path, workdir: str | Path, *,
-                parameter_set: str | os.PathLike | None = None,
-                max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
-                max_members: int = MAX_MEMBERS,
-                max_ratio: float = MAX_COMPRESSION_RATIO) -> tuple[System, dict[str, str]]:
+def read_system(
+    path: str | Path,
+    workdir: str | Path,
+    *,
+    parameter_set: str | os.PathLike | None = None,
+    max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
+    max_members: int = MAX_MEMBERS,
+    max_ratio: float = MAX_COMPRESSION_RATIO,
+) -> tuple[System, dict[str, str]]:
     """Read a system from an ``.ssp`` archive or a loose ``.ssd`` file.
 
     Parameters
@@ -197,8 +218,9 @@ def _listed_parameter_sets(root: etree._Element, where: str) -> dict[str, str]:
     return listed
 
 
-def _chosen_parameter_set(choice: str | os.PathLike, root: etree._Element,
-                          origin: _Origin) -> tuple[dict[str, str], str]:
+def _chosen_parameter_set(
+    choice: str | os.PathLike, root: etree._Element, origin: _Origin
+) -> tuple[dict[str, str], str]:
     """The values of the set ``choice`` names, and the label for messages about them."""
     if isinstance(choice, os.PathLike) or any(c in str(choice) for c in "./\\"):
         file = Path(choice)
@@ -207,8 +229,9 @@ def _chosen_parameter_set(choice: str | os.PathLike, root: etree._Element,
         return _ssv_values(file, file.name), file.name
     listed = _listed_parameter_sets(root, origin.label)
     if choice not in listed:
-        raise origin.error(f"no parameter set '{choice}'; the file has"
-                           + (f": {', '.join(listed)}" if listed else " none"))
+        raise origin.error(
+            f"no parameter set '{choice}'; the file has" + (f": {', '.join(listed)}" if listed else " none")
+        )
     source = listed[choice]
     file = origin.resolve(source, f"parameter set '{choice}'")
     if not file.is_file():
@@ -231,8 +254,8 @@ def _apply_parameter_set(system: System, values: Mapping[str, str], where: str) 
 class _Origin:
     """Where an SSD came from: the file name for messages and the base for its URIs."""
 
-    label: str      # the name of the file the user gave: the first word of every message
-    base: Path      # relative URIs in the SSD resolve against this folder
+    label: str  # the name of the file the user gave: the first word of every message
+    base: Path  # relative URIs in the SSD resolve against this folder
     confined: bool  # an unpacked archive: no URI may point outside ``base``
 
     def error(self, what: str) -> SSPError:
@@ -247,6 +270,7 @@ class _Origin:
             if parts.netloc not in ("", "localhost"):
                 raise self.error(f"{who}: source '{uri}' is on another host")
             from urllib.request import url2pathname  # here: urllib.request's import costs a command 30 ms
+
             path = Path(url2pathname(parts.path))
         elif len(parts.scheme) > 1:  # a one-letter "scheme" is a Windows drive
             raise self.error(f"{who}: source '{uri}' is not a relative path or file: URI")
@@ -258,15 +282,17 @@ class _Origin:
         return resolved
 
 
-def _open_origin(path: Path, workdir: Path, max_unpacked_bytes: int, max_members: int,
-                 max_ratio: float) -> tuple[_Origin, Path]:
+def _open_origin(
+    path: Path, workdir: Path, max_unpacked_bytes: int, max_members: int, max_ratio: float
+) -> tuple[_Origin, Path]:
     """Unpack an ``.ssp`` into ``workdir``, or locate a loose ``.ssd``; return the SSD too."""
     if not path.is_file():
         raise SSPError(f"{path.name}: no such file")
     suffix = path.suffix.lower()
     if suffix == ".ssp":
-        base = extract_ssp(path, workdir, max_unpacked_bytes=max_unpacked_bytes,
-                           max_members=max_members, max_ratio=max_ratio)
+        base = extract_ssp(
+            path, workdir, max_unpacked_bytes=max_unpacked_bytes, max_members=max_members, max_ratio=max_ratio
+        )
         # workdir was empty, so what is there now came from the archive
         if not (base / SSD_NAME).is_file():
             raise SSPError(f"{path.name}: no {SSD_NAME} in the archive")

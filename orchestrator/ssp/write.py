@@ -23,23 +23,44 @@ from ..files import OutputError, write_atomically
 from ..model import Variable
 from ..starts import copy_with_start_values, model_description, reads_own_start_values
 from ..system import Component, System, Value, coerce
-from .common import (_SET_NAME, FMU_MIME, MASTER_ANNOTATION, PARAMETER_SETS_ANNOTATION, SIMUUN_NS, SSC_NS,
-                     SSD_NAME, SSD_NS, SSV_NS, _q, check_annotations, check_references)
+from .common import (
+    _SET_NAME,
+    FMU_MIME,
+    MASTER_ANNOTATION,
+    PARAMETER_SETS_ANNOTATION,
+    SIMUUN_NS,
+    SSC_NS,
+    SSD_NAME,
+    SSD_NS,
+    SSV_NS,
+    _q,
+    check_annotations,
+    check_references,
+)
 
 # FMI types that have an SSP counterpart of the same name; an Enumeration value is
 # written as its integer, the only form that needs no ssc:Enumerations table.
-_SSV_TYPES = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer",
-              "Boolean": "Boolean", "String": "String"}
+_SSV_TYPES = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean", "String": "String"}
 _CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String")
 _ATTRIBUTE_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")  # (fullmatch) an XML attribute name
-_RESERVED_NAMES = {"con", "prn", "aux", "nul", *(f"com{i}" for i in range(10)),
-                   *(f"lpt{i}" for i in range(10))}  # Windows refuses these as file stems
+_RESERVED_NAMES = {
+    "con",
+    "prn",
+    "aux",
+    "nul",
+    *(f"com{i}" for i in range(10)),
+    *(f"lpt{i}" for i in range(10)),
+}  # Windows refuses these as file stems
 
 Settings = Mapping[str, "str | float | int | bool"]
 
 
-def write_ssp(system: System, path: str | Path, settings: Settings | None = None,
-              parameter_sets: Mapping[str, Mapping[str, Value]] | None = None) -> Path:
+def write_ssp(
+    system: System,
+    path: str | Path,
+    settings: Settings | None = None,
+    parameter_sets: Mapping[str, Mapping[str, Value]] | None = None,
+) -> Path:
     """Write ``system`` as an SSP 1.0 archive.
 
     Parameters
@@ -79,16 +100,21 @@ def write_ssp(system: System, path: str | Path, settings: Settings | None = None
     members = _resource_members(system)
     sets = _typed_parameter_sets(system, parameter_sets, path.name)
     set_members = {name: f"resources/{name}.ssv" for name in sets}
-    document = _ssd_document(system, {name: quote(m) for name, m in members.items()},
-                             settings, path.name,
-                             {name: quote(m) for name, m in set_members.items()}, _carrying_values(system))
+    document = _ssd_document(
+        system,
+        {name: quote(m) for name, m in members.items()},
+        settings,
+        path.name,
+        {name: quote(m) for name, m in set_members.items()},
+        _carrying_values(system),
+    )
 
     def write(tmp: Path) -> None:
         with zipfile.ZipFile(tmp, "x") as zf, tempfile.TemporaryDirectory(prefix="simuun_ssp_") as copies:
             zf.writestr(SSD_NAME, document, compress_type=zipfile.ZIP_DEFLATED)
             for name, member in set_members.items():
                 zf.writestr(member, _ssv_document(sets[name], name), compress_type=zipfile.ZIP_DEFLATED)
-            for k, (name, member) in enumerate(members.items()):   # names may be anything: numbered copies
+            for k, (name, member) in enumerate(members.items()):  # names may be anything: numbered copies
                 fmu = _fmu_with_values(system.components[name], Path(copies) / f"{k}.fmu")
                 # an FMU is a zip already: deflating it again costs time and saves nothing
                 zf.write(fmu, member, compress_type=zipfile.ZIP_STORED)
@@ -100,8 +126,11 @@ def write_ssp(system: System, path: str | Path, settings: Settings | None = None
 def _carrying_values(system: System) -> set[str]:
     """The components whose FMU copies will start from their values (see :func:`_fmu_with_values`)."""
     try:
-        return {name for name, c in system.components.items()
-                if c.values and reads_own_start_values(model_description(c.fmu))}
+        return {
+            name
+            for name, c in system.components.items()
+            if c.values and reads_own_start_values(model_description(c.fmu))
+        }
     except ArchiveError as exc:
         raise SSPError(str(exc)) from None
 
@@ -111,8 +140,9 @@ def _fmu_with_values(component: Component, copy: Path) -> Path:
     (:func:`orchestrator.starts.copy_with_start_values`), else the FMU itself."""
     if not component.values:
         return component.fmu
-    starts = {name: _format_value(component.model.variables[name].type, value)
-              for name, value in component.values.items()}
+    starts = {
+        name: _format_value(component.model.variables[name].type, value) for name, value in component.values.items()
+    }
     try:
         written = copy_with_start_values(component.fmu, starts, copy)
     except ArchiveError as exc:
@@ -120,8 +150,12 @@ def _fmu_with_values(component: Component, copy: Path) -> Path:
     return copy if written else component.fmu
 
 
-def write_ssd(system: System, path: str | Path, settings: Settings | None = None,
-              parameter_sets: Mapping[str, Mapping[str, Value]] | None = None) -> Path:
+def write_ssd(
+    system: System,
+    path: str | Path,
+    settings: Settings | None = None,
+    parameter_sets: Mapping[str, Mapping[str, Value]] | None = None,
+) -> Path:
     """Write ``system`` as a loose ``.ssd`` that refers to the FMUs where they are.
 
     Component sources are the FMU paths relative to the folder of ``path`` (or absolute
@@ -134,8 +168,9 @@ def write_ssd(system: System, path: str | Path, settings: Settings | None = None
     sets = _typed_parameter_sets(system, parameter_sets, path.name)
     set_files = {name: path.with_name(f"{path.stem}.{name}.ssv") for name in sets}
     sources = {name: _relative_uri(c.fmu, path.parent) for name, c in system.components.items()}
-    document = _ssd_document(system, sources, settings, path.name,
-                             {name: quote(f.name) for name, f in set_files.items()})
+    document = _ssd_document(
+        system, sources, settings, path.name, {name: quote(f.name) for name, f in set_files.items()}
+    )
     for name, file in set_files.items():  # the sets first: the SSD must not list missing files
         data = _ssv_document(sets[name], name)
         _write(file, lambda tmp, data=data: tmp.write_bytes(data))
@@ -143,8 +178,9 @@ def write_ssd(system: System, path: str | Path, settings: Settings | None = None
     return path
 
 
-def write_ssv(values: Mapping[str, Value], path: str | Path,
-              types: Mapping[str, str] | None = None, name: str | None = None) -> Path:
+def write_ssv(
+    values: Mapping[str, Value], path: str | Path, types: Mapping[str, str] | None = None, name: str | None = None
+) -> Path:
     """Write a stand-alone SSP parameter set (``.ssv``).
 
     Parameters
@@ -178,8 +214,7 @@ def write_ssv(values: Mapping[str, Value], path: str | Path,
         else:
             kind = types[ref]
         if kind not in _SSV_TYPES:
-            raise SSPError(f"{path.name}: parameter '{ref}' has type {kind!r}; "
-                           f"expected one of {', '.join(_SSV_TYPES)}")
+            raise SSPError(f"{path.name}: parameter '{ref}' has type {kind!r}; expected one of {', '.join(_SSV_TYPES)}")
         try:
             typed[ref] = (kind, coerce(Variable(ref, 0, kind, "parameter", "fixed"), value, ref))
         except SimuunError as exc:
@@ -187,8 +222,7 @@ def write_ssv(values: Mapping[str, Value], path: str | Path,
     return _write_ssv(typed, path, name)
 
 
-def write_ssv_for(system: System, values: Mapping[str, Value], path: str | Path,
-                  name: str | None = None) -> Path:
+def write_ssv_for(system: System, values: Mapping[str, Value], path: str | Path, name: str | None = None) -> Path:
     """Write ``values`` for ``system`` as an ``.ssv``, typed as its FMUs declare.
 
     Keys are ``component.variable`` with ``[*]`` wildcards, expanded in the file to
@@ -225,16 +259,16 @@ def _python_type(value: Value) -> str:
     return "String"
 
 
-def _typed_parameter_sets(system: System, parameter_sets: Mapping[str, Mapping[str, Value]] | None,
-                          where: str) -> dict[str, dict[str, tuple[str, Value]]]:
+def _typed_parameter_sets(
+    system: System, parameter_sets: Mapping[str, Mapping[str, Value]] | None, where: str
+) -> dict[str, dict[str, tuple[str, Value]]]:
     """Each set's values typed per the FMU variables, after checking the set names."""
     sets: dict[str, dict[str, tuple[str, Value]]] = {}
     seen: dict[str, str] = {}
     for name, values in (parameter_sets or {}).items():
         _check_set_name(name, where)
         if name.lower() in seen:  # one file each, also on case-insensitive file systems
-            raise SSPError(f"{where}: parameter set names '{seen[name.lower()]}' and '{name}' "
-                           "differ only in case")
+            raise SSPError(f"{where}: parameter set names '{seen[name.lower()]}' and '{name}' differ only in case")
         seen[name.lower()] = name
         sets[name] = _typed_values(system, values, f"{where}: parameter set '{name}'")
     return sets
@@ -242,8 +276,10 @@ def _typed_parameter_sets(system: System, parameter_sets: Mapping[str, Mapping[s
 
 def _check_set_name(name: object, where: str) -> None:
     if not isinstance(name, str) or not _SET_NAME.fullmatch(name) or name.lower() in _RESERVED_NAMES:
-        raise SSPError(f"{where}: parameter set name {name!r} is not a safe file name "
-                       "(up to 64 letters, digits, '_' and '-', not starting with '-')")
+        raise SSPError(
+            f"{where}: parameter set name {name!r} is not a safe file name "
+            "(up to 64 letters, digits, '_' and '-', not starting with '-')"
+        )
 
 
 def _typed_values(system: System, values: Mapping[str, Value], where: str) -> dict[str, tuple[str, Value]]:
@@ -296,18 +332,27 @@ def _relative_uri(target: Path, folder: Path) -> str:
     return quote(Path(relative).as_posix())
 
 
-def _ssd_document(system: System, sources: Mapping[str, str], settings: Settings | None,
-                  where: str, parameter_sets: Mapping[str, str] | None = None,
-                  carrying: set[str] = frozenset()) -> bytes:
+def _ssd_document(
+    system: System,
+    sources: Mapping[str, str],
+    settings: Settings | None,
+    where: str,
+    parameter_sets: Mapping[str, str] | None = None,
+    carrying: set[str] = frozenset(),
+) -> bytes:
     """The ``SystemStructure.ssd`` of ``system`` as UTF-8 bytes.
 
     ``parameter_sets`` maps each set's name to the URI of its ``.ssv``, relative to the
     SSD; ``carrying`` names the components whose FMUs start from their values.
     """
     settings = _settings_dict(settings)
-    root = etree.Element(_q("ssd", "SystemStructureDescription"),
-                         nsmap={"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS},
-                         version="1.0", name=system.name, generationTool="simuun")
+    root = etree.Element(
+        _q("ssd", "SystemStructureDescription"),
+        nsmap={"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS},
+        version="1.0",
+        name=system.name,
+        generationTool="simuun",
+    )
     system_el = etree.SubElement(root, _q("ssd", "System"), name=system.name)
     used = _connectors_used(system, carrying)
     if system.components:
@@ -317,9 +362,14 @@ def _ssd_document(system: System, sources: Mapping[str, str], settings: Settings
     if system.connections:
         connections = etree.SubElement(system_el, _q("ssd", "Connections"))
         for c in system.connections:
-            etree.SubElement(connections, _q("ssd", "Connection"),
-                             startElement=c.source, startConnector=c.source_var,
-                             endElement=c.target, endConnector=c.target_var)
+            etree.SubElement(
+                connections,
+                _q("ssd", "Connection"),
+                startElement=c.source,
+                startConnector=c.source_var,
+                endElement=c.target,
+                endConnector=c.target_var,
+            )
     annotations = _system_annotations(system, settings, parameter_sets, where)
     if annotations:
         etree.SubElement(system_el, _q("ssd", "Annotations")).extend(annotations)
@@ -328,7 +378,7 @@ def _ssd_document(system: System, sources: Mapping[str, str], settings: Settings
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
-def _settings_dict(settings: object) -> dict[str, "str | float | int | bool"]:
+def _settings_dict(settings: object) -> dict[str, str | float | int | bool]:
     """The settings as a dict; a ``MasterSettings`` (anything with ``as_dict``) included."""
     if settings is None:
         return {}
@@ -352,7 +402,8 @@ def _connectors_used(system: System, carrying: set[str] = frozenset()) -> dict[s
     used: dict[str, set[str]] = {
         name: {v for v in c.values if name not in carrying or c.model.variables[v].causality != "input"}
         | {v.name for v in c.model.variables.values() if v.causality == "output" and v.type != "String"}
-        for name, c in system.components.items()}
+        for name, c in system.components.items()
+    }
     for c in system.connections:
         used[c.source].add(c.source_var)
         used[c.target].add(c.target_var)
@@ -360,14 +411,14 @@ def _connectors_used(system: System, carrying: set[str] = frozenset()) -> dict[s
 
 
 def _component_element(component: Component, source: str, used: set[str]) -> etree._Element:
-    el = etree.Element(_q("ssd", "Component"), name=component.name, type=FMU_MIME,
-                       source=source, implementation="CoSimulation")
+    el = etree.Element(
+        _q("ssd", "Component"), name=component.name, type=FMU_MIME, source=source, implementation="CoSimulation"
+    )
     variables = [v for v in component.model.variables.values() if v.name in used]  # FMU order
     if variables:
         connectors = etree.SubElement(el, _q("ssd", "Connectors"))
         for var in variables:
-            connector = etree.SubElement(connectors, _q("ssd", "Connector"),
-                                         name=var.name, kind=var.causality)
+            connector = etree.SubElement(connectors, _q("ssd", "Connector"), name=var.name, kind=var.causality)
             if var.type in _CONNECTOR_TYPES:
                 etree.SubElement(connector, _q("ssc", var.type))
     if component.values:
@@ -385,8 +436,7 @@ def _parameter_set(component: Component) -> etree._Element:
     for name, value in component.values.items():
         fmi_type = component.model.variables[name].type
         parameter = etree.SubElement(parameters, _q("ssv", "Parameter"), name=name)
-        etree.SubElement(parameter, _q("ssv", _SSV_TYPES[fmi_type]),
-                         value=_format_value(fmi_type, value))
+        etree.SubElement(parameter, _q("ssv", _SSV_TYPES[fmi_type]), value=_format_value(fmi_type, value))
     return parameter_set
 
 
@@ -418,8 +468,9 @@ def _format_setting(value: str | float | int | bool) -> str:
     return str(value)
 
 
-def _system_annotations(system: System, settings: Settings,
-                        parameter_sets: Mapping[str, str] | None, where: str) -> list[etree._Element]:
+def _system_annotations(
+    system: System, settings: Settings, parameter_sets: Mapping[str, str] | None, where: str
+) -> list[etree._Element]:
     """The ``ssc:Annotation`` elements of the system: our master settings and parameter
     sets, then one ``simuun:Properties`` per entry of ``system.annotations``."""
     annotations = []
@@ -438,8 +489,7 @@ def _system_annotations(system: System, settings: Settings,
     return annotations
 
 
-def _attribute_annotation(kind: str, tag: str, attributes: Mapping[str, str], where: str,
-                          what: str) -> etree._Element:
+def _attribute_annotation(kind: str, tag: str, attributes: Mapping[str, str], where: str, what: str) -> etree._Element:
     """``<ssc:Annotation type="kind"><simuun:tag key="text" .../></ssc:Annotation>``.
 
     Each text is kept exactly: lxml escapes tabs, newlines, quotes and ``<&`` in

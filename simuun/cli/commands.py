@@ -40,6 +40,7 @@ from .options import UsageError
 def _run(model: Model, system: System, settings: MasterSettings, args, scratch: Path | None = None) -> Run:
     """Co-simulate (:func:`simuun.model.execute`), writing the CSV even when the run stops
     early; ``scratch``: the command's temporary folder, where the FMUs are unpacked."""
+
     def abandon(run: Run, signum: int) -> None:
         """An FMU stuck in native code after a signal: keep what there is, then exit."""
         kept = ""
@@ -51,13 +52,16 @@ def _run(model: Model, system: System, settings: MasterSettings, args, scratch: 
                 kept = f"; {exc}"
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
-        _say(f"simuun: interrupted by {signal.Signals(signum).name}; a component did not return from its call "
-             f"within {2 * GRACE:g} s, so the run was abandoned{kept}")
+        _say(
+            f"simuun: interrupted by {signal.Signals(signum).name}; a component did not return from its call "
+            f"within {2 * GRACE:g} s, so the run was abandoned{kept}"
+        )
 
     outputs = None if args.outputs is None else args.outputs.split()
     try:
-        run = execute(model, system, settings, outputs=outputs, progress=options.progress(args), workdir=scratch,
-                      on_hang=abandon)
+        run = execute(
+            model, system, settings, outputs=outputs, progress=options.progress(args), workdir=scratch, on_hang=abandon
+        )
     except (SimulationError, SimulationInterrupted) as exc:
         partial = getattr(exc, "run", None)
         if args.out is not None and partial is not None and len(partial.result):
@@ -71,13 +75,15 @@ def _run(model: Model, system: System, settings: MasterSettings, args, scratch: 
 
 def cmd_locomote(args) -> int:
     """``simuun swim`` and ``simuun crawl``."""
-    model, system, settings = options.MODELS[args.command](args).ready(args.stop_time, fmu_dir=args.fmu_dir,
-                                                                        **options.master_options(args))
+    model, system, settings = options.MODELS[args.command](args).ready(
+        args.stop_time, fmu_dir=args.fmu_dir, **options.master_options(args)
+    )
     args.out = args.out or Path(f"{args.command}.csv")
     args.plot = args.plot or args.out.with_suffix(".png")
     config = getattr(model, "config", None)
-    files = options.check_files(args, system, ("out", "plot", "ssp", "animation"),
-                                  **{"--cpg-config": None if config is None else Path(config)})
+    files = options.check_files(
+        args, system, ("out", "plot", "ssp", "animation"), **{"--cpg-config": None if config is None else Path(config)}
+    )
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
     run = _run(model, system, settings, args)
@@ -85,21 +91,36 @@ def cmd_locomote(args) -> int:
     if args.animation is not None:
         run.animate(args.animation)
     report = {**run.metrics, "wall_time_s": run.wall_time, "stop_time": settings.stop_time, "step": settings.step}
-    _report(args, report, files, [*run.metrics.lines(), f"simulated {settings.stop_time:g} s in {run.wall_time:.2f} s "
-                                  f"wall time ({settings.stop_time / run.wall_time:.1f}x real time)"], run.metrics.note)
+    _report(
+        args,
+        report,
+        files,
+        [
+            *run.metrics.lines(),
+            f"simulated {settings.stop_time:g} s in {run.wall_time:.2f} s "
+            f"wall time ({settings.stop_time / run.wall_time:.1f}x real time)",
+        ],
+        run.metrics.note,
+    )
     return 0
 
 
 def cmd_centering(args) -> int:
     if args.no_run and args.ssp is None:
         raise SimuunError("--no-run needs --ssp FILE")
-    model, system, settings = options.centering(args).ready(args.stop_time, fmu_dir=args.fmu_dir,
-                                                              **options.master_options(args))
+    model, system, settings = options.centering(args).ready(
+        args.stop_time, fmu_dir=args.fmu_dir, **options.master_options(args)
+    )
     if args.out is None and not args.no_run:
         args.out = Path("centering.csv")
     walls = Path(model.walls)  # type: ignore[attr-defined]
-    files = options.check_files(args, system, ("out", "ssp"), None if args.no_run else options.plots_prefix(args),
-                                  **{"--walls": walls if walls.is_file() else None})
+    files = options.check_files(
+        args,
+        system,
+        ("out", "ssp"),
+        None if args.no_run else options.plots_prefix(args),
+        **{"--walls": walls if walls.is_file() else None},
+    )
     if args.ssp is not None:
         write_ssp(system, args.ssp, settings)
         if args.no_run:
@@ -107,10 +128,19 @@ def cmd_centering(args) -> int:
             return 0
     run = _run(model, system, settings, args)
     figures = Metrics(centering_metrics(run.result, system).as_dict())
-    report = {**figures, **_passage(run, options.plots_prefix(args)), "wall_time_s": run.wall_time,
-              "stop_time": settings.stop_time, "simulated": run.simulated}
-    _report(args, report, files, [f"simulated {run.simulated:g} s of '{system.name}' in {run.wall_time:.2f} s",
-                                  *figures.lines()])
+    report = {
+        **figures,
+        **_passage(run, options.plots_prefix(args)),
+        "wall_time_s": run.wall_time,
+        "stop_time": settings.stop_time,
+        "simulated": run.simulated,
+    }
+    _report(
+        args,
+        report,
+        files,
+        [f"simulated {run.simulated:g} s of '{system.name}' in {run.wall_time:.2f} s", *figures.lines()],
+    )
     return 0
 
 
@@ -121,15 +151,35 @@ def cmd_run(args) -> int:
         system, settings = model.read(workdir, args.stop_time, **options.master_options(args))
         roles = Roles.of(system)
         plots = options.plots_prefix(args) if roles is not None and roles.sensors is not None else None
-        files = options.check_files(args, system, ("out",), plots, **{
-            "the system": args.system, "--parameter-set": parameter_file if parameter_file.is_file() else None})
+        files = options.check_files(
+            args,
+            system,
+            ("out",),
+            plots,
+            **{"the system": args.system, "--parameter-set": parameter_file if parameter_file.is_file() else None},
+        )
         run = _run(model, system, settings, args, scratch=Path(workdir))
         drawn = _passage(run, plots) if plots is not None else {}
-    report = {"wall_time_s": run.wall_time, "stop_time": settings.stop_time, "step": settings.step,
-              "algorithm": settings.algorithm, "rows": int(len(run.result)), **run.metrics, **drawn}
-    _report(args, report, files, [f"simulated {settings.stop_time:g} s of '{system.name}' ({len(system.components)} "
-                                  f"components, {len(system.connections)} connections) in {run.wall_time:.2f} s",
-                                  *run.metrics.lines()], run.metrics.note)
+    report = {
+        "wall_time_s": run.wall_time,
+        "stop_time": settings.stop_time,
+        "step": settings.step,
+        "algorithm": settings.algorithm,
+        "rows": int(len(run.result)),
+        **run.metrics,
+        **drawn,
+    }
+    _report(
+        args,
+        report,
+        files,
+        [
+            f"simulated {settings.stop_time:g} s of '{system.name}' ({len(system.components)} "
+            f"components, {len(system.connections)} connections) in {run.wall_time:.2f} s",
+            *run.metrics.lines(),
+        ],
+        run.metrics.note,
+    )
     return 0
 
 
@@ -137,45 +187,78 @@ def cmd_sweep(args) -> int:
     model, fixed = options.study(args)
     cases = options.sweep_cases(args, model, fixed)
     with options.dask_client(args.scheduler) as client:
-        outcome = run_sweep(model, cases, args.out, stop_time=fixed.stop_time, options=options.master_options(fixed),
-                            fmu_dir=getattr(fixed, "fmu_dir", None), workers=args.workers, client=client,
-                            resume=args.resume, results=args.results, progress=options.progress(args),
-                            case_timeout=args.case_timeout, retry_failed=args.retry_failed,
-                            no_workers=args.no_workers)
+        outcome = run_sweep(
+            model,
+            cases,
+            args.out,
+            stop_time=fixed.stop_time,
+            options=options.master_options(fixed),
+            fmu_dir=getattr(fixed, "fmu_dir", None),
+            workers=args.workers,
+            client=client,
+            resume=args.resume,
+            results=args.results,
+            progress=options.progress(args),
+            case_timeout=args.case_timeout,
+            retry_failed=args.retry_failed,
+            no_workers=args.no_workers,
+        )
     kept = f", {outcome.kept} kept from before" if outcome.kept else ""
     kept += f" ({outcome.others} other row{'s' * (outcome.others != 1)} left in the table)" if outcome.others else ""
-    print(json.dumps(outcome.as_dict()) if args.json else f"{outcome.cases} cases: {outcome.ran} run{kept}, "
-          f"{outcome.failed} failed, in {outcome.wall_time_s:.1f} s; table: {outcome.table}")
+    print(
+        json.dumps(outcome.as_dict())
+        if args.json
+        else f"{outcome.cases} cases: {outcome.ran} run{kept}, "
+        f"{outcome.failed} failed, in {outcome.wall_time_s:.1f} s; table: {outcome.table}"
+    )
     if outcome.failed:
-        print(f"simuun: {outcome.failed} of {outcome.ran} cases failed (see the error column of {outcome.table})",
-              file=sys.stderr)
+        print(
+            f"simuun: {outcome.failed} of {outcome.ran} cases failed (see the error column of {outcome.table})",
+            file=sys.stderr,
+        )
     return 1 if outcome.failed else 0
 
 
 def cmd_experiment(args) -> int:
-    from ..experiments import EXPERIMENTS   # the studies and their figures: only this command needs them
+    from ..experiments import EXPERIMENTS  # the studies and their figures: only this command needs them
+
     names = list(EXPERIMENTS) if args.name == "all" and args.table is None else [args.name]
     if names[0] not in EXPERIMENTS:
-        raise UsageError(f"simuun experiment: error: '{args.name}' is not one of {', '.join(EXPERIMENTS)}"
-                         + (" (--from draws one study's table)" if args.table is not None else ", all"))
+        raise UsageError(
+            f"simuun experiment: error: '{args.name}' is not one of {', '.join(EXPERIMENTS)}"
+            + (" (--from draws one study's table)" if args.table is not None else ", all")
+        )
     if args.out is None and args.table is None:
         raise UsageError("simuun experiment: error: running a study needs --out DIR (--from TABLE.csv draws one)")
     failed = 0
     with options.dask_client(args.scheduler) as client:
         for study in (EXPERIMENTS[name] for name in names):
-            if args.table is not None:   # drawn from the saved table (its results folder beside it), not run
+            if args.table is not None:  # drawn from the saved table (its results folder beside it), not run
                 table, results = study.read(args.table), args.table.with_name(f"{study.name}_results")
                 (args.out or args.table.parent).mkdir(parents=True, exist_ok=True)
-                figure = study.draw(table, (args.out or args.table.parent) / f"{study.name}.png",
-                                    results=results if results.is_dir() else None)
+                figure = study.draw(
+                    table,
+                    (args.out or args.table.parent) / f"{study.name}.png",
+                    results=results if results.is_dir() else None,
+                )
                 print(f"{study.name}: from {args.table}; figure {figure}")
             else:
-                outcome, table = study.run(args.out, stop_time=args.stop_time, workers=args.workers, client=client,
-                                           resume=args.resume, progress=options.progress(args), fmu_dir=args.fmu_dir,
-                                           case_timeout=args.case_timeout, retry_failed=args.retry_failed)
+                outcome, table = study.run(
+                    args.out,
+                    stop_time=args.stop_time,
+                    workers=args.workers,
+                    client=client,
+                    resume=args.resume,
+                    progress=options.progress(args),
+                    fmu_dir=args.fmu_dir,
+                    case_timeout=args.case_timeout,
+                    retry_failed=args.retry_failed,
+                )
                 failed += outcome.failed
-                print(f"{study.name}: {outcome.cases} cases ({outcome.failed} failed) in {outcome.wall_time_s:.1f} s; "
-                      f"table {outcome.table}; figure {study.draw(table, args.out / f'{study.name}.png')}")
+                print(
+                    f"{study.name}: {outcome.cases} cases ({outcome.failed} failed) in {outcome.wall_time_s:.1f} s; "
+                    f"table {outcome.table}; figure {study.draw(table, args.out / f'{study.name}.png')}"
+                )
             print("\n".join("  " + line for line in study.summary(table)))
     if failed:
         print(f"simuun: {failed} cases failed (see the error columns of the tables in {args.out})", file=sys.stderr)
@@ -209,7 +292,7 @@ def cmd_info(args) -> int:
 def cmd_plot(args) -> int:
     try:
         result = read_csv(args.result)
-    except ValueError as exc:   # numpy's parser: a malformed row
+    except ValueError as exc:  # numpy's parser: a malformed row
         raise SimuunError(f"{args.result}: not a results CSV ({exc})") from None
     names = result.dtype.names or ()
     if "time" not in names:
@@ -240,8 +323,14 @@ def _report(args, summary: dict, files: dict[str, Path], lines: list[str], note:
     print("\n".join(lines + drawn + written + ([f"note: {note}"] if note else [])))
 
 
-def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
-                  file: TextIO | None = None, line: str | None = None) -> None:
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
     """Show a damaged row of a table, dropped, in one line (``simuun: t.csv line 7:
     dropped (...)``), other warnings as Python does."""
     if issubclass(category, DamagedRowWarning):
@@ -258,13 +347,22 @@ def _say(message: str) -> None:
         pass
 
 
-COMMANDS = {"build": cmd_build, "swim": cmd_locomote, "crawl": cmd_locomote, "centering": cmd_centering,
-            "run": cmd_run, "graph": cmd_graph, "sweep": cmd_sweep, "experiment": cmd_experiment, "info": cmd_info,
-            "plot": cmd_plot}
+COMMANDS = {
+    "build": cmd_build,
+    "swim": cmd_locomote,
+    "crawl": cmd_locomote,
+    "centering": cmd_centering,
+    "run": cmd_run,
+    "graph": cmd_graph,
+    "sweep": cmd_sweep,
+    "experiment": cmd_experiment,
+    "info": cmd_info,
+    "plot": cmd_plot,
+}
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:   # a sweep passes the options it does not take on to the command it sweeps
+    try:  # a sweep passes the options it does not take on to the command it sweeps
         args, extra = options.parser().parse_known_args(argv)
         if extra and args.command != "sweep":
             options.parser().error(f"unrecognized arguments: {' '.join(extra)}")
@@ -272,7 +370,7 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(exc, file=sys.stderr)
         return 2
-    if options.progress(args):   # simuun.build's "building X.fmu" (a build takes seconds)
+    if options.progress(args):  # simuun.build's "building X.fmu" (a build takes seconds)
         log = logging.getLogger("simuun.build")
         if not log.handlers:
             handler = logging.StreamHandler(sys.stderr)

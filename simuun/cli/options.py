@@ -25,13 +25,13 @@ import io
 import math
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, fields, is_dataclass
 from decimal import Decimal, InvalidOperation
 from functools import cache
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from fmus.drag_model.friction import GroundFriction
 from orchestrator.errors import SimuunError
@@ -50,7 +50,7 @@ from ..studies import CASE_TIMEOUT, MAX_CASES, combine
 from ..swimmers import Body, Chain, CpgSwimmer, ExplicitGait, Swimmer
 from ..systems import SystemFile
 
-PRESETS = {"eel": "forward", "eel-backward": "backward"}   # swim --preset: the direction of Swimmer.eel
+PRESETS = {"eel": "forward", "eel-backward": "backward"}  # swim --preset: the direction of Swimmer.eel
 # the options of one run's files, which a sweep (one table) does not take
 RUN_FILES = ("ssp", "plot", "plots", "animation", "no_run", "outputs")
 # The master options offered, with their metavar and meaning (MasterSettings' fields; its
@@ -61,8 +61,11 @@ MASTER = {
     "algorithm": (None, "stepping order"),
     "output_interval": ("S", "time between recorded rows, a multiple of the step (default: every step)"),
     "extrapolation": (None, "predicted inputs are held at the step mean of this extrapolation"),
-    "predict": ("PATTERNS", "space-separated component.variable patterns (*, ? and [*] allowed; each must match a "
-                            "connected input) of the inputs that extrapolation, iteration and step control act on"),
+    "predict": (
+        "PATTERNS",
+        "space-separated component.variable patterns (*, ? and [*] allowed; each must match a "
+        "connected input) of the inputs that extrapolation, iteration and step control act on",
+    ),
     "iterations": ("N", "strong coupling: repeat each step up to N times until converged"),
     "coupling_tolerance": ("TOL", "relative convergence tolerance of the iteration"),
     "acceleration": (None, "fixed-point update of the iteration"),
@@ -134,6 +137,7 @@ class Option:
             if p.bound is not None and abs(value) > p.bound + 1e-12:
                 raise argparse.ArgumentTypeError(f"{text} degrees is more than {math.degrees(p.bound):g} in magnitude")
             return value
+
         return radians
 
     def add(self, group) -> None:
@@ -142,14 +146,25 @@ class Option:
         if p.type == "bool":
             group.add_argument(p.flag, dest=self.path, action="store_const", const=True, help=doc)
             return
-        metavar = "DEG" if p.angle else "LINK" if p.type == "tuple[int, ...]" else \
-            None if self.convert() is str or p.choices else "N" if "int" in p.type else \
-            "X" if p.unit in ("", "1") else p.unit.upper()
+        metavar = (
+            "DEG"
+            if p.angle
+            else "LINK"
+            if p.type == "tuple[int, ...]"
+            else None
+            if self.convert() is str or p.choices
+            else "N"
+            if "int" in p.type
+            else "X"
+            if p.unit in ("", "1")
+            else p.unit.upper()
+        )
         nargs = ("*" if metavar == "LINK" else "+") if self.many else None
         if nargs == "*":
             doc += "; given alone: every link"
-        group.add_argument(p.flag, dest=self.path, type=self.convert(), choices=p.choices, nargs=nargs,
-                           metavar=metavar, help=doc)
+        group.add_argument(
+            p.flag, dest=self.path, type=self.convert(), choices=p.choices, nargs=nargs, metavar=metavar, help=doc
+        )
 
     def value(self, given: Any) -> Any:
         """The model's value of what argparse gave: a list as a tuple, one of a per-link value as a number."""
@@ -177,8 +192,11 @@ def described(p: Parameter) -> str:
     """A parameter's help: its doc and its default, as a person reads it (degrees for angles,
     with the unit); the doc of a default None says what it stands for, which on the command
     line is what an option not given means. A flag is off by default."""
-    shown = "" if p.default is None or p.type == "bool" else \
-        f" (default {describe_value(p, p.default) if p.default != () else 'none'})"
+    shown = (
+        ""
+        if p.default is None or p.type == "bool"
+        else f" (default {describe_value(p, p.default) if p.default != () else 'none'})"
+    )
     return (p.doc + shown).replace("(None: ", "(default: ").replace("%", "%%")
 
 
@@ -195,8 +213,12 @@ def _declared(cls: type, name: str) -> type:
 PARAPODIA = "parapodia (report section 2.1, Fig. 3-f; explicit gait only)"
 
 
-def add_model(p: argparse.ArgumentParser, classes: tuple[type, ...], parts: dict[type, str],
-              extra: dict[type, tuple[Option, ...]] | None = None) -> dict[str, argparse._ArgumentGroup]:
+def add_model(
+    p: argparse.ArgumentParser,
+    classes: tuple[type, ...],
+    parts: dict[type, str],
+    extra: dict[type, tuple[Option, ...]] | None = None,
+) -> dict[str, argparse._ArgumentGroup]:
     """The options of the CLI-visible parameters of the models ``classes`` (and the
     ``extra`` options of a part), in argument groups titled by the part of the model that
     declares them (``parts``; the appendages' and their stroke's together); the options
@@ -220,12 +242,18 @@ def add_model(p: argparse.ArgumentParser, classes: tuple[type, ...], parts: dict
 
 def friction_options() -> tuple[Option, ...]:
     """The crawler's ground friction coefficients (:class:`GroundFriction`'s fields and their metadata)."""
-    return tuple(Option(Parameter(f.name, f.default, f.metadata["unit"], f.metadata["meaning"], type=str(f.type)),
-                        f"friction.{f.name}") for f in fields(GroundFriction))
+    return tuple(
+        Option(
+            Parameter(f.name, f.default, f.metadata["unit"], f.metadata["meaning"], type=str(f.type)),
+            f"friction.{f.name}",
+        )
+        for f in fields(GroundFriction)
+    )
 
 
-def add_master(p: argparse.ArgumentParser, defaults: dict[str, MasterSettings] | None,
-               own: tuple[type, ...] = ()) -> None:
+def add_master(
+    p: argparse.ArgumentParser, defaults: dict[str, MasterSettings] | None, own: tuple[type, ...] = ()
+) -> None:
     """The master options, every one a field of :class:`MasterSettings`; ``defaults``: the
     settings the command's models run under by default, by label (None: a system file's,
     else MasterSettings'); ``own``: models with a parameter of the same name (Centering's
@@ -241,16 +269,27 @@ def add_master(p: argparse.ArgumentParser, defaults: dict[str, MasterSettings] |
         elif defaults is None:
             doc += f" (default: the system's, else {getattr(MasterSettings(), f.name)})"
         elif f.type != "bool" and "default" not in doc:
-            shown = [f"{v:g}" if isinstance(v, float) else str(v)
-                     for v in (getattr(s, f.name) for s in defaults.values())]
-            doc += f" (default {shown[0]})" if len(set(shown)) == 1 else " (default: the model's; " + ", ".join(
-                f"{value} {label}" for value, label in zip(shown, defaults)) + ")"
+            shown = [
+                f"{v:g}" if isinstance(v, float) else str(v) for v in (getattr(s, f.name) for s in defaults.values())
+            ]
+            doc += (
+                f" (default {shown[0]})"
+                if len(set(shown)) == 1
+                else " (default: the model's; "
+                + ", ".join(f"{value} {label}" for value, label in zip(shown, defaults))
+                + ")"
+            )
         flag = "--" + f.name.replace("_", "-")
         if f.type == "bool":
             g.add_argument(flag, action="store_const", const=True, help=doc)
         else:
-            g.add_argument(flag, choices=CHOICES.get(f.name), metavar=metavar, help=doc,
-                           type=integer if f.type == "int" else str if "str" in f.type else number)
+            g.add_argument(
+                flag,
+                choices=CHOICES.get(f.name),
+                metavar=metavar,
+                help=doc,
+                type=integer if f.type == "int" else str if "str" in f.type else number,
+            )
 
 
 def add_results(p: argparse.ArgumentParser, csv_default: str | None) -> argparse._ArgumentGroup:
@@ -258,12 +297,19 @@ def add_results(p: argparse.ArgumentParser, csv_default: str | None) -> argparse
     outputs it records, the summary."""
     r = p.add_argument_group("results")
     where = f" (default: {csv_default} in the current folder)" if csv_default else ""
-    r.add_argument("--out", type=Path, metavar="CSV",
-                   help="write every recorded output to this CSV (columns time, component.variable), and their "
-                        f"units and descriptions beside it (CSV-metadata.json){where}")
-    r.add_argument("--outputs", metavar="PATTERNS",
-                   help="record only these space-separated component.variable patterns ([*]: any index, *: "
-                        "anything), e.g. \"body.link[4].* body.com.*\" (default: every output)")
+    r.add_argument(
+        "--out",
+        type=Path,
+        metavar="CSV",
+        help="write every recorded output to this CSV (columns time, component.variable), and their "
+        f"units and descriptions beside it (CSV-metadata.json){where}",
+    )
+    r.add_argument(
+        "--outputs",
+        metavar="PATTERNS",
+        help="record only these space-separated component.variable patterns ([*]: any index, *: "
+        'anything), e.g. "body.link[4].* body.com.*" (default: every output)',
+    )
     r.add_argument("--json", action="store_true", help="print one JSON object with the summary")
     r.add_argument("--no-progress", action="store_true", help="do not draw a progress bar")
     return r
@@ -273,17 +319,23 @@ def add_files(r, plot: bool = True) -> None:
     """The files of a model's run besides its CSV, and the FMU folder."""
     r.add_argument("--ssp", type=Path, metavar="FILE", help="also write the system as an SSP file")
     if plot:
-        r.add_argument("--plot", type=Path, metavar="PNG",
-                       help="link trajectories picture (default: the CSV's name with .png)")
+        r.add_argument(
+            "--plot", type=Path, metavar="PNG", help="link trajectories picture (default: the CSV's name with .png)"
+        )
         r.add_argument("--animation", type=Path, metavar="GIF", help="also write an animated GIF of the body moving")
-    r.add_argument("--fmu-dir", type=Path, metavar="DIR",
-                   help=f"where FMUs are built and reused (default {default_fmu_dir()})")
+    r.add_argument(
+        "--fmu-dir", type=Path, metavar="DIR", help=f"where FMUs are built and reused (default {default_fmu_dir()})"
+    )
 
 
 def add_plots(r) -> None:
-    r.add_argument("--plots", type=Path, metavar="PREFIX",
-                   help="for a run between walls: figures PREFIX_path.png (Fig. 15), PREFIX_sensors.png (Fig. 16), "
-                        "PREFIX_control.png (Fig. 17) (default: the CSV's name without .csv)")
+    r.add_argument(
+        "--plots",
+        type=Path,
+        metavar="PREFIX",
+        help="for a run between walls: figures PREFIX_path.png (Fig. 15), PREFIX_sensors.png (Fig. 16), "
+        "PREFIX_control.png (Fig. 17) (default: the CSV's name without .csv)",
+    )
 
 
 # -- options to models ------------------------------------------------------------------
@@ -311,9 +363,9 @@ def _made(args, make: Callable[[dict[str, Any]], Model]) -> Model:
     except SimuunError as exc:
         message = str(exc)
         for o in args.generated:
-            for name in (o.path, o.path.replace(".", ": ")):   # "friction: mu_n ..." from Model.replace
+            for name in (o.path, o.path.replace(".", ": ")):  # "friction: mu_n ..." from Model.replace
                 if message.startswith(name + " "):
-                    raise SimuunError(o.parameter.flag + message[len(name):]) from None
+                    raise SimuunError(o.parameter.flag + message[len(name) :]) from None
         raise
     return model
 
@@ -326,8 +378,10 @@ def swimmer(args) -> Swimmer | CpgSwimmer:
         if args.preset is not None:
             raise SimuunError(f"--preset {args.preset} swims with the explicit gait; drop --control cpg")
         if wrong:
-            raise SimuunError(f"{flag(args, wrong[0])} shapes the explicit gait; under --control cpg the CPG sets "
-                              "the wave (use --tonic-left/--tonic-right)")
+            raise SimuunError(
+                f"{flag(args, wrong[0])} shapes the explicit gait; under --control cpg the CPG sets "
+                "the wave (use --tonic-left/--tonic-right)"
+            )
         return _made(args, lambda given: CpgSwimmer(**given))
     if wrong:
         raise SimuunError(f"{flag(args, wrong[0])} needs --control cpg")
@@ -342,11 +396,13 @@ def crawler(args) -> Crawler:
 
 def centering(args) -> Centering:
     """``simuun centering``'s set-up: the sensor pairs of ``--angles`` on the leading link."""
+
     def make(given: dict[str, Any]) -> Centering:
         if "angles" in given:
             given["sensor_links"] = (1,) * len(given["angles"])
         given.update({k: v for k, v in (("solid", args.solid), ("stop_at_exit", args.stop_at_exit)) if v is not None})
         return Centering.report(**given) if args.preset else Centering(**given)
+
     return _made(args, make)
 
 
@@ -378,13 +434,15 @@ def plots_prefix(args) -> Path | None:
     return args.plots if args.plots is not None else None if args.out is None else args.out.with_suffix("")
 
 
-def check_files(args, system: System, names: tuple[str, ...], prefix: Path | None = None,
-                **files: Path | None) -> dict[str, Path]:
+def check_files(
+    args, system: System, names: tuple[str, ...], prefix: Path | None = None, **files: Path | None
+) -> dict[str, Path]:
     """The output files the options ``names`` give (``out``, ``plot``, ``ssp``,
     ``animation``), by the summary's key, after refusing, before anything is written, one
     that is an input (``files`` by label, the FMU of every component of ``system``: writing
     it would destroy them) or that another output names too (the passage figures of
     ``prefix`` among them: one would replace the other)."""
+
     def same(a: Path, b: Path) -> bool:
         try:
             return os.path.samefile(a, b)
@@ -393,8 +451,9 @@ def check_files(args, system: System, names: tuple[str, ...], prefix: Path | Non
 
     keys = {"out": "csv", "plot": "plot", "ssp": "ssp", "animation": "animation"}
     outputs = {f"--{name}": Path(getattr(args, name)) for name in names if getattr(args, name) is not None}
-    given = list(outputs.items()) + [(f"--plots {kind} figure", path) for kind, path in
-                                     (passage_files(prefix).items() if prefix is not None else ())]
+    given = list(outputs.items()) + [
+        (f"--plots {kind} figure", path) for kind, path in (passage_files(prefix).items() if prefix is not None else ())
+    ]
     inputs = {**files, **{f"the FMU of component '{name}'": c.fmu for name, c in system.components.items()}}
     for k, (label, path) in enumerate(given):
         for what, source in inputs.items():
@@ -414,8 +473,12 @@ def build_choices(args) -> tuple[tuple[str, ...], tuple[str, ...], tuple[int, ..
         return tuple(args.kinds), ACTUATIONS if args.actuation == "both" else (args.actuation,), tuple(args.sensors), ()
     if args.actuation == "torque":
         raise SimuunError("--parapodia needs --actuation prescribed: appendages move by prescribed joint motion only")
-    return tuple(args.kinds), ("prescribed",), tuple(args.sensors), tuple(args.parapodia) or tuple(
-        range(1, args.links + 1))
+    return (
+        tuple(args.kinds),
+        ("prescribed",),
+        tuple(args.sensors),
+        tuple(args.parapodia) or tuple(range(1, args.links + 1)),
+    )
 
 
 @contextmanager
@@ -454,12 +517,16 @@ def study(args) -> tuple[Model, argparse.Namespace]:
         fixed = subparser("run").parse_args([args.study, *args.fixed])
         model = system_file(fixed)
     else:
-        raise SimuunError(f"'{args.study}' is neither a command a sweep can run ({', '.join(sorted(MODELS))}) "
-                          "nor an .ssp/.ssd system file")
+        raise SimuunError(
+            f"'{args.study}' is neither a command a sweep can run ({', '.join(sorted(MODELS))}) "
+            "nor an .ssp/.ssd system file"
+        )
     for name in RUN_FILES:
         if getattr(fixed, name, None) not in (None, False):
-            raise SimuunError(f"--{name.replace('_', '-')} writes the files of one run; a sweep writes one table "
-                              "(give its --out; --results DIR keeps each case's results)")
+            raise SimuunError(
+                f"--{name.replace('_', '-')} writes the files of one run; a sweep writes one table "
+                "(give its --out; --results DIR keeps each case's results)"
+            )
     return model, fixed
 
 
@@ -469,13 +536,15 @@ def _varied(name: str, model: Model, fixed, command: str) -> tuple[str, Callable
     if isinstance(model, SystemFile):
         if "." not in name:
             raise SimuunError(f"a system's sweep varies component.variable values (e.g. drag.lambda_n), not '{name}'")
-        return name, str   # in the variable's own unit, as --set gives it
+        return name, str  # in the variable's own unit, as --set gives it
     for o in fixed.generated:
         if name in (o.parameter.flag[2:], o.path):
             return o.path, o.parse
     hint = difflib.get_close_matches(name, [o.parameter.flag[2:] for o in fixed.generated], n=1)
-    raise SimuunError(f"'simuun {command}' has no option --{name}"
-                      + (f"; did you mean {hint[0]}?" if hint else f" (see 'simuun {command} --help')"))
+    raise SimuunError(
+        f"'simuun {command}' has no option --{name}"
+        + (f"; did you mean {hint[0]}?" if hint else f" (see 'simuun {command} --help')")
+    )
 
 
 def sweep_cases(args, model: Model, fixed) -> list[dict[str, Any]]:
@@ -497,8 +566,13 @@ def sweep_cases(args, model: Model, fixed) -> list[dict[str, Any]]:
     if args.cases is not None:
         rows = read_cases(args.cases)
         columns = {name: _varied(name, model, fixed, args.study) for name in rows[0]}
-        table = [{path: parse(row[name]) if row[name] else _value(model, path, args.cases)
-                  for name, (path, parse) in columns.items()} for row in rows]
+        table = [
+            {
+                path: parse(row[name]) if row[name] else _value(model, path, args.cases)
+                for name, (path, parse) in columns.items()
+            }
+            for row in rows
+        ]
     return combine(vary, table)
 
 
@@ -565,8 +639,10 @@ def read_cases(path: str | Path) -> list[dict[str, str]]:
                     raise SimuunError(f"{path}: line {reader.line_num}: column '{repeated[0]}' appears twice")
                 header = cells
             elif len(cells) != len(header):
-                raise SimuunError(f"{path}: line {reader.line_num}: {len(cells)} values for {len(header)} columns "
-                                  f"({', '.join(header)})")
+                raise SimuunError(
+                    f"{path}: line {reader.line_num}: {len(cells)} values for {len(header)} columns "
+                    f"({', '.join(header)})"
+                )
             elif len(cases) == MAX_CASES:
                 raise SimuunError(f"{path}: more than {MAX_CASES} cases")
             else:
@@ -586,68 +662,115 @@ GAIT = "explicit gait (eq. 3 and its variations)"
 
 
 def _swim(sub) -> None:
-    s = sub.add_parser("swim", help="run the report's swimmer (explicit gait or neural CPG)",
-                       description="Co-simulate the N-link swimmer (report sections 3-4, 6): gait, body and drag "
-                                   "FMUs, or with --control cpg the neural CPG driving a torque-actuated body. Prints "
-                                   "U, V and |U/V| (under --gait rotation the heading rate, under --gait parking the "
-                                   "sideways velocity) and writes swim.csv and swim.png in the current folder "
-                                   "(--out and --plot choose others).")
+    s = sub.add_parser(
+        "swim",
+        help="run the report's swimmer (explicit gait or neural CPG)",
+        description="Co-simulate the N-link swimmer (report sections 3-4, 6): gait, body and drag "
+        "FMUs, or with --control cpg the neural CPG driving a torque-actuated body. Prints "
+        "U, V and |U/V| (under --gait rotation the heading rate, under --gait parking the "
+        "sideways velocity) and writes swim.csv and swim.png in the current folder "
+        "(--out and --plot choose others).",
+    )
     g = s.add_argument_group("swimmer")
-    g.add_argument("--control", choices=("explicit", "cpg"), default="explicit",
-                   help="body shape control: the explicit gait of eq. 3 driving the joint motion (default), or the "
-                        "neural CPG whose muscles drive joint torques (the explicit gait's options then do not apply)")
-    g.add_argument("--preset", choices=tuple(PRESETS),
-                   help="section 6's eel (Swimmer.eel) swimming forward (head first) or backward (tail first); "
-                        "the options given as well override it")
-    add_model(s, (Swimmer, CpgSwimmer), {Chain: BODY, Body: BODY, ExplicitGait: GAIT,
-                                         CpgSwimmer: "neural control (report section 3.2.2; --control cpg)"})
+    g.add_argument(
+        "--control",
+        choices=("explicit", "cpg"),
+        default="explicit",
+        help="body shape control: the explicit gait of eq. 3 driving the joint motion (default), or the "
+        "neural CPG whose muscles drive joint torques (the explicit gait's options then do not apply)",
+    )
+    g.add_argument(
+        "--preset",
+        choices=tuple(PRESETS),
+        help="section 6's eel (Swimmer.eel) swimming forward (head first) or backward (tail first); "
+        "the options given as well override it",
+    )
+    add_model(
+        s,
+        (Swimmer, CpgSwimmer),
+        {
+            Chain: BODY,
+            Body: BODY,
+            ExplicitGait: GAIT,
+            CpgSwimmer: "neural control (report section 3.2.2; --control cpg)",
+        },
+    )
     add_master(s, {"for the default swimmer": Swimmer().settings(), "under --control cpg": CpgSwimmer().settings()})
     add_files(add_results(s, "swim.csv"))
 
 
 def _crawl(sub) -> None:
-    k = sub.add_parser("crawl", help="run the report's crawler: the explicit gait on the ground",
-                       description="Co-simulate the N-link crawler (report sections 2.2, 3.2.1): gait and body FMUs, "
-                                   "the body carrying the ground friction in its own integration (--coupling "
-                                   "embedded), or a friction FMU beside it. Prints U, V and |U/V| and writes crawl.csv "
-                                   "and crawl.png in the current folder. Friction per link: F_d = -W [muC_d + (muS_d "
-                                   "- muC_d) exp(-(v_d/v_S)^2)] tanh(v_d/v_eps) - c_d v_d, d = T, N, W = m g, "
-                                   "muS_d = r_S muC_d.")
+    k = sub.add_parser(
+        "crawl",
+        help="run the report's crawler: the explicit gait on the ground",
+        description="Co-simulate the N-link crawler (report sections 2.2, 3.2.1): gait and body FMUs, "
+        "the body carrying the ground friction in its own integration (--coupling "
+        "embedded), or a friction FMU beside it. Prints U, V and |U/V| and writes crawl.csv "
+        "and crawl.png in the current folder. Friction per link: F_d = -W [muC_d + (muS_d "
+        "- muC_d) exp(-(v_d/v_S)^2)] tanh(v_d/v_eps) - c_d v_d, d = T, N, W = m g, "
+        "muS_d = r_S muC_d.",
+    )
     friction = "ground friction (report section 2.2)"
-    add_model(k, (Crawler,), {Chain: "body", ExplicitGait: GAIT, Crawler: friction, GroundFriction: friction},
-              {GroundFriction: friction_options()})
+    add_model(
+        k,
+        (Crawler,),
+        {Chain: "body", ExplicitGait: GAIT, Crawler: friction, GroundFriction: friction},
+        {GroundFriction: friction_options()},
+    )
     add_master(k, {"for the default crawler": Crawler().settings()})
     add_files(add_results(k, "crawl.csv"))
 
 
 def _centering(sub) -> None:
-    w = sub.add_parser("centering", help="run the report's centering behaviour between walls",
-                       description="Co-simulate the report's closed loop of section 5: distance sensors on the "
-                                   "leading link see the walls, the centering controller (eq. 4-5) steers the CPG "
-                                   "through its tonic inputs, or the explicit gait through its offset. Writes "
-                                   "centering.csv and the head's path (Fig. 15), the sensor readings (Fig. 16) and "
-                                   "the control (Fig. 17) as centering_*.png in the current folder; with --ssp the "
-                                   "system as an SSP file.")
+    w = sub.add_parser(
+        "centering",
+        help="run the report's centering behaviour between walls",
+        description="Co-simulate the report's closed loop of section 5: distance sensors on the "
+        "leading link see the walls, the centering controller (eq. 4-5) steers the CPG "
+        "through its tonic inputs, or the explicit gait through its offset. Writes "
+        "centering.csv and the head's path (Fig. 15), the sensor readings (Fig. 16) and "
+        "the control (Fig. 17) as centering_*.png in the current folder; with --ssp the "
+        "system as an SSP file.",
+    )
     setup = "set-up (report section 5)"
     groups = add_model(w, (Centering,), {Chain: BODY, Body: BODY, Centering: setup})
     g = groups[setup]
     declared = {p.name: p for p in parameters(Centering)}
-    report = "; ".join(f"under --control {control} " + ", ".join(
-        f"{name} {describe_value(declared[name], value)}" for name, value in values.items())
-        for control, values in REPORT_SETUP.items())
-    g.add_argument("--preset", choices=("report",),
-                   help=f"the report's set-up (Centering.report: {report}), which follows gentle bends but not "
-                        "corners; the options given as well override it")
+    report = "; ".join(
+        f"under --control {control} "
+        + ", ".join(f"{name} {describe_value(declared[name], value)}" for name, value in values.items())
+        for control, values in REPORT_SETUP.items()
+    )
+    g.add_argument(
+        "--preset",
+        choices=("report",),
+        help=f"the report's set-up (Centering.report: {report}), which follows gentle bends but not "
+        "corners; the options given as well override it",
+    )
     solid = g.add_mutually_exclusive_group()
-    solid.add_argument("--walls-solid", dest="solid", action="store_const", const=True,
-                       help="the walls push back: penalty contact with friction on every link"
-                            + (" (default)" if Centering.solid else ""))
-    solid.add_argument("--walls-ghost", dest="solid", action="store_const", const=False,
-                       help="the walls are only seen: the body passes through them"
-                            + ("" if Centering.solid else " (default)"))
-    g.add_argument("--run-past-exit", dest="stop_at_exit", action="store_const", const=False,
-                   help="run on to the stop time after the head crossed the layout's exit line, where by default "
-                        f"{'the run ends' if Centering.stop_at_exit else 'it runs on too'}")
+    solid.add_argument(
+        "--walls-solid",
+        dest="solid",
+        action="store_const",
+        const=True,
+        help="the walls push back: penalty contact with friction on every link"
+        + (" (default)" if Centering.solid else ""),
+    )
+    solid.add_argument(
+        "--walls-ghost",
+        dest="solid",
+        action="store_const",
+        const=False,
+        help="the walls are only seen: the body passes through them" + ("" if Centering.solid else " (default)"),
+    )
+    g.add_argument(
+        "--run-past-exit",
+        dest="stop_at_exit",
+        action="store_const",
+        const=False,
+        help="run on to the stop time after the head crossed the layout's exit line, where by default "
+        f"{'the run ends' if Centering.stop_at_exit else 'it runs on too'}",
+    )
     add_master(w, {"": Centering().settings()}, own=(Centering,))
     r = add_results(w, "centering.csv")
     add_files(r, plot=False)
@@ -656,145 +779,257 @@ def _centering(sub) -> None:
 
 
 def _run(sub) -> None:
-    r = sub.add_parser("run", help="run an SSP or SSD system",
-                       description="Co-simulate a system from an .ssp archive or a loose .ssd file, under the master "
-                                   "settings it stores and the options given over them.")
+    r = sub.add_parser(
+        "run",
+        help="run an SSP or SSD system",
+        description="Co-simulate a system from an .ssp archive or a loose .ssd file, under the master "
+        "settings it stores and the options given over them.",
+    )
     r.add_argument("system", type=Path, help="the .ssp or .ssd file")
-    r.add_argument("--parameter-set", metavar="NAME|FILE.ssv",
-                   help="apply a parameter set stored in the system, or an .ssv file, over its values")
-    r.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
-                   help="set a parameter or input start value, after any parameter set (repeatable; [*] sets all "
-                        "matches)")
+    r.add_argument(
+        "--parameter-set",
+        metavar="NAME|FILE.ssv",
+        help="apply a parameter set stored in the system, or an .ssv file, over its values",
+    )
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="COMPONENT.VARIABLE=VALUE",
+        help="set a parameter or input start value, after any parameter set (repeatable; [*] sets all matches)",
+    )
     add_master(r, None)
     add_plots(add_results(r, None))
 
 
 def _sweep(sub) -> None:
-    v = sub.add_parser("sweep", help="run a model or a system over many cases, in parallel, into one table",
-                       allow_abbrev=False, formatter_class=argparse.RawDescriptionHelpFormatter,
-                       description="Run the model of 'simuun swim', 'simuun crawl' or 'simuun centering' (with that "
-                                   "command's options as fixed values), or an .ssp/.ssd system as 'simuun run'\n"
-                                   "runs it, for every case: the product of the --vary values and the rows of "
-                                   "--cases (simuun.studies.run_sweep). One CSV row per case,\nwritten as it "
-                                   "finishes: the varied fields (their names, in the model's units: radians for "
-                                   "angles), the figures '--json' gives,\nwall_time_s, status (ok, error, or crashed: "
-                                   "it killed its Dask workers) and error. A failing case is recorded and the others "
-                                   "go on; the exit status is 1 if any failed.",
-                       epilog="examples:\n"
-                              "  simuun sweep swim --vary amplitude=10:80:10 --vary frequency=0.5,1,2 --out a.csv\n"
-                              "  simuun sweep swim --lambda-t 10 --lambda-n 1 --vary amplitude=30,60 --out rough.csv\n"
-                              "  simuun sweep crawl --vary mu-n=0.2:0.6:0.1 --out mu.csv\n"
-                              "  simuun sweep swimmer.ssp --vary drag.lambda_n=1:10:1 --stop-time 5 --out n.csv")
-    v.add_argument("study", metavar="swim|crawl|centering|SYSTEM",
-                   help="the model's command, or an .ssp/.ssd file; the options after it that the sweep does not "
-                        "take are that command's (or 'simuun run's), the same for every case")
-    v.add_argument("--vary", action="append", default=[], metavar="NAME=VALUES",
-                   help="vary a parameter (the option's name without dashes, e.g. amplitude, lambda-t, mu-n, or the "
-                        "field's, e.g. lambda_t; for a system component.variable, [*] allowed) over a comma list "
-                        "10,20,30 or an inclusive range START:STOP:STEP such as 10:80:10, in the option's units "
-                        "(degrees for angles; a system's variables in their own); repeatable: every combination "
-                        "is a case")
-    v.add_argument("--cases", type=Path, metavar="FILE.csv",
-                   help="one case per row, the header naming the parameters as --vary does (e.g. lambda-t,lambda-n "
-                        "with rows 1,10 and 10,1); an empty cell keeps the model's value; combined with --vary")
+    v = sub.add_parser(
+        "sweep",
+        help="run a model or a system over many cases, in parallel, into one table",
+        allow_abbrev=False,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Run the model of 'simuun swim', 'simuun crawl' or 'simuun centering' (with that "
+        "command's options as fixed values), or an .ssp/.ssd system as 'simuun run'\n"
+        "runs it, for every case: the product of the --vary values and the rows of "
+        "--cases (simuun.studies.run_sweep). One CSV row per case,\nwritten as it "
+        "finishes: the varied fields (their names, in the model's units: radians for "
+        "angles), the figures '--json' gives,\nwall_time_s, status (ok, error, or crashed: "
+        "it killed its Dask workers) and error. A failing case is recorded and the others "
+        "go on; the exit status is 1 if any failed.",
+        epilog="examples:\n"
+        "  simuun sweep swim --vary amplitude=10:80:10 --vary frequency=0.5,1,2 --out a.csv\n"
+        "  simuun sweep swim --lambda-t 10 --lambda-n 1 --vary amplitude=30,60 --out rough.csv\n"
+        "  simuun sweep crawl --vary mu-n=0.2:0.6:0.1 --out mu.csv\n"
+        "  simuun sweep swimmer.ssp --vary drag.lambda_n=1:10:1 --stop-time 5 --out n.csv",
+    )
+    v.add_argument(
+        "study",
+        metavar="swim|crawl|centering|SYSTEM",
+        help="the model's command, or an .ssp/.ssd file; the options after it that the sweep does not "
+        "take are that command's (or 'simuun run's), the same for every case",
+    )
+    v.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="NAME=VALUES",
+        help="vary a parameter (the option's name without dashes, e.g. amplitude, lambda-t, mu-n, or the "
+        "field's, e.g. lambda_t; for a system component.variable, [*] allowed) over a comma list "
+        "10,20,30 or an inclusive range START:STOP:STEP such as 10:80:10, in the option's units "
+        "(degrees for angles; a system's variables in their own); repeatable: every combination "
+        "is a case",
+    )
+    v.add_argument(
+        "--cases",
+        type=Path,
+        metavar="FILE.csv",
+        help="one case per row, the header naming the parameters as --vary does (e.g. lambda-t,lambda-n "
+        "with rows 1,10 and 10,1); an empty cell keeps the model's value; combined with --vary",
+    )
     v.add_argument("--out", type=Path, required=True, metavar="TABLE.csv", help="the table to write")
-    v.add_argument("--resume", action="store_true",
-                   help="keep the rows of an existing table that succeeded (or timed out, or crashed their worker) "
-                        "and run only the other cases")
+    v.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the rows of an existing table that succeeded (or timed out, or crashed their worker) "
+        "and run only the other cases",
+    )
     _workers(v)
     _case_limits(v)
-    v.add_argument("--no-workers", choices=NO_WORKERS, default="wait",
-                   help="with --scheduler, when no Dask worker has been connected for a few seconds (said on "
-                        "standard error): wait for one (the default: a cluster's workers may start later, from a "
-                        "batch queue or an adaptive cluster) or end, the exit status 1, the cases not run left for "
-                        "--resume")
-    v.add_argument("--results", type=Path, metavar="DIR",
-                   help="also write each case's recorded outputs to DIR, a file named by the case's values "
-                        "(column 'results')")
-    v.add_argument("--json", action="store_true",
-                   help="print a JSON summary (table, cases, ran, kept, failed, wall time) as the last line")
+    v.add_argument(
+        "--no-workers",
+        choices=NO_WORKERS,
+        default="wait",
+        help="with --scheduler, when no Dask worker has been connected for a few seconds (said on "
+        "standard error): wait for one (the default: a cluster's workers may start later, from a "
+        "batch queue or an adaptive cluster) or end, the exit status 1, the cases not run left for "
+        "--resume",
+    )
+    v.add_argument(
+        "--results",
+        type=Path,
+        metavar="DIR",
+        help="also write each case's recorded outputs to DIR, a file named by the case's values (column 'results')",
+    )
+    v.add_argument(
+        "--json",
+        action="store_true",
+        help="print a JSON summary (table, cases, ran, kept, failed, wall time) as the last line",
+    )
     v.add_argument("--no-progress", action="store_true", help="do not draw a progress bar")
 
 
 def _workers(p) -> None:
-    p.add_argument("--workers", type=integer, metavar="N",
-                   help=f"local worker processes (default: the number of cores, {os.cpu_count()}; 1 runs the cases "
-                        "one after another in this process)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run the cases on the Dask cluster of this scheduler (e.g. tcp://host:8786) instead of local "
-                        "workers; needs 'pip install simuun[dask]' here and simuun on the scheduler (it unpickles the "
-                        "cases) and the workers (one thread each); a system file must be readable at the same path "
-                        "on the workers")
+    p.add_argument(
+        "--workers",
+        type=integer,
+        metavar="N",
+        help=f"local worker processes (default: the number of cores, {os.cpu_count()}; 1 runs the cases "
+        "one after another in this process)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the cases on the Dask cluster of this scheduler (e.g. tcp://host:8786) instead of local "
+        "workers; needs 'pip install simuun[dask]' here and simuun on the scheduler (it unpickles the "
+        "cases) and the workers (one thread each); a system file must be readable at the same path "
+        "on the workers",
+    )
 
 
 def _case_limits(p) -> None:
-    p.add_argument("--case-timeout", type=number, default=CASE_TIMEOUT, metavar="S",
-                   help=f"seconds of wall time a case may take (default {CASE_TIMEOUT:g}); a case past it is stopped "
-                        "and recorded as 'timeout', and the sweep goes on")
-    p.add_argument("--retry-failed", action="store_true",
-                   help="with --resume, run again the cases that timed out or crashed their worker (kept otherwise)")
+    p.add_argument(
+        "--case-timeout",
+        type=number,
+        default=CASE_TIMEOUT,
+        metavar="S",
+        help=f"seconds of wall time a case may take (default {CASE_TIMEOUT:g}); a case past it is stopped "
+        "and recorded as 'timeout', and the sweep goes on",
+    )
+    p.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="with --resume, run again the cases that timed out or crashed their worker (kept otherwise)",
+    )
 
 
 def _experiment(sub) -> None:
-    e = sub.add_parser("experiment", help="run one of the report's studies and draw its figure",
-                       description="Run a study of the report (simuun.experiments: fig10, U and |U/V| against the "
-                                   "amplitude and frequency, smooth and rough body; fig11, U against "
-                                   "lambda_N/lambda_T; fig12, turning paths; fig18, the eel forward and backward) "
-                                   "into DIR/NAME.csv, draw DIR/NAME.png and print what it found; with --from, draw "
-                                   "the figure from a saved table without running.")
+    e = sub.add_parser(
+        "experiment",
+        help="run one of the report's studies and draw its figure",
+        description="Run a study of the report (simuun.experiments: fig10, U and |U/V| against the "
+        "amplitude and frequency, smooth and rough body; fig11, U against "
+        "lambda_N/lambda_T; fig12, turning paths; fig18, the eel forward and backward) "
+        "into DIR/NAME.csv, draw DIR/NAME.png and print what it found; with --from, draw "
+        "the figure from a saved table without running.",
+    )
     e.add_argument("name", metavar="NAME|all", help="the study (fig10, fig11, fig12, fig18), or all of them")
-    e.add_argument("--out", type=Path, metavar="DIR",
-                   help="folder for the tables and figures (default with --from: the table's folder)")
-    e.add_argument("--from", dest="table", type=Path, metavar="TABLE.csv",
-                   help="draw the figure from this saved table (and its NAME_results folder beside it) instead of "
-                        "running the study")
-    e.add_argument("--resume", action="store_true",
-                   help="keep the rows of the study's existing table and run only the cases it lacks")
-    e.add_argument("--stop-time", type=number, metavar="S",
-                   help="simulated time of every case (default: the study's, the report's 15 s)")
+    e.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="folder for the tables and figures (default with --from: the table's folder)",
+    )
+    e.add_argument(
+        "--from",
+        dest="table",
+        type=Path,
+        metavar="TABLE.csv",
+        help="draw the figure from this saved table (and its NAME_results folder beside it) instead of "
+        "running the study",
+    )
+    e.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the rows of the study's existing table and run only the cases it lacks",
+    )
+    e.add_argument(
+        "--stop-time",
+        type=number,
+        metavar="S",
+        help="simulated time of every case (default: the study's, the report's 15 s)",
+    )
     _workers(e)
     _case_limits(e)
-    e.add_argument("--fmu-dir", type=Path, metavar="DIR",
-                   help=f"where FMUs are built and reused (default {default_fmu_dir()})")
+    e.add_argument(
+        "--fmu-dir", type=Path, metavar="DIR", help=f"where FMUs are built and reused (default {default_fmu_dir()})"
+    )
     e.add_argument("--no-progress", action="store_true", help="do not draw progress bars")
 
 
 def _tools(sub) -> None:
-    b = sub.add_parser("build", help="build the FMUs for a number of links",
-                       description="Build FMI 2.0 Co-Simulation FMUs of every kind (or those chosen) for N links into "
-                                   "a folder, for use in any FMI tool. The number of links and the sensor pairs fix "
-                                   "the variables; all else is a parameter ('simuun info FMU' lists them).")
+    b = sub.add_parser(
+        "build",
+        help="build the FMUs for a number of links",
+        description="Build FMI 2.0 Co-Simulation FMUs of every kind (or those chosen) for N links into "
+        "a folder, for use in any FMI tool. The number of links and the sensor pairs fix "
+        "the variables; all else is a parameter ('simuun info FMU' lists them).",
+    )
     b.add_argument("--links", type=integer, default=Chain.n_links, help=f"number of links (default {Chain.n_links})")
-    b.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS), metavar="KIND",
-                   help=f"which kinds to build (default all: {' '.join(KINDS)})")
-    b.add_argument("--actuation", choices=(*ACTUATIONS, "both"), default="both",
-                   help="joint actuation of the body chain FMU (default both)")
-    b.add_argument("--sensors", nargs="+", type=integer, default=list(Centering.sensor_links), metavar="LINK",
-                   help="sensors and centering FMUs: the link carrying each distance-sensor pair, head = 1 (default "
-                        f"{' '.join(map(str, Centering.sensor_links))}: the report's two pairs on the head)")
-    b.add_argument("--parapodia", type=integer, nargs="*", metavar="LINK",
-                   help="give the body chain and the gait twin parapodia on these links, head = 1 (no LINK: every "
-                        "link); the body chain is then built for prescribed joint motion only")
-    b.add_argument("--out", type=Path, default=Path("fmus_built"), metavar="DIR",
-                   help="folder for the FMUs (default ./fmus_built)")
-    d = sub.add_parser("graph", help="draw a system's wiring",
-                       description="Draw the components as blocks and the connections as wires (buses of indexed "
-                                   "signals collapsed), as PNG or SVG.")
+    b.add_argument(
+        "--kinds",
+        nargs="+",
+        choices=KINDS,
+        default=list(KINDS),
+        metavar="KIND",
+        help=f"which kinds to build (default all: {' '.join(KINDS)})",
+    )
+    b.add_argument(
+        "--actuation",
+        choices=(*ACTUATIONS, "both"),
+        default="both",
+        help="joint actuation of the body chain FMU (default both)",
+    )
+    b.add_argument(
+        "--sensors",
+        nargs="+",
+        type=integer,
+        default=list(Centering.sensor_links),
+        metavar="LINK",
+        help="sensors and centering FMUs: the link carrying each distance-sensor pair, head = 1 (default "
+        f"{' '.join(map(str, Centering.sensor_links))}: the report's two pairs on the head)",
+    )
+    b.add_argument(
+        "--parapodia",
+        type=integer,
+        nargs="*",
+        metavar="LINK",
+        help="give the body chain and the gait twin parapodia on these links, head = 1 (no LINK: every "
+        "link); the body chain is then built for prescribed joint motion only",
+    )
+    b.add_argument(
+        "--out", type=Path, default=Path("fmus_built"), metavar="DIR", help="folder for the FMUs (default ./fmus_built)"
+    )
+    d = sub.add_parser(
+        "graph",
+        help="draw a system's wiring",
+        description="Draw the components as blocks and the connections as wires (buses of indexed "
+        "signals collapsed), as PNG or SVG.",
+    )
     d.add_argument("system", type=Path, help="the .ssp or .ssd file")
     d.add_argument("--out", type=Path, required=True, metavar="FILE", help="picture to write (.png or .svg)")
-    i = sub.add_parser("info", help="list an FMU's or a system's variables",
-                       description="For an FMU: the model and every variable with its causality, type, unit, start "
-                                   "value and description. For a system (.ssp or .ssd): each component with the same "
-                                   "table (start: the value the system binds, marked *, else the FMU's), the "
-                                   "connections, the parameter sets, the master settings and the annotations.")
+    i = sub.add_parser(
+        "info",
+        help="list an FMU's or a system's variables",
+        description="For an FMU: the model and every variable with its causality, type, unit, start "
+        "value and description. For a system (.ssp or .ssd): each component with the same "
+        "table (start: the value the system binds, marked *, else the FMU's), the "
+        "connections, the parameter sets, the master settings and the annotations.",
+    )
     i.add_argument("path", type=Path, metavar="FMU|SYSTEM", help="an .fmu, .ssp or .ssd file")
     i.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
-    q = sub.add_parser("plot", help="draw result columns against time",
-                       description="Draw columns of a results CSV (simuun's, or fmpy's) against time, one panel per "
-                                   "unit, with the units and descriptions of the CSV's metadata (CSV-metadata.json).")
+    q = sub.add_parser(
+        "plot",
+        help="draw result columns against time",
+        description="Draw columns of a results CSV (simuun's, or fmpy's) against time, one panel per "
+        "unit, with the units and descriptions of the CSV's metadata (CSV-metadata.json).",
+    )
     q.add_argument("result", type=Path, metavar="RESULT.csv", help="the results CSV")
-    q.add_argument("variables", nargs="+", metavar="VARIABLE",
-                   help="column names; [*] matches any index and * anything, e.g. 'body.link[4].*' (quote them)")
+    q.add_argument(
+        "variables",
+        nargs="+",
+        metavar="VARIABLE",
+        help="column names; [*] matches any index and * anything, e.g. 'body.link[4].*' (quote them)",
+    )
     q.add_argument("--out", type=Path, metavar="FILE", help="picture to write, .png or .svg (default: RESULT_plot.png)")
 
 

@@ -7,13 +7,12 @@ import math
 
 import numpy as np
 import pytest
+from conftest import fmu_instance
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from fmus.cpg.centering import MovingAverage, distance_metric, offset_law, tonic_inputs
 from simuun.build import FmuSpec, build_fmu
-
-from conftest import fmu_instance
 
 # -- eq. 4-5 by hand ------------------------------------------------------------------
 
@@ -23,7 +22,7 @@ def test_distance_metric_is_eq_5():
     assert distance_metric([0.2, 0.3], [1.0, 1.0], [1.0, 1.0]) == pytest.approx(1 / 0.5 - 1 / 2.0)
     # weights: q = (2, 0) keeps only the first pair, doubled
     assert distance_metric([0.2, 0.3], [1.0, 1.0], [2.0, 0.0]) == pytest.approx(1 / 0.4 - 1 / 2.0)
-    assert distance_metric([0.4, 0.4], [0.4, 0.4], [1.0, 1.0]) == 0.0          # centred: no drive
+    assert distance_metric([0.4, 0.4], [0.4, 0.4], [1.0, 1.0]) == 0.0  # centred: no drive
     assert distance_metric([0.0, 0.0], [1.0, 1.0], [1.0, 1.0], d_min=0.01) == pytest.approx(100 - 0.5)
 
 
@@ -32,7 +31,7 @@ def test_a_nearer_left_wall_drives_the_right_side_harder():
     assert s > 0
     left, right = tonic_inputs(s, k=0.029)
     assert left == pytest.approx(1 - 0.029 * s) and right == pytest.approx(1 + 0.029 * s)
-    assert tonic_inputs(100.0, k=0.029, limit=1.0) == (0.0, 2.0)   # |k S| limited
+    assert tonic_inputs(100.0, k=0.029, limit=1.0) == (0.0, 2.0)  # |k S| limited
     assert offset_law(s, 0.0, k_psi=0.01, tau=0.0, psi_max=1.0) == pytest.approx(-0.01 * s)
     assert offset_law(1e6, 0.0, k_psi=0.01, tau=0.0, psi_max=0.3) == -0.3
     assert offset_law(1.0, -2.0, k_psi=0.1, tau=0.5, psi_max=1.0) == pytest.approx(0.0)
@@ -42,11 +41,12 @@ def test_moving_average_weights_each_sample_by_the_time_it_was_held():
     avg = MovingAverage(window=1.0)
     assert avg.add(2.0, 0.5) == 2.0
     assert avg.add(4.0, 0.25) == pytest.approx((2 * 0.5 + 4 * 0.25) / 0.75)
-    assert avg.add(0.0, 0.5) == pytest.approx((2 * 0.25 + 4 * 0.25 + 0 * 0.5) / 1.0)   # the oldest clipped
+    assert avg.add(0.0, 0.5) == pytest.approx((2 * 0.25 + 4 * 0.25 + 0 * 0.5) / 1.0)  # the oldest clipped
     assert MovingAverage(0.0).add(7.0, 0.1) == 7.0
 
 
 # -- the controller FMU ------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def controller(fmu_dir):
@@ -67,18 +67,19 @@ def test_sensors_and_controller_fmus_pass_fmpy_validation(controller, fmu_dir):
 
 def test_controller_fmu_computes_eq_4_5_and_holds_them_over_a_step(controller, tmp_path):
     fmu, vr, outputs, md = _instance(controller, tmp_path)
-    assert all(not u.dependencies for u in md.outputs)    # outputs are held state: no feedthrough
-    fmu.setReal([vr["sensor[1].left"], vr["sensor[2].left"], vr["sensor[1].right"], vr["sensor[2].right"]],
-                [0.2, 0.3, 1.0, 1.0])
+    assert all(not u.dependencies for u in md.outputs)  # outputs are held state: no feedthrough
+    fmu.setReal(
+        [vr["sensor[1].left"], vr["sensor[2].left"], vr["sensor[1].right"], vr["sensor[2].right"]], [0.2, 0.3, 1.0, 1.0]
+    )
     before = dict(zip(outputs, fmu.getReal([vr[n] for n in outputs])))
-    assert before["tonic_left"] == before["tonic_right"] == 1.0          # nothing sampled yet
+    assert before["tonic_left"] == before["tonic_right"] == 1.0  # nothing sampled yet
     fmu.doStep(0.0, 0.01)
     after = dict(zip(outputs, fmu.getReal([vr[n] for n in outputs])))
     s = 1 / 0.5 - 1 / 2.0
     assert after["S"] == pytest.approx(s)
     assert after["tonic_left"] == pytest.approx(1 - 0.029 * s)
     assert after["tonic_right"] == pytest.approx(1 + 0.029 * s)
-    fmu.setReal([vr["sensor[1].left"]], [1.0])                           # new reading: held until the next step
+    fmu.setReal([vr["sensor[1].left"]], [1.0])  # new reading: held until the next step
     assert fmu.getReal([vr["S"]])[0] == pytest.approx(s)
     fmu.terminate()
     fmu.freeInstance()
@@ -102,6 +103,6 @@ def test_controller_state_holds_its_averages(controller, tmp_path):
     first = run(0.3, 30)
     fmu.setFMUstate(state)
     np.testing.assert_array_equal(run(0.3, 30), first)
-    assert np.ptp(first[:, outputs.index("S")]) > 0.01                # the average did move
+    assert np.ptp(first[:, outputs.index("S")]) > 0.01  # the average did move
     fmu.terminate()
     fmu.freeInstance()

@@ -12,7 +12,7 @@ from fmus.drag_model.contact import WallContact, continued_ends, coupling_spectr
 
 K, C, MU, H = 1.0e4, 10.0, 0.3, 0.01
 WIDTH, LENGTH, MASS = 0.04, 0.1, 0.1
-WALL = np.array([[-1.0, 0.0], [1.0, 0.0]])          # the x axis, the body above it
+WALL = np.array([[-1.0, 0.0], [1.0, 0.0]])  # the x axis, the body above it
 
 
 def _contact(walls=(WALL,), n=1, fraction=1.0) -> WallContact:
@@ -36,7 +36,7 @@ def test_segment_gaps_by_hand():
     a = np.array([[0.0, 1.0, 2.0, 1.0], [0.0, -1.0, 2.0, 1.0]])
     b = np.array([[1.0, 0.0, 1.0, 0.5], [3.0, 0.0, 4.0, 0.0]])
     np.testing.assert_allclose(segment_gaps(a, b), [0.5, math.sqrt(2)], atol=1e-12)
-    np.testing.assert_allclose(segment_gaps(a, b[::-1]), [math.sqrt(2), 0.0], atol=1e-12)   # crossing
+    np.testing.assert_allclose(segment_gaps(a, b[::-1]), [math.sqrt(2), 0.0], atol=1e-12)  # crossing
 
 
 def test_a_link_lying_on_a_wall_is_pushed_straight_out_at_both_ends():
@@ -48,8 +48,7 @@ def test_a_link_lying_on_a_wall_is_pushed_straight_out_at_both_ends():
     c = contact.forces([0.0], [WIDTH / 2 - depth], [0.0], [0.0], [0.0], [0.0], H)
     assert c.count[0] == 2 and c.depth[0] == pytest.approx(depth)
     assert _rod_mass(LENGTH / 2) == pytest.approx(MASS / 4)
-    np.testing.assert_allclose(c.force[0], [0.0, 2 * _push(depth, 0.0, 0.5 * 0.5 * MASS / 4)], rtol=1e-12,
-                               atol=1e-12)
+    np.testing.assert_allclose(c.force[0], [0.0, 2 * _push(depth, 0.0, 0.5 * 0.5 * MASS / 4)], rtol=1e-12, atol=1e-12)
     assert c.torque[0] == pytest.approx(0.0, abs=1e-12)
 
 
@@ -61,7 +60,7 @@ def test_a_tilted_link_touches_at_its_lower_end_with_a_moment_and_friction():
     the end, giving a moment about the centre."""
     contact = _contact()
     tilt, depth, vx, vy = math.radians(30), 0.004, 0.2, -0.05
-    y = WIDTH / 2 - depth + 0.5 * LENGTH * math.sin(tilt)      # the tail end (lower) 4 mm in
+    y = WIDTH / 2 - depth + 0.5 * LENGTH * math.sin(tilt)  # the tail end (lower) 4 mm in
     c = contact.forces([0.0], [y], [tilt], [vx], [vy], [0.0], H)
     assert c.count[0] == 1
     # the push's line passes the centre at the end's x, the friction's at its height
@@ -85,7 +84,7 @@ def test_a_link_past_the_wall_line_is_pushed_back_to_the_side_it_came_from():
     """Seen above the wall, then found with its centre 1 cm below the line (a step too long
     for the force to stop it): pushed up, from its deepest end, not on through."""
     contact = _contact()
-    contact.remember([0.0], [0.1], [0.0])                     # above, free
+    contact.remember([0.0], [0.1], [0.0])  # above, free
     c = contact.forces([0.0], [-0.01], [0.0], [0.0], [0.0], [0.0], H)
     assert c.force[0, 1] > 0 and c.depth[0] == pytest.approx(WIDTH / 2 + 0.01)
     # a link that started below the wall is pushed down instead
@@ -98,7 +97,7 @@ def test_the_joint_of_a_polyline_is_one_contact():
     """A link end on the joint of two collinear segments is pushed as by one segment."""
     joined = _contact(walls=([[-1.0, 0.0], [0.0, 0.0], [1.0, 0.0]],))
     single = _contact()
-    pose = ([0.05], [0.015], [0.3], [0.0], [0.0], [0.0], H)   # its tail end at about x = 0
+    pose = ([0.05], [0.015], [0.3], [0.0], [0.0], [0.0], H)  # its tail end at about x = 0
     a, b = joined.forces(*pose), single.forces(*pose)
     assert a.count[0] == b.count[0] == 1
     np.testing.assert_allclose(a.force, b.force, rtol=1e-12, atol=1e-9)
@@ -131,8 +130,8 @@ def test_the_spectral_radius_is_that_of_a_mass_falling_on_the_wall():
     resting on the wall under a steady load, its force from WallContact held over each
     step and integrated exactly; the deviation from rest shrinks at the predicted rate."""
     m = MASS
-    contact = _contact()                         # m_c = 0.025 kg at each end, shared by the two
-    load = -1.0                                               # N, pressing it into the wall
+    contact = _contact()  # m_c = 0.025 kg at each end, shared by the two
+    load = -1.0  # N, pressing it into the wall
     y, v = WIDTH / 2 - 0.001, -0.1
     deviations = []
     for _ in range(300):

@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import built_with_and_without_kernel, run_without_simuun
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from fmus.body_chain.dynamics import Chain, link_inertia
-from simuun.build import BuildError, FmuSpec, build_fmu, compile_kernel
 from fmus.cpg import neural
 from fmus.cpg.lamprey import DEFAULT_CONFIG
 from fmus.cpg.muscle import MuscleGains, joint_torque
@@ -23,8 +23,7 @@ from fmus.cpg.neural import CpgConfigError, Network, compiled_kernel, load_confi
 from fmus.integrate import StepFailure, dopri5
 from orchestrator import MasterSettings, System, simulate
 from orchestrator.errors import SimulationError
-
-from conftest import built_with_and_without_kernel, run_without_simuun
+from simuun.build import BuildError, FmuSpec, build_fmu, compile_kernel
 
 # -- helpers -------------------------------------------------------------------------------
 
@@ -104,21 +103,32 @@ def _broken(change) -> dict:
 
 
 BROKEN = {
-    "weight not a number": (lambda d: d["connections"][3].update(weight="x"),
-                            "cpg config: connections[3].weight must be a number, got text"),
-    "unknown neuron type": (lambda d: d["connections"][0].update(to="Q"),
-                            "cpg config: connections[0].to must be one of E, C, L, M, got text"),
-    "negative reach": (lambda d: d["connections"][10].update(up=-1),
-                       "cpg config: connections[10].up must be at least 0, got -1"),
-    "missing time constant": (lambda d: d["neurons"]["C"].pop("tau_d"),
-                              "cpg config: neurons.C.tau_d is missing"),
-    "zero time constant": (lambda d: d["neurons"]["E"].update(tau_a=0),
-                           "cpg config: neurons.E.tau_a must be positive, got 0"),
+    "weight not a number": (
+        lambda d: d["connections"][3].update(weight="x"),
+        "cpg config: connections[3].weight must be a number, got text",
+    ),
+    "unknown neuron type": (
+        lambda d: d["connections"][0].update(to="Q"),
+        "cpg config: connections[0].to must be one of E, C, L, M, got text",
+    ),
+    "negative reach": (
+        lambda d: d["connections"][10].update(up=-1),
+        "cpg config: connections[10].up must be at least 0, got -1",
+    ),
+    "missing time constant": (lambda d: d["neurons"]["C"].pop("tau_d"), "cpg config: neurons.C.tau_d is missing"),
+    "zero time constant": (
+        lambda d: d["neurons"]["E"].update(tau_a=0),
+        "cpg config: neurons.E.tau_a must be positive, got 0",
+    ),
     "misspelt key": (lambda d: d.update(segmets=20), "cpg config: segmets is not a known key"),
-    "segment out of range": (lambda d: d.update(joint_segments=[1, 2, 21]),
-                             "cpg config: joint_segments[2] must be a segment number from 1 to 20, got 21"),
-    "side": (lambda d: d["connections"][4].update(side="left"),
-             "cpg config: connections[4].side must be one of same, opposite, got text"),
+    "segment out of range": (
+        lambda d: d.update(joint_segments=[1, 2, 21]),
+        "cpg config: joint_segments[2] must be a segment number from 1 to 20, got 21",
+    ),
+    "side": (
+        lambda d: d["connections"][4].update(side="left"),
+        "cpg config: connections[4].side must be one of same, opposite, got text",
+    ),
 }
 
 
@@ -149,15 +159,15 @@ def test_synapses_reach_the_configured_segments_with_their_weights(network):
     and the two above it. E excites its own side, C inhibits the other."""
     w, n = network.weights, network.n_neurons
     E, C = 0, 1
-    src = network.index(10, 0, E)                       # left E of segment 11
-    column = w[:n, src]                                 # its excitatory targets
+    src = network.index(10, 0, E)  # left E of segment 11
+    column = w[:n, src]  # its excitatory targets
     assert column[network.index(10, 0, C)] == pytest.approx(1.3 * 3.0)
     assert column[network.index(9, 0, C)] == pytest.approx(0.3 * 3.0)
     assert column[network.index(8, 0, C)] == pytest.approx(0.3 * 3.0)
     assert column[network.index(7, 0, C)] == 0 and column[network.index(11, 0, C)] == 0
-    assert column[network.index(10, 1, C)] == 0          # no excitation across the midline
-    assert not w[n:, src].any()                         # and no inhibition at all
-    inhibitory = w[n:, network.index(10, 0, C)]         # left C: crossed inhibition
+    assert column[network.index(10, 1, C)] == 0  # no excitation across the midline
+    assert not w[n:, src].any()  # and no inhibition at all
+    inhibitory = w[n:, network.index(10, 0, C)]  # left C: crossed inhibition
     assert inhibitory[network.index(10, 1, E)] == pytest.approx(1.3 * 2.0)
     assert inhibitory[network.index(10, 0, E)] == 0
 
@@ -176,7 +186,7 @@ def test_neuron_output_function():
         y[i], y[n + i], y[2 * n + i] = xp, xm, a
         expected = max(0.0, 1 - math.exp((theta - xp) * gamma) - xm - mu * a)
         assert net.output(y)[i] == pytest.approx(expected, abs=1e-15)
-    assert net.output(np.full(3 * n, -1e3)).min() == 0.0   # no overflow below threshold
+    assert net.output(np.full(3 * n, -1e3)).min() == 0.0  # no overflow below threshold
 
 
 def test_synaptic_states_relax_with_tau_d_to_the_tonic_drive():
@@ -200,14 +210,13 @@ def test_synaptic_states_relax_with_tau_d_to_the_tonic_drive():
 def test_oscillation_is_a_limit_cycle(network):
     """Left first, right first or from random states: the same frequency and amplitude."""
     rng = np.random.default_rng(7)
-    starts = [network.initial_state(0.1), network.initial_state(-0.1),
-              rng.uniform(0.0, 1.0, network.n_states)]
+    starts = [network.initial_state(0.1), network.initial_state(-0.1), rng.uniform(0.0, 1.0, network.n_states)]
     rhythms = []
     for y0 in starts:
         t, m = run_network(network, y0, constant(1.0, 1.0), 5.0)
         rhythms.append(rhythm(t, m, 9, since=2.5))
     f, amp = np.array(rhythms).T
-    assert f.min() > 1.0 and amp.min() > 0.3              # a sustained oscillation
+    assert f.min() > 1.0 and amp.min() > 0.3  # a sustained oscillation
     np.testing.assert_allclose(f, f[0], rtol=0.01)
     np.testing.assert_allclose(amp, amp[0], rtol=0.01)
 
@@ -222,7 +231,7 @@ def test_frequency_and_amplitude_rise_with_the_tonic_drive(network):
         amp.append(ai)
     assert np.all(np.diff(f) > 0.1), f
     assert np.all(np.diff(amp) > 0.01), amp
-    assert 1.5 < f[0] and f[-1] < 8.0, f                  # lamprey swimming frequencies
+    assert 1.5 < f[0] and f[-1] < 8.0, f  # lamprey swimming frequencies
 
 
 def _reversed(data: dict) -> dict:
@@ -239,7 +248,7 @@ def test_wave_travels_in_the_configured_direction(direction):
     net = Network(parse_config(data))
     t, m = run_network(net, net.initial_state(), constant(1.0, 1.0), 4.0)
     f, _ = rhythm(t, m, 9, since=2.0)
-    lags = phase_lags(t, m, f, since=2.0)[2:17]          # between the joint segments 3 .. 18
+    lags = phase_lags(t, m, f, since=2.0)[2:17]  # between the joint segments 3 .. 18
     sign = 1 if direction == "head to tail" else -1
     assert np.all(sign * lags > 0.03), lags
     # about one wave along the joints, as the explicit gait's 2 pi / N per joint
@@ -271,8 +280,8 @@ def test_active_term_is_alpha_times_the_right_minus_left_activity():
 def test_stiffness_term_restores_with_activity_plus_tonus():
     for angle in (0.3, -0.2):
         torque = joint_torque(0.4, 0.4, angle, 0.0, GAINS)
-        assert torque * angle < 0                                  # restores
-        assert torque == pytest.approx(-0.2 * (0.8 + 1.5) * angle)   # beta (M_L + M_R + gamma) phi
+        assert torque * angle < 0  # restores
+        assert torque == pytest.approx(-0.2 * (0.8 + 1.5) * angle)  # beta (M_L + M_R + gamma) phi
     assert abs(joint_torque(0.9, 0.9, 0.3, 0.0, GAINS)) > abs(joint_torque(0.1, 0.1, 0.3, 0.0, GAINS))
 
 
@@ -294,14 +303,15 @@ def test_left_muscle_bends_the_body_concave_to_the_left():
     ends swing to the left (+n, the left normal), so the left side is the concave one."""
     chain = Chain([0.1, 0.1], [0.1, 0.1], link_inertia([0.1, 0.1], [0.1, 0.1], [0.0, 0.0]))
     torque = joint_torque([0.5], [0.0], [0.0], [0.0], GAINS)
-    y, _, _ = dopri5(lambda t, y: chain.torque_rhs(y, torque, np.zeros((2, 2)), np.zeros(2)),
-                     0.0, np.zeros(8), 0.05, 1e-10, 1e-12)
+    y, _, _ = dopri5(
+        lambda t, y: chain.torque_rhs(y, torque, np.zeros((2, 2)), np.zeros(2)), 0.0, np.zeros(8), 0.05, 1e-10, 1e-12
+    )
     theta = y[2:4]
     assert theta[1] - theta[0] < 0
     centres = chain.positions(y[0:2], theta)
     head_tip = centres[0] + 0.05 * np.array([np.cos(theta[0]), np.sin(theta[0])])
     tail_tip = centres[1] - 0.05 * np.array([np.cos(theta[1]), np.sin(theta[1])])
-    assert head_tip[1] > 0 and tail_tip[1] > 0       # body along +x, the left normal is +y
+    assert head_tip[1] > 0 and tail_tip[1] > 0  # body along +x, the left normal is +y
 
 
 # -- the FMU ------------------------------------------------------------------------------------
@@ -321,7 +331,7 @@ def test_cpg_fmu_validates_and_declares_its_true_dependencies(cpg7, fmu_dir):
     # the muscles as a spring-damper are functions of the neural state alone
     assert deps["joint[4].active_torque"] == deps["joint[4].stiffness"] == deps["joint[1].damping"] == set()
     assert deps["joint[2].active_torque_mid"] == deps["joint[6].stiffness_mid"] == set()
-    assert len(deps) == 2 * 20 + 6 + 3 * 6 + 2 * 6   # and the active torque and stiffness mid-step
+    assert len(deps) == 2 * 20 + 6 + 3 * 6 + 2 * 6  # and the active torque and stiffness mid-step
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     assert {"tonic_left", "tonic_right", "joint[6].angle", "joint[1].rate"} <= inputs
     assert validate_fmu(str(build_fmu(FmuSpec("cpg", 3), fmu_dir))) == []
@@ -330,7 +340,8 @@ def test_cpg_fmu_validates_and_declares_its_true_dependencies(cpg7, fmu_dir):
 def test_cpg_fmu_oscillates_from_its_own_resources_without_simuun(cpg7, tmp_path):
     """The default configuration travels inside the FMU: a fresh interpreter that cannot
     import simuun runs it with fmpy and gets alternating left and right bursts."""
-    proc = run_without_simuun(f"""
+    proc = run_without_simuun(
+        f"""
 import fmpy
 r = fmpy.simulate_fmu({str(cpg7)!r}, stop_time=1.0, step_size=0.01, output_interval=0.01,
                       output=['segment[10].left', 'segment[10].right'])
@@ -338,18 +349,25 @@ late = r['time'] > 0.5
 import numpy as np
 left, right = r['segment[10].left'][late], r['segment[10].right'][late]
 print(left.max(), right.max(), np.corrcoef(left, right)[0, 1])
-""", tmp_path)
+""",
+        tmp_path,
+    )
     left, right, correlation = map(float, proc.stdout.split()[-3:])
-    assert left > 0.3 and right > 0.3 and correlation < -0.5   # the two sides alternate
+    assert left > 0.3 and right > 0.3 and correlation < -0.5  # the two sides alternate
 
 
 def test_cpg_fmu_state_is_saved_and_restored_whole(cpg7, tmp_path):
     from fmpy import extract
     from fmpy.fmi2 import FMU2Slave
+
     md = read_model_description(str(cpg7))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(cpg7), str(tmp_path / "x")),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="cpg")
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=extract(str(cpg7), str(tmp_path / "x")),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="cpg",
+    )
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
@@ -367,6 +385,7 @@ def test_cpg_fmu_state_is_saved_and_restored_whole(cpg7, tmp_path):
             fmu.doStep(k * h, h)
             values += fmu.getReal(outs)
         return values
+
     first = leg()
     fmu.setFMUstate(state)
     fmu.setReal([vr["tonic_left"], vr["joint[3].angle"]], [1.2, 0.1])
@@ -429,11 +448,11 @@ def test_compiled_kernel_integrates_the_networks_equations_by_the_same_method(ne
         z, g = compiled.integrate(tonic, k * 0.01, y, (k + 1) * 0.01, 1e-4, 1e-6, h)
         y, h = network.integrate(tonic, k * 0.01, y, (k + 1) * 0.01, 1e-4, 1e-6, h)
         np.testing.assert_allclose(z, y, rtol=1e-11, atol=1e-13)
-        assert g == pytest.approx(h, rel=1e-7)   # from the error estimate, a difference: less exact
+        assert g == pytest.approx(h, rel=1e-7)  # from the error estimate, a difference: less exact
         activities.append(network.output(y))
     activities = np.array(activities)
     switching = (activities == 0).any(axis=0) & (activities > 0.1).any(axis=0)
-    assert switching.sum() == network.n_neurons     # every neuron's cut at zero is crossed
+    assert switching.sum() == network.n_neurons  # every neuron's cut at zero is crossed
 
 
 def test_compiled_kernel_fails_a_step_as_the_numpy_form_does(network, kernel):

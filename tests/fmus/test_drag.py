@@ -1,6 +1,6 @@
 """Fluid drag, eq. 1-2 of the report (section 3.1), and its distributed form.
 
-    F_T = -lambda_T sgn(v_T) v_T^2,    F_N = -lambda_N sgn(v_N) v_N^2,    lambda = rho C S / 2
+F_T = -lambda_T sgn(v_T) v_T^2,    F_N = -lambda_N sgn(v_N) v_N^2,    lambda = rho C S / 2
 """
 
 from __future__ import annotations
@@ -42,12 +42,10 @@ def test_quadratic_law_and_odd_symmetry():
     velocity = rng.normal(size=(50, 2))
     force = point_drag(heading, velocity, LT, LN)
     np.testing.assert_allclose(point_drag(heading, 2 * velocity, LT, LN), 4 * force, rtol=1e-14)
-    np.testing.assert_allclose(point_drag(heading, 0.5 * velocity, LT, LN), force / 4,
-                               rtol=1e-14)
+    np.testing.assert_allclose(point_drag(heading, 0.5 * velocity, LT, LN), force / 4, rtol=1e-14)
     np.testing.assert_allclose(point_drag(heading, -velocity, LT, LN), -force, rtol=1e-14)
     # a link reversed (heading + pi) feels the same force
-    np.testing.assert_allclose(point_drag(heading + np.pi, velocity, LT, LN), force,
-                               rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(point_drag(heading + np.pi, velocity, LT, LN), force, rtol=1e-12, atol=1e-14)
 
 
 def test_tangential_and_normal_split_in_any_orientation():
@@ -72,8 +70,7 @@ def test_force_rotates_with_the_link():
     force = point_drag(heading, velocity, LT, LN)
     for a in (0.3, np.pi / 2, -2.0, np.pi):
         r = rotation(a)
-        np.testing.assert_allclose(point_drag(heading + a, velocity @ r.T, LT, LN), force @ r.T,
-                                   atol=1e-13)
+        np.testing.assert_allclose(point_drag(heading + a, velocity @ r.T, LT, LN), force @ r.T, atol=1e-13)
 
 
 def test_per_link_coefficients():
@@ -95,27 +92,25 @@ def test_eq2_drag_coefficient():
 
 # -- distributed drag ----------------------------------------------------------------------
 
+
 def quadrature(v_t, v_n, omega, length, lt, ln):
     """Eq. 1 per unit length along the axis, numerically: each point s of the axis moves
     with normal velocity v_n + s omega; returns (F_T, F_N, torque about the centre)."""
-    g = lambda v: -(ln / length) * v * abs(v)           # noqa: E731
+    g = lambda v: -(ln / length) * v * abs(v)  # noqa: E731
     points = []
     if omega != 0 and abs(v_n / omega) < length / 2:
-        points = [-v_n / omega]                       # where the normal velocity changes sign
-    scale = ln * (abs(v_n) + abs(omega) * length / 2) ** 2   # bound on |F_N|
+        points = [-v_n / omega]  # where the normal velocity changes sign
+    scale = ln * (abs(v_n) + abs(omega) * length / 2) ** 2  # bound on |F_N|
     opts = dict(epsrel=1e-11, limit=200, points=points or None)
-    f_n = quad(lambda s: g(v_n + s * omega), -length / 2, length / 2,
-               epsabs=1e-14 * scale, **opts)[0]
-    tau = quad(lambda s: s * g(v_n + s * omega), -length / 2, length / 2,
-               epsabs=1e-14 * scale * length, **opts)[0]
+    f_n = quad(lambda s: g(v_n + s * omega), -length / 2, length / 2, epsabs=1e-14 * scale, **opts)[0]
+    tau = quad(lambda s: s * g(v_n + s * omega), -length / 2, length / 2, epsabs=1e-14 * scale * length, **opts)[0]
     return -lt * v_t * abs(v_t), f_n, tau
 
 
 def check_against_quadrature(heading, v_t, v_n, omega, length, lt=LT, ln=LN):
     e, n = axis(np.array([heading]))[0], normal(np.array([heading]))[0]
     velocity = (v_t * e + v_n * n)[None, :]
-    force, torque = distributed_drag(np.array([heading]), velocity, np.array([omega]),
-                                     np.array([length]), lt, ln)
+    force, torque = distributed_drag(np.array([heading]), velocity, np.array([omega]), np.array([length]), lt, ln)
     assert np.all(np.isfinite(force)) and np.all(np.isfinite(torque))
     f_t, f_n, tau = quadrature(v_t, v_n, omega, length, lt, ln)
     speed = abs(v_n) + abs(omega) * length / 2
@@ -131,8 +126,7 @@ def test_distributed_equals_point_drag_without_rotation():
     velocity = rng.normal(size=(30, 2))
     length = rng.uniform(0.05, 0.3, 30)
     force, torque = distributed_drag(heading, velocity, np.zeros(30), length, LT, LN)
-    np.testing.assert_allclose(force, point_drag(heading, velocity, LT, LN), rtol=1e-12,
-                               atol=1e-14)
+    np.testing.assert_allclose(force, point_drag(heading, velocity, LT, LN), rtol=1e-12, atol=1e-14)
     np.testing.assert_array_equal(torque, 0.0)
 
 
@@ -142,25 +136,28 @@ def test_pure_rotation_gives_a_torque_and_no_force(omega):
     for heading in (0.0, 1.1, -2.5):
         force, torque = check_against_quadrature(heading, 0.0, 0.0, omega, length)
         np.testing.assert_allclose(force, 0.0, atol=1e-15)
-        assert torque * omega < 0            # the fluid resists the spin
+        assert torque * omega < 0  # the fluid resists the spin
         # independently: -(ln/l) int s |s w| s w ds = -ln w|w| l^3 / 32
         assert torque == pytest.approx(-LN * omega * abs(omega) * length**3 / 32, rel=1e-12)
 
 
-@pytest.mark.parametrize("v_t, v_n, omega", [
-    (0.3, 0.2, 1.0),       # normal velocity keeps its sign along the link
-    (-0.1, 0.2, 10.0),     # changes sign inside the link
-    (0.0, -0.2, 10.0),
-    (0.5, 0.05, -3.0),
-    (0.2, 0.3, -6.0),      # vanishes exactly at the head end (v_n = -omega l / 2)
-    (0.2, -0.3, -6.0),     # ... at the tail end
-    (1.0, 0.3, 1e-9),      # almost no rotation
-    (1.0, -0.3, 1e-300),
-    (0.0, 0.0, 1e-9),
-    (0.4, 0.0, 1e-300),
-    (0.1, 1e-12, 1e-9),    # both tiny
-    (0.1, 1e-9, 2.0),      # tiny translation in a spin
-])
+@pytest.mark.parametrize(
+    "v_t, v_n, omega",
+    [
+        (0.3, 0.2, 1.0),  # normal velocity keeps its sign along the link
+        (-0.1, 0.2, 10.0),  # changes sign inside the link
+        (0.0, -0.2, 10.0),
+        (0.5, 0.05, -3.0),
+        (0.2, 0.3, -6.0),  # vanishes exactly at the head end (v_n = -omega l / 2)
+        (0.2, -0.3, -6.0),  # ... at the tail end
+        (1.0, 0.3, 1e-9),  # almost no rotation
+        (1.0, -0.3, 1e-300),
+        (0.0, 0.0, 1e-9),
+        (0.4, 0.0, 1e-300),
+        (0.1, 1e-12, 1e-9),  # both tiny
+        (0.1, 1e-9, 2.0),  # tiny translation in a spin
+    ],
+)
 def test_distributed_drag_matches_quadrature(v_t, v_n, omega):
     for heading in (0.0, 0.9, -2.2):
         check_against_quadrature(heading, v_t, v_n, omega, 0.1)
@@ -177,11 +174,9 @@ def test_distributed_drag_random_cases_and_dissipation():
     force, torque = distributed_drag(heading, velocity, omega, length, lt, ln)
     assert np.all(np.isfinite(force)) and np.all(np.isfinite(torque))
     for i in range(0, n, 5):
-        e, nn = axis(heading[i:i + 1])[0], normal(heading[i:i + 1])[0]
-        f_t, f_n, tau = quadrature(velocity[i] @ e, velocity[i] @ nn, omega[i], length[i],
-                                   lt[i], ln[i])
-        scale = ln[i] * (abs(velocity[i] @ nn) + abs(omega[i]) * length[i] / 2)**2 \
-            + lt[i] * (velocity[i] @ e)**2
+        e, nn = axis(heading[i : i + 1])[0], normal(heading[i : i + 1])[0]
+        f_t, f_n, tau = quadrature(velocity[i] @ e, velocity[i] @ nn, omega[i], length[i], lt[i], ln[i])
+        scale = ln[i] * (abs(velocity[i] @ nn) + abs(omega[i]) * length[i] / 2) ** 2 + lt[i] * (velocity[i] @ e) ** 2
         np.testing.assert_allclose(force[i], f_t * e + f_n * nn, rtol=1e-9, atol=1e-12 * scale)
         np.testing.assert_allclose(torque[i], tau, rtol=1e-9, atol=1e-12 * scale * length[i])
     # the fluid only ever takes energy: power F.v + tau omega <= 0
@@ -198,14 +193,14 @@ def test_small_rotation_limit_is_smooth():
     e, n = axis(heading)[0], normal(heading)[0]
     for v_n in (0.3, -0.02):
         velocity = (0.5 * e + v_n * n)[None, :]
-        _, _, tau_ref = quadrature(0.5, v_n, 1e-3, length, LT, LN)   # well conditioned
+        _, _, tau_ref = quadrature(0.5, v_n, 1e-3, length, LT, LN)  # well conditioned
         for omega in (1e-3, 1e-6, 1e-9, 1e-12, 1e-300, -1e-9):
-            force, torque = distributed_drag(heading, velocity, np.array([omega]),
-                                             np.array([length]), LT, LN)
+            force, torque = distributed_drag(heading, velocity, np.array([omega]), np.array([length]), LT, LN)
             assert torque[0] / omega == pytest.approx(tau_ref / 1e-3, rel=1e-9)
             assert np.sign(torque[0]) == -np.sign(omega)
-            np.testing.assert_allclose(force, point_drag(heading, velocity, LT, LN),
-                                       rtol=1e-4 if omega == 1e-3 else 1e-12)
+            np.testing.assert_allclose(
+                force, point_drag(heading, velocity, LT, LN), rtol=1e-4 if omega == 1e-3 else 1e-12
+            )
 
 
 def test_the_drag_model_follows_its_tunable_coefficients_between_steps():
@@ -215,9 +210,9 @@ def test_the_drag_model_follows_its_tunable_coefficients_between_steps():
 
     slave = DragModelSlave(instance_name="drag", resources=".")
     slave.start()
-    heading, velocity, omega = np.zeros(7), np.tile([0.0, 0.2], (7, 1)), np.zeros(7)   # across the links
+    heading, velocity, omega = np.zeros(7), np.tile([0.0, 0.2], (7, 1)), np.zeros(7)  # across the links
     before, _ = slave.drag(heading, velocity, omega)
-    np.testing.assert_allclose(before[:, 1], -10.0 * 0.2 * 0.2)     # lambda_N v_N |v_N|, the default 10 kg/m
+    np.testing.assert_allclose(before[:, 1], -10.0 * 0.2 * 0.2)  # lambda_N v_N |v_N|, the default 10 kg/m
     slave.set_real([slave._vr["lambda_n"]], [30.0])
     after, _ = slave.drag(heading, velocity, omega)
     np.testing.assert_allclose(after, 3.0 * before)

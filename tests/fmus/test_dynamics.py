@@ -25,8 +25,8 @@ from fmus.integrate import dopri5, rk4
 from simuun.build import compile_kernel
 from simuun.monolithic import SwimmerParams, simulate_swimmer, swimmer_rhs
 
-
 # -- independent reference mechanics ------------------------------------------------
+
 
 def unit(theta: NDArray) -> NDArray:
     return np.column_stack((np.cos(theta), np.sin(theta)))
@@ -49,8 +49,7 @@ def walk(mass, length, com, com_vel, theta, omega) -> tuple[NDArray, NDArray]:
     v = np.zeros((len(mass), 2))
     for i in range(len(mass) - 1):
         p[i + 1] = p[i] - length[i] / 2 * e[i] - length[i + 1] / 2 * e[i + 1]
-        v[i + 1] = (v[i] - length[i] / 2 * omega[i] * nrm[i]
-                    - length[i + 1] / 2 * omega[i + 1] * nrm[i + 1])
+        v[i + 1] = v[i] - length[i] / 2 * omega[i] * nrm[i] - length[i + 1] / 2 * omega[i + 1] * nrm[i + 1]
     p += com - mass @ p / mass.sum()
     v += com_vel - mass @ v / mass.sum()
     return p, v
@@ -70,12 +69,10 @@ def kinetic_energy(mass, inertia, v, omega) -> float:
 def momentum_scale(mass, inertia, p, v, omega) -> float:
     """Sum of the magnitudes of the terms in the angular momentum (for relative checks)."""
     c = mass @ p / mass.sum()
-    return float(np.sum(mass * np.linalg.norm(p - c, axis=1) * np.linalg.norm(v, axis=1))
-                 + inertia @ np.abs(omega))
+    return float(np.sum(mass * np.linalg.norm(p - c, axis=1) * np.linalg.norm(v, axis=1)) + inertia @ np.abs(omega))
 
 
-def newton_euler(mass, length, inertia, theta, omega, force, torque, joint_torque=None,
-                 joint_acc=None):
+def newton_euler(mass, length, inertia, theta, omega, force, torque, joint_torque=None, joint_acc=None):
     """Accelerations of the chain from Newton-Euler in maximal coordinates.
 
     Unknowns: link-centre accelerations a_i, angular accelerations alpha_i, joint reaction
@@ -90,10 +87,10 @@ def newton_euler(mass, length, inertia, theta, omega, force, torque, joint_torqu
     e, nrm = unit(theta), normal(theta)
     prescribed = joint_acc is not None
     nu = 3 * n + 2 * (n - 1) + (n - 1 if prescribed else 0)
-    ia = lambda i: 2 * i                      # noqa: E731  a_i (x, y)
-    ial = lambda i: 2 * n + i                 # noqa: E731  alpha_i
-    ir = lambda j: 3 * n + 2 * j              # noqa: E731  R_j (x, y)
-    iu = lambda j: 3 * n + 2 * (n - 1) + j    # noqa: E731  u_j
+    ia = lambda i: 2 * i  # noqa: E731  a_i (x, y)
+    ial = lambda i: 2 * n + i  # noqa: E731  alpha_i
+    ir = lambda j: 3 * n + 2 * j  # noqa: E731  R_j (x, y)
+    iu = lambda j: 3 * n + 2 * (n - 1) + j  # noqa: E731  u_j
     rows, rhs = [], []
 
     def row():
@@ -103,7 +100,7 @@ def newton_euler(mass, length, inertia, theta, omega, force, torque, joint_torqu
 
     u = np.zeros(n - 1) if joint_torque is None else np.asarray(joint_torque, float)
     for i in range(n):
-        for k in range(2):                    # translation
+        for k in range(2):  # translation
             r = row()
             r[ia(i) + k] = mass[i]
             if i > 0:
@@ -111,10 +108,10 @@ def newton_euler(mass, length, inertia, theta, omega, force, torque, joint_torqu
             if i < n - 1:
                 r[ir(i) + k] = 1.0
             rhs.append(force[i, k])
-        r = row()                             # rotation about the centre
+        r = row()  # rotation about the centre
         r[ial(i)] = inertia[i]
         b = torque[i]
-        if i > 0:   # +R_{i-1} at the head end, arm +l_i/2 e_i: arm x R
+        if i > 0:  # +R_{i-1} at the head end, arm +l_i/2 e_i: arm x R
             arm = length[i] / 2 * e[i]
             r[ir(i - 1)] -= -arm[1]
             r[ir(i - 1) + 1] -= arm[0]
@@ -122,7 +119,7 @@ def newton_euler(mass, length, inertia, theta, omega, force, torque, joint_torqu
                 r[iu(i - 1)] = -1.0
             else:
                 b += u[i - 1]
-        if i < n - 1:   # -R_i at the tail end, arm -l_i/2 e_i: arm x (-R_i) = (l_i/2 e_i) x R_i
+        if i < n - 1:  # -R_i at the tail end, arm -l_i/2 e_i: arm x (-R_i) = (l_i/2 e_i) x R_i
             arm = length[i] / 2 * e[i]
             r[ir(i)] -= -arm[1]
             r[ir(i) + 1] -= arm[0]
@@ -131,24 +128,23 @@ def newton_euler(mass, length, inertia, theta, omega, force, torque, joint_torqu
             else:
                 b -= u[i]
         rhs.append(b)
-    for j in range(n - 1):                    # joint constraints
+    for j in range(n - 1):  # joint constraints
         for k in range(2):
             r = row()
             r[ia(j) + k] = 1.0
             r[ia(j + 1) + k] = -1.0
             r[ial(j)] = -length[j] / 2 * nrm[j, k]
             r[ial(j + 1)] = -length[j + 1] / 2 * nrm[j + 1, k]
-            rhs.append(-length[j] / 2 * omega[j]**2 * e[j, k]
-                       - length[j + 1] / 2 * omega[j + 1]**2 * e[j + 1, k])
+            rhs.append(-length[j] / 2 * omega[j] ** 2 * e[j, k] - length[j + 1] / 2 * omega[j + 1] ** 2 * e[j + 1, k])
     if prescribed:
         for j in range(n - 1):
             r = row()
             r[ial(j + 1)], r[ial(j)] = 1.0, -1.0
             rhs.append(joint_acc[j])
     x = np.linalg.solve(np.array(rows), np.array(rhs))
-    acc = x[:2 * n].reshape(n, 2)
-    alpha = x[2 * n:3 * n]
-    return acc, alpha, (x[iu(0):iu(0) + n - 1] if prescribed else None)
+    acc = x[: 2 * n].reshape(n, 2)
+    alpha = x[2 * n : 3 * n]
+    return acc, alpha, (x[iu(0) : iu(0) + n - 1] if prescribed else None)
 
 
 def random_chain(rng, n, width=0.0):
@@ -163,6 +159,7 @@ def headings(theta1, phi):
 
 
 # -- geometry and conventions ----------------------------------------------------------
+
 
 def test_joints_coincide_and_com_is_mass_weighted_mean():
     rng = np.random.default_rng(1)
@@ -187,14 +184,14 @@ def test_velocities_are_time_derivatives_of_positions():
     com, vc = rng.normal(size=2), rng.normal(size=2)
     theta, omega = rng.uniform(-3, 3, 5), rng.normal(size=5)
     h = 1e-6
-    fd = (chain.positions(com + h * vc, theta + h * omega)
-          - chain.positions(com - h * vc, theta - h * omega)) / (2 * h)
+    fd = (chain.positions(com + h * vc, theta + h * omega) - chain.positions(com - h * vc, theta - h * omega)) / (2 * h)
     v = chain.velocities(vc, theta, omega)
     np.testing.assert_allclose(v, fd, atol=1e-8)
     # joint points move together
     e_dot = omega[:, None] * normal(theta)
-    np.testing.assert_allclose(v[:-1] - length[:-1, None] / 2 * e_dot[:-1],
-                               v[1:] + length[1:, None] / 2 * e_dot[1:], atol=1e-14)
+    np.testing.assert_allclose(
+        v[:-1] - length[:-1, None] / 2 * e_dot[:-1], v[1:] + length[1:, None] / 2 * e_dot[1:], atol=1e-14
+    )
     np.testing.assert_allclose(mass @ v / mass.sum(), vc, atol=1e-14)
 
 
@@ -204,10 +201,10 @@ def test_energy_and_momentum_methods_match_link_sums():
     com, vc = rng.normal(size=2), rng.normal(size=2)
     theta, omega = rng.uniform(-3, 3, 6), rng.normal(size=6)
     p, v = walk(mass, length, com, vc, theta, omega)
-    assert chain.energy(vc, theta, omega) == pytest.approx(
-        kinetic_energy(mass, inertia, v, omega), rel=1e-13)
+    assert chain.energy(vc, theta, omega) == pytest.approx(kinetic_energy(mass, inertia, v, omega), rel=1e-13)
     assert chain.angular_momentum(theta, omega) == pytest.approx(
-        momentum_about_com(mass, inertia, p, v, omega), rel=1e-12)
+        momentum_about_com(mass, inertia, p, v, omega), rel=1e-12
+    )
 
 
 def test_positive_joint_torque_increases_joint_angle():
@@ -220,11 +217,11 @@ def test_positive_joint_torque_increases_joint_angle():
         u = np.zeros(n - 1)
         u[j] = 0.1
         dy = chain.torque_rhs(y, u, np.zeros((n, 2)), np.zeros(n))
-        alpha = dy[4 + n:]
+        alpha = dy[4 + n :]
         phi_acc = np.diff(alpha)
         assert phi_acc[j] > 0, (j, phi_acc)
         # internal torques move neither the centre of mass nor the total momentum
-        np.testing.assert_allclose(dy[2 + n:4 + n], 0.0, atol=1e-15)
+        np.testing.assert_allclose(dy[2 + n : 4 + n], 0.0, atol=1e-15)
 
 
 def test_link_inertia_textbook_values():
@@ -233,33 +230,34 @@ def test_link_inertia_textbook_values():
     assert link_inertia(m, l, 0.0, "cylinder") == pytest.approx(m * l**2 / 12, rel=1e-14)
     assert link_inertia(m, l, 0.0, "rectangle") == pytest.approx(m * l**2 / 12, rel=1e-14)
     # solid cylinder of diameter w about a transverse axis: m (l^2/12 + r^2/4), r = w/2
-    assert link_inertia(m, l, w, "cylinder") == pytest.approx(m * (l**2 / 12 + (w / 2)**2 / 4),
-                                                                rel=1e-14)
+    assert link_inertia(m, l, w, "cylinder") == pytest.approx(m * (l**2 / 12 + (w / 2) ** 2 / 4), rel=1e-14)
     # rectangular plate l x w about the normal axis through its centre: m (l^2 + w^2)/12
-    assert link_inertia(m, l, w, "rectangle") == pytest.approx(m * (l**2 + w**2) / 12,
-                                                                 rel=1e-14)
+    assert link_inertia(m, l, w, "rectangle") == pytest.approx(m * (l**2 + w**2) / 12, rel=1e-14)
     mixed = link_inertia([m, m], [l, l], [w, w], ["cylinder", "rectangle"])
-    np.testing.assert_allclose(mixed, [m * (l**2 / 12 + w**2 / 16), m * (l**2 + w**2) / 12],
-                               rtol=1e-14)
+    np.testing.assert_allclose(mixed, [m * (l**2 / 12 + w**2 / 16), m * (l**2 + w**2) / 12], rtol=1e-14)
     with pytest.raises(ValueError):
         link_inertia(m, l, w, "sphere")
 
 
-@pytest.mark.parametrize("mass, length, inertia", [
-    ([0.1, -0.1, 0.1], [0.1, 0.1, 0.1], [1e-4, 1e-4, 1e-4]),      # negative mass
-    ([0.1, 0.0, 0.1], [0.1, 0.1, 0.1], [1e-4, 1e-4, 1e-4]),       # zero mass
-    ([0.1], [0.1], [1e-4]),                                        # one link
-    ([0.1, 0.1], [0.1, 0.0], [1e-4, 1e-4]),                        # zero length
-    ([0.1, 0.1], [0.1, 0.1], [1e-4, -1e-4]),                       # negative inertia
-    ([0.1, 0.1], [0.1, np.nan], [1e-4, 1e-4]),                     # not a number
-    ([0.1, 0.1], [0.1, 0.1, 0.1], [1e-4, 1e-4]),                   # mismatched sizes
-])
+@pytest.mark.parametrize(
+    "mass, length, inertia",
+    [
+        ([0.1, -0.1, 0.1], [0.1, 0.1, 0.1], [1e-4, 1e-4, 1e-4]),  # negative mass
+        ([0.1, 0.0, 0.1], [0.1, 0.1, 0.1], [1e-4, 1e-4, 1e-4]),  # zero mass
+        ([0.1], [0.1], [1e-4]),  # one link
+        ([0.1, 0.1], [0.1, 0.0], [1e-4, 1e-4]),  # zero length
+        ([0.1, 0.1], [0.1, 0.1], [1e-4, -1e-4]),  # negative inertia
+        ([0.1, 0.1], [0.1, np.nan], [1e-4, 1e-4]),  # not a number
+        ([0.1, 0.1], [0.1, 0.1, 0.1], [1e-4, 1e-4]),  # mismatched sizes
+    ],
+)
 def test_invalid_chains_raise(mass, length, inertia):
     with pytest.raises(ValueError):
         Chain(mass, length, inertia)
 
 
 # -- equations of motion against Newton-Euler -------------------------------------------
+
 
 @pytest.mark.parametrize("n", [2, 3, 7])
 def test_torque_rhs_matches_newton_euler(n):
@@ -275,11 +273,10 @@ def test_torque_rhs_matches_newton_euler(n):
         dy = chain.torque_rhs(np.concatenate((com, theta, vc, omega)), u, force, torque)
         acc, alpha, _ = newton_euler(mass, length, inertia, theta, omega, force, torque, u)
         np.testing.assert_allclose(dy[:2], vc, atol=1e-15)
-        np.testing.assert_allclose(dy[2:2 + n], omega, atol=1e-15)
-        np.testing.assert_allclose(dy[2 + n:4 + n], mass @ acc / mass.sum(), rtol=1e-9,
-                                   atol=1e-12)
+        np.testing.assert_allclose(dy[2 : 2 + n], omega, atol=1e-15)
+        np.testing.assert_allclose(dy[2 + n : 4 + n], mass @ acc / mass.sum(), rtol=1e-9, atol=1e-12)
         scale = np.max(np.abs(alpha))
-        np.testing.assert_allclose(dy[4 + n:], alpha, rtol=1e-9, atol=1e-10 * scale)
+        np.testing.assert_allclose(dy[4 + n :], alpha, rtol=1e-9, atol=1e-10 * scale)
 
 
 @pytest.mark.parametrize("n", [2, 3, 7])
@@ -289,8 +286,7 @@ def test_prescribed_mode_matches_newton_euler(n):
     for _ in range(5):
         chain, mass, length, inertia = random_chain(rng, n)
         theta1, omega1 = rng.uniform(-3, 3), rng.normal()
-        phi, phi_rate, phi_acc = (rng.normal(size=n - 1), rng.normal(size=n - 1),
-                                  rng.normal(size=n - 1))
+        phi, phi_rate, phi_acc = (rng.normal(size=n - 1), rng.normal(size=n - 1), rng.normal(size=n - 1))
         theta = headings(theta1, phi)
         omega = omega1 + np.concatenate(([0.0], np.cumsum(phi_rate)))
         com, vc = rng.normal(size=2), rng.normal(size=2)
@@ -306,17 +302,16 @@ def test_prescribed_mode_matches_newton_euler(n):
         y = np.array((*com, theta1, *vc, momentum))
         dy = chain.prescribed_rhs(y, phi, phi_rate, force, torque)
         external_torque = float(np.sum(cross(p - com, force)) + torque.sum())
-        np.testing.assert_allclose(dy, [*vc, omega1, *(force.sum(0) / mass.sum()),
-                                        external_torque], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            dy, [*vc, omega1, *(force.sum(0) / mass.sum()), external_torque], rtol=1e-12, atol=1e-12
+        )
 
-        acc, alpha, u_ref = newton_euler(mass, length, inertia, theta, omega, force, torque,
-                                         joint_acc=phi_acc)
+        acc, alpha, u_ref = newton_euler(mass, length, inertia, theta, omega, force, torque, joint_acc=phi_acc)
         u = chain.actuation_torque(theta1, momentum, phi, phi_rate, phi_acc, force, torque)
         np.testing.assert_allclose(u, u_ref, rtol=1e-9, atol=1e-10 * np.max(np.abs(u_ref)))
         # and those torques, fed to the torque-driven joints, give that acceleration
         dy_t = chain.torque_rhs(np.concatenate((com, theta, vc, omega)), u, force, torque)
-        np.testing.assert_allclose(dy_t[4 + n:], alpha, rtol=1e-9,
-                                   atol=1e-10 * np.max(np.abs(alpha)))
+        np.testing.assert_allclose(dy_t[4 + n :], alpha, rtol=1e-9, atol=1e-10 * np.max(np.abs(alpha)))
 
 
 # -- conservation laws along trajectories ---------------------------------------------
@@ -325,8 +320,9 @@ GAIT = dict(amplitude=np.radians([40, 35, 30, 25]), frequency=1.3, phase_lag=1.0
 
 
 def gait(t):
-    return joint_motion(2 * np.pi * GAIT["frequency"] * t, GAIT["amplitude"],
-                        GAIT["frequency"], GAIT["phase_lag"], GAIT["offset"])
+    return joint_motion(
+        2 * np.pi * GAIT["frequency"] * t, GAIT["amplitude"], GAIT["frequency"], GAIT["phase_lag"], GAIT["offset"]
+    )
 
 
 def test_prescribed_undulation_without_forces_conserves_com_and_momentum():
@@ -340,8 +336,9 @@ def test_prescribed_undulation_without_forces_conserves_com_and_momentum():
         phi, rate, _ = gait(t)
         return chain.prescribed_rhs(y, phi, rate, zero_f, zero_t)
 
-    sol = solve_ivp(f, (0, 2.0), np.array((*com0, 0.7, 0.0, 0.0, 0.0)), method="DOP853",
-                    rtol=1e-12, atol=1e-14, dense_output=True)
+    sol = solve_ivp(
+        f, (0, 2.0), np.array((*com0, 0.7, 0.0, 0.0, 0.0)), method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True
+    )
     assert sol.success
     rotations = []
     for t in np.linspace(0, 2.0, 41)[1:-1]:
@@ -388,9 +385,9 @@ def test_prescribed_step_matches_newton_euler_and_integrates_like_the_full_state
         p, v1 = walk(mass, length, np.zeros(2), np.zeros(2), theta, np.ones(n))
         spin = momentum_about_com(mass, inertia, p, v1, np.ones(n))
         p_c = p - mass @ p / mass.sum()
-        np.testing.assert_allclose(step.rhs(row, z), [omega1 + z[1] / spin,
-                                                      np.sum(cross(p_c, force)) + torque.sum()],
-                                   rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(
+            step.rhs(row, z), [omega1 + z[1] / spin, np.sum(cross(p_c, force)) + torque.sum()], rtol=1e-10, atol=1e-12
+        )
 
     def full(t, y):
         d = t - t0
@@ -427,22 +424,28 @@ def test_torque_mode_without_forces_conserves_com_and_momentum(momentum_zero):
     if momentum_zero:
         omega0 = zero_momentum_rates(mass, length, inertia, theta0, omega0)
     zero_f, zero_t = np.zeros((n, 2)), np.zeros(n)
-    sol = solve_ivp(lambda t, y: chain.torque_rhs(y, joint_torques(t, n), zero_f, zero_t),
-                    (0, 2.0), np.concatenate((com0, theta0, vc0, omega0)), method="DOP853",
-                    rtol=1e-12, atol=1e-14, t_eval=np.linspace(0, 2.0, 21))
+    sol = solve_ivp(
+        lambda t, y: chain.torque_rhs(y, joint_torques(t, n), zero_f, zero_t),
+        (0, 2.0),
+        np.concatenate((com0, theta0, vc0, omega0)),
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-14,
+        t_eval=np.linspace(0, 2.0, 21),
+    )
     assert sol.success
     p0, v0 = walk(mass, length, com0, vc0, theta0, omega0)
     l0 = momentum_about_com(mass, inertia, p0, v0, omega0)
     shapes = []
     for t, y in zip(sol.t, sol.y.T):
-        theta, omega = y[2:2 + n], y[4 + n:]
+        theta, omega = y[2 : 2 + n], y[4 + n :]
         p = chain.positions(y[:2], theta)
         np.testing.assert_allclose(mass @ p / mass.sum(), com0 + vc0 * t, atol=1e-12)
-        p_w, v_w = walk(mass, length, y[:2], y[2 + n:4 + n], theta, omega)
+        p_w, v_w = walk(mass, length, y[:2], y[2 + n : 4 + n], theta, omega)
         scale = momentum_scale(mass, inertia, p_w, v_w, omega)
         assert abs(momentum_about_com(mass, inertia, p_w, v_w, omega) - l0) < 1e-12 * scale
         shapes.append(np.diff(theta))
-    assert np.ptp(np.array(shapes), axis=0).max() > 0.05   # the joints did move
+    assert np.ptp(np.array(shapes), axis=0).max() > 0.05  # the joints did move
 
 
 def test_torque_mode_with_actuation_torques_reproduces_prescribed_motion():
@@ -459,24 +462,24 @@ def test_torque_mode_with_actuation_torques_reproduces_prescribed_motion():
         theta, omega, _ = chain.prescribed_rates(yp[2], yp[5], phi, rate)
         force_p = point_drag(theta, chain.velocities(yp[3:5], theta, omega), lam_t, lam_n)
         u = chain.actuation_torque(yp[2], yp[5], phi, rate, acc, force_p, no_torque)
-        theta_t, vc_t, omega_t = yt[2:2 + n], yt[2 + n:4 + n], yt[4 + n:]
+        theta_t, vc_t, omega_t = yt[2 : 2 + n], yt[2 + n : 4 + n], yt[4 + n :]
         force_t = point_drag(theta_t, chain.velocities(vc_t, theta_t, omega_t), lam_t, lam_n)
-        return np.concatenate((chain.prescribed_rhs(yp, phi, rate, force_p, no_torque),
-                               chain.torque_rhs(yt, u, force_t, no_torque)))
+        return np.concatenate(
+            (chain.prescribed_rhs(yp, phi, rate, force_p, no_torque), chain.torque_rhs(yt, u, force_t, no_torque))
+        )
 
     phi0, rate0, _ = gait(0.0)
     theta0, omega0, _ = chain.prescribed_rates(0.0, 0.0, phi0, rate0)
     y0 = np.concatenate((np.zeros(6), np.zeros(2), theta0, np.zeros(2), omega0))
     periods = 2 / GAIT["frequency"]
-    sol = solve_ivp(f, (0, periods), y0, method="DOP853", rtol=1e-11, atol=1e-13,
-                    t_eval=np.linspace(0, periods, 41))
+    sol = solve_ivp(f, (0, periods), y0, method="DOP853", rtol=1e-11, atol=1e-13, t_eval=np.linspace(0, periods, 41))
     assert sol.success
     for t, y in zip(sol.t, sol.y.T):
         phi, _, _ = gait(t)
-        np.testing.assert_allclose(np.diff(y[8:8 + n]), phi, atol=1e-6)
-        np.testing.assert_allclose(y[8], y[2], atol=1e-6)          # head heading
-        np.testing.assert_allclose(y[6:8], y[:2], atol=1e-8)       # centre of mass
-    assert np.linalg.norm(sol.y[:2, -1]) > 1e-3   # the drag made the body travel
+        np.testing.assert_allclose(np.diff(y[8 : 8 + n]), phi, atol=1e-6)
+        np.testing.assert_allclose(y[8], y[2], atol=1e-6)  # head heading
+        np.testing.assert_allclose(y[6:8], y[:2], atol=1e-8)  # centre of mass
+    assert np.linalg.norm(sol.y[:2, -1]) > 1e-3  # the drag made the body travel
 
 
 @pytest.mark.parametrize("with_forces", [False, True])
@@ -497,22 +500,21 @@ def test_torque_mode_energy_balance(with_forces):
 
     def f(t, y):
         state = y[:-1]
-        theta, vc, omega = state[2:2 + n], state[2 + n:4 + n], state[4 + n:]
+        theta, vc, omega = state[2 : 2 + n], state[2 + n : 4 + n], state[4 + n :]
         u = joint_torques(t, n)
         force, torque = loads(t, theta, vc, omega)
-        v = chain.velocities(vc, theta, omega)   # checked against walk() above
+        v = chain.velocities(vc, theta, omega)  # checked against walk() above
         power = u @ np.diff(omega) + np.sum(force * v) + torque @ omega
         return np.append(chain.torque_rhs(state, u, force, torque), power)
 
     theta0, omega0 = rng.uniform(-0.5, 0.5, n), rng.normal(size=n)
     vc0 = np.array([0.2, -0.1])
     y0 = np.concatenate((np.zeros(2), theta0, vc0, omega0, [0.0]))
-    sol = solve_ivp(f, (0, 3.0), y0, method="DOP853", rtol=1e-12, atol=1e-14,
-                    t_eval=np.linspace(0, 3.0, 31))
+    sol = solve_ivp(f, (0, 3.0), y0, method="DOP853", rtol=1e-12, atol=1e-14, t_eval=np.linspace(0, 3.0, 31))
     assert sol.success
 
     def energy(y):
-        theta, vc, omega = y[2:2 + n], y[2 + n:4 + n], y[4 + n:-1]
+        theta, vc, omega = y[2 : 2 + n], y[2 + n : 4 + n], y[4 + n : -1]
         _, v = walk(mass, length, y[:2], vc, theta, omega)
         return kinetic_energy(mass, inertia, v, omega)
 
@@ -521,10 +523,11 @@ def test_torque_mode_energy_balance(with_forces):
     change = np.array([energy(y) - e0 for y in sol.y.T])
     scale = max(e0, np.max(np.abs(work)))
     np.testing.assert_allclose(change, work, atol=1e-10 * scale)
-    assert np.ptp(work) > 1e-3 * scale   # there was work to balance
+    assert np.ptp(work) > 1e-3 * scale  # there was work to balance
 
 
 # -- the monolithic swimmer -------------------------------------------------------------
+
 
 def mean_velocity(run, t_from):
     """Displacement rate of the middle link over whole periods from ``t_from`` to the end,
@@ -540,22 +543,26 @@ def mean_velocity(run, t_from):
 @pytest.mark.parametrize("distributed", [False, True])
 def test_monolithic_rhs_matches_chain_and_drag_modules(distributed):
     masses = [0.1, 0.2, 0.1, 0.3, 0.1, 0.2, 0.15]
-    params = SwimmerParams(link_mass=masses, link_length=[0.1, 0.12, 0.08, 0.1, 0.1, 0.09, 0.11],
-                           lambda_t=0.7, lambda_n=[8, 9, 10, 11, 12, 13, 14], offset=0.1,
-                           amplitude=np.radians([30, 35, 40, 35, 30, 25]), frequency=1.7,
-                           distributed=distributed)
+    params = SwimmerParams(
+        link_mass=masses,
+        link_length=[0.1, 0.12, 0.08, 0.1, 0.1, 0.09, 0.11],
+        lambda_t=0.7,
+        lambda_n=[8, 9, 10, 11, 12, 13, 14],
+        offset=0.1,
+        amplitude=np.radians([30, 35, 40, 35, 30, 25]),
+        frequency=1.7,
+        distributed=distributed,
+    )
     chain = params.chain()
     rhs = swimmer_rhs(params, chain)
     rng = np.random.default_rng(40)
     for _ in range(10):
         t, y = rng.uniform(0, 5), rng.normal(size=6)
-        phi, rate, _ = joint_motion(2 * np.pi * 1.7 * t, params.joint_amplitudes(), 1.7,
-                                    2 * np.pi / 7, 0.1)
+        phi, rate, _ = joint_motion(2 * np.pi * 1.7 * t, params.joint_amplitudes(), 1.7, 2 * np.pi / 7, 0.1)
         theta, omega, _ = chain.prescribed_rates(y[2], y[5], phi, rate)
         v = chain.velocities(y[3:5], theta, omega)
         if distributed:
-            force, torque = distributed_drag(theta, v, omega, chain.length, 0.7,
-                                             params.per_link(params.lambda_n))
+            force, torque = distributed_drag(theta, v, omega, chain.length, 0.7, params.per_link(params.lambda_n))
         else:
             force = point_drag(theta, v, 0.7, params.per_link(params.lambda_n))
             torque = np.zeros(7)
@@ -583,18 +590,17 @@ def test_monolithic_starts_at_rest_and_samples_are_consistent(smooth_run):
     assert abs(momentum_about_com(mass, inertia, p, v, w)) < 1e-14
     assert np.max(np.abs(w)) > 0.1
     # the shape follows eq. 3
-    phi, _, _ = joint_motion(2 * np.pi * run.time[:, None], params.joint_amplitudes(), 1.0,
-                             2 * np.pi / 7, 0.0)
+    phi, _, _ = joint_motion(2 * np.pi * run.time[:, None], params.joint_amplitudes(), 1.0, 2 * np.pi / 7, 0.0)
     np.testing.assert_allclose(run.joint_angle, phi, atol=1e-12)
     # positions are the links of one chain, velocities their time derivatives
     e = unit(run.heading.ravel()).reshape(run.heading.shape + (2,))
-    np.testing.assert_allclose(run.position[:, :-1] - 0.05 * e[:, :-1],
-                               run.position[:, 1:] + 0.05 * e[:, 1:], atol=1e-12)
+    np.testing.assert_allclose(
+        run.position[:, :-1] - 0.05 * e[:, :-1], run.position[:, 1:] + 0.05 * e[:, 1:], atol=1e-12
+    )
     v_fd = (run.position[2:] - run.position[:-2]) / 0.02
     np.testing.assert_allclose(run.velocity[1:-1], v_fd, atol=2e-3 * np.abs(run.velocity).max())
     w_fd = (run.heading[2:] - run.heading[:-2]) / 0.02
-    np.testing.assert_allclose(run.angular_rate[1:-1], w_fd,
-                               atol=2e-3 * np.abs(run.angular_rate).max())
+    np.testing.assert_allclose(run.angular_rate[1:-1], w_fd, atol=2e-3 * np.abs(run.angular_rate).max())
     assert run.nfev > 0 and run.wall_time > 0
 
 
@@ -610,14 +616,13 @@ def test_smooth_body_swims_against_the_wave(smooth_run):
     assert np.ptp(smooth_run.middle[i:, 0]) > 0.3 or np.ptp(smooth_run.middle[i:, 1]) > 0.3
     # no steering offset: no net turning after the start
     mid = smooth_run.heading[:, 3]
-    assert abs(mid[i:i + 100].mean() - mid[-100:].mean()) < 1e-3
+    assert abs(mid[i : i + 100].mean() - mid[-100:].mean()) < 1e-3
 
 
 def test_rough_body_swims_with_the_wave_and_slower():
     """lambda_N / lambda_T = 0.1: the tangential drag propels, and the body moves along the
     wave (polychaete-like, negative U), slowly at A = 30 deg (report Fig. 10)."""
-    rough = simulate_swimmer(SwimmerParams(lambda_t=10.0, lambda_n=1.0), stop_time=4.0,
-                             rtol=1e-9, atol=1e-11)
+    rough = simulate_swimmer(SwimmerParams(lambda_t=10.0, lambda_n=1.0), stop_time=4.0, rtol=1e-9, atol=1e-11)
     smooth = simulate_swimmer(SwimmerParams(), stop_time=4.0, rtol=1e-9, atol=1e-11)
     u_rough, _ = mean_velocity(rough, 2.0)
     u_smooth, _ = mean_velocity(smooth, 2.0)
@@ -628,16 +633,16 @@ def test_rough_body_swims_with_the_wave_and_slower():
 def test_swimming_velocity_depends_only_on_drag_to_mass_ratio():
     base = SwimmerParams(link_mass=[0.1, 0.12, 0.1, 0.08, 0.1, 0.11, 0.09])
     k = 3.7
-    scaled = SwimmerParams(link_mass=[k * m for m in base.link_mass],
-                           lambda_t=k * base.lambda_t, lambda_n=k * base.lambda_n)
+    scaled = SwimmerParams(
+        link_mass=[k * m for m in base.link_mass], lambda_t=k * base.lambda_t, lambda_n=k * base.lambda_n
+    )
     u = [mean_velocity(simulate_swimmer(p, stop_time=4.0), 1.0) for p in (base, scaled)]
     assert abs(u[0][0]) > 0.05
     assert u[1][0] == pytest.approx(u[0][0], rel=1e-6)
     assert u[1][1] == pytest.approx(u[0][1], abs=1e-6 * abs(u[0][0]))
     # while the drag to mass ratio itself does change the speed
     heavier = SwimmerParams(link_mass=[k * m for m in base.link_mass])
-    u_heavy, _ = mean_velocity(simulate_swimmer(heavier, stop_time=4.0, rtol=1e-8,
-                                                atol=1e-10), 1.0)
+    u_heavy, _ = mean_velocity(simulate_swimmer(heavier, stop_time=4.0, rtol=1e-8, atol=1e-10), 1.0)
     assert abs(u_heavy - u[0][0]) > 1e-3 * abs(u[0][0])
 
 
@@ -653,9 +658,8 @@ def test_joint_spring_damper_stores_and_dissipates_energy():
 
     def f(t, y):
         state = y[:-1]
-        omega = state[4 + n:]
-        return np.append(chain.torque_rhs(state, none, np.zeros((n, 2)), np.zeros(n), k, c),
-                         c @ np.diff(omega) ** 2)
+        omega = state[4 + n :]
+        return np.append(chain.torque_rhs(state, none, np.zeros((n, 2)), np.zeros(n), k, c), c @ np.diff(omega) ** 2)
 
     theta0, omega0 = rng.uniform(-0.5, 0.5, n), rng.normal(size=n)
     y0 = np.concatenate((np.zeros(2), theta0, [0.1, 0.0], omega0, [0.0]))
@@ -663,14 +667,14 @@ def test_joint_spring_damper_stores_and_dissipates_energy():
     assert sol.success
 
     def energy(y):
-        theta, vc, omega = y[2:2 + n], y[2 + n:4 + n], y[4 + n:-1]
+        theta, vc, omega = y[2 : 2 + n], y[2 + n : 4 + n], y[4 + n : -1]
         _, v = walk(mass, length, y[:2], vc, theta, omega)
         return kinetic_energy(mass, inertia, v, omega) + 0.5 * k @ np.diff(theta) ** 2
 
-    total = np.array([energy(y) + y[-1] for y in sol.y.T])      # energy plus what was dissipated
+    total = np.array([energy(y) + y[-1] for y in sol.y.T])  # energy plus what was dissipated
     np.testing.assert_allclose(total, total[0], rtol=1e-9)
-    assert sol.y[-1, -1] > 0.1 * energy(sol.y[:, 0])             # the dampers took a good part
-    np.testing.assert_allclose(sol.y[2 + n:4 + n].T, [[0.1, 0.0]] * len(sol.t), atol=1e-12)
+    assert sol.y[-1, -1] > 0.1 * energy(sol.y[:, 0])  # the dampers took a good part
+    np.testing.assert_allclose(sol.y[2 + n : 4 + n].T, [[0.1, 0.0]] * len(sol.t), atol=1e-12)
 
 
 # -- the compiled torque-driven chain ---------------------------------------------------------
@@ -697,19 +701,21 @@ def test_compiled_rk4_steps_are_the_numpy_chains(chain_kernel, carries_fluid):
     # speeds of a swimmer's: RK4 at these steps is then stable under the drag's damping
     y = np.concatenate((rng.normal(size=2), rng.normal(size=n), 0.3 * rng.normal(size=2 + n)))
     muscle = rng.normal(size=(3, 2 * (n - 1))) * np.array([[0.1], [2.0], [30.0]])
-    muscle[0, n - 1:] = rng.uniform(0.1, 1.0, n - 1)          # stiffnesses at the start, positive
+    muscle[0, n - 1 :] = rng.uniform(0.1, 1.0, n - 1)  # stiffnesses at the start, positive
     damping, force, torque = rng.uniform(0, 0.01, n - 1), rng.normal(size=(n, 2)) * 0.1, rng.normal(size=n) * 0.01
     law = FluidDragLaw(np.full(n, 1.0), np.full(n, 10.0), length)
     environment = fluid(law) if carries_fluid else None
-    reference = rk4(torque_rhs_with_environment(chain, environment, 0.0, muscle, force, torque, damping), 0.0, y,
-                    0.02, 3)
+    reference = rk4(
+        torque_rhs_with_environment(chain, environment, 0.0, muscle, force, torque, damping), 0.0, y, 0.02, 3
+    )
     kernel = TorqueKernel(chain, chain_kernel, law.point_coefficients if carries_fluid else None)
     compiled = kernel.rk4(y, 0.02, 3, muscle, damping, force, torque)
     np.testing.assert_allclose(compiled, reference, rtol=1e-12, atol=1e-13)
     assert np.all(np.abs(reference - y) > 1e-6)
-    held = kernel.rk4(y, 0.02, 3, muscle[:1], damping, force, torque)   # one row: held over the step
-    reference = rk4(torque_rhs_with_environment(chain, environment, 0.0, muscle[:1], force, torque, damping), 0.0,
-                    y, 0.02, 3)
+    held = kernel.rk4(y, 0.02, 3, muscle[:1], damping, force, torque)  # one row: held over the step
+    reference = rk4(
+        torque_rhs_with_environment(chain, environment, 0.0, muscle[:1], force, torque, damping), 0.0, y, 0.02, 3
+    )
     np.testing.assert_allclose(held, reference, rtol=1e-12, atol=1e-13)
 
 
@@ -717,8 +723,10 @@ def test_input_polynomial_goes_through_the_inputs_given():
     """The polynomial through the last inputs, in the time since the step's start: exact
     for a quadratic given at three points (after the start, as the step's end, too), held
     for one."""
+
     def quadratic(t: float) -> NDArray:
         return np.array([1.0 + 2.0 * t - 30.0 * t * t, -0.5 + 4.0 * t * t])
+
     t0, h = 1.25, 0.0125
     for times in ((t0 - 2 * h, t0 - h, t0), (t0 - h, t0, t0 + h)):
         coefficients = input_polynomial([(t, quadratic(t)) for t in times], t0)

@@ -26,6 +26,7 @@ def without_hanging(call, *args):
             call(*args)
         except Exception as exc:  # noqa: BLE001 - handed to the test
             raised.append(exc)
+
     thread = threading.Thread(target=target, daemon=True)
     thread.start()
     thread.join(10)
@@ -66,7 +67,14 @@ def test_other_faults_name_the_file_only(tmp_path):
 
 def test_json_values_are_described_not_repeated():
     assert [describe(v) for v in (None, True, 3, 2.5, "secret", [1, 2], {"a": 1})] == [
-        "null", "true", "3", "2.5", "text", "a list of 2", "an object"]
+        "null",
+        "true",
+        "3",
+        "2.5",
+        "text",
+        "a list of 2",
+        "an object",
+    ]
 
 
 def test_a_file_that_is_no_layout_is_refused_without_echoing_it(tmp_path):
@@ -93,6 +101,7 @@ def test_wall_layouts_and_cpg_configurations_are_read_that_way(tmp_path):
 def test_a_cpg_configuration_is_bounded_in_segments_and_reach():
     from fmus.cpg.lamprey import DEFAULT_CONFIG
     from fmus.cpg.neural import Network, parse_config
+
     with pytest.raises(CpgConfigError, match="segments must be at most 200, got 1000000"):
         parse_config({**DEFAULT_CONFIG, "segments": 1_000_000})
     far = dict(DEFAULT_CONFIG, connections=[dict(c, up=10**12, down=10**12) for c in DEFAULT_CONFIG["connections"]])

@@ -6,14 +6,14 @@ import json
 
 import numpy as np
 import pytest
+from conftest import built_with_and_without_kernel, run_without_simuun
+from conftest import fmu_instance as _instance
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from orchestrator import MasterSettings, System, simulate
 from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
-
-from conftest import built_with_and_without_kernel, fmu_instance as _instance, run_without_simuun
 
 
 def _deps(path) -> dict[str, set[str]]:
@@ -52,14 +52,17 @@ def test_drag_and_gait_dependencies(swimmer7):
 def test_fmu_runs_from_its_own_resources_without_simuun(swimmer7, tmp_path):
     """A fresh interpreter that cannot import simuun's packages still runs each FMU."""
     paths = json.dumps({k: str(v) for k, v in swimmer7.items()})
-    proc = run_without_simuun(f"""
+    proc = run_without_simuun(
+        f"""
 import json, fmpy
 out = {{}}
 for name, path in {paths}.items():
     r = fmpy.simulate_fmu(path, stop_time=0.5, output_interval=0.1)
     out[name] = [len(r), len(r.dtype.names)]
 print(json.dumps(out))
-""", tmp_path)
+""",
+        tmp_path,
+    )
     shapes = json.loads(proc.stdout.strip().splitlines()[-1])
     assert shapes["gait"][0] == 6 and shapes["body_chain"][0] == 6 and shapes["drag_model"][0] == 6
 
@@ -93,8 +96,18 @@ def test_body_state_is_saved_and_restored_whole(swimmer7, tmp_path):
     def run(t0, steps):
         for k in range(steps):
             t = t0 + 0.01 * k
-            fmu.setReal(refs, list(np.concatenate([0.3 * np.sin(6 * t + np.arange(6)), 1.8 * np.cos(6 * t + np.arange(6)),
-                                                  -10.8 * np.sin(6 * t + np.arange(6))])))
+            fmu.setReal(
+                refs,
+                list(
+                    np.concatenate(
+                        [
+                            0.3 * np.sin(6 * t + np.arange(6)),
+                            1.8 * np.cos(6 * t + np.arange(6)),
+                            -10.8 * np.sin(6 * t + np.arange(6)),
+                        ]
+                    )
+                ),
+            )
             fmu.setReal(loads, [0.05 * np.cos(t)] * 7)
             fmu.doStep(t, 0.01)
         return np.array(fmu.getReal(outputs))
@@ -116,8 +129,12 @@ def test_negative_mass_is_refused_by_the_fmu(swimmer7, tmp_path):
     from orchestrator.instance import LogBook, _callbacks
 
     md = read_model_description(str(swimmer7["body_chain"]))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(swimmer7["body_chain"]), str(tmp_path / "m")),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="m")
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=extract(str(swimmer7["body_chain"]), str(tmp_path / "m")),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="m",
+    )
     log = LogBook()
     callbacks = _callbacks(log)
     fmu.instantiate(callbacks=callbacks, loggingOn=True)
@@ -136,20 +153,26 @@ def test_torque_body_built_without_a_compiler_runs_the_same_equations(fmu_dir, t
     """The torque-driven body's RK4 steps go through its compiled kernel where the FMU
     carries one and through numpy where it was built without a C compiler: carrying its
     fluid, under spring-dampers and a joint torque, every output agrees to round-off."""
-    compiled, plain = built_with_and_without_kernel(FmuSpec("body_chain", 4, "torque"), fmu_dir, tmp_path,
-                                                    monkeypatch)
+    compiled, plain = built_with_and_without_kernel(FmuSpec("body_chain", 4, "torque"), fmu_dir, tmp_path, monkeypatch)
     runs = []
     for fmu in (compiled, plain):
         system = System("body_only")
         system.add_component("body", fmu)
-        for name, value in (("environment", "fluid"), ("integrator", "rk4"), ("fixed_step", 0.005),
-                            ("joint[*].torque", 0.02), ("joint[2].torque", -0.03), ("joint[*].stiffness", 0.3),
-                            ("joint[*].damping", 0.005), ("link[1].fx", 0.01)):
+        for name, value in (
+            ("environment", "fluid"),
+            ("integrator", "rk4"),
+            ("fixed_step", 0.005),
+            ("joint[*].torque", 0.02),
+            ("joint[2].torque", -0.03),
+            ("joint[*].stiffness", 0.3),
+            ("joint[*].damping", 0.005),
+            ("link[1].fx", 0.01),
+        ):
             system.set(f"body.{name}", value)
         result = simulate(system, MasterSettings(stop_time=1.0, step=0.01))
         runs.append(np.array(result.tolist()))
     np.testing.assert_allclose(runs[0], runs[1], rtol=1e-10, atol=1e-12)
-    assert abs(runs[0][-1] - runs[0][0]).max() > 0.01     # it moved
+    assert abs(runs[0][-1] - runs[0][0]).max() > 0.01  # it moved
 
 
 def test_a_middle_point_without_the_step_end_inputs_is_refused(torque_body7):

@@ -31,8 +31,8 @@ def test_the_force_opposes_the_motion_in_every_direction():
 
 def test_far_above_the_stribeck_velocity_it_is_coulomb_friction_w_mu():
     law = GroundFriction()
-    assert _along(law, v_t=0.5) == pytest.approx((-W * 0.1, 0.0), abs=1e-12)    # head-first: muC_T+
-    assert _along(law, v_t=-0.5) == pytest.approx((+W * 0.2, 0.0), abs=1e-12)   # tail-first: muC_T-
+    assert _along(law, v_t=0.5) == pytest.approx((-W * 0.1, 0.0), abs=1e-12)  # head-first: muC_T+
+    assert _along(law, v_t=-0.5) == pytest.approx((+W * 0.2, 0.0), abs=1e-12)  # tail-first: muC_T-
     assert _along(law, v_n=0.5)[1] == pytest.approx(-W * 0.4, abs=1e-12)
     assert _along(law, v_n=-0.5)[1] == pytest.approx(+W * 0.4, abs=1e-12)
     assert _along(GroundFriction(gravity=1.62), v_n=0.5)[1] == pytest.approx(-MASS * 1.62 * 0.4, abs=1e-12)
@@ -55,8 +55,8 @@ def test_stiction_peaks_near_w_mu_s_just_above_v_eps_then_falls_to_coulomb():
     f_n = np.array([-_along(law, v_n=x)[1] for x in v])
     peak = int(np.argmax(f_n))
     assert W * 0.4 < f_n[peak] <= W * 0.4 * 1.3
-    assert f_n[peak] > W * 0.4 * 1.25              # within a few % of the stiction level
-    assert 1e-3 < v[peak] < 1e-2                    # between v_eps and v_S
+    assert f_n[peak] > W * 0.4 * 1.25  # within a few % of the stiction level
+    assert 1e-3 < v[peak] < 1e-2  # between v_eps and v_S
     assert f_n[-1] == pytest.approx(W * 0.4, rel=1e-3)
     # without stiction the force only rises towards Coulomb
     flat = np.array([-_along(GroundFriction(stiction_ratio=1.0), v_n=x)[1] for x in v])
@@ -82,8 +82,16 @@ def test_the_law_turns_with_the_link_and_adds_the_viscous_part():
     assert (f_t - g_t, f_n - g_n) == pytest.approx((-0.3 * 0.004, 0.7 * 0.02), rel=1e-12)
 
 
-@pytest.mark.parametrize("field, value", [("mu_n", -0.1), ("viscous_t", -1.0), ("stiction_ratio", math.nan),
-                                          ("regularisation_velocity", 0.0), ("stribeck_velocity", -0.01)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("mu_n", -0.1),
+        ("viscous_t", -1.0),
+        ("stiction_ratio", math.nan),
+        ("regularisation_velocity", 0.0),
+        ("stribeck_velocity", -0.01),
+    ],
+)
 def test_bad_coefficients_are_refused_by_name(field, value):
     with pytest.raises(ValueError, match=field):
         GroundFriction(**{field: value})
@@ -104,8 +112,9 @@ def test_the_element_law_is_the_array_law_and_its_slopes_are_its_derivatives():
             array = law.link_frame(np.array([[[v_t, v_n]]]), load)[0, 0]
             assert (force.real, force.imag) == pytest.approx(tuple(array), rel=1e-12, abs=1e-15)
             d = 1e-7 * max(abs(v_t), abs(v_n), 1e-3)
-            ahead, behind = (law.link_frame(np.array([[[v_t, v_n]]]) + s * np.array([[[d, 0.0]], [[0.0, d]]]), load)
-                             for s in (1, -1))
+            ahead, behind = (
+                law.link_frame(np.array([[[v_t, v_n]]]) + s * np.array([[[d, 0.0]], [[0.0, d]]]), load) for s in (1, -1)
+            )
             slopes = (ahead - behind)[:, 0] / (2 * d)
             assert slope_t == pytest.approx(slopes[0, 0], rel=1e-5)
             assert slope_n == pytest.approx(slopes[1, 1], rel=1e-5)

@@ -1,6 +1,6 @@
 """Explicit joint-angle control, eq. 3 of the report (section 3.2.1):
 
-    phi_i(t) = A_i sin(2 pi f t + i phi_lag) - psi,    i = 1 .. N-1
+phi_i(t) = A_i sin(2 pi f t + i phi_lag) - psi,    i = 1 .. N-1
 """
 
 from __future__ import annotations
@@ -29,11 +29,10 @@ def test_values_at_known_phases():
     np.testing.assert_allclose(acc, [0.0, 0.2 * w**2, 0.0], atol=1e-12)
     # a scalar-like single joint
     angle, _, _ = joint_motion(np.pi / 6 - 0.4, [2.0], 1.0, 0.4, 0.0)
-    np.testing.assert_allclose(angle, [1.0], atol=1e-15)   # 2 sin(pi/6)
+    np.testing.assert_allclose(angle, [1.0], atol=1e-15)  # 2 sin(pi/6)
 
 
-@pytest.mark.parametrize("frequency, lag, offset", [(1.0, 2 * np.pi / 7, 0.0),
-                                                    (2.3, -0.7, 0.2), (0.4, 1.9, -0.1)])
+@pytest.mark.parametrize("frequency, lag, offset", [(1.0, 2 * np.pi / 7, 0.0), (2.3, -0.7, 0.2), (0.4, 1.9, -0.1)])
 def test_rate_and_acceleration_are_time_derivatives(frequency, lag, offset):
     amp = np.radians([30, 20, 45, 10, 60])
     h = 1e-5
@@ -50,8 +49,7 @@ def test_rate_and_acceleration_are_time_derivatives(frequency, lag, offset):
 def crest_times(lag, frequency=1.0, n_joints=6):
     """Time of the maximum of each joint angle within one period, on a fine grid."""
     t = np.linspace(0, 1 / frequency, 100_001)[:-1]
-    angles, _, _ = joint_motion(2 * np.pi * frequency * t[:, None], np.full(n_joints, 0.5),
-                                frequency, lag, 0.0)
+    angles, _, _ = joint_motion(2 * np.pi * frequency * t[:, None], np.full(n_joints, 0.5), frequency, lag, 0.0)
     return t[np.argmax(angles, axis=0)], 1 / frequency
 
 
@@ -61,25 +59,24 @@ def test_wave_runs_from_tail_to_head_for_positive_lag(lag):
     the tail) reaches its crest before joint i, by phi_lag / (2 pi f)."""
     f = 1.3
     t_max, period = crest_times(lag, f)
-    lead = np.mod(t_max[:-1] - t_max[1:], period)   # how long after joint i+1 joint i peaks
+    lead = np.mod(t_max[:-1] - t_max[1:], period)  # how long after joint i+1 joint i peaks
     np.testing.assert_allclose(lead, lag / (2 * np.pi * f), atol=2 * period / 100_000)
     assert np.all(lead < period / 2)
 
 
 def test_negative_lag_reverses_the_wave():
     t_max, period = crest_times(-0.6)
-    lead = np.mod(t_max[1:] - t_max[:-1], period)   # now joint i peaks first
+    lead = np.mod(t_max[1:] - t_max[:-1], period)  # now joint i peaks first
     np.testing.assert_allclose(lead, 0.6 / (2 * np.pi), atol=2 * period / 100_000)
 
 
 def test_offset_shifts_the_mean_by_minus_psi():
     amp = np.radians([30, 45, 10])
-    t = np.linspace(0, 1, 4000, endpoint=False)[:, None]   # one whole period at f = 1
+    t = np.linspace(0, 1, 4000, endpoint=False)[:, None]  # one whole period at f = 1
     for psi in (0.0, 0.2, -0.35):
         angles, rates, _ = joint_motion(2 * np.pi * t, amp, 1.0, 0.8, psi)
         np.testing.assert_allclose(angles.mean(axis=0), -psi, atol=1e-12)
-        np.testing.assert_allclose((angles.max(axis=0) - angles.min(axis=0)) / 2, amp,
-                                   rtol=1e-5)
+        np.testing.assert_allclose((angles.max(axis=0) - angles.min(axis=0)) / 2, amp, rtol=1e-5)
         # the offset is constant: it does not move
         np.testing.assert_allclose(rates.mean(axis=0), 0.0, atol=1e-10)
 
@@ -102,7 +99,7 @@ def test_parking_mirrors_and_rotation_turns_the_front_half_onto_the_rear(n_joint
     so an odd number of joints holds the middle one straight. Both keep eq. 3's offset and
     amplitude on each half, and the front half is eq. 3's wave."""
     amp = np.radians(np.linspace(20, 40, n_joints))
-    amp = 0.5 * (amp + amp[::-1])                       # the same amplitude on mirrored joints
+    amp = 0.5 * (amp + amp[::-1])  # the same amplitude on mirrored joints
     t = np.linspace(0, 1.3, 27)[:, None]
     front = slice(0, n_joints // 2)
     for psi in (0.0, 0.3):

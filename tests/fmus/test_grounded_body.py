@@ -14,8 +14,13 @@ import pytest
 
 from fmus.body_chain import environment as environment_module
 from fmus.body_chain.dynamics import Chain, link_inertia
-from fmus.body_chain.environment import (GroundedStep, PrescribedWithEnvironment, compiled_grounded, ground,
-                                         joint_expansion)
+from fmus.body_chain.environment import (
+    GroundedStep,
+    PrescribedWithEnvironment,
+    compiled_grounded,
+    ground,
+    joint_expansion,
+)
 from fmus.body_chain.parapodia import ParapodialChain
 from fmus.cpg.gait import joint_motion, stroke_motion
 from fmus.drag_model.friction import GroundFriction
@@ -30,17 +35,28 @@ def plain() -> tuple[Chain, np.ndarray]:
     mass, length = np.full(7, 0.1), np.full(7, 0.1)
     phases = 2 * np.pi * np.array([T0 - STEP, T0])
     return Chain(mass, length, link_inertia(mass, length, 0.0)), np.array(
-        [joint_motion(p, [math.radians(30)] * 6, 1.0, 2 * np.pi / 7, 0.0) for p in phases])
+        [joint_motion(p, [math.radians(30)] * 6, 1.0, 2 * np.pi / 7, 0.0) for p in phases]
+    )
 
 
 def parapodial() -> tuple[Chain, np.ndarray]:
     mass, length, width = np.full(3, 0.1), np.full(3, 0.1), np.full(3, 0.02)
-    chain = ParapodialChain(mass, length, link_inertia(mass, length, width), width, (1, 3),
-                            np.array([0.01, 0.012, 0.02, 0.015]), np.array([0.04, 0.05, 0.03, 0.06]), np.full(4, 0.01))
+    chain = ParapodialChain(
+        mass,
+        length,
+        link_inertia(mass, length, width),
+        width,
+        (1, 3),
+        np.array([0.01, 0.012, 0.02, 0.015]),
+        np.array([0.04, 0.05, 0.03, 0.06]),
+        np.full(4, 0.01),
+    )
     references = []
     for p in 2 * np.pi * np.array([T0 - STEP, T0]):
-        body, stroke = joint_motion(p, [0.6, 0.5], 1.0, 2 * np.pi / 3, 0.1), stroke_motion(p, (1, 3), 0.7, 1.0,
-                                                                                          2 * np.pi / 3, 0.4)
+        body, stroke = (
+            joint_motion(p, [0.6, 0.5], 1.0, 2 * np.pi / 3, 0.1),
+            stroke_motion(p, (1, 3), 0.7, 1.0, 2 * np.pi / 3, 0.4),
+        )
         references.append([np.concatenate((b, s)) for b, s in zip(body, stroke)])
     return chain, np.array(references)
 
@@ -110,16 +126,36 @@ def test_the_compiled_steps_are_ros34pw2_s_on_the_closed_form_body(grounded_kern
     grounded = GroundedStep(chain, ground(LAW, chain.mass), T0, taylor, force, torque, span=STEP)
     y = np.array([0.1, -0.2, 0.4, 0.01, -0.005, 0.001])
     atol = 1e-5 * grounded.atol_scale
-    expected, h_next, steps = ros34pw2(grounded.rhs, T0, y, T0 + STEP, 1e-6, atol, 0.002,
-                                       coefficients=grounded.coefficients, linearised=grounded.linearisation)
+    expected, h_next, steps = ros34pw2(
+        grounded.rhs,
+        T0,
+        y,
+        T0 + STEP,
+        1e-6,
+        atol,
+        0.002,
+        coefficients=grounded.coefficients,
+        linearised=grounded.linearisation,
+    )
     got, h_got = grounded.compiled_step(grounded_kernel, y, T0 + STEP, 1e-6, atol, 0.002)
     assert steps > 5
     np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
     assert h_got == pytest.approx(h_next, rel=1e-6)
     broken = y.copy()
     broken[3] = np.nan
-    for step in (lambda: ros34pw2(grounded.rhs, T0, broken, T0 + STEP, 1e-6, atol, 0.002,
-                                  coefficients=grounded.coefficients, linearised=grounded.linearisation),
-                 lambda: grounded.compiled_step(grounded_kernel, broken, T0 + STEP, 1e-6, atol, 0.002)):
-        with pytest.raises(StepFailure, match=f"step size underflow at t={T0:.6g}"):   # both fail alike
+    for step in (
+        lambda: ros34pw2(
+            grounded.rhs,
+            T0,
+            broken,
+            T0 + STEP,
+            1e-6,
+            atol,
+            0.002,
+            coefficients=grounded.coefficients,
+            linearised=grounded.linearisation,
+        ),
+        lambda: grounded.compiled_step(grounded_kernel, broken, T0 + STEP, 1e-6, atol, 0.002),
+    ):
+        with pytest.raises(StepFailure, match=f"step size underflow at t={T0:.6g}"):  # both fail alike
             step()

@@ -7,7 +7,7 @@ import pytest
 
 from fmus.integrate import StepFailure, dopri5, rk4, ros34pw2
 
-W = 2.0   # harmonic oscillator angular frequency
+W = 2.0  # harmonic oscillator angular frequency
 
 
 def decay(t, y):
@@ -15,7 +15,7 @@ def decay(t, y):
 
 
 def oscillator(t, y):
-    return np.array([y[1], -W**2 * y[0]])
+    return np.array([y[1], -(W**2) * y[0]])
 
 
 def oscillator_exact(t):
@@ -36,7 +36,7 @@ def test_dopri5_global_error_scales_with_tolerance():
     for rtol in (1e-5, 1e-7, 1e-9, 1e-11):
         y, _, _ = dopri5(oscillator, 0.0, np.array([1.0, 0.0]), t1, rtol, 1e-2 * rtol)
         err = np.abs(y - oscillator_exact(t1)).max()
-        assert err < 100 * rtol * W    # within tolerance, relative to the state's size
+        assert err < 100 * rtol * W  # within tolerance, relative to the state's size
         errors.append(err)
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     # tolerance proportionality: 100 times tighter, about 100 times more accurate
@@ -92,8 +92,9 @@ def test_dopri5_raises_on_blow_up():
 
 def test_rk4_converges_at_fourth_order():
     t1 = 3 * np.pi
-    errors = [np.abs(rk4(oscillator, 0.0, np.array([1.0, 0.0]), t1, m)
-                     - oscillator_exact(t1)).max() for m in (60, 120, 240)]
+    errors = [
+        np.abs(rk4(oscillator, 0.0, np.array([1.0, 0.0]), t1, m) - oscillator_exact(t1)).max() for m in (60, 120, 240)
+    ]
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     np.testing.assert_allclose(ratios, 16.0, rtol=0.1)
     # and the classical tableau integrates a cubic integrand exactly in one step
@@ -112,6 +113,7 @@ def test_batched_coefficients_give_the_same_solution(method):
     """y' = -y + sin(3t) written as f(t, y) and split as f(row, y) with rows of sin(3t)
     evaluated for a whole step at once: the same numbers, to rounding (for ros34pw2 its
     linearisation's rows and a try's stages' rows, each in one call of the coefficients)."""
+
     def plain(t, y):
         return -y + np.sin(3 * t)
 
@@ -125,14 +127,16 @@ def test_batched_coefficients_give_the_same_solution(method):
         assert n_a == n_b > 5
     elif method == "ros34pw2":
         calls = []
+
         def coefficients(times):
             calls.append(times.size)
             return np.sin(3 * times)
-        a, _, n_a = ros34pw2(plain, 0.0, y0, 2.0, 1e-8, 1e-10,
-                             batch=lambda times, ys: plain(times[:, None], ys))
-        b, _, n_b = ros34pw2(split, 0.0, y0, 2.0, 1e-8, 1e-10, batch=lambda rows, ys: split(rows[:, None], ys),
-                             coefficients=coefficients)
-        assert n_a == n_b > 5 and calls.count(2 + 2 + 3) == n_b   # y, 2 columns, t + dt; 3 stages
+
+        a, _, n_a = ros34pw2(plain, 0.0, y0, 2.0, 1e-8, 1e-10, batch=lambda times, ys: plain(times[:, None], ys))
+        b, _, n_b = ros34pw2(
+            split, 0.0, y0, 2.0, 1e-8, 1e-10, batch=lambda rows, ys: split(rows[:, None], ys), coefficients=coefficients
+        )
+        assert n_a == n_b > 5 and calls.count(2 + 2 + 3) == n_b  # y, 2 columns, t + dt; 3 stages
     else:
         a = rk4(plain, 0.0, y0, 2.0, 40)
         b = rk4(split, 0.0, y0, 2.0, 40, coefficients=lambda t: np.sin(3 * t))
@@ -144,12 +148,14 @@ def test_batched_coefficients_give_the_same_solution(method):
 
 def test_ros34pw2_is_third_order_on_a_nonautonomous_problem():
     """Fixed steps (loose tolerance, step guess kept): the error shrinks 8 times per halving."""
+
     def f(t, y):
         return np.array([-y[0] + np.sin(3 * t), y[0] * y[1] - t])
+
     reference, _, _ = dopri5(f, 0.0, np.array([1.0, 0.5]), 1.0, 1e-13, 1e-15)
     errors = []
     for n in (10, 20, 40):
-        y, h = np.array([1.0, 0.5]), None
+        y = np.array([1.0, 0.5])
         for i in range(n):
             y, _, _ = ros34pw2(f, i / n, y, (i + 1) / n, 1e3, 1e3, h=1.0 / n)
         errors.append(np.abs(y - reference).max())
@@ -161,21 +167,26 @@ def test_ros34pw2_is_l_stable_where_dopri5_must_crawl():
     """y' = -k (y - cos t), k = 1e5, on its slow solution: the implicit method takes steps
     set by the slow motion, the explicit pair steps below its stability limit 3.3 / k."""
     k = 1e5
+
     def f(t, y):
         return -k * (y - np.cos(t))
+
     def slow(t):
         return k * (k * np.cos(t) + np.sin(t)) / (k * k + 1)
+
     y, _, steps = ros34pw2(f, 0.0, np.array([slow(0.0)]), 1.0, 1e-6, 1e-9)
     assert y[0] == pytest.approx(slow(1.0), rel=1e-6) and steps < 60
     _, _, explicit = dopri5(f, 0.0, np.array([slow(0.0)]), 0.01, 1e-6, 1e-9)
-    assert explicit > 0.5 * 0.01 * k / 3.3   # about 300 steps in 0.01 s
+    assert explicit > 0.5 * 0.01 * k / 3.3  # about 300 steps in 0.01 s
 
 
 def test_ros34pw2_only_differences_the_columns_it_is_told():
     calls = []
+
     def f(t, y):
         calls.append(1)
-        return np.array([-y[1], -1e4 * y[1], 0.0])   # depends on y[1] only
+        return np.array([-y[1], -1e4 * y[1], 0.0])  # depends on y[1] only
+
     y, _, steps = ros34pw2(f, 0.0, np.array([0.0, 1.0, 2.0]), 0.1, 1e-6, 1e-9, columns=np.array([1]))
     assert y[1] == pytest.approx(np.exp(-1e3), abs=1e-9) and y[2] == 2.0
     assert y[0] == pytest.approx(-1e-4 * (1 - np.exp(-1e3)), rel=1e-5)
@@ -185,27 +196,33 @@ def test_ros34pw2_only_differences_the_columns_it_is_told():
 
 def test_ros34pw2_linearises_in_one_batch_call_when_given_one():
     """The same steps with the finite differences of f evaluated as one batch."""
+
     def f(t, y):
         return np.array([-1e3 * (y[0] - np.cos(t)), y[0] - y[1]])
+
     singles = []
+
     def batch(times, ys):
         singles.append(len(times))
         return np.array([f(t, y) for t, y in zip(times, ys)])
+
     plain = ros34pw2(f, 0.0, np.array([1.0, 0.0]), 0.5, 1e-6, 1e-9)
     batched = ros34pw2(f, 0.0, np.array([1.0, 0.0]), 0.5, 1e-6, 1e-9, batch=batch)
     np.testing.assert_array_equal(batched[0], plain[0])
-    assert batched[2] == plain[2] == len(singles) and set(singles) == {4}   # y, 2 columns, t + dt
+    assert batched[2] == plain[2] == len(singles) and set(singles) == {4}  # y, 2 columns, t + dt
 
 
 @pytest.mark.parametrize("rows", [False, True])
 def test_ros34pw2_takes_an_analytic_jacobian_for_the_same_steps(rows):
     """Given ``linearised`` (f and its exact Jacobian), the steps are the finite differences'
     to their accuracy, with or without coefficient rows (here the time itself)."""
+
     def f(t, y):
         return np.array([-1e3 * (y[0] - np.cos(t)) * (1 + y[1] ** 2), y[0] - y[1]])
 
     def linearised(t, y):
         return f(t, y), np.array([[-1e3 * (1 + y[1] ** 2), -2e3 * (y[0] - np.cos(t)) * y[1]], [1.0, -1.0]])
+
     given = {"coefficients": lambda times: list(times)} if rows else {}
     differenced = ros34pw2(f, 0.0, np.array([1.0, 0.3]), 0.5, 1e-6, 1e-9)
     analytic = ros34pw2(f, 0.0, np.array([1.0, 0.3]), 0.5, 1e-6, 1e-9, linearised=linearised, **given)

@@ -30,8 +30,16 @@ P_WIDTH = np.array([0.01, 0.0, 0.02, 0.01])
 
 
 def body() -> ParapodialChain:
-    return ParapodialChain(LINK_MASS, LINK_LENGTH, link_inertia(LINK_MASS, LINK_LENGTH, LINK_WIDTH), LINK_WIDTH,
-                           CARRIERS, P_MASS, P_LENGTH, P_WIDTH)
+    return ParapodialChain(
+        LINK_MASS,
+        LINK_LENGTH,
+        link_inertia(LINK_MASS, LINK_LENGTH, LINK_WIDTH),
+        LINK_WIDTH,
+        CARRIERS,
+        P_MASS,
+        P_LENGTH,
+        P_WIDTH,
+    )
 
 
 def shape(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -46,20 +54,26 @@ def element_centres(com: np.ndarray, theta1: float, sigma: np.ndarray) -> tuple[
     """Centres and headings (the stroke heading theta_j + alpha for an appendage) from the
     geometry: links joint to joint from the head, each appendage from its link's centre to
     the hinge at the side, then half its length out, left along n_j rotated by alpha."""
-    phi, alpha = sigma[:N - 1], sigma[N - 1:]
+    phi, alpha = sigma[: N - 1], sigma[N - 1 :]
     theta = theta1 + np.concatenate(([0.0], np.cumsum(phi)))
     points, headings = [np.zeros(2)], list(theta)
     for i in range(N - 1):
-        points.append(points[i] - LINK_LENGTH[i] / 2 * np.array([np.cos(theta[i]), np.sin(theta[i])])
-                      - LINK_LENGTH[i + 1] / 2 * np.array([np.cos(theta[i + 1]), np.sin(theta[i + 1])]))
+        points.append(
+            points[i]
+            - LINK_LENGTH[i] / 2 * np.array([np.cos(theta[i]), np.sin(theta[i])])
+            - LINK_LENGTH[i + 1] / 2 * np.array([np.cos(theta[i + 1]), np.sin(theta[i + 1])])
+        )
     a = 0
     for link in CARRIERS:
         j = link - 1
         for side in (1, -1):
             normal = side * np.array([-np.sin(theta[j]), np.cos(theta[j])])
             out_angle = theta[j] + side * np.pi / 2 + alpha[a]
-            points.append(points[j] + LINK_WIDTH[j] / 2 * normal
-                          + P_LENGTH[a] / 2 * np.array([np.cos(out_angle), np.sin(out_angle)]))
+            points.append(
+                points[j]
+                + LINK_WIDTH[j] / 2 * normal
+                + P_LENGTH[a] / 2 * np.array([np.cos(out_angle), np.sin(out_angle)])
+            )
             headings.append(theta[j] + alpha[a])
             a += 1
     p = np.array(points)
@@ -76,6 +90,7 @@ def free_run():
     def rhs(t, y):
         sigma, rate, _ = shape(t)
         return chain.prescribed_rhs(y, sigma, rate, np.zeros((e, 2)), np.zeros(e))
+
     y0 = [0.3, -0.2, 0.5, 0.0, 0.0, 0.0]
     return chain, solve_ivp(rhs, (0, 4), y0, rtol=1e-11, atol=1e-13, dense_output=True)
 
@@ -105,6 +120,7 @@ def test_free_body_keeps_its_centre_of_mass_and_zero_angular_momentum(free_run):
     def geometry(t):
         y = run.sol(t)
         return element_centres(y[:2], y[2], shape(t)[0])
+
     for t in times:
         p, theta = geometry(t)
         (p_plus, th_plus), (p_minus, th_minus) = geometry(t + h), geometry(t - h)
@@ -113,12 +129,12 @@ def test_free_body_keeps_its_centre_of_mass_and_zero_angular_momentum(free_run):
         r = p - mass @ p / mass.sum()
         momentum = np.sum(mass * (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0])) + inertia @ omega
         scale = np.sum(mass * np.hypot(*r.T) * np.hypot(*v.T)) + np.abs(inertia @ omega)
-        assert abs(momentum) < 1e-6 * scale   # the differences' rounding
+        assert abs(momentum) < 1e-6 * scale  # the differences' rounding
         # the state's own velocities agree with the differences
         sigma, rate, _ = shape(t)
         th, om, _ = chain.prescribed_rates(*run.sol(t)[[2, 5]], sigma, rate)
         np.testing.assert_allclose(chain.velocities(np.zeros(2), th, om), v, atol=1e-7)
-    assert np.ptp(run.y[2]) > 0.05   # the heading does change: the check is not vacuous
+    assert np.ptp(run.y[2]) > 0.05  # the heading does change: the check is not vacuous
 
 
 def test_zero_appendages_give_exactly_the_plain_chain():
@@ -128,28 +144,36 @@ def test_zero_appendages_give_exactly_the_plain_chain():
     mass, length = rng.uniform(0.05, 0.2, 4), rng.uniform(0.05, 0.15, 4)
     inertia = link_inertia(mass, length, np.zeros(4))
     plain = Chain(mass, length, inertia)
-    carried = ParapodialChain(mass, length, inertia, rng.uniform(0, 0.03, 4), (1, 2, 3, 4),
-                              np.zeros(8), np.zeros(8), np.zeros(8))
+    carried = ParapodialChain(
+        mass, length, inertia, rng.uniform(0, 0.03, 4), (1, 2, 3, 4), np.zeros(8), np.zeros(8), np.zeros(8)
+    )
     phi, rate, acc = rng.normal(size=(3, 3))
     alpha, alpha_rate, alpha_acc = rng.normal(size=(3, 8))
     force, torque = rng.normal(size=(4, 2)), rng.normal(size=4)
     loads = np.vstack((force, np.zeros((8, 2)))), np.concatenate((torque, np.zeros(8)))
     y = rng.normal(size=6)
     sigma, sigma_rate, sigma_acc = (np.concatenate(p) for p in ((phi, alpha), (rate, alpha_rate), (acc, alpha_acc)))
-    np.testing.assert_allclose(carried.prescribed_rhs(y, sigma, sigma_rate, *loads),
-                               plain.prescribed_rhs(y, phi, rate, force, torque), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(
+        carried.prescribed_rhs(y, sigma, sigma_rate, *loads),
+        plain.prescribed_rhs(y, phi, rate, force, torque),
+        rtol=1e-13,
+        atol=1e-15,
+    )
     motion = carried.prescribed_rates(y[2], y[5], sigma, sigma_rate)
     theta, omega, _ = plain.prescribed_rates(y[2], y[5], phi, rate)
     np.testing.assert_allclose(motion[0][:4], theta, atol=1e-15)
     np.testing.assert_allclose(motion[1][:4], omega, rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(carried.positions(y[:2], motion[0])[:4], plain.positions(y[:2], theta), atol=1e-15)
     u = carried.realising_torque(motion, sigma_acc, *loads)
-    np.testing.assert_allclose(u[:3], plain.actuation_torque(y[2], y[5], phi, rate, acc, force, torque),
-                               rtol=1e-12, atol=1e-14)
-    np.testing.assert_allclose(u[3:], 0, atol=1e-14)   # massless appendages need no torque
+    np.testing.assert_allclose(
+        u[:3], plain.actuation_torque(y[2], y[5], phi, rate, acc, force, torque), rtol=1e-12, atol=1e-14
+    )
+    np.testing.assert_allclose(u[3:], 0, atol=1e-14)  # massless appendages need no torque
     # and the step the FMU takes agrees with the plain chain's
-    steps = [PrescribedStep(c, 0.2, s, r, a, *f) for c, s, r, a, f in
-             ((plain, phi, rate, acc, (force, torque)), (carried, sigma, sigma_rate, sigma_acc, loads))]
+    steps = [
+        PrescribedStep(c, 0.2, s, r, a, *f)
+        for c, s, r, a, f in ((plain, phi, rate, acc, (force, torque)), (carried, sigma, sigma_rate, sigma_acc, loads))
+    ]
     times = np.array([0.2, 0.23, 0.25])
     np.testing.assert_allclose(steps[1].coefficients(times), steps[0].coefficients(times), rtol=1e-13, atol=1e-15)
 
@@ -176,14 +200,16 @@ def test_joint_torques_and_drag_balance_the_kinetic_energy():
         u = chain.realising_torque(motion, acc, force, torque)
         powers = (u @ rate, np.sum(force * v))
         return np.concatenate((chain.prescribed_rhs(y[:6], sigma, rate, force, torque), powers))
+
     run = solve_ivp(rhs, (0, 2), np.zeros(8), rtol=1e-10, atol=1e-12)
 
     def energy(t, y):
         _, _, _, (theta, omega, _), v, _ = loads(t, y)
         return 0.5 * np.sum(chain.mass * np.sum(v * v, axis=1)) + 0.5 * chain.inertia @ omega**2
+
     change = energy(2.0, run.y[:, -1]) - energy(0.0, run.y[:, 0])
     actuation, drag = run.y[6:, -1]
-    assert np.hypot(*run.y[3:5, -1]) > 1e-3 and actuation > 1e-2 and drag < -1e-2   # it swims and works
+    assert np.hypot(*run.y[3:5, -1]) > 1e-3 and actuation > 1e-2 and drag < -1e-2  # it swims and works
     assert abs(actuation + drag - change) < 1e-7 * actuation
 
 
@@ -194,8 +220,16 @@ def test_appendage_inertia_is_a_flat_plate():
 @pytest.mark.parametrize("carriers, message", [((0,), "links 1..3"), ((2, 1), "increasing"), ((2, 2), "once")])
 def test_bad_carriers_are_refused(carriers, message):
     with pytest.raises(ValueError, match=message):
-        ParapodialChain(LINK_MASS, LINK_LENGTH, link_inertia(LINK_MASS, LINK_LENGTH, 0), LINK_WIDTH, carriers,
-                        np.zeros(2 * len(carriers)), np.zeros(2 * len(carriers)), np.zeros(2 * len(carriers)))
+        ParapodialChain(
+            LINK_MASS,
+            LINK_LENGTH,
+            link_inertia(LINK_MASS, LINK_LENGTH, 0),
+            LINK_WIDTH,
+            carriers,
+            np.zeros(2 * len(carriers)),
+            np.zeros(2 * len(carriers)),
+            np.zeros(2 * len(carriers)),
+        )
 
 
 def test_stroke_rates_are_time_derivatives_and_the_sides_mirror():
@@ -205,7 +239,7 @@ def test_stroke_rates_are_time_derivatives_and_the_sides_mirror():
         (a_m, r_m, _), (a_0, r_0, acc), (a_p, r_p, _) = at
         np.testing.assert_allclose(r_0, (a_p - a_m) / (2 * h), atol=1e-8 * 2 * np.pi * 1.3)
         np.testing.assert_allclose(acc, (r_p - r_m) / (2 * h), atol=1e-7 * (2 * np.pi * 1.3) ** 2)
-        np.testing.assert_allclose(a_0[1::2], -a_0[::2], atol=0)   # right = -left
+        np.testing.assert_allclose(a_0[1::2], -a_0[::2], atol=0)  # right = -left
         np.testing.assert_allclose(a_0[::2], 0.4 * np.sin(2 * np.pi * 1.3 * t + np.array([2, 5]) * -0.8 + 0.6))
 
 
@@ -221,20 +255,25 @@ def test_parapodial_fmus_are_valid_and_declare_their_feedthrough(parapodial_fmus
     md = read_model_description(str(parapodial_fmus["body_chain"]))
     deps = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in md.outputs}
     angles = {f"joint[{i}].angle_ref" for i in (1, 2)} | {f"parapodium[{k}].angle_ref" for k in range(1, 5)}
-    assert deps["link[2].x"] == angles and deps["parapodium[3].theta"] == angles   # appendages move the COM
+    assert deps["link[2].x"] == angles and deps["parapodium[3].theta"] == angles  # appendages move the COM
     assert deps["parapodium[4].angle"] == {"parapodium[4].angle_ref"}
     assert {"parapodium[2].fx", "link[1].fy", "parapodium[1].acceleration_ref"} <= deps["parapodium[1].joint_torque"]
-    gait = {u.variable.name: {d.name for d in (u.dependencies or [])}
-            for u in read_model_description(str(parapodial_fmus["gait"])).outputs}
+    gait = {
+        u.variable.name: {d.name for d in (u.dependencies or [])}
+        for u in read_model_description(str(parapodial_fmus["gait"])).outputs
+    }
     assert gait["parapodium[2].angle"] == {"stroke_amplitude_in"}
     assert gait["parapodium[2].rate"] == {"stroke_amplitude_in", "frequency_in"}
 
 
-@pytest.mark.parametrize("spec, message", [
-    (dict(kind="body_chain", n_links=3, actuation="torque", parapodia=(1,)), "prescribed joint motion only"),
-    (dict(kind="drag_model", n_links=3, parapodia=(1,)), "has no parapodia"),
-    (dict(kind="gait", n_links=3, parapodia=(4,)), "links 1..3"),
-])
+@pytest.mark.parametrize(
+    "spec, message",
+    [
+        (dict(kind="body_chain", n_links=3, actuation="torque", parapodia=(1,)), "prescribed joint motion only"),
+        (dict(kind="drag_model", n_links=3, parapodia=(1,)), "has no parapodia"),
+        (dict(kind="gait", n_links=3, parapodia=(4,)), "links 1..3"),
+    ],
+)
 def test_bad_parapodial_specs_are_refused(spec, message):
     with pytest.raises(BuildError, match=message):
         FmuSpec(**spec)

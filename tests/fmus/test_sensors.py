@@ -12,9 +12,15 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from fmus.sensors.rays import (
+    body_clearance,
+    link_segments,
+    pair_rays,
+    point_segment_distances,
+    ray_distances,
+    segment_distances,
+)
 from simuun.build import FmuSpec, build_fmu
-from fmus.sensors.rays import (body_clearance, link_segments, pair_rays, point_segment_distances, ray_distances,
-                               segment_distances)
 
 R2 = math.sqrt(0.5)
 
@@ -32,7 +38,7 @@ def unit(deg: float) -> tuple[float, float]:
 
 def test_ray_hits_a_wall_ahead():
     assert ray((0, 0), (1, 0), [[2, -1, 2, 1]]) == pytest.approx(2.0, abs=1e-15)
-    assert ray((0, 0), (1, 0), [[2, 1, 2, -1]]) == pytest.approx(2.0, abs=1e-15)   # either orientation
+    assert ray((0, 0), (1, 0), [[2, 1, 2, -1]]) == pytest.approx(2.0, abs=1e-15)  # either orientation
     # at 30 degrees to a horizontal wall y = 1: 1 / sin 30 = 2
     assert ray((0, 0), unit(30), [[-5, 1, 5, 1]]) == pytest.approx(2.0, abs=1e-14)
     # from (1, 2) at -135 degrees to the wall x = -1: 2 / cos 45
@@ -52,15 +58,15 @@ def test_nearest_of_several_walls_wins():
 
 def test_ray_misses():
     wall = [[2, -1, 2, 1]]
-    assert ray((0, 0), (-1, 0), wall, 7.0) == 7.0                      # pointing away
-    assert ray((3, 0), (1, 0), wall, 7.0) == 7.0                       # the wall is behind
-    assert ray((0, 0), (0, 1), wall, 7.0) == 7.0                       # parallel to it
-    assert ray((0, 0), (1, 0), [[2, 1e-3, 2, 1]], 7.0) == 7.0         # just beside either end
+    assert ray((0, 0), (-1, 0), wall, 7.0) == 7.0  # pointing away
+    assert ray((3, 0), (1, 0), wall, 7.0) == 7.0  # the wall is behind
+    assert ray((0, 0), (0, 1), wall, 7.0) == 7.0  # parallel to it
+    assert ray((0, 0), (1, 0), [[2, 1e-3, 2, 1]], 7.0) == 7.0  # just beside either end
     assert ray((0, 0), (1, 0), [[2, -1, 2, -1e-3]], 7.0) == 7.0
-    assert ray((0, 0), unit(45), [[2, -1, 2, 1]], 7.0) == 7.0          # the line is met at y = 2, off the segment
-    assert ray((0, 0), (1, 0), wall, 1.5) == 1.5                       # beyond the range: the range
-    assert ray((0, 0), (1, 0), wall, 2.0) == pytest.approx(2.0, abs=1e-15)   # just at the range
-    assert ray((0, 0), (1, 0), np.zeros((0, 4)), 3.0) == 3.0           # no walls at all
+    assert ray((0, 0), unit(45), [[2, -1, 2, 1]], 7.0) == 7.0  # the line is met at y = 2, off the segment
+    assert ray((0, 0), (1, 0), wall, 1.5) == 1.5  # beyond the range: the range
+    assert ray((0, 0), (1, 0), wall, 2.0) == pytest.approx(2.0, abs=1e-15)  # just at the range
+    assert ray((0, 0), (1, 0), np.zeros((0, 4)), 3.0) == 3.0  # no walls at all
 
 
 def test_each_ray_has_its_own_range():
@@ -70,15 +76,15 @@ def test_each_ray_has_its_own_range():
 
 
 def test_parallel_and_collinear_walls():
-    assert ray((0, 0), (1, 0), [[0, 1, 3, 1]], 9.0) == 9.0             # parallel, off its line: never met
+    assert ray((0, 0), (1, 0), [[0, 1, 3, 1]], 9.0) == 9.0  # parallel, off its line: never met
     assert ray((0, 0), (1, 0), [[-3, -1e-6, 3, -1e-6]], 9.0) == 9.0
-    assert ray((0, 0), (1, 0), [[2, 0, 3, 0]]) == pytest.approx(2.0, abs=1e-15)   # collinear ahead: nearer end
+    assert ray((0, 0), (1, 0), [[2, 0, 3, 0]]) == pytest.approx(2.0, abs=1e-15)  # collinear ahead: nearer end
     assert ray((0, 0), (1, 0), [[3, 0, 2, 0]]) == pytest.approx(2.0, abs=1e-15)
     assert ray((0, 0), (-1, 0), [[-3, 0, -2, 0]]) == pytest.approx(2.0, abs=1e-15)
-    assert ray((0, 0), (1, 0), [[-3, 0, -2, 0]], 9.0) == 9.0           # collinear behind
-    assert ray((2.5, 0), (1, 0), [[2, 0, 3, 0]]) == 0.0                # starting on it
+    assert ray((0, 0), (1, 0), [[-3, 0, -2, 0]], 9.0) == 9.0  # collinear behind
+    assert ray((2.5, 0), (1, 0), [[2, 0, 3, 0]]) == 0.0  # starting on it
     assert ray((2.5, 0), (-1, 0), [[2, 0, 3, 0]]) == 0.0
-    assert ray((3, 0), (1, 0), [[2, 0, 3, 0]]) == 0.0                  # on its end, pointing out
+    assert ray((3, 0), (1, 0), [[2, 0, 3, 0]]) == 0.0  # on its end, pointing out
     # collinear along a slanted line
     assert ray((0, 0), (R2, R2), [[2, 2, 3, 3]]) == pytest.approx(2 * math.sqrt(2), abs=1e-14)
     # starting on a wall that crosses the ray's line
@@ -117,7 +123,7 @@ def test_rays_aimed_at_the_corners_of_a_hexagon():
     at_corners = ray_distances(np.zeros((6, 2)), pts[:6], seg, 5.0)
     np.testing.assert_allclose(at_corners, 1.0, rtol=1e-12)
     delta = np.radians(np.linspace(-29.9, 29.9, 61))
-    phi = np.radians(40) + delta                                 # the normal of the edge from 10 to 70 degrees
+    phi = np.radians(40) + delta  # the normal of the edge from 10 to 70 degrees
     d = ray_distances(np.zeros((len(phi), 2)), np.column_stack((np.cos(phi), np.sin(phi))), seg, 5.0)
     np.testing.assert_allclose(d, math.cos(math.radians(30)) / np.cos(delta), rtol=1e-12)
 
@@ -137,8 +143,9 @@ def _scene(rng, n_rays=60, n_walls=25):
 def test_vectorised_equals_a_loop_of_single_calls():
     origins, directions, segments, ranges = _scene(np.random.default_rng(7))
     d = ray_distances(origins, directions, segments, ranges)
-    single = np.array([min([ray(o, r, [s], np.inf) for s in segments] + [rng])
-                       for o, r, rng in zip(origins, directions, ranges)])
+    single = np.array(
+        [min([ray(o, r, [s], np.inf) for s in segments] + [rng]) for o, r, rng in zip(origins, directions, ranges)]
+    )
     np.testing.assert_allclose(d, single, rtol=1e-12, atol=0)
     # the scene is varied: some rays see a wall within range, some do not
     assert 10 < np.sum(d < ranges) < len(d) - 10
@@ -150,7 +157,7 @@ def test_readings_do_not_change_when_the_scene_is_rotated_and_moved():
     for angle, shift in ((0.7, (3.0, -12.5)), (math.pi, (0.0, 0.0)), (-2.2, (100.0, 40.0))):
         c, s = math.cos(angle), math.sin(angle)
         rot = np.array([[c, -s], [s, c]])
-        move = lambda p: p @ rot.T + np.asarray(shift)    # noqa: E731
+        move = lambda p: p @ rot.T + np.asarray(shift)  # noqa: E731, B023 - used within the pass
         seg = np.hstack((move(segments[:, :2]), move(segments[:, 2:])))
         moved = ray_distances(move(origins), directions @ rot.T, seg, ranges)
         np.testing.assert_allclose(moved, d, rtol=1e-9, atol=1e-9)
@@ -171,7 +178,7 @@ def test_pair_rays_on_several_links():
     x, y, theta = [0.0, 1.0, 2.0], [0.0, 10.0, 20.0], [0.0, math.pi / 2, math.pi]
     origins, left, right = pair_rays(x, y, theta, [0, 2, 2], [math.pi / 4, math.pi / 2, 0.0])
     np.testing.assert_allclose(origins, [[0, 0], [2, 20], [2, 20]], atol=0)
-    np.testing.assert_allclose(left, [[R2, R2], [0, -1], [-1, 0]], atol=1e-15)     # pi + pi/2 points to -y
+    np.testing.assert_allclose(left, [[R2, R2], [0, -1], [-1, 0]], atol=1e-15)  # pi + pi/2 points to -y
     np.testing.assert_allclose(right, [[R2, -R2], [0, 1], [-1, 0]], atol=1e-15)
 
 
@@ -191,12 +198,14 @@ def test_pair_readings_in_a_corridor():
 def test_point_segment_distances_by_hand():
     seg = [[0, 0, 2, 0], [0, 0, 0, 1]]
     pts = [[1, 1], [3, 1], [-1, -1], [0.5, 0], [1, -0.25], [0, 3]]
-    expected = [[1, 1],                           # the foot inside the first, the end of the second
-                [math.sqrt(2), 3],                # beyond the end
-                [math.sqrt(2), math.sqrt(2)],     # before the start
-                [0, 0.5],                         # on it
-                [0.25, math.hypot(1, 0.25)],
-                [3, 2]]
+    expected = [
+        [1, 1],  # the foot inside the first, the end of the second
+        [math.sqrt(2), 3],  # beyond the end
+        [math.sqrt(2), math.sqrt(2)],  # before the start
+        [0, 0.5],  # on it
+        [0.25, math.hypot(1, 0.25)],
+        [3, 2],
+    ]
     np.testing.assert_allclose(point_segment_distances(pts, seg), expected, rtol=1e-15, atol=1e-15)
     # a degenerate segment is its point
     np.testing.assert_allclose(point_segment_distances([[3, 4]], [[0, 0, 0, 0]]), [[5]], rtol=1e-15)
@@ -204,19 +213,24 @@ def test_point_segment_distances_by_hand():
 
 def test_segment_distances_by_hand():
     a = [[0, 0, 1, 0]]
-    b = [[0.5, -1, 0.5, 1],      # crossing
-         [0, 1, 1, 1],           # parallel, 1 away
-         [0.5, 0, 0.5, 1],       # touching at a point (T)
-         [2, 0, 3, 0],           # collinear, 1 apart
-         [2, -1, 2, 1],          # beyond the end
-         [0.25, 0.5, 2, 2]]      # slanted, nearest at its start
+    b = [
+        [0.5, -1, 0.5, 1],  # crossing
+        [0, 1, 1, 1],  # parallel, 1 away
+        [0.5, 0, 0.5, 1],  # touching at a point (T)
+        [2, 0, 3, 0],  # collinear, 1 apart
+        [2, -1, 2, 1],  # beyond the end
+        [0.25, 0.5, 2, 2],
+    ]  # slanted, nearest at its start
     np.testing.assert_allclose(segment_distances(a, b), [[0, 1, 0, 1, 1, 0.5]], rtol=1e-15, atol=1e-15)
     np.testing.assert_allclose(segment_distances(b, a), np.array([[0, 1, 0, 1, 1, 0.5]]).T, atol=1e-15)
 
 
 def test_link_segments_by_hand():
-    np.testing.assert_allclose(link_segments([1.0, 0.0], [2.0, 0.0], [0.0, math.pi / 2], [0.2, 0.4]),
-                               [[0.9, 2, 1.1, 2], [0, -0.2, 0, 0.2]], atol=1e-15)
+    np.testing.assert_allclose(
+        link_segments([1.0, 0.0], [2.0, 0.0], [0.0, math.pi / 2], [0.2, 0.4]),
+        [[0.9, 2, 1.1, 2], [0, -0.2, 0, 0.2]],
+        atol=1e-15,
+    )
 
 
 def test_body_clearance_by_hand():
@@ -260,8 +274,12 @@ class Sensors:
         self.name = f"sensors{Sensors.count}"
         md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), str(unzip_root / self.name)),
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+        self.fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=extract(str(path), str(unzip_root / self.name)),
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
         self.log = LogBook()
         self.callbacks = _callbacks(self.log)
         self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
@@ -279,8 +297,13 @@ class Sensors:
             self.fmu.setReal([self.vr[k] for k in values], list(values.values()))
 
     def pose(self, x, y, theta) -> None:
-        self.set({f"link[{i}].{q}": float(v) for q, vs in (("x", x), ("y", y), ("theta", theta))
-                  for i, v in enumerate(vs, start=1)})
+        self.set(
+            {
+                f"link[{i}].{q}": float(v)
+                for q, vs in (("x", x), ("y", y), ("theta", theta))
+                for i, v in enumerate(vs, start=1)
+            }
+        )
 
     def get(self, *names) -> list[float]:
         return self.fmu.getReal([self.vr[n] for n in names])
@@ -306,15 +329,25 @@ BODY_X = 0.3 - 0.1 * np.arange(7)
 
 def test_sensors_fmu_reads_a_corridor(sensors_fmu, tmp_path):
     widths = {f"link[{i}].width": 0.04 for i in range(1, 8)}
-    s = Sensors(sensors_fmu, tmp_path, CORRIDOR, **{"sensor[1].angle": math.pi / 4, "sensor[2].angle": math.pi / 2,
-                                                   "sensor[2].range": 0.3, "whisker_length": 0.25}, **widths)
+    s = Sensors(
+        sensors_fmu,
+        tmp_path,
+        CORRIDOR,
+        **{
+            "sensor[1].angle": math.pi / 4,
+            "sensor[2].angle": math.pi / 2,
+            "sensor[2].range": 0.3,
+            "whisker_length": 0.25,
+        },
+        **widths,
+    )
     y = np.full(7, 0.1)
-    y[4] = 0.2                                        # link 5 nearer the upper wall
+    y[4] = 0.2  # link 5 nearer the upper wall
     s.pose(BODY_X, y, np.zeros(7))
     # 45 degrees: 0.2 / sin 45 up, 0.4 / sin 45 down; 90 degrees: 0.2 up, 0.4 down, beyond
     # the 0.3 m range of pair 2: the range
     np.testing.assert_allclose(s.get(*READINGS), [0.2 * math.sqrt(2), 0.4 * math.sqrt(2), 0.2, 0.3], rtol=1e-12)
-    assert s.get(*WHISKERS) == [0.0, 0.0, 1.0, 0.0]   # only the 0.2 m reading is within 0.25 m
+    assert s.get(*WHISKERS) == [0.0, 0.0, 1.0, 0.0]  # only the 0.2 m reading is within 0.25 m
     # the nearest link is link 5: 0.1 - 0.02 from the upper wall
     np.testing.assert_allclose(s.get(*CLEAR), [0.08, 0, 0.08, 0], rtol=1e-12, atol=1e-15)
     s.step()
@@ -325,7 +358,7 @@ def test_sensors_fmu_reads_a_corridor(sensors_fmu, tmp_path):
     s.pose(np.r_[0.5, BODY_X[1:]], np.r_[0.0, y[1:]], np.r_[math.pi / 2, np.zeros(6)])
     np.testing.assert_allclose(s.get(*READINGS), [0.3 * math.sqrt(2), 0.3 * math.sqrt(2), 0.3, 0.3], rtol=1e-12)
     # the head's end is 0.05 from its centre along y: 0.3 - 0.05 - 0.02 to the upper wall
-    np.testing.assert_allclose(s.get("clearance"), [0.08], rtol=1e-12)     # link 5 is still nearest
+    np.testing.assert_allclose(s.get("clearance"), [0.08], rtol=1e-12)  # link 5 is still nearest
     s.set({"link[5].y": 0.0})
     # now links 2-7 at y = 0.1 are nearest: 0.2 - 0.02 (the head is 0.23 away)
     np.testing.assert_allclose(s.get("clearance", "min_clearance"), [0.18, 0.08], rtol=1e-12)
@@ -358,29 +391,32 @@ def test_sensors_fmu_noise_is_seeded(sensors_fmu, tmp_path):
     # the default angles are 45 and 90 degrees for two pairs
     truth = [0.2 * math.sqrt(2), 0.4 * math.sqrt(2), 0.2, 0.3]
     runs = {s: [] for s in (a, b, c, exact)}
-    for k in range(5):
+    for _ in range(5):
         for s in runs:
             s.pose(BODY_X, np.full(7, 0.1), np.zeros(7))
             runs[s].append(s.get(*READINGS))
             s.step()
     ra, rb, rc, re = (np.array(runs[s]) for s in (a, b, c, exact))
-    np.testing.assert_array_equal(ra, rb)                      # same seed: the same readings
-    np.testing.assert_allclose(re, np.tile(truth, (5, 1)), rtol=1e-12)   # no noise: exact
+    np.testing.assert_array_equal(ra, rb)  # same seed: the same readings
+    np.testing.assert_allclose(re, np.tile(truth, (5, 1)), rtol=1e-12)  # no noise: exact
     seen = slice(0, 3)
-    assert np.all(ra[:, seen] != rc[:, seen])                  # another seed: other errors
+    assert np.all(ra[:, seen] != rc[:, seen])  # another seed: other errors
     err = ra[:, seen] - re[:, seen]
     assert np.all(err != 0) and np.abs(err).max() < 0.05 and np.std(err) > 0.002
-    assert len({tuple(row) for row in ra[:, seen]}) == 5       # new errors every step
-    np.testing.assert_array_equal(ra[:, 3], 0.3)               # a reading that saw no wall stays the range
+    assert len({tuple(row) for row in ra[:, seen]}) == 5  # new errors every step
+    np.testing.assert_array_equal(ra[:, 3], 0.3)  # a reading that saw no wall stays the range
     for s in runs:
         s.free()
 
 
-@pytest.mark.parametrize("walls,fault", [
-    ("[[[0, 0], [1]]]", r"walls 'inline JSON': walls\[0\]\[1\] must be a point \[x, y\], got a list of 1$"),
-    ("no_such_layout.json", r"walls 'no_such_layout.json': no such file"),
-    ("", r"walls: no wall layout given"),
-])
+@pytest.mark.parametrize(
+    "walls,fault",
+    [
+        ("[[[0, 0], [1]]]", r"walls 'inline JSON': walls\[0\]\[1\] must be a point \[x, y\], got a list of 1$"),
+        ("no_such_layout.json", r"walls 'no_such_layout.json': no such file"),
+        ("", r"walls: no wall layout given"),
+    ],
+)
 def test_sensors_fmu_refuses_a_bad_walls_parameter(sensors_fmu, tmp_path, walls, fault):
     import re
 
@@ -406,19 +442,24 @@ def test_sensors_fmu_reads_a_layout_file(sensors_fmu, tmp_path):
 
 
 def test_sensors_fmu_reports_the_heads_offset_and_the_exit(sensors_fmu, tmp_path):
-    layout = json.dumps({"walls": [[[-5, 0.3], [5, 0.3]], [[-5, -0.3], [5, -0.3]]],
-                         "midline": [[-5, 0], [5, 0]], "exit": [[1, -0.3], [1, 0.3]]})
+    layout = json.dumps(
+        {
+            "walls": [[[-5, 0.3], [5, 0.3]], [[-5, -0.3], [5, -0.3]]],
+            "midline": [[-5, 0], [5, 0]],
+            "exit": [[1, -0.3], [1, 0.3]],
+        }
+    )
     s = Sensors(sensors_fmu, tmp_path, layout)
     s.pose(BODY_X, np.full(7, 0.1), np.zeros(7))
-    assert s.get("head_offset", "exited") == pytest.approx([0.1, 0.0])     # left of the midline: > 0
+    assert s.get("head_offset", "exited") == pytest.approx([0.1, 0.0])  # left of the midline: > 0
     s.step()
-    s.pose(BODY_X + 0.65, np.full(7, -0.05), np.zeros(7))                 # head at x = 0.95: not yet out
+    s.pose(BODY_X + 0.65, np.full(7, -0.05), np.zeros(7))  # head at x = 0.95: not yet out
     assert s.get("head_offset", "exited") == pytest.approx([-0.05, 0.0])
     s.step()
-    s.pose(BODY_X + 0.75, np.full(7, -0.05), np.zeros(7))                 # head at x = 1.05
-    s.step()                                                              # the step that crossed x = 1
+    s.pose(BODY_X + 0.75, np.full(7, -0.05), np.zeros(7))  # head at x = 1.05
+    s.step()  # the step that crossed x = 1
     assert s.get("exited") == [1.0]
-    s.pose(BODY_X, np.zeros(7), np.zeros(7))                              # swimming back: stays out
+    s.pose(BODY_X, np.zeros(7), np.zeros(7))  # swimming back: stays out
     s.step()
     assert s.get("exited") == [1.0]
     s.free()
@@ -431,7 +472,7 @@ def test_sensors_fmu_state_holds_the_noise_generator_and_the_history(sensors_fmu
     def run(steps):
         out = []
         for k in range(steps):
-            s.pose(BODY_X, y + 0.01 * k, np.zeros(7))       # drifts into the upper wall at k = 4
+            s.pose(BODY_X, y + 0.01 * k, np.zeros(7))  # drifts into the upper wall at k = 4
             s.step()
             out.append(s.get(*READINGS, "min_clearance", "touched"))
         return np.array(out)
@@ -441,17 +482,18 @@ def test_sensors_fmu_state_holds_the_noise_generator_and_the_history(sensors_fmu
     s.fmu.setFMUstate(state)
     again = run(8)
     np.testing.assert_array_equal(first, again)
-    assert first[-1, -1] == 1.0 and first[0, -1] == 0.0    # touched on the way, restored untouched
+    assert first[-1, -1] == 1.0 and first[0, -1] == 0.0  # touched on the way, restored untouched
     s.free()
 
 
 def test_sensors_fmu_carries_the_bundled_layouts(sensors_fmu, tmp_path):
     """``walls = "corridor"`` needs no file beside the FMU: the layouts are in its resources."""
     from zipfile import ZipFile
+
     with ZipFile(sensors_fmu) as fmu:
         assert any(n.endswith("sensors/layouts/maze.json") for n in fmu.namelist())
     s = Sensors(sensors_fmu, tmp_path, "corridor", **{"sensor[2].angle": math.pi / 2})
-    s.pose(BODY_X, np.full(7, 0.1), np.zeros(7))              # the corridor's walls are at y = +/-0.3
+    s.pose(BODY_X, np.full(7, 0.1), np.zeros(7))  # the corridor's walls are at y = +/-0.3
     np.testing.assert_allclose(s.get("sensor[2].left", "sensor[2].right"), [0.2, 0.4], rtol=1e-12)
     assert s.get("head_offset") == pytest.approx([0.1])
     s.free()

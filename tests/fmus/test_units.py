@@ -13,8 +13,15 @@ from simuun.centering import Centering
 from simuun.swimmers import CpgSwimmer, Swimmer
 
 # SI exponents (kg, m, s, rad) of the units the issue names, written out by hand
-EXPECTED = {"m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
-            "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "kg/m": {"kg": 1, "m": -1}}
+EXPECTED = {
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "kg/m": {"kg": 1, "m": -1},
+}
 
 
 @pytest.fixture(scope="module")
@@ -41,8 +48,11 @@ def test_every_variable_has_a_description_and_every_real_a_defined_unit(every_ki
 
 
 def test_units_name_the_quantities(every_kind):
-    units = {(name, v.name): v.unit for name, path in every_kind.items()
-             for v in read_model_description(str(path)).modelVariables}
+    units = {
+        (name, v.name): v.unit
+        for name, path in every_kind.items()
+        for v in read_model_description(str(path)).modelVariables
+    }
     assert units[("BodyChain4Prescribed", "link[2].vx")] == "m/s"
     assert units[("BodyChain4Prescribed", "link[2].omega")] == "rad/s"
     assert units[("BodyChain4Torque", "joint[1].torque")] == "N.m"
@@ -51,17 +61,18 @@ def test_units_name_the_quantities(every_kind):
     assert units[("Gait4", "frequency")] == "Hz"
     assert units[("Sensors4L1x2", "sensor[2].left")] == "m"
     assert units[("Centering2", "S")] == "1/m"
-    assert units[("Cpg4", "segment[3].left")] == "1"     # neural activity is dimensionless
+    assert units[("Cpg4", "segment[3].left")] == "1"  # neural activity is dimensionless
 
 
 @pytest.mark.parametrize("name", ["swimmer", "cpg swimmer", "centering, CPG", "centering, explicit gait"])
 def test_every_connection_joins_variables_of_one_unit(name, fmu_dir):
     """A mis-declared unit shows up where the wiring of the report's systems joins two FMUs."""
-    system = {"swimmer": lambda: Swimmer().system(fmu_dir),
-              "cpg swimmer": lambda: CpgSwimmer().system(fmu_dir),
-              "centering, CPG": lambda: Centering(walls="corridor").system(fmu_dir),
-              "centering, explicit gait": lambda: Centering(walls="corridor", control="explicit",
-                                                            drift=0.0).system(fmu_dir)}[name]()
+    system = {
+        "swimmer": lambda: Swimmer().system(fmu_dir),
+        "cpg swimmer": lambda: CpgSwimmer().system(fmu_dir),
+        "centering, CPG": lambda: Centering(walls="corridor").system(fmu_dir),
+        "centering, explicit gait": lambda: Centering(walls="corridor", control="explicit", drift=0.0).system(fmu_dir),
+    }[name]()
     assert system.connections
     for c in system.connections:
         source = system.components[c.source].model.variables[c.source_var]

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -41,19 +40,23 @@ def same_layout(a: Layout, b: Layout, atol: float = 0.0) -> None:
 
 
 def test_json_form_by_hand():
-    layout = parse_json(json.dumps({
-        "name": "box",
-        "walls": [[[0, 0], [2, 0], [2, 1]], [[-1, 3], [-1, 4]]],
-        "midline": [[0, 0.5], [1, 0.5]],
-        "exit": [[2, 1], [2, 2]],
-        "start": {"x": 0.25, "y": -0.5, "heading_deg": 90},
-    }))
+    layout = parse_json(
+        json.dumps(
+            {
+                "name": "box",
+                "walls": [[[0, 0], [2, 0], [2, 1]], [[-1, 3], [-1, 4]]],
+                "midline": [[0, 0.5], [1, 0.5]],
+                "exit": [[2, 1], [2, 2]],
+                "start": {"x": 0.25, "y": -0.5, "heading_deg": 90},
+            }
+        )
+    )
     assert layout.name == "box"
     np.testing.assert_array_equal(layout.segments, [[0, 0, 2, 0], [2, 0, 2, 1], [-1, 3, -1, 4]])
     np.testing.assert_array_equal(layout.midline, [[0, 0.5], [1, 0.5]])
     np.testing.assert_array_equal(layout.exit, [[2, 1], [2, 2]])
     assert layout.start[:2] == (0.25, -0.5)
-    assert layout.start[2] == pytest.approx(math.pi / 2, abs=1e-15)   # degrees in the file, radians in Python
+    assert layout.start[2] == pytest.approx(math.pi / 2, abs=1e-15)  # degrees in the file, radians in Python
 
 
 def test_bare_list_and_inline_json():
@@ -99,7 +102,7 @@ def test_text_form_by_hand():
 def test_bend_json_and_text_forms_agree():
     a = load_layout(WALLS / "bend.json")
     b = load_layout(WALLS / "bend.txt")
-    same_layout(a, b)          # both hold the same 6-decimal numbers
+    same_layout(a, b)  # both hold the same 6-decimal numbers
     assert a.segments.shape == b.segments.shape and len(a.segments) > 10
     assert a.source.endswith("bend.json") and b.source.endswith("bend.txt")
 
@@ -172,14 +175,26 @@ FAULTS = [
     ("no_walls.json", '{"midline": [[0, 0], [1, 0]]}', r"no 'walls' key"),
     ("empty_walls.json", '{"walls": []}', r"'walls' must be a non-empty list"),
     ("number.json", "3", r"expected an object with 'walls' or a list of polylines"),
-    ("exit3.json", '{"walls": [[[0, 0], [1, 0]]], "exit": [[0, 0], [1, 0], [2, 0]]}',
-     r"exit must be one segment \(two points\), got 3 points"),
-    ("start.json", '{"walls": [[[0, 0], [1, 0]]], "start": {"x": 0, "y": 0}}',
-     r"start must be an object with exactly x, y and heading_deg"),
-    ("start_word.json", '{"walls": [[[0, 0], [1, 0]]], "start": {"x": 0, "y": "up", "heading_deg": 0}}',
-     r"start\.y must be a number, got text$"),
-    ("midline.json", '{"walls": [[[0, 0], [1, 0]]], "midline": [[0, 0], [0, 0]]}',
-     r"the midline repeats a point \(a segment of zero length\)"),
+    (
+        "exit3.json",
+        '{"walls": [[[0, 0], [1, 0]]], "exit": [[0, 0], [1, 0], [2, 0]]}',
+        r"exit must be one segment \(two points\), got 3 points",
+    ),
+    (
+        "start.json",
+        '{"walls": [[[0, 0], [1, 0]]], "start": {"x": 0, "y": 0}}',
+        r"start must be an object with exactly x, y and heading_deg",
+    ),
+    (
+        "start_word.json",
+        '{"walls": [[[0, 0], [1, 0]]], "start": {"x": 0, "y": "up", "heading_deg": 0}}',
+        r"start\.y must be a number, got text$",
+    ),
+    (
+        "midline.json",
+        '{"walls": [[[0, 0], [1, 0]]], "midline": [[0, 0], [0, 0]]}',
+        r"the midline repeats a point \(a segment of zero length\)",
+    ),
     ("name.json", '{"name": 5, "walls": [[[0, 0], [1, 0]]]}', r"name must be text"),
     ("empty.json", "", r"not valid JSON: Expecting value at line 1 column 1"),
     ("blank.json", "\n\n   \n", r"not valid JSON: Expecting value at line 4 column 1"),
@@ -218,14 +233,16 @@ def test_missing_file_and_no_layout(tmp_path):
     with pytest.raises(WallError, match=rf"^walls '{re.escape(str(missing))}': no such file" + bundled):
         load_layout(missing)
     with pytest.raises(WallError, match=r"^walls '.*': not a regular file$"):
-        load_layout(tmp_path)       # a folder is no layout file
-    assert load_layout("maze").name.startswith("maze")          # a bundled name
+        load_layout(tmp_path)  # a folder is no layout file
+    assert load_layout("maze").name.startswith("maze")  # a bundled name
     with pytest.raises(WallError, match=r"^walls: no wall layout given"):
         load_layout("   ")
 
 
 def test_inline_json_faults_name_inline_json():
-    with pytest.raises(WallError, match=r"^walls 'inline JSON': walls\[0\]\[1\] must be a point \[x, y\], got a list of 1$"):
+    with pytest.raises(
+        WallError, match=r"^walls 'inline JSON': walls\[0\]\[1\] must be a point \[x, y\], got a list of 1$"
+    ):
         load_layout("[[[0, 0], [1]]]")
     with pytest.raises(WallError, match=r"^walls 'inline JSON': not valid JSON: "):
         load_layout("{walls")
@@ -240,7 +257,7 @@ def test_not_utf8(tmp_path):
 
 def test_file_too_large(tmp_path, monkeypatch):
     path = tmp_path / "big.txt"
-    path.write_text("0 0\n1 0\n" + "#" * 71 + "\n")        # 80 bytes, a good layout otherwise
+    path.write_text("0 0\n1 0\n" + "#" * 71 + "\n")  # 80 bytes, a good layout otherwise
     assert len(load_layout(path).segments) == 1
     monkeypatch.setattr(walls, "MAX_BYTES", 79)
     with pytest.raises(WallError, match=rf"^walls '{re.escape(str(path))}': file too large \(80 bytes, at most 79\)$"):
@@ -271,10 +288,13 @@ def test_write_text_round_trip_of_bundled_layouts(tmp_path, path):
 
 
 def test_write_text_round_trip_by_hand(tmp_path):
-    layout = Layout(walls=[np.array([[0.0, 0.0], [1.5, -2.25], [1.0 / 3.0, 7.0]]),
-                           np.array([[-1e-3, 5.0], [12345.678, 5.0]])],
-                    midline=np.array([[0.0, 1.0], [2.0, 1.0]]), exit=np.array([[3.0, 0.0], [3.0, 2.0]]),
-                    start=(0.125, -0.5, math.radians(30.0)), name="hand")
+    layout = Layout(
+        walls=[np.array([[0.0, 0.0], [1.5, -2.25], [1.0 / 3.0, 7.0]]), np.array([[-1e-3, 5.0], [12345.678, 5.0]])],
+        midline=np.array([[0.0, 1.0], [2.0, 1.0]]),
+        exit=np.array([[3.0, 0.0], [3.0, 2.0]]),
+        start=(0.125, -0.5, math.radians(30.0)),
+        name="hand",
+    )
     path = write_text(layout, tmp_path / "hand.txt")
     text = path.read_text()
     assert text.startswith("# hand\n")

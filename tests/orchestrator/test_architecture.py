@@ -89,9 +89,13 @@ def test_the_engine_imports_neither_fmus_nor_simuun():
     names = {name for _, name, _ in modules}
     assert {"orchestrator", "orchestrator.master", "orchestrator.ssp", "orchestrator.ssp.read"} <= names
     root = PACKAGE_DIR.parent
-    problems = [problem for path, name, is_package in modules
-                for problem in forbidden_imports(path.read_text(encoding="utf-8"), name,
-                                                 str(path.relative_to(root)), is_package)]
+    problems = [
+        problem
+        for path, name, is_package in modules
+        for problem in forbidden_imports(
+            path.read_text(encoding="utf-8"), name, str(path.relative_to(root)), is_package
+        )
+    ]
     assert not problems, "the engine must not import the application:\n" + "\n".join(problems)
 
 
@@ -130,7 +134,8 @@ def test_the_checker_finds_every_kind_of_violation():
 def test_relative_imports_resolve_against_the_package():
     # in orchestrator/master.py ".." is already above the engine; in orchestrator/ssp/ it is not
     assert forbidden_imports("from .. import fmus", "orchestrator.master", "m.py") == [
-        "m.py:1: from .. import fmus (climbs out of the engine package)"]
+        "m.py:1: from .. import fmus (climbs out of the engine package)"
+    ]
     assert forbidden_imports("from .. import errors", "orchestrator.ssp.read", "r.py") == []
     assert forbidden_imports("from .. import errors", "orchestrator.ssp", "i.py", is_package=True) == []
     assert forbidden_imports("from ... import x", "orchestrator.ssp", "i.py", is_package=True) != []

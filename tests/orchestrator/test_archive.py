@@ -28,7 +28,10 @@ def test_any_zip_unpacks_into_an_empty_folder(tmp_path):
     archive = make_archive(tmp_path / "model.fmu", {"modelDescription.xml": b"<m/>", "resources/a.txt": b"a"})
     root = extract_archive(archive, tmp_path / "work")
     assert sorted(p.relative_to(root).as_posix() for p in root.rglob("*")) == [
-        "modelDescription.xml", "resources", "resources/a.txt"]
+        "modelDescription.xml",
+        "resources",
+        "resources/a.txt",
+    ]
 
 
 def test_faults_are_archive_errors_naming_the_file(tmp_path):

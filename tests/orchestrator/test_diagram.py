@@ -8,15 +8,19 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.diagram import Bus, _layout, _label_box, _route, collapse_buses, draw_system
+from orchestrator.diagram import Bus, _label_box, _layout, _route, collapse_buses, draw_system
 from orchestrator.errors import SimuunError
 from orchestrator.model import Model, Variable
-from simuun.swimmers import Swimmer
 from orchestrator.system import System
+from simuun.swimmers import Swimmer
 
 SWIMMER_BUSES = [
-    ("gait", "body", 18,
-     ("joint[*].{angle,rate,acceleration} -> joint[*].{angle_ref,rate_ref,acceleration_ref} (18)",)),
+    (
+        "gait",
+        "body",
+        18,
+        ("joint[*].{angle,rate,acceleration} -> joint[*].{angle_ref,rate_ref,acceleration_ref} (18)",),
+    ),
     ("body", "drag", 28, ("link[*].{theta,vx,vy,omega} (28)",)),
     ("drag", "body", 21, ("link[*].{fx,fy,torque} (21)",)),
 ]
@@ -24,7 +28,7 @@ SWIMMER_BUSES = [
 
 @pytest.fixture(scope="module")
 def swimmer(fmu_dir) -> System:
-    return Swimmer(coupling="separate").system(fmu_dir)   # three components
+    return Swimmer(coupling="separate").system(fmu_dir)  # three components
 
 
 def model(ident: str, inputs=(), outputs=()) -> Model:
@@ -64,22 +68,39 @@ def test_single_connection_keeps_its_exact_names():
 def test_labelling_rules():
     s = System("rules")
     s.add_component("body", model("Body", outputs=links(3, "x", "y", "theta") + ["com_x", "I_L", "I_R"]))
-    s.add_component("sens", model("Sensors", inputs=["head.x", "head.y", "head.theta", "tail.x"]
-                                  + [f"x[{i}]" for i in (1, 2, 3)] + ["drive_left", "drive_right"]))
+    s.add_component(
+        "sens",
+        model(
+            "Sensors",
+            inputs=["head.x", "head.y", "head.theta", "tail.x"]
+            + [f"x[{i}]" for i in (1, 2, 3)]
+            + ["drive_left", "drive_right"],
+        ),
+    )
     s.add_component("drag", model("Drag", inputs=links(3, "x")))
-    s.connect("body.link[1].x", "sens.head.x")      # a fixed index keeps its number ...
-    s.connect("body.link[1].y", "sens.head.y")      # ... and shared heads merge in braces
+    s.connect("body.link[1].x", "sens.head.x")  # a fixed index keeps its number ...
+    s.connect("body.link[1].y", "sens.head.y")  # ... and shared heads merge in braces
     s.connect("body.link[1].theta", "sens.head.theta")
     s.connect("body.link[3].x", "sens.tail.x")
-    for i in (1, 2, 3):                             # one output fanned out to an array
+    for i in (1, 2, 3):  # one output fanned out to an array
         s.connect("body.com_x", f"sens.x[{i}]")
-    s.connect("body.I_L", "sens.drive_left")        # names without a '.' stay on their own
+    s.connect("body.I_L", "sens.drive_left")  # names without a '.' stay on their own
     s.connect("body.I_R", "sens.drive_right")
-    s.connect("body.link[1].x", "drag.link[2].x")   # shifted indices are no "same name" bus
+    s.connect("body.link[1].x", "drag.link[2].x")  # shifted indices are no "same name" bus
     s.connect("body.link[2].x", "drag.link[3].x")
     assert summary(collapse_buses(s)) == [
-        ("body", "sens", 9, ("link[1].{x,y,theta} -> head.{x,y,theta} (3)", "link[3].x -> tail.x",
-                             "com_x -> x[*] (3)", "I_L -> drive_left", "I_R -> drive_right")),
+        (
+            "body",
+            "sens",
+            9,
+            (
+                "link[1].{x,y,theta} -> head.{x,y,theta} (3)",
+                "link[3].x -> tail.x",
+                "com_x -> x[*] (3)",
+                "I_L -> drive_left",
+                "I_R -> drive_right",
+            ),
+        ),
         ("body", "drag", 2, ("link[*].x -> link[*].x (2)",)),
     ]
 
@@ -104,7 +125,7 @@ def _assert_clean(blocks, edges):
     rects = {n: (b.x - b.width / 2, b.bottom, b.x + b.width / 2, b.top) for n, b in blocks.items()}
     names = list(rects)
     for i, a in enumerate(names):
-        for b in names[i + 1:]:
+        for b in names[i + 1 :]:
             assert not _overlaps(rects[a], rects[b]), f"blocks {a} and {b} overlap"
     for e in edges:
         route = _route(e, blocks)
@@ -130,7 +151,7 @@ def ring_system(n: int) -> System:
         if a != b:
             s.connect(f"{a}.y1", f"{b}.u1")
     if n >= 4:
-        s.connect(f"{names[0]}.y2", f"{names[3]}.u2")   # skips two columns
+        s.connect(f"{names[0]}.y2", f"{names[3]}.u2")  # skips two columns
         s.connect(f"{names[-1]}.y3", f"{names[1]}.u3")  # a second feedback wire
     s.connect(f"{names[n // 2]}.w[*].x", f"{names[n // 2]}.v[*].x")  # onto itself
     return s
@@ -188,15 +209,26 @@ def svg_texts(path: Path) -> list[str]:
 def test_svg_of_the_swimmer_holds_names_and_labels_as_text(swimmer, tmp_path):
     out = draw_system(swimmer, str(tmp_path / "swimmer.SVG"), title="Explicit-gait swimmer")
     texts = svg_texts(out)
-    for name in ("gait", "body", "drag", "Gait7", "BodyChain7Prescribed", "DragModel7",
-                 "Explicit-gait swimmer", "link[*].{theta,vx,vy,omega} (28)", "link[*].{fx,fy,torque} (21)",
-                 "joint[*].{angle,rate,acceleration}",
-                 "\u2192 joint[*].{angle_ref,rate_ref,acceleration_ref} (18)"):
+    for name in (
+        "gait",
+        "body",
+        "drag",
+        "Gait7",
+        "BodyChain7Prescribed",
+        "DragModel7",
+        "Explicit-gait swimmer",
+        "link[*].{theta,vx,vy,omega} (28)",
+        "link[*].{fx,fy,torque} (21)",
+        "joint[*].{angle,rate,acceleration}",
+        "\u2192 joint[*].{angle_ref,rate_ref,acceleration_ref} (18)",
+    ):
         assert name in texts, name
     assert any("inputs" in t and "outputs" in t for t in texts)
     assert any("67 scalar connections in 3 wires" in t for t in texts)
-    assert draw_system(swimmer, tmp_path / "again.svg").read_bytes() == \
-        draw_system(swimmer, tmp_path / "again2.svg").read_bytes()  # reproducible
+    assert (
+        draw_system(swimmer, tmp_path / "again.svg").read_bytes()
+        == draw_system(swimmer, tmp_path / "again2.svg").read_bytes()
+    )  # reproducible
 
 
 def test_long_labels_are_wrapped_and_cut(tmp_path):

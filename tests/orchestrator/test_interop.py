@@ -25,6 +25,7 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from conftest import FOREIGN, build_c_fmu
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
 from fmpy.validation import validate_fmu
@@ -32,13 +33,10 @@ from fmpy.validation import validate_fmu
 from orchestrator import MasterSettings, simulate
 from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.model import Model
-from simuun.swimmers import Swimmer
 from orchestrator.ssp import write_ssp
 from orchestrator.system import System
-
 from simuun.build import build_script_fmu
-
-from conftest import FOREIGN, build_c_fmu
+from simuun.swimmers import Swimmer
 
 C_MODELS = {"mass": "Mass1D", "spring_damper": "SpringDamper", "event_counter": "EventCounter"}
 
@@ -46,6 +44,7 @@ C_MODELS = {"mass": "Mass1D", "spring_damper": "SpringDamper", "event_counter": 
 # =====================================================================================
 # Building the stand-ins
 # =====================================================================================
+
 
 @pytest.fixture(scope="module")
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
@@ -56,29 +55,38 @@ def c_fmus(tmp_path_factory) -> dict[str, Path]:
 @pytest.fixture(scope="module")
 def py_fmus(tmp_path_factory) -> dict[str, Path]:
     dest = tmp_path_factory.mktemp("py_fmus")
-    return {name: build_script_fmu((FOREIGN / "python" / f"{name}.py").read_text(), dest / name)
-            for name in ("bouncing_ball", "logic")}
+    return {
+        name: build_script_fmu((FOREIGN / "python" / f"{name}.py").read_text(), dest / name)
+        for name in ("bouncing_ball", "logic")
+    }
 
 
 # =====================================================================================
 # One FMU alone: fmpy.simulate_fmu against our master
 # =====================================================================================
 
-def run_ours_alone(fmu: Path, values: dict, stop_time: float, step: float,
-                   output: list[str] | None = None) -> np.ndarray:
+
+def run_ours_alone(
+    fmu: Path, values: dict, stop_time: float, step: float, output: list[str] | None = None
+) -> np.ndarray:
     """The FMU as the only component of a system, with ``values`` as start values."""
     system = System("alone")
     system.add_component("it", fmu)
     for name, value in values.items():
         system.set(f"it.{name}", value)
-    return simulate(system, MasterSettings(stop_time=stop_time, step=step),
-                    output=None if output is None else [f"it.{name}" for name in output])
+    return simulate(
+        system,
+        MasterSettings(stop_time=stop_time, step=step),
+        output=None if output is None else [f"it.{name}" for name in output],
+    )
 
 
-def run_fmpy_alone(fmu: Path, values: dict, stop_time: float, step: float,
-                   output: list[str] | None = None, validate: bool = True) -> np.ndarray:
-    return fmpy.simulate_fmu(str(fmu), start_values=values, stop_time=stop_time, output_interval=step,
-                             output=output, validate=validate)
+def run_fmpy_alone(
+    fmu: Path, values: dict, stop_time: float, step: float, output: list[str] | None = None, validate: bool = True
+) -> np.ndarray:
+    return fmpy.simulate_fmu(
+        str(fmu), start_values=values, stop_time=stop_time, output_interval=step, output=output, validate=validate
+    )
 
 
 def assert_same_outputs(theirs: np.ndarray, ours: np.ndarray, component: str = "it", atol: float = 1e-12) -> list[str]:
@@ -88,8 +96,9 @@ def assert_same_outputs(theirs: np.ndarray, ours: np.ndarray, component: str = "
     assert len(ours) == len(theirs)
     np.testing.assert_allclose(ours["time"], theirs["time"], rtol=0, atol=1e-12)
     for name in names:
-        np.testing.assert_allclose(ours[f"{component}.{name}"], theirs[name].astype(float), rtol=0, atol=atol,
-                                   err_msg=name)
+        np.testing.assert_allclose(
+            ours[f"{component}.{name}"], theirs[name].astype(float), rtol=0, atol=atol, err_msg=name
+        )
     return names
 
 
@@ -98,6 +107,7 @@ def numeric_outputs(fmu: Path) -> list[str]:
 
 
 # -- the C stand-ins ---------------------------------------------------------------------
+
 
 def test_c_fmus_are_valid_and_read_as_other_tools_declare_them(c_fmus):
     for path in c_fmus.values():
@@ -117,8 +127,7 @@ def test_c_fmus_are_valid_and_read_as_other_tools_declare_them(c_fmus):
 C_ALONE = {
     "mass": dict(m=2.0, x0=0.5, v0=-1.0, F=3.0),
     "spring_damper": dict(k=5.0, d=0.3, x=0.2, v=-0.1),
-    "event_counter": dict(u=0.7, threshold=0.5, gain=0.5, increment=2, start_count=5, enable=True,
-                          direction="down"),
+    "event_counter": dict(u=0.7, threshold=0.5, gain=0.5, increment=2, start_count=5, enable=True, direction="down"),
 }
 
 
@@ -274,8 +283,15 @@ def test_logic_alone_gives_fmpys_outputs(py_fmus):
     values = {"x": 0.3, "n": 4, "flag": True, "word": "hello", "k": 1.5, "limit": 4, "tag": "foreign"}
     theirs = run_fmpy_alone(py_fmus["logic"], values, 0.1, 0.01, validate=False)
     ours = run_ours_alone(py_fmus["logic"], values, 0.1, 0.01)
-    assert set(assert_same_outputs(theirs, ours)) == {"y", "n_echo", "over", "quiet", "flags", "tag_length",
-                                                      "word_length"}
+    assert set(assert_same_outputs(theirs, ours)) == {
+        "y",
+        "n_echo",
+        "over",
+        "quiet",
+        "flags",
+        "tag_length",
+        "word_length",
+    }
     assert ours["it.word_length"][-1] == 5  # a String input set as a start value
     np.testing.assert_allclose(ours["it.y"], 1.5 * 0.3 + 4, atol=1e-15)
     np.testing.assert_array_equal(ours["it.flags"], np.arange(11))
@@ -290,14 +306,20 @@ def test_integer_and_boolean_signals_between_foreign_fmus(py_fmus, c_fmus):
     system.add_component("ball", py_fmus["bouncing_ball"])
     system.add_component("logic", py_fmus["logic"])
     system.add_component("counter", c_fmus["event_counter"])
-    system.connect("ball.bounces", "logic.n")        # Integer
-    system.connect("ball.impact", "logic.flag")      # Boolean
-    system.connect("ball.h", "logic.x")              # Real
-    system.connect("logic.over", "counter.enable")   # Boolean, computed from an Integer
+    system.connect("ball.bounces", "logic.n")  # Integer
+    system.connect("ball.impact", "logic.flag")  # Boolean
+    system.connect("ball.h", "logic.x")  # Real
+    system.connect("logic.over", "counter.enable")  # Boolean, computed from an Integer
     system.connect("logic.n_echo", "counter.increment")  # Integer, fed through
-    system.connect("ball.h", "counter.u")            # one output to two inputs
-    for ref, value in (("ball.e", E), ("ball.h0", H0), ("ball.v_min", V_MIN), ("logic.k", 2.0),
-                       ("logic.limit", 3), ("counter.threshold", 0.5)):
+    system.connect("ball.h", "counter.u")  # one output to two inputs
+    for ref, value in (
+        ("ball.e", E),
+        ("ball.h0", H0),
+        ("ball.v_min", V_MIN),
+        ("logic.k", 2.0),
+        ("logic.limit", 3),
+        ("counter.threshold", 0.5),
+    ):
         system.set(ref, value)
     # Jacobi: every component steps from the inputs at the start of the step
     r = simulate(system, MasterSettings(stop_time=4.0, step=0.01, algorithm="jacobi"))
@@ -334,13 +356,35 @@ def test_string_connections_are_refused_when_made(py_fmus, c_fmus):
 # =====================================================================================
 
 OURS_ALONE = {
-    "gait": {"joint[*].amplitude": 0.4, "frequency": 1.3, "phase_lag": 0.7, "offset": 0.05,
-             "amplitude_in": 0.1, "frequency_in": 0.2, "offset_in": -0.02},
-    "drag_model": {"lambda_t": 2.0, "lambda_n": 12.0, "link[*].theta": 0.3, "link[*].vx": 0.2,
-                   "link[*].vy": -0.1, "link[*].omega": 0.5, "link[3].vx": -0.4, "distributed": True},
-    "body_chain": {"link[*].mass": 0.12, "heading0": 0.2, "joint[*].angle_ref": 0.25,
-                   "joint[*].rate_ref": 0.5, "joint[*].acceleration_ref": -0.2, "link[*].fx": 0.01,
-                   "link[2].fy": -0.03, "link[5].torque": 0.002},
+    "gait": {
+        "joint[*].amplitude": 0.4,
+        "frequency": 1.3,
+        "phase_lag": 0.7,
+        "offset": 0.05,
+        "amplitude_in": 0.1,
+        "frequency_in": 0.2,
+        "offset_in": -0.02,
+    },
+    "drag_model": {
+        "lambda_t": 2.0,
+        "lambda_n": 12.0,
+        "link[*].theta": 0.3,
+        "link[*].vx": 0.2,
+        "link[*].vy": -0.1,
+        "link[*].omega": 0.5,
+        "link[3].vx": -0.4,
+        "distributed": True,
+    },
+    "body_chain": {
+        "link[*].mass": 0.12,
+        "heading0": 0.2,
+        "joint[*].angle_ref": 0.25,
+        "joint[*].rate_ref": 0.5,
+        "joint[*].acceleration_ref": -0.2,
+        "link[*].fx": 0.01,
+        "link[2].fy": -0.03,
+        "link[5].torque": 0.002,
+    },
 }
 
 
@@ -365,6 +409,7 @@ def test_our_fmu_alone_gives_the_same_outputs_in_fmpy(kind, swimmer7):
 # =====================================================================================
 # Our swimmer .ssp in fmpy's SSP runner
 # =====================================================================================
+
 
 def bindings_for_fmpy(ssp: Path) -> ParameterSet:
     """The SSD's parameter bindings, as fmpy's runner wants them passed.
@@ -418,10 +463,16 @@ def test_swimmer_ssp_runs_in_fmpys_ssp_runner(fmu_dir, tmp_path):
     # from then on its plain Jacobi loop, with the drag a step behind, stays close to ours
     for i in range(1, 8):
         for q in ("x", "y"):
-            np.testing.assert_allclose(theirs[f"body.link[{i}].{q}"][1:], after[f"body.link[{i}].{q}"][1:],
-                                       rtol=0, atol=0.015, err_msg=f"link[{i}].{q}")
-        np.testing.assert_allclose(theirs[f"body.link[{i}].theta"][1:], after[f"body.link[{i}].theta"][1:],
-                                   rtol=0, atol=0.03)
+            np.testing.assert_allclose(
+                theirs[f"body.link[{i}].{q}"][1:],
+                after[f"body.link[{i}].{q}"][1:],
+                rtol=0,
+                atol=0.015,
+                err_msg=f"link[{i}].{q}",
+            )
+        np.testing.assert_allclose(
+            theirs[f"body.link[{i}].theta"][1:], after[f"body.link[{i}].theta"][1:], rtol=0, atol=0.03
+        )
     # fmpy reads the body right after its step, before new inputs: its joint angles are
     # the second-order Taylor prediction from the gait at the step's start; ours, read
     # after propagation, are the gait's own angles at the end of the step
@@ -435,8 +486,10 @@ def test_swimmer_ssp_runs_in_fmpys_ssp_runner(fmu_dir, tmp_path):
 
     # and it swims the same way: the middle link's net displacement
     def displacement(r):
-        return np.array([r["body.link[4].x"][-1] - r["body.link[4].x"][0],
-                         r["body.link[4].y"][-1] - r["body.link[4].y"][0]])
+        return np.array(
+            [r["body.link[4].x"][-1] - r["body.link[4].x"][0], r["body.link[4].y"][-1] - r["body.link[4].y"][0]]
+        )
+
     d_theirs, d_ours = displacement(theirs), displacement(after)
     assert np.linalg.norm(d_ours) > 0.25
     assert np.dot(d_theirs, d_ours) / (np.linalg.norm(d_theirs) * np.linalg.norm(d_ours)) > math.cos(0.03)
@@ -447,8 +500,8 @@ def test_simuun_run_co_simulates_a_loose_ssd_of_foreign_fmus(c_fmus, tmp_path, c
     """A loose .ssd naming FMUs made by another tool, run from the command line."""
     from fmpy.util import read_csv
 
-    from simuun.cli import main
     from orchestrator.ssp import write_ssd
+    from simuun.cli import main
 
     system = oscillator(c_fmus)
     ssd = write_ssd(system, tmp_path / "oscillator.ssd", {"stop_time": 2.0, "step": 1e-3})

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CLOCK_SCRIPT
 
 import orchestrator.master as master
 import orchestrator.results as results
@@ -24,15 +25,14 @@ from orchestrator.system import System
 from simuun.build import build_script_fmu
 from simuun.swimmers import Swimmer
 
-from conftest import CLOCK_SCRIPT
-
 CLOCK = CLOCK_SCRIPT.format(name="Clock")
 
 
 @pytest.fixture(scope="module")
 def clock(tmp_path_factory) -> Path:
-    return build_script_fmu(CLOCK, tmp_path_factory.mktemp("clock"), canGetAndSetFMUstate=True,
-                            canHandleVariableCommunicationStepSize=True)
+    return build_script_fmu(
+        CLOCK, tmp_path_factory.mktemp("clock"), canGetAndSetFMUstate=True, canHandleVariableCommunicationStepSize=True
+    )
 
 
 def rebuilt(fmu: Path, dest: Path, extra: dict[str, bytes], compression=zipfile.ZIP_DEFLATED) -> Path:
@@ -47,17 +47,21 @@ def rebuilt(fmu: Path, dest: Path, extra: dict[str, bytes], compression=zipfile.
 
 # -- component names ------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, fault", [
-    ("", "is empty"),
-    ("   ", "is empty"),
-    ("/tmp/target", "contains a path separator"),
-    ("../up", "contains '.'"),
-    ("a\\b", "contains a path separator"),
-    ("line\nbreak", "contains a control character"),
-    ("esc\x1b[31m", "contains a control character"),
-    ("evil\u202egnp", "contains a control character"),  # a right-to-left override
-    ("x" * 256, "is longer than 255 characters"),
-])
+
+@pytest.mark.parametrize(
+    "name, fault",
+    [
+        ("", "is empty"),
+        ("   ", "is empty"),
+        ("/tmp/target", "contains a path separator"),
+        ("../up", "contains '.'"),
+        ("a\\b", "contains a path separator"),
+        ("line\nbreak", "contains a control character"),
+        ("esc\x1b[31m", "contains a control character"),
+        ("evil\u202egnp", "contains a control character"),  # a right-to-left override
+        ("x" * 256, "is longer than 255 characters"),
+    ],
+)
 def test_a_component_name_is_refused_unless_it_is_a_name(clock, name, fault):
     model = Model.load(clock)
     with pytest.raises(SystemDescriptionError) as info:
@@ -79,14 +83,19 @@ def test_names_other_tools_write_are_kept_and_run(clock):
 
 # -- FMUs as untrusted archives ----------------------------------------------------------
 
+
 def test_an_fmu_is_checked_as_an_archive_when_it_is_added(clock, tmp_path):
     outside = tmp_path / "outside.txt"
     cases = {
-        "bomb.fmu": ({"resources/zeros.bin": bytes(5 * 2**20)},
-                     "bomb.fmu: member 'resources/zeros.bin' inflates more than 100-fold (a zip bomb?)"),
+        "bomb.fmu": (
+            {"resources/zeros.bin": bytes(5 * 2**20)},
+            "bomb.fmu: member 'resources/zeros.bin' inflates more than 100-fold (a zip bomb?)",
+        ),
         "absolute.fmu": ({str(outside): b"x"}, f"absolute.fmu: member '{outside}' has an absolute path"),
-        "dotdot.fmu": ({"resources/../../x": b"x"},
-                       "dotdot.fmu: member 'resources/../../x' escapes the extraction folder"),
+        "dotdot.fmu": (
+            {"resources/../../x": b"x"},
+            "dotdot.fmu: member 'resources/../../x' escapes the extraction folder",
+        ),
     }
     for name, (extra, message) in cases.items():
         fmu = rebuilt(clock, tmp_path / name, extra)
@@ -137,20 +146,33 @@ def test_the_fmus_of_a_run_share_one_unpacking_budget(clock, monkeypatch):
 
 # -- numbers ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("options, message", [
-    (dict(stop_time="INF"), "stop_time must be a finite number, got inf"),
-    (dict(stop_time=float("nan")), "stop_time must be a finite number, got nan"),
-    (dict(tolerance="-INF"), "tolerance must be a finite number, got -inf"),
-    (dict(max_step="INF"), "max_step must be a finite number, got inf"),
-    (dict(step=1e-300), "step 1e-300 is below the resolution of times up to 10 s (at least 1e-11)"),
-    (dict(stop_time=1e12), "step 0.01 is below the resolution of times up to 1e+12 s (at least 1)"),
-    (dict(stop_time=1e8, step=0.01), "stop time 1e+08 at step 0.01 takes 1e+10 steps, more than the limit of 1e+09"),
-    (dict(adaptive=True, min_step=1e-300), "min_step 1e-300 is below the resolution"),
-    (dict(adaptive=True, step=1e-4, min_step=1e-3), "step 0.0001 is shorter than min_step 0.001"),
-    (dict(adaptive=True, stop_time=1e-4, min_step=1e-3, step=1e-3), "the run 0.0001 is shorter than min_step"),
-    (dict(adaptive=True, output_interval=0.02, min_step=0.03, step=0.02), "step 0.02 is shorter than min_step 0.03"),
-    (dict(adaptive=True, output_interval=0.02, min_step=0.03, step=0.04), "output_interval 0.02 is shorter than min_step"),
-])
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (dict(stop_time="INF"), "stop_time must be a finite number, got inf"),
+        (dict(stop_time=float("nan")), "stop_time must be a finite number, got nan"),
+        (dict(tolerance="-INF"), "tolerance must be a finite number, got -inf"),
+        (dict(max_step="INF"), "max_step must be a finite number, got inf"),
+        (dict(step=1e-300), "step 1e-300 is below the resolution of times up to 10 s (at least 1e-11)"),
+        (dict(stop_time=1e12), "step 0.01 is below the resolution of times up to 1e+12 s (at least 1)"),
+        (
+            dict(stop_time=1e8, step=0.01),
+            "stop time 1e+08 at step 0.01 takes 1e+10 steps, more than the limit of 1e+09",
+        ),
+        (dict(adaptive=True, min_step=1e-300), "min_step 1e-300 is below the resolution"),
+        (dict(adaptive=True, step=1e-4, min_step=1e-3), "step 0.0001 is shorter than min_step 0.001"),
+        (dict(adaptive=True, stop_time=1e-4, min_step=1e-3, step=1e-3), "the run 0.0001 is shorter than min_step"),
+        (
+            dict(adaptive=True, output_interval=0.02, min_step=0.03, step=0.02),
+            "step 0.02 is shorter than min_step 0.03",
+        ),
+        (
+            dict(adaptive=True, output_interval=0.02, min_step=0.03, step=0.04),
+            "output_interval 0.02 is shorter than min_step",
+        ),
+    ],
+)
 def test_settings_out_of_range_are_refused(options, message):
     with pytest.raises(SystemDescriptionError) as info:
         MasterSettings(**options)
@@ -170,7 +192,9 @@ def test_an_adaptive_run_that_outgrows_the_limit_stops_with_its_rows(clock, monk
     s = System()
     s.add_component("c", clock)
     monkeypatch.setattr(results, "MAX_RESULT_BYTES", 8 * 3 * 100)  # 100 rows of time, c.t, step size
-    with pytest.raises(SimulationError, match=r"^the results reached the limit of .* \(100 rows of 3 columns\)") as info:
+    with pytest.raises(
+        SimulationError, match=r"^the results reached the limit of .* \(100 rows of 3 columns\)"
+    ) as info:
         simulate(s, MasterSettings(stop_time=10.0, step=0.01, max_step=0.01, adaptive=True))
     kept = info.value.result
     assert len(kept) == 100
@@ -178,7 +202,10 @@ def test_an_adaptive_run_that_outgrows_the_limit_stops_with_its_rows(clock, monk
 
 
 def test_a_predict_pattern_that_matches_no_input_is_refused(fmu_dir):
-    system = Swimmer(coupling="separate").system(fmu_dir)   # the drag forces are connected inputs
-    with pytest.raises(SystemDescriptionError, match=r"^predict pattern 'nosuch\.\*' matches no connected input "
-                                                     r"\(connected inputs are named like 'body\.joint\[1\]\.angle_ref'\)$"):
+    system = Swimmer(coupling="separate").system(fmu_dir)  # the drag forces are connected inputs
+    with pytest.raises(
+        SystemDescriptionError,
+        match=r"^predict pattern 'nosuch\.\*' matches no connected input "
+        r"\(connected inputs are named like 'body\.joint\[1\]\.angle_ref'\)$",
+    ):
         simulate(system, MasterSettings(stop_time=0.1, step=0.01, predict="body.link[*].fx nosuch.*"))

@@ -18,9 +18,12 @@ from simuun.swimmers import Swimmer
 
 
 def test_results_round_trip_through_fmpy_csv(fmu_dir, tmp_path):
-    system = Swimmer(coupling="separate").system(fmu_dir)   # the drag model's outputs too
-    result = simulate(system, MasterSettings(stop_time=1.0, step=0.01, output_interval=0.05),
-                      output=["body.link[*].x", "drag.link[4].fx", "gait.phase"])
+    system = Swimmer(coupling="separate").system(fmu_dir)  # the drag model's outputs too
+    result = simulate(
+        system,
+        MasterSettings(stop_time=1.0, step=0.01, output_interval=0.05),
+        output=["body.link[*].x", "drag.link[4].fx", "gait.phase"],
+    )
     assert result.dtype.names[:2] == ("time", "body.link[1].x")
     assert len(result.dtype.names) == 1 + 7 + 2
     np.testing.assert_allclose(result["time"], np.linspace(0, 1, 21), atol=1e-12)
@@ -118,8 +121,11 @@ def ramps_and_hold(tmp_path_factory):
 
 # which ramp feeds each input of the three holds: a bus (sent straight from the signals),
 # a reversed one (gathered), and one output feeding two inputs next to a gap of ramp 5
-FEEDS = {"bus": {i: i for i in range(1, 13)}, "reversed": {i: 13 - i for i in range(1, 13)},
-         "mixed": {i: 1 if i <= 2 else i + (i >= 5) for i in range(1, 12)} | {12: 5}}
+FEEDS = {
+    "bus": {i: i for i in range(1, 13)},
+    "reversed": {i: 13 - i for i in range(1, 13)},
+    "mixed": {i: 1 if i <= 2 else i + (i >= 5) for i in range(1, 12)} | {12: 5},
+}
 
 
 def wired(ramps, hold) -> System:
@@ -146,8 +152,9 @@ def test_each_input_gets_the_value_of_its_own_source(ramps_and_hold, options):
         held = np.where(t > 0, t + h / 2, 0.0)
     for name, feeds in FEEDS.items():
         for target, source in feeds.items():
-            np.testing.assert_allclose(r[f"{name}.z[{target}]"][1:], source * held, atol=1e-12,
-                                       err_msg=f"{name}.u[{target}]")
+            np.testing.assert_allclose(
+                r[f"{name}.z[{target}]"][1:], source * held, atol=1e-12, err_msg=f"{name}.u[{target}]"
+            )
 
 
 @pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
@@ -163,6 +170,7 @@ def test_a_propagation_pass_reads_and_writes_only_what_changed(ramps_and_hold, m
         def counted(batch, original=original, method=method):
             calls[(batch.instance.name, method)] += 1
             return original(batch)
+
         monkeypatch.setattr(RealBatch, method, counted)
     s = System("counted")
     s.add_component("ramps", ramps_and_hold[0])

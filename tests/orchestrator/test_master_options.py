@@ -14,12 +14,11 @@ import math
 import numpy as np
 import pytest
 
-from simuun.build import build_script_fmu, set_output_dependencies
 from orchestrator.errors import SimulationError, SimuunError
 from orchestrator.master import simulate
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System
-
+from simuun.build import build_script_fmu, set_output_dependencies
 
 MASS = """
 from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Real
@@ -115,14 +114,17 @@ def observed_order(fmus, steps=(0.02, 0.01, 0.005), **options) -> float:
     return math.log2(e[1] / e[2]), e
 
 
-@pytest.mark.parametrize("options, order", [
-    (dict(extrapolation="constant"), 1),
-    (dict(extrapolation="constant", algorithm="gauss-seidel"), 1),
-    (dict(extrapolation="linear"), 2),
-    (dict(extrapolation="quadratic"), 2),
-    (dict(iterations=20, implicitness=0.5, coupling_tolerance=1e-12), 2),
-    (dict(iterations=20, implicitness=1.0, coupling_tolerance=1e-12), 1),
-])
+@pytest.mark.parametrize(
+    "options, order",
+    [
+        (dict(extrapolation="constant"), 1),
+        (dict(extrapolation="constant", algorithm="gauss-seidel"), 1),
+        (dict(extrapolation="linear"), 2),
+        (dict(extrapolation="quadratic"), 2),
+        (dict(iterations=20, implicitness=0.5, coupling_tolerance=1e-12), 2),
+        (dict(iterations=20, implicitness=1.0, coupling_tolerance=1e-12), 1),
+    ],
+)
 def test_order_of_accuracy(oscillator_fmus, options, order):
     p, errors = observed_order(oscillator_fmus, **options)
     assert abs(p - order) < 0.25, (p, errors)
@@ -131,12 +133,16 @@ def test_order_of_accuracy(oscillator_fmus, options, order):
 def test_quadratic_extrapolation_has_the_smaller_error_constant(oscillator_fmus):
     """A held input caps the order at two (the state feels the input's shape within the
     step through a double integral); the quadratic fit still cuts the error constant."""
-    assert error(oscillator_fmus, 0.01, extrapolation="quadratic") < error(oscillator_fmus, 0.01, extrapolation="linear") / 3
+    assert (
+        error(oscillator_fmus, 0.01, extrapolation="quadratic")
+        < error(oscillator_fmus, 0.01, extrapolation="linear") / 3
+    )
 
 
 def test_strong_coupling_converges_and_is_stable_where_explicit_is_not(oscillator_fmus):
     """A stiff spring (k = 400, c = 40): explicit coupling at this step blows up, the
     trapezoidal iteration does not, and IQN-ILS needs fewer iterations than relaxation."""
+
     def run(**options):
         s = oscillator(oscillator_fmus)
         s.set("spring.k", 400.0)
@@ -155,20 +161,34 @@ def test_strong_coupling_converges_and_is_stable_where_explicit_is_not(oscillato
 def test_non_convergence_names_the_connection_or_reduces_the_step(oscillator_fmus):
     s = oscillator(oscillator_fmus)
     s.set("spring.k", 400.0)
-    with pytest.raises(SimulationError, match=r"coupling did not converge in 2 iterations at t=0 .*spring\.F -> mass\.F"):
+    with pytest.raises(
+        SimulationError, match=r"coupling did not converge in 2 iterations at t=0 .*spring\.F -> mass\.F"
+    ):
         simulate(s, MasterSettings(stop_time=0.5, step=0.1, iterations=2, coupling_tolerance=1e-12))
     with pytest.warns(UserWarning, match="halving it"):
-        r = simulate(s, MasterSettings(stop_time=0.5, step=0.1, iterations=3, coupling_tolerance=1e-3,
-                                       on_divergence="reduce", acceleration="relaxation"), output=["mass.x"])
+        r = simulate(
+            s,
+            MasterSettings(
+                stop_time=0.5,
+                step=0.1,
+                iterations=3,
+                coupling_tolerance=1e-3,
+                on_divergence="reduce",
+                acceleration="relaxation",
+            ),
+            output=["mass.x"],
+        )
     assert len(r) == 6 and np.all(np.isfinite(r["mass.x"]))
 
 
 def test_adaptive_step_meets_tighter_tolerances_with_more_steps(oscillator_fmus):
     runs = {}
     for tol in (1e-2, 1e-3, 1e-4):
-        r = simulate(oscillator(oscillator_fmus),
-                     MasterSettings(stop_time=4.0, step=0.01, adaptive=True, tolerance=tol, extrapolation="linear"),
-                     output=["mass.x"])
+        r = simulate(
+            oscillator(oscillator_fmus),
+            MasterSettings(stop_time=4.0, step=0.01, adaptive=True, tolerance=tol, extrapolation="linear"),
+            output=["mass.x"],
+        )
         runs[tol] = (float(np.max(np.abs(r["mass.x"] - exact(r["time"])))), len(r), r)
     errors = [runs[t][0] for t in (1e-2, 1e-3, 1e-4)]
     counts = [runs[t][1] for t in (1e-2, 1e-3, 1e-4)]
@@ -180,18 +200,22 @@ def test_adaptive_step_meets_tighter_tolerances_with_more_steps(oscillator_fmus)
 
 
 def test_adaptive_steps_land_on_output_times(oscillator_fmus):
-    r = simulate(oscillator(oscillator_fmus),
-                 MasterSettings(stop_time=2.0, step=0.01, output_interval=0.25, adaptive=True, tolerance=1e-3),
-                 output=["mass.x"])
+    r = simulate(
+        oscillator(oscillator_fmus),
+        MasterSettings(stop_time=2.0, step=0.01, output_interval=0.25, adaptive=True, tolerance=1e-3),
+        output=["mass.x"],
+    )
     np.testing.assert_allclose(r["time"], np.arange(9) * 0.25, atol=1e-12)
 
 
 def test_adaptive_steps_are_never_shorter_than_min_step(oscillator_fmus):
     """Landing on output times and on the stop time takes no step below min_step: the
     last output (2.0) is skipped for the stop time, only 0.01 later."""
-    r = simulate(oscillator(oscillator_fmus),
-                 MasterSettings(stop_time=2.01, step=0.025, output_interval=0.25, adaptive=True, tolerance=1e-9,
-                                min_step=0.02), output=["mass.x"])
+    r = simulate(
+        oscillator(oscillator_fmus),
+        MasterSettings(stop_time=2.01, step=0.025, output_interval=0.25, adaptive=True, tolerance=1e-9, min_step=0.02),
+        output=["mass.x"],
+    )
     assert r["master.step_size"][1:].min() >= 0.02 * (1 - 1e-9)
     np.testing.assert_allclose(r["time"], [*np.arange(8) * 0.25, 2.01], atol=1e-12)
 
@@ -228,8 +252,11 @@ def test_algebraic_loop_is_solved_at_every_communication_point(gain_fmus):
 
 
 def test_algebraic_loop_without_rollback_is_refused_by_name(gain_fmus):
-    with pytest.raises(SimuunError, match=r"algebraic loop through g1\.y, g2\.y cannot be solved: component 'g2' "
-                                          r"cannot save and restore its state"):
+    with pytest.raises(
+        SimuunError,
+        match=r"algebraic loop through g1\.y, g2\.y cannot be solved: component 'g2' "
+        r"cannot save and restore its state",
+    ):
         simulate(gain_loop(gain_fmus[0], gain_fmus[1]), MasterSettings(stop_time=1.0, step=0.1))
 
 
@@ -242,15 +269,18 @@ def test_options_needing_rollback_are_refused_for_fmus_that_cannot(gain_fmus):
 
 
 def test_settings_are_checked():
-    for options, message in ((dict(extrapolation="cubic"), "extrapolation must be one of"),
-                             (dict(iterations=-1), "iterations must be >= 0"),
-                             (dict(adaptive="maybe"), "adaptive must be true or false"),
-                             (dict(step=0.02, output_interval=0.03), "whole multiple")):
+    for options, message in (
+        (dict(extrapolation="cubic"), "extrapolation must be one of"),
+        (dict(iterations=-1), "iterations must be >= 0"),
+        (dict(adaptive="maybe"), "adaptive must be true or false"),
+        (dict(step=0.02, output_interval=0.03), "whole multiple"),
+    ):
         with pytest.raises(SimuunError, match=message):
             MasterSettings(**options)
     stored = MasterSettings(step=0.02, extrapolation="quadratic", iterations=4, adaptive=True).as_dict()
-    assert MasterSettings.from_dict(stored) == MasterSettings(step=0.02, extrapolation="quadratic",
-                                                              iterations=4, adaptive=True)
+    assert MasterSettings.from_dict(stored) == MasterSettings(
+        step=0.02, extrapolation="quadratic", iterations=4, adaptive=True
+    )
 
 
 ALARM = """
@@ -283,21 +313,29 @@ def test_stop_when_ends_the_run_at_the_first_point_its_signal_is_set(alarmed_osc
     is no output time (every 0.3 s), with the oscillator where a full run has it; adaptive
     steps end at their first point past 0.35. The stop signal is read even when not asked for."""
     full = simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.1), output=["mass.x"])
-    r = simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.1, output_interval=0.3,
-                                                    stop_when="alarm.rang"), output=["mass.x"])
+    r = simulate(
+        alarmed_oscillator,
+        MasterSettings(stop_time=1.0, step=0.1, output_interval=0.3, stop_when="alarm.rang"),
+        output=["mass.x"],
+    )
     np.testing.assert_allclose(r["time"], [0.0, 0.3, 0.4], atol=1e-12)
     np.testing.assert_allclose(r["mass.x"], full["mass.x"][[0, 3, 4]], rtol=1e-12)
     assert r["alarm.rang"].tolist() == [0.0, 0.0, 1.0]
-    a = simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.01, adaptive=True, tolerance=1e-3,
-                                                    stop_when="alarm.rang"), output=["mass.x"])
+    a = simulate(
+        alarmed_oscillator,
+        MasterSettings(stop_time=1.0, step=0.01, adaptive=True, tolerance=1e-3, stop_when="alarm.rang"),
+        output=["mass.x"],
+    )
     assert a["time"][-1] >= 0.35 > a["time"][-2] and a["alarm.rang"][-1] == 1.0
     stored = MasterSettings(stop_when="alarm.rang").as_dict()
     assert MasterSettings.from_dict(stored).stop_when == "alarm.rang"
 
 
 def test_stop_when_must_name_an_output(alarmed_oscillator):
-    for name, message in (("alarm.at", "stop_when: 'alarm.at' is not a numeric output"),
-                          ("mass.*", "stop_when must name one output, 'mass.\\*' names 2")):
+    for name, message in (
+        ("alarm.at", "stop_when: 'alarm.at' is not a numeric output"),
+        ("mass.*", "stop_when must name one output, 'mass.\\*' names 2"),
+    ):
         with pytest.raises(SimuunError, match=message):
             simulate(alarmed_oscillator, MasterSettings(stop_time=1.0, step=0.1, stop_when=name))
 
@@ -312,13 +350,14 @@ def test_extrapolation_is_exact_on_polynomials_of_its_order_at_every_spacing(ord
     from orchestrator.coupling import Extrapolator
 
     def p(t):  # a polynomial of degree `order`, two signals
-        return np.array([1.0 - 2.0 * t + (0.5 * t * t if order == 2 else 0.0), 3.0 * t ** order])
+        return np.array([1.0 - 2.0 * t + (0.5 * t * t if order == 2 else 0.0), 3.0 * t**order])
 
     def mean_over(t, h):  # its exact mean over [t, t + h]
         if order == 1:
             return p(t + h / 2)
-        return np.array([1.0 - 2.0 * (t + h / 2) + 0.5 * (t * t + t * h + h * h / 3),
-                         3.0 * (t * t + t * h + h * h / 3)])
+        return np.array(
+            [1.0 - 2.0 * (t + h / 2) + 0.5 * (t * t + t * h + h * h / 3), 3.0 * (t * t + t * h + h * h / 3)]
+        )
 
     rng = np.random.default_rng(3)
     for steps in (np.full(400, 0.01), np.tile([0.01, 0.01, 0.02], 133), rng.uniform(0.001, 0.02, 400)):

@@ -35,12 +35,11 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from conftest import host_env, libpython
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from simuun.build import FmuSpec, build_fmu, build_swimmer_fmus
-
-from conftest import host_env, libpython
 
 HOST_SOURCE = Path(__file__).resolve().parent / "hosts" / "fmi_host.c"
 FMI_HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"  # fmi2Functions.h and friends
@@ -56,8 +55,23 @@ def host(tmp_path_factory) -> Path:
     if gcc is None:
         pytest.fail("gcc is needed to build the C FMI host tests/orchestrator/hosts/fmi_host.c (apt-get install gcc)")
     exe = tmp_path_factory.mktemp("host") / "fmi_host"
-    proc = subprocess.run([gcc, "-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{FMI_HEADERS}",
-                           str(HOST_SOURCE), "-o", str(exe), "-ldl"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            gcc,
+            "-std=c11",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            f"-I{FMI_HEADERS}",
+            str(HOST_SOURCE),
+            "-o",
+            str(exe),
+            "-ldl",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, f"compiling {HOST_SOURCE.name} failed:\n{proc.stderr}"
     return exe
 
@@ -65,8 +79,14 @@ def host(tmp_path_factory) -> Path:
 class Case:
     """One FMU, extracted, with start values, an input table and the outputs to compare."""
 
-    def __init__(self, fmu: Path, folder: Path, sets: dict[str, float], inputs: dict[str, np.ndarray],
-                 outputs: list[str] | None = None):
+    def __init__(
+        self,
+        fmu: Path,
+        folder: Path,
+        sets: dict[str, float],
+        inputs: dict[str, np.ndarray],
+        outputs: list[str] | None = None,
+    ):
         self.fmu = fmu
         self.dir = Path(extract(str(fmu), str(folder)))
         self.md = read_model_description(str(self.dir))
@@ -91,8 +111,12 @@ class Case:
 
     def fmpy_reference(self) -> np.ndarray:
         """The same run driven by fmpy in this process: time and outputs per communication point."""
-        fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(self.dir),
-                        modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="reference")
+        fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=str(self.dir),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName="reference",
+        )
         fmu.instantiate()
         fmu.setupExperiment(startTime=0.0)
         if self.sets:
@@ -117,13 +141,13 @@ def run_host(host: Path, cases: list[Case], *extra: str, instances: int = 1, env
     cmd = [str(host), "--steps", str(STEPS), "--step", repr(STEP), *extra]
     for case in cases:
         cmd += case.args(instances)
-    return subprocess.run(cmd, env=env if env is not None else host_env(), capture_output=True,
-                          text=True, timeout=60)
+    return subprocess.run(cmd, env=env if env is not None else host_env(), capture_output=True, text=True, timeout=60)
 
 
 def assert_clean_exit(proc: subprocess.CompletedProcess) -> None:
-    assert proc.returncode == 0, (f"host exited with {proc.returncode}"
-                                  f" ({_signal_name(proc.returncode)}):\n{proc.stderr[-3000:]}")
+    assert proc.returncode == 0, (
+        f"host exited with {proc.returncode} ({_signal_name(proc.returncode)}):\n{proc.stderr[-3000:]}"
+    )
     assert not CRASH.search(proc.stderr), proc.stderr[-3000:]
     assert "terminated and freed" in proc.stderr
 
@@ -165,8 +189,12 @@ def swimmer(tmp_path_factory) -> dict[str, Case]:
     folder = tmp_path_factory.mktemp("native")
     fmus = build_swimmer_fmus(7, folder / "fmus")
     wave = 2 * np.pi * 1.2 * T[:, None] + LINKS[:6] * 0.9
-    gait = Case(fmus["gait"], folder / "gait", {"frequency": 1.2, "offset": 0.05},
-                {"amplitude_in": 0.1 * np.sin(3 * T), "frequency_in": 0.2 * T, "offset_in": 0.02 * np.cos(5 * T)})
+    gait = Case(
+        fmus["gait"],
+        folder / "gait",
+        {"frequency": 1.2, "offset": 0.05},
+        {"amplitude_in": 0.1 * np.sin(3 * T), "frequency_in": 0.2 * T, "offset_in": 0.02 * np.cos(5 * T)},
+    )
     body_inputs = {}
     for i in range(1, 7):  # joint motion as a gait gives it, and small loads on every link
         body_inputs[f"joint[{i}].angle_ref"] = 0.4 * np.sin(wave[:, i - 1])
@@ -184,11 +212,15 @@ def swimmer(tmp_path_factory) -> dict[str, Case]:
 def ground(tmp_path_factory) -> Case:
     """The friction FMU, its link inputs slow enough to pass through stiction and back."""
     folder = tmp_path_factory.mktemp("native_friction")
-    return Case(build_fmu(FmuSpec("friction", 7), folder / "fmus"), folder / "friction",
-                {"mu_n": 0.5, "link[2].mass": 0.2}, link_motion(0.02))
+    return Case(
+        build_fmu(FmuSpec("friction", 7), folder / "fmus"),
+        folder / "friction",
+        {"mu_n": 0.5, "link[2].mass": 0.2},
+        link_motion(0.02),
+    )
 
 
-TRIVIAL = '''
+TRIVIAL = """
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Real
 {guard_import}
@@ -209,7 +241,7 @@ class {name}(Fmi2Slave):
         self.y = float(np.sin(t) * self.u)
         self.z = float(np.linalg.solve([[2.0, 1.0], [1.0, 3.0]], [self.u, t])[1])  # LAPACK
         return True
-'''
+"""
 
 
 def trivial_fmu(folder: Path, guarded: bool) -> Path:
@@ -224,10 +256,13 @@ def trivial_fmu(folder: Path, guarded: bool) -> Path:
         shutil.copy(Path(__file__).resolve().parents[2] / "fmus" / "workarounds.py", guard)
         project = [guard]
     script = folder / f"native_host_{name.lower()}.py"
-    script.write_text(textwrap.dedent(TRIVIAL).format(
-        name=name,
-        guard_import="from native_host_guard import guard_interpreter_exit" if guarded else "",
-        guard_call="guard_interpreter_exit(self.resources)" if guarded else "pass"))
+    script.write_text(
+        textwrap.dedent(TRIVIAL).format(
+            name=name,
+            guard_import="from native_host_guard import guard_interpreter_exit" if guarded else "",
+            guard_call="guard_interpreter_exit(self.resources)" if guarded else "pass",
+        )
+    )
     saved = list(sys.path)
     try:
         return FmuBuilder.build_FMU(script, dest=folder, project_files=project)
@@ -241,11 +276,14 @@ def trivial_fmu(folder: Path, guarded: bool) -> Path:
 def trivial(tmp_path_factory) -> dict[str, Case]:
     folder = tmp_path_factory.mktemp("trivial")
     u = {"u": 0.5 + 0.3 * np.cos(7 * T)}
-    return {kind: Case(trivial_fmu(folder / kind, kind == "guarded"), folder / f"{kind}_x", {}, u)
-            for kind in ("plain", "guarded")}
+    return {
+        kind: Case(trivial_fmu(folder / kind, kind == "guarded"), folder / f"{kind}_x", {}, u)
+        for kind in ("plain", "guarded")
+    }
 
 
 # --- the tests -----------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("kind", ["gait", "body_chain", "drag_model", "friction"])
 def test_each_fmu_in_the_c_host_matches_fmpy_and_exits_cleanly(host, swimmer, ground, kind):
@@ -302,6 +340,7 @@ def test_a_python_host_exits_cleanly_too(swimmer, trivial):
     env = dict(os.environ, GLIBC_TUNABLES=STRICT_HEAP)
     proc = subprocess.run([sys.executable, "-c", code, *fmus], env=env, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])
-    plain = subprocess.run([sys.executable, "-c", code, str(trivial["plain"].fmu)], env=env,
-                           capture_output=True, text=True, timeout=60)
+    plain = subprocess.run(
+        [sys.executable, "-c", code, str(trivial["plain"].fmu)], env=env, capture_output=True, text=True, timeout=60
+    )
     assert plain.returncode == -signal.SIGSEGV, (plain.returncode, plain.stderr[-2000:])

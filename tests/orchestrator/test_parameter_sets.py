@@ -13,16 +13,27 @@ from lxml import etree
 
 import orchestrator.ssp.read as ssp_read
 from orchestrator.errors import SSPError
-from simuun.swimmers import Swimmer
 from orchestrator.settings import MasterSettings
-from orchestrator.ssp import (NS, SSD_NAME, list_parameter_sets, read_ssv, read_system, write_ssd,
-                              write_ssp, write_ssv, write_ssv_for)
+from orchestrator.ssp import (
+    NS,
+    SSD_NAME,
+    list_parameter_sets,
+    read_ssv,
+    read_system,
+    write_ssd,
+    write_ssp,
+    write_ssv,
+    write_ssv_for,
+)
 from orchestrator.system import System
+from simuun.swimmers import Swimmer
 
 # the bound values differ from both sets, so that a set visibly wins
 BOUND = {"lambda_t": 3.0, "lambda_n": 3.0, "distributed": False}
-SETS = {"smooth": {"drag.lambda_t": 1, "drag.lambda_n": 10},
-        "rough": {"drag.lambda_t": 10, "drag.lambda_n": 1, "drag.distributed": True}}
+SETS = {
+    "smooth": {"drag.lambda_t": 1, "drag.lambda_n": 10},
+    "rough": {"drag.lambda_t": 10, "drag.lambda_n": 1, "drag.distributed": True},
+}
 
 
 @pytest.fixture
@@ -47,20 +58,31 @@ def typed(values: dict) -> dict:
 
 # -- writing and listing -------------------------------------------------------------
 
+
 def test_sets_are_stored_as_ssv_files_and_listed_in_our_annotation(swimmer_ssp):
     with zipfile.ZipFile(swimmer_ssp) as zf:
         assert {"resources/smooth.ssv", "resources/rough.ssv"} <= set(zf.namelist())
         root = etree.fromstring(zf.read(SSD_NAME))
         rough = etree.fromstring(zf.read("resources/rough.ssv"))
-    entries = root.findall("ssd:System/ssd:Annotations/ssc:Annotation[@type='org.simuun.parameter-sets']"
-                           "/simuun:ParameterSets/simuun:ParameterSet", NS)
+    entries = root.findall(
+        "ssd:System/ssd:Annotations/ssc:Annotation[@type='org.simuun.parameter-sets']"
+        "/simuun:ParameterSets/simuun:ParameterSet",
+        NS,
+    )
     assert [(e.get("name"), e.get("source")) for e in entries] == [
-        ("smooth", "resources/smooth.ssv"), ("rough", "resources/rough.ssv")]
+        ("smooth", "resources/smooth.ssv"),
+        ("rough", "resources/rough.ssv"),
+    ]
     # typed as the FMU declares, whatever Python type was given
-    kinds = {p.get("name"): (etree.QName(p[0]).localname, p[0].get("value"))
-             for p in rough.iterfind("ssv:Parameters/ssv:Parameter", NS)}
-    assert kinds == {"drag.lambda_t": ("Real", "10.0"), "drag.lambda_n": ("Real", "1.0"),
-                     "drag.distributed": ("Boolean", "true")}
+    kinds = {
+        p.get("name"): (etree.QName(p[0]).localname, p[0].get("value"))
+        for p in rough.iterfind("ssv:Parameters/ssv:Parameter", NS)
+    }
+    assert kinds == {
+        "drag.lambda_t": ("Real", "10.0"),
+        "drag.lambda_n": ("Real", "1.0"),
+        "drag.distributed": ("Boolean", "true"),
+    }
     # not bound: other tools, and we without being asked, run the bound values
     assert "rough.ssv" not in etree.tostring(root.find("ssd:System/ssd:Elements", NS)).decode()
     assert root.find(".//ssd:ParameterBinding[@source]", NS) is None
@@ -73,6 +95,7 @@ def test_list_parameter_sets_gives_both_in_order(swimmer_ssp):
 def test_list_parameter_sets_reads_only_the_ssd(swimmer_ssp, tmp_path, monkeypatch):
     def no_unpacking(*args, **kwargs):
         raise AssertionError("list_parameter_sets must not unpack the archive")
+
     # every unpacking of the SSP reader goes through this name; show that it does first
     monkeypatch.setattr(ssp_read, "extract_archive", no_unpacking)
     with pytest.raises(AssertionError, match="must not unpack"):
@@ -90,11 +113,14 @@ def test_fmpy_validates_the_ssp_with_sets_and_the_ssv_files(swimmer_ssp):
     assert [e.name for e in ssd.system.elements] == ["gait", "body", "drag"]
     rough = fmpy_read_ssv(str(swimmer_ssp), "resources/rough.ssv")  # validates the SSV
     assert {p.name: (p.type, p.value) for p in rough.parameters} == {
-        "drag.lambda_t": ("Real", "10.0"), "drag.lambda_n": ("Real", "1.0"),
-        "drag.distributed": ("Boolean", "true")}
+        "drag.lambda_t": ("Real", "10.0"),
+        "drag.lambda_n": ("Real", "1.0"),
+        "drag.distributed": ("Boolean", "true"),
+    }
 
 
 # -- choosing a set at run time ------------------------------------------------------
+
 
 def test_without_a_set_the_bound_values_stand(swimmer_ssp, tmp_path):
     read, settings = read_system(swimmer_ssp, tmp_path / "work")
@@ -102,10 +128,13 @@ def test_without_a_set_the_bound_values_stand(swimmer_ssp, tmp_path):
     assert settings == {"stop_time": "2.0"}
 
 
-@pytest.mark.parametrize("name, expected", [
-    ("smooth", {"lambda_t": 1.0, "lambda_n": 10.0, "distributed": False}),
-    ("rough", {"lambda_t": 10.0, "lambda_n": 1.0, "distributed": True}),
-])
+@pytest.mark.parametrize(
+    "name, expected",
+    [
+        ("smooth", {"lambda_t": 1.0, "lambda_n": 10.0, "distributed": False}),
+        ("rough", {"lambda_t": 10.0, "lambda_n": 1.0, "distributed": True}),
+    ],
+)
 def test_a_chosen_set_wins_over_the_bound_values(swimmer_ssp, tmp_path, name, expected):
     read, settings = read_system(swimmer_ssp, tmp_path / "work", parameter_set=name)
     assert drag_values(read) == typed(expected)
@@ -114,8 +143,11 @@ def test_a_chosen_set_wins_over_the_bound_values(swimmer_ssp, tmp_path, name, ex
 
 
 def test_an_external_ssv_file_works(system, swimmer_ssp, tmp_path):
-    external = write_ssv_for(system, {"drag.lambda_n": "20", "drag.distributed": 1,
-                                      "body.link[*].mass": 0.25}, tmp_path / "sets" / "stiff.ssv")
+    external = write_ssv_for(
+        system,
+        {"drag.lambda_n": "20", "drag.distributed": 1, "body.link[*].mass": 0.25},
+        tmp_path / "sets" / "stiff.ssv",
+    )
     values = read_ssv(external)
     assert values["drag.lambda_n"] == "20.0" and values["drag.distributed"] == "true"
     assert values["body.link[7].mass"] == "0.25" and "body.link[*].mass" not in values  # expanded
@@ -128,16 +160,22 @@ def test_an_external_ssv_file_works(system, swimmer_ssp, tmp_path):
 
 
 def test_write_ssv_types_values_as_told_or_by_their_python_type(tmp_path):
-    path = write_ssv({"a.x": 1, "a.on": True, "a.name": "wave", "a.r": 0.1},
-                     tmp_path / "plain.ssv", types={"a.x": "Real", "a.on": "Boolean",
-                                                    "a.name": "String", "a.r": "Real"})
+    path = write_ssv(
+        {"a.x": 1, "a.on": True, "a.name": "wave", "a.r": 0.1},
+        tmp_path / "plain.ssv",
+        types={"a.x": "Real", "a.on": "Boolean", "a.name": "String", "a.r": "Real"},
+    )
     guessed = write_ssv({"a.n": 3, "a.on": False, "a.r": 1 / 3, "a.s": "x y"}, tmp_path / "guessed.ssv")
     assert read_ssv(path) == {"a.x": "1.0", "a.on": "true", "a.name": "wave", "a.r": "0.1"}
     assert read_ssv(guessed) == {"a.n": "3", "a.on": "false", "a.r": repr(1 / 3), "a.s": "x y"}
     root = etree.fromstring(guessed.read_bytes())
     assert root.get("name") == "guessed"
     assert [etree.QName(p[0]).localname for p in root.iterfind(".//ssv:Parameter", NS)] == [
-        "Integer", "Boolean", "Real", "String"]
+        "Integer",
+        "Boolean",
+        "Real",
+        "String",
+    ]
     fmpy_read_ssv(str(path))
     with pytest.raises(SSPError, match=r"^plain\.ssv: no type given for parameter 'a\.y'$"):
         write_ssv({"a.y": 1}, tmp_path / "plain.ssv", types={"a.x": "Real"})
@@ -150,8 +188,7 @@ def test_write_ssv_types_values_as_told_or_by_their_python_type(tmp_path):
 
 def test_loose_ssd_keeps_its_sets_beside_it(system, tmp_path):
     path = write_ssd(system, tmp_path / "systems" / "swimmer.ssd", parameter_sets=SETS)
-    assert sorted(p.name for p in path.parent.iterdir()) == [
-        "swimmer.rough.ssv", "swimmer.smooth.ssv", "swimmer.ssd"]
+    assert sorted(p.name for p in path.parent.iterdir()) == ["swimmer.rough.ssv", "swimmer.smooth.ssv", "swimmer.ssd"]
     assert list_parameter_sets(path) == ["smooth", "rough"]
     read, _ = read_system(path, tmp_path / "unused", parameter_set="rough")
     assert drag_values(read) == typed({"lambda_t": 10.0, "lambda_n": 1.0, "distributed": True})
@@ -159,6 +196,7 @@ def test_loose_ssd_keeps_its_sets_beside_it(system, tmp_path):
 
 
 # -- faults ----------------------------------------------------------------------------
+
 
 def test_an_unknown_set_name_lists_the_sets_there_are(swimmer_ssp, system, tmp_path):
     with pytest.raises(SSPError) as caught:
@@ -174,20 +212,25 @@ def test_writing_a_set_for_unknown_variables_names_them_all(system, tmp_path):
     bad = {"rough": {"drag.lambda_x": 1.0, "drag.lambda_n": 1.0, "fin.area": 2.0}}
     with pytest.raises(SSPError) as caught:
         write_ssp(system, tmp_path / "x.ssp", parameter_sets=bad)
-    assert str(caught.value) == ("x.ssp: parameter set 'rough': parameters 'drag.lambda_x', "
-                                 "'fin.area' match no variable")
+    assert str(caught.value) == (
+        "x.ssp: parameter set 'rough': parameters 'drag.lambda_x', 'fin.area' match no variable"
+    )
     with pytest.raises(SSPError) as caught:
         write_ssv_for(system, {"drag.lambda_x": 1.0}, tmp_path / "x.ssv")
-    assert str(caught.value) == ("x.ssv: component 'drag' (DragModel7.fmu) has no variable 'lambda_x'; "
-                                 "did you mean 'lambda_t'?")
+    assert str(caught.value) == (
+        "x.ssv: component 'drag' (DragModel7.fmu) has no variable 'lambda_x'; did you mean 'lambda_t'?"
+    )
     with pytest.raises(SSPError, match=r"^x\.ssv: no component named 'fin' \(components: .*\)$"):
         write_ssv_for(system, {"fin.area": 1.0}, tmp_path / "x.ssv")
     assert not (tmp_path / "x.ssp").exists() and not (tmp_path / "x.ssv").exists()
 
 
 def test_a_set_may_not_set_an_output(system, tmp_path):
-    with pytest.raises(SSPError, match=r"^x\.ssv: 'body\.link\[1\]\.vx' is an output; "
-                                       r"only parameters and inputs can be set$"):
+    with pytest.raises(
+        SSPError,
+        match=r"^x\.ssv: 'body\.link\[1\]\.vx' is an output; "
+        r"only parameters and inputs can be set$",
+    ):
         write_ssv_for(system, {"body.link[1].vx": 1.0}, tmp_path / "x.ssv")
 
 
@@ -216,8 +259,7 @@ def test_a_missing_external_file_is_named(swimmer_ssp, tmp_path):
         read_system(swimmer_ssp, tmp_path / "work", parameter_set=str(tmp_path / "nowhere.ssv"))
 
 
-@pytest.mark.parametrize("name", ["../evil", "a/b", "a.b", "", "-rough", "CON", "nul", "x" * 65, "é", 3,
-                                  "rough\n"])
+@pytest.mark.parametrize("name", ["../evil", "a/b", "a.b", "", "-rough", "CON", "nul", "x" * 65, "é", 3, "rough\n"])
 def test_set_names_must_be_safe_file_names(system, tmp_path, name):
     with pytest.raises(SSPError, match=r"^x\.ssp: parameter set name .* is not a safe file name"):
         write_ssp(system, tmp_path / "x.ssp", parameter_sets={name: {"drag.lambda_n": 1.0}})
@@ -290,12 +332,27 @@ def test_read_ssv_refuses_what_is_not_a_parameter_set(tmp_path):
 
 # -- master settings -----------------------------------------------------------------
 
-FULL = MasterSettings(stop_time=3, step=0.02, start_time=0.5, algorithm="gauss-seidel",
-                      output_interval=0.04, extrapolation="quadratic",
-                      predict="body.link[*].fx body.link[*].fy", iterations=5,
-                      coupling_tolerance=1e-7, acceleration="relaxation", relaxation=0.7,
-                      implicitness=1.0, on_divergence="reduce", adaptive=True, tolerance=1e-5,
-                      min_step=1e-5, max_step=0.1, loop_iterations=50, stop_when="body.x")
+FULL = MasterSettings(
+    stop_time=3,
+    step=0.02,
+    start_time=0.5,
+    algorithm="gauss-seidel",
+    output_interval=0.04,
+    extrapolation="quadratic",
+    predict="body.link[*].fx body.link[*].fy",
+    iterations=5,
+    coupling_tolerance=1e-7,
+    acceleration="relaxation",
+    relaxation=0.7,
+    implicitness=1.0,
+    on_divergence="reduce",
+    adaptive=True,
+    tolerance=1e-5,
+    min_step=1e-5,
+    max_step=0.1,
+    loop_iterations=50,
+    stop_when="body.x",
+)
 
 
 def test_every_master_setting_round_trips(system, tmp_path):
@@ -303,9 +360,13 @@ def test_every_master_setting_round_trips(system, tmp_path):
     assert all(getattr(FULL, f.name) != getattr(defaults, f.name) for f in fields(MasterSettings))
     stored = FULL.as_dict()
     assert set(stored) == {f.name for f in fields(MasterSettings)}
-    for n, path in enumerate((write_ssp(system, tmp_path / "full.ssp", stored, parameter_sets=SETS),
-                              write_ssd(system, tmp_path / "full.ssd", stored),
-                              write_ssp(system, tmp_path / "object.ssp", FULL))):  # the object itself too
+    for n, path in enumerate(
+        (
+            write_ssp(system, tmp_path / "full.ssp", stored, parameter_sets=SETS),
+            write_ssd(system, tmp_path / "full.ssd", stored),
+            write_ssp(system, tmp_path / "object.ssp", FULL),
+        )
+    ):  # the object itself too
         _, settings = read_system(path, tmp_path / f"work{n}")
         assert settings == stored
         assert MasterSettings.from_dict(settings) == FULL

@@ -34,7 +34,7 @@ def test_the_csv_is_the_one_fmpy_writes(tmp_path):
     """Our row writer gives fmpy's text to the byte, odd values included."""
     written = result(1, rows=40)
     odd = [np.nan, np.inf, -np.inf, -0.0, 1e-300, 1e16, 1e-5, 0.1, 123456789.125, -2.5e-7]
-    written["body.link[1].x"][:len(odd)] = odd
+    written["body.link[1].x"][: len(odd)] = odd
     write_csv(tmp_path / "fmpy.csv", written)
     assert write_results(written, tmp_path / "ours.csv").read_bytes() == (tmp_path / "fmpy.csv").read_bytes()
 

@@ -13,16 +13,28 @@ import pytest
 from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
-from simuun.build import build_swimmer_fmus
 from orchestrator.errors import SSPError
 from orchestrator.ssp import NS, SSD_NAME, read_system, write_ssd, write_ssp
 from orchestrator.system import Connection, System
+from simuun.build import build_swimmer_fmus
 
 N_LINKS = 7
-SETTINGS = {"stop_time": 15.0, "step": 1e-3, "algorithm": "gauss-seidel",
-            "output_interval": 0.01, "extrapolate": True, "max_iterations": 5}
-SETTINGS_AS_TEXT = {"stop_time": "15.0", "step": "0.001", "algorithm": "gauss-seidel",
-                    "output_interval": "0.01", "extrapolate": "true", "max_iterations": "5"}
+SETTINGS = {
+    "stop_time": 15.0,
+    "step": 1e-3,
+    "algorithm": "gauss-seidel",
+    "output_interval": 0.01,
+    "extrapolate": True,
+    "max_iterations": 5,
+}
+SETTINGS_AS_TEXT = {
+    "stop_time": "15.0",
+    "step": "0.001",
+    "algorithm": "gauss-seidel",
+    "output_interval": "0.01",
+    "extrapolate": "true",
+    "max_iterations": "5",
+}
 
 
 @pytest.fixture(scope="module")
@@ -42,10 +54,10 @@ def swimmer(fmus: dict[str, Path]) -> System:
         system.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
     for out, ref in (("angle", "angle_ref"), ("rate", "rate_ref"), ("acceleration", "acceleration_ref")):
         system.connect(f"gait.joint[*].{out}", f"body.joint[*].{ref}")
-    system.set("body.link[*].mass", 1 / 3)         # needs every digit to survive
+    system.set("body.link[*].mass", 1 / 3)  # needs every digit to survive
     system.set("body.link[1].shape", "rectangle")  # String
     system.set("body.heading0", 0.1 + 0.2)
-    system.set("drag.distributed", True)           # Boolean
+    system.set("drag.distributed", True)  # Boolean
     system.set("drag.lambda_n", 10.0)
     system.set("gait.frequency", 1.5)
     system.set("gait.phase_lag", 2 * math.pi / N_LINKS)
@@ -68,6 +80,7 @@ def summary(system: System) -> dict:
 
 
 # -- round trips ---------------------------------------------------------------------
+
 
 def test_ssp_round_trip_keeps_components_connections_values_and_settings(system, tmp_path):
     path = write_ssp(system, tmp_path / "swimmer.ssp", SETTINGS)
@@ -159,6 +172,7 @@ def test_failed_write_keeps_the_old_file_and_leaves_no_temporary(system, fmus, t
 
 # -- files written by other tools ----------------------------------------------------
 
+
 def other_tool_ssd(body_source: str, drag_source: str) -> str:
     """An SSD as another tool might write it: default component type, a connection
     written input-first, a system-level binding with a prefix and a .ssv file."""
@@ -220,8 +234,10 @@ DRAG_SSV = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def check_other_tool_system(system: System, settings: dict[str, str]) -> None:
-    assert set(system.connections) == {Connection("drag", "link[1].fx", "body", "link[1].fx"),
-                                       Connection("body", "link[1].vx", "drag", "link[1].vx")}
+    assert set(system.connections) == {
+        Connection("drag", "link[1].fx", "body", "link[1].fx"),
+        Connection("body", "link[1].vx", "drag", "link[1].vx"),
+    }
     # the system-level binding wins over the component's, as SSP prescribes
     assert system.components["body"].values == {"link[1].mass": 0.25, "x0": -1.5, "link[2].shape": "rectangle"}
     assert system.components["drag"].values == {"lambda_n": 20.0, "distributed": True}
@@ -260,12 +276,16 @@ def test_a_parameter_that_matches_no_variable_is_an_error(fmus, tmp_path):
     (folder / "params" / "drag.ssv").write_text(DRAG_SSV.replace('name="lambda_n"', 'name="lambda_nn"'))
     path = folder / "other.ssd"
     path.write_text(other_tool_ssd(fmus["body_chain"].resolve().as_uri(), fmus["drag_model"].resolve().as_uri()))
-    with pytest.raises(SSPError, match=r"^other\.ssd: component 'drag' .*no variable 'lambda_nn'; "
-                                       r"did you mean 'lambda_n'\?$"):
+    with pytest.raises(
+        SSPError,
+        match=r"^other\.ssd: component 'drag' .*no variable 'lambda_nn'; "
+        r"did you mean 'lambda_n'\?$",
+    ):
         read_system(path, tmp_path / "unused")
 
 
 # -- faults and hostile input --------------------------------------------------------
+
 
 def refused(source: Path, tmp_path: Path, **limits) -> str:
     """Read ``source`` into a fresh workdir; the SSPError's message.
@@ -370,7 +390,7 @@ def test_member_whose_header_understates_its_size_is_refused(zip_bomb, tmp_path)
     data = bytearray(zip_bomb.read_bytes())
     name = b"resources/zeros.bin"
     local, central = data.index(name) - 30, data.rindex(name) - 46
-    assert data[local:local + 4] == b"PK\x03\x04" and data[central:central + 4] == b"PK\x01\x02"
+    assert data[local : local + 4] == b"PK\x03\x04" and data[central : central + 4] == b"PK\x01\x02"
     struct.pack_into("<I", data, local + 22, 1000)
     struct.pack_into("<I", data, central + 24, 1000)
     liar = tmp_path / "liar.ssp"
@@ -411,8 +431,7 @@ def test_entity_bomb_ssd_is_refused(tmp_path):
 def test_entity_bomb_in_utf16_is_refused_too(tmp_path):
     # in UTF-16 the bytes of "<!DOCTYPE" differ from those in UTF-8
     bomb = tmp_path / "bomb16.ssd"
-    bomb.write_bytes(BILLION_LAUGHS.replace('version="1.0"?>', 'version="1.0" encoding="UTF-16"?>', 1)
-                     .encode("utf-16"))
+    bomb.write_bytes(BILLION_LAUGHS.replace('version="1.0"?>', 'version="1.0" encoding="UTF-16"?>', 1).encode("utf-16"))
     assert refused(bomb, tmp_path) == "bomb16.ssd: XML with a DOCTYPE/entity declarations is refused"
 
 
@@ -479,24 +498,24 @@ def test_component_source_outside_the_archive_is_refused(system, fmus, tmp_path)
     good = write_ssp(system, tmp_path / "good.ssp")
     shutil.copy(fmus["body_chain"], tmp_path / "outside.fmu")  # exists, but must not be used
     bad = replace_in_ssp(good, tmp_path / "x.ssp", 'source="resources/body.fmu"', 'source="../../outside.fmu"')
-    assert refused(bad, tmp_path) == ("x.ssp: component 'body': source '../../outside.fmu' "
-                                      "points outside the archive")
+    assert refused(bad, tmp_path) == ("x.ssp: component 'body': source '../../outside.fmu' points outside the archive")
 
 
 def test_connection_to_the_system_boundary_is_refused(system, tmp_path):
     path = write_ssd(system, tmp_path / "x.ssd")
-    text = path.read_text().replace('startElement="body" startConnector="link[1].vx"',
-                                    'startConnector="link[1].vx"', 1)
+    text = path.read_text().replace('startElement="body" startConnector="link[1].vx"', 'startConnector="link[1].vx"', 1)
     path.write_text(text)
-    assert refused(path, tmp_path) == ("x.ssd: connection 'link[1].vx -> drag.link[1].vx': "
-                                       "connections to the system boundary are not supported")
+    assert refused(path, tmp_path) == (
+        "x.ssd: connection 'link[1].vx -> drag.link[1].vx': connections to the system boundary are not supported"
+    )
 
 
 def test_nested_system_is_refused(system, tmp_path):
     path = write_ssd(system, tmp_path / "x.ssd")
     path.write_text(path.read_text().replace("<ssd:Elements>", '<ssd:Elements><ssd:System name="inner"/>', 1))
-    assert refused(path, tmp_path) == ("x.ssd: nested system 'inner' is not supported; "
-                                       "flatten it into the top-level system")
+    assert refused(path, tmp_path) == (
+        "x.ssd: nested system 'inner' is not supported; flatten it into the top-level system"
+    )
 
 
 def test_bad_parameter_value_names_file_and_variable(system, tmp_path):

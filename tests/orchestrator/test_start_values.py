@@ -10,6 +10,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from conftest import fmu_instance
 from fmpy import read_model_description
 from fmpy.ssp.ssd import read_ssd
 
@@ -18,8 +19,6 @@ from orchestrator.archive import parse_xml
 from orchestrator.errors import SSPError
 from simuun.build import build_script_fmu
 from simuun.swimmers import Swimmer
-
-from conftest import fmu_instance
 
 PLAIN = """
 from pythonfmu import Fmi2Causality, Fmi2Slave, Real
@@ -49,7 +48,7 @@ def _member_md(ssp, member: str, folder):
 def written(tmp_path_factory, fmu_dir):
     folder = tmp_path_factory.mktemp("starts")
     system = Swimmer(amplitude=0.7, lambda_n=8.0, distributed_drag=True, coupling="separate").system(fmu_dir)
-    system.set("body.link[3].fx", 0.02)        # an input's start value
+    system.set("body.link[3].fx", 0.02)  # an input's start value
     system.set("drag.link[2].scale_n", 1.5)
     return system, write_ssp(system, folder / "s.ssp", {"stop_time": 1.0}), folder
 
@@ -58,8 +57,7 @@ def test_copies_start_from_the_bound_values_and_the_bindings_say_the_same(writte
     system, ssp, folder = written
     ssd = read_ssd(str(ssp))
     for element in ssd.system.elements:
-        bound = {p.name: p.value for b in element.parameterBindings for s in b.parameterValues
-                 for p in s.parameters}
+        bound = {p.name: p.value for b in element.parameterBindings for s in b.parameterValues for p in s.parameters}
         _, md = _member_md(ssp, element.source, folder)
         start = {v.name: v.start for v in md.modelVariables}
         assert bound and set(bound) == set(system.components[element.name].values)
@@ -68,14 +66,14 @@ def test_copies_start_from_the_bound_values_and_the_bindings_say_the_same(writte
     drag = {v.name: v for v in _member_md(ssp, "resources/drag.fmu", folder)[1].modelVariables}
     assert float(drag["lambda_n"].start) == 8.0 and drag["distributed"].start == "true"
     assert float(drag["link[2].scale_n"].start) == 1.5 and float(drag["link[1].scale_n"].start) == 1.0
-    assert drag["link[2].fx"].start is None     # outputs have no start and get none
+    assert drag["link[2].fx"].start is None  # outputs have no start and get none
 
 
 def test_the_copy_runs_from_its_start_values_when_a_tool_sets_nothing(written, tmp_path):
     """fmpy's FMU2Slave with no setReal: the FMU reads the start values of its own file."""
     system, ssp, folder = written
     path, md = _member_md(ssp, "resources/body.fmu", folder)
-    assert md.guid == system.components["body"].model.guid   # the same model, other starts
+    assert md.guid == system.components["body"].model.guid  # the same model, other starts
     fmu, vr = fmu_instance(path, tmp_path / "body", "body")
     fmu.doStep(0.0, 0.01)
     (vx,) = fmu.getReal([vr["com.vx"]])
@@ -97,13 +95,16 @@ def test_an_fmu_that_does_not_read_its_own_start_values_is_stored_as_it_is(tmp_p
 
 
 def test_only_variables_fmi_lets_one_start_are_changed():
-    root = parse_xml(b"""<fmiModelDescription><ModelVariables>
+    root = parse_xml(
+        b"""<fmiModelDescription><ModelVariables>
       <ScalarVariable name="p" causality="parameter" variability="fixed"><Real start="1"/></ScalarVariable>
       <ScalarVariable name="c" causality="parameter" variability="constant"><Real start="1"/></ScalarVariable>
       <ScalarVariable name="q" causality="calculatedParameter" variability="fixed"><Real/></ScalarVariable>
       <ScalarVariable name="u" causality="input"><Integer start="1"/></ScalarVariable>
       <ScalarVariable name="y" causality="output" initial="calculated"><Real/></ScalarVariable>
-    </ModelVariables></fmiModelDescription>""", "test")
+    </ModelVariables></fmiModelDescription>""",
+        "test",
+    )
     changed = starts.set_start_values(root, {n: "7" for n in "pcquy"})
     assert changed == ["p", "u"]
     values = {v.get("name"): v[0].get("start") for v in root.iterfind("ModelVariables/ScalarVariable")}
@@ -115,7 +116,7 @@ def test_an_fmu_claiming_more_than_the_unpacking_limit_is_refused(written, tmp_p
     monkeypatch.setattr(starts, "MAX_UNPACKED_BYTES", 1000)
     with pytest.raises(SSPError, match=r"component 'gait': .*Gait7.fmu: its members hold more than 1000 bytes"):
         write_ssp(system, tmp_path / "big.ssp")
-    assert not list(tmp_path.iterdir())   # nothing half-written left
+    assert not list(tmp_path.iterdir())  # nothing half-written left
 
 
 def test_a_copy_changes_the_start_values_and_nothing_else(written, tmp_path):

@@ -9,7 +9,6 @@ from orchestrator.graph import Batch, Loop, gauss_seidel_order, propagation_sche
 from orchestrator.master import simulate
 from orchestrator.settings import MasterSettings
 from orchestrator.system import System, parse_boolean
-
 from simuun.build import build_script_fmu
 
 COUNTER = """
@@ -56,7 +55,9 @@ def test_bus_wildcards_expand_to_scalar_connections(swimmer7):
 
 def test_unknown_variable_is_named_with_a_suggestion(swimmer7):
     s = swimmer_system(swimmer7)
-    with pytest.raises(SimuunError, match=r"component 'drag'.*no variable 'link\[1\].vz'.*did you mean 'link\[1\].v[xy]'"):
+    with pytest.raises(
+        SimuunError, match=r"component 'drag'.*no variable 'link\[1\].vz'.*did you mean 'link\[1\].v[xy]'"
+    ):
         s.connect("body.link[1].vx", "drag.link[1].vz")
     with pytest.raises(SimuunError, match="no component named 'bodyy'"):
         s.connect("bodyy.link[1].vx", "drag.link[1].vx")
@@ -67,7 +68,9 @@ def test_unknown_variable_is_named_with_a_suggestion(swimmer7):
 def test_an_input_fed_twice_is_refused(swimmer7):
     s = swimmer_system(swimmer7)
     s.connect("body.link[1].vx", "drag.link[1].vx")
-    with pytest.raises(SimuunError, match=r"input 'drag.link\[1\].vx' is fed twice.*body.link\[1\].vx.*body.link\[1\].vy"):
+    with pytest.raises(
+        SimuunError, match=r"input 'drag.link\[1\].vx' is fed twice.*body.link\[1\].vx.*body.link\[1\].vy"
+    ):
         s.connect("body.link[1].vy", "drag.link[1].vx")
 
 
@@ -86,17 +89,24 @@ def test_a_reference_resolves_to_its_matches_or_to_one_error(swimmer7):
     assert component.name == "body"
     assert [(var.name, indices) for var, indices in matches] == [(f"link[{i}].vx", (str(i),)) for i in range(1, 8)]
     # one lookup serves connecting, setting and recording: the same message from each
-    for use in (lambda ref: s.connect(ref, "drag.link[*].vx"), lambda ref: s.set(ref, 1.0),
-                lambda ref: simulate(s, output=[ref])):
-        with pytest.raises(SimuunError, match=r"^component 'body' .*no variable 'link\[1\]\.vz'; "
-                                              r"did you mean 'link\[1\]\.v[xy]'\?$"):
+    for use in (
+        lambda ref: s.connect(ref, "drag.link[*].vx"),
+        lambda ref: s.set(ref, 1.0),
+        lambda ref: simulate(s, output=[ref]),
+    ):
+        with pytest.raises(
+            SimuunError,
+            match=r"^component 'body' .*no variable 'link\[1\]\.vz'; "
+            r"did you mean 'link\[1\]\.v[xy]'\?$",
+        ):
             use("body.link[*].vz")
     with pytest.raises(SimuunError, match=r"^'body' is not of the form component\.variable$"):
         s.resolve("body")
 
 
-@pytest.mark.parametrize("text, expected", [("true", True), ("False", False), ("1", True), ("0", False),
-                                            (1, True), (0.0, False)])
+@pytest.mark.parametrize(
+    "text, expected", [("true", True), ("False", False), ("1", True), ("0", False), (1, True), (0.0, False)]
+)
 def test_booleans_read_as_xml_schema_writes_them(text, expected):
     assert parse_boolean(text) is expected
 
@@ -145,8 +155,15 @@ def test_schedule_follows_feedthrough(swimmer7):
         s.connect(f"drag.link[*].{q}", f"body.link[*].{q}")
     steps = [(b.component, b.kind) for b in propagation_schedule(s, {"body": {"joint[1].torque"}})]
     # the gait drives the body's kinematics, which drive the drag, whose forces reach the body
-    assert steps == [("gait", "get"), ("body", "set"), ("body", "get"), ("drag", "set"),
-                     ("drag", "get"), ("body", "set"), ("body", "get")]
+    assert steps == [
+        ("gait", "get"),
+        ("body", "set"),
+        ("body", "get"),
+        ("drag", "set"),
+        ("drag", "get"),
+        ("body", "set"),
+        ("body", "get"),
+    ]
     assert gauss_seidel_order(s) == ["gait", "body", "drag"]
 
 

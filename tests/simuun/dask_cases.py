@@ -13,8 +13,8 @@ from typing import Any
 from simuun import Swimmer
 from simuun.runs import Run
 
-PAUSE = 0.3                  # seconds a Slow case waits before it runs
-DEADLY = math.radians(35)    # a Fatal case with a larger amplitude kills its process
+PAUSE = 0.3  # seconds a Slow case waits before it runs
+DEADLY = math.radians(35)  # a Fatal case with a larger amplitude kills its process
 
 
 class Slow(Swimmer):

@@ -15,8 +15,13 @@ from simuun.parameters import parameter
 
 @dataclass(frozen=True)
 class FaultySwimmer(Swimmer):
-    fault: str = parameter("", doc="what the run does: '' swims; 'segfault' kills its process; 'hang' never returns "
-                                   "(as a call stuck in native code)", choices=("", "segfault", "hang"), cli=False)
+    fault: str = parameter(
+        "",
+        doc="what the run does: '' swims; 'segfault' kills its process; 'hang' never returns "
+        "(as a call stuck in native code)",
+        choices=("", "segfault", "hang"),
+        cli=False,
+    )
 
     def run(self, stop_time: float | None = None, **options: Any):  # type: ignore[override]
         if self.fault == "segfault":

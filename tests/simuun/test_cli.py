@@ -10,16 +10,16 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import wait_until_it_runs
 from fmpy.util import read_csv
 
 from simuun.cli import main
 
-from conftest import wait_until_it_runs
-
 
 def simuun(*args: str, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "simuun.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "simuun.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=600
+    )
 
 
 def one_line_error(proc: subprocess.CompletedProcess, *fragments: str) -> None:
@@ -33,8 +33,10 @@ def one_line_error(proc: subprocess.CompletedProcess, *fragments: str) -> None:
 
 def test_swim_json_summary_files_and_rerun_from_its_ssp(tmp_path, fmu_dir, capsys):
     csv, ssp = tmp_path / "swim.csv", tmp_path / "swim.ssp"
-    assert main(["swim", "--stop-time", "4", "--json", "--out", str(csv), "--ssp", str(ssp),
-                 "--fmu-dir", str(fmu_dir)]) == 0
+    assert (
+        main(["swim", "--stop-time", "4", "--json", "--out", str(csv), "--ssp", str(ssp), "--fmu-dir", str(fmu_dir)])
+        == 0
+    )
     summary = json.loads(capsys.readouterr().out)
     for key in ("U", "V", "efficiency", "heading_rate", "wall_time_s"):
         assert isinstance(summary[key], float)
@@ -51,8 +53,23 @@ def test_swim_json_summary_files_and_rerun_from_its_ssp(tmp_path, fmu_dir, capsy
 
 def test_run_set_changes_a_parameter(tmp_path, fmu_dir, capsys):
     ssp = tmp_path / "s.ssp"
-    assert main(["swim", "--stop-time", "3", "--ssp", str(ssp), "--out", str(tmp_path / "a.csv"),
-                 "--fmu-dir", str(fmu_dir), "--json"]) == 0
+    assert (
+        main(
+            [
+                "swim",
+                "--stop-time",
+                "3",
+                "--ssp",
+                str(ssp),
+                "--out",
+                str(tmp_path / "a.csv"),
+                "--fmu-dir",
+                str(fmu_dir),
+                "--json",
+            ]
+        )
+        == 0
+    )
     smooth = json.loads(capsys.readouterr().out)["U"]
     assert main(["run", str(ssp), "--json", "--set", "body.drag.lambda_t=10", "--set", "body.drag.lambda_n=1"]) == 0
     rough = json.loads(capsys.readouterr().out)["U"]
@@ -60,15 +77,36 @@ def test_run_set_changes_a_parameter(tmp_path, fmu_dir, capsys):
 
 
 def test_run_with_a_parameter_set_and_master_options(tmp_path, fmu_dir, capsys):
-    from simuun.swimmers import Swimmer
     from orchestrator.ssp import write_ssp
-    system = Swimmer(coupling="separate").system(fmu_dir)   # the drag forces to predict
-    ssp = write_ssp(system, tmp_path / "sets.ssp", {"stop_time": 3.0, "step": 0.01},
-                    parameter_sets={"rough": {"drag.lambda_t": 10.0, "drag.lambda_n": 1.0}})
+    from simuun.swimmers import Swimmer
+
+    system = Swimmer(coupling="separate").system(fmu_dir)  # the drag forces to predict
+    ssp = write_ssp(
+        system,
+        tmp_path / "sets.ssp",
+        {"stop_time": 3.0, "step": 0.01},
+        parameter_sets={"rough": {"drag.lambda_t": 10.0, "drag.lambda_n": 1.0}},
+    )
     assert main(["run", str(ssp), "--json"]) == 0
     smooth = json.loads(capsys.readouterr().out)
-    assert main(["run", str(ssp), "--json", "--parameter-set", "rough", "--extrapolation", "linear",
-                 "--predict", "body.link[*].f? body.link[*].torque", "--step", "0.02"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(ssp),
+                "--json",
+                "--parameter-set",
+                "rough",
+                "--extrapolation",
+                "linear",
+                "--predict",
+                "body.link[*].f? body.link[*].torque",
+                "--step",
+                "0.02",
+            ]
+        )
+        == 0
+    )
     rough = json.loads(capsys.readouterr().out)
     assert smooth["U"] > 0 > rough["U"] and rough["step"] == 0.02
     assert main(["graph", str(ssp), "--out", str(tmp_path / "wiring.svg")]) == 0
@@ -83,26 +121,29 @@ def test_swim_prints_U_V_and_efficiency(tmp_path, fmu_dir):
     assert (tmp_path / "swim.csv").exists() and (tmp_path / "swim.png").exists()
 
 
-@pytest.mark.parametrize("args, fragments", [
-    (["swim", "--link-mass", "-1"], ["--link-mass must be positive", "-1"]),
-    (["swim", "--links", "1"], ["--links must be at least 2"]),
-    (["swim", "--step", "0"], ["communication step must be positive"]),
-    (["swim", "--amplitude", "abc"], ["argument --amplitude", "'abc' is not a number"]),
-    (["swim", "--algorithm", "newton"], ["argument --algorithm", "invalid choice"]),
-    (["run", "missing.ssp"], ["missing.ssp"]),
-    (["swim", "--extrapolation", "cubic"], ["argument --extrapolation", "invalid choice"]),
-    (["swim", "--control", "cpg", "--amplitude", "40"], ["--amplitude shapes the explicit gait"]),
-    (["swim", "--tonic-left", "1.2"], ["--tonic-left needs --control cpg"]),
-    (["swim", "--iterations", "2.5"], ["argument --iterations", "'2.5' is not a whole number"]),
-    (["swim", "--control", "cpg", "--algorithm", "jacobi"], ["algorithm jacobi needs coupling 'separate'"]),
-    (["swim", "--amplitude", "200"], ["argument --amplitude", "200 degrees is more than 180"]),
-    (["swim", "--stroke-amplitude", "20"], ["--stroke-amplitude needs --parapodia"]),
-    (["swim", "--control", "cpg", "--parapodia"], ["parapodia move by prescribed joint motion only"]),
-    (["swim", "--preset", "eel", "--control", "cpg"], ["--preset eel swims with the explicit gait"]),
-    (["crawl", "--mu-n", "-1"], ["--mu-n must be a non-negative number, got -1"]),
-    (["run", "s.ssp", "--set", "body.link[2].mass"], ["--set 'body.link[2].mass' is not of the form"]),
-    (["swim", "--coupling", "loose"], ["argument --coupling", "invalid choice"]),
-])
+@pytest.mark.parametrize(
+    "args, fragments",
+    [
+        (["swim", "--link-mass", "-1"], ["--link-mass must be positive", "-1"]),
+        (["swim", "--links", "1"], ["--links must be at least 2"]),
+        (["swim", "--step", "0"], ["communication step must be positive"]),
+        (["swim", "--amplitude", "abc"], ["argument --amplitude", "'abc' is not a number"]),
+        (["swim", "--algorithm", "newton"], ["argument --algorithm", "invalid choice"]),
+        (["run", "missing.ssp"], ["missing.ssp"]),
+        (["swim", "--extrapolation", "cubic"], ["argument --extrapolation", "invalid choice"]),
+        (["swim", "--control", "cpg", "--amplitude", "40"], ["--amplitude shapes the explicit gait"]),
+        (["swim", "--tonic-left", "1.2"], ["--tonic-left needs --control cpg"]),
+        (["swim", "--iterations", "2.5"], ["argument --iterations", "'2.5' is not a whole number"]),
+        (["swim", "--control", "cpg", "--algorithm", "jacobi"], ["algorithm jacobi needs coupling 'separate'"]),
+        (["swim", "--amplitude", "200"], ["argument --amplitude", "200 degrees is more than 180"]),
+        (["swim", "--stroke-amplitude", "20"], ["--stroke-amplitude needs --parapodia"]),
+        (["swim", "--control", "cpg", "--parapodia"], ["parapodia move by prescribed joint motion only"]),
+        (["swim", "--preset", "eel", "--control", "cpg"], ["--preset eel swims with the explicit gait"]),
+        (["crawl", "--mu-n", "-1"], ["--mu-n must be a non-negative number, got -1"]),
+        (["run", "s.ssp", "--set", "body.link[2].mass"], ["--set 'body.link[2].mass' is not of the form"]),
+        (["swim", "--coupling", "loose"], ["argument --coupling", "invalid choice"]),
+    ],
+)
 def test_bad_input_gives_one_line_error(args, fragments, tmp_path, fmu_dir, capsys, monkeypatch):
     """In this process (a traceback would fail the test); test_swim_prints_U_V_and_efficiency
     and the next tests check what a separate process prints."""
@@ -114,9 +155,10 @@ def test_bad_input_gives_one_line_error(args, fragments, tmp_path, fmu_dir, caps
 
 def test_run_rejects_unknown_variable_and_malformed_file(tmp_path, fmu_dir):
     ssp = tmp_path / "s.ssp"
-    assert simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
-    one_line_error(simuun("run", str(ssp), "--set", "body.drag.lambda_x=3", cwd=tmp_path), "body",
-                   "drag.lambda_x")
+    assert (
+        simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
+    )
+    one_line_error(simuun("run", str(ssp), "--set", "body.drag.lambda_x=3", cwd=tmp_path), "body", "drag.lambda_x")
     bad = tmp_path / "bad.ssd"
     bad.write_text("<ssd:SystemStructureDescription")
     one_line_error(simuun("run", str(bad), cwd=tmp_path), "bad.ssd", "malformed")
@@ -124,7 +166,9 @@ def test_run_rejects_unknown_variable_and_malformed_file(tmp_path, fmu_dir):
 
 def test_negative_mass_in_a_system_fails_in_one_line(tmp_path, fmu_dir):
     ssp = tmp_path / "s.ssp"
-    assert simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
+    assert (
+        simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
+    )
     proc = simuun("run", str(ssp), "--set", "body.link[2].mass=-0.1", cwd=tmp_path)
     one_line_error(proc, "component 'body'", "mass")
 
@@ -132,14 +176,21 @@ def test_negative_mass_in_a_system_fails_in_one_line(tmp_path, fmu_dir):
 def test_interrupt_keeps_the_results_so_far(tmp_path, fmu_dir):
     """Ctrl-C during a long run: exit 130, one line, and the CSV holds the rows computed."""
     ssp = tmp_path / "long.ssp"
-    assert simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
+    assert (
+        simuun("swim", "--stop-time", "2", "--ssp", str(ssp), "--fmu-dir", str(fmu_dir), cwd=tmp_path).returncode == 0
+    )
     csv, tmp = tmp_path / "partial.csv", tmp_path / "tmp"
     tmp.mkdir()
     # 6000 s: about a minute at swim's pace (90 times real time), so the signal, a second
     # after it has unpacked its FMUs, comes mid-run
-    proc = subprocess.Popen([sys.executable, "-m", "simuun.cli", "run", str(ssp), "--stop-time", "6000",
-                             "--out", str(csv)], cwd=tmp_path, env={**os.environ, "TMPDIR": str(tmp)},
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "simuun.cli", "run", str(ssp), "--stop-time", "6000", "--out", str(csv)],
+        cwd=tmp_path,
+        env={**os.environ, "TMPDIR": str(tmp)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     wait_until_it_runs(proc, tmp)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)

@@ -25,9 +25,11 @@ ROUGH = {"lambda_t": 10.0, "lambda_n": 1.0}
 # layout x control x body: the smooth body under both controls; the rough body under the
 # explicit gait, which turns it more sharply and takes the layouts in about half the CPG's
 # time (the rough body's CPG runs, 160 to 290 s, are in docs/centering.md: the suite's budget)
-CASES = {f"{walls}-{control}-{body}": (walls, control, body)
-         for walls in ("corners", "uturn", "maze")
-         for control, body in (("cpg", "smooth"), ("explicit", "smooth"), ("explicit", "rough"))}
+CASES = {
+    f"{walls}-{control}-{body}": (walls, control, body)
+    for walls in ("corners", "uturn", "maze")
+    for control, body in (("cpg", "smooth"), ("explicit", "smooth"), ("explicit", "rough"))
+}
 
 
 def _axis_paths(result: np.ndarray, n_links: int, length: float) -> np.ndarray:
@@ -51,8 +53,9 @@ def _crossings(result: np.ndarray, centering: Centering) -> int:
 def run(request, fmu_dir):
     walls, control, body = CASES[request.param]
     # outputs=[]: only what the figures read (links, joints, sensors, controller), a tenth less work
-    swum = Centering(walls=walls, control=control, **(ROUGH if body == "rough" else {})).run(fmu_dir=fmu_dir,
-                                                                                             outputs=[])
+    swum = Centering(walls=walls, control=control, **(ROUGH if body == "rough" else {})).run(
+        fmu_dir=fmu_dir, outputs=[]
+    )
     return request.param, swum.model, swum.result, centering_metrics(swum.result, swum.system)
 
 
@@ -71,18 +74,22 @@ def test_each_corner_layout_is_exited_and_no_link_crosses_a_wall(run, record_pro
 # a closed box 1 m wide from x = -1 to 0.5 m, the swimmer's head 0.65 m from its end wall, heading at it
 END = 0.5
 BOX = passage("box", [("straight", END, 0.0)], 1.0, lead_in=1.0, start_at=-0.5)
-BOX.walls.append(BOX.exit.copy())     # the far end is a wall
+BOX.walls.append(BOX.exit.copy())  # the far end is a wall
 
 
-@pytest.mark.parametrize("control, solid", [("cpg", True), ("explicit", True), ("cpg", False)],
-                         ids=["cpg-solid", "explicit-solid", "cpg-ghost"])
+@pytest.mark.parametrize(
+    "control, solid",
+    [("cpg", True), ("explicit", True), ("cpg", False)],
+    ids=["cpg-solid", "explicit-solid", "cpg-ghost"],
+)
 def test_a_swimmer_driven_straight_at_a_wall_never_crosses_it(fmu_dir, control, solid, record_property):
     """No steering (k = 0, k_psi = 0): the CPG swimmer reaches the end wall after about
     3 s and presses on it for 3 s more, the explicit one (0.2 m/s) after 5 s; with ghost
     walls the same CPG swimmer goes through (which shows the check can fail)."""
-    contact = ["drag.contact*", "drag.overlap"] if solid else []   # ghost walls: a drag model, no contact
-    run = Centering(walls=BOX.to_json(), control=control, solid=solid, k=0.0, k_psi=0.0,
-                    stop_time=6.0 if control == "cpg" else 9.0).run(fmu_dir=fmu_dir, outputs=contact)
+    contact = ["drag.contact*", "drag.overlap"] if solid else []  # ghost walls: a drag model, no contact
+    run = Centering(
+        walls=BOX.to_json(), control=control, solid=solid, k=0.0, k_psi=0.0, stop_time=6.0 if control == "cpg" else 9.0
+    ).run(fmu_dir=fmu_dir, outputs=contact)
     centering, result = run.model, run.result
     metrics = centering_metrics(result, run.system)
     head = result["body.link[1].x"]
@@ -90,9 +97,9 @@ def test_a_swimmer_driven_straight_at_a_wall_never_crosses_it(fmu_dir, control, 
         assert _crossings(result, centering) > 0 and head.max() > END
         return
     assert _crossings(result, centering) == 0, metrics
-    assert metrics.contact_time > 1.0, metrics                       # it did press on the wall
+    assert metrics.contact_time > 1.0, metrics  # it did press on the wall
     front = head + 0.5 * centering.link_length * np.cos(result["body.link[1].theta"])
     record_property("head_depth_into_the_wall", float(front.max() + LINK_WIDTH / 2 - END))
-    assert front.max() < END                                        # the head's axis stops short of it
+    assert front.max() < END  # the head's axis stops short of it
     assert result["drag.contacts"].max() >= 1 and result["drag.contact_force"].max() > 0
     assert not math.isnan(float(result["drag.overlap"].max()))

@@ -51,7 +51,7 @@ def test_unequal_tonic_inputs_turn_left_and_harder_with_a_larger_difference(fmu_
     turn_large = degrees_per_cycle(large.heading_rate, large.frequency)
     assert turn_small > 0.3
     assert turn_large > 2 * turn_small
-    assert small.U > 0.1 and large.U > 0.1               # still swimming head first
+    assert small.U > 0.1 and large.U > 0.1  # still swimming head first
 
 
 def test_rough_body_swims_with_the_wave(fmu_dir):
@@ -59,7 +59,7 @@ def test_rough_body_swims_with_the_wave(fmu_dir):
     along the wave's direction, tail first (U < 0), and straight."""
     m = metrics(CpgSwimmer(lambda_t=10.0, lambda_n=1.0), fmu_dir)
     assert m.U < -0.03
-    assert m.phase_lag < 0                               # the wave still runs head to tail
+    assert m.phase_lag < 0  # the wave still runs head to tail
     assert abs(degrees_per_cycle(m.heading_rate, m.frequency)) < 1.0
 
 
@@ -87,16 +87,22 @@ def reference_u(fmu_dir):
     def of(swimmer: CpgSwimmer) -> float:
         key = (swimmer.lambda_t, swimmer.lambda_n)
         if key not in cache:
-            cache[key] = cpg_reference_metrics(swimmer.system(fmu_dir), stop_time=2.0, rtol=1e-6, atol=1e-8,
-                                               method="RK45").U
+            cache[key] = cpg_reference_metrics(
+                swimmer.system(fmu_dir), stop_time=2.0, rtol=1e-6, atol=1e-8, method="RK45"
+            ).U
         return cache[key]
+
     return of
 
 
-@pytest.mark.parametrize("swimmer", [CpgSwimmer(), CpgSwimmer(lambda_t=10.0, lambda_n=1.0),
-                                     CpgSwimmer(coupling="separate")], ids=["smooth", "rough", "smooth-separate"])
-def test_simuun_swim_s_settings_stay_within_a_tenth_of_a_percent_of_the_monolithic_integration(swimmer, fmu_dir,
-                                                                                              reference_u):
+@pytest.mark.parametrize(
+    "swimmer",
+    [CpgSwimmer(), CpgSwimmer(lambda_t=10.0, lambda_n=1.0), CpgSwimmer(coupling="separate")],
+    ids=["smooth", "rough", "smooth-separate"],
+)
+def test_simuun_swim_s_settings_stay_within_a_tenth_of_a_percent_of_the_monolithic_integration(
+    swimmer, fmu_dir, reference_u
+):
     """``CpgSwimmer.settings()`` (the fluid in the body, Gauss-Seidel; or the drag model
     beside it, Jacobi): U over 2 s (six CPG cycles) against the monolithic integration."""
     u = swimmer.run(2.0, fmu_dir=fmu_dir).metrics.U

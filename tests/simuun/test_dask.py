@@ -29,10 +29,10 @@ from simuun.tables import read_table
 distributed = pytest.importorskip("distributed")
 from dask_cases import Fatal, Slow  # noqa: E402 - the workers import it by this name too
 
-BIN = Path(sys.executable).parent       # dask and simuun, as installed with this Python
+BIN = Path(sys.executable).parent  # dask and simuun, as installed with this Python
 HERE = Path(__file__).resolve().parent
-STOP = 2.0                               # simulated seconds: a case computes in about 0.1 s
-DEGREES = range(10, 70, 5)               # 12 cases, as --vary amplitude=10:65:5 gives them
+STOP = 2.0  # simulated seconds: a case computes in about 0.1 s
+DEGREES = range(10, 70, 5)  # 12 cases, as --vary amplitude=10:65:5 gives them
 AMPLITUDES = [math.radians(a) for a in DEGREES]
 # the scheduler unpickles the cases too (Dask sends it the task graph): both it and the
 # workers import dask_cases from this folder
@@ -77,15 +77,22 @@ def start_scheduler(log: Path) -> tuple[subprocess.Popen, str]:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    env = {**ENV, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
-           "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0"}
+    env = {
+        **ENV,
+        "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
+        "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0",
+    }
     with open(log, "w") as err:
-        proc = subprocess.Popen([BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                                 "--no-dashboard"], env=env, stdout=subprocess.DEVNULL, stderr=err,
-                                start_new_session=True)
+        proc = subprocess.Popen(
+            [BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+            start_new_session=True,
+        )
     address = f"tcp://127.0.0.1:{port}"
     try:
-        with distributed.Client(address, timeout=30):   # it listens
+        with distributed.Client(address, timeout=30):  # it listens
             pass
     except BaseException:
         kill(proc)
@@ -118,16 +125,31 @@ def workers(scheduler, client, tmp_path) -> Iterator[Callable[..., list[subproce
         new = []
         for _ in range(n):
             with open(tmp_path / f"worker{len(started)}.log", "w") as err:
-                new.append(subprocess.Popen(
-                    [BIN / "dask", "worker", scheduler, "--nthreads", "1", "--nworkers", "1",
-                     "--nanny" if nanny else "--no-nanny", "--no-dashboard"],
-                    env=ENV, stdout=subprocess.DEVNULL, stderr=err, start_new_session=True))
+                new.append(
+                    subprocess.Popen(
+                        [
+                            BIN / "dask",
+                            "worker",
+                            scheduler,
+                            "--nthreads",
+                            "1",
+                            "--nworkers",
+                            "1",
+                            "--nanny" if nanny else "--no-nanny",
+                            "--no-dashboard",
+                        ],
+                        env=ENV,
+                        stdout=subprocess.DEVNULL,
+                        stderr=err,
+                        start_new_session=True,
+                    )
+                )
             started.append(new[-1])
         client.wait_for_workers(before + n, timeout=60)
         return new
 
     yield start
-    for proc in started:   # a nanny's session holds its worker too
+    for proc in started:  # a nanny's session holds its worker too
         kill(proc)
     until(lambda: not client.nthreads(), 10, "scheduler without workers")
 
@@ -139,11 +161,24 @@ def simuun_sweep(scheduler, fmu_dir, tmp_path) -> Iterator[Callable[..., subproc
     started: list[subprocess.Popen] = []
 
     def start(*options: str, stderr: object = subprocess.PIPE) -> subprocess.Popen:
-        argv = [BIN / "simuun", "sweep", "swim", "--vary", "amplitude=10:65:5", "--stop-time", str(STOP),
-                "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "t.csv"), "--scheduler", scheduler,
-                "--no-progress", *options]
-        started.append(subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=stderr, text=True,
-                                        start_new_session=True))
+        argv = [
+            BIN / "simuun",
+            "sweep",
+            "swim",
+            "--vary",
+            "amplitude=10:65:5",
+            "--stop-time",
+            str(STOP),
+            "--fmu-dir",
+            str(fmu_dir),
+            "--out",
+            str(tmp_path / "t.csv"),
+            "--scheduler",
+            scheduler,
+            "--no-progress",
+            *options,
+        ]
+        started.append(subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=stderr, text=True, start_new_session=True))
         return started[-1]
 
     yield start
@@ -161,7 +196,7 @@ def kill(proc: subprocess.Popen) -> None:
     a nanny's worker dies with it)."""
     try:
         os.killpg(proc.pid, signal.SIGKILL)
-    except ProcessLookupError:   # gone, and its group with it
+    except ProcessLookupError:  # gone, and its group with it
         pass
     proc.wait(timeout=10)
 
@@ -170,7 +205,7 @@ def test_a_lost_workers_cases_run_on_the_other(client, workers, reference, fmu_d
     """One of two workers is killed in the middle of a case; the sweep finishes on the
     other, its table the uninterrupted one."""
     started = workers(2)
-    pids = client.run(os.getpid)                  # worker address -> its process
+    pids = client.run(os.getpid)  # worker address -> its process
     by_pid = {proc.pid: proc for proc in started}
     out = tmp_path / "t.csv"
     killed: dict[str, int] = {}
@@ -189,8 +224,15 @@ def test_a_lost_workers_cases_run_on_the_other(client, workers, reference, fmu_d
     killer = threading.Thread(target=kill_a_busy_worker)
     killer.start()
     try:
-        table = sweep(Slow(), vary={"amplitude": AMPLITUDES}, stop_time=STOP, fmu_dir=fmu_dir, out=out,
-                      client=client, no_workers="end")   # ends, should the other worker die too
+        table = sweep(
+            Slow(),
+            vary={"amplitude": AMPLITUDES},
+            stop_time=STOP,
+            fmu_dir=fmu_dir,
+            out=out,
+            client=client,
+            no_workers="end",
+        )  # ends, should the other worker die too
     finally:
         ended.set()
         killer.join()
@@ -199,14 +241,14 @@ def test_a_lost_workers_cases_run_on_the_other(client, workers, reference, fmu_d
     same_rows(table, reference)
 
 
-def test_a_case_that_kills_its_workers_is_recorded_and_the_others_run(client, workers, fmu_dir, tmp_path,
-                                                                     capsys):
+def test_a_case_that_kills_its_workers_is_recorded_and_the_others_run(client, workers, fmu_dir, tmp_path, capsys):
     """The first case kills its worker each time it runs; the nanny restarts it, and
     after the second death the case is a crashed row, and the other cases run."""
     workers(1, nanny=True)
     amplitudes = [math.radians(a) for a in (40, 10, 20, 30)]
-    table = sweep(Fatal(), vary={"amplitude": amplitudes}, stop_time=STOP, fmu_dir=fmu_dir,
-                  out=tmp_path / "t.csv", client=client)
+    table = sweep(
+        Fatal(), vary={"amplitude": amplitudes}, stop_time=STOP, fmu_dir=fmu_dir, out=tmp_path / "t.csv", client=client
+    )
     assert list(table["status"]) == ["crashed", "ok", "ok", "ok"]
     assert table["error"][0].startswith("its worker died 2 times running this case (the last was tcp://")
     assert np.isnan(table["U"][0]) and np.isnan(table["wall_time_s"][0])
@@ -214,13 +256,12 @@ def test_a_case_that_kills_its_workers_is_recorded_and_the_others_run(client, wo
     assert "Traceback" not in capsys.readouterr().err
 
 
-def test_with_no_worker_left_the_sweep_ends_or_waits_and_resumes(scheduler, workers, simuun_sweep, reference,
-                                                                 tmp_path):
+def test_with_no_worker_left_the_sweep_ends_or_waits_and_resumes(scheduler, workers, simuun_sweep, reference, tmp_path):
     """``--no-workers end``: killing the only worker ends the sweep within 10 s, naming
     the cases not run, the finished rows kept. Resumed (waiting, the default) with no
     worker, the sweep says so within 10 s, and with a new worker it completes the table."""
     out = tmp_path / "t.csv"
-    worker, = workers(1)
+    (worker,) = workers(1)
     with open(tmp_path / "err1", "w+") as err:
         proc = simuun_sweep("--no-workers", "end", stderr=err)
         until(lambda: rows_in(out) >= 1, 60, "row")
@@ -233,8 +274,10 @@ def test_with_no_worker_left_the_sweep_ends_or_waits_and_resumes(scheduler, work
     done = rows_in(out)
     assert 1 <= done < 12, "the worker was not killed in the middle of the sweep"
     assert proc.returncode == 1 and ended < 10, (proc.returncode, ended)
-    assert message == (f"simuun: error: no Dask worker is connected to {scheduler}; {12 - done} of 12 cases were "
-                       "not run (the finished ones are kept; --resume runs the rest)\n")
+    assert message == (
+        f"simuun: error: no Dask worker is connected to {scheduler}; {12 - done} of 12 cases were "
+        "not run (the finished ones are kept; --resume runs the rest)\n"
+    )
     before = out.read_text()
     assert set(read_table(out)["status"]) == {"ok"}
 
@@ -247,8 +290,10 @@ def test_with_no_worker_left_the_sweep_ends_or_waits_and_resumes(scheduler, work
         err.seek(0)
         lines = err.read().splitlines()
     assert proc.returncode == 0 and said < 10, (proc.returncode, said)
-    assert lines == [f"simuun: no Dask worker is connected to {scheduler}; waiting for one (--no-workers end to "
-                     "stop instead)", f"simuun: a Dask worker is connected to {scheduler}; the sweep goes on"]
+    assert lines == [
+        f"simuun: no Dask worker is connected to {scheduler}; waiting for one (--no-workers end to stop instead)",
+        f"simuun: a Dask worker is connected to {scheduler}; the sweep goes on",
+    ]
     outcome = json.loads(stdout.splitlines()[-1])
     assert outcome == {**outcome, "cases": 12, "kept": done, "ran": 12 - done, "failed": 0}
     assert out.read_text().startswith(before)
@@ -266,7 +311,10 @@ def test_an_interrupt_cancels_the_cases_at_once(client, simuun_sweep, tmp_path):
     _, stderr = proc.communicate(timeout=30)
     took = time.monotonic() - sent
     assert proc.returncode == 130 and took < 1, (proc.returncode, took, stderr)
-    assert stderr == f"simuun: interrupted by SIGINT; the finished cases are in {tmp_path / 't.csv'} (resume runs the rest)\n"
+    assert (
+        stderr
+        == f"simuun: interrupted by SIGINT; the finished cases are in {tmp_path / 't.csv'} (resume runs the rest)\n"
+    )
     assert waiting(client) == 0
 
 
@@ -276,16 +324,26 @@ def test_a_lost_scheduler_ends_the_sweep(fmu_dir, tmp_path):
     proc, address = start_scheduler(tmp_path / "scheduler.log")
     try:
         with distributed.Client(address, timeout=1) as client:
-            def kill_the_scheduler() -> None:   # while the cases wait for a worker
+
+            def kill_the_scheduler() -> None:  # while the cases wait for a worker
                 until(lambda: waiting(client) == 12, 60, "12 cases waiting on the scheduler")
                 kill(proc)
 
             killer = threading.Thread(target=kill_the_scheduler)
             killer.start()
-            with pytest.raises(SimuunError, match=f"^lost the connection to the Dask scheduler at {address}; 12 of "
-                                                  "12 cases were not run"):
-                sweep(Swimmer(), vary={"amplitude": AMPLITUDES}, stop_time=STOP, fmu_dir=fmu_dir,
-                      out=tmp_path / "t.csv", client=client, no_workers="end")   # ends anyway, if not killed
+            with pytest.raises(
+                SimuunError,
+                match=f"^lost the connection to the Dask scheduler at {address}; 12 of 12 cases were not run",
+            ):
+                sweep(
+                    Swimmer(),
+                    vary={"amplitude": AMPLITUDES},
+                    stop_time=STOP,
+                    fmu_dir=fmu_dir,
+                    out=tmp_path / "t.csv",
+                    client=client,
+                    no_workers="end",
+                )  # ends anyway, if not killed
             killer.join()
     finally:
         kill(proc)

@@ -19,6 +19,8 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from conftest import host_env
+from fmi_sim import executable as fmi_sim_executable
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
@@ -29,11 +31,17 @@ from simuun import Centering, CpgSwimmer, Swimmer
 from simuun.build import build_fmus
 from simuun.swimmers import CPG_NEURAL_RTOL
 
-from conftest import host_env
-from fmi_sim import executable as fmi_sim_executable
-
-KINDS = ("BodyChain4Prescribed", "BodyChain4Torque", "DragModel4", "Environment4", "Friction4", "Gait4", "Cpg4",
-         "Sensors4L1x2", "Centering2")
+KINDS = (
+    "BodyChain4Prescribed",
+    "BodyChain4Torque",
+    "DragModel4",
+    "Environment4",
+    "Friction4",
+    "Gait4",
+    "Cpg4",
+    "Sensors4L1x2",
+    "Centering2",
+)
 # start values that make each FMU do something alone (the defaults leave the body at rest)
 STARTS = {
     "BodyChain4Prescribed": {"joint[1].angle_ref": 0.3, "joint[2].rate_ref": 0.5, "link[1].fx": 0.05},
@@ -53,17 +61,22 @@ STOP, STEP = 0.3, 0.01
 # .ssp files in fmpy's runner, with no parameter set
 # =====================================================================================
 
+
 def _U(result: np.ndarray, middle: int, frequency: float, lag: float, h: float) -> float:
     """The middle link's mean velocity over the whole periods in the last half, signed as
     SPEC says (> 0: opposite to the wave), computed here from the raw columns."""
-    t = result["time"] + h    # fmpy labels each row with the start of the step it ends
+    t = result["time"] + h  # fmpy labels each row with the start of the step it ends
     periods = math.floor(0.5 * (t[-1] - t[0]) * frequency + 1e-9)
     t1, t0 = t[-1], t[-1] - periods / frequency
-    d = np.array([np.interp(t1, t, result[f"body.link[{middle}].{q}"]) - np.interp(t0, t, result[f"body.link[{middle}].{q}"])
-                  for q in "xy"])
+    d = np.array(
+        [
+            np.interp(t1, t, result[f"body.link[{middle}].{q}"]) - np.interp(t0, t, result[f"body.link[{middle}].{q}"])
+            for q in "xy"
+        ]
+    )
     theta = result[f"body.link[{middle}].theta"][t >= t0]
     towards_head = np.sign(d @ np.array([np.cos(theta).mean(), np.sin(theta).mean()]))
-    wave_towards_head = np.sign(lag)   # eq. 3 with + i phi_lag: a positive lag runs to the head
+    wave_towards_head = np.sign(lag)  # eq. 3 with + i phi_lag: a positive lag runs to the head
     return float(-towards_head * wave_towards_head * np.hypot(*d) * frequency / periods)
 
 
@@ -83,7 +96,7 @@ def test_fmpy_runs_the_rough_swimmer_ssp_as_written_without_a_parameter_set(roug
     ssp, ours = rough_swimmer
     theirs = simulate_ssp(str(ssp), stop_time=ROUGH_STOP, step_size=1e-3)
     U = _U(theirs, 4, 1.0, 2 * math.pi / 7, 1e-3)
-    assert ours["U"] < -0.2            # the rough body swims with the wave
+    assert ours["U"] < -0.2  # the rough body swims with the wave
     assert abs(U / ours["U"] - 1) < 0.01, (U, ours["U"])
     # the rough body's drag and the 60 degree gait came from the FMU copies' start values
     assert np.max(theirs["gait.joint[1].angle"]) == pytest.approx(math.radians(60), rel=1e-3)
@@ -114,10 +127,14 @@ def test_the_centering_ssp_runs_in_fmpy(tmp_path, fmu_dir):
     assert theirs["time"][-1] + 0.0025 >= 4.0 - 1e-9
     system, settings = read_system(ssp, tmp_path / "ours")
     ours = simulate(system, MasterSettings.from_dict(settings, stop_time=4.0))
-    t = theirs["time"] + 0.0025          # fmpy labels each row with the start of the step it ends
-    for q in ("x", "y"):                 # the head swims 1 m along the first straight of bends
-        np.testing.assert_allclose(np.interp(ours["time"][10:], t, theirs[f"body.link[1].{q}"]),
-                                   ours[f"body.link[1].{q}"][10:], atol=0.05, err_msg=q)
+    t = theirs["time"] + 0.0025  # fmpy labels each row with the start of the step it ends
+    for q in ("x", "y"):  # the head swims 1 m along the first straight of bends
+        np.testing.assert_allclose(
+            np.interp(ours["time"][10:], t, theirs[f"body.link[1].{q}"]),
+            ours[f"body.link[1].{q}"][10:],
+            atol=0.05,
+            err_msg=q,
+        )
     assert ours["body.link[1].x"][-1] - ours["body.link[1].x"][0] > 0.9
     # the sensors see the walls of bends, 0.6 m apart, and the controller steers the CPG
     width = theirs["sensors.sensor[2].left"] + theirs["sensors.sensor[2].right"]
@@ -136,9 +153,12 @@ def test_a_cpg_swimmer_ssp_with_inputs_bound_but_not_connected_runs_in_fmpy(tmp_
     for q in ("x", "y"):
         assert theirs[f"body.link[1].{q}"][-1] == pytest.approx(ours[f"body.link[1].{q}"][-1], abs=0.05), q
     # the middle link's mean heading over the last half second against the first's
-    turned = [np.unwrap(r["body.link[4].theta"])[r["time"] > 2.5].mean()
-              - np.unwrap(r["body.link[4].theta"])[r["time"] < 0.5].mean() for r in (theirs, ours)]
-    assert turned[0] > 0.1 and turned[1] > 0.1   # counter-clockwise: to the left
+    turned = [
+        np.unwrap(r["body.link[4].theta"])[r["time"] > 2.5].mean()
+        - np.unwrap(r["body.link[4].theta"])[r["time"] < 0.5].mean()
+        for r in (theirs, ours)
+    ]
+    assert turned[0] > 0.1 and turned[1] > 0.1  # counter-clockwise: to the left
     assert turned[0] == pytest.approx(turned[1], rel=0.2)
     values = read_system(ssp, tmp_path / "read")[0].components["cpg"].values
     assert (values["tonic_left"], values["tonic_right"], values["rtol"]) == (1.2, 0.8, CPG_NEURAL_RTOL)
@@ -147,6 +167,7 @@ def test_a_cpg_swimmer_ssp_with_inputs_bound_but_not_connected_runs_in_fmpy(tmp_
 # =====================================================================================
 # every kind alone in fmpy and in fmi-sim
 # =====================================================================================
+
 
 @pytest.fixture(scope="session")
 def fmi_sim() -> Path:
@@ -164,8 +185,18 @@ def kit(tmp_path_factory) -> dict[str, Path]:
 
 
 def _fmi_sim(exe: Path, fmu: Path, out: Path, starts: dict[str, float]) -> np.ndarray:
-    args = [str(exe), "--model", str(fmu), "-o", str(out), "co-simulation", "-f", repr(STOP),
-            "--output-interval", repr(STEP)]
+    args = [
+        str(exe),
+        "--model",
+        str(fmu),
+        "-o",
+        str(out),
+        "co-simulation",
+        "-f",
+        repr(STOP),
+        "--output-interval",
+        repr(STEP),
+    ]
     for name, value in starts.items():
         args += ["--init-values", f"{name}={value!r}"]
     proc = subprocess.run(args, env=host_env(), capture_output=True, text=True, timeout=120)
@@ -186,10 +217,10 @@ def test_every_kind_validates_and_runs_alone_in_fmpy_and_in_fmi_sim(kind, kit, f
         outputs = [n for n in theirs.dtype.names if n != "time"]
         assert len(native) == len(theirs) == round(STOP / STEP) + 1, label
         np.testing.assert_allclose(native["time"], theirs["time"], atol=1e-12)
-        for name in outputs:   # the hosts' step sizes differ in the last bits; adaptive steps amplify that
+        for name in outputs:  # the hosts' step sizes differ in the last bits; adaptive steps amplify that
             np.testing.assert_allclose(native[name], theirs[name], rtol=1e-7, atol=1e-12, err_msg=f"{label} {name}")
         assert all(np.all(np.isfinite(theirs[n])) for n in outputs)
-        if starts:   # the starts were applied: something moved or pushed
+        if starts:  # the starts were applied: something moved or pushed
             assert max(np.abs(theirs[n]).max() for n in outputs) > 1e-3, kind
 
 
@@ -200,4 +231,4 @@ def test_the_sensors_fmu_alone_sees_the_bundled_corridor(kit):
     for side in ("left", "right"):
         np.testing.assert_allclose(r[f"sensor[1].{side}"], 0.3 / math.sin(math.radians(45)), rtol=1e-12)
         np.testing.assert_allclose(r[f"sensor[2].{side}"], 0.3, rtol=1e-12)
-    np.testing.assert_allclose(r["clearance"], 0.3, rtol=1e-12)   # a thin body on the midline
+    np.testing.assert_allclose(r["clearance"], 0.3, rtol=1e-12)  # a thin body on the midline

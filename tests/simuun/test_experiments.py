@@ -20,8 +20,10 @@ from simuun.model import Model
 @pytest.fixture
 def no_runs(monkeypatch):
     """Whatever follows draws and summarises only: a simulation is a failure."""
+
     def refuse(*args, **kwargs):
         raise AssertionError("drawing from a saved table ran a simulation")
+
     monkeypatch.setattr(Model, "run", refuse)
 
 
@@ -35,19 +37,22 @@ def redrawn(study, folder, tmp_path):
 
 def test_fig10_sweeps_the_bodies_and_redraws_from_its_table(tmp_path, fmu_dir, request):
     full = EXPERIMENTS["fig10"]
-    study = dataclasses.replace(full, cases=tuple(c for c in full.cases if c["frequency"] in (1.0, 2.0)),
-                                vary={"amplitude": (math.radians(30), math.radians(45))})
+    study = dataclasses.replace(
+        full,
+        cases=tuple(c for c in full.cases if c["frequency"] in (1.0, 2.0)),
+        vary={"amplitude": (math.radians(30), math.radians(45))},
+    )
     outcome, table = study.run(tmp_path, stop_time=4, workers=1, fmu_dir=fmu_dir)
     assert (outcome.cases, outcome.failed) == (8, 0)
     assert list(table.columns[:4]) == ["lambda_t", "lambda_n", "frequency", "amplitude"]
     assert {"U", "V", "efficiency", "frequency_measured", "status"} <= set(table.columns)
-    assert table["amplitude"].tolist() == [math.radians(30), math.radians(45)] * 4   # radians, as the model's
+    assert table["amplitude"].tolist() == [math.radians(30), math.radians(45)] * 4  # radians, as the model's
     # each row is the model's own run: the smooth body at 45 deg, 2 Hz
     swimmer = BODIES["smooth"].replace(frequency=2.0, amplitude=math.radians(45))
     row = table[(table["lambda_t"] == 1) & (table["frequency"] == 2) & (table["amplitude"] == math.radians(45))]
     assert row["U"].item() == swimmer.run(stop_time=4, fmu_dir=fmu_dir).metrics.U
     smooth = table["lambda_t"] < table["lambda_n"]
-    assert (table["U"][smooth] > 0).all() and (table["U"][~smooth] < 0).all()   # against / with the wave
+    assert (table["U"][smooth] > 0).all() and (table["U"][~smooth] < 0).all()  # against / with the wave
     # U grows linearly with f: U/f at 1 and 2 Hz agree at each body and amplitude
     per_cycle = (table["U"] / table["frequency"]).groupby([table["lambda_t"], table["amplitude"]])
     assert (per_cycle.agg(np.ptp) / per_cycle.mean().abs()).max() < 0.01
@@ -56,14 +61,18 @@ def test_fig10_sweeps_the_bodies_and_redraws_from_its_table(tmp_path, fmu_dir, r
     saved, lines = redrawn(study, tmp_path, tmp_path)
     pandas.testing.assert_frame_equal(saved, table)
     assert lines == study.summary(table)
-    assert lines[0].startswith("smooth, f = 1 Hz: largest |U| +") and " at A = 45 deg" in lines[0]   # its optimum
+    assert lines[0].startswith("smooth, f = 1 Hz: largest |U| +") and " at A = 45 deg" in lines[0]  # its optimum
     assert lines[1].startswith("smooth: U/f varies by at most ") and "across f = 1-2 Hz" in lines[1]
 
 
 def test_fig11_velocity_follows_the_drag_ratio(tmp_path, fmu_dir, request):
     full = EXPERIMENTS["fig11"]
-    cases = tuple(c for c in full.cases if round(c["lambda_n"] / c["lambda_t"], 3) in (0.2, 5.0)
-                  and round(math.sqrt(c["lambda_n"] * c["lambda_t"]), 3) in (1.0, 4.0))
+    cases = tuple(
+        c
+        for c in full.cases
+        if round(c["lambda_n"] / c["lambda_t"], 3) in (0.2, 5.0)
+        and round(math.sqrt(c["lambda_n"] * c["lambda_t"]), 3) in (1.0, 4.0)
+    )
     study = dataclasses.replace(full, cases=cases, vary={"amplitude": (math.radians(35),)})
     outcome, table = study.run(tmp_path, stop_time=4, workers=1, fmu_dir=fmu_dir)
     assert (outcome.cases, outcome.failed) == (4, 0)
@@ -73,8 +82,9 @@ def test_fig11_velocity_follows_the_drag_ratio(tmp_path, fmu_dir, request):
 
     request.getfixturevalue("no_runs")
     _, lines = redrawn(study, tmp_path, tmp_path)
-    assert len(lines) == 1 and lines[0].startswith("A = 35 deg: at one ratio, U differs across "
-                                                   "sqrt(lambda_N lambda_T) = 1, 4 kg/m by up to ")
+    assert len(lines) == 1 and lines[0].startswith(
+        "A = 35 deg: at one ratio, U differs across sqrt(lambda_N lambda_T) = 1, 4 kg/m by up to "
+    )
 
 
 def test_fig12_rough_body_distal_links_follow_an_offset_mean_path(tmp_path, fmu_dir, request):
@@ -101,8 +111,11 @@ def test_fig12_rough_body_distal_links_follow_an_offset_mean_path(tmp_path, fmu_
     # the results are found where the table says, else beside the figure: missing there, refused
     bare = saved.copy()
     bare.attrs = {}
-    with pytest.raises(SimuunError, match=r"elsewhere/fig12_results/case_[0-9a-f]+\.csv: the results of fig12's "
-                                          r"case lambda_t=1\.0, lambda_n=10\.0 are missing"):
+    with pytest.raises(
+        SimuunError,
+        match=r"elsewhere/fig12_results/case_[0-9a-f]+\.csv: the results of fig12's "
+        r"case lambda_t=1\.0, lambda_n=10\.0 are missing",
+    ):
         study.draw(bare, tmp_path / "elsewhere" / "fig12.png")
 
 
@@ -112,7 +125,7 @@ def test_fig18_eel_forward_and_backward_as_daout_and_aerts_describe(tmp_path, fm
     assert outcome.failed == 0
     assert list(table.columns[:2]) == ["amplitude", "phase_lag"]
     assert [row for row in table["amplitude"]] == [EELS["forward"].amplitude, EELS["backward"].amplitude]
-    assert (table["U"] > 0).all()   # both ways the wave runs opposite to the swimming direction
+    assert (table["U"] > 0).all()  # both ways the wave runs opposite to the swimming direction
 
     request.getfixturevalue("no_runs")
     saved, lines = redrawn(study, tmp_path, tmp_path)
@@ -133,6 +146,9 @@ def test_a_table_of_another_study_is_refused(tmp_path):
     with pytest.raises(SimuunError, match=r"fig11\.csv: not a table of fig10 .*: it has no column 'frequency'"):
         EXPERIMENTS["fig10"].read(table)
     table.write_text("lambda_t,lambda_n,amplitude,U,V,status,error\n1.0,10.0,0.5,0.1,0.5,ok,\n")
-    with pytest.raises(SimuunError, match=r"fig11\.csv: row 1 is not a case of fig11 \(lambda_t=1\.0, "
-                                          r"lambda_n=10\.0, amplitude=0\.5\)"):
+    with pytest.raises(
+        SimuunError,
+        match=r"fig11\.csv: row 1 is not a case of fig11 \(lambda_t=1\.0, "
+        r"lambda_n=10\.0, amplitude=0\.5\)",
+    ):
         EXPERIMENTS["fig11"].read(table)

@@ -20,7 +20,7 @@ from simuun.metrics import drift_metrics, summary
 from simuun.monolithic import SwimmerParams, simulate_swimmer
 from simuun.swimmers import Swimmer
 
-STOP = 4.0   # s: four wave periods, the last two judged
+STOP = 4.0  # s: four wave periods, the last two judged
 BODIES = {"smooth": dict(lambda_t=1.0, lambda_n=10.0), "rough": dict(lambda_t=10.0, lambda_n=1.0)}
 # the travelling wave turns with psi (Fig. 12's 12 deg); the others need it (GAIT_BEND)
 GAITS = {"travelling": dict(offset=math.radians(12)), "rotation": {}, "parking": {}}
@@ -29,8 +29,11 @@ GAITS = {"travelling": dict(offset=math.radians(12)), "rotation": {}, "parking":
 @pytest.fixture(scope="module")
 def runs(fmu_dir):
     """One run of each gait on each body (simuun.runs.Run)."""
-    return {(gait, body): Swimmer(law=gait, **options, **drag).run(STOP, fmu_dir=fmu_dir)
-            for gait, options in GAITS.items() for body, drag in BODIES.items()}
+    return {
+        (gait, body): Swimmer(law=gait, **options, **drag).run(STOP, fmu_dir=fmu_dir)
+        for gait, options in GAITS.items()
+        for body, drag in BODIES.items()
+    }
 
 
 def figures(runs, gait, body):
@@ -38,8 +41,11 @@ def figures(runs, gait, body):
 
 
 # the motion each gait produces, translational and rotational, and how large it is at least
-MOTIONS = {"travelling": {"U": 0.03, "heading_rate": 0.05}, "rotation": {"heading_rate": 0.05},
-           "parking": {"lateral_velocity": 0.05}}
+MOTIONS = {
+    "travelling": {"U": 0.03, "heading_rate": 0.05},
+    "rotation": {"heading_rate": 0.05},
+    "parking": {"lateral_velocity": 0.05},
+}
 
 
 @pytest.mark.parametrize("gait", GAITS)
@@ -55,8 +61,7 @@ def test_swapping_smooth_and_rough_body_reverses_the_motion(runs, gait):
 def test_the_summary_gives_each_gait_its_own_figures(runs):
     assert set(figures(runs, "travelling", "smooth")) >= {"U", "V", "efficiency", "heading_rate"}
     assert set(figures(runs, "rotation", "smooth")) == {"heading_rate", "drift_speed", "frequency"}
-    assert set(figures(runs, "parking", "rough")) == {"lateral_velocity", "axial_velocity", "heading_rate",
-                                                      "frequency"}
+    assert set(figures(runs, "parking", "rough")) == {"lateral_velocity", "axial_velocity", "heading_rate", "frequency"}
 
 
 @pytest.mark.parametrize("body", BODIES)
@@ -68,8 +73,8 @@ def test_rotation_turns_about_a_fixed_centre_of_mass(runs, body):
     com = np.column_stack((result["body.com.x"], result["body.com.y"]))
     middle = np.column_stack((result["body.link[4].x"], result["body.link[4].y"]))
     turned = np.ptp(np.unwrap(result["body.link[4].theta"]))
-    assert turned > 0.2                                    # rad over the run
-    assert np.abs(com - com[0]).max() < 1e-12              # m
+    assert turned > 0.2  # rad over the run
+    assert np.abs(com - com[0]).max() < 1e-12  # m
     assert np.abs(middle - com).max() < 1e-12
     # the travelling wave with the same drag moves its centre by decimetres
     travelling = runs["travelling", body].result
@@ -85,8 +90,8 @@ def test_parking_moves_sideways_with_a_fixed_heading(runs, body):
     x, y = result["body.link[4].x"], result["body.link[4].y"]
     moved = np.array([x[-1] - x[0], y[-1] - y[0]])
     axis = np.array([np.cos(heading[0]), np.sin(heading[0])])
-    assert np.hypot(*moved) > 0.2                                    # m in 4 s
-    assert abs(moved @ axis) < 0.02 * np.hypot(*moved)               # across the axis
+    assert np.hypot(*moved) > 0.2  # m in 4 s
+    assert abs(moved @ axis) < 0.02 * np.hypot(*moved)  # across the axis
     # rad: the co-simulation's error, after the first period (the body carrying its drag
     # starts with a second-order expansion of the gait over its first long step, docs/swimming.md)
     assert np.ptp(heading[result["time"] >= 1.0]) < 0.005
@@ -119,7 +124,7 @@ def test_drift_metrics_split_the_middle_s_velocity_along_and_across_its_mean_axi
     e, n = np.array([np.cos(theta0), np.sin(theta0)]), np.array([-np.sin(theta0), np.cos(theta0)])
     wiggle = 0.01 * np.sin(2 * np.pi * 1.25 * t)
     centre = (np.outer(0.03 * t + wiggle, e) + np.outer(-0.08 * t + 0.5 * wiggle, n)) + (2.0, -1.0)
-    heading = theta0 + 0.05 * np.sin(2 * np.pi * 1.25 * t)     # yaws about a fixed axis
+    heading = theta0 + 0.05 * np.sin(2 * np.pi * 1.25 * t)  # yaws about a fixed axis
     angles = np.column_stack([np.sin(2 * np.pi * 1.25 * t + k) for k in range(6)])
     m = drift_metrics(t, centre, heading, angles)
     assert m.frequency == pytest.approx(1.25, rel=1e-8)
@@ -139,8 +144,24 @@ def test_each_gait_reports_its_own_figures_and_a_sweep_tables_them_all(tmp_path,
     single = parked.metrics
     assert single.lateral_velocity < -0.05 and "U" not in single
     assert parked.settings.step == Swimmer(law="parking").settings().step == Swimmer().settings().step / 2
-    assert main(["swim", "--gait", "parking", "--stop-time", "2.5", "--json", "--no-progress",
-                 "--out", str(tmp_path / "p.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+    assert (
+        main(
+            [
+                "swim",
+                "--gait",
+                "parking",
+                "--stop-time",
+                "2.5",
+                "--json",
+                "--no-progress",
+                "--out",
+                str(tmp_path / "p.csv"),
+                "--fmu-dir",
+                str(fmu_dir),
+            ]
+        )
+        == 0
+    )
     printed = json.loads(capsys.readouterr().out)
     assert {name: printed[name] for name in single} == single.as_dict()
     table = sweep(Swimmer(), vary={"law": ["travelling", "parking"]}, stop_time=2.5, workers=1, fmu_dir=fmu_dir)
@@ -155,18 +176,28 @@ def test_the_gait_fmu_runs_each_law_with_its_closed_loop_inputs(swimmer7):
     ``offset_in`` add to A, f and psi under each one (mirrored with the joints' signs)."""
     amplitude, psi, lag = 0.4, 0.1, 2 * np.pi / 7
     d_amp, d_freq, d_off = 0.05, 0.5, -0.3
-    patterns = {"travelling": ([1, 2, 3, 4, 5, 6], [1] * 6), "parking": ([1, 2, 3, 3, 2, 1], [1] * 6),
-                "rotation": ([1, 2, 3, 3, 2, 1], [1, 1, 1, -1, -1, -1])}
+    patterns = {
+        "travelling": ([1, 2, 3, 4, 5, 6], [1] * 6),
+        "parking": ([1, 2, 3, 3, 2, 1], [1] * 6),
+        "rotation": ([1, 2, 3, 3, 2, 1], [1, 1, 1, -1, -1, -1]),
+    }
     for law, (k, sigma) in patterns.items():
         system = System("gait")
         system.add_component("gait", swimmer7["gait"])
-        for name, value in (("law", law), ("joint[*].amplitude", amplitude), ("offset", psi),
-                            ("amplitude_in", d_amp), ("frequency_in", d_freq), ("offset_in", d_off)):
+        for name, value in (
+            ("law", law),
+            ("joint[*].amplitude", amplitude),
+            ("offset", psi),
+            ("amplitude_in", d_amp),
+            ("frequency_in", d_freq),
+            ("offset_in", d_off),
+        ):
             system.set(f"gait.{name}", value)
         result = simulate(system, MasterSettings(stop_time=0.5, step=0.01))
         t = result["time"][:, None]
-        expected = np.array(sigma) * ((amplitude + d_amp) * np.sin(2 * np.pi * 1.5 * t + np.array(k) * lag)
-                                      - (psi + d_off))
+        expected = np.array(sigma) * (
+            (amplitude + d_amp) * np.sin(2 * np.pi * 1.5 * t + np.array(k) * lag) - (psi + d_off)
+        )
         angles = np.column_stack([result[f"gait.joint[{i}].angle"] for i in range(1, 7)])
         np.testing.assert_allclose(angles, expected, atol=1e-12, err_msg=law)
     system.set("gait.law", "crab")

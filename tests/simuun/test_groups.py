@@ -14,15 +14,21 @@ from orchestrator.errors import SimuunError
 from orchestrator.ssp import read_system
 from orchestrator.system import System
 from simuun import CpgSwimmer, Group, Placed, Roles, Swimmer, SystemFile, member_summaries
-from simuun.crawlers import Crawler
 from simuun.cases import flatten
+from simuun.crawlers import Crawler
 
-STOP = 2.5   # s: the last half holds one whole wave period of each body
-GROUP = Group({"eel1": Placed(Swimmer()),   # its drag in its body; eel2's beside it
-               "eel2": Placed(Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0, coupling="separate"), x=0.3, y=-0.2,
-                              heading=1.0),
-               "lamprey": Placed(CpgSwimmer(tonic_left=1.1, coupling="separate"), x=-0.5, y=0.4, heading=-2.0),
-               "worm": Placed(Crawler(), x=2.0)}, name="four")   # on the ground, its friction in its body
+STOP = 2.5  # s: the last half holds one whole wave period of each body
+GROUP = Group(
+    {
+        "eel1": Placed(Swimmer()),  # its drag in its body; eel2's beside it
+        "eel2": Placed(
+            Swimmer(law="rotation", lambda_t=10.0, lambda_n=1.0, coupling="separate"), x=0.3, y=-0.2, heading=1.0
+        ),
+        "lamprey": Placed(CpgSwimmer(tonic_left=1.1, coupling="separate"), x=-0.5, y=0.4, heading=-2.0),
+        "worm": Placed(Crawler(), x=2.0),
+    },
+    name="four",
+)  # on the ground, its friction in its body
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +73,8 @@ def test_the_group_names_components_and_roles_per_body(group_run):
         "eel1": Roles(body="eel1_body", links=7, gait="eel1_gait"),
         "eel2": Roles(body="eel2_body", links=7, gait="eel2_gait"),
         "lamprey": Roles(body="lamprey_body", links=7, cpg="lamprey_cpg", segments=20),
-        "worm": Roles(body="worm_body", links=7, gait="worm_gait")}
+        "worm": Roles(body="worm_body", links=7, gait="worm_gait"),
+    }
     assert settings.step == min(placed.setup.settings().step for placed in GROUP.members.values())
     predicted = settings.predict.split()
     assert "eel2_body.link[*].fx" in predicted and "lamprey_body.link[*].fx" in predicted
@@ -111,13 +118,16 @@ def test_bad_bodies_are_refused_in_one_line(fmu_dir):
     with pytest.raises(SimuunError, match="body 'bare': its system records no roles"):
         Group({"bare": Placed(Unjudged())}).system(fmu_dir)
 
-    class Quadratic(Unjudged):   # the drag model beside the body, predicted otherwise
+    class Quadratic(Unjudged):  # the drag model beside the body, predicted otherwise
         def settings(self):
             return replace(Swimmer(coupling="separate").settings(), extrapolation="quadratic")
 
     with pytest.raises(SimuunError, match="bodies 'eel1' and 'odd' need different master settings"):
         Group({"eel1": Placed(Swimmer(coupling="separate")), "odd": Placed(Quadratic())}).settings()
     # a CPG swimmer carrying its fluid steps after its CPG (Gauss-Seidel); the gait's body would not
-    with pytest.raises(SimuunError, match=r"bodies 'eel1' \(jacobi\) and 'lamprey' \(gauss-seidel\) step under "
-                                          "different master algorithms"):
+    with pytest.raises(
+        SimuunError,
+        match=r"bodies 'eel1' \(jacobi\) and 'lamprey' \(gauss-seidel\) step under "
+        "different master algorithms",
+    ):
         Group({"eel1": Placed(Swimmer()), "lamprey": Placed(CpgSwimmer())}).settings()

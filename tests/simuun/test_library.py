@@ -25,8 +25,8 @@ import pytest
 import simuun
 from fmus.drag_model.friction import GroundFriction
 from orchestrator.settings import MasterSettings
-from simuun.cli.options import MASTER, subparser
 from simuun.cli import main
+from simuun.cli.options import MASTER, subparser
 from simuun.parameters import describe_value, parameters
 
 PACKAGE_DIR = Path(simuun.__file__).resolve().parent
@@ -49,7 +49,7 @@ def command_line_imports(source: str, filename: str) -> list[str]:
             names = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
-            if node.level:   # simuun's modules sit in the package itself: "." is simuun
+            if node.level:  # simuun's modules sit in the package itself: "." is simuun
                 base = ".".join(["simuun"] + ([node.module] if node.module else []))
             names = [base] + [f"{base}.{alias.name}" for alias in node.names]
         elif isinstance(node, ast.Call) and isinstance(node.func, (ast.Attribute, ast.Name)):
@@ -69,10 +69,11 @@ def test_only_the_command_line_imports_argparse_or_the_command_line():
     library = [path for path in modules if COMMAND_LINE not in path.parents and path != PACKAGE_DIR / "__main__.py"]
     # the checker resolves "." as simuun: every library module sits in the package itself
     assert len(library) < len(modules) - 3 and all(path.parent == PACKAGE_DIR for path in library)
-    problems = [problem for path in library
-                for problem in command_line_imports(path.read_text(encoding="utf-8"), path.name)]
+    problems = [
+        problem for path in library for problem in command_line_imports(path.read_text(encoding="utf-8"), path.name)
+    ]
     assert not problems, "the library must not import the command line:\n" + "\n".join(problems)
-    assert not (PACKAGE_DIR / "sweeps.py").exists()   # sweeps through argument vectors are gone
+    assert not (PACKAGE_DIR / "sweeps.py").exists()  # sweeps through argument vectors are gone
     assert not (PACKAGE_DIR / "arguments.py").exists()  # the options live inside the command line
 
 
@@ -94,24 +95,36 @@ def test_the_import_checker_finds_every_kind():
             importlib.import_module(".cli", "simuun")
         """)
     assert [p.split(": ", 1)[1] for p in command_line_imports(source, "fake.py")] == [
-        "import argparse", "from argparse import ArgumentParser", "from . import cli", "from .cli.options import parser",
-        "import os, simuun.cli as c", "importlib.import_module('simuun.cli.options')", "__import__('argparse')",
-        "importlib.import_module('.cli', 'simuun')"]
+        "import argparse",
+        "from argparse import ArgumentParser",
+        "from . import cli",
+        "from .cli.options import parser",
+        "import os, simuun.cli as c",
+        "importlib.import_module('simuun.cli.options')",
+        "__import__('argparse')",
+        "importlib.import_module('.cli', 'simuun')",
+    ]
 
 
 # -- the options are the models' parameters -----------------------------------------------
 COMMANDS = {"swim": (simuun.Swimmer, simuun.CpgSwimmer), "crawl": (simuun.Crawler,), "centering": (simuun.Centering,)}
 # the options no parameter generates: the model's choice and presets, the walls' and the
 # exit's flags (fields a flag sets one way), the run's files
-OWN = {"swim": {"--control", "--preset"},
-       "centering": {"--preset", "--walls-solid", "--walls-ghost", "--run-past-exit", "--no-run", "--plots"}}
+OWN = {
+    "swim": {"--control", "--preset"},
+    "centering": {"--preset", "--walls-solid", "--walls-ghost", "--run-past-exit", "--no-run", "--plots"},
+}
 RESULTS = {"--out", "--outputs", "--json", "--no-progress", "--ssp", "--fmu-dir"}
 FILES = {"swim": {"--plot", "--animation"}, "crawl": {"--plot", "--animation"}, "centering": set()}
 
 
 def _actions(command: str) -> dict[str, argparse.Action]:
-    return {flag: action for action in subparser(command)._actions for flag in action.option_strings
-            if flag.startswith("--") and flag != "--help"}
+    return {
+        flag: action
+        for action in subparser(command)._actions
+        for flag in action.option_strings
+        if flag.startswith("--") and flag != "--help"
+    }
 
 
 def _visible(command: str) -> dict[str, object]:
@@ -138,19 +151,22 @@ def test_the_options_are_those_the_model_parameters_generate(command):
         if isinstance(p, simuun.parameters.Parameter):
             default, unit, doc = p.default, p.unit, p.doc
             assert action.dest == p.name
-        else:   # a field of the friction law: its metadata
+        else:  # a field of the friction law: its metadata
             default, unit, doc = p.default, p.metadata["unit"], p.metadata["meaning"]
             assert action.dest == f"friction.{p.name}"
         assert text.startswith(doc.split(" (None: ")[0]), flag
-        if default is None:        # the doc says what None stands for, and it is the only default
+        if default is None:  # the doc says what None stands for, and it is the only default
             assert "(None: " not in text and len(defaults) == (1 if "(None: " in doc else 0), text
         elif isinstance(default, bool):
-            assert not defaults and action.nargs == 0, text      # a flag, off by default
+            assert not defaults and action.nargs == 0, text  # a flag, off by default
         else:
-            shown = describe_value(p, default) if isinstance(p, simuun.parameters.Parameter) else \
-                f"{default:g}" + ("" if unit == "1" else f" {unit}")
+            shown = (
+                describe_value(p, default)
+                if isinstance(p, simuun.parameters.Parameter)
+                else f"{default:g}" + ("" if unit == "1" else f" {unit}")
+            )
             assert defaults == ["(default "] and f"(default {shown if default != () else 'none'})" in text, text
-        if unit in ("rad", "rad/s"):   # angles in degrees
+        if unit in ("rad", "rad/s"):  # angles in degrees
             assert action.metavar == "DEG" and action.type("45") == pytest.approx(math.radians(45)), flag
 
 
@@ -172,8 +188,25 @@ def test_help_shows_the_models_own_defaults_and_where_swim_writes():
 def test_swim_gives_the_very_U_of_the_single_run_script(tmp_path, fmu_dir, capsys):
     """The issue's headline, at 4 s: ``simuun swim --amplitude 45 --frequency 1.5 --json``
     and ``simuun.Swimmer(amplitude=math.radians(45), frequency=1.5).run(...).metrics.U``."""
-    assert main(["swim", "--amplitude", "45", "--frequency", "1.5", "--stop-time", "4", "--json",
-                 "--out", str(tmp_path / "swim.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+    assert (
+        main(
+            [
+                "swim",
+                "--amplitude",
+                "45",
+                "--frequency",
+                "1.5",
+                "--stop-time",
+                "4",
+                "--json",
+                "--out",
+                str(tmp_path / "swim.csv"),
+                "--fmu-dir",
+                str(fmu_dir),
+            ]
+        )
+        == 0
+    )
     command = json.loads(capsys.readouterr().out)["U"]
     script = simuun.Swimmer(amplitude=math.radians(45), frequency=1.5).run(stop_time=4, fmu_dir=fmu_dir).metrics.U
     assert script == pytest.approx(command, rel=1e-12) and script > 0.3

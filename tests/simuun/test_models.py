@@ -28,7 +28,7 @@ from simuun.metrics import swimming_metrics
 from simuun.monolithic import reference_metrics
 from simuun.parameters import parameters
 
-STOP = 3.0   # s: the embedded swimmer's 18 steps, its last half-period judged
+STOP = 3.0  # s: the embedded swimmer's 18 steps, its last half-period judged
 SWIMMER = Swimmer(amplitude=math.radians(40), frequency=1.5)
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -39,6 +39,7 @@ def swum(fmu_dir) -> simuun.Run:
 
 
 # -- a run -----------------------------------------------------------------------------
+
 
 def test_a_run_holds_what_the_hand_wired_path_computes(swum, fmu_dir):
     """``Swimmer(...).run(stop_time=...)`` is the system, the settings and the metrics of
@@ -70,14 +71,20 @@ def test_metrics_are_attributes_and_a_mapping_and_say_why_a_figure_is_missing(sw
     assert list(metrics) == ["U", "V", "efficiency", "heading_rate", "frequency", "wavelength"]
     assert metrics.U == metrics["U"] == metrics.as_dict()["U"] and "U" in metrics and len(metrics) == 6
     assert metrics.frequency == pytest.approx(1.5, rel=1e-6) and metrics.note is None
-    with pytest.raises(AttributeError, match=r"^this run has no figure 'lateral_velocity'; it has: U, V, efficiency, "
-                                             r"heading_rate, frequency, wavelength$"):
-        metrics.lateral_velocity
-    short = Swimmer().run(stop_time=0.5, fmu_dir=fmu_dir).metrics   # three steps: no wave to measure
+    with pytest.raises(
+        AttributeError,
+        match=r"^this run has no figure 'lateral_velocity'; it has: U, V, efficiency, "
+        r"heading_rate, frequency, wavelength$",
+    ):
+        _ = metrics.lateral_velocity
+    short = Swimmer().run(stop_time=0.5, fmu_dir=fmu_dir).metrics  # three steps: no wave to measure
     assert len(short) == 0 and short.note == "estimating the wave frequency needs at least 8 samples"
-    with pytest.raises(AttributeError, match=r"no figure 'U' \(estimating the wave frequency needs at least 8 "
-                                             r"samples\); it has: none"):
-        short.U
+    with pytest.raises(
+        AttributeError,
+        match=r"no figure 'U' \(estimating the wave frequency needs at least 8 "
+        r"samples\); it has: none",
+    ):
+        _ = short.U
 
 
 def test_to_csv_writes_what_fmpy_reads_with_the_same_columns(swum, tmp_path, fmu_dir):
@@ -91,15 +98,19 @@ def test_to_csv_writes_what_fmpy_reads_with_the_same_columns(swum, tmp_path, fmu
     assert frame.index.name == "time" and list(frame.columns) == list(read.dtype.names[1:])
     # asked for some outputs: the CSV holds those; the run records what its figures read too
     chosen = Swimmer().run(STOP, fmu_dir=fmu_dir, outputs=["body.link[*].x"])
-    assert read_csv(str(chosen.to_csv(tmp_path / "x.csv"))).dtype.names == \
-        ("time", *(f"body.link[{i}].x" for i in range(1, 8)))
+    assert read_csv(str(chosen.to_csv(tmp_path / "x.csv"))).dtype.names == (
+        "time",
+        *(f"body.link[{i}].x" for i in range(1, 8)),
+    )
     assert chosen.metrics.U == Swimmer().run(STOP, fmu_dir=fmu_dir).metrics.U
 
 
 def test_plot_and_plot_columns_with_wildcards_write_pngs(swum, tmp_path):
     assert swum.columns("body.link[*].x") == [f"body.link[{i}].x" for i in range(1, 8)]
-    drawn = [swum.plot(tmp_path / "swim.png"),
-             swum.plot_columns("body.link[*].x", "gait.joint[1].angle", path=tmp_path / "x.png")]
+    drawn = [
+        swum.plot(tmp_path / "swim.png"),
+        swum.plot_columns("body.link[*].x", "gait.joint[1].angle", path=tmp_path / "x.png"),
+    ]
     assert drawn == [tmp_path / "swim.png", tmp_path / "x.png"]
     for path in drawn:
         assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000
@@ -127,25 +138,31 @@ def test_a_run_s_ssp_runs_as_a_system_file_with_the_same_U(swum, tmp_path, fmu_d
 
 # -- values ----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("make, message", [
-    (lambda: Swimmer(amplitude=45), "amplitude is in radians: 45 rad is 2578 degrees, more than 180; for 45 degrees "
-                                    "give math.radians(45)"),
-    (lambda: Swimmer(amplitude=(0.5, 0.5, 0.5, 0.5, 0.5, 30)), "amplitude is in radians: 30 rad is 1719 degrees"),
-    (lambda: Swimmer(phase_lag=10.0), "phase_lag is in radians: 10 rad is 573 degrees, more than 360"),
-    (lambda: Crawler(stroke_amplitude=-30.0), "stroke_amplitude is in radians: -30 rad is -1719 degrees"),
-    (lambda: Centering(angles=(45, 90)), "angles is in radians: 45 rad is 2578 degrees"),
-    (lambda: Centering.report("neural"), "control must be one of cpg, explicit, got 'neural'"),
-    (lambda: Swimmer(n_links=1), "n_links must be at least 2, got 1"),
-    (lambda: Swimmer(frequency=-1.0), "frequency must be non-negative, got -1 Hz"),
-    (lambda: Swimmer(law="crab"), "law must be one of travelling, rotation, parking, got 'crab'"),
-    (lambda: CpgSwimmer(tonic_left=math.nan), "tonic_left must be a finite number, got nan"),
-    (lambda: Swimmer(frequency="1.5"), "frequency takes numbers, got '1.5'"),
-    (lambda: Swimmer(n_links="7"), "n_links takes whole numbers, got '7'"),
-    (lambda: Swimmer(n_links=7.5), "n_links must be a whole number, got 7.5"),
-    (lambda: Swimmer(distributed_drag="yes"), "distributed_drag is True or False, got 'yes'"),
-    (lambda: Swimmer(amplitude=None), "amplitude needs a value (joint amplitude A_i of eq. 3"),
-    (lambda: Crawler(friction=None), "friction needs a value (the ground friction law of section 2.2), got None"),
-])
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (
+            lambda: Swimmer(amplitude=45),
+            "amplitude is in radians: 45 rad is 2578 degrees, more than 180; for 45 degrees give math.radians(45)",
+        ),
+        (lambda: Swimmer(amplitude=(0.5, 0.5, 0.5, 0.5, 0.5, 30)), "amplitude is in radians: 30 rad is 1719 degrees"),
+        (lambda: Swimmer(phase_lag=10.0), "phase_lag is in radians: 10 rad is 573 degrees, more than 360"),
+        (lambda: Crawler(stroke_amplitude=-30.0), "stroke_amplitude is in radians: -30 rad is -1719 degrees"),
+        (lambda: Centering(angles=(45, 90)), "angles is in radians: 45 rad is 2578 degrees"),
+        (lambda: Centering.report("neural"), "control must be one of cpg, explicit, got 'neural'"),
+        (lambda: Swimmer(n_links=1), "n_links must be at least 2, got 1"),
+        (lambda: Swimmer(frequency=-1.0), "frequency must be non-negative, got -1 Hz"),
+        (lambda: Swimmer(law="crab"), "law must be one of travelling, rotation, parking, got 'crab'"),
+        (lambda: CpgSwimmer(tonic_left=math.nan), "tonic_left must be a finite number, got nan"),
+        (lambda: Swimmer(frequency="1.5"), "frequency takes numbers, got '1.5'"),
+        (lambda: Swimmer(n_links="7"), "n_links takes whole numbers, got '7'"),
+        (lambda: Swimmer(n_links=7.5), "n_links must be a whole number, got 7.5"),
+        (lambda: Swimmer(distributed_drag="yes"), "distributed_drag is True or False, got 'yes'"),
+        (lambda: Swimmer(amplitude=None), "amplitude needs a value (joint amplitude A_i of eq. 3"),
+        (lambda: Crawler(friction=None), "friction needs a value (the ground friction law of section 2.2), got None"),
+    ],
+)
 def test_a_value_that_cannot_be_meant_is_refused_in_one_line(make, message):
     with pytest.raises(SimuunError) as caught:
         make()
@@ -153,10 +170,20 @@ def test_a_value_that_cannot_be_meant_is_refused_in_one_line(make, message):
 
 
 def test_numpy_s_numbers_and_arrays_are_taken_as_python_s():
-    swimmer = Swimmer(n_links=np.int64(5), lambda_t=np.full(5, 2.0), amplitude=np.radians([30, 30, 40, 40]),
-                      frequency=np.float32(1.5), parapodia=np.array([2, 4]))
-    assert swimmer == Swimmer(n_links=5, lambda_t=(2.0,) * 5, amplitude=tuple(np.radians([30, 30, 40, 40]).tolist()),
-                              frequency=1.5, parapodia=(2, 4))
+    swimmer = Swimmer(
+        n_links=np.int64(5),
+        lambda_t=np.full(5, 2.0),
+        amplitude=np.radians([30, 30, 40, 40]),
+        frequency=np.float32(1.5),
+        parapodia=np.array([2, 4]),
+    )
+    assert swimmer == Swimmer(
+        n_links=5,
+        lambda_t=(2.0,) * 5,
+        amplitude=tuple(np.radians([30, 30, 40, 40]).tolist()),
+        frequency=1.5,
+        parapodia=(2, 4),
+    )
     assert type(swimmer.n_links) is int and type(swimmer.frequency) is float and hash(swimmer) == hash(swimmer)
 
 
@@ -166,19 +193,23 @@ PER_LINK = ("link_mass", "link_length", "lambda_t", "lambda_n")
 @pytest.mark.parametrize("name", PER_LINK)
 def test_one_value_per_link_all_equal_swims_as_the_one_number(name, fmu_dir):
     value = getattr(Swimmer(), name)
-    swimmer = Swimmer(**{name: [value] * 7})   # a list is taken as the tuple
+    swimmer = Swimmer(**{name: [value] * 7})  # a list is taken as the tuple
     assert getattr(swimmer, name) == (value,) * 7
-    assert swimmer.run(STOP, fmu_dir=fmu_dir).metrics.U == \
-        pytest.approx(Swimmer().run(STOP, fmu_dir=fmu_dir).metrics.U, rel=1e-12, abs=0)
+    assert swimmer.run(STOP, fmu_dir=fmu_dir).metrics.U == pytest.approx(
+        Swimmer().run(STOP, fmu_dir=fmu_dir).metrics.U, rel=1e-12, abs=0
+    )
 
 
 @pytest.mark.parametrize("name", PER_LINK)
-@pytest.mark.parametrize("value, message", [
-    ((0.1,) * 6, "{name} takes one number for every link or one per link (7), got 6"),
-    (("a",) * 7, "{name} takes numbers, got ('a', 'a', 'a', 'a', 'a', 'a', 'a')"),
-    ({"head": 0.1}, "{name} takes one number or one per link (7), got {{'head': 0.1}}"),
-    ((0.1,) * 6 + (-0.1,), "{name} must be "),
-])
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        ((0.1,) * 6, "{name} takes one number for every link or one per link (7), got 6"),
+        (("a",) * 7, "{name} takes numbers, got ('a', 'a', 'a', 'a', 'a', 'a', 'a')"),
+        ({"head": 0.1}, "{name} takes one number or one per link (7), got {{'head': 0.1}}"),
+        ((0.1,) * 6 + (-0.1,), "{name} must be "),
+    ],
+)
 def test_a_per_link_value_of_another_length_or_kind_is_refused_naming_it(name, value, message):
     with pytest.raises(SimuunError) as caught:
         Swimmer(**{name: value})
@@ -208,10 +239,11 @@ def test_a_drag_coefficient_per_link_is_the_drag_model_s_per_link_factors(coupli
 
 # -- replace ---------------------------------------------------------------------------
 
+
 def test_replace_changes_fields_checked_as_a_new_model_and_refuses_unknown_ones():
     changed = SWIMMER.replace(amplitude=0.5, n_links=5)
     assert (changed.amplitude, changed.n_links, changed.frequency) == (0.5, 5, 1.5)
-    assert SWIMMER.amplitude == math.radians(40)   # the model itself is frozen
+    assert SWIMMER.amplitude == math.radians(40)  # the model itself is frozen
     crawler = Crawler().replace(**{"friction.mu_n": 0.5})
     assert crawler.friction.mu_n == 0.5 and crawler.friction == replace(GroundFriction(), mu_n=0.5)
     with pytest.raises(SimuunError, match="amplitude is in radians"):
@@ -220,8 +252,11 @@ def test_replace_changes_fields_checked_as_a_new_model_and_refuses_unknown_ones(
     with pytest.raises(SimuunError) as caught:
         SWIMMER.replace(amplitud=0.3)
     assert str(caught.value) == f"Swimmer has no parameter 'amplitud'; its parameters are {fields}"
-    with pytest.raises(SimuunError, match=r"^Crawler.friction has no parameter 'mu_x'; its parameters are "
-                                          r"gravity, mu_n, mu_t_backward, mu_t_forward, regularisation_velocity, "):
+    with pytest.raises(
+        SimuunError,
+        match=r"^Crawler.friction has no parameter 'mu_x'; its parameters are "
+        r"gravity, mu_n, mu_t_backward, mu_t_forward, regularisation_velocity, ",
+    ):
         Crawler().replace(**{"friction.mu_x": 1.0})
     with pytest.raises(SimuunError, match=r"^friction: mu_n must be a non-negative number, got -1"):
         Crawler().replace(**{"friction.mu_n": -1.0})
@@ -267,19 +302,26 @@ def test_a_script_sweeping_on_workers_needs_a_main_guard_and_says_so(guarded, tm
     """Workers are spawned, importing the script anew: a plain script that sweeps is
     refused once, before any worker starts, saying what to add; under the guard it works."""
     script = SWEEP_SCRIPT.format(amplitudes=AMPLITUDES, fmu_dir=str(fmu_dir))
-    script += textwrap.dedent("""
+    script += (
+        textwrap.dedent("""
         if __name__ == "__main__":
             main()
-        """) if guarded else "main()\n"
+        """)
+        if guarded
+        else "main()\n"
+    )
     path = tmp_path / "study.py"
     path.write_text(script)
     proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True, timeout=240)
     if not guarded:
         assert proc.returncode != 0 and proc.stdout == ""
-        message = f"{path}: a sweep with workers starts them by importing this script anew; put the sweep under " \
-                  "'if __name__ == \"__main__\":' (or pass workers=1)"
+        message = (
+            f"{path}: a sweep with workers starts them by importing this script anew; put the sweep under "
+            "'if __name__ == \"__main__\":' (or pass workers=1)"
+        )
         assert proc.stderr.count(message) == 1 and proc.stderr.count("Traceback") == 1, proc.stderr
         return
     assert proc.returncode == 0, proc.stderr
-    assert json.loads(proc.stdout) == [Swimmer(amplitude=a).run(stop_time=4, fmu_dir=fmu_dir).metrics.U
-                                       for a in AMPLITUDES]
+    assert json.loads(proc.stdout) == [
+        Swimmer(amplitude=a).run(stop_time=4, fmu_dir=fmu_dir).metrics.U for a in AMPLITUDES
+    ]

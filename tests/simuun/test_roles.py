@@ -23,8 +23,9 @@ def test_builders_record_the_roles_of_their_components(fmu_dir):
     assert Roles.of(Swimmer().system(fmu_dir)) == Roles(body="body", links=7, gait="gait")
     assert Roles.of(CpgSwimmer(n_links=5).system(fmu_dir)) == Roles(body="body", links=5, cpg="cpg", segments=20)
     centering = Roles.of(Centering(walls="corridor", stop_time=10.0).system(fmu_dir))
-    assert centering == Roles(body="body", links=7, cpg="cpg", segments=20, sensors="sensors", pairs=2,
-                              controller="centering")
+    assert centering == Roles(
+        body="body", links=7, cpg="cpg", segments=20, sensors="sensors", pairs=2, controller="centering"
+    )
 
 
 def test_roles_survive_an_ssp_file(fmu_dir, tmp_path):
@@ -51,16 +52,20 @@ def test_metrics_follow_the_roles_not_the_names(fmu_dir):
     Roles(body="snake", links=7, gait="wave").record(system)
     reference = Swimmer(coupling="separate").system(fmu_dir)
     assert swimming_metrics(simulate(system, RUN), system).U == pytest.approx(
-        swimming_metrics(simulate(reference, RUN), reference).U, rel=1e-12)
+        swimming_metrics(simulate(reference, RUN), reference).U, rel=1e-12
+    )
 
 
-@pytest.mark.parametrize("annotation, fragment", [
-    ({"body": "body"}, "needs a body and its number of links"),
-    ({"body": "nobody", "links": "7"}, "body 'nobody' is not a component"),
-    ({"body": "body", "links": "seven"}, "links must be a whole number, got 'seven'"),
-    ({"body": "body", "links": "1"}, "links must be between 2 and 10000, got 1"),
-    ({"body": "body", "links": "7", "tail": "drag"}, "unknown role 'tail'"),
-])
+@pytest.mark.parametrize(
+    "annotation, fragment",
+    [
+        ({"body": "body"}, "needs a body and its number of links"),
+        ({"body": "nobody", "links": "7"}, "body 'nobody' is not a component"),
+        ({"body": "body", "links": "seven"}, "links must be a whole number, got 'seven'"),
+        ({"body": "body", "links": "1"}, "links must be between 2 and 10000, got 1"),
+        ({"body": "body", "links": "7", "tail": "drag"}, "unknown role 'tail'"),
+    ],
+)
 def test_a_malformed_roles_annotation_is_refused_in_one_line(fmu_dir, annotation, fragment):
     system = Swimmer().system(fmu_dir)
     system.annotations[ROLES] = annotation
@@ -74,13 +79,13 @@ def test_building_only_wires_and_the_drift_is_a_step_of_its_own(fmu_dir, monkeyp
     with pytest.raises(SimuunError, match="drift is not measured"):
         setup.system(fmu_dir)
     calibrated = setup.calibrated(fmu_dir)
-    assert -1.0 < calibrated.drift < -0.3                     # about -38 degrees for the report's body
+    assert -1.0 < calibrated.drift < -0.3  # about -38 degrees for the report's body
 
     def no_simulation(*args, **kwargs):
         raise AssertionError("simulated")
 
     monkeypatch.setattr(calibration, "simulate", no_simulation)
-    assert setup.calibrated(fmu_dir).drift == calibrated.drift    # the cached measurement
-    system = calibrated.system(fmu_dir)                            # wiring only
+    assert setup.calibrated(fmu_dir).drift == calibrated.drift  # the cached measurement
+    system = calibrated.system(fmu_dir)  # wiring only
     x, y, heading = calibrated.start_pose()
     assert system.get("body.heading0") == pytest.approx(heading - calibrated.drift)

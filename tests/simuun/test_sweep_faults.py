@@ -16,7 +16,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 from faulty import FaultySwimmer
 
@@ -48,9 +47,25 @@ def same_rows(table, reference) -> None:
 
 def start(tmp_path: Path, fmu_dir, *extra: str) -> tuple[subprocess.Popen, Path]:
     table = tmp_path / "t.csv"
-    argv = [sys.executable, "-m", "simuun.cli", "sweep", "swim", "--stop-time", str(STOP), "--fmu-dir", str(fmu_dir),
-            "--vary", "frequency=" + ",".join(f"{f:g}" for f in FAST + SLOW), "--workers", "2", "--out", str(table),
-            "--no-progress", *extra]
+    argv = [
+        sys.executable,
+        "-m",
+        "simuun.cli",
+        "sweep",
+        "swim",
+        "--stop-time",
+        str(STOP),
+        "--fmu-dir",
+        str(fmu_dir),
+        "--vary",
+        "frequency=" + ",".join(f"{f:g}" for f in FAST + SLOW),
+        "--workers",
+        "2",
+        "--out",
+        str(table),
+        "--no-progress",
+        *extra,
+    ]
     env = {**os.environ, "TMPDIR": str(tmp_path / "tmp")}
     (tmp_path / "tmp").mkdir()
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
@@ -93,20 +108,23 @@ def no_scratch_left(tmp_path: Path) -> None:
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_ends_the_sweep_within_2_s_keeping_the_finished_rows(signum, tmp_path, fmu_dir, reference):
     proc, table = start(tmp_path, fmu_dir)
-    wait_for_rows(proc, table, 2)          # the fast cases are in, the slow ones running
+    wait_for_rows(proc, table, 2)  # the fast cases are in, the slow ones running
     workers = children(proc.pid)
     sent = time.monotonic()
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=30)
     took = time.monotonic() - sent
     assert proc.returncode == 128 + signum and took < 2.0, (proc.returncode, took, err)
-    assert err.strip().splitlines()[-1] == (f"simuun: interrupted by {signal.Signals(signum).name}; the finished "
-                                            f"cases are in {table} (resume runs the rest)")
+    assert err.strip().splitlines()[-1] == (
+        f"simuun: interrupted by {signal.Signals(signum).name}; the finished "
+        f"cases are in {table} (resume runs the rest)"
+    )
     kept = read_table(table)
     assert sorted(kept["frequency"]) == FAST
     same_rows(kept, reference)
-    assert workers and all_gone(workers, within=1.0), [Path(f"/proc/{p}/cmdline").read_text() for p in workers
-                                                       if not gone(p)]
+    assert workers and all_gone(workers, within=1.0), [
+        Path(f"/proc/{p}/cmdline").read_text() for p in workers if not gone(p)
+    ]
     no_scratch_left(tmp_path)
 
 
@@ -145,8 +163,14 @@ def test_killing_the_parent_ends_its_workers_and_resume_completes_the_table(tmp_
 def test_a_case_past_its_time_limit_is_recorded_and_the_sweep_goes_on(fmu_dir, reference, monkeypatch):
     monkeypatch.setattr(pool, "KILL_GRACE", 1.0)
     start = time.monotonic()
-    table = sweep(FaultySwimmer(), vary={"fault": ["", "hang"], "frequency": [1.0, 30.0]}, stop_time=STOP,
-                  workers=2, fmu_dir=fmu_dir, case_timeout=0.8)
+    table = sweep(
+        FaultySwimmer(),
+        vary={"fault": ["", "hang"], "frequency": [1.0, 30.0]},
+        stop_time=STOP,
+        workers=2,
+        fmu_dir=fmu_dir,
+        case_timeout=0.8,
+    )
     took = time.monotonic() - start
     status = dict(zip(zip(table["fault"], table["frequency"]), table["status"]))
     # 30 Hz takes 2 s: the master stops it between steps; a hung call costs its worker
@@ -166,25 +190,28 @@ def test_a_case_that_kills_its_worker_is_recorded_as_crashed_and_resume_skips_it
     assert set(table["error"][2:]) == {"the worker process running this case died (killed by SIGSEGV)"}
     same_rows(table[:2].drop(columns="fault"), reference)
     again = sweep(FaultySwimmer(), vary=vary, stop_time=STOP, workers=2, fmu_dir=fmu_dir, out=out, resume=True)
-    assert again.equals(table)                              # nothing ran: the crashed cases are kept
-    retried = sweep(FaultySwimmer(), vary=vary, stop_time=STOP, workers=2, fmu_dir=fmu_dir, out=out, resume=True,
-                    retry_failed=True)
+    assert again.equals(table)  # nothing ran: the crashed cases are kept
+    retried = sweep(
+        FaultySwimmer(), vary=vary, stop_time=STOP, workers=2, fmu_dir=fmu_dir, out=out, resume=True, retry_failed=True
+    )
     assert list(retried["status"]) == ["ok", "ok", "crashed", "crashed"]
-    assert list(retried["wall_time_s"][:2]) == list(table["wall_time_s"][:2])   # the ok rows kept, not rerun
+    assert list(retried["wall_time_s"][:2]) == list(table["wall_time_s"][:2])  # the ok rows kept, not rerun
     assert list(retried["wall_time_s"][2:]) != list(table["wall_time_s"][2:])
 
 
 def test_an_interrupt_is_not_an_exception_that_except_exception_swallows(tmp_path, fmu_dir):
     assert not issubclass(SimulationInterrupted, Exception) and issubclass(SimulationInterrupted, KeyboardInterrupt)
     assert not issubclass(Interrupted, Exception)
-    script = ("import os, signal, sys, threading, simuun\n"
-              "threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()   # Ctrl-C, a second in\n"
-              "try:\n"
-              f"    simuun.Swimmer(frequency=100.0).run(stop_time=15, fmu_dir={str(fmu_dir)!r})\n"
-              "except Exception:\n"
-              "    sys.exit('swallowed')\n"
-              "except KeyboardInterrupt as exc:\n"
-              "    print(type(exc).__name__, len(exc.run.result) > 0)\n")
+    script = (
+        "import os, signal, sys, threading, simuun\n"
+        "threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()   # Ctrl-C, a second in\n"
+        "try:\n"
+        f"    simuun.Swimmer(frequency=100.0).run(stop_time=15, fmu_dir={str(fmu_dir)!r})\n"
+        "except Exception:\n"
+        "    sys.exit('swallowed')\n"
+        "except KeyboardInterrupt as exc:\n"
+        "    print(type(exc).__name__, len(exc.run.result) > 0)\n"
+    )
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=60)
     out, err = proc.stdout, proc.stderr
     assert proc.returncode == 0 and out.strip() == "SimulationInterrupted True", err

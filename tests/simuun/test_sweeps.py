@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
+from orchestrator.errors import SimuunError
 from orchestrator.ssp import write_ssp
 from simuun import Centering, CpgSwimmer, Swimmer, sweep
-from simuun.cli.options import parse_values
 from simuun.cli import main
-from orchestrator.errors import SimuunError
+from simuun.cli.options import parse_values
 from simuun.studies import results_name, run_sweep
 from simuun.tables import Table, read_table
 
@@ -41,9 +41,25 @@ def grid(tmp_path_factory, fmu_dir):
     folder = tmp_path_factory.mktemp("grid")
     bodies = folder / "bodies.csv"
     bodies.write_text("lambda-t,lambda-n\n1,10\n10,1\n")
-    argv = ["sweep", "swim", "--stop-time", "3", "--fmu-dir", str(fmu_dir), "--cases", str(bodies),
-            "--vary", "amplitude=20,40", "--vary", "link-mass=0.1,-1", "--workers", "2",
-            "--out", str(folder / "grid.csv"), "--json"]
+    argv = [
+        "sweep",
+        "swim",
+        "--stop-time",
+        "3",
+        "--fmu-dir",
+        str(fmu_dir),
+        "--cases",
+        str(bodies),
+        "--vary",
+        "amplitude=20,40",
+        "--vary",
+        "link-mass=0.1,-1",
+        "--workers",
+        "2",
+        "--out",
+        str(folder / "grid.csv"),
+        "--json",
+    ]
     proc = subprocess.run([sys.executable, "-m", "simuun.cli", *argv], capture_output=True, text=True, timeout=300)
     return proc, folder / "grid.csv", argv
 
@@ -73,8 +89,29 @@ def test_a_failing_case_is_recorded_and_the_others_finish(grid):
 def test_the_sweep_gives_the_very_U_of_a_single_swim_run(grid, fmu_dir, tmp_path, capsys):
     t = read_table(grid[1])
     row = t[(t["lambda_t"] == 10) & (t["amplitude"] == math.radians(40)) & (t["link_mass"] == 0.1)].iloc[0]
-    assert main(["swim", "--stop-time", "3", "--lambda-t", "10", "--lambda-n", "1", "--amplitude", "40",
-                 "--link-mass", "0.1", "--json", "--out", str(tmp_path / "one.csv"), "--fmu-dir", str(fmu_dir)]) == 0
+    assert (
+        main(
+            [
+                "swim",
+                "--stop-time",
+                "3",
+                "--lambda-t",
+                "10",
+                "--lambda-n",
+                "1",
+                "--amplitude",
+                "40",
+                "--link-mass",
+                "0.1",
+                "--json",
+                "--out",
+                str(tmp_path / "one.csv"),
+                "--fmu-dir",
+                str(fmu_dir),
+            ]
+        )
+        == 0
+    )
     single = json.loads(capsys.readouterr().out)
     for name in FIGURES:
         assert row[name] == single[name], name
@@ -84,12 +121,20 @@ def test_a_dask_cluster_gives_the_local_pools_table(grid, fmu_dir, tmp_path):
     from distributed import Client, LocalCluster
 
     order = ["lambda_t", "amplitude", "link_mass"]
-    local = read_table(grid[1]).sort_values(order).reset_index(drop=True)   # rows in the order they finished
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
-        table = sweep(Swimmer(), vary={"amplitude": [math.radians(20), math.radians(40)], "link_mass": [0.1, -1]},
-                      cases=[{"lambda_t": 1, "lambda_n": 10}, {"lambda_t": 10, "lambda_n": 1}], stop_time=3,
-                      fmu_dir=fmu_dir, out=tmp_path / "dask.csv", client=client)
+    local = read_table(grid[1]).sort_values(order).reset_index(drop=True)  # rows in the order they finished
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        table = sweep(
+            Swimmer(),
+            vary={"amplitude": [math.radians(20), math.radians(40)], "link_mass": [0.1, -1]},
+            cases=[{"lambda_t": 1, "lambda_n": 10}, {"lambda_t": 10, "lambda_n": 1}],
+            stop_time=3,
+            fmu_dir=fmu_dir,
+            out=tmp_path / "dask.csv",
+            client=client,
+        )
     table = table.sort_values(order).reset_index(drop=True)
     assert list(table.columns) == list(local.columns)
     for name in local.columns:
@@ -99,18 +144,34 @@ def test_a_dask_cluster_gives_the_local_pools_table(grid, fmu_dir, tmp_path):
 
 def test_resume_after_a_kill_runs_only_the_missing_cases(tmp_path, fmu_dir):
     table = tmp_path / "t.csv"
-    argv = [sys.executable, "-m", "simuun.cli", "sweep", "swim", "--stop-time", "3", "--fmu-dir", str(fmu_dir),
-            "--vary", "amplitude=10:80:5", "--workers", "1", "--out", str(table), "--json"]
+    argv = [
+        sys.executable,
+        "-m",
+        "simuun.cli",
+        "sweep",
+        "swim",
+        "--stop-time",
+        "3",
+        "--fmu-dir",
+        str(fmu_dir),
+        "--vary",
+        "amplitude=10:80:5",
+        "--workers",
+        "1",
+        "--out",
+        str(table),
+        "--json",
+    ]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and (not table.exists() or table.read_text().count("\n") < 3):
         time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGKILL)   # the whole sweep, as a kill of its job would
+    os.killpg(proc.pid, signal.SIGKILL)  # the whole sweep, as a kill of its job would
     proc.wait()
     before = table.read_text()
     lines = before.splitlines()
     assert before.endswith("\n") and 3 <= len(lines) < 16, "killed before the end"
-    assert all(len(line.split(",")) == len(lines[0].split(",")) for line in lines)   # no torn row
+    assert all(len(line.split(",")) == len(lines[0].split(",")) for line in lines)  # no torn row
     done = {line.split(",")[0] for line in lines[1:]}
 
     resumed = subprocess.run(argv + ["--resume"], capture_output=True, text=True, timeout=300)
@@ -118,7 +179,7 @@ def test_resume_after_a_kill_runs_only_the_missing_cases(tmp_path, fmu_dir):
     outcome = json.loads(resumed.stdout.splitlines()[-1])
     assert outcome == {**outcome, "cases": 15, "kept": len(done), "ran": 15 - len(done), "failed": 0}
     after = table.read_text()
-    assert after.startswith(before)                        # the finished rows stay as they were
+    assert after.startswith(before)  # the finished rows stay as they were
     t = read_table(table)
     assert np.degrees(sorted(t["amplitude"])) == pytest.approx(range(10, 81, 5)) and set(t["status"]) == {"ok"}
 
@@ -134,18 +195,39 @@ def test_resume_continues_only_the_same_study_and_only_its_own_cases(tmp_path, f
     before = table.read_text()
     assert json.loads((tmp_path / "t.csv-study.json").read_text())["field lambda_t"] == "1.0"
     with pytest.raises(SimuunError, match="computed with field lambda_n = 10.0, this sweep has 1.0"):
-        sweep(Swimmer(lambda_t=10.0, lambda_n=1.0), vary={"amplitude": angles}, stop_time=3, fmu_dir=fmu_dir,
-              workers=1, out=table, resume=True)
+        sweep(
+            Swimmer(lambda_t=10.0, lambda_n=1.0),
+            vary={"amplitude": angles},
+            stop_time=3,
+            fmu_dir=fmu_dir,
+            workers=1,
+            out=table,
+            resume=True,
+        )
     with pytest.raises(SimuunError, match="stop_time = 3, this sweep has 4"):
         sweep(Swimmer(), vary={"amplitude": angles}, stop_time=4, fmu_dir=fmu_dir, workers=1, out=table, resume=True)
     assert table.read_text() == before
 
-    outcome = run_sweep(Swimmer(), [{"amplitude": angles[0]}, {"amplitude": angles[2]}], table, stop_time=3,
-                        fmu_dir=fmu_dir, workers=1, resume=True)
+    outcome = run_sweep(
+        Swimmer(),
+        [{"amplitude": angles[0]}, {"amplitude": angles[2]}],
+        table,
+        stop_time=3,
+        fmu_dir=fmu_dir,
+        workers=1,
+        resume=True,
+    )
     assert (outcome.cases, outcome.ran, outcome.kept, outcome.others) == (2, 0, 2, 1)
-    assert len(read_table(table)) == 3                     # nothing finished is lost
-    again = sweep(Swimmer(), vary={"amplitude": [angles[0], angles[2]]}, stop_time=3, fmu_dir=fmu_dir, workers=1,
-                  out=table, resume=True)
+    assert len(read_table(table)) == 3  # nothing finished is lost
+    again = sweep(
+        Swimmer(),
+        vary={"amplitude": [angles[0], angles[2]]},
+        stop_time=3,
+        fmu_dir=fmu_dir,
+        workers=1,
+        out=table,
+        resume=True,
+    )
     assert list(again["U"]) == [first["U"][0], first["U"][2]]
     with pytest.raises(SimuunError, match="case 2 repeats case 1"):
         sweep(Swimmer(), vary={"n_links": [7, 7.0]}, stop_time=3, fmu_dir=fmu_dir, workers=1)
@@ -178,8 +260,9 @@ def test_a_system_sweep_sets_variables_and_keeps_the_scaling_law(tmp_path, fmu_d
     cases = tmp_path / "cases.csv"
     cases.write_text("body.drag.lambda_t,body.drag.lambda_n,body.link[*].mass\n1,10,0.1\n3,30,0.3\n")
     table = tmp_path / "t.csv"
-    assert main(["sweep", str(ssp), "--cases", str(cases), "--stop-time", "3", "--workers", "1",
-                 "--out", str(table)]) == 0
+    assert (
+        main(["sweep", str(ssp), "--cases", str(cases), "--stop-time", "3", "--workers", "1", "--out", str(table)]) == 0
+    )
     assert "2 cases: 2 run, 0 failed" in capsys.readouterr().out
     t = read_table(table)
     assert list(t.columns[:3]) == ["body.drag.lambda_t", "body.drag.lambda_n", "body.link[*].mass"]
@@ -193,7 +276,7 @@ def test_cpg_sweep_tables_the_joint_amplitudes_and_turns_with_the_drive(fmu_dir)
     assert set(t["status"]) == {"ok"}
     assert all(f"joint_amplitudes[{i}]" in t.columns for i in range(1, 7))
     assert (t["cpg_frequency"] > 2).all() and (t["joint_amplitudes[3]"] > math.radians(10)).all()
-    assert t["heading_rate"][1] > t["heading_rate"][0] + 0.03   # a stronger left drive turns left
+    assert t["heading_rate"][1] > t["heading_rate"][0] + 0.03  # a stronger left drive turns left
 
 
 def test_ranges_are_inclusive_and_decimal():
@@ -203,22 +286,25 @@ def test_ranges_are_inclusive_and_decimal():
     assert parse_values("a", "10, 20,30") == ["10", "20", "30"]
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (["--vary", "amplitude=10:80"], "a range is START:STOP:STEP"),
-    (["--vary", "amplitude=10:x:5"], "must be numbers"),
-    (["--vary", "amplitude=10:80:0"], "STEP of a range must be positive"),
-    (["--vary", "amplitude=80:10:10"], "ends (10) before it starts (80)"),
-    (["--vary", "amplitude=10,,20"], "an empty value"),
-    (["--vary", "amplitude"], "not of the form OPTION=VALUES"),
-    (["--vary", "ampltude=10"], "no option --ampltude; did you mean amplitude?"),
-    (["--vary", "amplitude=10", "--vary", "amplitude=20"], "'amplitude' is varied twice"),
-    (["--vary", "lambda-t=1", "--vary", "lambda_t=2"], "'lambda_t' is varied twice"),
-    (["--vary", "amplitude=10,10"], "case 2 repeats case 1"),
-    (["--vary", "amplitude=200"], "--amplitude '200': 200 degrees is more than 180 in magnitude"),
-    (["--vary", "gait=walking"], "--gait 'walking': give one of travelling, rotation, parking"),
-    (["--vary", "amplitude=10", "--plot", "x.png"], "--plot writes the files of one run"),
-    ([], "nothing to sweep"),
-])
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["--vary", "amplitude=10:80"], "a range is START:STOP:STEP"),
+        (["--vary", "amplitude=10:x:5"], "must be numbers"),
+        (["--vary", "amplitude=10:80:0"], "STEP of a range must be positive"),
+        (["--vary", "amplitude=80:10:10"], "ends (10) before it starts (80)"),
+        (["--vary", "amplitude=10,,20"], "an empty value"),
+        (["--vary", "amplitude"], "not of the form OPTION=VALUES"),
+        (["--vary", "ampltude=10"], "no option --ampltude; did you mean amplitude?"),
+        (["--vary", "amplitude=10", "--vary", "amplitude=20"], "'amplitude' is varied twice"),
+        (["--vary", "lambda-t=1", "--vary", "lambda_t=2"], "'lambda_t' is varied twice"),
+        (["--vary", "amplitude=10,10"], "case 2 repeats case 1"),
+        (["--vary", "amplitude=200"], "--amplitude '200': 200 degrees is more than 180 in magnitude"),
+        (["--vary", "gait=walking"], "--gait 'walking': give one of travelling, rotation, parking"),
+        (["--vary", "amplitude=10", "--plot", "x.png"], "--plot writes the files of one run"),
+        ([], "nothing to sweep"),
+    ],
+)
 def test_bad_sweeps_get_one_line_errors(args, fragment, tmp_path, capsys):
     out = tmp_path / "t.csv"
     assert main(["sweep", "swim", *args, "--out", str(out)]) == 1
@@ -237,20 +323,27 @@ def test_a_bad_cases_file_and_an_unknown_study_get_one_line_errors(tmp_path, cap
 
 def test_a_centering_sweep_tables_the_passage(fmu_dir):
     # the report's gain, under which the swimmer keeps most of its start offset over 4 s
-    t = sweep(Centering.report(walls="corridor"), vary={"start_offset": [0, 0.1]}, stop_time=4, fmu_dir=fmu_dir,
-              workers=1)
+    t = sweep(
+        Centering.report(walls="corridor"), vary={"start_offset": [0, 0.1]}, stop_time=4, fmu_dir=fmu_dir, workers=1
+    )
     assert set(t["status"]) == {"ok"} and (t["min_clearance"] > 0).all() and (t["touched"] == 0).all()
-    assert t["exit_time"].isna().all() and (t["reached_exit"] == 0).all()   # 31 m of corridor
-    assert t["mean_offset"][1] > t["mean_offset"][0] + 0.05   # started 0.1 m off the midline
+    assert t["exit_time"].isna().all() and (t["reached_exit"] == 0).all()  # 31 m of corridor
+    assert t["mean_offset"][1] > t["mean_offset"][0] + 0.05  # started 0.1 m off the midline
 
 
 def test_the_fmus_are_built_once_before_the_workers_start(tmp_path):
     fmus = tmp_path / "fmus"
-    table = sweep(Swimmer(), vary={"amplitude": np.radians([20, 40, 60])}, stop_time=3, fmu_dir=fmus, workers=2,
-                  out=tmp_path / "t.csv")
+    table = sweep(
+        Swimmer(),
+        vary={"amplitude": np.radians([20, 40, 60])},
+        stop_time=3,
+        fmu_dir=fmus,
+        workers=2,
+        out=tmp_path / "t.csv",
+    )
     assert set(table["status"]) == {"ok"}
     built = sorted(fmus.glob("*.fmu"))
-    assert [p.name for p in built] == ["BodyChain7Prescribed.fmu", "Gait7.fmu"]   # the body carries its drag
+    assert [p.name for p in built] == ["BodyChain7Prescribed.fmu", "Gait7.fmu"]  # the body carries its drag
     # the lock is taken after the parent set up the first case; no worker wrote an FMU since
     started = (tmp_path / ".t.csv.lock").stat().st_mtime
     assert max(p.stat().st_mtime for p in built) <= started
@@ -262,10 +355,26 @@ def test_a_crawl_sweep_runs_each_case_as_simuun_crawl_does(tmp_path, fmu_dir, ca
     in a file named by its values."""
     table, results = tmp_path / "crawl.csv", tmp_path / "results"
     common = ["--stop-time", "3", "--fmu-dir", str(fmu_dir)]
-    assert main(["sweep", "crawl", *common, "--vary", "mu-n=0.3,-1", "--workers", "1", "--out", str(table),
-                 "--results", str(results)]) == 1
+    assert (
+        main(
+            [
+                "sweep",
+                "crawl",
+                *common,
+                "--vary",
+                "mu-n=0.3,-1",
+                "--workers",
+                "1",
+                "--out",
+                str(table),
+                "--results",
+                str(results),
+            ]
+        )
+        == 1
+    )
     capsys.readouterr()
-    t = read_table(table).set_index("friction.mu_n")   # the refused case's row comes first
+    t = read_table(table).set_index("friction.mu_n")  # the refused case's row comes first
     assert list(t["status"][[0.3, -1]]) == ["ok", "error"]
     assert "friction: mu_n must be a non-negative number, got -1" in t["error"][-1]
     assert t["results"][0.3] == results_name({"friction.mu_n": 0.3}) and t["results"][-1] == ""

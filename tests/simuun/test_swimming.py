@@ -81,10 +81,12 @@ def test_the_step_shrinks_with_the_drag_coupling_s_gain():
     the step. Embedded: the step follows the wave period alone."""
     base = Swimmer(amplitude=math.radians(40), coupling="separate").settings().step
     assert Swimmer(amplitude=math.radians(80), coupling="separate").settings().step == pytest.approx(base / 2)
-    assert Swimmer(amplitude=math.radians(40), lambda_n=20.0, coupling="separate").settings().step == \
-        pytest.approx(base / 2)
-    assert Swimmer(amplitude=math.radians(40), frequency=2.0, coupling="separate").settings().step == \
-        pytest.approx(base / 2)
+    assert Swimmer(amplitude=math.radians(40), lambda_n=20.0, coupling="separate").settings().step == pytest.approx(
+        base / 2
+    )
+    assert Swimmer(amplitude=math.radians(40), frequency=2.0, coupling="separate").settings().step == pytest.approx(
+        base / 2
+    )
     assert Swimmer(coupling="separate").settings().step == pytest.approx(0.025)
     assert Swimmer(amplitude=math.radians(80), lambda_n=20.0).settings().step == pytest.approx(1 / 6)
     assert Swimmer(frequency=2.0).settings().step == pytest.approx(1 / 12)
@@ -103,8 +105,11 @@ def test_U_over_f_is_independent_of_frequency(fmu_dir):
     ratios = [own_U(Swimmer(frequency=f), fmu_dir, 8.0 / f) / f for f in (0.5, 1.0, 2.0)]
     assert ratios[0] > 0.1
     np.testing.assert_allclose(ratios, ratios[1], rtol=1e-5)
-    ratios = [cosim_U(Swimmer(frequency=f, coupling="separate"), fmu_dir,
-                      MasterSettings(stop_time=8.0 / f, step=0.01 / f)) / f for f in (0.5, 1.0, 2.0)]
+    ratios = [
+        cosim_U(Swimmer(frequency=f, coupling="separate"), fmu_dir, MasterSettings(stop_time=8.0 / f, step=0.01 / f))
+        / f
+        for f in (0.5, 1.0, 2.0)
+    ]
     assert ratios[0] > 0.1
     np.testing.assert_allclose(ratios, ratios[1], rtol=1e-5)
 
@@ -120,7 +125,7 @@ def test_U_depends_only_on_drag_to_mass_ratio(fmu_dir):
 
 def test_jacobi_and_gauss_seidel_agree_on_the_swimmer(fmu_dir):
     settings = dict(stop_time=6.0, step=0.01)
-    separate = Swimmer(coupling="separate")   # the embedded drag has no loop between the FMUs
+    separate = Swimmer(coupling="separate")  # the embedded drag has no loop between the FMUs
     u_j = cosim_U(separate, fmu_dir, MasterSettings(**settings, algorithm="jacobi"))
     u_gs = cosim_U(separate, fmu_dir, MasterSettings(**settings, algorithm="gauss-seidel"))
     assert u_gs == pytest.approx(u_j, rel=1e-3)
@@ -130,8 +135,7 @@ def test_coupling_error_shrinks_with_the_step(fmu_dir):
     """Constant inputs over a step: the separate drag's error in U is first order in the step."""
     u_ref = reference_U(Swimmer(), stop_time=6.0)
     separate = Swimmer(coupling="separate")
-    errors = [abs(cosim_U(separate, fmu_dir, MasterSettings(stop_time=6.0, step=h)) / u_ref - 1)
-              for h in (0.02, 0.01)]
+    errors = [abs(cosim_U(separate, fmu_dir, MasterSettings(stop_time=6.0, step=h)) / u_ref - 1) for h in (0.02, 0.01)]
     assert errors[1] < errors[0]
     assert 1.6 < errors[0] / errors[1] < 2.5
 
@@ -139,13 +143,17 @@ def test_coupling_error_shrinks_with_the_step(fmu_dir):
 def test_body_outputs_are_consistent_with_the_gait(fmu_dir):
     """After each step the body's joint angles are the gait's, at the same time."""
     system = Swimmer().system(fmu_dir)
-    result = simulate(system, MasterSettings(stop_time=0.5, step=0.01),
-                      output=["gait.joint[*].angle", "body.joint[*].angle", "body.com.x", "body.com.y"])
+    result = simulate(
+        system,
+        MasterSettings(stop_time=0.5, step=0.01),
+        output=["gait.joint[*].angle", "body.joint[*].angle", "body.com.x", "body.com.y"],
+    )
     for i in range(1, 7):
         np.testing.assert_allclose(result[f"body.joint[{i}].angle"], result[f"gait.joint[{i}].angle"], atol=1e-12)
 
 
 # -- the body carrying its drag (coupling embedded) -----------------------------------
+
 
 def test_the_body_s_embedded_drag_is_the_drag_model_s_law():
     """One law, one function: the body and the drag model FMU build it the same way."""
@@ -166,12 +174,16 @@ def test_a_pushed_body_reaches_the_terminal_velocity_of_its_embedded_drag(fmu_di
 
     s = System("pushed")
     s.add_component("body", build_fmu(FmuSpec("body_chain", 3, actuation), fmu_dir))
-    for name, value in (("environment", "fluid"), ("drag.lambda_t", 10.0), ("drag.lambda_n", 40.0),
-                        ("link[*].fx", 0.1)):
+    for name, value in (
+        ("environment", "fluid"),
+        ("drag.lambda_t", 10.0),
+        ("drag.lambda_n", 40.0),
+        ("link[*].fx", 0.1),
+    ):
         s.set(f"body.{name}", value)
     settings = MasterSettings(stop_time=3.0, step=0.1)
     result = simulate(s, settings, output=["body.com.vx", "body.com.vy"])
-    assert result["body.com.vx"][-1] == pytest.approx(math.sqrt(0.1 / 10.0), rel=1e-5)   # the body's rtol
+    assert result["body.com.vx"][-1] == pytest.approx(math.sqrt(0.1 / 10.0), rel=1e-5)  # the body's rtol
     assert abs(result["body.com.vy"][-1]) < 1e-12
     s.set("body.link[*].fx", 0.0)
     s.set("body.link[*].fy", -0.1)
@@ -188,12 +200,15 @@ def test_embedded_and_separate_drag_follow_the_monolithic_path_at_a_small_step(f
     (8e-8 m against 1.1e-5 m)."""
     from simuun.monolithic import SwimmerParams, simulate_swimmer
 
-    reference = simulate_swimmer(SwimmerParams.of(Swimmer()), stop_time=2.0, output_interval=0.0025,
-                                 rtol=1e-11, atol=1e-13).com
+    reference = simulate_swimmer(
+        SwimmerParams.of(Swimmer()), stop_time=2.0, output_interval=0.0025, rtol=1e-11, atol=1e-13
+    ).com
     travel = np.abs(reference[-1]).max()
     assert travel > 0.25
-    for coupling, settings, tolerance in (("embedded", MasterSettings(stop_time=2.0, step=0.0025), 1e-6),
-                                          ("separate", replace(SWIM_SETTINGS, stop_time=2.0, step=0.0025), 1e-4)):
+    for coupling, settings, tolerance in (
+        ("embedded", MasterSettings(stop_time=2.0, step=0.0025), 1e-6),
+        ("separate", replace(SWIM_SETTINGS, stop_time=2.0, step=0.0025), 1e-4),
+    ):
         system = Swimmer(coupling=coupling).system(fmu_dir)
         result = simulate(system, settings, output=["body.com.x", "body.com.y"])
         path = np.column_stack((result["body.com.x"], result["body.com.y"]))

@@ -9,11 +9,11 @@ Integer, Boolean and String variables: ``bounces`` counts impacts, ``impact`` is
 when the last step held one, ``resting`` once the ball has stopped; ``mode`` is a String
 parameter.
 """
+
 import ctypes
 import math
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-
 
 # pythonfmu 0.7.0's loader runs this script again at every fmi2Instantiate and then
 # releases one reference too many to its namespace, so a second instance in one process
@@ -60,9 +60,9 @@ class BouncingBall(Fmi2Slave):
         left = step_size
         while left > 0 and not self.resting:
             # time to the floor: h + v s - g s^2 / 2 = 0, the positive root
-            s = (self.v + math.sqrt(self.v ** 2 + 2 * self.g * self.h)) / self.g
+            s = (self.v + math.sqrt(self.v**2 + 2 * self.g * self.h)) / self.g
             if s > left:
-                self.h += self.v * left - 0.5 * self.g * left ** 2
+                self.h += self.v * left - 0.5 * self.g * left**2
                 self.v -= self.g * left
                 break
             speed = self.g * s - self.v  # downwards, at the impact

@@ -9,10 +9,10 @@ every output depends on every input):
 - ``tag_length``, ``word_length``: the lengths of the String parameter ``tag`` and of
   the String input ``word``.
 """
+
 import ctypes
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-
 
 # pythonfmu 0.7.0's loader runs this script again at every fmi2Instantiate and then
 # releases one reference too many to its namespace, so a second instance in one process
