@@ -1,0 +1,25 @@
+"""The house's habits, checked with every run of the suite: the whole tree passes ruff's
+lint (pyflakes, pycodestyle, isort, bugbear, pyupgrade, numpy rules) and is formatted as
+ruff formats it, under the configuration in pyproject.toml."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def ruff(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "ruff", *args], cwd=ROOT, capture_output=True, text=True)
+
+
+def test_the_tree_passes_ruffs_lint():
+    proc = ruff("check", "--output-format", "concise", ".")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_the_tree_is_formatted():
+    proc = ruff("format", "--check", ".")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
