@@ -19,6 +19,7 @@ sweep outlives whatever a case does to its worker.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import multiprocessing
 import os
 import shutil
@@ -179,30 +180,44 @@ def _signals_ignored() -> Iterator[None]:
 
 
 # -- in the worker ---------------------------------------------------------------------
+class _ParentGone(BaseException):
+    """Raised in a worker's main thread when its parent is gone: the case stops writing."""
+
+
 def _serve(connection: Connection, parent: int, scratch: str) -> None:
-    """A worker's life: run the cases the parent sends, one at a time, until it closes
-    the pipe or dies."""
+    """A worker's life: run the cases the parent sends, one at a time, until its parent
+    is gone (the pipe closed, or the watcher says so): then it removes its scratch
+    folder and ends."""
     # the signals of a terminal reach the whole process group: the parent decides
     for signum in SIGNALS:
         signal.signal(signum, signal.SIG_IGN)
     tempfile.tempdir = scratch  # the run's unpacked FMUs go where the parent removes them
     threading.Thread(target=_watch_parent, args=(parent, scratch), name="simuun-parent-watch", daemon=True).start()
-    while True:
-        try:
+    try:
+        while True:
             job, stop_time, options, fmu_dir, time_limit = connection.recv()
-        except (EOFError, OSError):
-            return
-        k, model, results = job
-        connection.send(_STARTED)
-        connection.send(run_case(model, stop_time, options, fmu_dir, results, time_limit=time_limit))
+            k, model, results = job
+            connection.send(_STARTED)
+            connection.send(run_case(model, stop_time, options, fmu_dir, results, time_limit=time_limit))
+    except (EOFError, OSError, _ParentGone):
+        _leave(scratch)
 
 
 def _watch_parent(parent: int, scratch: str) -> None:
-    """End this worker when its parent is gone (killed with -9, it could not say so),
-    removing its scratch folder first (for up to a second: the case running here may
-    still be writing into it)."""
+    """End this worker when its parent is gone (killed with -9, it could not say so).
+    The case running here may still be writing into the scratch folder (unpacking an
+    FMU): it is stopped first, at its next Python instruction; one stuck in native code
+    writes nothing, and the folder is removed from here."""
     while os.getppid() == parent:
         time.sleep(WATCH_PERIOD)
+    main = threading.main_thread().ident
+    ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(main), ctypes.py_object(_ParentGone))
+    time.sleep(WATCH_PERIOD)
+    _leave(scratch)
+
+
+def _leave(scratch: str) -> None:
+    """Remove the scratch folder and end the process at once (nothing is left to save)."""
     for _ in range(20):
         shutil.rmtree(scratch, ignore_errors=True)
         if not os.path.exists(scratch):
