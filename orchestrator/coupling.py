@@ -18,6 +18,7 @@ Anderson mixing) builds a secant model of the inverse Jacobian from the iterates
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 EXTRAPOLATIONS = {"constant": 0, "linear": 1, "quadratic": 2}
 
@@ -37,9 +38,9 @@ class Extrapolator:
         self.order = order
         self.times: list[float] = []  # newest first
         self.values = np.empty((order + 1, 0))  # row k: the values at times[k]
-        self._weights_for: dict[tuple, np.ndarray] = {}
+        self._weights_for: dict[tuple[tuple[float, ...], float, bool], NDArray[np.float64]] = {}
 
-    def push(self, t: float, values: np.ndarray) -> None:
+    def push(self, t: float, values: NDArray[np.float64]) -> None:
         # a rolled-back step or a re-initialisation at the same time replaces the point
         stale = 0
         while stale < len(self.times) and self.times[stale] >= t:
@@ -58,11 +59,12 @@ class Extrapolator:
         self.times.insert(0, t)
 
     @property
-    def latest(self) -> np.ndarray:
+    def latest(self) -> NDArray[np.float64]:
         """The values at the newest point."""
-        return self.values[0]
+        latest: NDArray[np.float64] = self.values[0]
+        return latest
 
-    def _weights(self, h: float, mean: bool) -> np.ndarray:
+    def _weights(self, h: float, mean: bool) -> NDArray[np.float64]:
         """Weight of each stored point in the polynomial's value at ``t_k + h`` or, with
         ``mean``, in its mean over ``[t_k, t_k + h]``."""
         s = tuple(t - self.times[0] for t in self.times)  # times after the newest point
@@ -86,13 +88,15 @@ class Extrapolator:
             weights.append(sum(c * h**p / ((p + 1) if mean else 1) for p, c in enumerate(coefficients)))
         return weights
 
-    def mean(self, h: float) -> np.ndarray:
+    def mean(self, h: float) -> NDArray[np.float64]:
         """Mean over ``[t_k, t_k + h]`` of the extrapolating polynomial (the held value)."""
-        return np.dot(self._weights(h, mean=True), self.values[: len(self.times)])
+        mean: NDArray[np.float64] = np.dot(self._weights(h, mean=True), self.values[: len(self.times)])
+        return mean
 
-    def at(self, h: float) -> np.ndarray:
+    def at(self, h: float) -> NDArray[np.float64]:
         """The extrapolating polynomial at ``t_k + h``: the prediction the step is checked against."""
-        return np.dot(self._weights(h, mean=False), self.values[: len(self.times)])
+        value: NDArray[np.float64] = np.dot(self._weights(h, mean=False), self.values[: len(self.times)])
+        return value
 
     @property
     def reached_order(self) -> int:
@@ -110,7 +114,7 @@ class Relaxation:
     def reset(self) -> None:
         pass
 
-    def update(self, x: np.ndarray, hx: np.ndarray) -> np.ndarray:
+    def update(self, x: NDArray[np.float64], hx: NDArray[np.float64]) -> NDArray[np.float64]:
         return x + self.omega * (hx - x)
 
 
@@ -124,10 +128,10 @@ class IQNILS:
         self.reset()
 
     def reset(self) -> None:
-        self._r: list[np.ndarray] = []
-        self._hx: list[np.ndarray] = []
+        self._r: list[NDArray[np.float64]] = []
+        self._hx: list[NDArray[np.float64]] = []
 
-    def update(self, x: np.ndarray, hx: np.ndarray) -> np.ndarray:
+    def update(self, x: NDArray[np.float64], hx: NDArray[np.float64]) -> NDArray[np.float64]:
         r = hx - x
         self._r.append(r)
         self._hx.append(hx)
@@ -143,7 +147,7 @@ class IQNILS:
 ACCELERATIONS = {"relaxation": Relaxation, "iqn-ils": IQNILS}
 
 
-def scaled_norm(residual: np.ndarray, reference: np.ndarray, rtol: float, atol: float) -> float:
+def scaled_norm(residual: NDArray[np.float64], reference: NDArray[np.float64], rtol: float, atol: float) -> float:
     """Largest residual relative to ``atol + rtol |reference|`` (<= 1 means converged)."""
     if residual.size == 0:
         return 0.0

@@ -31,8 +31,13 @@ from __future__ import annotations
 
 import re
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal
+
+if TYPE_CHECKING:
+    from matplotlib.textpath import TextToPath  # imported where it is used: matplotlib is slow to import
 
 from .errors import SimuunError, SystemDescriptionError
 from .system import Connection, System
@@ -168,10 +173,12 @@ _COLOURS = [
     "#bcbd22",
 ]
 
-_measurer = None
+_measurer: TextToPath | None = None
 
 
-def _text_width(text: str, size: float, weight: str = "normal", style: str = "normal") -> float:
+def _text_width(
+    text: str, size: float, weight: str = "normal", style: Literal["normal", "italic", "oblique"] = "normal"
+) -> float:
     global _measurer
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import TextToPath
@@ -283,7 +290,7 @@ def _order(names: list[str], buses: list[Bus]) -> list[str]:
         if remaining:  # every one left is on a cycle: break it where it costs least
             live, placed = set(remaining), set(left)
 
-            def merit(m: str, live: set[str] = live, placed: set[str] = placed):
+            def merit(m: str, live: set[str] = live, placed: set[str] = placed) -> tuple[int, bool, int, int]:
                 out_live = [t for t in succ[m] if t in live]
                 in_live = [t for t in pred[m] if t in live]
                 return (
@@ -322,12 +329,12 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
         )
 
     # rows: barycentres of the neighbours in the previous column, then the next
-    def sweep(cols, neighbours_of):
+    def sweep(cols: list[list[str]], neighbours_of: Callable[[str], list[str]]) -> None:
         for c in range(1, len(cols)):
             row = {n: i for i, n in enumerate(cols[c - 1])}
             here = {n: i for i, n in enumerate(cols[c])}
 
-            def centre(n, row=row, here=here):
+            def centre(n: str, row: dict[str, int] = row, here: dict[str, int] = here) -> tuple[float, int]:
                 near = [row[m] for m in neighbours_of(n) if m in row]
                 return ((sum(near) / len(near)) if near else here[n], here[n])
 
@@ -360,7 +367,7 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
         e.text_h = _text_height(e.text.count("\n") + 1, _LABEL_SIZE)
 
     # ports: over wires at the top of a side, feedback at the bottom, so that they nest
-    def side_key(e: _Edge, other: str):
+    def side_key(e: _Edge, other: str) -> tuple[int, float]:
         if e.kind == "over":
             return (0, -e.lane)
         if e.kind == "under":
@@ -387,16 +394,18 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
             + 0.4,
         )
         content = _text_height(1, name_size) + 2 * _text_height(1, small) + 0.32
-        right_slots = [max(_MIN_SLOT, 2 * e.text_h + 4 * _PAD) if e.kind == "direct" else _MIN_SLOT for e in b.right]
-        left_slots = [_MIN_SLOT for _ in b.left]
+        right_slots: list[float] = [
+            max(_MIN_SLOT, 2 * e.text_h + 4 * _PAD) if e.kind == "direct" else _MIN_SLOT for e in b.right
+        ]
+        left_slots: list[float] = [_MIN_SLOT for _ in b.left]
         b.height = max(content, sum(right_slots), sum(left_slots))
         for slots, side, attr in ((right_slots, b.right, "y_out"), (left_slots, b.left, "y_in")):
             if not slots:
                 continue
             extra = (b.height - sum(slots)) / len(slots)
             top = b.height / 2
-            for s, e in zip(slots, side):
-                h = s + extra
+            for slot, e in zip(slots, side):
+                h = slot + extra
                 setattr(e, attr, top - h / 2)
                 top -= h
 
@@ -408,7 +417,7 @@ def _layout(system: System, buses: list[Bus]) -> tuple[dict[str, _Block], list[_
             blocks[n].y = top - blocks[n].height / 2
             top -= blocks[n].height + _BLOCK_VGAP
 
-    def shift_column(c: int, dy: float):
+    def shift_column(c: int, dy: float) -> None:
         for n in columns[c]:
             blocks[n].y += dy
 

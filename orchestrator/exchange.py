@@ -21,7 +21,7 @@ from .instance import Instance, RealBatch
 from .system import System
 
 
-def pattern_regex(patterns: str) -> re.Pattern:
+def pattern_regex(patterns: str) -> re.Pattern[str]:
     """Space-separated ``component.variable`` patterns: ``[*]`` any index, ``*`` anything,
     ``?`` any one character."""
     parts = []
@@ -50,7 +50,14 @@ class _Op:
     component's outputs is such a batch; any other set gathers its sources into a
     buffer of its own."""
 
-    def __init__(self, batch: Batch, instance: Instance, slots: dict, source_of: dict, signals: np.ndarray):
+    def __init__(
+        self,
+        batch: Batch,
+        instance: Instance,
+        slots: dict[tuple[str, str], int],
+        source_of: dict[tuple[str, str], tuple[str, str]],
+        signals: np.ndarray,
+    ):
         self.batch, self.instance, self.signals = batch, instance, signals
         self.component, self.kind = batch.component, batch.kind
         variables = instance.component.model.variables
@@ -74,8 +81,10 @@ class _Op:
             self.read = self.real.get if self.direct and not self.other else self._read
         else:
             self._from_signals = RealBatch(instance, vrs, in_signals) if self.direct else None
-            self.send = self._from_signals.send if self.direct and not self.other else self.run
-            self._sources = in_signals if self.direct else self.real.values
+            # (in_signals and _from_signals are there exactly when the batch is direct)
+            direct = self._from_signals
+            self.send = direct.send if direct is not None and not self.other else self.run
+            self._sources = in_signals if in_signals is not None else self.real.values
             self._sent = np.full(len(real), np.nan)
         # after Gauss-Seidel steps most batches are current (Instance.version): the pass then
         # makes no call for them
@@ -97,6 +106,7 @@ class _Op:
         if inst.inputs_version == self._stamp and not self.other and self._sources.tobytes() == self._sent.tobytes():
             return
         if self.direct:
+            assert self._from_signals is not None  # a direct set's own batch
             self._from_signals.send()
         else:
             self.real.send()
@@ -114,6 +124,7 @@ class _Op:
             self.check()
             return
         if source is None and self.direct:
+            assert self._from_signals is not None  # a direct set's own batch
             self._from_signals.send()
         else:
             source = self.signals if source is None else source
@@ -166,7 +177,7 @@ class _Checks:
                 op.check()
 
 
-def _typed(kind: str, value: float):
+def _typed(kind: str, value: float) -> bool | int:
     return bool(value) if kind == "Boolean" else int(value)
 
 
@@ -177,8 +188,8 @@ class _LoopOp:
         self,
         loop: Loop,
         instances: dict[str, Instance],
-        slots,
-        source_of,
+        slots: dict[tuple[str, str], int],
+        source_of: dict[tuple[str, str], tuple[str, str]],
         signals: np.ndarray,
         tolerance: float,
         iterations: int,
@@ -306,9 +317,9 @@ class Exchange:
             values.take(rows, out=batch.values, mode="clip")  # valid rows: no buffered copy
             batch.send()
 
-    def _compile(self, if_changed: bool = False) -> list[Callable[[], None]]:
+    def _compile(self, if_changed: bool = False) -> list[Callable[[], object]]:
         """The calls of one propagation pass: each run of gets checked once after it."""
-        calls: list[Callable[[], None]] = []
+        calls: list[Callable[[], object]] = []
         gets: list[_Op] = []
         for op in self.ops + [None]:
             if isinstance(op, _Op) and op.kind == "get":

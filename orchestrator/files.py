@@ -20,7 +20,7 @@ class OutputError(SimuunError):
     """A result, system or FMU file that could not be written."""
 
 
-def write_atomically(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
+def write_atomically(path: str | os.PathLike[str], write: Callable[[Path], object]) -> Path:
     """Have ``write(tmp)`` create a file at ``tmp``, then rename it to ``path``.
 
     ``tmp`` is a fresh name in the folder of ``path`` (created if needed), so the rename

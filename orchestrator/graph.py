@@ -180,7 +180,7 @@ def _add_reads(schedule: list[Batch | Loop], read: dict[str, set[str]], system: 
     set of the inputs it depends on directly (a new batch at the end when there is none):
     an output of the state alone, or of inputs set early, costs no FMI call of its own."""
 
-    def sets(item, comp: str) -> set[str]:
+    def sets(item: Batch | Loop, comp: str) -> set[str]:
         batches = item.inputs if isinstance(item, Loop) else [item]
         return {v for b in batches if b.component == comp and b.kind == "set" for v in b.variables}
 
@@ -199,9 +199,11 @@ def _add_reads(schedule: list[Batch | Loop], read: dict[str, set[str]], system: 
             )
             if target is None:
                 schedule.append(Batch(comp, "get", (var,)))
-            elif var not in schedule[target].variables:
+            else:
                 batch = schedule[target]
-                schedule[target] = Batch(comp, "get", tuple(sorted((*batch.variables, var))))
+                assert isinstance(batch, Batch)  # target is a get batch
+                if var not in batch.variables:
+                    schedule[target] = Batch(comp, "get", tuple(sorted((*batch.variables, var))))
     return schedule
 
 

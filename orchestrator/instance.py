@@ -9,8 +9,10 @@ called directly, checking the status ourselves.
 from __future__ import annotations
 
 import ctypes
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from fmpy import calloc, free
@@ -51,7 +53,9 @@ class LogBook:
 
 
 def _callbacks(log: LogBook) -> fmi2CallbackFunctions:
-    def logger(env, instance_name, status, category, message):
+    def logger(
+        env: object, instance_name: bytes | None, status: int, category: bytes | None, message: bytes | None
+    ) -> None:
         log.add((instance_name or b"").decode(errors="replace"), status, (message or b"").decode(errors="replace"))
 
     callbacks = fmi2CallbackFunctions()
@@ -158,7 +162,7 @@ class Instance:
             f"({label})" + (f": {detail}" if detail else "")
         )
 
-    def _guard(self, function: str, call, *args):
+    def _guard(self, function: str, call: Callable[..., Any], *args: Any) -> Any:
         before = len(self.log.messages.get(self.name, []))
         try:
             result = call(*args)
@@ -177,10 +181,10 @@ class Instance:
         self._guard("fmi2Instantiate", self.fmu.instantiate, False, self._callbacks, True)
         self.handle = self.fmu.component
 
-    def set_values(self, values: dict[str, object]) -> None:
+    def set_values(self, values: Mapping[str, object]) -> None:
         """Set start values of any type, by variable name."""
         self.inputs_written()
-        by_type: dict[str, tuple[list[int], list]] = {}
+        by_type: dict[str, tuple[list[int], list[object]]] = {}
         for name, value in values.items():
             var = self.component.model.variables[name]
             vrs, vals = by_type.setdefault(var.type, ([], []))
@@ -196,7 +200,7 @@ class Instance:
         for kind, (vrs, vals) in by_type.items():
             self._guard(f"fmi2Set{'Integer' if kind == 'Enumeration' else kind}", setters[kind], vrs, vals)
 
-    def get_values(self, kind: str, vrs: list[int]) -> list:
+    def get_values(self, kind: str, vrs: list[int]) -> list[Any]:
         getters = {
             "Real": self.fmu.getReal,
             "Integer": self.fmu.getInteger,
@@ -204,7 +208,8 @@ class Instance:
             "Boolean": self.fmu.getBoolean,
             "String": self.fmu.getString,
         }
-        return self._guard(f"fmi2Get{kind}", getters[kind], vrs)
+        values: list[Any] = self._guard(f"fmi2Get{kind}", getters[kind], vrs)
+        return values
 
     def setup(self, start_time: float, stop_time: float) -> None:
         self.time = start_time
@@ -225,14 +230,15 @@ class Instance:
             raise self.failure("fmi2DoStep", status)
         self.time = t + h
 
-    def get_state(self):
+    def get_state(self) -> Any:
+        """The FMU's state: fmpy's opaque pointer to it."""
         return self._guard("fmi2GetFMUstate", self.fmu.getFMUstate)
 
-    def set_state(self, state) -> None:
+    def set_state(self, state: Any) -> None:
         self.inputs_written()
         self._guard("fmi2SetFMUstate", self.fmu.setFMUstate, state)
 
-    def free_state(self, state) -> None:
+    def free_state(self, state: Any) -> None:
         self._guard("fmi2FreeFMUstate", self.fmu.freeFMUstate, state)
 
     def terminate(self) -> None:

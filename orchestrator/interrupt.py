@@ -30,6 +30,7 @@ import socket
 import sys
 import threading
 from collections.abc import Callable, Iterator
+from types import FrameType
 
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 GRACE = 2.0  # seconds a step may go on after a signal before the watchdog steps in
@@ -55,7 +56,7 @@ def raising() -> Iterator[None]:
         return
     interrupted = False
 
-    def stop(signum: int, frame) -> None:
+    def stop(signum: int, frame: FrameType | None) -> None:
         nonlocal interrupted
         interrupted = True
         for each in SIGNALS:
@@ -115,7 +116,7 @@ class StepGuard:
             self._stopping = True
             raise Interrupted(self.signum)
 
-    def _note(self, signum: int, frame) -> None:
+    def _note(self, signum: int, frame: FrameType | None) -> None:
         if self.signum is None:
             self.signum = signum
         elif not self._stopping and not self._ended.is_set():  # a second signal does not wait
@@ -127,7 +128,7 @@ class StepGuard:
         if signum is None or self._ended.wait(self.grace):
             return
         if not self._stopping:  # as a second signal would: stops an FMU running Python code
-            _thread.interrupt_main(signum)
+            _thread.interrupt_main(signal.Signals(signum))
         if not self._ended.wait(self.grace) and self.on_hang is not None:
             # an FMU stuck in native code: the process cannot get it back
             self.on_hang(signum)

@@ -31,8 +31,10 @@ import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from .archive import MAX_UNPACKED_BYTES
@@ -103,6 +105,7 @@ def _recorded(system: System, output: list[str] | None) -> list[tuple[str, str]]
 
 def _stop_signal(system: System, settings: MasterSettings) -> tuple[str, str]:
     """The (component, variable) that ``settings.stop_when`` names: one numeric output."""
+    assert settings.stop_when is not None  # asked for only when there is one
     try:
         found = _recorded(system, [settings.stop_when])
     except SystemDescriptionError as exc:
@@ -213,7 +216,7 @@ class _Master:
         raise SimulationError(f"outputs did not settle during {when} after {passes} propagation passes")
 
     # -- one step -------------------------------------------------------------------
-    def _prediction(self, h: float, end: np.ndarray | None = None) -> np.ndarray:
+    def _prediction(self, h: float, end: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """The predicted signals to drive the step with: extrapolated, or with ``end``
         (the iterate at t + h) interpolated by the implicitness."""
         if end is None:
@@ -284,7 +287,7 @@ class _Master:
             for name, inst in self.instances.items():
                 inst.free_state(states[name])
 
-    def _restore(self, states: dict, signals: np.ndarray) -> None:
+    def _restore(self, states: dict[str, Any], signals: np.ndarray) -> None:
         for name, inst in self.instances.items():
             inst.set_state(states[name])
         self.exchange.signals[:] = signals
@@ -483,6 +486,7 @@ def simulate(
         instances: dict[str, Instance] = {}
 
         def abandon(signum: int) -> None:
+            assert on_hang is not None  # abandon is the guard's only when there is on_hang
             shutil.rmtree(unpack, ignore_errors=True)  # the process exits without cleaning up
             on_hang(recorder.result(), signum)
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 import zipfile
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -128,7 +129,7 @@ class Model:
         return found
 
 
-def _closest(name: str, names) -> str | None:
+def _closest(name: str, names: Iterable[str]) -> str | None:
     import difflib
 
     close = difflib.get_close_matches(name, list(names), n=1)

@@ -10,10 +10,11 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from typing import TextIO
 
 
 class Progress:
-    def __init__(self, total: int, label: str, stream=sys.stderr, interval: float = 0.25):
+    def __init__(self, total: int, label: str, stream: TextIO = sys.stderr, interval: float = 0.25):
         self.total, self.label, self.stream, self.interval = total, label, stream, interval
         self.start = time.perf_counter()
         self.done = 0

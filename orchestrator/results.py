@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 from urllib.parse import quote
 
 import numpy as np
@@ -65,6 +66,7 @@ class Recorder:
         rows = self.rows  # the watchdog may read while the main thread records
         dtype = np.dtype([("time", np.float64)] + [(n, np.float64) for n in self.names])
         out = np.empty(rows, dtype=dtype)
+        assert dtype.names is not None  # a structured dtype
         for i, name in enumerate(dtype.names):
             out[name] = self.data[:rows, i]
         return out
@@ -85,6 +87,7 @@ def write_csv(path: str | Path, result: np.ndarray) -> None:
     the shortest text that reads back to it), written row by row from Python floats,
     two to three times faster than fmpy's value-by-value loop."""
     names = result.dtype.names
+    assert names is not None, "a result array has named columns"
     columns = [result[name] for name in names]
     if any(c.dtype.kind not in "fiub" for c in columns):  # not one number per cell: fmpy's own way
         from fmpy.util import write_csv as fmpy_write_csv
@@ -105,7 +108,7 @@ def select_columns(result: np.ndarray, names: list[str]) -> np.ndarray:
     return out
 
 
-def column_metadata(result: np.ndarray, system: System, url: str) -> dict:
+def column_metadata(result: np.ndarray, system: System, url: str) -> dict[str, Any]:
     """CSVW metadata of ``result``, written as the CSV ``url`` (relative to the metadata):
     each column's unit and description from ``system``'s FMUs.
 
@@ -113,6 +116,7 @@ def column_metadata(result: np.ndarray, system: System, url: str) -> dict:
     master says of it; its unit is ``s`` or none.
     """
     columns = [{"titles": "time", "dc:description": "simulated time", "schema:unitText": "s"}]
+    assert result.dtype.names is not None, "a result array has named columns"
     for name in result.dtype.names[1:]:
         entry: dict[str, str] = {"titles": name}
         component, _, variable = name.partition(".")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
+from typing import Any
 
 import numpy as np
 
@@ -93,7 +94,7 @@ class MasterSettings:
             elif value is None or f.name in ("predict", "stop_when"):
                 continue
             else:
-                setattr(self, f.name, _convert(f.name, value, f.type))
+                setattr(self, f.name, _convert(f.name, value, str(f.type)))  # the annotation's text
         for f in fields(self):  # numbers from a file may be INF or NaN: nothing finite follows
             value = getattr(self, f.name)
             if isinstance(value, float) and not math.isfinite(value):
@@ -160,13 +161,13 @@ class MasterSettings:
         return {k: str(v).lower() if isinstance(v, bool) else str(v) for k, v in asdict(self).items() if v is not None}
 
     @classmethod
-    def from_dict(cls, values: dict[str, str], **overrides) -> MasterSettings:
+    def from_dict(cls, values: dict[str, str], **overrides: object) -> MasterSettings:
         """Settings from stored text (unknown keys are an error), then ``overrides``."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
             raise SystemDescriptionError(f"unknown master setting '{unknown[0]}'")
-        merged = dict(values)
+        merged: dict[str, Any] = dict(values)  # text or numbers: __post_init__ converts them
         merged.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**merged)
 
@@ -174,7 +175,7 @@ class MasterSettings:
 _EXPECTED = {"bool": "true or false", "int": "an integer"}  # else "a number"
 
 
-def _convert(name: str, value, kind: str) -> bool | int | float:
+def _convert(name: str, value: Any, kind: str) -> bool | int | float:
     """``value`` (text from a file or the command line, or a number) as the field's type
     (``"bool"``, ``"int"``, or a float type), refused in one line naming the setting."""
     try:

@@ -60,7 +60,7 @@ def set_start_values(root: etree._Element, starts: Mapping[str, str]) -> list[st
     changed = []
     for variable in root.iterfind("ModelVariables/ScalarVariable"):
         name = variable.get("name")
-        if name not in starts:
+        if name is None or name not in starts:
             continue
         if (
             variable.get("causality") not in ("parameter", "input")

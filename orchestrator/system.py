@@ -109,6 +109,7 @@ def parse_boolean(value: Any) -> bool:
 
 def coerce(var: Variable, value: Any, where: str) -> Value:
     """Convert a value (possibly text from a file or the command line) to the FMI type."""
+    out: Value
     try:
         if var.type == "Real":
             out = float(value)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterable, Mapping
+from typing import Any
 
 from ..errors import SSPError, SystemDescriptionError
 from ..system import System
@@ -44,13 +45,13 @@ def _q(prefix: str, local: str) -> str:
     return f"{{{NS[prefix]}}}{local}"
 
 
-def check_references(system: System, refs: Iterable[object], where: str) -> None:
+def check_references(system: System, refs: Iterable[str], where: str) -> None:
     """Refuse parameter names that match no variable of ``system``, all of them at once.
 
     One unknown name gets :meth:`System.resolve`'s message (with its hint); several are
     listed: ``"<where>: parameters 'a.x', 'b.y' match no variable"``.
     """
-    unknown: dict[object, SystemDescriptionError] = {}
+    unknown: dict[str, SystemDescriptionError] = {}
     for ref in refs:
         try:
             system.resolve(ref)
@@ -62,7 +63,7 @@ def check_references(system: System, refs: Iterable[object], where: str) -> None
         raise SSPError(f"{where}: parameters {', '.join(repr(str(r)) for r in unknown)} match no variable")
 
 
-def check_annotations(annotations: Mapping[object, object], where: str) -> None:
+def check_annotations(annotations: Mapping[Any, object], where: str) -> None:
     """Refuse application annotations (``System.annotations``) SSP files cannot carry.
 
     At most :data:`MAX_ANNOTATIONS` of them, each of a valid type that is not one of

@@ -87,7 +87,7 @@ def read_system(
     path: str | Path,
     workdir: str | Path,
     *,
-    parameter_set: str | os.PathLike | None = None,
+    parameter_set: str | os.PathLike[str] | None = None,
     max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
     max_members: int = MAX_MEMBERS,
     max_ratio: float = MAX_COMPRESSION_RATIO,
@@ -165,7 +165,7 @@ def list_parameter_sets(path: str | Path) -> list[str]:
     else:
         raise SSPError(f"{path.name}: expected an .ssp archive or an .ssd file")
     if root.tag != _q("ssd", "SystemStructureDescription"):
-        raise SSPError(f"{path.name}: not an SSP 1.0 system structure description (root element {root.tag})")
+        raise SSPError(f"{path.name}: not an SSP 1.0 system structure description (root element {root.tag!s})")
     return list(_listed_parameter_sets(root, path.name))
 
 
@@ -191,7 +191,7 @@ def read_ssv(path: str | Path) -> dict[str, str]:
 def _ssv_values(path: Path, where: str) -> dict[str, str]:
     root = read_xml(path, where)
     if root.tag != _q("ssv", "ParameterSet"):
-        raise SSPError(f"{where}: not an SSP parameter set (root element {root.tag})")
+        raise SSPError(f"{where}: not an SSP parameter set (root element {root.tag!s})")
     values: dict[str, str] = {}
     for name, value in _parameters(root, where):
         if name in values:
@@ -219,7 +219,7 @@ def _listed_parameter_sets(root: etree._Element, where: str) -> dict[str, str]:
 
 
 def _chosen_parameter_set(
-    choice: str | os.PathLike, root: etree._Element, origin: _Origin
+    choice: str | os.PathLike[str], root: etree._Element, origin: _Origin
 ) -> tuple[dict[str, str], str]:
     """The values of the set ``choice`` names, and the label for messages about them."""
     if isinstance(choice, os.PathLike) or any(c in str(choice) for c in "./\\"):
@@ -305,7 +305,7 @@ def _open_origin(
 def _system_from_ssd(root: etree._Element, origin: _Origin) -> tuple[System, dict[str, str]]:
     """Build the System an SSD describes, and the settings it carries."""
     if root.tag != _q("ssd", "SystemStructureDescription"):
-        raise origin.error(f"not an SSP 1.0 system structure description (root element {root.tag})")
+        raise origin.error(f"not an SSP 1.0 system structure description (root element {root.tag!s})")
     version = root.get("version", "")
     if not version.startswith("1."):
         raise origin.error(f"SSP version '{version}' is not supported (1.x is)")
@@ -365,8 +365,8 @@ def _add_component(system: System, el: etree._Element, origin: _Origin) -> None:
 
 
 def _add_connection(system: System, el: etree._Element, origin: _Origin) -> None:
-    start = (el.get("startElement"), el.get("startConnector", ""))
-    end = (el.get("endElement"), el.get("endConnector", ""))
+    start = (el.get("startElement", ""), el.get("startConnector", ""))
+    end = (el.get("endElement", ""), el.get("endConnector", ""))
     text = " -> ".join(".".join(filter(None, e)) for e in (start, end))
     if not start[0] or not end[0]:
         raise origin.error(f"connection '{text}': connections to the system boundary are not supported")
@@ -414,7 +414,7 @@ def _read_parameter_file(source: str, origin: _Origin, who: str) -> etree._Eleme
         raise origin.error(f"{who}: parameter binding refers to missing file '{source}'")
     root = read_xml(path, f"{origin.label}: {source}")
     if root.tag != _q("ssv", "ParameterSet"):
-        raise origin.error(f"{source}: not an SSP parameter set (root element {root.tag})")
+        raise origin.error(f"{source}: not an SSP parameter set (root element {root.tag!s})")
     return root
 
 
@@ -427,7 +427,7 @@ def _parameters(parameter_set: etree._Element, where: str) -> Iterator[tuple[str
         kind = etree.QName(typed).localname
         if kind not in _SSV_READABLE:
             raise SSPError(f"{where}: parameter '{name}' is of type {kind}, which is not supported")
-        yield name, typed.get("value")  # the FMU variable's type decides how to read it
+        yield name, typed.get("value", "")  # the FMU variable's type decides how to read it
 
 
 def _apply_values(system: System, values: Iterator[tuple[str, str]], prefix: str) -> None:
@@ -461,7 +461,7 @@ def _application_annotations(system_el: etree._Element, where: str) -> dict[str,
     """
     found: dict[str, dict[str, str]] = {}
     for annotation in _annotations(system_el):
-        kind, properties = annotation.get("type"), annotation.find("simuun:Properties", NS)
+        kind, properties = annotation.get("type", ""), annotation.find("simuun:Properties", NS)
         if properties is None or kind in RESERVED_ANNOTATIONS:
             continue
         if kind in found:
@@ -478,10 +478,11 @@ def _settings(root: etree._Element, system_el: etree._Element) -> dict[str, str]
             master = annotation.find("simuun:Master", NS)
             return {} if master is None else _attributes(master)
     # an SSD from another tool: its default experiment is the best guess there is
-    settings = {}
+    settings: dict[str, str] = {}
     experiment = root.find("ssd:DefaultExperiment", NS)
     if experiment is not None:
         for attribute, key in (("startTime", "start_time"), ("stopTime", "stop_time")):
-            if experiment.get(attribute) is not None:
-                settings[key] = experiment.get(attribute)
+            value = experiment.get(attribute)
+            if value is not None:
+                settings[key] = value
     return settings

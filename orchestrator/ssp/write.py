@@ -13,6 +13,7 @@ import re
 import tempfile
 import zipfile
 from collections.abc import Callable, Mapping
+from collections.abc import Set as AbstractSet
 from pathlib import Path
 from urllib.parse import quote
 
@@ -21,6 +22,7 @@ from lxml import etree
 from ..errors import ArchiveError, SimuunError, SSPError
 from ..files import OutputError, write_atomically
 from ..model import Variable
+from ..settings import MasterSettings
 from ..starts import copy_with_start_values, model_description, reads_own_start_values
 from ..system import Component, System, Value, coerce
 from .common import (
@@ -173,7 +175,7 @@ def write_ssd(
     )
     for name, file in set_files.items():  # the sets first: the SSD must not list missing files
         data = _ssv_document(sets[name], name)
-        _write(file, lambda tmp, data=data: tmp.write_bytes(data))
+        _write(file, lambda tmp, data=data: tmp.write_bytes(data))  # type: ignore[misc]
     _write(path, lambda tmp: tmp.write_bytes(document))
     return path
 
@@ -241,7 +243,7 @@ def _write_ssv(typed: Mapping[str, tuple[str, Value]], path: Path, name: str | N
     return path
 
 
-def _write(path: Path, write: Callable[[Path], None]) -> None:
+def _write(path: Path, write: Callable[[Path], object]) -> None:
     """:func:`~orchestrator.files.write_atomically`, its failure the SSPError promised."""
     try:
         write_atomically(path, write)
@@ -338,7 +340,7 @@ def _ssd_document(
     settings: Settings | None,
     where: str,
     parameter_sets: Mapping[str, str] | None = None,
-    carrying: set[str] = frozenset(),
+    carrying: AbstractSet[str] = frozenset(),
 ) -> bytes:
     """The ``SystemStructure.ssd`` of ``system`` as UTF-8 bytes.
 
@@ -378,7 +380,7 @@ def _ssd_document(
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
-def _settings_dict(settings: object) -> dict[str, str | float | int | bool]:
+def _settings_dict(settings: Settings | MasterSettings | None) -> dict[str, str | float | int | bool]:
     """The settings as a dict; a ``MasterSettings`` (anything with ``as_dict``) included."""
     if settings is None:
         return {}
@@ -387,7 +389,7 @@ def _settings_dict(settings: object) -> dict[str, str | float | int | bool]:
     return dict(settings)
 
 
-def _connectors_used(system: System, carrying: set[str] = frozenset()) -> dict[str, set[str]]:
+def _connectors_used(system: System, carrying: AbstractSet[str] = frozenset()) -> dict[str, set[str]]:
     """Per component, the variables to declare as connectors.
 
     Whatever the connections and parameter values refer to, and every numeric output,
@@ -548,4 +550,4 @@ def _default_experiment(settings: Mapping[str, str | float | int | bool], where:
             times[attribute] = _xs_double(float(value))
         except (TypeError, ValueError):
             raise SSPError(f"{where}: setting {key}={value!r} is not a number") from None
-    return etree.Element(_q("ssd", "DefaultExperiment"), **times)
+    return etree.Element(_q("ssd", "DefaultExperiment"), times)
