@@ -95,19 +95,19 @@ class Model:
             raise SimuunError(
                 f"{type(self).__name__} has no parameter '{unknown[0]}'; its parameters are {', '.join(sorted(known))}"
             )
-        for outer, inner in nested.items():
+        for outer, inner_changes in nested.items():
             part = flat.get(outer, getattr(self, outer))
             if not dataclasses.is_dataclass(part) or isinstance(part, type):
-                raise SimuunError(f"{type(self).__name__}.{outer} has no parts to set ({', '.join(inner)})")
+                raise SimuunError(f"{type(self).__name__}.{outer} has no parts to set ({', '.join(inner_changes)})")
             parts = sorted(f.name for f in dataclasses.fields(part) if f.init)
-            unknown = sorted(set(inner) - set(parts))
+            unknown = sorted(set(inner_changes) - set(parts))
             if unknown:
                 raise SimuunError(
                     f"{type(self).__name__}.{outer} has no parameter '{unknown[0]}'; its parameters "
                     f"are {', '.join(parts)}"
                 )
             try:
-                flat[outer] = dataclasses.replace(part, **inner)
+                flat[outer] = dataclasses.replace(part, **inner_changes)
             except (TypeError, ValueError) as exc:
                 raise SimuunError(f"{outer}: {exc}") from None
         return dataclasses.replace(self, **flat)  # type: ignore[type-var]
@@ -252,6 +252,6 @@ def execute(
         )
     except (SimulationError, SimulationInterrupted) as exc:
         if isinstance(exc.result, np.ndarray):
-            exc.run = partial(exc.result)  # type: ignore[attr-defined]
+            exc.run = partial(exc.result)  # type: ignore[union-attr]  # the run so far, for the caller
         raise
     return Run(model, system, settings, result, time.perf_counter() - start, outputs)

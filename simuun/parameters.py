@@ -124,7 +124,7 @@ def parameters(model: Any) -> list[Parameter]:
     return found
 
 
-def build_values(model: Any) -> tuple:
+def build_values(model: Any) -> tuple[Any, ...]:
     """The model's kind and the values that fix its FMUs (``build`` parameters)."""
     return (type(model).__name__, *(_hashable(getattr(model, p.name)) for p in parameters(model) if p.build))
 

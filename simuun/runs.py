@@ -199,7 +199,7 @@ class Run:
 
     def columns(self, *patterns: str) -> list[str]:
         """The result's columns that ``patterns`` match (:func:`matching`)."""
-        return matching([n for n in self.result.dtype.names if n != "time"], patterns)
+        return matching([n for n in (self.result.dtype.names or ()) if n != "time"], patterns)
 
     def recorded(self) -> np.ndarray:
         """The result as the CSV holds it: the asked-for outputs and the master's own columns."""
@@ -207,7 +207,7 @@ class Run:
             return self.result
         match = pattern_regex(" ".join(self.outputs))
         return select_columns(
-            self.result, [n for n in self.result.dtype.names[1:] if match.match(n) or n.startswith("master.")]
+            self.result, [n for n in (self.result.dtype.names or ())[1:] if match.match(n) or n.startswith("master.")]
         )
 
     def to_csv(self, path: str | Path) -> Path:
@@ -223,7 +223,7 @@ class Run:
         import pandas
 
         recorded = self.recorded()
-        return pandas.DataFrame({n: recorded[n] for n in recorded.dtype.names}).set_index("time")
+        return pandas.DataFrame({n: recorded[n] for n in recorded.dtype.names or ()}).set_index("time")
 
     def to_ssp(self, path: str | Path) -> Path:
         """Write the system and its master settings as an SSP file (``simuun run`` reruns it)."""

@@ -299,7 +299,7 @@ def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[
     columns). Cases whose system cannot be built go into ``refused`` as rows."""
     from .parameters import build_values
 
-    groups: dict[tuple, list[int]] = {}
+    groups: dict[tuple[Any, ...], list[int]] = {}
     for k, model in models.items():
         groups.setdefault(build_values(model), []).append(k)
     names: list[str] = []
@@ -408,7 +408,7 @@ def sweep(
         Where the FMUs are built and reused (default: this machine's cache).
     """
     if cases is not None and hasattr(cases, "to_dict"):
-        cases = cases.to_dict("records")  # type: ignore[union-attr]
+        cases = cases.to_dict("records")  # type: ignore[assignment]  # a DataFrame as its rows
     all_cases = combine(vary, cases)  # type: ignore[arg-type]
     with tempfile.TemporaryDirectory(prefix="simuun_sweep_") as scratch:
         path = Path(out) if out is not None else Path(scratch) / "sweep.csv"

@@ -136,7 +136,7 @@ class SystemFile(Model):
             )
         except (SimulationError, SimulationInterrupted) as exc:
             if isinstance(getattr(exc, "run", None), Run):
-                exc.run.unpacked = unpacked  # type: ignore[attr-defined]
+                exc.run.unpacked = unpacked  # type: ignore[union-attr]
             raise
         run.unpacked = unpacked
         return run

@@ -306,6 +306,7 @@ class Table:
                 "table is one line of text"
             )
         line = memoryview(_lines([cells]).encode("utf-8"))
+        assert self._fd is not None, "append on a table that is not open"
         size = os.fstat(self._fd).st_size
         try:
             while line:  # a write may take only part of the line (a disk filling up)
@@ -318,6 +319,7 @@ class Table:
     def _cut_back(self, size: int, fault: OSError) -> NoReturn:
         """Cut the table back to ``size`` bytes after a write failed with ``fault``; raise."""
         reason = fault.strerror or str(fault)
+        assert self._fd is not None  # a write to it just failed
         try:
             os.ftruncate(self._fd, size)
         except OSError as exc:  # what is left of the row is a line that reading drops
@@ -395,4 +397,5 @@ def read_table(path: str | Path) -> pandas.DataFrame:
 def _numbers(cells: Sequence[str]) -> list[float] | None:
     """The cells as floats (an empty one as NaN), or None when one is not a number."""
     values = [_number(c) if c else np.nan for c in cells]
-    return None if None in values else values
+    numbers = [v for v in values if v is not None]
+    return None if len(numbers) < len(values) else numbers

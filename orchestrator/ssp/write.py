@@ -60,7 +60,7 @@ Settings = Mapping[str, "str | float | int | bool"]
 def write_ssp(
     system: System,
     path: str | Path,
-    settings: Settings | None = None,
+    settings: Settings | MasterSettings | None = None,
     parameter_sets: Mapping[str, Mapping[str, Value]] | None = None,
 ) -> Path:
     """Write ``system`` as an SSP 1.0 archive.
@@ -155,7 +155,7 @@ def _fmu_with_values(component: Component, copy: Path) -> Path:
 def write_ssd(
     system: System,
     path: str | Path,
-    settings: Settings | None = None,
+    settings: Settings | MasterSettings | None = None,
     parameter_sets: Mapping[str, Mapping[str, Value]] | None = None,
 ) -> Path:
     """Write ``system`` as a loose ``.ssd`` that refers to the FMUs where they are.
@@ -337,7 +337,7 @@ def _relative_uri(target: Path, folder: Path) -> str:
 def _ssd_document(
     system: System,
     sources: Mapping[str, str],
-    settings: Settings | None,
+    settings: Settings | MasterSettings | None,
     where: str,
     parameter_sets: Mapping[str, str] | None = None,
     carrying: AbstractSet[str] = frozenset(),
