@@ -211,6 +211,7 @@ def _watch_parent(parent: int, scratch: str) -> None:
     while os.getppid() == parent:
         time.sleep(WATCH_PERIOD)
     main = threading.main_thread().ident
+    assert main is not None  # the main thread has started: it is running this worker
     ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(main), ctypes.py_object(_ParentGone))
     time.sleep(WATCH_PERIOD)
     _leave(scratch)
