@@ -17,6 +17,12 @@ following a prescribed shape) can be split: ``coefficients(times)`` evaluates th
 time-dependent part for all the stages of a step at once, one row per time, and
 ``f(row, y)`` the derivative from one row. That makes one batched evaluation per step
 instead of one per stage.
+
+``dopri5`` and ``rk4`` also integrate a quadrature alongside, ``q' = g(t, y)``: ``g`` takes
+the stage times (S,) and states (S, n) of an accepted step and gives one row of values per
+stage, which the method's weights sum into ``integral`` (added to in place). ``q`` feeds
+nothing back and takes no part in the error control, so ``y`` is exactly what it is
+without it (the work of a body's actuators, :mod:`fmus.body_chain.body_chain_slave`).
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from numpy.typing import NDArray
 
 Rhs = Callable[[Any, NDArray], NDArray]  # f(t, y), or f(row, y) with coefficients
 Coefficients = Callable[[NDArray], NDArray]  # times -> one row per time
+Quadrature = Callable[[NDArray, NDArray], NDArray]  # stage times (S,), states (S, n) -> values (S, m)
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = [
@@ -43,6 +50,8 @@ _A = [
     np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]),
 ]
 _B = _A[6]
+# the stages whose 5th-order weight is not zero (the second's is), for a quadrature
+_QUADRATURE_STAGES = np.array([0, 2, 3, 4, 5])
 # difference between the 5th- and the embedded 4th-order weights
 _E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
@@ -61,12 +70,16 @@ def dopri5(
     h: float | None = None,
     max_steps: int = 100_000,
     coefficients: Coefficients | None = None,
+    quadrature: Quadrature | None = None,
+    integral: NDArray | None = None,
 ) -> tuple[NDArray, float, int]:
     """Integrate ``y' = f(t, y)`` from ``t0`` to ``t1`` with error control.
 
     Returns the state at ``t1``, the step size to try next and the number of accepted
     steps. ``h`` is the first step to try (defaults to the whole interval). With
-    ``coefficients`` the derivative is ``f(coefficients(times)[k], y)`` (module docstring).
+    ``coefficients`` the derivative is ``f(coefficients(times)[k], y)`` (module docstring);
+    with ``quadrature``, its integral from ``t0`` to ``t1`` is added to ``integral``
+    (module docstring; the 5th-order weights, on the stages of every accepted step).
     """
     span = t1 - t0
     if span <= 0:
@@ -85,6 +98,7 @@ def dopri5(
 
     steps = 0
     rejected = False
+    stages = None if quadrature is None else np.empty((7, y.size))
     for attempt in range(max_steps):
         planned = h
         # stretched by up to a fifth to land on t1 rather than leave a sliver to it (not
@@ -96,14 +110,23 @@ def dopri5(
             rows = coefficients(t + _C * h)
         if attempt == 0:
             k[0] = stage(0, y)  # later steps start from the last stage of the one before
-        for s in range(1, 7):
-            k[s] = stage(s, y + h * (_A[s] @ k[:s]))
+        if stages is None:
+            for s in range(1, 7):
+                k[s] = stage(s, y + h * (_A[s] @ k[:s]))
+        else:
+            stages[0] = y
+            for s in range(1, 7):
+                stages[s] = y + h * (_A[s] @ k[:s])
+                k[s] = stage(s, stages[s])
         y_new = y + h * (_B @ k[:6])
         err = h * (_E @ k)
         scaled = err / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
         norm = math.sqrt(scaled @ scaled / y.size)  # the RMS norm; np.mean's wrapper costs more than the sum
         if norm <= 1.0:
             steps += 1
+            if stages is not None:
+                at = _QUADRATURE_STAGES
+                integral += h * (_B[at] @ quadrature(t + _C[at] * h, stages[at]))
             factor = min(5.0, 0.9 * norm**-0.2) if norm > 0 else 5.0
             if last:
                 # a step cut short to land on t1 says little about the next one
@@ -121,10 +144,19 @@ def dopri5(
 
 
 def rk4(
-    f: Rhs, t0: float, y0: NDArray, t1: float, substeps: int = 1, coefficients: Coefficients | None = None
+    f: Rhs,
+    t0: float,
+    y0: NDArray,
+    t1: float,
+    substeps: int = 1,
+    coefficients: Coefficients | None = None,
+    quadrature: Quadrature | None = None,
+    integral: NDArray | None = None,
 ) -> NDArray:
     """Integrate ``y' = f(t, y)`` from ``t0`` to ``t1`` in equal classical RK4 steps
-    (``coefficients``: as for :func:`dopri5`, evaluated once for every substep)."""
+    (``coefficients``: as for :func:`dopri5`, evaluated once for every substep; with
+    ``quadrature``, its integral is added to ``integral`` with RK4's weights, as
+    :func:`dopri5` does)."""
     h = (t1 - t0) / substeps
     y = y0.astype(float, copy=True)
     times = t0 + h * (np.arange(substeps)[:, None] + np.array([0.0, 0.5, 1.0])).ravel()
@@ -132,9 +164,20 @@ def rk4(
     for i in range(substeps):
         start, mid, end = at[3 * i], at[3 * i + 1], at[3 * i + 2]
         k1 = f(start, y)
-        k2 = f(mid, y + h / 2 * k1)
-        k3 = f(mid, y + h / 2 * k2)
-        k4 = f(end, y + h * k3)
+        if quadrature is None:
+            k2 = f(mid, y + h / 2 * k1)
+            k3 = f(mid, y + h / 2 * k2)
+            k4 = f(end, y + h * k3)
+        else:
+            y2 = y + h / 2 * k1
+            k2 = f(mid, y2)
+            y3 = y + h / 2 * k2
+            k3 = f(mid, y3)
+            y4 = y + h * k3
+            k4 = f(end, y4)
+            t = times[3 * i : 3 * i + 3]
+            values = quadrature(np.array((t[0], t[1], t[1], t[2])), np.stack((y, y2, y3, y4)))
+            integral += h / 6 * (values[0] + 2 * values[1] + 2 * values[2] + values[3])
         y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return y
 
@@ -403,10 +446,15 @@ class StepIntegrator:
         batch: Batch | None = None,
         linearised: Linearised | None = None,
         atol_scale: NDArray | None = None,
+        quadrature: Quadrature | None = None,
+        integral: NDArray | None = None,
     ) -> NDArray:
         """``y`` at ``t1``; ``coefficients`` as for :func:`dopri5`, ``columns``, ``batch`` and
         ``linearised`` as for :func:`ros34pw2`; ``atol_scale`` (ros34pw2 only) scales
-        ``atol`` state by state (states in other units than the ones ``atol`` is meant in)."""
+        ``atol`` state by state (states in other units than the ones ``atol`` is meant in);
+        ``quadrature`` and ``integral`` as for :func:`dopri5` (not ros34pw2)."""
+        if quadrature is not None and self.method == "ros34pw2":
+            raise ValueError("ros34pw2 integrates no quadrature")
         if self.method == "ros34pw2":
             atol = self.atol if atol_scale is None else self.atol * atol_scale
             y1, self.h_next, _ = ros34pw2(
@@ -424,9 +472,22 @@ class StepIntegrator:
             )
             return y1
         if self.method == "dopri5":
-            y1, self.h_next, _ = dopri5(f, t0, y0, t1, self.rtol, self.atol, self.h_next, coefficients=coefficients)
+            y1, self.h_next, _ = dopri5(
+                f,
+                t0,
+                y0,
+                t1,
+                self.rtol,
+                self.atol,
+                self.h_next,
+                coefficients=coefficients,
+                quadrature=quadrature,
+                integral=integral,
+            )
             return y1
-        return rk4(f, t0, y0, t1, self.substeps(t1 - t0), coefficients=coefficients)
+        return rk4(
+            f, t0, y0, t1, self.substeps(t1 - t0), coefficients=coefficients, quadrature=quadrature, integral=integral
+        )
 
     def substeps(self, span: float) -> int:
         """How many equal ``rk4`` steps of at most ``fixed_step`` make ``span``."""

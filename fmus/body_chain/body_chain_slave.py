@@ -37,6 +37,18 @@ its stroke), so an environment model treats it as one
 more element (:mod:`fmus.body_chain.parapodia`). Every link's motion then also depends on
 the appendages' references: they move the centre of mass.
 
+Actuation work: ``actuation.work`` is the time integral since the start of the joints'
+mechanical power ``sum_j u_j phi_j'`` (J; the body's joints and the appendages'; > 0: the
+actuators work on the body), ``actuation.positive_work`` that of its positive part
+``sum_j max(0, u_j phi_j')`` (what actuators that cannot recover energy spend). ``u_j`` is
+the torque realising the motion (prescribed) or the joint's whole torque, active, spring
+and damper (torque-driven). Both are integrated inside each step alongside the state, on
+the integrator's own stages with its weights (:mod:`fmus.integrate`'s quadrature; the
+compiled kernel likewise), so the mean power over whole cycles is their difference over the
+cycles divided by the time, to the integration's accuracy whatever the communication step;
+the Rosenbrock steps of a body on the ground take the trapezoid of the power at a
+communication step's ends instead (coarse).
+
 The ``environment`` parameter chooses the force model the body carries in its own
 right-hand side (:mod:`fmus.body_chain.environment`), as the report embeds the force model
 in each body segment module: ``none`` (every load comes in through the ``link[i].fx``,
@@ -73,6 +85,7 @@ from .environment import (
     input_polynomial,
     joint_expansion,
     link_loads,
+    spring_damper_power,
     torque_rhs_with_environment,
 )
 from .parapodia import PARAPODIUM_DEFAULTS, ParapodialChain, check_parapodia_links
@@ -320,6 +333,14 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         for q in ("x", "y", "vx", "vy"):
             d(f"com.{q}", "output", 0.0, f"centre of mass {q}", unit=LINK_UNITS[q])
         d("kinetic_energy", "output", 0.0, "kinetic energy (J)", unit="J", depends_on=angles + rates)
+        for name, what in (("work", "sum_j u_j phi_j'"), ("positive_work", "sum_j max(0, u_j phi_j')")):
+            d(
+                f"actuation.{name}",
+                "output",
+                0.0,
+                f"time integral since the start of the joint actuators' power {what} (J)",
+                unit="J",
+            )
         d("angular_momentum", "output", 0.0, "angular momentum about the centre of mass (kg m2/s)", unit="kg.m2/s")
         self._index()
 
@@ -336,6 +357,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         self._vr_joints = self.vrs([f"{j}.{q}" for j in joints for q in ("angle", "rate")])
         self._link_values, self._joint_values = np.empty((len(elements), len(LINK_OUTPUTS))), np.empty((len(joints), 2))
         self._vr_com = self.vrs(["com.x", "com.y", "com.vx", "com.vy", "kinetic_energy", "angular_momentum"])
+        self._vr_work = self.vrs(["actuation.work", "actuation.positive_work"])
         if self.actuation == "prescribed":
             self._vr_ref = self.vrs([f"{j}.{q}_ref" for q in REFERENCES for j in joints])
             self._vr_actuation = self.vrs(
@@ -399,6 +421,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             phi0 = np.array([self.value(f"joint[{i}].angle0") for i in range(1, n)])
             theta = heading + self.chain.S @ phi0
             self.y = np.concatenate((com, theta, np.zeros(2 + n)))
+        self.work = np.zeros(2)  # actuation.work, actuation.positive_work
         self.shape: np.ndarray | None = None
         # (time, joint angles, rates and accelerations (3, J)) of the last steps' references,
         # oldest first, for the expansion through them (advance)
@@ -482,7 +505,16 @@ class BodyChainSlave(FluidDrag, ArraySlave):
             phi, rate, acc = self._reference()
             if self.environment is None:
                 step = PrescribedStep(chain, t, phi, rate, acc, force, torque)
-                z = self.stepper.step(step.rhs, t, self.y[[2, 5]], t + h, coefficients=step.coefficients)
+                z = self.stepper.step(
+                    step.rhs,
+                    t,
+                    self.y[[2, 5]],
+                    t + h,
+                    coefficients=step.coefficients,
+                    **self._work_quadrature(step.power),
+                )
+                if self.stepper.method == "ros34pw2":
+                    self._trapezoid(step.power, t, h, self.y[[2, 5]], z)
                 self.y = step.state(self.y, h, z)
                 # until new inputs arrive, the shape is the one reached along the expansion
                 self.shape = np.array((phi + h * (rate + 0.5 * h * acc), rate + h * acc, acc))
@@ -492,7 +524,7 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 taylor = joint_expansion(self._remember(t, np.array((phi, rate, acc)), h))
                 if isinstance(self.environment, Ground):  # its Jacobian in closed form
                     grounded = GroundedStep(chain, self.environment, t, taylor, force, torque, span=h)
-                    stepper = self.stepper
+                    stepper, start = self.stepper, self.y
                     if self.grounded_kernel is not None and grounded.fitted and stepper.method == "ros34pw2":
                         atol = stepper.atol * grounded.atol_scale
                         self.y, stepper.h_next = grounded.compiled_step(
@@ -508,8 +540,12 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                             linearised=grounded.linearisation,
                             atol_scale=grounded.atol_scale,
                         )
+                    self._trapezoid(grounded.power, t, h, start, self.y)
                 else:
-                    embedded = PrescribedWithEnvironment(chain, self.environment, t, taylor, force, torque)
+                    embedded, start = (
+                        PrescribedWithEnvironment(chain, self.environment, t, taylor, force, torque),
+                        self.y,
+                    )
                     self.y = self.stepper.step(
                         embedded.rhs,
                         t,
@@ -518,7 +554,10 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                         coefficients=embedded.coefficients,
                         columns=embedded.COLUMNS,
                         batch=embedded.rhs,
+                        **self._work_quadrature(embedded.power),
                     )
+                    if self.stepper.method == "ros34pw2":
+                        self._trapezoid(embedded.power, t, h, start, self.y)
                 self.shape = expansion_at(taylor, h)
         else:
             # the active torques and stiffnesses through the inputs given now and at the last
@@ -531,15 +570,35 @@ class BodyChainSlave(FluidDrag, ArraySlave):
                 points = points[:-1] + [(t + h / 2, self.real[self._vr_midpoint])] + points[-1:]
             polynomial, damping = input_polynomial(points, t), self.real[self._vr_damping]
             if self.kernel is not None and self.stepper.method == "rk4":
-                self.y = self.kernel.rk4(self.y, h, self.stepper.substeps(h), polynomial, damping, force, torque)
+                self.y = self.kernel.rk4(
+                    self.y, h, self.stepper.substeps(h), polynomial, damping, force, torque, work=self.work
+                )
             else:
                 rhs = torque_rhs_with_environment(chain, self.environment, t, polynomial, force, torque, damping)
+                power, start = spring_damper_power(chain, t, polynomial, damping), self.y
                 self.y = self.stepper.step(
-                    rhs, t, self.y, t + h, columns=None if self.environment is None else np.arange(2, self.y.size)
+                    rhs,
+                    t,
+                    self.y,
+                    t + h,
+                    columns=None if self.environment is None else np.arange(2, self.y.size),
+                    **self._work_quadrature(power),
                 )
+                if self.stepper.method == "ros34pw2":
+                    self._trapezoid(power, t, h, start, self.y)
         if not np.all(np.isfinite(self.y)):
             raise ArithmeticError("the chain state is no longer finite")
         self._stale()
+
+    def _work_quadrature(self, power) -> dict[str, Any]:
+        """The stepper's arguments that integrate ``power`` (a quadrature, :mod:`fmus.integrate`)
+        into the actuation work alongside the state: none for ros34pw2 (:meth:`_trapezoid`)."""
+        return {} if self.stepper.method == "ros34pw2" else {"quadrature": power, "integral": self.work}
+
+    def _trapezoid(self, power, t: float, h: float, start: np.ndarray, end: np.ndarray) -> None:
+        """The actuation work over a step of the Rosenbrock method, which integrates no
+        quadrature: the trapezoid of ``power`` at the step's ends (coarse)."""
+        self.work += 0.5 * h * power(np.array((t, t + h)), np.stack((start, end))).sum(axis=0)
 
     def _remember(self, at: float, inputs: np.ndarray, h: float) -> list[tuple[float, np.ndarray]]:
         """The inputs given at the last ``expansion_points`` (``torque_points``) communication
@@ -584,11 +643,19 @@ class BodyChainSlave(FluidDrag, ArraySlave):
         joints[:, 0], joints[:, 1] = chain.joint_angles(theta), chain.joint_angles(omega)
         self.publish(self._vr_joints, joints.ravel())
         self.publish(self._vr_com, np.array([*com, *v_c, *chain.energy_and_momentum(v_c, theta, omega)]))
+        self.publish(self._vr_work, self.work)
 
     def save_state(self) -> Any:
-        return {"y": self.y, "h_next": self.stepper.h_next, "shape": self.shape, "history": list(self._history)}
+        return {
+            "y": self.y,
+            "h_next": self.stepper.h_next,
+            "shape": self.shape,
+            "history": list(self._history),
+            "work": self.work.copy(),
+        }
 
     def restore_state(self, state: Any) -> None:
         self.y, self.stepper.h_next, self.shape = state["y"], state["h_next"], state["shape"]
+        self.work = state["work"].copy()
         self._history = list(state["history"])
         self._stale()

@@ -11,6 +11,10 @@
  * has the torque  a_j(d) - k_j(d) phi_j - damping_j phi_j',  phi_j = theta_{j+1} - theta_j,
  * with a and k the polynomials  sum_p muscle[p][j] d^p  and  sum_p muscle[p][n - 1 + j] d^p
  * in d = s - t0 (degree 0: held over the step).
+ *
+ * With `work` (2 doubles), the joints' mechanical power, sum_j u_j phi_j' and its positive
+ * part sum_j max(0, u_j phi_j'), is integrated alongside with the same RK4 weights, from the
+ * stages' states (fmus/integrate.py rk4's quadrature), and added to work[0], work[1].
  */
 #include <math.h>
 #include <string.h>
@@ -26,6 +30,7 @@ typedef struct {
     const double *damping;        /* n - 1 */
     const double *force, *torque; /* external loads: 2n (x, y per link), n */
     double *scratch;              /* see chain_torque_rk4 */
+    double *power;                /* 2: the joints' power and its positive part, or NULL */
 } Chain;
 
 /* Cholesky solve of the symmetric positive definite h (n x n, overwritten) with q. */
@@ -101,6 +106,7 @@ static void field(const Chain *ch, double d, const double *y, double *dy) {
         q[j] = -sn[j] * af[2 * j] + cs[j] * af[2 * j + 1] + ch->torque[j] - coriolis;
     }
     const int joints = n - 1;
+    double total = 0.0, positive = 0.0;
     for (int j = 0; j < joints; j++) {
         double active = 0.0, stiffness = 0.0, power = 1.0;
         for (int p = 0; p <= ch->degree; p++) {
@@ -108,9 +114,16 @@ static void field(const Chain *ch, double d, const double *y, double *dy) {
             stiffness += ch->muscle[p * 2 * joints + joints + j] * power;
             power *= d;
         }
-        double u = active - stiffness * (theta[j + 1] - theta[j]) - ch->damping[j] * (omega[j + 1] - omega[j]);
+        double rate = omega[j + 1] - omega[j];
+        double u = active - stiffness * (theta[j + 1] - theta[j]) - ch->damping[j] * rate;
         q[j] -= u;
         q[j + 1] += u;
+        total += u * rate;
+        positive += u * rate > 0.0 ? u * rate : 0.0;
+    }
+    if (ch->power) {
+        ch->power[0] = total;
+        ch->power[1] = positive;
     }
     solve(n, h, q);
     memcpy(dy, vc, 2 * sizeof(double));
@@ -124,20 +137,27 @@ static void field(const Chain *ch, double d, const double *y, double *dy) {
 void chain_torque_rk4(int n, const double *G, const double *A, const double *inertia, double total_mass,
                       const double *drag, const double *muscle, int degree, const double *damping,
                       const double *force, const double *torque, double *y, double span, int substeps,
-                      double *work) {
+                      double *work, double *actuation) {
     const int m = 2 * n + 4;
     double *k1 = work, *k2 = k1 + m, *k3 = k2 + m, *k4 = k3 + m, *ys = k4 + m;
-    Chain ch = {n, G, A, inertia, total_mass, drag, muscle, degree, damping, force, torque, ys + m};
+    double p[4][2];   /* each stage's power, when `actuation` (2: the work so far) asks for it */
+    Chain ch = {n, G, A, inertia, total_mass, drag, muscle, degree, damping, force, torque, ys + m, NULL};
     const double h = span / substeps;
     for (int step = 0; step < substeps; step++) {
         const double d = step * h;
+        if (actuation) ch.power = p[0];
         field(&ch, d, y, k1);
         for (int i = 0; i < m; i++) ys[i] = y[i] + h / 2 * k1[i];
+        if (actuation) ch.power = p[1];
         field(&ch, d + h / 2, ys, k2);
         for (int i = 0; i < m; i++) ys[i] = y[i] + h / 2 * k2[i];
+        if (actuation) ch.power = p[2];
         field(&ch, d + h / 2, ys, k3);
         for (int i = 0; i < m; i++) ys[i] = y[i] + h * k3[i];
+        if (actuation) ch.power = p[3];
         field(&ch, d + h, ys, k4);
         for (int i = 0; i < m; i++) y[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+        if (actuation)
+            for (int c = 0; c < 2; c++) actuation[c] += h / 6 * (p[0][c] + 2 * p[1][c] + 2 * p[2][c] + p[3][c]);
     }
 }

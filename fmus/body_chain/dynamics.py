@@ -50,6 +50,14 @@ from ..kernels import load_kernel
 _COMPLEX_UNITS = np.array([1.0, 1.0j])  # (x, y) @ this: the planar vector x + i y
 
 
+def joint_power(torque: NDArray, rate: NDArray) -> NDArray:
+    """The joints' mechanical power ``sum_j u_j phi_j'`` (W; > 0: the actuators work on the
+    body) and its positive part ``sum_j max(0, u_j phi_j')``, the power of actuators that
+    cannot recover energy, over the last axis of the torques ``u`` and joint rates: (..., 2)."""
+    p = torque * rate
+    return np.stack((p.sum(axis=-1), np.maximum(p, 0.0).sum(axis=-1)), axis=-1)
+
+
 class LinkShape(str, Enum):  # noqa: UP042 - str() gives the member's name, which messages show
     """Cross-section of a link, which sets its moment of inertia."""
 
@@ -215,6 +223,14 @@ class Chain:
         rate[4 + n :] = np.linalg.solve(h, q)
         return rate
 
+    def spring_damper_power(self, y: NDArray, active: NDArray, stiffness: NDArray, damping: NDArray) -> NDArray:
+        """:func:`joint_power` of the joint torques ``active - stiffness phi - damping phi'``
+        (as :meth:`torque_rhs` applies them) in the states ``y`` (..., 2 N + 4), (..., 2)."""
+        n = self.n_links
+        theta, omega = y[..., 2 : 2 + n], y[..., 4 + n :]
+        rate = omega[..., 1:] - omega[..., :-1]
+        return joint_power(active - stiffness * (theta[..., 1:] - theta[..., :-1]) - damping * rate, rate)
+
     def net_generalised_force(self, e: NDArray, omega: NDArray, force: NDArray, torque: NDArray) -> NDArray:
         """``Q - C`` (:meth:`generalised_force` less :meth:`coriolis`) for the axes ``e``:
         ``Im(conj(e_j) (A^T F)_j - e_j (G conj(e) omega^2)_j) + tau_j``."""
@@ -301,6 +317,7 @@ class PrescribedStep:
         self, chain: Chain, t0: float, phi: NDArray, rate: NDArray, acc: NDArray, force: NDArray, torque: NDArray
     ):
         self.chain, self.t0 = chain, t0
+        self.joints, self.loads = (phi, rate, acc), (force, torque)
         self.psi = np.stack((chain.S @ phi, chain.S @ rate, 0.5 * (chain.S @ acc)))  # psi(d) = [1, d, d^2] @ .
         self.rho = np.stack((chain.S @ rate, chain.S @ acc))  # rho(d) = [1, d] @ .
         self.com_acceleration = force.sum(axis=0) / chain.total_mass
@@ -321,6 +338,20 @@ class PrescribedStep:
         """``(theta_1', L')`` for ``z = (theta_1, L)`` and one row of :meth:`coefficients`."""
         m, p, gamma = row.tolist()
         return np.array(((z[1] - p.real) / m.real, (cmath.exp(-1j * z[0]) * gamma).imag + self.torque))
+
+    def power(self, times: NDArray, states: NDArray) -> NDArray:
+        """:func:`joint_power` of the torques realising the motion (:meth:`Chain.realising_torque`)
+        at each of ``times`` and states ``z`` (S, 2), the loads held: (S, 2), a quadrature for
+        the integrator (:mod:`fmus.integrate`)."""
+        phi, rate, acc = self.joints
+        force, torque = self.loads
+        out = np.empty((len(times), 2))
+        for k, (time, z) in enumerate(zip(times.tolist(), states)):
+            d = time - self.t0
+            now = rate + d * acc
+            motion = self.chain.prescribed_rates(z[0], z[1], phi + d * (rate + 0.5 * d * acc), now)
+            out[k] = joint_power(self.chain.realising_torque(motion, acc, force, torque), now)
+        return out
 
     def state(self, y: NDArray, h: float, z: NDArray) -> NDArray:
         """``y = (c, theta_1, c', L)`` at ``t0 + h`` from ``y`` at ``t0`` and ``z`` reached."""
@@ -348,6 +379,7 @@ def compiled_chain(library: ctypes.CDLL | None) -> ctypes.CDLL | None:
             address,
             ctypes.c_double,
             ctypes.c_int,
+            address,
             address,
         ]
         library.chain_torque_rk4.restype = None
@@ -381,11 +413,21 @@ class TorqueKernel:
         ]
 
     def rk4(
-        self, y: NDArray, span: float, substeps: int, muscle: NDArray, damping: NDArray, force: NDArray, torque: NDArray
+        self,
+        y: NDArray,
+        span: float,
+        substeps: int,
+        muscle: NDArray,
+        damping: NDArray,
+        force: NDArray,
+        torque: NDArray,
+        work: NDArray | None = None,
     ) -> NDArray:
         """``y`` after ``span`` s in ``substeps`` equal steps; ``muscle`` (P, 2 (N-1)): the
         joints' active torques and stiffnesses as polynomials of degree P - 1 in the time
-        since the step's start, ``sum_p muscle[p] d^p`` (one row: held over the step)."""
+        since the step's start, ``sum_p muscle[p] d^p`` (one row: held over the step).
+        ``work`` (2, float, contiguous): the joints' work and positive work over the step
+        (:func:`joint_power`'s integral, with RK4's weights) are added to it."""
         if muscle.shape != self._muscle.shape:
             self._muscle = np.empty(muscle.shape)
         self._muscle[:], self._damping[:], self._force[:], self._torque[:], self._y[:] = (
@@ -395,7 +437,7 @@ class TorqueKernel:
             torque,
             y,
         )
-        g, a, inertia, damping_at, force_at, torque_at, y_at, work = self._addresses
+        g, a, inertia, damping_at, force_at, torque_at, y_at, work_at = self._addresses
         self.library.chain_torque_rk4(
             self.n,
             g,
@@ -411,6 +453,7 @@ class TorqueKernel:
             y_at,
             span,
             substeps,
-            work,
+            work_at,
+            None if work is None else work.ctypes.data,
         )
         return self._y.copy()

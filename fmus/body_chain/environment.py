@@ -39,7 +39,7 @@ from ..drag_model.forces import FluidDragLaw
 from ..drag_model.friction import GroundFriction
 from ..integrate import StepFailure, ros34pw2_tableau
 from ..kernels import load_kernel
-from .dynamics import Chain
+from .dynamics import Chain, joint_power
 
 Environment = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray | None]]
 
@@ -166,6 +166,7 @@ class PrescribedWithEnvironment:
         self, chain: Chain, environment: Environment, t0: float, taylor: NDArray, force: NDArray, torque: NDArray
     ):
         self.chain, self.environment, self.t0 = chain, environment, t0
+        self.taylor, self.loads = taylor, (force, torque)
         # relative headings psi(d) = theta - theta_1 = [1, d, .., d^D] @ psi, rates [1, d, .., d^D] @ rho,
         # side by side: [psi | rho](d) in one product (rho has no d^D term)
         psi = taylor @ chain.S.T
@@ -239,6 +240,20 @@ class PrescribedWithEnvironment:
         out[:, 5:6] = (z.conj() * sums[:, 1, :]).imag + self.torque
         if tau_env is not None:
             out[:, 5:6] += np.add.reduce(tau_env, axis=-1, keepdims=True)
+        return out
+
+    def power(self, times: NDArray, states: NDArray) -> NDArray:
+        """:func:`~fmus.body_chain.dynamics.joint_power` of the torques realising the motion
+        (:meth:`Chain.realising_torque`, with the loads of :func:`link_loads`, as the body's
+        ``joint[i].torque`` outputs) at each of ``times`` and states (S, 6): (S, 2), a
+        quadrature for the integrator (:mod:`fmus.integrate`)."""
+        chain, (force, torque) = self.chain, self.loads
+        out = np.empty((len(times), 2))
+        for k, (time, y) in enumerate(zip(times.tolist(), states)):
+            phi, rate, acc = expansion_at(self.taylor, time - self.t0)
+            motion = chain.prescribed_rates(y[2], y[5], phi, rate)
+            loads = link_loads(chain, self.environment, y[3:5], motion[0], motion[1], force, torque)
+            out[k] = joint_power(chain.realising_torque(motion, acc, *loads), rate)
         return out
 
     def _rhs(self, row: NDArray, y: NDArray) -> NDArray:
@@ -514,6 +529,21 @@ def torque_rhs_with_environment(
         return chain.torque_rhs(y, now[:joints], f, tau, now[joints:], damping)
 
     return rhs
+
+
+def spring_damper_power(
+    chain: Chain, t0: float, muscle: NDArray, damping: NDArray
+) -> Callable[[NDArray, NDArray], NDArray]:
+    """The quadrature (:mod:`fmus.integrate`) of the joints' power
+    (:meth:`Chain.spring_damper_power`) of the torque-driven chain whose active torques and
+    stiffnesses are ``sum_p muscle[p] (t - t0)^p``, as :func:`torque_rhs_with_environment` takes them."""
+    joints, powers = chain.n_links - 1, np.arange(len(muscle), dtype=float)
+
+    def power(times: NDArray, states: NDArray) -> NDArray:
+        now = ((times - t0)[:, None] ** powers) @ muscle
+        return chain.spring_damper_power(states, now[:, :joints], now[:, joints:], damping)
+
+    return power
 
 
 def input_polynomial(history: list[tuple[float, NDArray]], t0: float) -> NDArray:
