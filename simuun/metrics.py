@@ -11,6 +11,11 @@
   the middle's mean velocity along its mean axis (axial) and across it (lateral, positive
   to the body's left) and its drift speed, over the same window (:func:`drift_metrics`).
 
+- power: the joint actuators' mean mechanical power over the same window,
+  ``sum_j u_j phi_j'`` (W), and that of its positive part ``sum_j max(0, u_j phi_j')``,
+  the energy per wave period and the cost of transport (:func:`actuation_metrics`), from
+  the work the body integrates within its steps.
+
 Wave direction, frequency and phase lag come from the joint angles themselves, so the
 analysis serves any shape control (explicit gait or CPG) alike. Which component is the
 body, how many links it has and how long they are come from the system that ran
@@ -329,6 +334,70 @@ def drift_metrics(
     )
 
 
+# the gravity of the cost of transport (m/s2)
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class ActuationMetrics:
+    """What the joint actuators spent over the whole wave periods of the window of
+    :class:`SwimmingMetrics` (the last half of the run)."""
+
+    power: float  # W, mean of sum_j u_j phi_j' (> 0: the actuators work on the body)
+    positive_power: float  # W, mean of sum_j max(0, u_j phi_j'): actuators that recover nothing
+    energy_per_cycle: float  # J, power / frequency: the work over one wave period
+    cost_of_transport: float  # 1, power / (m g |U|)
+
+
+def actuation_metrics(
+    t: ArrayLike,
+    work: ArrayLike,
+    positive_work: ArrayLike,
+    window: tuple[float, float],
+    frequency: float,
+    mass: float,
+    U: float,
+) -> ActuationMetrics:
+    """The actuators' mean power over ``window`` (whole wave periods, e.g.
+    :attr:`SwimmingMetrics.window`) from the time integrals of their power, ``work`` and
+    ``positive_work`` (J, sampled at ``t``; the body chain's ``actuation.work`` and
+    ``actuation.positive_work``, integrated within its steps): their differences over the
+    window divided by its duration, linearly interpolated where an end falls between samples.
+
+    ``power`` is the mean of ``sum_j u_j phi_j'`` over the joints (W; the torque ``u_j``
+    turns link j+1 counter-clockwise, ``phi_j'`` is the joint's rate): positive when the
+    actuators work on the body, as they must on average in a fluid that dissipates;
+    ``positive_power`` that of ``sum_j max(0, u_j phi_j')``, what actuators that cannot
+    recover energy spend. ``energy_per_cycle = power / frequency`` (J). The cost of
+    transport is dimensionless, ``power / (m g |U|)`` with ``m`` the body's ``mass`` (kg),
+    ``g`` = :data:`GRAVITY` = 9.81 m/s2 and ``|U|`` the mean swimming speed: the energy
+    spent per unit weight and distance (infinite for a body that does not move)."""
+    t = np.asarray(t, dtype=float)
+    t0, t1 = window
+    duration = t1 - t0
+
+    def mean(w: ArrayLike) -> float:
+        w = np.asarray(w, dtype=float)
+        return float(np.interp(t1, t, w) - np.interp(t0, t, w)) / duration
+
+    power = mean(work)
+    speed = abs(U)
+    return ActuationMetrics(
+        power,
+        mean(positive_work),
+        power / frequency,
+        power / (mass * GRAVITY * speed) if speed > 0 else float("inf"),
+    )
+
+
+def body_actuation(result: np.ndarray, system: System, m: SwimmingMetrics, roles: Roles) -> ActuationMetrics:
+    """:func:`actuation_metrics` of the body of ``system`` (``roles``) over the window of ``m``."""
+    if roles.actuators is None:
+        raise SimuunError(f"system '{system.name}' records no component integrating the actuators' work")
+    work = [_column(result, f"{roles.actuators}.actuation.{q}") for q in ("work", "positive_work")]
+    return actuation_metrics(_column(result, "time"), *work, m.window, m.frequency, roles.body_mass(system), m.U)
+
+
 def _joint_angles(result: np.ndarray, roles: Roles) -> NDArray:
     return np.column_stack([_column(result, f"{roles.body}.joint[{i}].angle") for i in range(1, roles.links)])
 
@@ -540,6 +609,8 @@ def centering_metrics(result: np.ndarray, system: System, roles: Roles | None = 
 # for eq. 3's travelling wave (and the CPG), the turn and how still the centre stays for
 # in-place rotation, the sideways speed and how still the heading stays for parking
 SWIMMING_FIGURES = ("U", "V", "efficiency", "heading_rate", "frequency", "wavelength")
+# and the actuators' power where the system records the component integrating their work
+ACTUATION_FIGURES = tuple(ActuationMetrics.__dataclass_fields__)
 GAIT_FIGURES = {
     "travelling": SWIMMING_FIGURES,
     "rotation": ("heading_rate", "drift_speed", "frequency"),
@@ -553,6 +624,8 @@ def summary_names(roles: Roles, gait: str = GAITS[0]) -> list[str]:
     element (``joint_amplitudes[1]``, ... per joint): the columns of a sweep's table, known
     before any case has run."""
     names = list(GAIT_FIGURES[gait])
+    if roles.actuators is not None and gait == GAITS[0]:
+        names += ACTUATION_FIGURES
     if roles.cpg is not None:
         names += ["cpg_frequency"] + [f"joint_amplitudes[{i}]" for i in range(1, roles.links)]
     if roles.sensors is not None:
@@ -566,6 +639,8 @@ def columns_read(roles: Roles) -> list[str]:
     body = [f"{roles.body}.link[*].{q}" for q in ("x", "y", "theta")] + [f"{roles.body}.joint[*].angle"]
     if roles.parapodia:
         body += [f"{roles.body}.parapodium[*].{q}" for q in ("x", "y")]
+    if roles.actuators is not None:
+        body += [f"{roles.actuators}.actuation.{q}" for q in ("work", "positive_work")]
     cpg = [] if roles.cpg is None else [f"{roles.cpg}.segment[*].{side}" for side in ("left", "right")]
     sensors = (
         []
@@ -586,7 +661,8 @@ def columns_read(roles: Roles) -> list[str]:
 def summary(result: np.ndarray, system: System, roles: Roles | None = None) -> dict[str, object]:
     """The figures of a run, as ``simuun ... --json`` prints them, chosen by the system's roles
     (or ``roles``, those of one of several bodies) and its gait's law: U, V, efficiency,
-    heading rate, frequency and wavelength of a travelling body; heading rate and drift speed
+    heading rate, frequency and wavelength of a travelling body, and the power of its joint
+    actuators (:func:`actuation_metrics`) when the system records them; heading rate and drift speed
     of a rotating one; lateral and axial velocity and heading rate of a parking one; the CPG's
     rhythm and joint amplitudes when a CPG drives it; exit, clearance and midline offset when
     sensors see walls (:func:`summary_names` lists them)."""
@@ -594,6 +670,8 @@ def summary(result: np.ndarray, system: System, roles: Roles | None = None) -> d
     gait = gait_law(system, roles)
     m = swimming_metrics(result, system, roles=roles) if gait == GAITS[0] else body_drift(result, system, roles)
     figures: dict[str, object] = {name: getattr(m, name) for name in GAIT_FIGURES[gait]}
+    if roles.actuators is not None and isinstance(m, SwimmingMetrics):
+        figures.update(asdict(body_actuation(result, system, m, roles)))
     if roles.cpg is not None:
         figures.update(cpg_metrics(result, system, m.window, roles))
     if roles.sensors is not None:

@@ -50,6 +50,10 @@ class Roles:
         The links whose body segments carry twin parapodia (section 2.1, Fig. 3-f),
         increasing: the body's ``parapodium[2m-1]`` and ``[2m]`` are the left and right
         appendages of the m-th of them.
+    actuators:
+        The component whose ``actuation.work`` and ``actuation.positive_work`` are the
+        time integrals of the joint actuators' power (the body chain, which integrates
+        them within its steps): the power figures (:func:`simuun.metrics.actuation_metrics`).
     """
 
     body: str
@@ -61,6 +65,14 @@ class Roles:
     pairs: int = 0
     controller: str | None = None
     parapodia: tuple[int, ...] = ()
+    actuators: str | None = None
+
+    def body_mass(self, system: System) -> float:
+        """The body's mass (kg): its links' and its appendages', the system's values, else
+        the FMU's starts."""
+        parts = [f"link[{i}]" for i in range(1, self.links + 1)]
+        parts += [f"parapodium[{k}]" for k in range(1, 2 * len(self.parapodia) + 1)]
+        return sum(float(system.get(f"{self.body}.{part}.mass")) for part in parts)
 
     def link_lengths(self, system: System) -> list[float]:
         """The link lengths the body will run with: the system's values, else the FMU's starts."""

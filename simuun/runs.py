@@ -34,7 +34,8 @@ class Metrics(Mapping[str, Any]):
     """The figures of a run, as ``simuun ... --json`` prints them, read as attributes
     (``metrics.U``, ``metrics.efficiency``) or as a mapping; which figures a run has
     follows its system (:func:`simuun.metrics.summary`): U, V, efficiency, heading rate,
-    frequency and wavelength of a travelling body, the CPG's rhythm, the passage through
+    frequency and wavelength of a travelling body, the power of its joint actuators
+    (``power``, ``positive_power``, ``energy_per_cycle``, ``cost_of_transport``), the CPG's rhythm, the passage through
     walls, and per body of a group under ``bodies``.
 
     ``note`` says why figures are missing (a run too short for U, a body that does not
@@ -87,6 +88,11 @@ class Metrics(Mapping[str, Any]):
             ]
         if "heading_rate" in f:
             lines.append(f"heading rate = {f['heading_rate']:+.3e} rad/s")
+        if "power" in f:
+            lines += [
+                f"power = {f['power']:.5f} W, positive part {f['positive_power']:.5f} W   (joint actuators)",
+                f"energy per cycle = {f['energy_per_cycle']:.5f} J, cost of transport = {f['cost_of_transport']:.4g}",
+            ]
         if "drift_speed" in f:
             lines.append(f"drift speed  = {f['drift_speed']:.3e} m/s   (of the middle of the body)")
         if "cpg_frequency" in f:

@@ -536,7 +536,7 @@ class Swimmer(ExplicitGait, Body):
     def roles(self) -> Roles:
         """The parts of this swimmer's system, which name the columns of its results:
         known without building the system (to read back results a sweep kept)."""
-        return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia)
+        return Roles(body="body", links=self.n_links, gait="gait", parapodia=self.parapodia, actuators="body")
 
 
 @dataclass(frozen=True)
@@ -671,4 +671,6 @@ class CpgSwimmer(Body):
         for name in ("alpha", "beta", "gamma", "delta"):
             if getattr(self, name) is not None:
                 s.set(f"cpg.{name}", getattr(self, name))
-        return Roles(body="body", links=self.n_links, cpg="cpg", segments=DEFAULT_CONFIG["segments"]).record(s)
+        return Roles(
+            body="body", links=self.n_links, cpg="cpg", segments=DEFAULT_CONFIG["segments"], actuators="body"
+        ).record(s)
