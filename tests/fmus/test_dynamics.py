@@ -18,7 +18,7 @@ from scipy.integrate import solve_ivp
 
 from fmus.body_chain import dynamics
 from fmus.body_chain.dynamics import Chain, PrescribedStep, TorqueKernel, compiled_chain, link_inertia
-from fmus.body_chain.environment import fluid, input_polynomial, torque_rhs_with_environment
+from fmus.body_chain.environment import fluid, input_polynomial, spring_damper_power, torque_rhs_with_environment
 from fmus.cpg.gait import joint_motion
 from fmus.drag_model.forces import FluidDragLaw, distributed_drag, point_drag
 from fmus.integrate import dopri5, rk4
@@ -717,6 +717,15 @@ def test_compiled_rk4_steps_are_the_numpy_chains(chain_kernel, carries_fluid):
         torque_rhs_with_environment(chain, environment, 0.0, muscle[:1], force, torque, damping), 0.0, y, 0.02, 3
     )
     np.testing.assert_allclose(held, reference, rtol=1e-12, atol=1e-13)
+    # the joints' work over the step: the kernel's against numpy's quadrature on the same stages
+    work, numpy_work = np.zeros(2), np.zeros(2)
+    stepped = kernel.rk4(y, 0.02, 3, muscle, damping, force, torque, work=work)
+    np.testing.assert_array_equal(stepped, compiled)  # the work feeds nothing back
+    rhs = torque_rhs_with_environment(chain, environment, 0.0, muscle, force, torque, damping)
+    power = spring_damper_power(chain, 0.0, muscle, damping)
+    rk4(rhs, 0.0, y, 0.02, 3, quadrature=power, integral=numpy_work)
+    np.testing.assert_allclose(work, numpy_work, rtol=1e-12, atol=1e-15)
+    assert abs(work[0]) > 1e-6 and work[1] >= work[0]
 
 
 def test_input_polynomial_goes_through_the_inputs_given():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -228,3 +230,25 @@ def test_ros34pw2_takes_an_analytic_jacobian_for_the_same_steps(rows):
     analytic = ros34pw2(f, 0.0, np.array([1.0, 0.3]), 0.5, 1e-6, 1e-9, linearised=linearised, **given)
     np.testing.assert_allclose(analytic[0], differenced[0], rtol=1e-8)
     assert analytic[2] == differenced[2]
+
+
+@pytest.mark.parametrize("method", ["dopri5", "rk4"])
+def test_a_quadrature_rides_along_without_touching_the_state(method):
+    """The integral of g(t, y) = y^2 + t on y' = -y (y = exp(-t)): (1 - e^-2) / 2 + 1/2 over
+    [0, 1], to the method's accuracy, and y bit for bit what it is without the quadrature."""
+
+    def f(t, y):
+        return -y
+
+    def g(times, states):
+        return np.column_stack((states[:, 0] ** 2 + times, np.ones_like(times)))
+
+    integral = np.zeros(2)
+    if method == "dopri5":
+        plain, *_ = dopri5(f, 0.0, np.array([1.0]), 1.0, 1e-8, 1e-10)
+        y, *_ = dopri5(f, 0.0, np.array([1.0]), 1.0, 1e-8, 1e-10, quadrature=g, integral=integral)
+    else:
+        plain = rk4(f, 0.0, np.array([1.0]), 1.0, 20)
+        y = rk4(f, 0.0, np.array([1.0]), 1.0, 20, quadrature=g, integral=integral)
+    np.testing.assert_array_equal(y, plain)
+    np.testing.assert_allclose(integral, [(1 - math.exp(-2)) / 2 + 0.5, 1.0], rtol=1e-7)
