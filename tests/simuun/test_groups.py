@@ -70,9 +70,9 @@ def test_the_group_names_components_and_roles_per_body(group_run):
     system, settings = group_run.system, group_run.settings
     assert Roles.of(system) is None
     assert Roles.members(system) == {
-        "eel1": Roles(body="eel1_body", links=7, gait="eel1_gait"),
-        "eel2": Roles(body="eel2_body", links=7, gait="eel2_gait"),
-        "lamprey": Roles(body="lamprey_body", links=7, cpg="lamprey_cpg", segments=20),
+        "eel1": Roles(body="eel1_body", links=7, gait="eel1_gait", actuators="eel1_body"),
+        "eel2": Roles(body="eel2_body", links=7, gait="eel2_gait", actuators="eel2_body"),
+        "lamprey": Roles(body="lamprey_body", links=7, cpg="lamprey_cpg", segments=20, actuators="lamprey_body"),
         "worm": Roles(body="worm_body", links=7, gait="worm_gait"),
     }
     assert settings.step == min(placed.setup.settings().step for placed in GROUP.members.values())

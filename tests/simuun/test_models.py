@@ -68,13 +68,24 @@ def test_defaults_of_none_are_filled_by_resolved():
 
 def test_metrics_are_attributes_and_a_mapping_and_say_why_a_figure_is_missing(swum, fmu_dir):
     metrics = swum.metrics
-    assert list(metrics) == ["U", "V", "efficiency", "heading_rate", "frequency", "wavelength"]
-    assert metrics.U == metrics["U"] == metrics.as_dict()["U"] and "U" in metrics and len(metrics) == 6
+    assert list(metrics) == [
+        "U",
+        "V",
+        "efficiency",
+        "heading_rate",
+        "frequency",
+        "wavelength",
+        "power",
+        "positive_power",
+        "energy_per_cycle",
+        "cost_of_transport",
+    ]
+    assert metrics.U == metrics["U"] == metrics.as_dict()["U"] and "U" in metrics and len(metrics) == 10
     assert metrics.frequency == pytest.approx(1.5, rel=1e-6) and metrics.note is None
     with pytest.raises(
         AttributeError,
         match=r"^this run has no figure 'lateral_velocity'; it has: U, V, efficiency, "
-        r"heading_rate, frequency, wavelength$",
+        r"heading_rate, frequency, wavelength, power, positive_power, energy_per_cycle, cost_of_transport$",
     ):
         _ = metrics.lateral_velocity
     short = Swimmer().run(stop_time=0.5, fmu_dir=fmu_dir).metrics  # three steps: no wave to measure

@@ -20,11 +20,20 @@ RUN = MasterSettings(stop_time=3.0, step=0.01)
 
 
 def test_builders_record_the_roles_of_their_components(fmu_dir):
-    assert Roles.of(Swimmer().system(fmu_dir)) == Roles(body="body", links=7, gait="gait")
-    assert Roles.of(CpgSwimmer(n_links=5).system(fmu_dir)) == Roles(body="body", links=5, cpg="cpg", segments=20)
+    assert Roles.of(Swimmer().system(fmu_dir)) == Roles(body="body", links=7, gait="gait", actuators="body")
+    assert Roles.of(CpgSwimmer(n_links=5).system(fmu_dir)) == Roles(
+        body="body", links=5, cpg="cpg", segments=20, actuators="body"
+    )
     centering = Roles.of(Centering(walls="corridor", stop_time=10.0).system(fmu_dir))
     assert centering == Roles(
-        body="body", links=7, cpg="cpg", segments=20, sensors="sensors", pairs=2, controller="centering"
+        body="body",
+        links=7,
+        cpg="cpg",
+        segments=20,
+        sensors="sensors",
+        pairs=2,
+        controller="centering",
+        actuators="body",
     )
 
 
