@@ -24,7 +24,8 @@ from .groups import Group, Placed
 from .metrics import SwimmingMetrics, centering_metrics, cpg_metrics, member_summaries, summary, swimming_metrics
 from .roles import Roles
 from .runs import Metrics, Run
-from .studies import read_table, sweep
+from .studies import sweep
+from .tables import read_table
 from .swimmers import SWIM_SETTINGS, CpgSwimmer, Swimmer
 from .systems import SystemFile
 

@@ -140,6 +140,7 @@ def half_width(layout: Layout) -> float:
     """Half the width of a passage of constant width: the median distance from the points
     of its midline (every 1 cm) to the nearest wall, in metres."""
     line = layout.midline
+    assert line is not None, "a passage's layout has a midline"
     samples = np.vstack(
         [np.linspace(p, q, max(2, int(np.hypot(*(q - p)) / 0.01))) for p, q in zip(line[:-1], line[1:])]
     )
