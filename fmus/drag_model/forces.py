@@ -127,6 +127,7 @@ class FluidDragLaw:
     distributed: bool = False
 
     def __post_init__(self) -> None:
+        self._coefficients: NDArray  # set past the frozen guard (declared here: not a dataclass field)
         object.__setattr__(self, "_coefficients", interleaved(self.lambda_t, self.lambda_n, len(self.length)))
 
     @property

@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from math import exp as _exp  # bound once: element runs thousands of times per simulated second
 from math import tanh as _tanh
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -79,6 +79,9 @@ class GroundFriction:
                 raise CoefficientError(f.name, f"must be positive, got {value}")
             if not (value >= 0 and np.isfinite(value)):
                 raise CoefficientError(f.name, f"must be a non-negative number, got {value}")
+        # derived constants, set past the frozen guard (declared here: not dataclass fields)
+        self._viscous: NDArray[np.float64]
+        self._scalars: tuple[float, float, float]
         object.__setattr__(self, "_viscous", np.array((self.viscous_t, self.viscous_n)))
         # the scalar law's constants (element): -1 / v_S^2, 1 / v_eps, r_S - 1
         object.__setattr__(
@@ -172,4 +175,7 @@ class GroundFriction:
 
 
 # (name, default, unit, meaning) of each coefficient, as the FMUs declare them as parameters
-PARAMETERS = tuple((f.name, f.default, f.metadata["unit"], f.metadata["meaning"]) for f in fields(GroundFriction))
+# (every coefficient has a float default: _coefficient)
+PARAMETERS: tuple[tuple[str, float, str, str], ...] = tuple(
+    (f.name, cast(float, f.default), f.metadata["unit"], f.metadata["meaning"]) for f in fields(GroundFriction)
+)
