@@ -235,6 +235,8 @@ class ArraySlave(Fmi2Slave):
             return
         for element in () if variables is None else variables:
             name = element.get("name")
+            if name is None:
+                continue
             vr = self._vr.get(name)
             if vr is None or self._causality[name] == "output" or len(element) != 1:
                 continue

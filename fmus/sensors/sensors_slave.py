@@ -159,8 +159,8 @@ class SensorsSlave(ArraySlave):
         self.errors = self._draw()
         self.min_clearance = math.inf  # <= 0 once the body has touched a wall
         self.exited = False
-        self.head = None  # the head's centre at the start of the last step
-        self.cached = None  # (clearance, link) for the current inputs
+        self.head: np.ndarray | None = None  # the head's centre at the start of the last step
+        self.cached: tuple[float, int] | None = None  # (clearance, link) for the current inputs
 
     def _draw(self) -> np.ndarray:
         if self.sigma == 0:

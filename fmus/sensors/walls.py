@@ -188,7 +188,8 @@ def _polyline(value, where: str) -> np.ndarray:
 def parse_text(text: str, name: str = "text") -> Layout:
     where = f"walls '{name}'"
     blocks: list[tuple[str, int, list[list[float]]]] = []  # kind, first line, rows
-    kind, current = "wall", None
+    kind = "wall"
+    current: list[list[float]] | None = None  # the rows of the block being read
     for lineno, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:

@@ -128,9 +128,11 @@ def cmd_centering(args) -> int:
             return 0
     run = _run(model, system, settings, args)
     figures = Metrics(centering_metrics(run.result, system).as_dict())
+    prefix = options.plots_prefix(args)
+    assert prefix is not None  # a run has its --out (centering.csv unless given)
     report = {
         **figures,
-        **_passage(run, options.plots_prefix(args)),
+        **_passage(run, prefix),
         "wall_time_s": run.wall_time,
         "stop_time": settings.stop_time,
         "simulated": run.simulated,
@@ -309,7 +311,9 @@ def cmd_plot(args) -> int:
 # -- words ---------------------------------------------------------------------------------
 def _passage(run: Run, prefix: Path) -> dict[str, dict[str, str]]:
     """Figs. 15-17 of a run between walls, as the summary names them."""
-    return {"figures": {k: str(v) for k, v in draw_passage(run.result, run.system, run.roles, prefix).items()}}
+    roles = run.roles
+    assert roles is not None  # a system between walls has its body and sensors
+    return {"figures": {k: str(v) for k, v in draw_passage(run.result, run.system, roles, prefix).items()}}
 
 
 def _report(args, summary: dict, files: dict[str, Path], lines: list[str], note: str | None = None) -> None:
