@@ -32,7 +32,7 @@ from __future__ import annotations
 import ctypes
 import json
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -113,6 +113,7 @@ class CpgConfig:
                 f"cpg config: joint_segments lists {len(self.joint_segments)} segments but the body "
                 f'has {n_joints} joints (give one segment per joint, or "even")'
             )
+        assert not isinstance(self.joint_segments, str)  # "even" is the only word it takes
         return self.joint_segments
 
 
@@ -377,7 +378,7 @@ class Network:
 
     def integrate(
         self,
-        tonic: ArrayLike,
+        tonic: NDArray | Sequence[float],
         t0: float,
         y0: NDArray,
         t1: float,

@@ -161,9 +161,10 @@ class WallContact:
         self.tangents = d / self.lengths_of_segments[:, None]
         self.normals = np.column_stack((-self.tangents[:, 1], self.tangents[:, 0]))  # to each segment's left
         self.sides: NDArray | None = None  # (N, M): +1 left of a segment's line, -1 right
-        self._last = None  # the last pose and its geometry
+        # the last pose (its bytes) and its geometry
+        self._last: tuple[bytes, tuple[NDArray, NDArray, NDArray, NDArray, NDArray]] | None = None
 
-    def _geometry(self, x: NDArray, y: NDArray, theta: NDArray):
+    def _geometry(self, x: NDArray, y: NDArray, theta: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
         """Each element's axis ends (N, 4); for every element and segment the least distance
         between the axis and the segment (N, M; inf where the centre is out of reach of
         the segment, farther than half the element's length and its radius), the centre's
@@ -269,6 +270,7 @@ class WallContact:
         to the side it came from.
         """
         r = self.radii[i]
+        assert self.sides is not None  # forces remembers them first
         sides = self.sides[i, j]
         wall_normal = sides[:, None] * self.normals[j]
         seg = self.segments[j]
@@ -298,7 +300,7 @@ class WallContact:
             s, nearest = _nearest_on_segments(vertex, tail, head)
             normal, gap = _unit(nearest - vertex, wall_normal)
             add(free & counted & (s > 0.0) & (s < 1.0), nearest, normal, r - gap)
-        return tuple(np.concatenate(parts) for parts in (elements, points, normals, depths))
+        return np.concatenate(elements), np.concatenate(points), np.concatenate(normals), np.concatenate(depths)
 
 
 def _nearest_on_segments(p: NDArray, a: NDArray, b: NDArray) -> tuple[NDArray, NDArray]:
