@@ -30,6 +30,7 @@ def _own_packages() -> None:
                 f"({own.parent}) on the import path; rename it or work from another folder"
             )
         spec = importlib.util.spec_from_file_location(name, own)
+        assert spec is not None and spec.loader is not None  # own is a .py file
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         try:

@@ -29,7 +29,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 from fmpy.util import read_csv
@@ -44,18 +44,17 @@ from .model import Model
 from .parameters import parameters
 from .studies import (
     CASE_TIMEOUT,
-    RESULTS,
     Case,
     SweepOutcome,
     case_key,
     combine,
     describe,
     in_case_order,
-    read_table,
     run_sweep,
 )
 from .study_figures import body_names, drag_levels, eel_directions
 from .swimmers import Swimmer
+from .tables import RESULTS, read_table
 
 if TYPE_CHECKING:
     import pandas
@@ -253,7 +252,8 @@ class Experiment(ABC):
             raise SimuunError(f"{path}: not a table of {self.name} ({self.title}): it has no column '{missing[0]}'")
         index = {case_key(case): k for k, case in enumerate(cases)}
         found = []
-        for number, values in enumerate(table[varied].to_dict("records"), start=1):
+        records = cast(list[dict[str, Any]], table[varied].to_dict("records"))  # the columns are named by str
+        for number, values in enumerate(records, start=1):
             k = index.get(case_key(values))
             if k is None:
                 raise SimuunError(f"{path}: row {number} is not a case of {self.name} ({describe(values)})")
@@ -309,7 +309,7 @@ class Experiment(ABC):
             path = folder / str(row[RESULTS])
             if not path.is_file():
                 raise SimuunError(
-                    f"{path}: the results of {self.name}'s case {describe(row[varied])} are missing "
+                    f"{path}: the results of {self.name}'s case {describe(dict(zip(varied, row[varied])))} are missing "
                     f"(its sweep keeps them in {self.name}_results/ beside its table)"
                 )
             try:

@@ -152,10 +152,11 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
     if layout.exit is not None:
         ax.plot(layout.exit[:, 0], layout.exit[:, 1], "-", color="tab:green", lw=3, alpha=0.6, label="exit")
     if with_offset:
+        assert layout.midline is not None
         ax.plot(layout.midline[:, 0], layout.midline[:, 1], "--", color="0.6", lw=0.8, label="midline")
     x, y = link_positions(result, roles)
     exited = f"{roles.sensors}.exited"
-    if roles.sensors is not None and exited in result.dtype.names and np.any(result[exited] > 0.5):
+    if roles.sensors is not None and exited in (result.dtype.names or ()) and np.any(result[exited] > 0.5):
         end = int(np.argmax(result[exited] > 0.5)) + 1  # up to the exit, as the metrics are
         result, x, y = result[:end], x[:end], y[:end]
     for k in np.linspace(0, len(result) - 1, snapshots).astype(int):
@@ -171,6 +172,7 @@ def plot_passage(result: np.ndarray, roles: Roles, layout: Layout, path: str | P
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     if with_offset:
+        assert layout.midline is not None
         along, offset = stations(np.column_stack((x[:, 0], y[:, 0])), layout.midline)
         half = half_width(layout)
         below = fig.add_subplot(grid[1])
@@ -289,7 +291,7 @@ def draw_passage(result: np.ndarray, system: System, roles: Roles, prefix: str |
     :func:`passage_files` names them; the control figure when a controller steered."""
     from .centering import layout_of
 
-    layout = layout_of(system.get(f"{roles.sensors}.walls"))
+    layout = layout_of(str(system.get(f"{roles.sensors}.walls")))  # layout_of reads its str
     files = passage_files(prefix)
     drawn = {
         "path": plot_passage(result, roles, layout, files["path"]),

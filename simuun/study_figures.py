@@ -116,7 +116,8 @@ def drag_levels(table: pandas.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     lambda_T and lambda_N to six."""
     ratio = table["lambda_n"].to_numpy() / table["lambda_t"].to_numpy()
     level = np.sqrt(table["lambda_n"].to_numpy() * table["lambda_t"].to_numpy())
-    return tuple(np.array([float(f"{v:.4g}") for v in values]) for values in (ratio, level))
+    ratio, level = (np.array([float(f"{v:.4g}") for v in values]) for values in (ratio, level))
+    return ratio, level
 
 
 def fig11(table: pandas.DataFrame) -> Figure:
@@ -200,6 +201,8 @@ def fig12(table: pandas.DataFrame, turns: Mapping[str, Turn], swimmer: Swimmer) 
         )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
+    # the study's gait: one amplitude, its phase lag and offset set
+    assert not isinstance(swimmer.amplitude, tuple) and swimmer.phase_lag is not None and swimmer.offset is not None
     fig.suptitle(
         f"Fig. 12: turning, {swimmer.n_links} links, A = {math.degrees(swimmer.amplitude):g} deg, "
         f"phi_lag = {math.degrees(swimmer.phase_lag):g} deg, psi = {math.degrees(swimmer.offset):g} deg, "
@@ -269,6 +272,7 @@ def fig18(table: pandas.DataFrame, strokes: Mapping[str, Stroke], eel: Swimmer) 
     ax_a.legend(fontsize=7)
     length = float(np.sum(np.broadcast_to(eel.link_length, eel.n_links)))
     mass = float(np.sum(np.broadcast_to(eel.link_mass, eel.n_links)))
+    assert eel.phase_lag is not None  # the eel's gait sets it
     fig.suptitle(
         f"Fig. 18: eel ({eel.n_links} links, L = {length:g} m, M = {1000 * mass:g} g, lambda_N = "
         f"{eel.lambda_n:g}, lambda_T = {eel.lambda_t:g} kg/m), f = {eel.frequency:g} Hz, |phi_lag| = "
