@@ -209,8 +209,10 @@ def _script(spec: FmuSpec, package: str) -> str:
 
 def _units(root: ET.Element, units: dict[str, str]) -> None:
     """Give each Real its unit and define the units used in ``<UnitDefinitions>``."""
-    for variable in root.find("ModelVariables"):
-        unit = units.get(variable.get("name"))
+    variables = root.find("ModelVariables")
+    assert variables is not None  # pythonfmu writes them
+    for variable in variables:
+        unit = units.get(variable.get("name", ""))
         real = variable.find("Real")
         if unit is not None and real is not None:
             real.set("unit", unit)
@@ -223,7 +225,9 @@ def _units(root: ET.Element, units: dict[str, str]) -> None:
                 "BaseUnit",
                 {base: str(exponent) for base, exponent in UNITS[name].items()},
             )
-        root.insert(list(root).index(root.find("CoSimulation")) + 1, definitions)
+        co_simulation = root.find("CoSimulation")
+        assert co_simulation is not None
+        root.insert(list(root).index(co_simulation) + 1, definitions)
 
 
 def _reads_own_start_values(root: ET.Element) -> None:
@@ -231,15 +235,17 @@ def _reads_own_start_values(root: ET.Element) -> None:
     start values from this file, as :class:`fmus.slave.ArraySlave` does."""
     vendor = ET.Element("VendorAnnotations")
     ET.SubElement(ET.SubElement(vendor, "Tool", name=starts.TOOL), starts.ELEMENT, source=starts.SOURCE)
-    root.insert(list(root).index(root.find("ModelVariables")), vendor)
+    variables = root.find("ModelVariables")
+    assert variables is not None
+    root.insert(list(root).index(variables), vendor)
 
 
 def _model_structure(root: ET.Element, dependencies: dict[str, list[str]]) -> None:
     """Replace ``<ModelStructure>`` with the outputs and their true dependencies."""
-    variables = root.find("ModelVariables")
+    variables, structure = root.find("ModelVariables"), root.find("ModelStructure")
+    assert variables is not None and structure is not None  # pythonfmu writes them
     index = {v.get("name"): i for i, v in enumerate(variables, start=1)}
-    outputs = [v.get("name") for v in variables if v.get("causality") == "output"]
-    structure = root.find("ModelStructure")
+    outputs = [v.get("name", "") for v in variables if v.get("causality") == "output"]
     for child in list(structure):
         structure.remove(child)
     if not outputs:
@@ -312,8 +318,8 @@ def _one_builder(target: Path) -> Iterator[None]:
 
 def _build(spec: FmuSpec, package: str, module: str, target: Path) -> None:
     _log.info("building %s", target.name)
-    with tempfile.TemporaryDirectory(prefix="simuun_build_") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="simuun_build_") as workdir:
+        tmp = Path(workdir)
         for path in _sources(spec.kind):
             copy = tmp / package / path.relative_to(PACKAGE_ROOT)
             copy.parent.mkdir(parents=True, exist_ok=True)

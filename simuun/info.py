@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from orchestrator.diagram import collapse_buses
 from orchestrator.errors import SimuunError
@@ -42,7 +43,7 @@ def _variables(model: Model, component: Component | None = None) -> list[dict[st
 def fmu_info(path: str | Path) -> dict[str, object]:
     """The model and the variables of the FMU at ``path``."""
     model = Model.load(path)
-    md = model.description
+    md: Any = model.description  # fmpy's ModelDescription (fmpy has no types)
     return {
         "fmu": str(path),
         "model_name": md.modelName,
@@ -126,7 +127,7 @@ def _table(variables: list[dict[str, object]]) -> list[str]:
     return ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)) + "  " + row[-1] for row in [head, *rows]]
 
 
-def describe(found: dict[str, object]) -> str:
+def describe(found: dict[str, Any]) -> str:
     """:func:`info`'s answer as text for a terminal."""
     if "fmu" in found:
         lines = [

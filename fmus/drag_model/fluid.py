@@ -8,13 +8,22 @@ centre-point or the distributed form (:mod:`.forces`), all turned into one
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import NDArray
 
 from .forces import FluidDragLaw
 
+if TYPE_CHECKING:  # the slave the mixin goes into, as type checkers see it
+    from ..slave import ArraySlave
 
-class FluidDrag:
+    _Slave = ArraySlave
+else:
+    _Slave = object
+
+
+class FluidDrag(_Slave):
     """Mixin for an :class:`~fmus.slave.ArraySlave` with ``n_links`` links."""
 
     def declare_drag(self, prefix: str = "", lengths: bool = True, tunable: bool = True) -> None:

@@ -31,7 +31,7 @@ from dataclasses import dataclass, fields, is_dataclass
 from decimal import Decimal, InvalidOperation
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from fmus.drag_model.friction import GroundFriction
 from orchestrator.errors import SimuunError
@@ -348,7 +348,10 @@ def flag(args, path: str) -> str:
     return next(o.parameter.flag for o in args.generated if o.path == path)
 
 
-def _made(args, make: Callable[[dict[str, Any]], Model]) -> Model:
+_M = TypeVar("_M", bound=Model)
+
+
+def _made(args, make: Callable[[dict[str, Any]], _M]) -> _M:
     """``make(changes)``, with parapodia on every link for ``--parapodia`` alone and a
     fault named by the option: ``link_mass must be positive`` as ``--link-mass ...``."""
     given = changes(args)
