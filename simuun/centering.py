@@ -24,7 +24,7 @@ from .build import FmuSpec, default_fmu_dir
 from .calibration import explicit_gait_drift
 from .parameters import parameter
 from .roles import Roles
-from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu, set_each
+from .swimmers import SWIM_SETTINGS, Body, CpgSwimmer, Swimmer, add_fmu, mean, set_each
 
 CONTROLS = ("cpg", "explicit")
 # m/s: a little below what the 7-link body swims at under each control, so that a run of
@@ -291,6 +291,7 @@ class Centering(Body):
         stop_time = self.stop_time
         if stop_time is None:
             midline = self.layout.midline
+            assert midline is not None, "a stop time follows from the layout's midline"
             length = float(np.sum(np.hypot(*np.diff(midline, axis=0).T)))
             stop_time = math.ceil(length / NOMINAL_SPEED[self.control, texture])
         defaults: dict[str, Any] = {
@@ -314,7 +315,7 @@ class Centering(Body):
     def texture(self) -> str:
         """``smooth`` (lambda_N > lambda_T: the body swims against its wave) or ``rough``
         (lambda_T > lambda_N: with it, the way a polychaete does)."""
-        return "smooth" if self.lambda_n > self.lambda_t else "rough"
+        return "smooth" if mean(self.lambda_n) > mean(self.lambda_t) else "rough"
 
     @property
     def leading(self) -> str:
@@ -344,12 +345,18 @@ class Centering(Body):
         (``solid``: override, False for open water)."""
         solid = self.solid if solid is None else solid
         # the loop was tuned with the drag model beside the body, walls solid or not
-        body = {**self.body(), "solid_walls": self.layout.to_json() if solid else None, "coupling": self.fluid_coupling}
+        body: dict[str, Any] = {
+            **self.body(),
+            "solid_walls": self.layout.to_json() if solid else None,
+            "coupling": self.fluid_coupling,
+        }
         if self.control == "cpg":
             return CpgSwimmer(config=self.config, driven=True, **body)
         # head first (see leading): the wave runs head to tail (phase lag < 0) on the smooth body
         lag = 2 * math.pi / self.n_links * (-1 if self.texture == "smooth" else 1)
-        return Swimmer(amplitude=self.resolved().amplitude, frequency=self.frequency, phase_lag=lag, **body)
+        amplitude = self.resolved().amplitude
+        assert amplitude is not None  # resolved
+        return Swimmer(amplitude=amplitude, frequency=self.frequency, phase_lag=lag, **body)
 
     def calibrated(self, fmu_dir: str | Path) -> Centering:
         """This set-up with its ``drift`` measured (explicit gait, in open water; cached), or
@@ -359,18 +366,24 @@ class Centering(Body):
             return self
         if self.control == "cpg":
             return replace(self, drift=0.0 if self.leading == "head" else math.pi)
-        return replace(self, drift=explicit_gait_drift(self.swimmer(solid=False), fmu_dir))
+        swimmer = self.swimmer(solid=False)
+        assert isinstance(swimmer, Swimmer)  # the explicit gait's
+        return replace(self, drift=explicit_gait_drift(swimmer, fmu_dir))
 
     def start_pose(self) -> tuple[float, float, float]:
         """The body's start: centre of mass and the heading of its direction of travel."""
-        x, y, heading = self.start if self.start is not None else self.layout.start
+        start = self.start if self.start is not None else self.layout.start
+        assert start is not None, "the layout gives no start: give one"
+        x, y, heading = start
         return (x - self.start_offset * math.sin(heading), y + self.start_offset * math.cos(heading), heading)
 
     def settings(self) -> MasterSettings:
         """The master settings: the swimmers' step, up to ``stop_time`` or, with
         ``stop_at_exit`` and a layout with an exit, until the head crosses it."""
         stop_when = "sensors.exited" if self.stop_at_exit and self.layout.exit is not None else None
-        return replace(SWIM_SETTINGS, stop_time=self.resolved().stop_time, stop_when=stop_when)
+        stop_time = self.resolved().stop_time
+        assert stop_time is not None  # resolved
+        return replace(SWIM_SETTINGS, stop_time=stop_time, stop_when=stop_when)
 
     def system(self, fmu_dir: str | Path | None = None) -> System:
         fmu_dir = default_fmu_dir() if fmu_dir is None else fmu_dir
@@ -385,6 +398,7 @@ class Centering(Body):
                     "(run() does it)"
                 )
             drift = self.calibrated(fmu_dir).drift
+            assert drift is not None  # calibrated
         s = self.swimmer().system(fmu_dir)
         s.name = f"centering_{self.control}"
         pairs, angles = self.sensor_pairs()
@@ -416,8 +430,8 @@ class Centering(Body):
             s.set(f"centering.{name}", getattr(self, name))
         s.set("centering.limit", self.drive)  # |k S| <= drive: neither drive negative
         s.set("centering.window", self.window)
-        for q in ("x", "y", "theta"):
-            s.connect(f"body.link[*].{q}", f"sensors.link[*].{q}")
+        for coordinate in ("x", "y", "theta"):
+            s.connect(f"body.link[*].{coordinate}", f"sensors.link[*].{coordinate}")
         for side in ("left", "right"):
             s.connect(f"sensors.sensor[*].{side}", f"centering.sensor[*].{side}")
         if self.control == "cpg":
@@ -430,4 +444,5 @@ class Centering(Body):
         else:
             s.connect("centering.offset", "gait.offset_in")
         roles = Roles.of(s)
+        assert roles is not None  # the swimmer's system records its body
         return replace(roles, sensors="sensors", pairs=len(pairs), controller="centering").record(s)

@@ -231,3 +231,10 @@ def test_centering_bad_input_is_one_line(args, fragment, tmp_path, fmu_dir, caps
     code = main(["centering", *args, "--stop-time", "1", "--out", str(tmp_path / "x.csv"), "--fmu-dir", str(fmu_dir)])
     err = capsys.readouterr().err.strip()
     assert code == 1 and fragment in err and "\n" not in err, err
+
+
+def test_a_body_with_per_link_drag_coefficients_has_the_texture_of_their_means():
+    # once a TypeError: a tuple of coefficients compared with a number
+    assert Centering(lambda_n=(10.0,) * 7, lambda_t=1.0).texture == "smooth"
+    assert Centering(lambda_n=1.0, lambda_t=(10.0,) * 7).texture == "rough"
+    assert Centering(lambda_n=(1.0,) * 6 + (100.0,), lambda_t=(2.0,) * 7).texture == "smooth"
