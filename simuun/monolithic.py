@@ -25,6 +25,7 @@ import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass
 from math import pi, radians
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,6 +43,9 @@ from .crawlers import Crawler
 from .metrics import SwimmingMetrics, middle_links, undulation_metrics
 from .roles import Roles
 from .swimmers import Swimmer
+
+# solve_ivp's methods by name
+Method = Literal["RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA"]
 
 
 @dataclass
@@ -72,11 +76,12 @@ class SwimmerParams:
         """The body and gait of the co-simulated :class:`~simuun.swimmers.Swimmer` (or of
         :class:`~simuun.crawlers.Crawler`, in the default fluid), its defaults of None resolved."""
         model = model.resolved()
-        drag = (
+        drag: dict[str, Any] = (
             {}
             if isinstance(model, Crawler)
             else dict(lambda_t=model.lambda_t, lambda_n=model.lambda_n, distributed=model.distributed_drag)
         )
+        assert model.offset is not None  # resolved
         return cls(
             n_links=model.n_links,
             link_length=model.link_length,
@@ -235,7 +240,7 @@ def simulate_swimmer(
     output_interval: float = 0.01,
     rtol: float = 1e-10,
     atol: float = 1e-12,
-    method: str = "DOP853",
+    method: Method = "DOP853",
     rhs: Callable[[float, NDArray], NDArray] | None = None,
 ) -> SwimmerRun:
     """Integrate the explicit-gait swimmer (eq. 1 drag, eq. 3 gait) from rest; with ``rhs``
@@ -311,7 +316,7 @@ def simulate_crawler(
     output_interval: float = 0.01,
     rtol: float = 1e-8,
     atol: float = 1e-12,
-    method: str = "LSODA",
+    method: Method = "LSODA",
 ) -> SwimmerRun:
     """Integrate the explicit-gait crawler (ground friction ``law``, eq. 3) from rest with a
     method that switches to BDF where the friction's slope near rest makes the equations
@@ -344,8 +349,10 @@ def cpg_swimmer_rhs(system: System) -> tuple[Callable[[float, NDArray], NDArray]
     chain (:meth:`Chain.torque_rhs`) and the drag of eq. 1 on its current link velocities:
     no input is held over any interval.
     """
-    n = Roles.of(system).links
-    value = system.get
+    roles = Roles.of(system)
+    assert roles is not None  # a swimmer's system records its body
+    n = roles.links
+    value: Callable[[str], Any] = system.get  # FMI values: the numbers, and the shapes' and config's text
     mass = np.array([value(f"body.link[{i}].mass") for i in range(1, n + 1)], dtype=float)
     length = np.array([value(f"body.link[{i}].length") for i in range(1, n + 1)], dtype=float)
     width = np.array([value(f"body.link[{i}].width") for i in range(1, n + 1)], dtype=float)
@@ -396,7 +403,7 @@ def cpg_reference_metrics(
     output_interval: float = 0.01,
     rtol: float = 1e-9,
     atol: float = 1e-11,
-    method: str = "DOP853",
+    method: Method = "DOP853",
 ) -> SwimmingMetrics:
     """The metrics of the CPG swimmer ``system`` integrated monolithically, tightly by
     default: what its co-simulation is measured against. The motoneurons' kinks (activity
