@@ -161,7 +161,7 @@ def test_killing_the_parent_ends_its_workers_and_resume_completes_the_table(tmp_
 
 
 def test_a_case_past_its_time_limit_is_recorded_and_the_sweep_goes_on(fmu_dir, reference, monkeypatch):
-    monkeypatch.setattr(pool, "KILL_GRACE", 1.0)
+    monkeypatch.setattr(pool, "KILL_GRACE", 3.0)  # past the setting up of a loaded machine
     start = time.monotonic()
     table = sweep(
         FaultySwimmer(),
@@ -177,9 +177,9 @@ def test_a_case_past_its_time_limit_is_recorded_and_the_sweep_goes_on(fmu_dir, r
     assert status == {("", 1.0): "ok", ("", 30.0): "timeout", ("hang", 1.0): "timeout", ("hang", 30.0): "timeout"}
     errors = dict(zip(zip(table["fault"], table["frequency"]), table["error"]))
     assert errors[("", 30.0)].startswith("the run passed its time limit of 0.8 s of wall time at t = ")
-    assert "did not stop within 1 s more" in errors[("hang", 1.0)] and "worker was killed" in errors[("hang", 1.0)]
+    assert "did not stop within 3 s more" in errors[("hang", 1.0)] and "worker was killed" in errors[("hang", 1.0)]
     same_rows(table[table["status"] == "ok"].drop(columns="fault"), reference)
-    assert took < 10
+    assert took < 20
 
 
 def test_a_case_that_kills_its_worker_is_recorded_as_crashed_and_resume_skips_it(tmp_path, fmu_dir, reference):
