@@ -3,8 +3,8 @@ finished rows kept, a killed parent leaves no worker and no scratch behind, a ca
 its time limit or one that kills its worker is recorded and the sweep goes on. Every
 table afterwards is held, row by row, against an uninterrupted run of the same cases.
 
-The cases: two fast ones (1 and 2 Hz, 0.2 s of wall time each) and four slow ones (30 to
-33 Hz: the communication step follows the frequency, about 2 s each)."""
+The cases, 8 s simulated: two fast ones (1 and 2 Hz, 0.1 s of wall time each) and four
+slow ones (30 to 33 Hz: the communication step follows the frequency, about 1 s each)."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from simuun import Swimmer, pool, sweep
 from simuun.tables import read_table
 
 FAST, SLOW = [1.0, 2.0], [30.0, 31.0, 32.0, 33.0]
-STOP = 15.0
+STOP = 8.0
 
 
 @pytest.fixture(scope="module")
@@ -165,7 +165,7 @@ def test_a_case_past_its_time_limit_is_recorded_and_the_sweep_goes_on(fmu_dir, r
     start = time.monotonic()
     table = sweep(
         FaultySwimmer(),
-        vary={"fault": ["", "hang"], "frequency": [1.0, 30.0]},
+        vary={"fault": ["", "hang"], "frequency": [1.0, 60.0]},
         stop_time=STOP,
         workers=2,
         fmu_dir=fmu_dir,
@@ -173,10 +173,10 @@ def test_a_case_past_its_time_limit_is_recorded_and_the_sweep_goes_on(fmu_dir, r
     )
     took = time.monotonic() - start
     status = dict(zip(zip(table["fault"], table["frequency"]), table["status"]))
-    # 30 Hz takes 2 s: the master stops it between steps; a hung call costs its worker
-    assert status == {("", 1.0): "ok", ("", 30.0): "timeout", ("hang", 1.0): "timeout", ("hang", 30.0): "timeout"}
+    # 60 Hz takes 2 s: the master stops it between steps; a hung call costs its worker
+    assert status == {("", 1.0): "ok", ("", 60.0): "timeout", ("hang", 1.0): "timeout", ("hang", 60.0): "timeout"}
     errors = dict(zip(zip(table["fault"], table["frequency"]), table["error"]))
-    assert errors[("", 30.0)].startswith("the run passed its time limit of 0.8 s of wall time at t = ")
+    assert errors[("", 60.0)].startswith("the run passed its time limit of 0.8 s of wall time at t = ")
     assert "did not stop within 3 s more" in errors[("hang", 1.0)] and "worker was killed" in errors[("hang", 1.0)]
     same_rows(table[table["status"] == "ok"].drop(columns="fault"), reference)
     assert took < 20
