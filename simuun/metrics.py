@@ -70,7 +70,7 @@ def roles_of(system: System) -> Roles:
 
 
 def _column(result: np.ndarray, name: str) -> NDArray:
-    if name not in result.dtype.names:
+    if result.dtype.names is None or name not in result.dtype.names:
         raise SimuunError(f"the results have no column '{name}' (record the body's link and joint outputs)")
     return np.asarray(result[name], dtype=float)
 
@@ -231,7 +231,7 @@ def _mean_axis(t: NDArray, heading: NDArray, t0: float) -> NDArray:
 
 def _window_motion(
     t: ArrayLike, centre: ArrayLike, heading: ArrayLike, joint_angles: ArrayLike, frequency: float | None, what: str
-):
+) -> tuple[NDArray, NDArray, NDArray, float, int, tuple[float, float], NDArray, NDArray]:
     """The samples as arrays (time, heading, joint angles), the wave frequency, the number
     of whole periods in the last half of the run and that window ``(t0, t1)``, the middle's
     displacement over it and its mean axis (unnormalised), for :func:`undulation_metrics`
@@ -394,8 +394,10 @@ def body_actuation(result: np.ndarray, system: System, m: SwimmingMetrics, roles
     """:func:`actuation_metrics` of the body of ``system`` (``roles``) over the window of ``m``."""
     if roles.actuators is None:
         raise SimuunError(f"system '{system.name}' records no component integrating the actuators' work")
-    work = [_column(result, f"{roles.actuators}.actuation.{q}") for q in ("work", "positive_work")]
-    return actuation_metrics(_column(result, "time"), *work, m.window, m.frequency, roles.body_mass(system), m.U)
+    work, positive = (_column(result, f"{roles.actuators}.actuation.{q}") for q in ("work", "positive_work"))
+    return actuation_metrics(
+        _column(result, "time"), work, positive, m.window, m.frequency, roles.body_mass(system), m.U
+    )
 
 
 def _joint_angles(result: np.ndarray, roles: Roles) -> NDArray:
@@ -466,10 +468,11 @@ def mean_paths(t: ArrayLike, x: ArrayLike, y: ArrayLike, period: float) -> tuple
     t = np.asarray(t, dtype=float)
     n = max(1, int(round(period / np.median(np.diff(t)))))
     kernel = np.ones(n) / n
-    return tuple(
+    xm, ym = (
         np.column_stack([np.convolve(column, kernel, mode="valid") for column in np.asarray(a, dtype=float).T])
         for a in (x, y)
     )
+    return xm, ym
 
 
 def path_offset(xm: ArrayLike, ym: ArrayLike, link: int, reference: int) -> float:
@@ -482,7 +485,8 @@ def path_offset(xm: ArrayLike, ym: ArrayLike, link: int, reference: int) -> floa
     xm, ym = np.asarray(xm, dtype=float), np.asarray(ym, dtype=float)
     tree = cKDTree(np.column_stack((xm[:, reference], ym[:, reference])))
     half = len(xm) // 2
-    distance, nearest = tree.query(np.column_stack((xm[half:, link], ym[half:, link])))
+    found, nearest = tree.query(np.column_stack((xm[half:, link], ym[half:, link])))
+    distance = np.asarray(found, dtype=float)
     beside = (nearest > 0) & (nearest < len(xm) - 1)
     return float(distance[beside].mean()) if beside.any() else float("nan")
 

@@ -14,8 +14,10 @@ body's name, as an annotation of type ``org.simuun.roles.NAME``, and none of the
 
 from __future__ import annotations
 
+import numbers
 import re
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 from orchestrator.errors import SimuunError
 from orchestrator.system import System
@@ -72,11 +74,11 @@ class Roles:
         the FMU's starts."""
         parts = [f"link[{i}]" for i in range(1, self.links + 1)]
         parts += [f"parapodium[{k}]" for k in range(1, 2 * len(self.parapodia) + 1)]
-        return sum(float(system.get(f"{self.body}.{part}.mass")) for part in parts)
+        return sum((_real(system, f"{self.body}.{part}.mass") for part in parts), 0.0)
 
     def link_lengths(self, system: System) -> list[float]:
         """The link lengths the body will run with: the system's values, else the FMU's starts."""
-        return [float(system.get(f"{self.body}.link[{i}].length")) for i in range(1, self.links + 1)]
+        return [_real(system, f"{self.body}.link[{i}].length") for i in range(1, self.links + 1)]
 
     def record(self, system: System, member: str | None = None) -> System:
         """Store these roles in ``system``'s annotations (kept by SSP files); ``member``: as
@@ -131,7 +133,7 @@ class Roles:
             raise SimuunError(f"{where}: unknown role '{unknown[0]}'")
         if "body" not in found or "links" not in found:
             raise SimuunError(f"{where}: needs a body and its number of links")
-        values: dict[str, object] = {}
+        values: dict[str, Any] = {}
         for name, text in found.items():
             if known[name].type == "int":
                 values[name] = _count(
@@ -169,3 +171,11 @@ def _count(name: str, text: str, low: int, high: int, where: str) -> int:
     if not low <= value <= high:
         raise SimuunError(f"{where}: {name} must be between {low} and {high}, got {value}")
     return value
+
+
+def _real(system: System, name: str) -> float:
+    """The number ``system`` gives ``name`` (its value, else the FMU's start)."""
+    value = system.get(name)
+    if not isinstance(value, numbers.Real) or isinstance(value, bool):
+        raise SimuunError(f"system '{system.name}': {name} is not a number ({value!r})")
+    return float(value)
