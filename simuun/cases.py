@@ -68,12 +68,3 @@ def run_case(
 
 def one_line(text: str) -> str:
     return " ".join(text.split())
-
-
-def row_of(future: Any) -> dict[str, object]:
-    """A finished case's row; a case interrupted on its own (its worker got SIGINT) failed."""
-    try:
-        row: dict[str, object] = future.result()  # a Dask future's: untyped
-        return row
-    except SimulationInterrupted as exc:
-        return {"status": ERROR, "error": one_line(str(exc)), "wall_time_s": 0.0}

@@ -21,8 +21,10 @@ from collections.abc import Iterator, Mapping
 from typing import TYPE_CHECKING, Any, Literal, NoReturn, get_args
 
 from orchestrator.errors import SimuunError
+from orchestrator.master import SimulationInterrupted
 
 from .cases import one_line, run_case
+from .tables import CRASHED, ERROR
 
 if TYPE_CHECKING:
     from .model import Model
@@ -101,7 +103,7 @@ def _row(future: Any, watch: _Watch) -> dict[str, object]:
             watch.look()
         except KilledWorker as exc:
             return {
-                "status": "crashed",
+                "status": CRASHED,
                 "wall_time_s": None,
                 "error": f"its worker died {exc.allowed_failures + 1} times running this case (the last was "
                 f"{exc.last_worker.address})",
@@ -112,11 +114,13 @@ def _row(future: Any, watch: _Watch) -> dict[str, object]:
             reason = getattr(exc, "reason", "none given")
             if reason == "scheduler-connection-lost":
                 watch.end(f"lost the connection to the Dask scheduler at {watch.address}")
-            return {"status": "error", "error": f"its Dask task was cancelled (reason: {reason})", "wall_time_s": None}
+            return {"status": ERROR, "error": f"its Dask task was cancelled (reason: {reason})", "wall_time_s": None}
+        except SimulationInterrupted as exc:  # its worker was interrupted, not this sweep
+            return {"status": ERROR, "error": one_line(str(exc)), "wall_time_s": None}
         except SimuunError as exc:
-            return {"status": "error", "error": one_line(str(exc)), "wall_time_s": None}
+            return {"status": ERROR, "error": one_line(str(exc)), "wall_time_s": None}
         except Exception as exc:  # noqa: BLE001 - whatever else befell the task (unpicklable, ...) is its row
-            return {"status": "error", "error": one_line(f"{type(exc).__name__}: {exc}"), "wall_time_s": None}
+            return {"status": ERROR, "error": one_line(f"{type(exc).__name__}: {exc}"), "wall_time_s": None}
         else:
             watch.working()  # a worker ran it: the sweep goes on, if it was waiting for one
             return row

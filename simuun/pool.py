@@ -196,7 +196,7 @@ def _serve(connection: Connection, parent: int, scratch: str) -> None:
     try:
         while True:
             job, stop_time, options, fmu_dir, time_limit = connection.recv()
-            k, model, results = job
+            _, model, results = job
             connection.send(_STARTED)
             connection.send(run_case(model, stop_time, options, fmu_dir, results, time_limit=time_limit))
     except (EOFError, OSError, _ParentGone):

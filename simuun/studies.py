@@ -308,7 +308,7 @@ def _prepare(models: Mapping[int, Model], fmu_dir: str, refused: dict[int, dict[
             try:
                 found = models[k].figure_names(fmu_dir)
             except SimuunError as exc:
-                refused[k] = {"status": "error", "error": one_line(str(exc)), "wall_time_s": 0.0}
+                refused[k] = {"status": ERROR, "error": one_line(str(exc)), "wall_time_s": 0.0}
                 continue
             names += [n for n in found if n not in names]
             break
